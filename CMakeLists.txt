@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.20)
+# C is enabled because PCL's VTK dependency links MPI::MPI_C (see docs/platform notes).
+project(vsgrasp VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VSGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VSGRASP_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+if(VSGRASP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# Only the PCL components we use: keeps include paths and link lines short.
+find_package(PCL 1.12 REQUIRED COMPONENTS common io)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d flann)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/vsgrasp/version.h @ONLY)
+
+add_subdirectory(clouds)
+add_subdirectory(grasp)
+
+if(VSGRASP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

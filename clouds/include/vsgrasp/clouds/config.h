@@ -1,0 +1,64 @@
+#pragma once
+// Validating YAML configuration reader.
+//
+// Every field is required (the YAML files in configs/ are the single place
+// where defaults are written, each with its unit), checked for type and range,
+// and unknown keys are rejected so a typo never falls back to a silent default.
+// Errors read "FILE:LINE: field 'a.b.c': PROBLEM".
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace YAML {
+class Node;
+}
+
+namespace vsgrasp {
+
+class ConfigNode {
+ public:
+  // Loads a YAML file; throws vsgrasp::Error naming the file on I/O or syntax errors.
+  static ConfigNode loadFile(const std::string& path);
+  // Parses YAML text (for tests and embedded defaults); `name` stands in for the file.
+  static ConfigNode parse(const std::string& text, const std::string& name);
+
+  double number(const std::string& key, double min, double max) const;
+  int integer(const std::string& key, int min, int max) const;
+  bool flag(const std::string& key) const;
+  std::string text(const std::string& key) const;
+  // One of `allowed`.
+  std::string choice(const std::string& key, const std::vector<std::string>& allowed) const;
+  std::vector<double> numbers(const std::string& key, std::size_t count_min,
+                              std::size_t count_max, double min, double max) const;
+  ConfigNode child(const std::string& key) const;
+  std::vector<ConfigNode> list(const std::string& key) const;  // a sequence of maps
+  bool has(const std::string& key) const;
+
+  // Throws for keys of this map that were never read (catches typos).
+  void rejectUnknownKeys() const;
+  // Marks a key as known without reading it (optional foreign fields).
+  void allow(const std::string& key) const;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const;
+  const std::string& file() const { return file_; }
+  std::string path(const std::string& key) const;
+
+  ConfigNode(const ConfigNode&);
+  ConfigNode& operator=(const ConfigNode&);
+  ~ConfigNode();
+
+ private:
+  ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix);
+  YAML::Node get(const std::string& key) const;
+
+  std::shared_ptr<const YAML::Node> node_;
+  std::string file_;
+  std::string prefix_;
+  std::shared_ptr<std::set<std::string>> used_;
+};
+
+// Where configs/ is: $VSGRASP_CONFIG_DIR if set, else the source tree's configs/.
+std::string defaultConfigDir();
+
+}  // namespace vsgrasp

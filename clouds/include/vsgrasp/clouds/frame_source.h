@@ -1,0 +1,52 @@
+#pragma once
+// Sources of RGB-D frames: recorded datasets here; simulation and live devices
+// implement the same interface in drivers/.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vsgrasp/clouds/rgbd_frame.h"
+
+namespace vsgrasp {
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // The next frame, or std::nullopt at the end of the stream. Throws
+  // vsgrasp::Error (naming the file or device) when a frame cannot be read.
+  virtual std::optional<RgbdFrame> next() = 0;
+  // Number of frames if known in advance, else -1 (live sources).
+  virtual long size() const { return -1; }
+  // One line saying what the source is, including where its intrinsics came from.
+  virtual std::string describe() const = 0;
+};
+
+// Sorted *.pcd files of one folder. Intrinsics are estimated once from the
+// first frame's XYZ grid unless given. Stamps come from PCL grabber file names
+// (frame_YYYYMMDDTHHMMSS.ffffff.pcd) when they match, else index * period_s.
+class PcdFolderSource : public FrameSource {
+ public:
+  explicit PcdFolderSource(const std::string& path_or_dir, double period_s = 1.0 / 30.0,
+                           std::optional<PinholeIntrinsics> intrinsics = std::nullopt);
+  std::optional<RgbdFrame> next() override;
+  long size() const override { return static_cast<long>(files_.size()); }
+  std::string describe() const override;
+  const std::vector<std::string>& files() const { return files_; }
+
+ private:
+  std::vector<std::string> files_;
+  std::size_t next_ = 0;
+  double period_s_;
+  std::optional<PinholeIntrinsics> intrinsics_;
+  std::string intrinsics_origin_;
+};
+
+// Parses a PCL grabber file name stamp; nullopt if the name does not match.
+std::optional<double> stampFromPcdFileName(const std::string& path);
+
+// Opens whatever `path` is: a .pcd file, a folder of PCD files, a TUM RGB-D
+// folder (rgb.txt + depth.txt) or a PNG-pair folder. Throws vsgrasp::Error.
+std::unique_ptr<FrameSource> openFrameSource(const std::string& path);
+
+}  // namespace vsgrasp

@@ -1,0 +1,163 @@
+#include "vsgrasp/clouds/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/version.h"
+
+namespace vsgrasp {
+
+namespace {
+std::string fmt(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+ConfigNode::ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix)
+    : node_(std::move(node)), file_(std::move(file)), prefix_(std::move(prefix)),
+      used_(std::make_shared<std::set<std::string>>()) {}
+ConfigNode::ConfigNode(const ConfigNode&) = default;
+ConfigNode& ConfigNode::operator=(const ConfigNode&) = default;
+ConfigNode::~ConfigNode() = default;
+
+ConfigNode ConfigNode::loadFile(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": no such configuration file");
+  try {
+    auto node = std::make_shared<YAML::Node>(YAML::LoadFile(path));
+    if (!node->IsMap()) throw Error(path + ": top level must be a map of fields");
+    return ConfigNode(node, path, "");
+  } catch (const YAML::Exception& e) {
+    throw Error(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  }
+}
+
+ConfigNode ConfigNode::parse(const std::string& text, const std::string& name) {
+  try {
+    auto node = std::make_shared<YAML::Node>(YAML::Load(text));
+    if (!node->IsMap()) throw Error(name + ": top level must be a map of fields");
+    return ConfigNode(node, name, "");
+  } catch (const YAML::Exception& e) {
+    throw Error(name + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  }
+}
+
+std::string ConfigNode::path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+
+void ConfigNode::fail(const std::string& key, const std::string& problem) const {
+  std::string where = file_;
+  YAML::Node n = (*node_)[key];
+  const YAML::Mark mark = (n.IsDefined() ? n.Mark() : node_->Mark());
+  if (mark.line >= 0) where += ":" + std::to_string(mark.line + 1);
+  throw Error(where + ": field '" + path(key) + "': " + problem);
+}
+
+bool ConfigNode::has(const std::string& key) const {
+  return node_->IsMap() && (*node_)[key].IsDefined() && !(*node_)[key].IsNull();
+}
+
+YAML::Node ConfigNode::get(const std::string& key) const {
+  used_->insert(key);
+  YAML::Node n = (*node_)[key];
+  if (!n.IsDefined() || n.IsNull()) fail(key, "is missing");
+  return n;
+}
+
+void ConfigNode::allow(const std::string& key) const { used_->insert(key); }
+
+double ConfigNode::number(const std::string& key, double min, double max) const {
+  YAML::Node n = get(key);
+  double v = 0.0;
+  if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) fail(key, "must be a number, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  if (!std::isfinite(v)) fail(key, "must be finite");
+  if (v < min || v > max) fail(key, "must be in [" + fmt(min) + ", " + fmt(max) + "], got " + fmt(v));
+  return v;
+}
+
+int ConfigNode::integer(const std::string& key, int min, int max) const {
+  YAML::Node n = get(key);
+  long long v = 0;
+  if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) fail(key, "must be an integer, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  if (v < min || v > max) fail(key, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + std::to_string(v));
+  return int(v);
+}
+
+bool ConfigNode::flag(const std::string& key) const {
+  YAML::Node n = get(key);
+  bool v = false;
+  if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) fail(key, "must be true or false");
+  return v;
+}
+
+std::string ConfigNode::text(const std::string& key) const {
+  YAML::Node n = get(key);
+  if (!n.IsScalar()) fail(key, "must be a string");
+  return n.Scalar();
+}
+
+std::string ConfigNode::choice(const std::string& key, const std::vector<std::string>& allowed) const {
+  const std::string v = text(key);
+  for (const auto& a : allowed)
+    if (a == v) return v;
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+  fail(key, "must be one of {" + list + "}, got '" + v + "'");
+}
+
+std::vector<double> ConfigNode::numbers(const std::string& key, std::size_t count_min, std::size_t count_max,
+                                        double min, double max) const {
+  YAML::Node n = get(key);
+  if (!n.IsSequence()) fail(key, "must be a list of numbers");
+  if (n.size() < count_min || n.size() > count_max)
+    fail(key, "must have " + (count_min == count_max ? std::to_string(count_min)
+                                                     : std::to_string(count_min) + " to " + std::to_string(count_max)) +
+                  " entries, got " + std::to_string(n.size()));
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    double v = 0.0;
+    if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], v) || !std::isfinite(v))
+      fail(key, "entry " + std::to_string(i) + " is not a finite number");
+    if (v < min || v > max)
+      fail(key, "entry " + std::to_string(i) + " must be in [" + fmt(min) + ", " + fmt(max) + "], got " + fmt(v));
+    out.push_back(v);
+  }
+  return out;
+}
+
+ConfigNode ConfigNode::child(const std::string& key) const {
+  YAML::Node n = get(key);
+  if (!n.IsMap()) fail(key, "must be a map of fields");
+  return ConfigNode(std::make_shared<YAML::Node>(n), file_, path(key));
+}
+
+std::vector<ConfigNode> ConfigNode::list(const std::string& key) const {
+  YAML::Node n = get(key);
+  if (!n.IsSequence()) fail(key, "must be a list");
+  std::vector<ConfigNode> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (!n[i].IsMap()) fail(key, "entry " + std::to_string(i) + " must be a map of fields");
+    out.push_back(ConfigNode(std::make_shared<YAML::Node>(n[i]), file_, path(key) + "[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+void ConfigNode::rejectUnknownKeys() const {
+  for (auto it = node_->begin(); it != node_->end(); ++it) {
+    const std::string key = it->first.as<std::string>();
+    if (!used_->count(key)) fail(key, "is not a known field (misspelt?)");
+  }
+}
+
+std::string defaultConfigDir() {
+  if (const char* env = std::getenv("VSGRASP_CONFIG_DIR"); env && *env) return env;
+  return std::string(VSGRASP_SOURCE_DIR) + "/configs";
+}
+
+}  // namespace vsgrasp

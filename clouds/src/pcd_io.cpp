@@ -1,0 +1,104 @@
+#include "vsgrasp/clouds/pcd_io.h"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/conversions.h>
+#include <pcl/io/pcd_io.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <system_error>
+
+#include "vsgrasp/clouds/error.h"
+
+namespace fs = std::filesystem;
+
+namespace vsgrasp {
+
+namespace {
+
+bool hasField(const pcl::PCLPointCloud2& blob, const std::string& name) {
+  return std::any_of(blob.fields.begin(), blob.fields.end(),
+                     [&](const pcl::PCLPointField& f) { return f.name == name; });
+}
+
+// PCL copies only the fields a point type has and leaves the rest at the
+// type's defaults; name what is missing so nobody mistakes black for data.
+void requireFields(const pcl::PCLPointCloud2& blob, const std::string& path) {
+  for (const char* f : {"x", "y", "z"})
+    if (!hasField(blob, f)) throw Error(path + ": PCD file has no '" + f + "' field");
+}
+
+}  // namespace
+
+PcdContents readPcd(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error(path + ": no such PCD file");
+  const auto bytes = fs::file_size(path, ec);
+  if (ec || bytes == 0) throw Error(path + ": PCD file is empty");
+
+  pcl::PCDReader reader;
+  // Header first: cheap, and catches files that are not PCD at all before the
+  // reader maps the data section.
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, data_type = 0;
+  unsigned int data_idx = 0;
+  if (reader.readHeader(path, header, origin, orientation, version, data_type, data_idx) < 0)
+    throw Error(path + ": not a readable PCD file (bad header)");
+  const std::size_t point_bytes = std::size_t(header.point_step) * header.width * header.height;
+  if (data_type == 1 && bytes < data_idx + point_bytes)  // binary: exact size is known
+    throw Error(path + ": PCD file is truncated (" + std::to_string(bytes) + " bytes, expected at least " +
+                std::to_string(data_idx + point_bytes) + ")");
+  if (data_type == 2 && bytes < data_idx + 8)  // binary_compressed: two uint32 sizes first
+    throw Error(path + ": PCD file is truncated (no compressed data)");
+
+  pcl::PCLPointCloud2 blob;
+  if (reader.read(path, blob, origin, orientation, version) < 0)
+    throw Error(path + ": PCD data section is corrupt or truncated");
+  if (std::size_t(blob.width) * blob.height * blob.point_step != blob.data.size())
+    throw Error(path + ": PCD data size does not match its header");
+  requireFields(blob, path);
+
+  PcdContents out;
+  for (const auto& f : blob.fields) out.fields.push_back(f.name);
+  out.cloud = std::make_shared<Cloud>();
+  pcl::fromPCLPointCloud2(blob, *out.cloud);
+  out.cloud->sensor_origin_ = origin;
+  out.cloud->sensor_orientation_ = orientation;
+  if (!hasField(blob, "rgb") && !hasField(blob, "rgba"))
+    for (auto& p : *out.cloud) p.r = p.g = p.b = 0, p.a = 255;
+  if (hasField(blob, "label")) {
+    pcl::PointCloud<pcl::Label> labels;
+    pcl::fromPCLPointCloud2(blob, labels);
+    out.labels.reserve(labels.size());
+    for (const auto& l : labels) out.labels.push_back(l.label);
+  }
+  return out;
+}
+
+PcdContents readOrganizedPcd(const std::string& path) {
+  PcdContents c = readPcd(path);
+  requireOrganized(*c.cloud, path);
+  return c;
+}
+
+void writePcd(const std::string& path, const Cloud& cloud) {
+  const fs::path dest(path);
+  std::error_code ec;
+  if (dest.has_parent_path() && !fs::is_directory(dest.parent_path(), ec))
+    throw Error(path + ": folder " + dest.parent_path().string() + " does not exist");
+  const fs::path tmp = dest.string() + ".tmp";
+  pcl::PCDWriter writer;
+  if (writer.writeBinaryCompressed(tmp.string(), cloud) < 0) {
+    fs::remove(tmp, ec);
+    throw Error(path + ": cannot write PCD file");
+  }
+  fs::rename(tmp, dest, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw Error(path + ": cannot move the written PCD file into place: " + ec.message());
+  }
+}
+
+}  // namespace vsgrasp

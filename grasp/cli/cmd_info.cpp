@@ -1,0 +1,128 @@
+// `vsgrasp info PATH [--json]`: what a PCD file, TUM folder or PNG pair holds.
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/frame_source.h"
+#include "vsgrasp/clouds/intrinsics_estimation.h"
+#include "vsgrasp/clouds/pcd_io.h"
+
+namespace fs = std::filesystem;
+
+namespace vsgrasp::cli {
+
+namespace {
+
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+struct Info {
+  std::string source;
+  int width = 0, height = 0;
+  bool organized = true;
+  long frames = 1;
+  DepthStats stats;
+  std::optional<PinholeIntrinsics> k;
+  std::string intrinsics_origin;
+  double fit_rms_px = NAN;
+  std::vector<std::string> fields;
+};
+
+// Unorganised clouds have no image: report z statistics and no intrinsics.
+Info infoOfPcd(const std::string& path) {
+  Info info;
+  PcdContents pcd = readPcd(path);
+  info.source = "PCD file " + path;
+  info.fields = pcd.fields;
+  info.width = int(pcd.cloud->width);
+  info.height = int(pcd.cloud->height);
+  info.organized = pcd.cloud->isOrganized();
+  if (info.organized) {
+    const IntrinsicsEstimate e = estimateIntrinsics(*pcd.cloud, path);
+    info.k = e.intrinsics;
+    info.intrinsics_origin = "estimated from the XYZ grid";
+    info.fit_rms_px = std::max(e.rms_u_px, e.rms_v_px);
+    info.stats = depthStats(cloudToFrame(*pcd.cloud, e.intrinsics, path).depth);
+  } else {
+    cv::Mat z(1, int(pcd.cloud->size()), CV_32FC1);
+    for (std::size_t i = 0; i < pcd.cloud->size(); ++i) z.at<float>(0, int(i)) = (*pcd.cloud)[i].z;
+    info.stats = depthStats(z);
+  }
+  return info;
+}
+
+Info infoOfSource(const std::string& path) {
+  auto source = openFrameSource(path);
+  auto frame = source->next();
+  if (!frame) throw Error(path + ": holds no frames");
+  Info info;
+  info.source = source->describe();
+  info.frames = source->size();
+  info.width = frame->width();
+  info.height = frame->height();
+  info.k = frame->intrinsics;
+  info.intrinsics_origin = "from the source";
+  info.stats = depthStats(frame->depth);
+  return info;
+}
+
+void run(const std::string& path, bool json) {
+  std::error_code ec;
+  const bool pcd_file = fs::is_regular_file(path, ec) && fs::path(path).extension() == ".pcd";
+  const Info info = pcd_file ? infoOfPcd(path) : infoOfSource(path);
+  if (json) {
+    nlohmann::json j;
+    j["path"] = path;
+    j["width"] = info.width;
+    j["height"] = info.height;
+    j["organized"] = info.organized;
+    j["frames"] = info.frames;
+    j["valid_fraction"] = info.stats.valid_fraction;
+    j["depth_min_m"] = number(info.stats.min_m);
+    j["depth_median_m"] = number(info.stats.median_m);
+    j["depth_max_m"] = number(info.stats.max_m);
+    for (const char* key : {"fx", "fy", "cx", "cy"}) j[key] = nullptr;
+    if (info.k) {
+      j["fx"] = info.k->fx;
+      j["fy"] = info.k->fy;
+      j["cx"] = info.k->cx;
+      j["cy"] = info.k->cy;
+      j["intrinsics_origin"] = info.intrinsics_origin;
+    }
+    if (std::isfinite(info.fit_rms_px)) j["intrinsics_fit_rms_px"] = info.fit_rms_px;
+    if (!info.fields.empty()) j["fields"] = info.fields;
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::printf("%s\n", info.source.c_str());
+  std::printf("  size         %d x %d (%s)\n", info.width, info.height, info.organized ? "organised" : "unorganised");
+  if (info.frames != 1) std::printf("  frames       %ld\n", info.frames);
+  std::printf("  valid depth  %.1f %% (%zu points)\n", 100.0 * info.stats.valid_fraction, info.stats.valid);
+  std::printf("  depth        min %.3f  median %.3f  max %.3f m\n", info.stats.min_m, info.stats.median_m,
+              info.stats.max_m);
+  if (info.k)
+    std::printf("  intrinsics   fx %.2f  fy %.2f  cx %.2f  cy %.2f px (%s)\n", info.k->fx, info.k->fy, info.k->cx,
+                info.k->cy, info.intrinsics_origin.c_str());
+  if (std::isfinite(info.fit_rms_px)) std::printf("  fit residual %.3f px rms\n", info.fit_rms_px);
+  if (!info.fields.empty()) {
+    std::string f;
+    for (const auto& s : info.fields) f += (f.empty() ? "" : " ") + s;
+    std::printf("  fields       %s\n", f.c_str());
+  }
+}
+
+}  // namespace
+
+void addInfoCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("info", "Describe a PCD file, a PCD or TUM RGB-D folder, or a PNG-pair folder");
+  auto path = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  cmd->add_option("PATH", *path, "file or folder")->required();
+  cmd->add_flag("--json", *json, "print one JSON object");
+  cmd->callback([path, json] { run(*path, *json); });
+}
+
+}  // namespace vsgrasp::cli

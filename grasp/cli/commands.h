@@ -1,0 +1,12 @@
+#pragma once
+// Sub-commands of the `vsgrasp` command-line tool. Each registers itself on
+// the CLI11 app; the callback runs the command and throws vsgrasp::Error on
+// bad input (main prints it and exits 1).
+#include <CLI/CLI.hpp>
+
+namespace vsgrasp::cli {
+
+void addInfoCommand(CLI::App& app);
+void addDemoCommand(CLI::App& app);
+
+}  // namespace vsgrasp::cli

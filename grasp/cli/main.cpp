@@ -1,0 +1,26 @@
+// vsgrasp: depth-based visual servoing for low-accuracy arms.
+#include <iostream>
+
+#include "commands.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/version.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"vsgrasp: depth-based visual servoing and grasping with a low-accuracy arm"};
+  app.set_version_flag("--version", std::string("vsgrasp ") + VSGRASP_VERSION);
+  app.require_subcommand(1);
+  vsgrasp::cli::addInfoCommand(app);
+  vsgrasp::cli::addDemoCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const vsgrasp::Error& e) {
+    std::cerr << "vsgrasp: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "vsgrasp: internal error: " << e.what() << "\n";
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package vsgrasp needs, then configures and builds it.
+# Non-interactive and idempotent: run it as often as you like.
+#   scripts/setup.sh            install + build (Release) into ./build
+#   VSGRASP_SKIP_APT=1 ...      build only
+#   VSGRASP_BUILD_DIR=DIR ...   build elsewhere
+#   VSGRASP_SANITIZE=ON ...     AddressSanitizer + UBSan build
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
+
+packages=(
+  build-essential cmake pkg-config git
+  libpcl-dev libvtk9-dev
+  libopencv-dev
+  libeigen3-dev libflann-dev
+  libboost-filesystem-dev libboost-program-options-dev libboost-system-dev
+  libmujoco-dev libqhull-dev
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev
+  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev
+  libopenni2-dev
+  xvfb xauth gnuplot-nox
+)
+
+if [ "${VSGRASP_SKIP_APT:-0}" != 1 ]; then
+  sudo_cmd=()
+  if [ "$(id -u)" != 0 ]; then sudo_cmd=(sudo); fi
+  missing=()
+  for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -gt 0 ]; then
+    echo "setup: installing ${#missing[@]} Debian packages: ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    "${sudo_cmd[@]}" apt-get update -q
+    "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+  else
+    echo "setup: all Debian packages present"
+  fi
+fi
+
+cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE="${CMAKE_BUILD_TYPE:-Release}" \
+      -DVSGRASP_SANITIZE="${VSGRASP_SANITIZE:-OFF}"
+cmake --build "$build_dir" -j "$(nproc)"
+echo "setup: built into $build_dir"

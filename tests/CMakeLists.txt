@@ -1,0 +1,25 @@
+include(GoogleTest)
+
+# Real data recorded by others lives beside the repository; tests skip when it is absent.
+set(VSGRASP_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of third-party test data")
+
+function(vsgrasp_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    VSGRASP_SHARED_DATA="${VSGRASP_SHARED_DATA}"
+    VSGRASP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+vsgrasp_test(test_clouds
+  clouds/test_frames.cpp
+  clouds/test_io.cpp
+  clouds/test_config.cpp)
+target_link_libraries(test_clouds PRIVATE vsgrasp_clouds opencv_imgcodecs)
+
+# The command-line tool, run as a user would: exit codes and messages.
+add_test(NAME cli.version COMMAND vsgrasp --version)
+set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "vsgrasp [0-9]+\\.[0-9]+")
+add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:vsgrasp>
+         ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
