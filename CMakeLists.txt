@@ -2,6 +2,8 @@ cmake_minimum_required(VERSION 3.20)
 # C is enabled because PCL's VTK dependency links MPI::MPI_C (see docs/platform notes).
 project(vsgrasp VERSION 0.1.0 LANGUAGES C CXX)
 
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

@@ -2,6 +2,7 @@
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/conversions.h>
+#include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
 #include <algorithm>
@@ -28,6 +29,16 @@ void requireFields(const pcl::PCLPointCloud2& blob, const std::string& path) {
     if (!hasField(blob, f)) throw Error(path + ": PCD file has no '" + f + "' field");
 }
 
+// PCL prints its own diagnostics; we report one clear error instead.
+class QuietPcl {
+ public:
+  QuietPcl() : saved_(pcl::console::getVerbosityLevel()) { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
+  ~QuietPcl() { pcl::console::setVerbosityLevel(saved_); }
+
+ private:
+  pcl::console::VERBOSITY_LEVEL saved_;
+};
+
 }  // namespace
 
 PcdContents readPcd(const std::string& path) {
@@ -36,6 +47,7 @@ PcdContents readPcd(const std::string& path) {
   const auto bytes = fs::file_size(path, ec);
   if (ec || bytes == 0) throw Error(path + ": PCD file is empty");
 
+  const QuietPcl quiet;
   pcl::PCDReader reader;
   // Header first: cheap, and catches files that are not PCD at all before the
   // reader maps the data section.
@@ -46,6 +58,10 @@ PcdContents readPcd(const std::string& path) {
   unsigned int data_idx = 0;
   if (reader.readHeader(path, header, origin, orientation, version, data_type, data_idx) < 0)
     throw Error(path + ": not a readable PCD file (bad header)");
+  // PCL accepts a header without FIELDS or points and then crashes reading it.
+  if (header.fields.empty()) throw Error(path + ": not a PCD file (no FIELDS in the header)");
+  if (std::size_t(header.width) * header.height == 0) throw Error(path + ": PCD file holds no points");
+  if (data_type < 0 || data_type > 2) throw Error(path + ": unknown PCD DATA encoding");
   const std::size_t point_bytes = std::size_t(header.point_step) * header.width * header.height;
   if (data_type == 1 && bytes < data_idx + point_bytes)  // binary: exact size is known
     throw Error(path + ": PCD file is truncated (" + std::to_string(bytes) + " bytes, expected at least " +

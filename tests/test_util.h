@@ -1,0 +1,57 @@
+#pragma once
+// Helpers shared by the test suites.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+#include <string>
+
+namespace vsgrasp::test {
+
+// A fresh, empty folder under the system temp dir, removed at destruction.
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("vsgrasp-test-" + std::to_string(rd()) + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Path of a file under ../shared/data, or "" (and the test is skipped) when absent.
+inline std::string sharedData(const std::string& rel) {
+  const std::filesystem::path p = std::filesystem::path(VSGRASP_SHARED_DATA) / rel;
+  if (!std::filesystem::exists(p)) return {};
+  return p.string();
+}
+
+#define VSGRASP_REQUIRE_SHARED(var, rel)                                                       \
+  const std::string var = ::vsgrasp::test::sharedData(rel);                                   \
+  if (var.empty()) {                                                                          \
+    GTEST_SKIP() << "shared data " << rel << " not found under " VSGRASP_SHARED_DATA          \
+                 << " (tests using third-party data are skipped)";                            \
+  }
+
+// Expects `stmt` to throw vsgrasp::Error whose message contains every needle.
+#define EXPECT_ERROR_MENTIONS(stmt, ...)                                                 \
+  do {                                                                                   \
+    try {                                                                                \
+      stmt;                                                                              \
+      ADD_FAILURE() << "expected vsgrasp::Error from " #stmt;                            \
+    } catch (const ::vsgrasp::Error& e) {                                                \
+      for (const std::string& needle : std::initializer_list<std::string>{__VA_ARGS__})                                    \
+        EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)                 \
+            << "message '" << e.what() << "' lacks '" << needle << "'";                  \
+    }                                                                                    \
+  } while (0)
+
+}  // namespace vsgrasp::test
