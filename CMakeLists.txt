@@ -24,7 +24,7 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 # Only the PCL components we use: keeps include paths and link lines short.
-find_package(PCL 1.12 REQUIRED COMPONENTS common io)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io filters features segmentation)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d flann)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -35,6 +35,7 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/vsgrasp/version.h @ONLY)
 
 add_subdirectory(clouds)
+add_subdirectory(perception)
 add_subdirectory(grasp)
 
 if(VSGRASP_BUILD_TESTS)

@@ -70,6 +70,8 @@ RgbdFrame cloudToFrame(const Cloud& cloud, const PinholeIntrinsics& k, const std
   T.linear() = cloud.sensor_orientation_.normalized().toRotationMatrix().cast<double>();
   T.translation() = cloud.sensor_origin_.head<3>().cast<double>();
   f.T_base_camera = T;
+  // PCD files without a VIEWPOINT line read back as identity.
+  f.pose_known = !T.isApprox(Eigen::Isometry3d::Identity());
   for (int v = 0; v < k.height; ++v) {
     float* d = f.depth.ptr<float>(v);
     cv::Vec3b* c = f.color.ptr<cv::Vec3b>(v);

@@ -123,6 +123,7 @@ void castAll(const SyntheticScene& s, const PinholeIntrinsics& k, const Eigen::I
 RgbdFrame SyntheticScene::render(const PinholeIntrinsics& k, const Eigen::Isometry3d& T, double max_range_m) const {
   RgbdFrame f = makeEmptyFrame(k);
   f.T_base_camera = T;
+  f.pose_known = true;
   castAll(*this, k, T, [&](int u, int v, const Hit& h) {
     if (h.label >= 0 && h.t <= max_range_m) {
       f.depth.at<float>(v, u) = float(h.t);

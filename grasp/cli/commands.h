@@ -8,5 +8,7 @@ namespace vsgrasp::cli {
 
 void addInfoCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
+void addSegmentCommand(CLI::App& app);
+void addBenchSegmentCommand(CLI::App& bench);
 
 }  // namespace vsgrasp::cli

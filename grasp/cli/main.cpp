@@ -11,6 +11,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   vsgrasp::cli::addInfoCommand(app);
   vsgrasp::cli::addDemoCommand(app);
+  vsgrasp::cli::addSegmentCommand(app);
+  auto* bench = app.add_subcommand("bench", "Benchmarks: figures and ratios measured in one run");
+  bench->require_subcommand(1);
+  vsgrasp::cli::addBenchSegmentCommand(*bench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

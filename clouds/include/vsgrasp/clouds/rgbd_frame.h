@@ -23,6 +23,9 @@ struct RgbdFrame {
   double stamp_s = 0.0;
   PinholeIntrinsics intrinsics;
   Eigen::Isometry3d T_base_camera = Eigen::Isometry3d::Identity();
+  // False when the source does not know where the camera is (most recorded
+  // datasets): then T_base_camera is identity and "up" is unknown.
+  bool pose_known = false;
   std::string frame_id = "camera_rgb_optical_frame";
 
   int width() const { return depth.cols; }

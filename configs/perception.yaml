@@ -1,0 +1,33 @@
+# Perception parameters. Every field is required; the value written is the default.
+roi:                                  # regions of interest from depth edges (paper §III)
+  depth_edges:
+    k1_px: 3                          # px, first-derivative kernel K(k1) = [-1, 0 x (2k1-1), 1], [1, 50]; default 3
+    k2_px: 6                          # px, second-derivative kernel K(k2), [1, 50]; default 6
+    threshold_mode: depth_scaled      # fixed (paper: same threshold at every depth) | depth_scaled (x (z / 1 m)^2); default depth_scaled
+    jump_threshold_mm_per_px: 6.0     # mm/px, |1st derivative| above it = depth jump (at 1 m when depth_scaled); default 6.0
+    convex_threshold_mm_per_px2: 0.20 # mm/px^2, 2nd derivative above it = convex orientation change (at 1 m when depth_scaled); default 0.20.
+                                      #   A cylinder of radius r has 2nd derivative z^2 / (f^2 r) > 0: keep this above it for the thinnest object (0.20 -> r > 1.8 cm at f = 525 px)
+    concave_threshold_mm_per_px2: 0.10 # mm/px^2, 2nd derivative below minus this = concave orientation change (object on a table); the paper uses one |D2| threshold (set both equal); default 0.10
+    use_creases: true                 # bool, detect surface-orientation edges (2nd derivative); default true
+    jump_mask_margin_px: 1            # px, 2nd-derivative edges are ignored within k2 + this of a jump edge, along the derivative; default 1
+    crease_erosion_px: 3              # px, odd square element eroding the 2nd-derivative edges, 1 = none; default 3
+    contour_dilation_px: 3            # px, odd square element closing the contours, 1 = none; default 3
+  superpixels:
+    connectivity: 4                   # 4 | 8 neighbours; default 4
+    restore_band_px: 4                # px, grow superpixels back into the contour band through depth-continuous pixels, 0 = paper; default 4
+  part_merge:                         # join the parts of one object split by creases (not in the paper)
+    enabled: true                     # bool, false = paper behaviour; default true
+    min_contact_px: 8                 # px, contact needed between two parts; default 8
+    across_jumps: true                # bool, also join parts separated by a depth jump (a mug's rim, a lid's lip); default true
+    max_gap_m: 0.10                   # m, largest depth jump joined when across_jumps; default 0.10
+  size_filter:
+    min_pixels: 300                   # px, smaller superpixels are noise; default 300
+    max_pixels: 60000                 # px, larger ones are background (table, walls); default 60000
+    axis: auto                        # auto (gravity when the camera pose is known, else PCA) | gravity | pca; default auto
+    min_width_m: 0.03                 # m, without a target object: graspable width range; default 0.03
+    max_width_m: 0.25                 # m; default 0.25
+    min_height_m: 0.04                # m, without a target object: height range; default 0.04
+    max_height_m: 0.45                # m; default 0.45
+    width_tolerance: 0.35             # fraction, with a target: width within diameter x (1 +- this); default 0.35
+    min_visible_height: 0.4           # fraction, with a target: visible height at least height x this; default 0.4
+    height_tolerance: 0.25            # fraction, with a target: height at most height x (1 + this); default 0.25

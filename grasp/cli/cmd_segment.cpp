@@ -1,0 +1,113 @@
+// `vsgrasp segment FRAME [--object NAME] [--out DIR] [--json]`: regions of
+// interest from depth edges (paper §III) with the figure's six images.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "commands.h"
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/frame_source.h"
+#include "vsgrasp/clouds/image_io.h"
+#include "vsgrasp/perception/segmentation_debug.h"
+
+namespace fs = std::filesystem;
+
+namespace vsgrasp::cli {
+
+namespace {
+
+struct Options {
+  std::string frame, object, out, config_dir = defaultConfigDir();
+  int column = -1;
+  bool json = false;
+};
+
+nlohmann::json roiJson(const Roi& r, std::size_t i) {
+  return {{"id", i + 1},
+          {"bbox", {r.bbox.x, r.bbox.y, r.bbox.width, r.bbox.height}},
+          {"pixels", r.pixel_count},
+          {"centroid_m", {r.centroid.x(), r.centroid.y(), r.centroid.z()}},
+          {"axis", {r.axis.x(), r.axis.y(), r.axis.z()}},
+          {"width_m", r.width_m},
+          {"height_m", r.height_m}};
+}
+
+void writeText(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw Error(path.string() + ": cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+void run(const Options& o) {
+  const RoiParams params = loadRoiParams(o.config_dir + "/perception.yaml");
+  RoiExtractor extractor(params);
+  if (!o.object.empty()) extractor.setObject(loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object));
+  auto source = openFrameSource(o.frame);
+  const auto frame = source->next();
+  if (!frame) throw Error(o.frame + ": holds no frames");
+  const RoiResult r = extractor.extract(*frame);
+
+  nlohmann::json rois = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.rois.size(); ++i) rois.push_back(roiJson(r.rois[i], i));
+  const SizeBounds b = extractor.bounds();
+  nlohmann::json doc = {{"frame", o.frame},
+                        {"object", o.object.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.object)},
+                        {"threshold_mode", toString(params.edges.mode)},
+                        {"axis_from", upInCamera(*frame) && params.filter.axis != RoiFilterParams::Axis::Pca ? "gravity" : "pca"},
+                        {"bounds", {{"pixels", {b.min_pixels, b.max_pixels}},
+                                    {"width_m", {b.min_width_m, b.max_width_m}},
+                                    {"height_m", {b.min_height_m, b.max_height_m}}}},
+                        {"superpixels", r.superpixels.count},
+                        {"times_ms", {{"edges", r.times.edges_ms}, {"superpixels", r.times.superpixels_ms},
+                                      {"filter", r.times.filter_ms}, {"total", r.times.total_ms}}},
+                        {"rois", rois}};
+
+  if (!o.out.empty()) {
+    std::error_code ec;
+    fs::create_directories(o.out, ec);
+    if (ec) throw Error(o.out + ": cannot create output folder: " + ec.message());
+    const SegmentationFigure fig = renderSegmentationFigure(frame->color, r);
+    for (const auto& [stem, image] : fig.panels) writeImage((fs::path(o.out) / (stem + ".png")).string(), image);
+    writeImage((fs::path(o.out) / "roi_labels.png").string(), roiLabelImage(r.rois, frame->depth.size()));
+    const int column = o.column >= 0 ? o.column : frame->width() / 2;
+    writeText(fs::path(o.out) / "column_derivatives.csv", columnDerivativesCsv(r.depth_m, column));
+    writeText(fs::path(o.out) / "rois.json", doc.dump(2) + "\n");
+  }
+  if (o.json) {
+    std::cout << doc.dump(2) << "\n";
+    return;
+  }
+  std::printf("%s: %d superpixels, %zu ROIs in %.2f ms (edges %.2f, superpixels %.2f, filter %.2f)\n",
+              o.frame.c_str(), r.superpixels.count, r.rois.size(), r.times.total_ms, r.times.edges_ms,
+              r.times.superpixels_ms, r.times.filter_ms);
+  for (std::size_t i = 0; i < r.rois.size(); ++i) {
+    const Roi& roi = r.rois[i];
+    std::printf("roi %zu: bbox %d,%d %dx%d px, %d px, centre (%.3f, %.3f, %.3f) m, width %.3f m, height %.3f m\n", i + 1,
+                roi.bbox.x, roi.bbox.y, roi.bbox.width, roi.bbox.height, roi.pixel_count, roi.centroid.x(),
+                roi.centroid.y(), roi.centroid.z(), roi.width_m, roi.height_m);
+  }
+  if (!o.out.empty()) std::printf("wrote the six figure panels, roi_labels.png, rois.json, column_derivatives.csv to %s\n", o.out.c_str());
+}
+
+}  // namespace
+
+void addSegmentCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("segment", "Regions of interest from depth edges (paper section III)");
+  auto o = std::make_shared<Options>();
+  cmd->add_option("FRAME", o->frame, "PCD file, PNG-pair or TUM folder (first frame)")->required();
+  cmd->add_option("--object", o->object, "expected object (configs/objects.yaml); default: any graspable size");
+  cmd->add_option("--out", o->out, "write the figure's six images, rois.json, roi_labels.png here");
+  cmd->add_option("--column", o->column, "image column for column_derivatives.csv (default: the middle)");
+  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
+  cmd->add_flag("--json", o->json, "print the ROIs as JSON");
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace vsgrasp::cli

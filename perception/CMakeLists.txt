@@ -1,0 +1,12 @@
+# vsgrasp_perception: ROIs from depth edges (§III); SURF, database and
+# filters join here. Depends on vsgrasp_clouds only.
+add_library(vsgrasp_perception
+  src/depth_edges.cpp
+  src/superpixels.cpp
+  src/roi_shape.cpp
+  src/roi_extractor.cpp
+  src/part_merge.cpp
+  src/segmentation_debug.cpp
+)
+target_include_directories(vsgrasp_perception PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(vsgrasp_perception PUBLIC vsgrasp_clouds ${PCL_FILTERS_LIBRARIES} opencv_imgproc)

@@ -1,0 +1,49 @@
+#pragma once
+// DepthEdgeFilter: the paper's depth-edge detection (§III) as a PCL filter on
+// organised clouds. filter(indices) returns the points on (dilated) contours;
+// with setNegative(true), the valid points off contours (superpixel
+// candidates). Points outside setIndices() are treated as missing depth.
+// The intermediate images (derivatives, jump and crease edges, contours) are
+// kept for inspection via getEdgeImages().
+#include <pcl/filters/filter_indices.h>
+
+#include "vsgrasp/perception/depth_edges.h"
+
+namespace vsgrasp {
+
+template <typename PointT>
+class DepthEdgeFilter : public pcl::FilterIndices<PointT> {
+ public:
+  using PointCloud = typename pcl::FilterIndices<PointT>::PointCloud;
+
+  DepthEdgeFilter() { this->filter_name_ = "DepthEdgeFilter"; }
+
+  void setParams(const DepthEdgeParams& p) { p.validate(), params_ = p; }
+  const DepthEdgeParams& getParams() const { return params_; }
+  // Setters validate their value and throw vsgrasp::Error naming the parameter.
+  void setDerivativeSpans(int k1_px, int k2_px);
+  void setJumpThreshold(double mm_per_px) { update([&](auto& p) { p.jump_threshold_mm_px = mm_per_px; }); }
+  void setCreaseThreshold(double mm_per_px2) { update([&](auto& p) { p.crease_threshold_mm_px2 = mm_per_px2; }); }
+  void setThresholdMode(DepthEdgeParams::Mode m) { params_.mode = m; }
+  void setUseCreases(bool on) { params_.use_creases = on; }
+
+  const DepthEdgeImages& getEdgeImages() const { return images_; }
+  const cv::Mat& getDepthImage() const { return depth_; }  // CV_32FC1 m, as filtered
+
+ protected:
+  void applyFilter(pcl::Indices& indices) override;
+
+ private:
+  template <typename Fn>
+  void update(Fn&& fn) {
+    DepthEdgeParams p = params_;
+    fn(p);
+    p.validate();
+    params_ = p;
+  }
+  DepthEdgeParams params_;
+  DepthEdgeImages images_;
+  cv::Mat depth_;
+};
+
+}  // namespace vsgrasp

@@ -1,0 +1,52 @@
+#pragma once
+#include <cmath>
+#include <limits>
+
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/perception/depth_edge_filter.h"
+
+namespace vsgrasp {
+
+template <typename PointT>
+void DepthEdgeFilter<PointT>::setDerivativeSpans(int k1_px, int k2_px) {
+  update([&](auto& p) {
+    p.k1_px = k1_px;
+    p.k2_px = k2_px;
+  });
+}
+
+template <typename PointT>
+void DepthEdgeFilter<PointT>::applyFilter(pcl::Indices& indices) {
+  const PointCloud& cloud = *this->input_;
+  if (!cloud.isOrganized())
+    throw Error("DepthEdgeFilter: input cloud must be organised (height > 1), got " + std::to_string(cloud.width) +
+                "x" + std::to_string(cloud.height));
+  const int w = int(cloud.width), h = int(cloud.height);
+  depth_.create(h, w, CV_32FC1);
+  float* d = depth_.ptr<float>(0);
+  const bool all = this->indices_->size() == cloud.size();
+  if (all) {
+    for (int i = 0; i < w * h; ++i) d[i] = std::isfinite(cloud[i].x) ? cloud[i].z : std::numeric_limits<float>::quiet_NaN();
+  } else {
+    std::fill(d, d + w * h, std::numeric_limits<float>::quiet_NaN());
+    for (const auto i : *this->indices_)
+      if (std::isfinite(cloud[i].x)) d[i] = cloud[i].z;
+  }
+  computeDepthEdges(depth_, params_, images_);
+
+  indices.clear();
+  const uchar* contour = images_.dilated_contours.ptr<uchar>(0);
+  const uchar* valid = images_.valid.ptr<uchar>(0);
+  const bool negative = this->negative_;
+  for (int i = 0; i < w * h; ++i) {
+    if (!valid[i]) continue;
+    if ((contour[i] != 0) != negative) indices.push_back(i);
+  }
+  if (this->extract_removed_indices_) {
+    this->removed_indices_->clear();
+    for (int i = 0; i < w * h; ++i)
+      if (valid[i] && ((contour[i] != 0) == negative)) this->removed_indices_->push_back(i);
+  }
+}
+
+}  // namespace vsgrasp

@@ -1,0 +1,36 @@
+#pragma once
+// A region of interest: one superpixel that passed the size filter.
+#include <pcl/types.h>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+namespace vsgrasp {
+
+struct Roi {
+  int cluster = 0;            // its index in RoiResult::clusters
+  cv::Rect bbox;              // px, in the frame
+  cv::Mat mask;               // CV_8UC1 of bbox.size(), 255 inside the region
+  pcl::Indices indices;       // its points in the organised cloud (v * width + u)
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  // camera frame, m
+  Eigen::Vector3f axis = Eigen::Vector3f::UnitY();     // unit, camera frame: the cylinder axis estimate
+  float width_m = 0.f;        // extent across the axis, seen from the camera
+  float height_m = 0.f;       // extent along the axis
+  int pixel_count = 0;
+};
+
+// Metric size of a set of 3D points, robust to stray points (2nd-98th percentile).
+struct RegionShape {
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  Eigen::Vector3f axis = Eigen::Vector3f::UnitY();
+  float width_m = 0.f, height_m = 0.f;
+  int points = 0;
+};
+
+// How the axis is chosen: `up` (gravity, when the camera pose is known) or the
+// principal direction of the points (PCA) when it is not.
+RegionShape measureShape(const std::vector<Eigen::Vector3f>& points, const std::optional<Eigen::Vector3f>& up);
+
+}  // namespace vsgrasp

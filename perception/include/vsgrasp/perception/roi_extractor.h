@@ -1,0 +1,79 @@
+#pragma once
+// The ROI pipeline of §III: organised cloud -> depth-edge filter ->
+// superpixels -> size/cylinder filter -> ROIs, with per-stage timings and the
+// intermediate images of the paper's Fig. "Depth segmentation in six images".
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/clouds/organized_cloud.h"
+#include "vsgrasp/perception/cylinder_size_filter.h"
+#include "vsgrasp/perception/depth_edges.h"
+#include "vsgrasp/perception/part_merge.h"
+#include "vsgrasp/perception/superpixels.h"
+
+namespace vsgrasp {
+
+class ConfigNode;
+
+struct RoiFilterParams {
+  int min_pixels = 300, max_pixels = 100000;
+  enum class Axis { Auto, Gravity, Pca } axis = Axis::Auto;  // Auto: gravity when the pose is known
+  // Without a target object: any region of plausible graspable size.
+  double min_width_m = 0.03, max_width_m = 0.25, min_height_m = 0.04, max_height_m = 0.45;
+  // With a target object of diameter d and height h: width within d*(1 +- width_tolerance),
+  // height within [h * min_visible_height, h * (1 + height_tolerance)] (its bottom may be hidden).
+  double width_tolerance = 0.35, min_visible_height = 0.4, height_tolerance = 0.25;
+  void validate() const;
+};
+
+struct RoiParams {
+  DepthEdgeParams edges;
+  SuperpixelParams superpixels;
+  PartMergeParams merge;
+  RoiFilterParams filter;
+};
+
+// Reads the `roi` section of configs/perception.yaml.
+RoiParams parseRoiParams(const ConfigNode& roi_section);
+RoiParams loadRoiParams(const std::string& perception_yaml);
+
+struct RoiStageTimes {
+  double edges_ms = 0, superpixels_ms = 0, merge_ms = 0, filter_ms = 0, total_ms = 0;
+};
+
+struct RoiResult {
+  std::vector<Roi> rois;
+  cv::Mat depth_m;           // as filtered
+  DepthEdgeImages edges;
+  Superpixels superpixels;
+  std::vector<pcl::PointIndices> clusters;   // superpixels after part merging
+  std::vector<std::vector<int>> groups;      // superpixel labels of each cluster
+  std::vector<RegionVerdict> verdicts;       // one per cluster
+  std::vector<RegionShape> shapes;           // one per cluster (measured ones only)
+  RoiStageTimes times;
+};
+
+class RoiExtractor {
+ public:
+  explicit RoiExtractor(const RoiParams& params);
+  // Target object: its size sets the bounds. nullopt: the generic bounds.
+  void setObject(const std::optional<ObjectSpec>& object);
+  SizeBounds bounds() const;
+  const RoiParams& params() const { return params_; }
+
+  // up_in_camera: gravity "up" in the camera frame, if known.
+  RoiResult extract(const Cloud::ConstPtr& cloud, const std::optional<Eigen::Vector3f>& up_in_camera) const;
+  // From a frame; "up" from its pose when the pose is known.
+  RoiResult extract(const RgbdFrame& frame) const;
+
+ private:
+  RoiParams params_;
+  std::optional<ObjectSpec> object_;
+};
+
+// Gravity "up" (base +z) in the frame's camera frame, when its pose is known.
+std::optional<Eigen::Vector3f> upInCamera(const RgbdFrame& frame);
+
+}  // namespace vsgrasp

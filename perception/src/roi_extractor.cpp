@@ -1,0 +1,185 @@
+// The one translation unit that instantiates the PCL-style filters for the
+// project's point type: PCL headers are slow to compile, so they are compiled
+// here once (explicit instantiation) and nowhere else.
+#include "vsgrasp/perception/roi_extractor.h"
+
+#include <chrono>
+
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/perception/impl/cylinder_size_filter.hpp"
+#include "vsgrasp/perception/impl/depth_edge_filter.hpp"
+
+namespace vsgrasp {
+
+template class DepthEdgeFilter<pcl::PointXYZRGBA>;
+template class DepthEdgeFilter<pcl::PointXYZ>;
+template class CylinderSizeFilter<pcl::PointXYZRGBA>;
+template class CylinderSizeFilter<pcl::PointXYZ>;
+
+const char* toString(RegionVerdict v) {
+  switch (v) {
+    case RegionVerdict::Accepted: return "accepted";
+    case RegionVerdict::TooFewPixels: return "too_few_pixels";
+    case RegionVerdict::TooManyPixels: return "too_many_pixels";
+    case RegionVerdict::WrongWidth: return "wrong_width";
+    case RegionVerdict::WrongHeight: return "wrong_height";
+  }
+  return "?";
+}
+
+void RoiFilterParams::validate() const {
+  auto fail = [](const std::string& what) { throw Error("roi filter: " + what); };
+  if (min_pixels < 1 || max_pixels < min_pixels) fail("parameters min_pixels/max_pixels must satisfy 1 <= min <= max");
+  if (!(min_width_m >= 0) || max_width_m < min_width_m) fail("parameters min_width_m/max_width_m must satisfy 0 <= min <= max");
+  if (!(min_height_m >= 0) || max_height_m < min_height_m) fail("parameters min_height_m/max_height_m must satisfy 0 <= min <= max");
+  if (!(width_tolerance >= 0 && width_tolerance < 1)) fail("parameter width_tolerance must be in [0, 1)");
+  if (!(min_visible_height > 0 && min_visible_height <= 1)) fail("parameter min_visible_height must be in (0, 1]");
+  if (!(height_tolerance >= 0)) fail("parameter height_tolerance must be >= 0");
+}
+
+RoiParams parseRoiParams(const ConfigNode& roi) {
+  RoiParams p;
+  const ConfigNode e = roi.child("depth_edges");
+  p.edges.k1_px = e.integer("k1_px", 1, 50);
+  p.edges.k2_px = e.integer("k2_px", 1, 50);
+  p.edges.mode = e.choice("threshold_mode", {"fixed", "depth_scaled"}) == "fixed" ? DepthEdgeParams::Mode::Fixed
+                                                                                  : DepthEdgeParams::Mode::DepthScaled;
+  p.edges.jump_threshold_mm_px = e.number("jump_threshold_mm_per_px", 0.01, 1000.0);
+  p.edges.crease_threshold_mm_px2 = e.number("convex_threshold_mm_per_px2", 0.001, 100.0);
+  p.edges.concave_threshold_mm_px2 = e.number("concave_threshold_mm_per_px2", 0.001, 100.0);
+  p.edges.use_creases = e.flag("use_creases");
+  auto odd = [&](const char* key) {
+    const int v = e.integer(key, 1, 63);
+    if (v % 2 == 0) e.fail(key, "must be odd (a centred square element), got " + std::to_string(v));
+    return v;
+  };
+  p.edges.jump_mask_margin_px = e.integer("jump_mask_margin_px", 0, 32);
+  p.edges.crease_erosion_px = odd("crease_erosion_px");
+  p.edges.contour_dilation_px = odd("contour_dilation_px");
+  e.rejectUnknownKeys();
+
+  const ConfigNode s = roi.child("superpixels");
+  p.superpixels.connectivity = s.integer("connectivity", 4, 8);
+  if (p.superpixels.connectivity != 4 && p.superpixels.connectivity != 8) s.fail("connectivity", "must be 4 or 8");
+  p.superpixels.restore_band_px = s.integer("restore_band_px", 0, 32);
+  s.rejectUnknownKeys();
+
+  const ConfigNode m = roi.child("part_merge");
+  p.merge.enabled = m.flag("enabled");
+  p.merge.min_contact_px = m.integer("min_contact_px", 1, 100000);
+  p.merge.across_jumps = m.flag("across_jumps");
+  p.merge.max_gap_m = m.number("max_gap_m", 0.0, 10.0);
+  m.rejectUnknownKeys();
+
+  const ConfigNode f = roi.child("size_filter");
+  p.filter.min_pixels = f.integer("min_pixels", 1, 10000000);
+  p.filter.max_pixels = f.integer("max_pixels", 1, 10000000);
+  if (p.filter.max_pixels < p.filter.min_pixels) f.fail("max_pixels", "must be >= min_pixels");
+  const std::string axis = f.choice("axis", {"auto", "gravity", "pca"});
+  p.filter.axis = axis == "auto" ? RoiFilterParams::Axis::Auto
+                  : axis == "gravity" ? RoiFilterParams::Axis::Gravity : RoiFilterParams::Axis::Pca;
+  p.filter.min_width_m = f.number("min_width_m", 0.0, 2.0);
+  p.filter.max_width_m = f.number("max_width_m", 0.0, 2.0);
+  if (p.filter.max_width_m < p.filter.min_width_m) f.fail("max_width_m", "must be >= min_width_m");
+  p.filter.min_height_m = f.number("min_height_m", 0.0, 2.0);
+  p.filter.max_height_m = f.number("max_height_m", 0.0, 2.0);
+  if (p.filter.max_height_m < p.filter.min_height_m) f.fail("max_height_m", "must be >= min_height_m");
+  p.filter.width_tolerance = f.number("width_tolerance", 0.0, 0.99);
+  p.filter.min_visible_height = f.number("min_visible_height", 0.01, 1.0);
+  p.filter.height_tolerance = f.number("height_tolerance", 0.0, 10.0);
+  f.rejectUnknownKeys();
+  roi.rejectUnknownKeys();
+  return p;
+}
+
+RoiParams loadRoiParams(const std::string& path) {
+  const ConfigNode root = ConfigNode::loadFile(path);
+  const RoiParams p = parseRoiParams(root.child("roi"));
+  for (const char* later : {"features", "database", "position_filter", "gripper"}) root.allow(later);
+  root.rejectUnknownKeys();
+  return p;
+}
+
+RoiExtractor::RoiExtractor(const RoiParams& params) : params_(params) {
+  params_.edges.validate();
+  params_.superpixels.validate();
+  params_.merge.validate();
+  params_.filter.validate();
+}
+
+void RoiExtractor::setObject(const std::optional<ObjectSpec>& object) { object_ = object; }
+
+SizeBounds RoiExtractor::bounds() const {
+  const RoiFilterParams& f = params_.filter;
+  SizeBounds b;
+  b.min_pixels = f.min_pixels;
+  b.max_pixels = f.max_pixels;
+  if (object_) {
+    b.min_width_m = object_->diameter_m * (1.0 - f.width_tolerance);
+    b.max_width_m = object_->diameter_m * (1.0 + f.width_tolerance);
+    b.min_height_m = object_->height_m * f.min_visible_height;
+    b.max_height_m = object_->height_m * (1.0 + f.height_tolerance);
+  } else {
+    b.min_width_m = f.min_width_m;
+    b.max_width_m = f.max_width_m;
+    b.min_height_m = f.min_height_m;
+    b.max_height_m = f.max_height_m;
+  }
+  return b;
+}
+
+namespace {
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optional<Eigen::Vector3f>& up_in) const {
+  requireOrganized(*cloud, "ROI extraction input");
+  RoiResult r;
+  const auto t0 = std::chrono::steady_clock::now();
+  DepthEdgeFilter<PointT> edges;
+  edges.setParams(params_.edges);
+  edges.setInputCloud(cloud);
+  pcl::Indices contour_points;
+  edges.filter(contour_points);
+  r.edges = edges.getEdgeImages();
+  r.depth_m = edges.getDepthImage();
+  r.times.edges_ms = msSince(t0);
+
+  const auto t1 = std::chrono::steady_clock::now();
+  r.superpixels = segmentSuperpixels(r.depth_m, r.edges, params_.edges, params_.superpixels);
+  r.times.superpixels_ms = msSince(t1);
+
+  std::optional<Eigen::Vector3f> up;
+  if (params_.filter.axis != RoiFilterParams::Axis::Pca) up = up_in;
+  if (params_.filter.axis == RoiFilterParams::Axis::Gravity && !up)
+    throw Error("roi filter: axis 'gravity' needs the camera pose, and this frame has none (use 'auto' or 'pca')");
+  const SizeBounds size_bounds = bounds();
+  const auto t2 = std::chrono::steady_clock::now();
+  r.clusters = mergeParts(*cloud, r.depth_m, r.superpixels, params_.edges, params_.merge, size_bounds, up, &r.groups);
+  r.times.merge_ms = msSince(t2);
+
+  const auto t3 = std::chrono::steady_clock::now();
+  CylinderSizeFilter<PointT> size;
+  size.setInputCloud(cloud);
+  size.setClusters(r.clusters);
+  size.setBounds(size_bounds);
+  size.setUpVector(up);
+  size.filter(r.rois);
+  r.verdicts = size.getVerdicts();
+  r.shapes = size.getShapes();
+  r.times.filter_ms = msSince(t3);
+  r.times.total_ms = msSince(t0);
+  return r;
+}
+
+std::optional<Eigen::Vector3f> upInCamera(const RgbdFrame& frame) {
+  if (!frame.pose_known) return std::nullopt;
+  return (frame.T_base_camera.linear().transpose() * Eigen::Vector3d::UnitZ()).cast<float>();
+}
+
+RoiResult RoiExtractor::extract(const RgbdFrame& frame) const { return extract(frameToCloud(frame), upInCamera(frame)); }
+
+}  // namespace vsgrasp

@@ -1,0 +1,52 @@
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+
+#include "vsgrasp/perception/roi.h"
+
+namespace vsgrasp {
+
+namespace {
+// Spread between the 2nd and 98th percentiles of the projections on `dir`.
+float robustExtent(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& dir, std::vector<float>& buf) {
+  buf.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) buf[i] = pts[i].dot(dir);
+  const std::size_t lo = buf.size() * 2 / 100, hi = buf.size() - 1 - lo;
+  std::nth_element(buf.begin(), buf.begin() + lo, buf.end());
+  const float a = buf[lo];
+  std::nth_element(buf.begin(), buf.begin() + hi, buf.end());
+  return buf[hi] - a;
+}
+}  // namespace
+
+RegionShape measureShape(const std::vector<Eigen::Vector3f>& pts, const std::optional<Eigen::Vector3f>& up) {
+  RegionShape s;
+  s.points = int(pts.size());
+  if (pts.size() < 3) return s;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) mean += p.cast<double>();
+  mean /= double(pts.size());
+  s.centroid = mean.cast<float>();
+  if (up) {
+    s.axis = up->normalized();
+  } else {
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& p : pts) {
+      const Eigen::Vector3d d = p.cast<double>() - mean;
+      cov += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    s.axis = es.eigenvectors().col(2).cast<float>();  // largest eigenvalue
+    if (s.axis.y() > 0) s.axis = -s.axis;  // point "up" in the image (optical y is down)
+  }
+  // Across = perpendicular to the axis and to the line of sight: the silhouette width.
+  Eigen::Vector3f across = s.axis.cross(s.centroid);
+  if (across.norm() < 1e-6f) across = s.axis.unitOrthogonal();
+  across.normalize();
+  std::vector<float> buf;
+  s.height_m = robustExtent(pts, s.axis, buf);
+  s.width_m = robustExtent(pts, across, buf);
+  return s;
+}
+
+}  // namespace vsgrasp
