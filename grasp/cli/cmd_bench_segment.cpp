@@ -105,8 +105,8 @@ struct Score {
   double precision() const { return rois ? double(correct) / rois : NAN; }
 };
 
-// Per object: its best IoU with any superpixel and with any ROI, and why the
-// best superpixel was rejected. For tuning on principle, not by trial.
+// Per object: its best IoU with any candidate region and with any ROI, and
+// why the best region was rejected. For tuning on principle, not by trial.
 void explain(const std::string& file, const GroundTruth& gt, const RoiResult& r) {
   std::printf("%s\n", fs::path(file).filename().c_str());
   auto iou = [&](const pcl::Indices& idx, int obj) {
@@ -120,10 +120,13 @@ void explain(const std::string& file, const GroundTruth& gt, const RoiResult& r)
     for (std::size_t c = 0; c < r.clusters.size(); ++c)
       if (const double v = iou(r.clusters[c].indices, int(obj)); v > best_sp) best_sp = v, which = c;
     for (const Roi& roi : r.rois) best_roi = std::max(best_roi, iou(roi.indices, int(obj)));
-    std::printf("  object %zu (%zu px%s): best superpixel IoU %.2f (%s, %.3f x %.3f m), best ROI IoU %.2f\n", obj,
-                gt.object_points[obj].size(), gt.in_range[obj] ? "" : ", out of range", best_sp,
-                r.clusters.empty() ? "-" : toString(r.verdicts[which]), r.shapes[which].width_m,
-                r.shapes[which].height_m, best_roi);
+    if (best_sp == 0)
+      std::printf("  object %zu (%zu px%s): no candidate region overlaps it (lost in the background)\n", obj,
+                  gt.object_points[obj].size(), gt.in_range[obj] ? "" : ", out of range");
+    else
+      std::printf("  object %zu (%zu px%s): best region IoU %.2f (%s, %.3f x %.3f m), best ROI IoU %.2f\n", obj,
+                  gt.object_points[obj].size(), gt.in_range[obj] ? "" : ", out of range", best_sp,
+                  toString(r.verdicts[which]), r.shapes[which].width_m, r.shapes[which].height_m, best_roi);
   }
   for (std::size_t k = 0; k < r.rois.size(); ++k) {
     double best = 0;
@@ -138,7 +141,8 @@ void explain(const std::string& file, const GroundTruth& gt, const RoiResult& r)
 struct Variant {
   std::string name;
   RoiParams params;
-  std::vector<double> total, edges, superpixels, filter;
+  RoiExtractor extractor;
+  std::vector<double> total, edges, superpixels, merge, filter;
   Score score;
 };
 
@@ -153,10 +157,10 @@ void run(const Options& o) {
   }
   const RoiParams configured = loadRoiParams(o.config_dir + "/perception.yaml");
   std::vector<Variant> variants;
-  variants.push_back({"configured", configured, {}, {}, {}, {}, {}});
+  variants.push_back({"configured", configured, RoiExtractor(configured), {}, {}, {}, {}, {}, {}});
   RoiParams fixed = configured;  // the paper's fixed thresholds, same values at 1 m
   fixed.edges.mode = DepthEdgeParams::Mode::Fixed;
-  variants.push_back({"fixed_thresholds", fixed, {}, {}, {}, {}, {}});
+  variants.push_back({"fixed_thresholds", fixed, RoiExtractor(fixed), {}, {}, {}, {}, {}, {}});
   std::vector<double> peer_ms;
   Score peer_score;
   bool labelled = false;
@@ -165,13 +169,15 @@ void run(const Options& o) {
     const PcdContents pcd = readOrganizedPcd(file);
     labelled = labelled || !pcd.labels.empty();
     for (Variant& var : variants) {
-      RoiExtractor ex(var.params);
+      RoiExtractor& ex = var.extractor;
       RoiResult r;
       for (int rep = 0; rep < o.repeats; ++rep) {
+        r = {};  // let go of the last result so the extractor reuses its buffers
         r = ex.extract(pcd.cloud, std::nullopt);
         var.total.push_back(r.times.total_ms);
         var.edges.push_back(r.times.edges_ms);
         var.superpixels.push_back(r.times.superpixels_ms);
+        var.merge.push_back(r.times.merge_ms);
         var.filter.push_back(r.times.filter_ms);
       }
       if (!pcd.labels.empty()) {
@@ -183,7 +189,7 @@ void run(const Options& o) {
       }
     }
     if (o.no_peer) continue;
-    RoiExtractor ex(configured);
+    const RoiExtractor& ex = variants[0].extractor;
     std::vector<Roi> peer_rois;
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<pcl::PointIndices> clusters = pclPeerSegment(pcd.cloud, PclPeerParams{});
@@ -212,7 +218,7 @@ void run(const Options& o) {
                       {"precision", num(main.score.precision())},
                       {"speedup_vs_peer", num(speedup)}};
   j["stages"] = nlohmann::json::object();
-  for (auto [name, v] : {std::pair{"edges", &main.edges}, {"superpixels", &main.superpixels}, {"filter", &main.filter}})
+  for (auto [name, v] : {std::pair{"edges", &main.edges}, {"superpixels", &main.superpixels}, {"merge", &main.merge}, {"filter", &main.filter}})
     j["stages"][name] = {{"median_ms", percentile(*v, 0.5)}, {"p90_ms", percentile(*v, 0.9)}};
   if (labelled)
     j["objects"] = {{"in_size_range", main.score.objects}, {"total", main.score.objects_total},
@@ -230,7 +236,7 @@ void run(const Options& o) {
   }
   std::printf("ROI pipeline on %zu frames x %d repeats, one thread\n", files.size(), o.repeats);
   std::printf("%-22s %10s %10s\n", "stage", "median ms", "p90 ms");
-  for (auto [name, v] : {std::pair{"edges", &main.edges}, {"superpixels", &main.superpixels}, {"size filter", &main.filter},
+  for (auto [name, v] : {std::pair{"edges", &main.edges}, {"superpixels", &main.superpixels}, {"part merge", &main.merge}, {"size filter", &main.filter},
                          {"total", &main.total}})
     std::printf("%-22s %10.2f %10.2f\n", name, percentile(*v, 0.5), percentile(*v, 0.9));
   auto line = [&](const char* name, double med, double p90, const Score& s) {

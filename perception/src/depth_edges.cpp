@@ -19,6 +19,11 @@ void requireOddSize(int v, const char* name) {
                 std::to_string(v));
 }
 
+// A buffer the caller still holds a reference to is let go, not overwritten.
+void own(cv::Mat& m) {
+  if (m.u && m.u->refcount > 1) m.release();
+}
+
 cv::Mat square(int size) { return cv::getStructuringElement(cv::MORPH_RECT, cv::Size(size, size)); }
 
 // out(v, u) = (in(v, u + k) - in(v, u - k)) * scale; NaN where a tap is outside.
@@ -74,6 +79,9 @@ void DepthEdgeParams::validate() const {
 void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEdgeImages& out) {
   p.validate();
   if (depth_m.type() != CV_32FC1) throw Error("depth edges: depth image must be CV_32FC1 metres");
+  for (cv::Mat* m : {&out.valid, &out.d1_h, &out.d1_v, &out.d2_h, &out.d2_v, &out.jump_edges, &out.crease_edges,
+                     &out.contours, &out.dilated_contours, &out.jump_h, &out.jump_v, &out.d2_mask_h, &out.d2_mask_v})
+    own(*m);
   const cv::Size size = depth_m.size();
   const bool scaled = p.mode == DepthEdgeParams::Mode::DepthScaled;
 
@@ -82,7 +90,10 @@ void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEd
   diffCols(depth_m, p.k1_px, 1000.0f / float(2 * p.k1_px), out.d1_v);
   out.valid.create(size, CV_8UC1);
   out.jump_edges.create(size, CV_8UC1);
-  cv::Mat jump_h(size, CV_8UC1), jump_v(size, CV_8UC1);
+  cv::Mat& jump_h = out.jump_h;
+  cv::Mat& jump_v = out.jump_v;
+  jump_h.create(size, CV_8UC1);
+  jump_v.create(size, CV_8UC1);
   const float t1 = float(p.jump_threshold_mm_px), t2 = float(p.crease_threshold_mm_px2),
               t2c = float(p.concave_threshold_mm_px2);
   const int k1 = p.k1_px;
@@ -119,10 +130,12 @@ void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEd
     // first-derivative taps u +- k2 lies on a jump edge of the same direction:
     // the mask is that dilation, with a line element along the derivative.
     const int reach = p.k2_px + p.jump_mask_margin_px;
-    cv::Mat mask_h, mask_v;
+    cv::Mat& mask_h = out.d2_mask_h;
+    cv::Mat& mask_v = out.d2_mask_v;
     cv::dilate(jump_h, mask_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
     cv::dilate(jump_v, mask_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
-    cv::Mat crease(size, CV_8UC1);
+    cv::Mat& crease = out.contours;  // raw crease edges; contours are rebuilt below
+    crease.create(size, CV_8UC1);
     for (int v = 0; v < size.height; ++v) {
       const float* z = depth_m.ptr<float>(v);
       const float* dh = out.d2_h.ptr<float>(v);
@@ -140,18 +153,19 @@ void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEd
     if (p.crease_erosion_px > 1)
       cv::erode(crease, out.crease_edges, square(p.crease_erosion_px));
     else
-      out.crease_edges = crease;
+      crease.copyTo(out.crease_edges);
     cv::bitwise_or(out.jump_edges, out.crease_edges, out.contours);
   } else {
     out.d2_h.release();
     out.d2_v.release();
-    out.crease_edges = cv::Mat::zeros(size, CV_8UC1);
-    out.contours = out.jump_edges.clone();
+    out.crease_edges.create(size, CV_8UC1);
+    out.crease_edges.setTo(0);
+    out.jump_edges.copyTo(out.contours);
   }
   if (p.contour_dilation_px > 1)
     cv::dilate(out.contours, out.dilated_contours, square(p.contour_dilation_px));
   else
-    out.dilated_contours = out.contours.clone();
+    out.contours.copyTo(out.dilated_contours);
 }
 
 }  // namespace vsgrasp

@@ -101,7 +101,17 @@ RoiParams loadRoiParams(const std::string& path) {
   return p;
 }
 
-RoiExtractor::RoiExtractor(const RoiParams& params) : params_(params) {
+struct RoiExtractor::Workspace {
+  DepthEdgeFilter<PointT> edges;
+  Superpixels superpixels;
+};
+
+RoiExtractor::~RoiExtractor() = default;
+RoiExtractor::RoiExtractor(RoiExtractor&&) noexcept = default;
+RoiExtractor& RoiExtractor::operator=(RoiExtractor&&) noexcept = default;
+
+RoiExtractor::RoiExtractor(const RoiParams& params) : params_(params), ws_(std::make_unique<Workspace>()) {
+  ws_->edges.setParams(params_.edges);
   params_.edges.validate();
   params_.superpixels.validate();
   params_.merge.validate();
@@ -139,8 +149,7 @@ RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optiona
   requireOrganized(*cloud, "ROI extraction input");
   RoiResult r;
   const auto t0 = std::chrono::steady_clock::now();
-  DepthEdgeFilter<PointT> edges;
-  edges.setParams(params_.edges);
+  DepthEdgeFilter<PointT>& edges = ws_->edges;
   edges.setInputCloud(cloud);
   pcl::Indices contour_points;
   edges.filter(contour_points);
@@ -149,7 +158,8 @@ RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optiona
   r.times.edges_ms = msSince(t0);
 
   const auto t1 = std::chrono::steady_clock::now();
-  r.superpixels = segmentSuperpixels(r.depth_m, r.edges, params_.edges, params_.superpixels);
+  segmentSuperpixels(r.depth_m, r.edges, params_.edges, params_.superpixels, ws_->superpixels);
+  r.superpixels = ws_->superpixels;
   r.times.superpixels_ms = msSince(t1);
 
   std::optional<Eigen::Vector3f> up;

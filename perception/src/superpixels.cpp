@@ -15,14 +15,83 @@ void SuperpixelParams::validate() const {
     throw Error("superpixels: parameter restore_band_px must be in [0, 32], got " + std::to_string(restore_band_px));
 }
 
-Superpixels segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& edges, const DepthEdgeParams& ep,
-                               const SuperpixelParams& p) {
+namespace {
+
+struct Run {
+  int row, begin, end;  // [begin, end) on `row`
+};
+
+int findRoot(std::vector<int>& parent, int a) {
+  while (parent[a] != a) a = parent[a] = parent[parent[a]];
+  return a;
+}
+
+// Connected components of valid, non-contour pixels by run-length union-find:
+// free space is a few large regions, so rows hold few runs and this is several
+// times faster than per-pixel labelling. Labels 1..count in raster order of
+// each component's first run; returns count.
+int labelFreeSpace(const cv::Mat& valid, const cv::Mat& contour, int connectivity, cv::Mat& labels,
+                   std::vector<int>& area) {
+  const int w = valid.cols, h = valid.rows;
+  thread_local std::vector<Run> runs;
+  thread_local std::vector<int> row_start, parent;
+  runs.clear();
+  row_start.assign(h + 1, 0);
+  for (int v = 0; v < h; ++v) {
+    row_start[v] = int(runs.size());
+    const uchar* a = valid.ptr<uchar>(v);
+    const uchar* c = contour.ptr<uchar>(v);
+    int u = 0;
+    while (u < w) {
+      while (u < w && !(a[u] && !c[u])) ++u;
+      if (u == w) break;
+      const int b = u;
+      while (u < w && a[u] && !c[u]) ++u;
+      runs.push_back({v, b, u});
+    }
+  }
+  row_start[h] = int(runs.size());
+  const int n = int(runs.size());
+  parent.resize(n);
+  for (int i = 0; i < n; ++i) parent[i] = i;
+  const int reach = connectivity == 8 ? 1 : 0;  // diagonal neighbours touch too
+  for (int v = 1; v < h; ++v) {
+    int i = row_start[v - 1], j = row_start[v];
+    const int i_end = row_start[v], j_end = row_start[v + 1];
+    while (i < i_end && j < j_end) {
+      const Run &a = runs[i], &b = runs[j];
+      if (a.begin < b.end + reach && b.begin < a.end + reach) {
+        const int ra = findRoot(parent, i), rb = findRoot(parent, j);
+        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+      }
+      (a.end < b.end) ? ++i : ++j;
+    }
+  }
+  labels.create(h, w, CV_32SC1);
+  labels.setTo(0);
+  area.assign(1, 0);
+  thread_local std::vector<int> label_of_root;
+  label_of_root.assign(n, 0);
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    const int r = findRoot(parent, i);
+    if (!label_of_root[r]) label_of_root[r] = ++count, area.push_back(0);
+    const int l = label_of_root[r];
+    const Run& run = runs[i];
+    int* row = labels.ptr<int>(run.row);
+    std::fill(row + run.begin, row + run.end, l);
+    area[l] += run.end - run.begin;
+  }
+  return count;
+}
+
+}  // namespace
+
+void segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& edges, const DepthEdgeParams& ep,
+                        const SuperpixelParams& p, Superpixels& sp) {
   p.validate();
-  Superpixels sp;
-  cv::Mat free_space;  // valid and not on a contour
-  cv::bitwise_and(edges.valid, ~edges.dilated_contours, free_space);
-  cv::Mat stats, centroids;
-  sp.count = cv::connectedComponentsWithStats(free_space, sp.labels, stats, centroids, p.connectivity, CV_32S) - 1;
+  if (sp.labels.u && sp.labels.u->refcount > 1) sp.labels.release();
+  sp.count = labelFreeSpace(edges.valid, edges.dilated_contours, p.connectivity, sp.labels, sp.pixel_count);
 
   if (p.restore_band_px > 0 && sp.count > 0) {
     // Breadth-first growth, one ring per step, into valid contour pixels.
@@ -33,61 +102,39 @@ Superpixels segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& ed
     int* L = sp.labels.ptr<int>(0);
     const float* Z = depth_m.ptr<float>(0);
     const uchar* V = edges.valid.ptr<uchar>(0);
-    for (int i = 0; i < w * h; ++i)
-      if (L[i] > 0) {
-        const int u = i % w, v = i / w;
-        // Only pixels bordering an unlabelled valid pixel seed the growth.
-        if ((u > 0 && !L[i - 1] && V[i - 1]) || (u + 1 < w && !L[i + 1] && V[i + 1]) ||
-            (v > 0 && !L[i - w] && V[i - w]) || (v + 1 < h && !L[i + w] && V[i + w]))
-          frontier.push_back(i);
+    const uchar* C = edges.dilated_contours.ptr<uchar>(0);
+    auto grow = [&](int i, int j) {  // from labelled i into unlabelled j?
+      if (L[j] || !V[j]) return;
+      const float zi = Z[i];
+      if (std::abs(Z[j] - zi) > (scaled ? t1_m * zi * zi : t1_m)) return;  // never across a jump
+      L[j] = L[i];
+      ++sp.pixel_count[L[i]];
+      next.push_back(j);
+    };
+    // The first ring: contour pixels next to a labelled pixel.
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const int j = v * w + u;
+        if (!C[j] || !V[j] || L[j]) continue;
+        for (int i : {u > 0 ? j - 1 : -1, u + 1 < w ? j + 1 : -1, v > 0 ? j - w : -1, v + 1 < h ? j + w : -1})
+          if (i >= 0 && L[i] > 0) {
+            grow(i, j);
+            if (L[j]) break;
+          }
       }
-    for (int step = 0; step < p.restore_band_px && !frontier.empty(); ++step) {
+    frontier.swap(next);
+    for (int step = 1; step < p.restore_band_px && !frontier.empty(); ++step) {
       next.clear();
       for (int i : frontier) {
         const int u = i % w, v = i / w;
-        const float zi = Z[i];
-        const float limit = scaled ? t1_m * zi * zi : t1_m;  // max depth step per pixel
-        auto visit = [&](int j) {
-          if (L[j] || !V[j] || std::abs(Z[j] - zi) > limit) return;
-          L[j] = L[i];
-          next.push_back(j);
-        };
-        if (u > 0) visit(i - 1);
-        if (u + 1 < w) visit(i + 1);
-        if (v > 0) visit(i - w);
-        if (v + 1 < h) visit(i + w);
+        if (u > 0) grow(i, i - 1);
+        if (u + 1 < w) grow(i, i + 1);
+        if (v > 0) grow(i, i - w);
+        if (v + 1 < h) grow(i, i + w);
       }
       frontier.swap(next);
     }
   }
-
-  sp.pixel_count.assign(sp.count + 1, 0);
-  std::vector<int> x0(sp.count + 1, INT32_MAX), y0(sp.count + 1, INT32_MAX), x1(sp.count + 1, -1), y1(sp.count + 1, -1);
-  if (p.restore_band_px == 0) {
-    for (int l = 1; l <= sp.count; ++l) {
-      sp.pixel_count[l] = stats.at<int>(l, cv::CC_STAT_AREA);
-      x0[l] = stats.at<int>(l, cv::CC_STAT_LEFT);
-      y0[l] = stats.at<int>(l, cv::CC_STAT_TOP);
-      x1[l] = x0[l] + stats.at<int>(l, cv::CC_STAT_WIDTH) - 1;
-      y1[l] = y0[l] + stats.at<int>(l, cv::CC_STAT_HEIGHT) - 1;
-    }
-  } else {
-    for (int v = 0; v < sp.labels.rows; ++v) {
-      const int* row = sp.labels.ptr<int>(v);
-      for (int u = 0; u < sp.labels.cols; ++u)
-        if (const int l = row[u]) {
-          ++sp.pixel_count[l];
-          x0[l] = std::min(x0[l], u);
-          x1[l] = std::max(x1[l], u);
-          y0[l] = std::min(y0[l], v);
-          y1[l] = std::max(y1[l], v);
-        }
-    }
-  }
-  sp.bbox.assign(sp.count + 1, cv::Rect());
-  for (int l = 1; l <= sp.count; ++l)
-    if (x1[l] >= 0) sp.bbox[l] = cv::Rect(x0[l], y0[l], x1[l] - x0[l] + 1, y1[l] - y0[l] + 1);
-  return sp;
 }
 
 }  // namespace vsgrasp

@@ -60,7 +60,12 @@ struct DepthEdgeImages {
   cv::Mat crease_edges;       // CV_8UC1, after masking and erosion
   cv::Mat contours;           // CV_8UC1, jump | crease ("detected contours")
   cv::Mat dilated_contours;   // CV_8UC1 ("contours after dilation")
+  cv::Mat jump_h, jump_v;     // CV_8UC1, jump edges of each derivative direction
+  cv::Mat d2_mask_h, d2_mask_v;  // CV_8UC1, where D2 of that direction sees a jump
 };
+// Passing the same DepthEdgeImages again reuses its buffers (no allocation,
+// no page faults at 30 Hz); buffers still shared with a caller are replaced,
+// never overwritten.
 
 // depth_m: CV_32FC1 metres, NaN = missing. Throws vsgrasp::Error on a wrong type.
 void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& params, DepthEdgeImages& out);

@@ -31,8 +31,10 @@ struct PartMergeParams {
   void validate() const;
 };
 
-// One cluster per merged group, in order of the group's smallest label;
-// `groups` (optional) receives the superpixel labels of each cluster.
+// One cluster per merged group of at most bounds.max_pixels pixels, in order
+// of the group's smallest label (larger superpixels — table, walls — are
+// background and left out); `groups` (optional) receives the superpixel
+// labels of each cluster.
 std::vector<pcl::PointIndices> mergeParts(const Cloud& cloud, const cv::Mat& depth_m, const Superpixels& sp,
                                           const DepthEdgeParams& edge_params, const PartMergeParams& params,
                                           const SizeBounds& bounds, const std::optional<Eigen::Vector3f>& up,

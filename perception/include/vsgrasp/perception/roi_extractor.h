@@ -2,6 +2,7 @@
 // The ROI pipeline of §III: organised cloud -> depth-edge filter ->
 // superpixels -> size/cylinder filter -> ROIs, with per-stage timings and the
 // intermediate images of the paper's Fig. "Depth segmentation in six images".
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,9 +56,14 @@ struct RoiResult {
   RoiStageTimes times;
 };
 
+// Keeps its image buffers between frames (no allocation at 30 Hz). One
+// extractor per thread: extract() reuses that state.
 class RoiExtractor {
  public:
   explicit RoiExtractor(const RoiParams& params);
+  ~RoiExtractor();
+  RoiExtractor(RoiExtractor&&) noexcept;
+  RoiExtractor& operator=(RoiExtractor&&) noexcept;
   // Target object: its size sets the bounds. nullopt: the generic bounds.
   void setObject(const std::optional<ObjectSpec>& object);
   SizeBounds bounds() const;
@@ -71,6 +77,8 @@ class RoiExtractor {
  private:
   RoiParams params_;
   std::optional<ObjectSpec> object_;
+  struct Workspace;
+  std::unique_ptr<Workspace> ws_;
 };
 
 // Gravity "up" (base +z) in the frame's camera frame, when its pose is known.

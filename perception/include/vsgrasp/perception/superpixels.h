@@ -26,12 +26,18 @@ struct Superpixels {
   cv::Mat labels;                     // CV_32SC1: 0 = none, 1..count
   int count = 0;
   std::vector<int> pixel_count;       // index = label (0 unused)
-  std::vector<cv::Rect> bbox;         // index = label
 };
 
 // `edges` from computeDepthEdges(depth_m, params, edges). The restoration
 // uses params' jump threshold for its depth-continuity test.
-Superpixels segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& edges,
-                               const DepthEdgeParams& edge_params, const SuperpixelParams& params);
+// `out`'s buffers are reused when they are not shared.
+void segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& edges, const DepthEdgeParams& edge_params,
+                        const SuperpixelParams& params, Superpixels& out);
+inline Superpixels segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& edges,
+                                      const DepthEdgeParams& edge_params, const SuperpixelParams& params) {
+  Superpixels sp;
+  segmentSuperpixels(depth_m, edges, edge_params, params, sp);
+  return sp;
+}
 
 }  // namespace vsgrasp

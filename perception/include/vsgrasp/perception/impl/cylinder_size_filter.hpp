@@ -61,13 +61,20 @@ void CylinderSizeFilter<PointT>::run(std::vector<Roi>* rois) {
       verdicts_[c] = RegionVerdict::TooManyPixels;
       continue;
     }
+    // Count every point, measure an even subsample (percentile extents of a
+    // few thousand points are exact to a fraction of a millimetre).
     points.clear();
-    for (const auto i : idx) {
+    int valid = 0;
+    const std::size_t stride = std::max<std::size_t>(1, idx.size() / kShapeSamples);
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const auto i = idx[k];
       if (!allowed.empty() && !allowed[i]) continue;
       const PointT& p = cloud[i];
-      if (std::isfinite(p.z)) points.emplace_back(p.x, p.y, p.z);
+      if (!std::isfinite(p.z)) continue;
+      ++valid;
+      if (k % stride == 0) points.emplace_back(p.x, p.y, p.z);
     }
-    if (int(points.size()) < bounds_.min_pixels) continue;
+    if (valid < bounds_.min_pixels) continue;
     const RegionShape s = measureShape(points, up_);
     shapes_[c] = s;
     if (s.width_m < bounds_.min_width_m || s.width_m > bounds_.max_width_m) {

@@ -22,6 +22,7 @@ void DepthEdgeFilter<PointT>::applyFilter(pcl::Indices& indices) {
     throw Error("DepthEdgeFilter: input cloud must be organised (height > 1), got " + std::to_string(cloud.width) +
                 "x" + std::to_string(cloud.height));
   const int w = int(cloud.width), h = int(cloud.height);
+  if (depth_.u && depth_.u->refcount > 1) depth_.release();  // still held by a caller
   depth_.create(h, w, CV_32FC1);
   float* d = depth_.ptr<float>(0);
   const bool all = this->indices_->size() == cloud.size();
