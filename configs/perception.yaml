@@ -14,7 +14,8 @@ roi:                                  # regions of interest from depth edges (pa
     contour_dilation_px: 3            # px, odd square element closing the contours, 1 = none; default 3
   superpixels:
     connectivity: 4                   # 4 | 8 neighbours; default 4
-    restore_band_px: 4                # px, grow superpixels back into the contour band through depth-continuous pixels, 0 = paper; default 4
+    restore_band_px: 5                # px, grow superpixels back into the contour band through depth-continuous pixels, 0 = paper;
+                                      #   half the band width (2 k1 + contour dilation) lets both sides meet; default 5
   part_merge:                         # join the parts of one object split by creases (not in the paper)
     enabled: true                     # bool, false = paper behaviour; default true
     min_contact_px: 8                 # px, contact needed between two parts; default 8

@@ -191,14 +191,16 @@ void run(const Options& o) {
     if (o.no_peer) continue;
     const RoiExtractor& ex = variants[0].extractor;
     std::vector<Roi> peer_rois;
-    const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<pcl::PointIndices> clusters = pclPeerSegment(pcd.cloud, PclPeerParams{});
-    CylinderSizeFilter<PointT> size;  // the same size filter on the peer's clusters
-    size.setInputCloud(pcd.cloud);
-    size.setClusters(clusters);
-    size.setBounds(ex.bounds());
-    size.filter(peer_rois);
-    peer_ms.push_back(msSince(t0));
+    for (int rep = 0; rep < o.repeats; ++rep) {  // timed like ours: every repeat counts
+      const auto t0 = std::chrono::steady_clock::now();
+      const std::vector<pcl::PointIndices> clusters = pclPeerSegment(pcd.cloud, PclPeerParams{});
+      CylinderSizeFilter<PointT> size;  // the same size filter on the peer's clusters
+      size.setInputCloud(pcd.cloud);
+      size.setClusters(clusters);
+      size.setBounds(ex.bounds());
+      size.filter(peer_rois);
+      peer_ms.push_back(msSince(t0));
+    }
     if (!pcd.labels.empty()) {
       std::vector<const pcl::Indices*> rois;
       for (const Roi& roi : peer_rois) rois.push_back(&roi.indices);

@@ -1,5 +1,6 @@
 #include "vsgrasp/perception/depth_edges.h"
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
@@ -12,6 +13,7 @@ namespace vsgrasp {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInf = std::numeric_limits<float>::infinity();
 
 void requireOddSize(int v, const char* name) {
   if (v < 1 || v % 2 == 0 || v > 63)
@@ -64,9 +66,9 @@ void DepthEdgeParams::validate() const {
   if (k2_px < 1 || k2_px > 50) throw Error("depth edges: parameter k2_px must be in [1, 50], got " + std::to_string(k2_px));
   if (!(jump_threshold_mm_px > 0.0) || !std::isfinite(jump_threshold_mm_px))
     throw Error("depth edges: parameter jump_threshold_mm_px must be positive, got " + std::to_string(jump_threshold_mm_px));
-  if (!(crease_threshold_mm_px2 > 0.0) || !std::isfinite(crease_threshold_mm_px2))
-    throw Error("depth edges: parameter crease_threshold_mm_px2 must be positive, got " +
-                std::to_string(crease_threshold_mm_px2));
+  if (!(convex_threshold_mm_px2 > 0.0) || !std::isfinite(convex_threshold_mm_px2))
+    throw Error("depth edges: parameter convex_threshold_mm_px2 must be positive, got " +
+                std::to_string(convex_threshold_mm_px2));
   if (!(concave_threshold_mm_px2 > 0.0) || !std::isfinite(concave_threshold_mm_px2))
     throw Error("depth edges: parameter concave_threshold_mm_px2 must be positive, got " +
                 std::to_string(concave_threshold_mm_px2));
@@ -80,48 +82,71 @@ void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEd
   p.validate();
   if (depth_m.type() != CV_32FC1) throw Error("depth edges: depth image must be CV_32FC1 metres");
   for (cv::Mat* m : {&out.valid, &out.d1_h, &out.d1_v, &out.d2_h, &out.d2_v, &out.jump_edges, &out.crease_edges,
-                     &out.contours, &out.dilated_contours, &out.jump_h, &out.jump_v, &out.d2_mask_h, &out.d2_mask_v})
+                     &out.contours, &out.dilated_contours, &out.jump_h, &out.jump_v, &out.crease_h, &out.crease_v})
     own(*m);
   const cv::Size size = depth_m.size();
   const bool scaled = p.mode == DepthEdgeParams::Mode::DepthScaled;
 
-  // Derivatives in mm per pixel.
-  diffRows(depth_m, p.k1_px, 1000.0f / float(2 * p.k1_px), out.d1_h);
-  diffCols(depth_m, p.k1_px, 1000.0f / float(2 * p.k1_px), out.d1_v);
-  out.valid.create(size, CV_8UC1);
-  out.jump_edges.create(size, CV_8UC1);
-  cv::Mat& jump_h = out.jump_h;
-  cv::Mat& jump_v = out.jump_v;
-  jump_h.create(size, CV_8UC1);
-  jump_v.create(size, CV_8UC1);
-  const float t1 = float(p.jump_threshold_mm_px), t2 = float(p.crease_threshold_mm_px2),
+  // One pass: first derivatives (mm/px), validity and jump edges.
+  for (cv::Mat* m : {&out.d1_h, &out.d1_v}) m->create(size, CV_32FC1);
+  for (cv::Mat* m : {&out.valid, &out.jump_edges, &out.jump_h, &out.jump_v}) m->create(size, CV_8UC1);
+  const float t1 = float(p.jump_threshold_mm_px), t2 = float(p.convex_threshold_mm_px2),
               t2c = float(p.concave_threshold_mm_px2);
-  const int k1 = p.k1_px;
+  const int k1 = p.k1_px, w = size.width;
+  const float s1 = 1000.0f / float(2 * k1);
   for (int v = 0; v < size.height; ++v) {
     const float* z = depth_m.ptr<float>(v);
-    const float* zu = depth_m.ptr<float>(std::max(v - k1, 0));
-    const float* zd = depth_m.ptr<float>(std::min(v + k1, size.height - 1));
-    const float* dh = out.d1_h.ptr<float>(v);
-    const float* dv = out.d1_v.ptr<float>(v);
+    const bool rows_ok = v >= k1 && v + k1 < size.height;
+    const float* zu = depth_m.ptr<float>(rows_ok ? v - k1 : v);
+    const float* zd = depth_m.ptr<float>(rows_ok ? v + k1 : v);
+    float* dh = out.d1_h.ptr<float>(v);
+    float* dv = out.d1_v.ptr<float>(v);
     uchar* valid = out.valid.ptr<uchar>(v);
-    uchar* jh = jump_h.ptr<uchar>(v);
-    uchar* jv = jump_v.ptr<uchar>(v);
-    for (int u = 0; u < size.width; ++u) {
-      valid[u] = (z[u] > 0.0f && z[u] < std::numeric_limits<float>::infinity()) ? 255 : 0;
-      // Threshold scaled by the nearer tap: a jump is judged at the noise of its near side.
-      float th = t1, tv = t1;
-      if (scaled) {
-        const float zh = (u >= k1 && u + k1 < size.width) ? std::min(z[u - k1], z[u + k1]) : 0.0f;
-        const float zv = std::min(zu[u], zd[u]);
-        th *= zh * zh;
-        tv *= zv * zv;
+    uchar* jh = out.jump_h.ptr<uchar>(v);
+    uchar* jv = out.jump_v.ptr<uchar>(v);
+    uchar* je = out.jump_edges.ptr<uchar>(v);
+    for (int u = 0; u < w; ++u) valid[u] = (z[u] > 0.0f && z[u] < kInf) ? 255 : 0;
+    const float rows_nan = rows_ok ? 0.0f : kNaN;  // NaN taints every vertical derivative of a border row
+    const float ts = scaled ? t1 : 0.0f, tf = scaled ? 0.0f : t1;  // threshold = ts * near^2 + tf
+    // The nearer tap scales the threshold: a jump is judged at the noise of
+    // its near side. NaN derivatives compare false: missing depth is never an edge.
+    auto scalar = [&](int u) {
+      const bool inner = u >= k1 && u + k1 < w;
+      const float zl = z[inner ? u - k1 : u], zr = z[inner ? u + k1 : u], zt = zu[u], zb = zd[u];
+      const float a = inner ? (zr - zl) * s1 : kNaN, b = (zb - zt) * s1 + rows_nan;
+      const float nh = std::min(zl, zr), nv = std::min(zt, zb);
+      dh[u] = a;
+      dv[u] = b;
+      jh[u] = std::abs(a) > ts * nh * nh + tf ? 255 : 0;
+      jv[u] = std::abs(b) > ts * nv * nv + tf ? 255 : 0;
+      je[u] = jh[u] | jv[u];
+    };
+    int u = 0;
+    for (; u < std::min(k1, w); ++u) scalar(u);
+    const int hi = w - k1;
+    for (; u + 16 <= hi; u += 16) {
+      cv::v_uint32x4 mh[4], mv[4];
+      for (int q = 0; q < 4; ++q) {
+        const int x = u + 4 * q;
+        const cv::v_float32x4 zl = cv::v_load(z + x - k1), zr = cv::v_load(z + x + k1);
+        const cv::v_float32x4 zt = cv::v_load(zu + x), zb = cv::v_load(zd + x);
+        const cv::v_float32x4 a = (zr - zl) * cv::v_setall_f32(s1);
+        const cv::v_float32x4 b = (zb - zt) * cv::v_setall_f32(s1) + cv::v_setall_f32(rows_nan);
+        cv::v_store(dh + x, a);
+        cv::v_store(dv + x, b);
+        const cv::v_float32x4 nh = cv::v_min(zl, zr), nv = cv::v_min(zt, zb);
+        const cv::v_float32x4 vts = cv::v_setall_f32(ts), vtf = cv::v_setall_f32(tf);
+        mh[q] = cv::v_reinterpret_as_u32(cv::v_abs(a) > cv::v_muladd(nh * nh, vts, vtf));
+        mv[q] = cv::v_reinterpret_as_u32(cv::v_abs(b) > cv::v_muladd(nv * nv, vts, vtf));
       }
-      // NaN derivatives compare false: missing depth is never an edge.
-      jh[u] = std::abs(dh[u]) > th ? 255 : 0;
-      jv[u] = std::abs(dv[u]) > tv ? 255 : 0;
+      const cv::v_uint8x16 h = cv::v_pack_b(mh[0], mh[1], mh[2], mh[3]);
+      const cv::v_uint8x16 vv = cv::v_pack_b(mv[0], mv[1], mv[2], mv[3]);
+      cv::v_store(jh + u, h);
+      cv::v_store(jv + u, vv);
+      cv::v_store(je + u, h | vv);
     }
+    for (; u < w; ++u) scalar(u);
   }
-  cv::bitwise_or(jump_h, jump_v, out.jump_edges);
 
   if (p.use_creases) {
     diffRows(out.d1_h, p.k2_px, 1.0f / float(2 * p.k2_px), out.d2_h);
@@ -130,30 +155,50 @@ void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEd
     // first-derivative taps u +- k2 lies on a jump edge of the same direction:
     // the mask is that dilation, with a line element along the derivative.
     const int reach = p.k2_px + p.jump_mask_margin_px;
-    cv::Mat& mask_h = out.d2_mask_h;
-    cv::Mat& mask_v = out.d2_mask_v;
-    cv::dilate(jump_h, mask_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
-    cv::dilate(jump_v, mask_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
-    cv::Mat& crease = out.contours;  // raw crease edges; contours are rebuilt below
-    crease.create(size, CV_8UC1);
+    cv::Mat& crease_h = out.crease_h;
+    cv::Mat& crease_v = out.crease_v;
+    cv::dilate(out.jump_h, crease_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
+    cv::dilate(out.jump_v, crease_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
+    // Threshold in place: each mask pixel is read, then replaced by the edge.
     for (int v = 0; v < size.height; ++v) {
       const float* z = depth_m.ptr<float>(v);
       const float* dh = out.d2_h.ptr<float>(v);
       const float* dv = out.d2_v.ptr<float>(v);
-      const uchar* mh = mask_h.ptr<uchar>(v);
-      const uchar* mv = mask_v.ptr<uchar>(v);
-      uchar* c = crease.ptr<uchar>(v);
-      for (int u = 0; u < size.width; ++u) {
-        const float s = scaled ? z[u] * z[u] : 1.0f;  // NaN depth -> NaN thresholds -> no edge
+      uchar* ch = crease_h.ptr<uchar>(v);
+      uchar* cv_ = crease_v.ptr<uchar>(v);
+      // Thresholds convex = t2 * s, concave = -t2c * s with s = z^2 (or 1);
+      // NaN depth gives NaN thresholds and no edge.
+      auto scalar = [&](int u) {
+        const float s = scaled ? z[u] * z[u] : 1.0f;
         const float convex = t2 * s, concave = -t2c * s;
-        c[u] = ((!mh[u] && (dh[u] > convex || dh[u] < concave)) || (!mv[u] && (dv[u] > convex || dv[u] < concave)))
-                   ? 255 : 0;
+        ch[u] = (!ch[u] && (dh[u] > convex || dh[u] < concave)) ? 255 : 0;
+        cv_[u] = (!cv_[u] && (dv[u] > convex || dv[u] < concave)) ? 255 : 0;
+      };
+      int u = 0;
+      for (; u + 16 <= size.width; u += 16) {
+        cv::v_uint32x4 eh[4], ev[4];
+        for (int q = 0; q < 4; ++q) {
+          const int x = u + 4 * q;
+          const cv::v_float32x4 zz = cv::v_load(z + x);
+          const cv::v_float32x4 sc = scaled ? zz * zz : cv::v_setall_f32(1.0f);
+          const cv::v_float32x4 convex = sc * cv::v_setall_f32(t2), concave = sc * cv::v_setall_f32(-t2c);
+          const cv::v_float32x4 a = cv::v_load(dh + x), b = cv::v_load(dv + x);
+          eh[q] = cv::v_reinterpret_as_u32((a > convex) | (a < concave));
+          ev[q] = cv::v_reinterpret_as_u32((b > convex) | (b < concave));
+        }
+        const cv::v_uint8x16 mh = cv::v_load(ch + u), mv = cv::v_load(cv_ + u);
+        cv::v_store(ch + u, cv::v_pack_b(eh[0], eh[1], eh[2], eh[3]) & ~mh);
+        cv::v_store(cv_ + u, cv::v_pack_b(ev[0], ev[1], ev[2], ev[3]) & ~mv);
       }
+      for (; u < size.width; ++u) scalar(u);
     }
-    if (p.crease_erosion_px > 1)
-      cv::erode(crease, out.crease_edges, square(p.crease_erosion_px));
-    else
-      crease.copyTo(out.crease_edges);
+    // Erosion along the derivative's own direction thins the response band
+    // and removes isolated noise, without cutting the crease line across.
+    if (p.crease_erosion_px > 1) {
+      cv::erode(crease_h, crease_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(p.crease_erosion_px, 1)));
+      cv::erode(crease_v, crease_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, p.crease_erosion_px)));
+    }
+    cv::bitwise_or(crease_h, crease_v, out.crease_edges);
     cv::bitwise_or(out.jump_edges, out.crease_edges, out.contours);
   } else {
     out.d2_h.release();

@@ -46,7 +46,7 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
   p.edges.mode = e.choice("threshold_mode", {"fixed", "depth_scaled"}) == "fixed" ? DepthEdgeParams::Mode::Fixed
                                                                                   : DepthEdgeParams::Mode::DepthScaled;
   p.edges.jump_threshold_mm_px = e.number("jump_threshold_mm_per_px", 0.01, 1000.0);
-  p.edges.crease_threshold_mm_px2 = e.number("convex_threshold_mm_per_px2", 0.001, 100.0);
+  p.edges.convex_threshold_mm_px2 = e.number("convex_threshold_mm_per_px2", 0.001, 100.0);
   p.edges.concave_threshold_mm_px2 = e.number("concave_threshold_mm_per_px2", 0.001, 100.0);
   p.edges.use_creases = e.flag("use_creases");
   auto odd = [&](const char* key) {
@@ -104,6 +104,7 @@ RoiParams loadRoiParams(const std::string& path) {
 struct RoiExtractor::Workspace {
   DepthEdgeFilter<PointT> edges;
   Superpixels superpixels;
+  CylinderSizeFilter<PointT> size;  // kept: PCL builds its index list once per cloud size
 };
 
 RoiExtractor::~RoiExtractor() = default;
@@ -151,8 +152,7 @@ RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optiona
   const auto t0 = std::chrono::steady_clock::now();
   DepthEdgeFilter<PointT>& edges = ws_->edges;
   edges.setInputCloud(cloud);
-  pcl::Indices contour_points;
-  edges.filter(contour_points);
+  edges.computeEdges();
   r.edges = edges.getEdgeImages();
   r.depth_m = edges.getDepthImage();
   r.times.edges_ms = msSince(t0);
@@ -172,7 +172,7 @@ RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optiona
   r.times.merge_ms = msSince(t2);
 
   const auto t3 = std::chrono::steady_clock::now();
-  CylinderSizeFilter<PointT> size;
+  CylinderSizeFilter<PointT>& size = ws_->size;
   size.setInputCloud(cloud);
   size.setClusters(r.clusters);
   size.setBounds(size_bounds);

@@ -23,9 +23,14 @@ class DepthEdgeFilter : public pcl::FilterIndices<PointT> {
   // Setters validate their value and throw vsgrasp::Error naming the parameter.
   void setDerivativeSpans(int k1_px, int k2_px);
   void setJumpThreshold(double mm_per_px) { update([&](auto& p) { p.jump_threshold_mm_px = mm_per_px; }); }
-  void setCreaseThreshold(double mm_per_px2) { update([&](auto& p) { p.crease_threshold_mm_px2 = mm_per_px2; }); }
+  void setConvexThreshold(double mm_per_px2) { update([&](auto& p) { p.convex_threshold_mm_px2 = mm_per_px2; }); }
+  void setConcaveThreshold(double mm_per_px2) { update([&](auto& p) { p.concave_threshold_mm_px2 = mm_per_px2; }); }
   void setThresholdMode(DepthEdgeParams::Mode m) { params_.mode = m; }
   void setUseCreases(bool on) { params_.use_creases = on; }
+
+  // Computes the edge images only, without listing points (the ROI pipeline
+  // reads the images). Returns false, like PCL's initCompute, without input.
+  bool computeEdges();
 
   const DepthEdgeImages& getEdgeImages() const { return images_; }
   const cv::Mat& getDepthImage() const { return depth_; }  // CV_32FC1 m, as filtered
@@ -34,6 +39,7 @@ class DepthEdgeFilter : public pcl::FilterIndices<PointT> {
   void applyFilter(pcl::Indices& indices) override;
 
  private:
+  void computeImages();
   template <typename Fn>
   void update(Fn&& fn) {
     DepthEdgeParams p = params_;

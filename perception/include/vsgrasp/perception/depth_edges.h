@@ -11,6 +11,8 @@
 //   jump edges    |D1| > t1(z)                              (depth jumps)
 //   crease edges  erode(D2 > t2(z) or D2 < -t2c(z), and not dilate(jump))
 //                                                           (orientation changes)
+// per derivative direction, the erosion along that direction (a square
+// element would cut crease lines that are noisy across their length).
 // The paper thresholds |D2| (t2c = t2). We allow a lower threshold for the
 // concave sign: a convex surface bulging towards the camera — the cylinders we
 // look for — has D2 = z^2 / (f^2 r) > 0 everywhere, so t2 must stay above
@@ -41,7 +43,7 @@ struct DepthEdgeParams {
   int k2_px = 6;
   Mode mode = Mode::DepthScaled;
   double jump_threshold_mm_px = 6.0;     // t1 (at 1 m in DepthScaled mode)
-  double crease_threshold_mm_px2 = 0.20; // t2, convex creases (at 1 m in DepthScaled mode)
+  double convex_threshold_mm_px2 = 0.20; // t2, convex creases (at 1 m in DepthScaled mode)
   double concave_threshold_mm_px2 = 0.10; // t2c, concave creases (at 1 m in DepthScaled mode)
   bool use_creases = true;               // false: first derivative only
   int jump_mask_margin_px = 1;           // extra reach of the D2 mask beyond k2
@@ -61,7 +63,7 @@ struct DepthEdgeImages {
   cv::Mat contours;           // CV_8UC1, jump | crease ("detected contours")
   cv::Mat dilated_contours;   // CV_8UC1 ("contours after dilation")
   cv::Mat jump_h, jump_v;     // CV_8UC1, jump edges of each derivative direction
-  cv::Mat d2_mask_h, d2_mask_v;  // CV_8UC1, where D2 of that direction sees a jump
+  cv::Mat crease_h, crease_v; // CV_8UC1, crease edges of each derivative direction
 };
 // Passing the same DepthEdgeImages again reuses its buffers (no allocation,
 // no page faults at 30 Hz); buffers still shared with a caller are replaced,

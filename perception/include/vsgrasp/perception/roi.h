@@ -32,7 +32,7 @@ struct RegionShape {
 // How the axis is chosen: `up` (gravity, when the camera pose is known) or the
 // principal direction of the points (PCA) when it is not.
 // Callers measure large regions on an even subsample of this many points.
-constexpr std::size_t kShapeSamples = 2000;
+constexpr std::size_t kShapeSamples = 1024;
 RegionShape measureShape(const std::vector<Eigen::Vector3f>& points, const std::optional<Eigen::Vector3f>& up);
 
 }  // namespace vsgrasp

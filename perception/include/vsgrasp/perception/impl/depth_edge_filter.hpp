@@ -16,7 +16,15 @@ void DepthEdgeFilter<PointT>::setDerivativeSpans(int k1_px, int k2_px) {
 }
 
 template <typename PointT>
-void DepthEdgeFilter<PointT>::applyFilter(pcl::Indices& indices) {
+bool DepthEdgeFilter<PointT>::computeEdges() {
+  if (!this->initCompute()) return false;
+  computeImages();
+  this->deinitCompute();
+  return true;
+}
+
+template <typename PointT>
+void DepthEdgeFilter<PointT>::computeImages() {
   const PointCloud& cloud = *this->input_;
   if (!cloud.isOrganized())
     throw Error("DepthEdgeFilter: input cloud must be organised (height > 1), got " + std::to_string(cloud.width) +
@@ -27,14 +35,18 @@ void DepthEdgeFilter<PointT>::applyFilter(pcl::Indices& indices) {
   float* d = depth_.ptr<float>(0);
   const bool all = this->indices_->size() == cloud.size();
   if (all) {
-    for (int i = 0; i < w * h; ++i) d[i] = std::isfinite(cloud[i].x) ? cloud[i].z : std::numeric_limits<float>::quiet_NaN();
+    for (int i = 0; i < w * h; ++i) d[i] = cloud[i].z;  // NaN z marks missing points in organised clouds
   } else {
     std::fill(d, d + w * h, std::numeric_limits<float>::quiet_NaN());
-    for (const auto i : *this->indices_)
-      if (std::isfinite(cloud[i].x)) d[i] = cloud[i].z;
+    for (const auto i : *this->indices_) d[i] = cloud[i].z;
   }
   computeDepthEdges(depth_, params_, images_);
+}
 
+template <typename PointT>
+void DepthEdgeFilter<PointT>::applyFilter(pcl::Indices& indices) {
+  computeImages();
+  const int w = int(this->input_->width), h = int(this->input_->height);
   indices.clear();
   const uchar* contour = images_.dilated_contours.ptr<uchar>(0);
   const uchar* valid = images_.valid.ptr<uchar>(0);
