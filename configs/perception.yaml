@@ -30,5 +30,5 @@ roi:                                  # regions of interest from depth edges (pa
     min_height_m: 0.04                # m, without a target object: height range; default 0.04
     max_height_m: 0.45                # m; default 0.45
     width_tolerance: 0.35             # fraction, with a target: width within diameter x (1 +- this); default 0.35
-    min_visible_height: 0.4           # fraction, with a target: visible height at least height x this; default 0.4
+    min_visible_height: 0.6           # fraction, with a target: visible height at least height x this (tolerates a hidden cap or partial occlusion); default 0.6
     height_tolerance: 0.25            # fraction, with a target: height at most height x (1 + this); default 0.25

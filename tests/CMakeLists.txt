@@ -23,3 +23,7 @@ add_test(NAME cli.version COMMAND vsgrasp --version)
 set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "vsgrasp [0-9]+\\.[0-9]+")
 add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:vsgrasp>
          ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
+
+vsgrasp_test(test_perception
+  perception/test_roi.cpp)
+target_link_libraries(test_perception PRIVATE vsgrasp_perception)

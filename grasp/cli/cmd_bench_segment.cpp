@@ -8,6 +8,8 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <malloc.h>
+
 #include <map>
 
 #include "commands.h"
@@ -150,6 +152,12 @@ nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlo
 
 void run(const Options& o) {
   cv::setNumThreads(1);  // one thread, as the targets say
+  // Keep freed memory in the heap: otherwise glibc returns large blocks to the
+  // kernel and every frame pays fresh page faults at random (the peer's
+  // integral images vary 50-220 ms per call from that alone on this VM).
+  // Both methods then run in their steady state.
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
   std::vector<std::string> files;
   for (const auto& p : o.paths) {
     PcdFolderSource src(p);
@@ -200,6 +208,7 @@ void run(const Options& o) {
       size.setBounds(ex.bounds());
       size.filter(peer_rois);
       peer_ms.push_back(msSince(t0));
+      if (std::getenv("VSGRASP_BENCH_TRACE")) std::fprintf(stderr, "peer %s %.1f ms\n", file.c_str(), peer_ms.back());
     }
     if (!pcd.labels.empty()) {
       std::vector<const pcl::Indices*> rois;

@@ -17,7 +17,7 @@ check() {  # check NAME EXPECTED_EXIT PATTERN -- command...
 
 check help 0 "info" -- "$bin" --help
 check no-subcommand 106 "subcommand" -- "$bin"
-check demo 0 "wrote" -- "$bin" demo --out "$tmp/demo"
+check demo 0 "demo: 3 ROIs|, 3 ROIs" -- "$bin" demo --out "$tmp/demo"
 check info-demo-pcd 0 '"width": 640' -- "$bin" info "$tmp/demo/frame.pcd" --json
 check info-demo-pair 0 "PNG pair" -- "$bin" info "$tmp/demo/frame"
 check info-demo-fx 0 '"fx": 52[45]\.' -- "$bin" info "$tmp/demo/frame.pcd" --json
@@ -26,6 +26,34 @@ check truncated-pcd 1 "cut.pcd" -- "$bin" info "$tmp/cut.pcd"
 check missing-path 1 "nowhere" -- "$bin" info "$tmp/nowhere"
 printf 'not an image' > "$tmp/demo/frame/depth.png"
 check corrupt-depth-png 1 "depth.png" -- "$bin" info "$tmp/demo/frame"
+
+# segment: the figure's six images, rois.json, roi_labels.png; bad input.
+check segment 0 "roi 3:" -- "$bin" segment "$tmp/demo/frame.pcd" --out "$tmp/seg"
+for f in 1_depth_image 2_detected_contours 3_dilated_contours 4_superpixels 5_filtered_superpixels 6_detected_rois roi_labels; do
+  if [ -s "$tmp/seg/$f.png" ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL segment wrote no $f.png"; fi
+done
+check segment-json 0 '"width_m"' -- "$bin" segment "$tmp/demo/frame.pcd" --json
+check segment-object 0 "roi 1:" -- "$bin" segment "$tmp/demo/frame.pcd" --object water_bottle
+check segment-unknown-object 1 "known objects: .*water_bottle" -- "$bin" segment "$tmp/demo/frame.pcd" --object teapot
+check segment-missing 1 "nowhere.pcd" -- "$bin" segment "$tmp/nowhere.pcd"
+mkdir -p "$tmp/badcfg"; cp "$src"/configs/*.yaml "$tmp/badcfg/"
+sed -i 's/k2_px: 6 /k2_px: -1 /' "$tmp/badcfg/perception.yaml"
+check segment-bad-config 1 "roi.depth_edges.k2_px" -- "$bin" segment "$tmp/demo/frame.pcd" --config-dir "$tmp/badcfg"
+check bench-segment 0 "speed-up vs peer" -- "$bin" bench segment "$tmp/demo/frame.pcd" --repeats 1
+
+if [ -d "$data/mosd" ]; then
+  out="$("$bin" bench segment "$data/mosd" --repeats 1 --no-peer --json)"
+  if python3 - "$out" <<'PY'
+import json, sys
+j = json.loads(sys.argv[1])
+assert j["frames"] == 12, j
+assert j["recall"] >= 0.85 and j["precision"] >= 0.7, j
+assert j["objects"]["in_size_range"] >= 30, j
+PY
+  then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL mosd-bench: $out"; fi
+else
+  echo "skip: $data/mosd not found (shared data absent)"
+fi
 
 if [ -f "$data/pcl/milk_cartoon_all_small_clorox.pcd" ]; then
   out="$("$bin" info "$data/pcl/milk_cartoon_all_small_clorox.pcd" --json)"

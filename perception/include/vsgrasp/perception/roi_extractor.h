@@ -25,7 +25,7 @@ struct RoiFilterParams {
   double min_width_m = 0.03, max_width_m = 0.25, min_height_m = 0.04, max_height_m = 0.45;
   // With a target object of diameter d and height h: width within d*(1 +- width_tolerance),
   // height within [h * min_visible_height, h * (1 + height_tolerance)] (its bottom may be hidden).
-  double width_tolerance = 0.35, min_visible_height = 0.4, height_tolerance = 0.25;
+  double width_tolerance = 0.35, min_visible_height = 0.6, height_tolerance = 0.25;
   void validate() const;
 };
 
