@@ -32,3 +32,11 @@ roi:                                  # regions of interest from depth edges (pa
     width_tolerance: 0.35             # fraction, with a target: width within diameter x (1 +- this); default 0.35
     min_visible_height: 0.6           # fraction, with a target: visible height at least height x this (tolerates a hidden cap or partial occlusion); default 0.6
     height_tolerance: 0.25            # fraction, with a target: height at most height x (1 + this); default 0.25
+features:                             # local features on each ROI's 2D projection (paper §IV)
+  detector: surf                      # surf | sift | orb | akaze (OpenCV's free ones, for comparison); default surf
+  hessian_threshold: 400              # SURF Hessian determinant threshold, 8-bit intensity units; default 400
+  octaves: 4                          # SURF octaves, [1, 8]; default 4
+  octave_layers: 2                    # SURF layers searched per octave (sizes per octave = this + 2, the paper: 2); default 2
+  extended: false                     # bool, SURF 128-float descriptors instead of 64; default false
+  upright: false                      # bool, U-SURF: no orientation (faster, not rotation invariant); default false
+  max_features: 1000                  # ORB / SIFT feature budget per image, 0 = unlimited (SIFT); default 1000

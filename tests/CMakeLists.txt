@@ -25,5 +25,6 @@ add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh
          ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
 
 vsgrasp_test(test_perception
-  perception/test_roi.cpp)
+  perception/test_roi.cpp
+  perception/test_surf.cpp)
 target_link_libraries(test_perception PRIVATE vsgrasp_perception)

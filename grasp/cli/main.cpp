@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   auto* bench = app.add_subcommand("bench", "Benchmarks: figures and ratios measured in one run");
   bench->require_subcommand(1);
   vsgrasp::cli::addBenchSegmentCommand(*bench);
+  vsgrasp::cli::addBenchFeaturesCommand(*bench);
+  vsgrasp::cli::addFeaturesCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
