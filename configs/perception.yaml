@@ -40,3 +40,12 @@ features:                             # local features on each ROI's 2D projecti
   extended: false                     # bool, SURF 128-float descriptors instead of 64; default false
   upright: false                      # bool, U-SURF: no orientation (faster, not rotation invariant); default false
   max_features: 1000                  # ORB / SIFT feature budget per image, 0 = unlimited (SIFT); default 1000
+matching:                             # features of an ROI against one reference (paper §IV)
+  ratio: 0.8                          # Lowe's ratio test on the 2 nearest neighbours, (0, 1]; default 0.8
+  check_laplacian: true               # bool, SURF: match only keypoints of equal Laplacian sign; default true
+  ransac_reprojection_px: 3.0         # px, RANSAC inlier distance for the homography; default 3.0
+  min_inliers: 8                      # homography inliers needed for a detection (the quality index q); default 8
+  kd_trees: 4                         # FLANN randomised kd-trees (float descriptors); default 4
+  checks: 32                          # FLANN leaves checked per query; default 32
+  max_scale_ratio: 4.0                # homography sanity: local scale within [1/this, this]; default 4.0
+  max_anisotropy: 3.0                 # homography sanity: max ratio of the singular values of its Jacobian (shear); default 3.0

@@ -96,7 +96,7 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
 RoiParams loadRoiParams(const std::string& path) {
   const ConfigNode root = ConfigNode::loadFile(path);
   const RoiParams p = parseRoiParams(root.child("roi"));
-  for (const char* later : {"features", "database", "position_filter", "gripper"}) root.allow(later);
+  for (const char* later : {"features", "matching", "database", "position_filter", "gripper"}) root.allow(later);
   root.rejectUnknownKeys();
   return p;
 }

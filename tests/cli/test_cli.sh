@@ -41,6 +41,29 @@ sed -i 's/k2_px: 6 /k2_px: -1 /' "$tmp/badcfg/perception.yaml"
 check segment-bad-config 1 "roi.depth_edges.k2_px" -- "$bin" segment "$tmp/demo/frame.pcd" --config-dir "$tmp/badcfg"
 check bench-segment 0 "speed-up vs peer" -- "$bin" bench segment "$tmp/demo/frame.pcd" --repeats 1
 
+# features detect: FileStorage output with keypoints and descriptors; bad input.
+check features-json 0 '"keypoints": ?[0-9]+' -- "$bin" features detect "$tmp/seg/6_detected_rois.png" --out "$tmp/f.yml" --json
+if grep -q "^keypoints:" "$tmp/f.yml" && grep -q "^descriptors:" "$tmp/f.yml"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL features yml lacks nodes"; fi
+check features-orb 0 "orb" -- "$bin" features detect "$tmp/seg/6_detected_rois.png" --detector orb --out "$tmp/o.yml"
+check features-unknown-detector 1 "known: surf" -- "$bin" features detect "$tmp/seg/6_detected_rois.png" --detector brisk --out "$tmp/b.yml"
+check features-16bit 1 "8 bits" -- "$bin" features detect "$tmp/seg/roi_labels.png" --out "$tmp/x.yml"
+check features-bad-mask 1 "mask must be" -- "$bin" features detect "$tmp/seg/6_detected_rois.png" --mask "$tmp/seg/roi_labels.png" --out "$tmp/x.yml"
+check features-no-out 106 "--out is required" -- "$bin" features detect "$tmp/seg/6_detected_rois.png"
+if [ -d "$data/oxford/graf" ]; then
+  out="$("$bin" bench features "$data/oxford/graf" --detectors surf sift --runs 1 --json | sed -n '/^{/,$p')"
+  if python3 - "$out" <<'PY'
+import json, sys
+j = json.loads(sys.argv[1])
+surf = j["sequences"]["graf"]["surf"]["pairs"]
+assert len(surf) == 5 and surf[0]["repeatability"] > 0.3, surf[0]
+assert surf[0]["repeatability"] > surf[4]["repeatability"], "repeatability should fall with viewpoint change"
+assert j["vga"]["surf"]["ms_sixteenth_area"] < j["vga"]["surf"]["ms"], j["vga"]
+PY
+  then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL oxford-bench: $out" | head -5; fi
+else
+  echo "skip: $data/oxford not found (shared data absent)"
+fi
+
 if [ -d "$data/mosd" ]; then
   out="$("$bin" bench segment "$data/mosd" --repeats 1 --no-peer --json)"
   if python3 - "$out" <<'PY'
