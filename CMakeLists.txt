@@ -21,7 +21,7 @@ if(VSGRASP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
 # Only the PCL components we use: keeps include paths and link lines short.
 find_package(PCL 1.12 REQUIRED COMPONENTS common io filters features segmentation)

@@ -49,3 +49,18 @@ matching:                             # features of an ROI against one reference
   checks: 32                          # FLANN leaves checked per query; default 32
   max_scale_ratio: 4.0                # homography sanity: local scale within [1/this, this]; default 4.0
   max_anisotropy: 3.0                 # homography sanity: max ratio of the singular values of its Jacobian (shear); default 3.0
+database:                             # probabilistic database of references (paper §IV)
+  mode: probabilistic                 # probabilistic (K random references per frame) | all (every reference, the baseline); default probabilistic
+  subset_size: 10                     # K, random draws per frame (each reference at most once, so often fewer), [1, 100000]; default 10
+  min_weight_factor: 0.1              # m = this / n (n references): the smallest weight, [0, 1); default 0.1
+  max_weight_factor: 20               # M = min(1, this / n): the largest weight, > 1; default 20
+  gain_success: 0.3                   # Gs, learning rate towards M when a picked reference matched an ROI, (0, 1); default 0.3
+  gain_failure: 0.04                  # Gf, learning rate towards m when it matched none, (0, 1); default 0.04
+  roi_margin_px: 16                   # px, context kept around each ROI's box when computing its features; default 16
+position_filter:                      # outlier-rejecting object position filter (paper §V)
+  capacity: 10                        # l, last detections kept, >= 1; default 10
+  rejected: 2                         # j, entries removed as outliers, [0, l - 1]; default 2
+  alpha: 100.0                        # gain in Q(F) (unit: 1/s), > 0; default 100
+  max_q: 0.02                         # m, Q(F') at or below this is reliable (Q is an error: weighted mean distance x recency / alpha); default 0.02
+  min_entries: 6                      # entries F' needs before it can be reliable, [1, l - j]; default 6
+  min_age_s: 0.0333                   # s, floor of T - t_i so a detection from this instant has a finite weight; default 0.0333 (one frame)

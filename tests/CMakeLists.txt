@@ -27,5 +27,6 @@ add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh
 vsgrasp_test(test_perception
   perception/test_roi.cpp
   perception/test_surf.cpp
-  perception/test_matching.cpp)
+  perception/test_matching.cpp
+  perception/test_database.cpp)
 target_link_libraries(test_perception PRIVATE vsgrasp_perception)

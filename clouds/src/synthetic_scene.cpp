@@ -1,5 +1,7 @@
 #include "vsgrasp/clouds/synthetic_scene.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include <cmath>
 #include <limits>
 
@@ -14,6 +16,12 @@ struct Hit {
 };
 
 cv::Vec3b shade(const SceneMaterial& m, double a, double b) {
+  if (!m.texture.empty()) {
+    auto wrap = [](double x, double period) { return x - period * std::floor(x / period); };
+    const int u = std::min(m.texture.cols - 1, int(wrap(a, m.texture_size_m.width) / m.texture_size_m.width * m.texture.cols));
+    const int v = std::min(m.texture.rows - 1, int(wrap(-b, m.texture_size_m.height) / m.texture_size_m.height * m.texture.rows));
+    return m.texture.at<cv::Vec3b>(v, u);
+  }
   if (m.checker_m <= 0.0) return m.bgr;
   const long ia = long(std::floor(a / m.checker_m)), ib = long(std::floor(b / m.checker_m));
   return ((ia + ib) & 1) ? m.bgr2 : m.bgr;
@@ -139,6 +147,24 @@ cv::Mat SyntheticScene::labels(const PinholeIntrinsics& k, const Eigen::Isometry
     if (h.label >= 0 && h.t <= max_range_m) out.at<int>(v, u) = h.label;
   });
   return out;
+}
+
+cv::Mat makeLabelTexture(unsigned seed, int w, int h) {
+  cv::RNG rng(seed);
+  const cv::Scalar base(rng.uniform(120, 255), rng.uniform(120, 255), rng.uniform(120, 255));
+  cv::Mat img(h, w, CV_8UC3, base);
+  auto colour = [&] { return cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256)); };
+  cv::rectangle(img, cv::Rect(0, h / 3, w, h / 3), colour(), cv::FILLED);  // a band, as on most labels
+  for (int i = 0; i < 90; ++i) {
+    const cv::Point c(rng.uniform(0, w), rng.uniform(0, h));
+    const int r = rng.uniform(4, std::max(5, h / 8));
+    switch (i % 3) {
+      case 0: cv::circle(img, c, r, colour(), cv::FILLED, cv::LINE_AA); break;
+      case 1: cv::rectangle(img, cv::Rect(c.x, c.y, r * 2, r), colour(), cv::FILLED); break;
+      default: cv::line(img, c, c + cv::Point(rng.uniform(-3 * r, 3 * r), rng.uniform(-r, r)), colour(), 3, cv::LINE_AA);
+    }
+  }
+  return img;
 }
 
 Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {

@@ -15,6 +15,11 @@ struct SceneMaterial {
   // Checkerboard texture (two colours) with this cell size in metres; 0 = flat.
   double checker_m = 0.0;
   cv::Vec3b bgr2{40, 40, 40};
+  // Image texture (CV_8UC3), repeated every texture_size_m (width, height) of
+  // surface coordinates: around and along a cylinder (a label), in-plane for
+  // planes and box faces. Takes precedence over the checkerboard.
+  cv::Mat texture;
+  cv::Size2d texture_size_m{0.2, 0.2};
 };
 
 struct ScenePlane {
@@ -47,6 +52,10 @@ struct SyntheticScene {
   cv::Mat labels(const PinholeIntrinsics& k, const Eigen::Isometry3d& T_world_camera,
                  double max_range_m = 10.0) const;
 };
+
+// A product-label-like colour texture (CV_8UC3): blobs, bars and stripes at
+// random, rich in corners and blobs for feature detectors; same seed, same label.
+cv::Mat makeLabelTexture(unsigned seed, int width_px = 512, int height_px = 256);
 
 // A pose for a camera at `eye` looking at `target` with world z up.
 Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target);

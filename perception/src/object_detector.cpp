@@ -1,0 +1,138 @@
+#include "vsgrasp/perception/object_detector.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
+
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+
+namespace vsgrasp {
+
+namespace {
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+DetectorParams loadDetectorParams(const std::string& path) {
+  const ConfigNode root = ConfigNode::loadFile(path);
+  DetectorParams p;
+  p.roi = parseRoiParams(root.child("roi"));
+  p.features = parseFeatureParams(root.child("features"));
+  p.matching = parseMatchParams(root.child("matching"));
+  const ConfigNode db = root.child("database");
+  db.allow("roi_margin_px");
+  p.roi_margin_px = db.integer("roi_margin_px", 0, 512);
+  p.database = parseDatabaseParams(db);
+  root.allow("position_filter");
+  root.allow("gripper");
+  root.rejectUnknownKeys();
+  return p;
+}
+
+PositionFilterParams loadPositionFilterParams(const std::string& path) {
+  return parsePositionFilterParams(ConfigNode::loadFile(path).child("position_filter"));
+}
+
+Eigen::Vector3d cylinderAxisPoint(const Roi& roi, double radius_m, const std::optional<Eigen::Vector3f>& up) {
+  Eigen::Vector3d sight = roi.centroid.cast<double>();
+  if (up) sight -= sight.dot(up->cast<double>().normalized()) * up->cast<double>().normalized();  // horizontal
+  if (sight.norm() < 1e-9) return roi.centroid.cast<double>();
+  return roi.centroid.cast<double>() + sight.normalized() * (M_PI / 4.0) * radius_m;
+}
+
+ObjectDetector::ObjectDetector(const DetectorParams& p, const ObjectSpec& object, ReferenceDatabase db,
+                               std::uint64_t seed)
+    : p_(p), object_(object), db_(std::move(db)),
+      weights_(std::max<std::size_t>(db_.references.size(), 1), p.database), rois_(p.roi),
+      features_(makeFeatureDetector(db_.feature_params)), rng_(seed) {
+  if (db_.references.empty()) throw Error("object detector: the reference database of '" + object.name + "' is empty");
+  if (db_.object != object.name)
+    throw Error("object detector: the database was built for '" + db_.object + "', not '" + object.name + "'");
+  rois_.setObject(object);
+  for (const Reference& r : db_.references) refs_.emplace_back(r.features, p_.matching);
+}
+
+void ObjectDetector::reset() { weights_.reset(); }
+
+FrameDetections ObjectDetector::detect(const RgbdFrame& frame) {
+  FrameDetections out;
+  const auto t0 = std::chrono::steady_clock::now();
+  const RoiResult r = rois_.extract(frame);
+  out.rois = int(r.rois.size());
+  out.roi_ms = msSince(t0);
+
+  const auto t1 = std::chrono::steady_clock::now();
+  std::vector<FeatureSet> roi_features;
+  for (const Roi& roi : r.rois) roi_features.push_back(computeRoiFeatures(*features_, frame.color, roi, p_.roi_margin_px));
+  out.features_ms = msSince(t1);
+
+  const auto t2 = std::chrono::steady_clock::now();
+  std::vector<int> picked;
+  if (p_.database.mode == DatabaseParams::Mode::All) {
+    for (int i = 0; i < int(refs_.size()); ++i) picked.push_back(i);
+  } else {
+    picked = weights_.pick(p_.database.subset_size, rng_);
+  }
+  std::vector<bool> matched(picked.size(), false);
+  const std::optional<Eigen::Vector3f> up = upInCamera(frame);
+  for (std::size_t k = 0; k < picked.size(); ++k)
+    for (std::size_t i = 0; i < r.rois.size(); ++i) {
+      if (roi_features[i].keypoints.size() < 4) continue;
+      const HomographyMatch m = matchFeatures(roi_features[i], refs_[picked[k]], p_.matching);
+      if (!m.valid(p_.matching)) continue;
+      matched[k] = true;
+      ObjectDetection d;
+      const Eigen::Vector3d h_cam = cylinderAxisPoint(r.rois[i], object_.diameter_m / 2, up);
+      const Eigen::Vector3d a_cam = r.rois[i].axis.cast<double>().normalized();
+      d.h = frame.pose_known ? Eigen::Vector3d(frame.T_base_camera * h_cam) : h_cam;
+      d.a = frame.pose_known ? Eigen::Vector3d(frame.T_base_camera.linear() * a_cam) : a_cam;
+      d.q = m.inlier_count;
+      d.t = frame.stamp_s;
+      out.detections.push_back(d);
+    }
+  if (p_.database.mode == DatabaseParams::Mode::Probabilistic) weights_.update(picked, matched);
+  for (std::size_t k = 0; k < picked.size(); ++k)
+    if (matched[k]) out.picked.push_back(picked[k]);
+  std::sort(out.detections.begin(), out.detections.end(), [](const auto& a, const auto& b) { return a.q > b.q; });
+  out.matching_ms = msSince(t2);
+  out.total_ms = msSince(t0);
+  return out;
+}
+
+std::optional<Reference> makeReference(const RgbdFrame& frame, const ObjectSpec& object, RoiExtractor& rois,
+                                       cv::Feature2D& detector, int margin_px, const cv::Mat& label_mask) {
+  Roi best;
+  bool found = false;
+  if (!label_mask.empty()) {
+    if (label_mask.type() != CV_8UC1 || label_mask.size() != frame.depth.size())
+      throw Error("reference: label mask must be CV_8UC1 of the frame's size");
+    const cv::Rect box = cv::boundingRect(label_mask);
+    if (box.area() == 0) return std::nullopt;
+    best.bbox = box;
+    best.mask = label_mask(box).clone();
+    best.pixel_count = cv::countNonZero(best.mask);
+    found = true;
+  } else {
+    rois.setObject(object);
+    const RoiResult r = rois.extract(frame);
+    double best_err = 1e9;
+    for (const Roi& roi : r.rois) {
+      const double err = std::abs(roi.width_m - object.diameter_m) / object.diameter_m +
+                         std::abs(roi.height_m - object.height_m) / object.height_m;
+      if (err < best_err) best_err = err, best = roi, found = true;
+    }
+  }
+  if (!found) return std::nullopt;
+  Reference ref;
+  ref.features = computeRoiFeatures(detector, frame.color, best, margin_px);
+  ref.roi_size_px = best.bbox.size();
+  ref.width_m = best.width_m;
+  ref.height_m = best.height_m;
+  ref.stamp_s = frame.stamp_s;
+  return ref;
+}
+
+}  // namespace vsgrasp

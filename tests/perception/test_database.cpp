@@ -1,0 +1,301 @@
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <opencv2/imgproc.hpp>
+
+#include "../test_util.h"
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/perception/object_detector.h"
+#include "vsgrasp/perception/position_filter.h"
+#include "vsgrasp/perception/reference_database.h"
+#include "vsgrasp/perception/surf.h"
+
+using namespace vsgrasp;
+using vsgrasp::test::TempDir;
+
+namespace {
+const std::string kConfigs = VSGRASP_CONFIG_DIR;
+
+ObjectDetection det(double x, double y, double z, double q, double t) {
+  ObjectDetection d;
+  d.h = {x, y, z};
+  d.q = q;
+  d.t = t;
+  return d;
+}
+}  // namespace
+
+// ---- weights (§IV) ----
+
+TEST(Weights, SumToOneAndStayInBoundsOverLongRandomSequences) {
+  std::mt19937_64 rng(42);
+  for (std::size_t n : {2u, 5u, 20u, 200u}) {
+    DatabaseParams p;
+    ReferenceWeights w(n, p);
+    std::bernoulli_distribution hit(0.3);
+    for (int step = 0; step < 3000; ++step) {
+      const int K = 1 + int(rng() % 12);
+      const std::vector<int> picked = w.pick(K, rng);
+      std::vector<bool> matched;
+      for (std::size_t i = 0; i < picked.size(); ++i) matched.push_back(hit(rng));
+      w.update(picked, matched);
+      double sum = 0;
+      for (double x : w.weights()) {
+        ASSERT_GE(x, w.minWeight() - 1e-12) << "n=" << n << " step " << step;
+        ASSERT_LE(x, w.maxWeight() + 1e-12) << "n=" << n << " step " << step;
+        sum += x;
+      }
+      ASSERT_NEAR(sum, 1.0, 1e-9) << "n=" << n << " step " << step;
+    }
+  }
+}
+
+TEST(Weights, SuccessRaisesFailureLowers) {
+  DatabaseParams p;
+  ReferenceWeights w(50, p);
+  const double before = w.weights()[7];
+  w.update({7}, {true});
+  EXPECT_GT(w.weights()[7], before);
+  // z = w + Gs (M - w), then the normalisation takes delta from everyone in proportion to w - m.
+  const double z = before + p.gain_success * (w.maxWeight() - before);
+  EXPECT_LT(w.weights()[7], z);
+  const double mid = w.weights()[3];
+  w.update({3}, {false});
+  EXPECT_LT(w.weights()[3], mid);
+  w.reset();
+  for (double x : w.weights()) EXPECT_DOUBLE_EQ(x, 1.0 / 50);
+}
+
+TEST(Weights, PickProbabilityIsOneMinusOneMinusWToTheK) {
+  DatabaseParams p;
+  ReferenceWeights w(12, p);
+  // Make the weights uneven: reference 2 matched a few times, 5 failed often.
+  for (int i = 0; i < 3; ++i) w.update({2}, {true});
+  for (int i = 0; i < 10; ++i) w.update({5}, {false});
+  const int K = 5, N = 20000;
+  std::mt19937_64 rng(7);
+  std::vector<int> count(12, 0);
+  for (int t = 0; t < N; ++t) {
+    const std::vector<int> picked = w.pick(K, rng);
+    ASSERT_LE(int(picked.size()), K);
+    ASSERT_TRUE(std::is_sorted(picked.begin(), picked.end()));
+    ASSERT_EQ(std::adjacent_find(picked.begin(), picked.end()), picked.end());
+    for (int r : picked) ++count[r];
+  }
+  for (int r : {0, 2, 5}) {
+    const double pr = 1 - std::pow(1 - w.weights()[r], K);
+    const double sigma = std::sqrt(pr * (1 - pr) / N);
+    EXPECT_NEAR(double(count[r]) / N, pr, 4 * sigma) << "reference " << r << " weight " << w.weights()[r];
+  }
+}
+
+TEST(Weights, BadParametersAreErrors) {
+  DatabaseParams p;
+  EXPECT_ERROR_MENTIONS(ReferenceWeights(0, p), "empty");
+  p.gain_success = 1.5;
+  EXPECT_ERROR_MENTIONS(ReferenceWeights(10, p), "gain_success");
+  p = {};
+  p.subset_size = 0;
+  EXPECT_ERROR_MENTIONS(ReferenceWeights(10, p), "subset_size");
+}
+
+// ---- database file ----
+
+namespace {
+ReferenceDatabase smallDatabase() {
+  ReferenceDatabase db;
+  db.object = "water_bottle";
+  auto surf = Surf::create(300);
+  for (unsigned s = 1; s <= 3; ++s) {
+    Reference r;
+    cv::Mat grey;
+    cv::cvtColor(makeLabelTexture(s, 200, 120), grey, cv::COLOR_BGR2GRAY);
+    surf->detectAndCompute(grey, cv::noArray(), r.features.keypoints, r.features.descriptors);
+    r.features.region = cv::Rect(0, 0, 200, 120);
+    r.roi_size_px = {200, 120};
+    r.width_m = 0.07f;
+    r.height_m = 0.2f;
+    r.stamp_s = s;
+    r.source = "texture " + std::to_string(s);
+    db.references.push_back(r);
+  }
+  return db;
+}
+}  // namespace
+
+TEST(Database, SaveLoadRoundTrip) {
+  TempDir dir;
+  const ReferenceDatabase db = smallDatabase();
+  db.save(dir / "db.vsgdb");
+  const ReferenceDatabase back = ReferenceDatabase::load(dir / "db.vsgdb");
+  EXPECT_EQ(back.object, "water_bottle");
+  EXPECT_EQ(back.feature_params.detector, "surf");
+  ASSERT_EQ(back.references.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Reference &a = db.references[i], &b = back.references[i];
+    ASSERT_EQ(a.features.keypoints.size(), b.features.keypoints.size());
+    EXPECT_EQ(cv::norm(a.features.descriptors, b.features.descriptors, cv::NORM_INF), 0.0);
+    EXPECT_EQ(a.features.keypoints[0].pt, b.features.keypoints[0].pt);
+    EXPECT_EQ(a.features.keypoints[0].class_id, b.features.keypoints[0].class_id);
+    EXPECT_EQ(a.source, b.source);
+    EXPECT_EQ(a.features.region, b.features.region);
+  }
+}
+
+TEST(Database, TruncatedCorruptAndOtherVersionFilesAreErrors) {
+  TempDir dir;
+  smallDatabase().save(dir / "db.vsgdb");
+  std::ifstream in(dir / "db.vsgdb", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  auto write = [&](const std::string& name, const std::string& b) {
+    std::ofstream(dir / name, std::ios::binary) << b;
+    return dir / name;
+  };
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("cut.vsgdb", bytes.substr(0, bytes.size() / 2))), "cut.vsgdb");
+  std::string flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x5a;
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("flip.vsgdb", flipped)), "flip.vsgdb", "checksum");
+  std::string v2 = bytes;
+  v2[8] = 2;
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("v2.vsgdb", v2)), "version 2");
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("junk.vsgdb", "hello")), "bad magic");
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(dir / "none.vsgdb"), "none.vsgdb");
+}
+
+// ---- position filter (§V) ----
+
+TEST(PositionFilter, IdenticalEntriesGiveThatEntry) {
+  PositionFilterParams p;
+  PositionFilter f(p);
+  for (int i = 0; i < 8; ++i) f.add(det(0.5, -0.1, 0.2, 30, i / 30.0));
+  const auto e = f.estimate(8 / 30.0);
+  ASSERT_TRUE(e);
+  EXPECT_NEAR((e->position - Eigen::Vector3d(0.5, -0.1, 0.2)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(e->q, 0.0, 1e-12);
+  EXPECT_TRUE(e->reliable);
+}
+
+TEST(PositionFilter, OneOutlierIsRemovedWithJEqualsOne) {
+  PositionFilterParams p;
+  p.rejected = 1;
+  PositionFilter f(p);
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0, 0.003);
+  for (int i = 0; i < 9; ++i) f.add(det(0.5 + noise(rng), 0.0 + noise(rng), 0.2 + noise(rng), 25, i / 30.0));
+  f.add(det(0.8, 0.3, 0.2, 25, 4.5 / 30.0));  // a confusion with another object
+  const auto e = f.estimate(10 / 30.0);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->entries, 9);
+  EXPECT_LT((e->position - Eigen::Vector3d(0.5, 0.0, 0.2)).norm(), 0.005);
+  // Without rejection the outlier drags the estimate away and Q grows.
+  PositionFilterParams keep = p;
+  keep.rejected = 0;
+  keep.min_entries = 1;
+  PositionFilter g(keep);
+  for (int i = 0; i < 9; ++i) g.add(det(0.5, 0.0, 0.2, 25, i / 30.0));
+  g.add(det(0.8, 0.3, 0.2, 25, 4.5 / 30.0));
+  EXPECT_GT((g.estimate(10 / 30.0)->position - Eigen::Vector3d(0.5, 0.0, 0.2)).norm(), 0.02);
+  EXPECT_GT(g.estimate(10 / 30.0)->q, e->q);
+}
+
+TEST(PositionFilter, NewerEntriesOutweighOlderOnes) {
+  const std::vector<ObjectDetection> F = {det(0, 0, 0, 20, 0.0), det(1, 0, 0, 20, 0.9)};
+  const Eigen::Vector3d e = PositionFilter::E(F, 1.0, 1e-3);
+  EXPECT_GT(e.x(), 0.5);  // b = q / age: the entry 0.1 s old weighs 10 times the one 1 s old
+  EXPECT_NEAR(e.x(), (1.0 * 20 / 0.1) / (20 / 1.0 + 20 / 0.1), 1e-12);
+  // Quality matters the same way: q doubles the weight.
+  const Eigen::Vector3d e2 = PositionFilter::E({det(0, 0, 0, 40, 0.5), det(1, 0, 0, 20, 0.5)}, 1.0, 1e-3);
+  EXPECT_NEAR(e2.x(), 1.0 / 3.0, 1e-12);
+}
+
+TEST(PositionFilter, QFollowsThePaperAndTheSameInstantIsGuarded) {
+  // Two entries 2 cm apart, equal weights: E halfway, mean distance 1 cm.
+  const std::vector<ObjectDetection> F = {det(0, 0, 0, 10, 0.5), det(0.02, 0, 0, 10, 0.5)};
+  const double alpha = 100, T = 1.0;
+  EXPECT_NEAR(PositionFilter::Q(F, T, alpha, 1e-3), 0.01 * (2 / 0.5) / alpha, 1e-12);
+  // T = t: the age is floored, weights stay finite.
+  const double q = PositionFilter::Q(F, 0.5, alpha, 1.0 / 30);
+  EXPECT_TRUE(std::isfinite(q));
+  EXPECT_NEAR(q, 0.01 * (2 * 30.0) / alpha, 1e-9);
+  PositionFilterParams bad;
+  bad.rejected = 10;
+  EXPECT_ERROR_MENTIONS(PositionFilter{bad}, "rejected");
+}
+
+// ---- detection ----
+
+namespace {
+// A labelled bottle on a table, seen from the paper's viewpoint.
+RgbdFrame bottleFrame(const Eigen::Vector3d& base, double yaw, const cv::Mat& label, double stamp) {
+  SyntheticScene s;
+  s.planes.push_back({{0, 0, 0}, {0, 0, 1}, {{170, 180, 190}}});
+  s.planes.push_back({{1.5, 0, 0}, {-1, 0, 0}, {{210, 210, 215}}});
+  SceneCylinder c{base, {0, 0, 1}, 0.035, 0.23, {}};
+  c.material.texture = label;
+  c.material.texture_size_m = {2 * M_PI * 0.035, 0.23};
+  // Rotating the bottle about its axis shifts the label around it.
+  const int shift = int(yaw / (2 * M_PI) * label.cols) % label.cols;
+  if (shift > 0) cv::hconcat(label.colRange(shift, label.cols), label.colRange(0, shift), c.material.texture);
+  s.cylinders.push_back(c);
+  RgbdFrame f = s.render(defaultSyntheticIntrinsics(), lookAt({-0.10, 0.0, 0.60}, {0.50, 0.0, 0.05}));
+  f.stamp_s = stamp;
+  return f;
+}
+}  // namespace
+
+TEST(ObjectDetector, FindsTheBottleAndTheFilterBecomesReliable) {
+  const ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
+  const ObjectSpec bottle = objects.find("water_bottle");
+  const DetectorParams p = loadDetectorParams(kConfigs + "/perception.yaml");
+  const cv::Mat label = makeLabelTexture(3);
+  // References: the bottle at a few places and turns (the paper moves it around the grasping area).
+  ReferenceDatabase db;
+  db.object = bottle.name;
+  db.feature_params = p.features;
+  RoiExtractor rois(p.roi);
+  auto detector = makeFeatureDetector(p.features);
+  for (int i = 0; i < 6; ++i) {
+    const RgbdFrame f = bottleFrame({0.50 + 0.03 * (i % 3), -0.08 + 0.05 * i, 0}, 0.4 * i, label, i);
+    auto ref = makeReference(f, bottle, rois, *detector, p.roi_margin_px);
+    ASSERT_TRUE(ref) << "frame " << i;
+    EXPECT_GT(ref->features.keypoints.size(), 10u);
+    db.references.push_back(*ref);
+  }
+  ObjectDetector od(p, bottle, db, 5);
+  PositionFilter filter(loadPositionFilterParams(kConfigs + "/perception.yaml"));
+  const Eigen::Vector3d truth(0.53, 0.02, 0.115);  // axis point at mid height, base frame
+  int frames_with_detection = 0;
+  for (int k = 0; k < 20; ++k) {
+    const RgbdFrame f = bottleFrame({0.53, 0.02, 0}, 0.9, label, 10 + k / 30.0);
+    const FrameDetections d = od.detect(f);
+    EXPECT_EQ(d.rois, 1);
+    if (!d.detections.empty()) ++frames_with_detection;
+    for (const auto& x : d.detections) {
+      EXPECT_LT((x.h.head<2>() - truth.head<2>()).norm(), 0.012) << "detected at " << x.h.transpose();
+      EXPECT_GT(std::abs(x.a.z()), 0.99);
+      filter.add(x);
+    }
+  }
+  EXPECT_GT(frames_with_detection, 10);
+  const auto e = filter.estimate(10 + 20 / 30.0);
+  ASSERT_TRUE(e);
+  EXPECT_TRUE(e->reliable) << "Q = " << e->q;
+  EXPECT_LT((e->position.head<2>() - truth.head<2>()).norm(), 0.01);
+  // Successful references gained weight.
+  double max_w = 0;
+  for (double w : od.weights().weights()) max_w = std::max(max_w, w);
+  EXPECT_GT(max_w, 1.5 / db.references.size());
+}
+
+TEST(ObjectDetector, EmptyOrForeignDatabaseIsAnError) {
+  const ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
+  const DetectorParams p = loadDetectorParams(kConfigs + "/perception.yaml");
+  ReferenceDatabase empty;
+  empty.object = "water_bottle";
+  EXPECT_ERROR_MENTIONS(ObjectDetector(p, objects.find("water_bottle"), empty), "empty");
+  ReferenceDatabase other = smallDatabase();
+  EXPECT_ERROR_MENTIONS(ObjectDetector(p, objects.find("soda_can"), other), "built for 'water_bottle'");
+}
