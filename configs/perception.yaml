@@ -41,17 +41,17 @@ features:                             # local features on each ROI's 2D projecti
   upright: false                      # bool, U-SURF: no orientation (faster, not rotation invariant); default false
   max_features: 1000                  # ORB / SIFT feature budget per image, 0 = unlimited (SIFT); default 1000
 matching:                             # features of an ROI against one reference (paper §IV)
-  ratio: 0.8                          # Lowe's ratio test on the 2 nearest neighbours, (0, 1]; default 0.8
+  ratio: 0.7                          # Lowe's ratio test on the 2 nearest neighbours, (0, 1]; 0.8 lets ~25 chance matches per unrelated reference through and costs a RANSAC each; default 0.7
   check_laplacian: true               # bool, SURF: match only keypoints of equal Laplacian sign; default true
   ransac_reprojection_px: 3.0         # px, RANSAC inlier distance for the homography; default 3.0
   min_inliers: 8                      # homography inliers needed for a detection (the quality index q); default 8
-  kd_trees: 4                         # FLANN randomised kd-trees (float descriptors); default 4
+  kd_trees: 1                         # FLANN randomised kd-trees (float descriptors); references hold ~100 features, where one tree is 2x faster than four; default 1
   checks: 32                          # FLANN leaves checked per query; default 32
   max_scale_ratio: 4.0                # homography sanity: local scale within [1/this, this]; default 4.0
   max_anisotropy: 3.0                 # homography sanity: max ratio of the singular values of its Jacobian (shear); default 3.0
 database:                             # probabilistic database of references (paper §IV)
   mode: probabilistic                 # probabilistic (K random references per frame) | all (every reference, the baseline); default probabilistic
-  subset_size: 10                     # K, random draws per frame (each reference at most once, so often fewer), [1, 100000]; default 10
+  subset_size: 5                      # K, random draws per frame (each reference at most once, so often fewer; the paper's figure draws 5), [1, 100000]; default 5
   min_weight_factor: 0.1              # m = this / n (n references): the smallest weight, [0, 1); default 0.1
   max_weight_factor: 20               # M = min(1, this / n): the largest weight, > 1; default 20
   gain_success: 0.3                   # Gs, learning rate towards M when a picked reference matched an ROI, (0, 1); default 0.3

@@ -12,5 +12,7 @@ void addSegmentCommand(CLI::App& app);
 void addBenchSegmentCommand(CLI::App& bench);
 void addFeaturesCommand(CLI::App& app);
 void addBenchFeaturesCommand(CLI::App& bench);
+void addDbCommand(CLI::App& app);
+void addBenchDbCommand(CLI::App& bench);
 
 }  // namespace vsgrasp::cli

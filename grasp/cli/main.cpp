@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addBenchSegmentCommand(*bench);
   vsgrasp::cli::addBenchFeaturesCommand(*bench);
   vsgrasp::cli::addFeaturesCommand(app);
+  vsgrasp::cli::addBenchDbCommand(*bench);
+  vsgrasp::cli::addDbCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -89,17 +89,45 @@ bool homographyIsSane(const cv::Matx33d& H, cv::Point2d at, const MatchParams& p
   return sv(0) / std::max(sv(1), 1e-12) <= p.max_anisotropy;
 }
 
+namespace {
+// Lowe's Hough pre-check: matches of a true view agree on the rotation and
+// scale between the keypoints. Votes in 30-degree x 1-octave bins; when no
+// 2x2 block of bins holds min_inliers votes, RANSAC could not find that many
+// inliers either, and is skipped (it is the costly part on unrelated references).
+bool consistentEnough(const std::vector<cv::DMatch>& matches, const FeatureSet& q, const FeatureSet& r, int needed) {
+  constexpr int kA = 12, kS = 10;
+  int votes[kA][kS] = {};
+  for (const auto& m : matches) {
+    const cv::KeyPoint &a = q.keypoints[m.queryIdx], &b = r.keypoints[m.trainIdx];
+    double da = (a.angle < 0 || b.angle < 0) ? 0.0 : a.angle - b.angle;
+    da -= 360.0 * std::floor(da / 360.0);
+    const int ia = std::min(kA - 1, int(da / 30.0));
+    const int is = std::clamp(int(std::floor(std::log2(std::max(a.size, 1e-3f) / std::max(b.size, 1e-3f)))) + kS / 2, 0, kS - 1);
+    ++votes[ia][is];
+  }
+  for (int ia = 0; ia < kA; ++ia)
+    for (int is = 0; is + 1 < kS; ++is) {
+      const int ib = (ia + 1) % kA;  // angles wrap around
+      if (votes[ia][is] + votes[ia][is + 1] + votes[ib][is] + votes[ib][is + 1] >= needed) return true;
+    }
+  return false;
+}
+}  // namespace
+
 HomographyMatch matchFeatures(const FeatureSet& query, const IndexedFeatures& ref, const MatchParams& p) {
   HomographyMatch m;
   m.matches = ref.ratioMatches(query);
-  if (m.matches.size() < 4) return m;
+  // RANSAC cannot find more inliers than there are matches: skip it when the
+  // detection is impossible anyway (most references, most frames).
+  if (int(m.matches.size()) < std::max(4, p.min_inliers)) return m;
+  if (!consistentEnough(m.matches, query, ref.features(), p.min_inliers)) return m;
   std::vector<cv::Point2f> src, dst;
   for (const auto& d : m.matches) {
     src.push_back(ref.features().keypoints[d.trainIdx].pt);
     dst.push_back(query.keypoints[d.queryIdx].pt);
   }
   std::vector<uchar> mask;
-  const cv::Mat H = cv::findHomography(src, dst, cv::RANSAC, p.ransac_reprojection_px, mask, 2000, 0.995);
+  const cv::Mat H = cv::findHomography(src, dst, cv::RANSAC, p.ransac_reprojection_px, mask, 500, 0.995);
   if (H.empty()) return m;
   m.homography_found = true;
   m.H = cv::Matx33d(H);

@@ -64,6 +64,30 @@ else
   echo "skip: $data/oxford not found (shared data absent)"
 fi
 
+# db build / info / bench db
+check db-build 0 "1 references of water_bottle" -- "$bin" db build --object water_bottle --out "$tmp/bottle.vsgdb" "$tmp/demo/frame.pcd"
+check db-info 0 '"references": 1' -- "$bin" db info "$tmp/bottle.vsgdb" --json
+check db-unknown-object 1 "known objects" -- "$bin" db build --object teapot --out "$tmp/t.vsgdb" "$tmp/demo/frame.pcd"
+head -c 100 "$tmp/bottle.vsgdb" > "$tmp/cut.vsgdb"
+check db-truncated 1 "cut.vsgdb" -- "$bin" db info "$tmp/cut.vsgdb"
+mkdir -p "$tmp/pencfg"; cp "$src"/configs/*.yaml "$tmp/pencfg/"
+printf '  - name: barrel\n    diameter_m: 0.400\n    height_m: 0.900\n    mass_kg: 9.0\n    colour: grey\n' >> "$tmp/pencfg/objects.yaml"
+check db-no-roi 1 "no frame gave a reference" -- "$bin" db build --object barrel --out "$tmp/d.vsgdb" "$tmp/demo/frame.pcd" --config-dir "$tmp/pencfg"
+if [ -e "$tmp/d.vsgdb" ]; then fail=$((fail + 1)); echo "FAIL db-no-roi left a file"; else pass=$((pass + 1)); fi
+out="$("$bin" bench db --sizes 10 20 --frames 2 --out "$tmp/bdb" --json)"
+if python3 - "$out" <<'PY'
+import json, sys
+j = json.loads(sys.argv[1])
+assert j["sizes"] == [10, 20] and len(j["all_ms"]) == 2 and len(j["probabilistic_ms"]) == 2, j
+assert j["all_ms"][1] > j["all_ms"][0], "all references: time grows with size"
+PY
+then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL bench-db: $out"; fi
+if [ -s "$tmp/bdb/matching_time.csv" ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL bench-db wrote no csv"; fi
+
+if [ -d "$data/mosd" ]; then
+  check db-build-label 0 "1 references of mug" -- "$bin" db build --object mug --label 60 --out "$tmp/mug.vsgdb" "$data/mosd/learn33.pcd"
+fi
+
 if [ -d "$data/mosd" ]; then
   out="$("$bin" bench segment "$data/mosd" --repeats 1 --no-peer --json)"
   if python3 - "$out" <<'PY'

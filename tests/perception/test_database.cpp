@@ -268,19 +268,22 @@ TEST(ObjectDetector, FindsTheBottleAndTheFilterBecomesReliable) {
   PositionFilter filter(loadPositionFilterParams(kConfigs + "/perception.yaml"));
   const Eigen::Vector3d truth(0.53, 0.02, 0.115);  // axis point at mid height, base frame
   int frames_with_detection = 0;
-  for (int k = 0; k < 20; ++k) {
+  const int frames = 40;  // K = 5 of 6 references a frame: the weights must learn which ones match
+  int late = 0;
+  for (int k = 0; k < frames; ++k) {
     const RgbdFrame f = bottleFrame({0.53, 0.02, 0}, 0.9, label, 10 + k / 30.0);
     const FrameDetections d = od.detect(f);
     EXPECT_EQ(d.rois, 1);
-    if (!d.detections.empty()) ++frames_with_detection;
+    if (!d.detections.empty()) ++frames_with_detection, late += k >= frames / 2;
     for (const auto& x : d.detections) {
       EXPECT_LT((x.h.head<2>() - truth.head<2>()).norm(), 0.012) << "detected at " << x.h.transpose();
       EXPECT_GT(std::abs(x.a.z()), 0.99);
       filter.add(x);
     }
   }
-  EXPECT_GT(frames_with_detection, 10);
-  const auto e = filter.estimate(10 + 20 / 30.0);
+  EXPECT_GT(frames_with_detection, frames / 4);
+  EXPECT_GE(late, frames_with_detection - late) << "detections should not become rarer as the weights learn";
+  const auto e = filter.estimate(10 + frames / 30.0);
   ASSERT_TRUE(e);
   EXPECT_TRUE(e->reliable) << "Q = " << e->q;
   EXPECT_LT((e->position.head<2>() - truth.head<2>()).norm(), 0.01);

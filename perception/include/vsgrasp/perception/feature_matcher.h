@@ -25,11 +25,11 @@ struct FeatureSet {
 };
 
 struct MatchParams {
-  double ratio = 0.8;             // Lowe's ratio test, (0, 1]
+  double ratio = 0.7;             // Lowe's ratio test, (0, 1]
   bool check_laplacian = true;    // SURF: only match keypoints of equal Laplacian sign (class_id)
   double ransac_reprojection_px = 3.0;
   int min_inliers = 8;            // a detection needs at least this many RANSAC inliers
-  int kd_trees = 4, checks = 32;  // FLANN kd-tree parameters
+  int kd_trees = 1, checks = 32;  // FLANN kd-tree parameters
   double max_scale_ratio = 4.0;   // homography sanity: local scale within [1/r, r]
   double max_anisotropy = 3.0;    // homography sanity: ratio of singular values of its linear part
   void validate() const;

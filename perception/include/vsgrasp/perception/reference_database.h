@@ -50,7 +50,7 @@ struct ReferenceDatabase {
 
 struct DatabaseParams {
   enum class Mode { Probabilistic, All } mode = Mode::Probabilistic;
-  int subset_size = 10;            // K: random draws per frame
+  int subset_size = 5;             // K: random draws per frame
   double min_weight_factor = 0.1;  // m = this / n
   double max_weight_factor = 20;   // M = min(1, this / n)
   double gain_success = 0.3;       // Gs

@@ -1,0 +1,265 @@
+// `vsgrasp db build|info` and `vsgrasp bench db` (paper Fig. "Matching time by method").
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "commands.h"
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/frame_source.h"
+#include "vsgrasp/clouds/pcd_io.h"
+#include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/perception/object_detector.h"
+
+namespace fs = std::filesystem;
+
+namespace vsgrasp::cli {
+
+namespace {
+
+struct BuildOptions {
+  std::string object, out, config_dir = defaultConfigDir();
+  std::vector<std::string> frames;
+  int label = -1;
+};
+
+void runBuild(const BuildOptions& o) {
+  const ObjectSpec object = loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);
+  const DetectorParams p = loadDetectorParams(o.config_dir + "/perception.yaml");
+  RoiExtractor rois(p.roi);
+  auto detector = makeFeatureDetector(p.features);
+  ReferenceDatabase db;
+  db.object = object.name;
+  db.feature_params = p.features;
+  int frames = 0, skipped = 0;
+  for (const std::string& path : o.frames) {
+    // A labelled PCD (mOSD) can name the object's region directly.
+    if (o.label >= 0) {
+      const PcdContents pcd = readOrganizedPcd(path);
+      if (pcd.labels.empty()) throw Error(path + ": --label given but the PCD has no label field");
+      cv::Mat mask(int(pcd.cloud->height), int(pcd.cloud->width), CV_8UC1, cv::Scalar(0));
+      for (std::size_t i = 0; i < pcd.labels.size(); ++i)
+        if (int(pcd.labels[i]) == o.label || int(pcd.labels[i]) / 10 == o.label / 10 * (o.label % 10 == 0))
+          mask.data[i] = 255;
+      PcdFolderSource src(path);
+      const auto frame = src.next();
+      ++frames;
+      auto ref = makeReference(*frame, object, rois, *detector, p.roi_margin_px, mask);
+      if (!ref || ref->features.keypoints.size() < 4) {
+        ++skipped;
+        std::printf("%s: label %d gives no usable reference\n", path.c_str(), o.label);
+        continue;
+      }
+      ref->source = path;
+      db.references.push_back(std::move(*ref));
+      continue;
+    }
+    auto source = openFrameSource(path);
+    while (auto frame = source->next()) {
+      ++frames;
+      auto ref = makeReference(*frame, object, rois, *detector, p.roi_margin_px);
+      if (!ref || ref->features.keypoints.size() < 4) {
+        ++skipped;
+        continue;
+      }
+      ref->source = path;
+      db.references.push_back(std::move(*ref));
+    }
+  }
+  if (db.references.empty())
+    throw Error("db build: no frame gave a reference for '" + object.name + "' (" + std::to_string(frames) +
+                " frames, none with an ROI of its size and enough features)");
+  db.save(o.out);
+  std::printf("%s: %zu references of %s from %d frames (%d without a usable ROI)\n", o.out.c_str(),
+              db.references.size(), object.name.c_str(), frames, skipped);
+}
+
+void runInfo(const std::string& path, bool json) {
+  const ReferenceDatabase db = ReferenceDatabase::load(path);
+  std::size_t kps = 0, kmin = SIZE_MAX, kmax = 0;
+  for (const auto& r : db.references) {
+    kps += r.features.keypoints.size();
+    kmin = std::min(kmin, r.features.keypoints.size());
+    kmax = std::max(kmax, r.features.keypoints.size());
+  }
+  const double mean = db.references.empty() ? 0 : double(kps) / db.references.size();
+  if (json) {
+    std::cout << nlohmann::json{{"path", path},
+                                {"version", ReferenceDatabase::kVersion},
+                                {"object", db.object},
+                                {"detector", db.feature_params.detector},
+                                {"hessian_threshold", db.feature_params.hessian_threshold},
+                                {"extended", db.feature_params.extended},
+                                {"upright", db.feature_params.upright},
+                                {"references", db.references.size()},
+                                {"keypoints_mean", mean},
+                                {"keypoints_min", db.references.empty() ? 0 : kmin},
+                                {"keypoints_max", kmax}}
+                     .dump(2)
+              << "\n";
+    return;
+  }
+  std::printf("%s: version %u, object %s, %zu references\n", path.c_str(), ReferenceDatabase::kVersion,
+              db.object.c_str(), db.references.size());
+  std::printf("  features  %s (hessian %.0f, %s, %s)\n", db.feature_params.detector.c_str(),
+              db.feature_params.hessian_threshold, db.feature_params.extended ? "128" : "64",
+              db.feature_params.upright ? "upright" : "oriented");
+  std::printf("  keypoints per reference: mean %.1f, min %zu, max %zu\n", mean, db.references.empty() ? 0 : kmin, kmax);
+}
+
+// ---- bench db: matching time per frame against database size ----
+
+struct BenchOptions {
+  std::string frame, out = "bench_db", config_dir = defaultConfigDir();
+  std::vector<int> sizes = {10, 20, 50, 100, 200, 500, 1000};
+  int frames = 10;
+  bool json = false;
+};
+
+void runBench(const BenchOptions& o) {
+  cv::setNumThreads(1);
+  DetectorParams p = loadDetectorParams(o.config_dir + "/perception.yaml");
+  // Query ROIs: from a real frame when given, else the generated demo scene.
+  RgbdFrame frame;
+  std::string frame_name = "generated table scene";
+  if (!o.frame.empty()) {
+    auto src = openFrameSource(o.frame);
+    auto f = src->next();
+    if (!f) throw Error(o.frame + ": holds no frames");
+    frame = *f;
+    frame_name = o.frame;
+  } else {
+    SyntheticScene s = demoTableScene();
+    for (std::size_t i = 0; i < s.cylinders.size(); ++i) {
+      s.cylinders[i].material.texture = makeLabelTexture(unsigned(100 + i));
+      s.cylinders[i].material.texture_size_m = {2 * M_PI * s.cylinders[i].radius_m, s.cylinders[i].height_m};
+    }
+    frame = s.render(defaultSyntheticIntrinsics(), demoCameraPose());
+  }
+  RoiExtractor rois(p.roi);
+  const RoiResult r = rois.extract(frame);
+  auto detector = makeFeatureDetector(p.features);
+  std::vector<FeatureSet> queries;
+  for (const Roi& roi : r.rois) queries.push_back(computeRoiFeatures(*detector, frame.color, roi, p.roi_margin_px));
+  // References: features of generated label patches, as many as the largest size.
+  std::vector<IndexedFeatures> refs;
+  for (int i = 0; i < o.sizes.back(); ++i) {
+    FeatureSet fs;
+    cv::Mat grey;
+    cv::cvtColor(makeLabelTexture(unsigned(1000 + i), 160, 200), grey, cv::COLOR_BGR2GRAY);
+    detector->detectAndCompute(grey, cv::noArray(), fs.keypoints, fs.descriptors);
+    fs.region = cv::Rect(0, 0, 160, 200);
+    refs.emplace_back(std::move(fs), p.matching);
+  }
+  auto timeFrames = [&](int n, bool probabilistic) {
+    ReferenceWeights w(std::size_t(n), p.database);
+    std::mt19937_64 rng(1);
+    std::vector<double> ms;
+    for (int f = 0; f < o.frames; ++f) {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::vector<int> picked;
+      if (probabilistic)
+        picked = w.pick(p.database.subset_size, rng);
+      else
+        for (int i = 0; i < n; ++i) picked.push_back(i);
+      std::vector<bool> matched(picked.size(), false);
+      for (std::size_t k = 0; k < picked.size(); ++k)
+        for (const FeatureSet& q : queries)
+          if (q.keypoints.size() >= 4 && matchFeatures(q, refs[picked[k]], p.matching).valid(p.matching)) matched[k] = true;
+      if (probabilistic) w.update(picked, matched);
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(ms.begin(), ms.end());
+    return ms[ms.size() / 2];
+  };
+  std::vector<double> all, prob;
+  for (int n : o.sizes) {
+    all.push_back(timeFrames(n, false));
+    prob.push_back(timeFrames(n, true));
+  }
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  const fs::path csv = fs::path(o.out) / "matching_time.csv";
+  {
+    std::ofstream out(csv);
+    out << "size;all_ms;probabilistic_ms\n";
+    for (std::size_t i = 0; i < o.sizes.size(); ++i) out << o.sizes[i] << ";" << all[i] << ";" << prob[i] << "\n";
+    if (!out) throw Error(csv.string() + ": cannot write");
+  }
+  // A PNG plot when gnuplot is there.
+  std::string plot = "";
+  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
+    const fs::path png = fs::path(o.out) / "matching_time.png", gp = fs::path(o.out) / "matching_time.gp";
+    std::ofstream(gp) << "set terminal pngcairo size 640,400\nset output '" << png.string()
+                      << "'\nset datafile separator ';'\nset key top left\nset xlabel 'Size of the database'\n"
+                         "set ylabel 'Matching time [ms]'\nplot '" << csv.string()
+                      << "' using 1:2 with linespoints title 'All references', '' using 1:3 with linespoints title "
+                         "'Probabilistic database'\n";
+    if (std::system(("gnuplot '" + gp.string() + "' 2>/dev/null").c_str()) == 0) plot = png.string();
+  }
+  const double ratio = prob.back() / prob.front();
+  if (o.json) {
+    std::cout << nlohmann::json{{"sizes", o.sizes},
+                                {"all_ms", all},
+                                {"probabilistic_ms", prob},
+                                {"probabilistic_ratio_largest_to_smallest", ratio},
+                                {"subset_size", p.database.subset_size},
+                                {"rois", queries.size()},
+                                {"frame", frame_name},
+                                {"csv", csv.string()},
+                                {"plot", plot}}
+                     .dump(2)
+              << "\n";
+    return;
+  }
+  std::printf("matching time per frame (median of %d frames, one thread), %zu ROIs of %s, K = %d\n", o.frames,
+              queries.size(), frame_name.c_str(), p.database.subset_size);
+  std::printf("%8s %12s %18s\n", "size", "all ms", "probabilistic ms");
+  for (std::size_t i = 0; i < o.sizes.size(); ++i) std::printf("%8d %12.2f %18.2f\n", o.sizes[i], all[i], prob[i]);
+  std::printf("probabilistic t(%d) / t(%d) = %.2f\nwrote %s%s%s\n", o.sizes.back(), o.sizes.front(), ratio,
+              csv.string().c_str(), plot.empty() ? "" : " and ", plot.c_str());
+}
+
+}  // namespace
+
+void addDbCommand(CLI::App& app) {
+  auto* db = app.add_subcommand("db", "Reference databases (paper section IV)");
+  db->require_subcommand(1);
+  auto* build = db->add_subcommand("build", "Build a database from RGB-D frames of one object");
+  auto b = std::make_shared<BuildOptions>();
+  build->add_option("--object", b->object, "object name (configs/objects.yaml)")->required();
+  build->add_option("--out", b->out, "database file to write")->required();
+  build->add_option("FRAMES", b->frames, "PCD files/folders, TUM or PNG-pair folders")->required();
+  build->add_option("--label", b->label, "labelled PCD (mOSD): use the region of this label (a multiple of 10: all its parts)");
+  build->add_option("--config-dir", b->config_dir, "folder of the YAML configs")->capture_default_str();
+  build->callback([b] { runBuild(*b); });
+  auto* info = db->add_subcommand("info", "Describe a database file");
+  auto path = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  info->add_option("FILE", *path, "database file")->required();
+  info->add_flag("--json", *json, "print one JSON object");
+  info->callback([path, json] { runInfo(*path, *json); });
+}
+
+void addBenchDbCommand(CLI::App& bench) {
+  auto* cmd = bench.add_subcommand("db", "Matching time per frame against database size: all references vs probabilistic");
+  auto o = std::make_shared<BenchOptions>();
+  cmd->add_option("--frame", o->frame, "query frame (default: a generated table scene)");
+  cmd->add_option("--frames", o->frames, "frames timed per size")->check(CLI::Range(1, 10000))->capture_default_str();
+  cmd->add_option("--sizes", o->sizes, "database sizes (ascending)");
+  cmd->add_option("--out", o->out, "folder for matching_time.csv and .png")->capture_default_str();
+  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
+  cmd->add_flag("--json", o->json, "print {\"sizes\", \"all_ms\", \"probabilistic_ms\"}");
+  cmd->callback([o] {
+    if (o->sizes.empty() || !std::is_sorted(o->sizes.begin(), o->sizes.end()) || o->sizes.front() < 1)
+      throw Error("bench db: --sizes must be positive and ascending");
+    runBench(*o);
+  });
+}
+
+}  // namespace vsgrasp::cli
