@@ -9,6 +9,17 @@
 
 namespace vsgrasp {
 
+PinholeIntrinsics kinectDefaultIntrinsics() {
+  PinholeIntrinsics k;
+  k.width = 640;
+  k.height = 480;
+  k.fx = k.fy = 525.0;
+  k.cx = 319.5;
+  k.cy = 239.5;
+  k.distortion_model = "none";
+  return k;
+}
+
 void validateIntrinsics(const PinholeIntrinsics& k, const std::string& what) {
   std::ostringstream why;
   if (k.width <= 0 || k.height <= 0)

@@ -181,16 +181,7 @@ Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& targ
   return T;
 }
 
-PinholeIntrinsics defaultSyntheticIntrinsics() {
-  PinholeIntrinsics k;
-  k.width = 640;
-  k.height = 480;
-  k.fx = k.fy = 525.0;
-  k.cx = 319.5;
-  k.cy = 239.5;
-  k.distortion_model = "none";
-  return k;
-}
+PinholeIntrinsics defaultSyntheticIntrinsics() { return kinectDefaultIntrinsics(); }
 
 SyntheticScene demoTableScene() {
   SyntheticScene s;

@@ -68,16 +68,7 @@ std::vector<TumAssociation> associateByStamp(const std::vector<StampedFile>& rgb
   return out;
 }
 
-PinholeIntrinsics tumDefaultIntrinsics() {
-  PinholeIntrinsics k;
-  k.width = 640;
-  k.height = 480;
-  k.fx = k.fy = 525.0;
-  k.cx = 319.5;
-  k.cy = 239.5;
-  k.distortion_model = "none";
-  return k;
-}
+PinholeIntrinsics tumDefaultIntrinsics() { return kinectDefaultIntrinsics(); }
 
 bool isTumFolder(const std::string& dir) {
   std::error_code ec;

@@ -202,6 +202,11 @@ void runBench(const BenchOptions& o) {
                         {"sequences", nlohmann::json::object()}};
   std::printf("correspondence: position error <= %.1f px after mapping with H, size ratio within %.1f of H's local "
               "scale, greedy one-to-one\n", kMaxPixelError, kMaxScaleRatio);
+  auto detectorNamed = [&](const std::string& name) {
+    FeatureParams p = base;
+    p.detector = name;
+    return makeFeatureDetector(p);
+  };
   cv::Mat vga;  // img1 of the first sequence at 640x480: the timing the targets name
   for (const std::string& dir : o.dirs) {
     std::vector<cv::Mat> imgs;
@@ -210,9 +215,7 @@ void runBench(const BenchOptions& o) {
     const std::string name = fs::path(dir).filename().string().empty() ? dir : fs::path(dir).filename().string();
     std::printf("\n%s\n%-6s %5s %7s %7s %7s %9s\n", name.c_str(), "det", "pair", "kp1", "kpN", "repeat", "match");
     for (const std::string& dn : o.detectors) {
-      FeatureParams p = base;
-      p.detector = dn;
-      auto det = makeFeatureDetector(p);
+      auto det = detectorNamed(dn);
       std::vector<cv::KeyPoint> k1;
       cv::Mat d1;
       std::vector<double> times;
@@ -237,9 +240,7 @@ void runBench(const BenchOptions& o) {
   std::printf("\n640x480 detect+describe, one thread, median of %d runs\n%-6s %9s %9s %12s %12s\n", o.runs, "det",
               "keypoints", "ms", "ms 1/4 area", "ms 1/16 area");
   for (const std::string& dn : o.detectors) {
-    FeatureParams p = base;
-    p.detector = dn;
-    auto det = makeFeatureDetector(p);
+    auto det = detectorNamed(dn);
     std::vector<cv::KeyPoint> kps;
     cv::Mat desc;
     auto med = [&](const cv::Mat& img) {

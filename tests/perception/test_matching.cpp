@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "../test_util.h"
+#include "test_texture.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/perception/feature_matcher.h"
 #include "vsgrasp/perception/features.h"
@@ -12,20 +13,7 @@ using namespace vsgrasp;
 
 namespace {
 
-cv::Mat texture(int w, int h, unsigned seed) {
-  cv::Mat img(h, w, CV_8UC1, cv::Scalar(128));
-  cv::RNG rng(seed);
-  for (int i = 0; i < 300; ++i) {
-    const cv::Point c(rng.uniform(0, w), rng.uniform(0, h));
-    const int r = rng.uniform(3, 20), g = rng.uniform(0, 256);
-    if (i % 3)
-      cv::circle(img, c, r, cv::Scalar(g), cv::FILLED, cv::LINE_AA);
-    else
-      cv::rectangle(img, cv::Rect(c.x, c.y, r, rng.uniform(3, 25)), cv::Scalar(g), cv::FILLED);
-  }
-  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
-  return img;
-}
+cv::Mat texture(int w, int h, unsigned seed) { return vsgrasp::test::texture(w, h, seed, 300, 20); }
 
 FeatureSet features(cv::Feature2D& f, const cv::Mat& img) {
   FeatureSet s;

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "../test_util.h"
+#include "test_texture.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/perception/features.h"
 #include "vsgrasp/perception/surf.h"
@@ -15,22 +16,7 @@ using namespace vsgrasp;
 
 namespace {
 
-// A textured test image: random blobs and bars, smoothed; made here so the
-// tests never depend on outside data.
-cv::Mat texture(int w = 480, int h = 360, unsigned seed = 7) {
-  cv::Mat img(h, w, CV_8UC1, cv::Scalar(128));
-  cv::RNG rng(seed);
-  for (int i = 0; i < 260; ++i) {
-    const cv::Point c(rng.uniform(0, w), rng.uniform(0, h));
-    const int r = rng.uniform(3, 22), g = rng.uniform(0, 256);
-    if (i % 3)
-      cv::circle(img, c, r, cv::Scalar(g), cv::FILLED, cv::LINE_AA);
-    else
-      cv::rectangle(img, cv::Rect(c.x, c.y, r, rng.uniform(3, 30)), cv::Scalar(g), cv::FILLED);
-  }
-  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
-  return img;
-}
+using vsgrasp::test::texture;
 
 // Brute-force box-filter second derivatives: an explicit weight per pixel.
 surf::HessianResponse bruteHessian(const cv::Mat& img, int x, int y, int L) {

@@ -33,6 +33,10 @@ struct PinholeIntrinsics {
   }
 };
 
+// The Kinect / Xtion VGA defaults used by TUM RGB-D ("ROS default") and by
+// the generated test frames: 640x480, fx = fy = 525, centre (319.5, 239.5).
+PinholeIntrinsics kinectDefaultIntrinsics();
+
 // Throws vsgrasp::Error naming `what` (a file or device) when the intrinsics are unusable.
 void validateIntrinsics(const PinholeIntrinsics& k, const std::string& what);
 
