@@ -36,6 +36,7 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
 
 add_subdirectory(clouds)
 add_subdirectory(perception)
+add_subdirectory(drivers)
 add_subdirectory(grasp)
 
 if(VSGRASP_BUILD_TESTS)

@@ -6,7 +6,7 @@ arm:
   reach_m: 0.90                     # m, [0.1, 3]; default 0.90
   position_error_m: 0.030           # m, non-repeatable end-effector error, [0, 0.2]; default 0.030
 gripper:                            # paper Eq. (FingerPosWithMargin)
-  width_m: 0.100                    # m, g_w: distance between finger centres, fully open; default 0.100
+  width_m: 0.130                    # m, g_w: distance between finger centres, fully open; default 0.130
   finger_width_m: 0.020             # m, f_w; default 0.020
   finger_thickness_m: 0.015         # m, f_t; default 0.015
   finger_length_m: 0.060            # m, f_l; default 0.060

@@ -8,6 +8,7 @@ add_executable(vsgrasp
   cli/cmd_bench_segment.cpp
   cli/cmd_features.cpp
   cli/cmd_db.cpp
+  cli/cmd_sim.cpp
   cli/pcl_peer.cpp
 )
-target_link_libraries(vsgrasp PRIVATE vsgrasp_clouds vsgrasp_perception ${PCL_FEATURES_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES} CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vsgrasp PRIVATE vsgrasp_clouds vsgrasp_perception vsgrasp_drivers ${PCL_FEATURES_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES} CLI11::CLI11 nlohmann_json::nlohmann_json)

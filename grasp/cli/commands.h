@@ -14,5 +14,6 @@ void addFeaturesCommand(CLI::App& app);
 void addBenchFeaturesCommand(CLI::App& bench);
 void addDbCommand(CLI::App& app);
 void addBenchDbCommand(CLI::App& bench);
+void addSimCommand(CLI::App& app);
 
 }  // namespace vsgrasp::cli

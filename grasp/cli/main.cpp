@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addFeaturesCommand(app);
   vsgrasp::cli::addBenchDbCommand(*bench);
   vsgrasp::cli::addDbCommand(app);
+  vsgrasp::cli::addSimCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,18 @@
+# Simulation (MuJoCo) of the work cell. Every field is required; values are defaults.
+scene: sim/grasp_scene.xml            # MJCF file, relative to configs/; default sim/grasp_scene.xml
+camera: rgbd                          # MJCF camera name of the RGB-D sensor; default rgbd
+placement:                            # where a trial puts the object (paper: inside a 20 cm circle)
+  centre_m: [0.55, 0.0]               # m, circle centre on the table (base frame x, y); default [0.55, 0.0]
+  diameter_m: 0.20                    # m, circle diameter; default 0.20
+  table_height_m: -0.05               # m, table top z in the base frame; default -0.05
+  park_m: [3.0, 1.0, -0.75]           # m, where the unused objects wait (out of view); default [3.0, 1.0, -0.75]
+sensor:                               # Asus Xtion PRO LIVE depth model
+  min_range_m: 0.5                    # m, nearer surfaces give no depth; default 0.5
+  max_range_m: 3.5                    # m, farther surfaces give no depth; default 3.5
+  baseline_m: 0.075                   # m, IR projector to IR camera (shadows, disparity); default 0.075
+  subpixel: 8                         # disparity steps per pixel (quantisation); default 8
+  noise_coeff_per_m: 1.425e-3         # 1/m, sigma_z = this * z^2 (Khoshelham and Elberink 2012); default 1.425e-3
+  shadows: true                       # bool, no depth where the projector cannot see; default true
+  quantise: true                      # bool, quantise depth through the disparity; default true
+  rate_hz: 30                         # Hz, frame rate; default 30
+pan_tilt_home_rad: [0.0, 0.85]        # rad, pan and tilt at the start of a trial (tilt > 0 looks down); default [0.0, 0.85]

@@ -1,0 +1,47 @@
+#pragma once
+// The simulated work cell: the MuJoCo world of configs/sim/, the object
+// placement of a trial, and the RGB-D camera with the Xtion depth model.
+#include <random>
+
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/drivers/mujoco_world.h"
+#include "vsgrasp/drivers/rgbd_camera.h"
+#include "vsgrasp/drivers/sim_config.h"
+
+namespace vsgrasp {
+
+class SimCell {
+ public:
+  SimCell(const SimConfig& config, const ObjectCatalog& objects, std::uint64_t seed);
+  MujocoWorld& world() { return world_; }
+  const SimConfig& config() const { return cfg_; }
+
+  // Puts `object` at a random place inside the placement circle with a
+  // random turn about the vertical and parks the others; returns the base of
+  // its axis (on the table). Throws naming the object when the scene lacks it.
+  Eigen::Vector3d placeObject(const std::string& object);
+  // Pan and tilt, set directly (a kinematic pose; the actuators follow).
+  void setPanTilt(double pan_rad, double tilt_rad);
+  // One RGB-D frame from the sensor (noise from the cell's generator).
+  RgbdFrame grab(bool with_noise = true);
+
+ private:
+  SimConfig cfg_;
+  ObjectCatalog objects_;
+  MujocoWorld world_;
+  std::mt19937_64 rng_;
+  int camera_;
+};
+
+// The simulated camera as an RgbdCamera: each grab advances the simulation by one frame period.
+class SimCamera : public RgbdCamera {
+ public:
+  explicit SimCamera(SimCell& cell) : cell_(cell) {}
+  RgbdFrame grab() override;
+  std::string name() const override { return "simulated Xtion PRO LIVE (MuJoCo)"; }
+
+ private:
+  SimCell& cell_;
+};
+
+}  // namespace vsgrasp

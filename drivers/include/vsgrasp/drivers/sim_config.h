@@ -1,0 +1,25 @@
+#pragma once
+// configs/sim.yaml: which scene, where objects go, the depth sensor model.
+#include <Eigen/Core>
+#include <string>
+
+#include "vsgrasp/drivers/depth_sensor_model.h"
+
+namespace vsgrasp {
+
+struct SimConfig {
+  std::string scene_path;  // absolute
+  std::string camera = "rgbd";
+  Eigen::Vector2d placement_centre_m{0.55, 0.0};
+  double placement_diameter_m = 0.20;
+  double table_height_m = -0.05;
+  Eigen::Vector3d park_m{3.0, 1.0, -0.75};
+  DepthSensorParams sensor;
+  double rate_hz = 30;
+  double pan_home_rad = 0.0, tilt_home_rad = 0.85;
+};
+
+// Throws vsgrasp::Error naming file and field.
+SimConfig loadSimConfig(const std::string& config_dir);
+
+}  // namespace vsgrasp

@@ -1,0 +1,76 @@
+#include "vsgrasp/drivers/sim_cell.h"
+
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+
+#include "vsgrasp/clouds/error.h"
+
+namespace vsgrasp {
+
+SimCell::SimCell(const SimConfig& c, const ObjectCatalog& objects, std::uint64_t seed)
+    : cfg_(c), objects_(objects), world_(c.scene_path), rng_(seed), camera_(world_.cameraId(c.camera)) {
+  setPanTilt(c.pan_home_rad, c.tilt_home_rad);
+}
+
+namespace {
+void setFreeBody(mjModel* m, mjData* d, int joint, const Eigen::Vector3d& p, double yaw) {
+  const int a = m->jnt_qposadr[joint], v = m->jnt_dofadr[joint];
+  d->qpos[a] = p.x(), d->qpos[a + 1] = p.y(), d->qpos[a + 2] = p.z();
+  d->qpos[a + 3] = std::cos(yaw / 2), d->qpos[a + 4] = 0, d->qpos[a + 5] = 0, d->qpos[a + 6] = std::sin(yaw / 2);
+  for (int i = 0; i < 6; ++i) d->qvel[v + i] = 0;
+}
+}  // namespace
+
+Eigen::Vector3d SimCell::placeObject(const std::string& name) {
+  objects_.find(name);  // throws listing the known names
+  mjModel* m = world_.model();
+  mjData* d = world_.data();
+  int parked = 0;
+  Eigen::Vector3d placed = Eigen::Vector3d::Zero();
+  for (const ObjectSpec& o : objects_.objects) {
+    const int j = mj_name2id(m, mjOBJ_JOINT, o.name.c_str());
+    if (j < 0) throw Error(cfg_.scene_path + ": the scene has no free joint for object '" + o.name + "'");
+    if (o.name == name) {
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      const double r = cfg_.placement_diameter_m / 2 * std::sqrt(u(rng_)), a = 2 * M_PI * u(rng_);
+      placed = {cfg_.placement_centre_m.x() + r * std::cos(a), cfg_.placement_centre_m.y() + r * std::sin(a),
+                cfg_.table_height_m};
+      setFreeBody(m, d, j, placed + Eigen::Vector3d(0, 0, 0.001), 2 * M_PI * u(rng_));
+    } else {
+      setFreeBody(m, d, j, cfg_.park_m + Eigen::Vector3d(0, 0.5 * parked++, 0), 0.0);
+    }
+  }
+  mj_forward(m, d);
+  return placed;
+}
+
+void SimCell::setPanTilt(double pan, double tilt) {
+  mjModel* m = world_.model();
+  mjData* d = world_.data();
+  d->qpos[m->jnt_qposadr[world_.jointId("pan")]] = pan;
+  d->qpos[m->jnt_qposadr[world_.jointId("tilt")]] = tilt;
+  d->ctrl[world_.actuatorId("pan")] = pan;
+  d->ctrl[world_.actuatorId("tilt")] = tilt;
+  mj_forward(m, d);
+}
+
+RgbdFrame SimCell::grab(bool with_noise) {
+  RgbdFrame f;
+  world_.render(camera_, f.color, f.depth);
+  f.intrinsics = world_.intrinsics(camera_);
+  f.T_base_camera = world_.cameraPose(camera_);
+  f.pose_known = true;
+  f.stamp_s = world_.time();
+  f.frame_id = "rgbd_optical";
+  if (with_noise) applyDepthSensorModel(f.depth, f.intrinsics, cfg_.sensor, rng_);
+  return f;
+}
+
+RgbdFrame SimCamera::grab() {
+  const int steps = std::max(1, int(std::lround(1.0 / (cell_.config().rate_hz * cell_.world().model()->opt.timestep))));
+  cell_.world().step(steps);
+  return cell_.grab(true);
+}
+
+}  // namespace vsgrasp

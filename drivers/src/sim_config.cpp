@@ -1,0 +1,33 @@
+#include "vsgrasp/drivers/sim_config.h"
+
+#include <filesystem>
+
+#include "vsgrasp/clouds/config.h"
+
+namespace vsgrasp {
+
+SimConfig loadSimConfig(const std::string& dir) {
+  const ConfigNode root = ConfigNode::loadFile(dir + "/sim.yaml");
+  SimConfig c;
+  c.scene_path = (std::filesystem::path(dir) / root.text("scene")).string();
+  c.camera = root.text("camera");
+  const ConfigNode pl = root.child("placement");
+  const auto centre = pl.numbers("centre_m", 2, 2, -5, 5);
+  c.placement_centre_m = {centre[0], centre[1]};
+  c.placement_diameter_m = pl.number("diameter_m", 0.0, 2.0);
+  c.table_height_m = pl.number("table_height_m", -2.0, 2.0);
+  const auto park = pl.numbers("park_m", 3, 3, -50, 50);
+  c.park_m = {park[0], park[1], park[2]};
+  pl.rejectUnknownKeys();
+  const ConfigNode s = root.child("sensor");
+  s.allow("rate_hz");
+  c.rate_hz = s.number("rate_hz", 0.1, 1000);
+  c.sensor = parseDepthSensorParams(s);
+  const auto home = root.numbers("pan_tilt_home_rad", 2, 2, -3.2, 3.2);
+  c.pan_home_rad = home[0];
+  c.tilt_home_rad = home[1];
+  root.rejectUnknownKeys();
+  return c;
+}
+
+}  // namespace vsgrasp

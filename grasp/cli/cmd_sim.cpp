@@ -1,0 +1,71 @@
+// `vsgrasp sim make-assets` and `vsgrasp sim snapshot`.
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.h"
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/image_io.h"
+#include "vsgrasp/clouds/pcd_io.h"
+#include "vsgrasp/drivers/sim_assets.h"
+#include "vsgrasp/drivers/sim_cell.h"
+
+namespace fs = std::filesystem;
+
+namespace vsgrasp::cli {
+
+namespace {
+
+struct SnapshotOptions {
+  std::string object = "water_bottle", out = "sim_snapshot", config_dir = defaultConfigDir();
+  std::uint64_t seed = 1;
+  bool no_noise = false;
+};
+
+void runSnapshot(const SnapshotOptions& o) {
+  const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
+  objects.find(o.object);
+  SimCell cell(loadSimConfig(o.config_dir), objects, o.seed);
+  const Eigen::Vector3d at = cell.placeObject(o.object);
+  cell.world().step(50);  // let it settle on the table (0.1 s)
+  const auto t0 = std::chrono::steady_clock::now();
+  const RgbdFrame f = cell.grab(!o.no_noise);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) throw Error(o.out + ": cannot create output folder: " + ec.message());
+  writePngPair(o.out, f);  // color.png, depth.png (16-bit mm), camera_info.yaml
+  writePcd((fs::path(o.out) / "frame.pcd").string(), *frameToCloud(f));
+  const DepthStats s = depthStats(f.depth);
+  std::printf("sim snapshot: %s at (%.3f, %.3f) m, seed %llu, %dx%d, %.1f %% valid depth (%.3f..%.3f m), rendered in %.1f ms\n",
+              o.object.c_str(), at.x(), at.y(), (unsigned long long)o.seed, s.width, s.height, 100 * s.valid_fraction,
+              s.min_m, s.max_m, ms);
+  std::printf("wrote %s/{color.png, depth.png, camera_info.yaml, frame.pcd}\n", o.out.c_str());
+}
+
+}  // namespace
+
+void addSimCommand(CLI::App& app) {
+  auto* sim = app.add_subcommand("sim", "The MuJoCo simulation of the robot, camera and objects");
+  sim->require_subcommand(1);
+  auto* assets = sim->add_subcommand("make-assets", "Write the cylinder mesh and label textures the scene uses");
+  auto out = std::make_shared<std::string>(defaultConfigDir() + "/sim/assets");
+  auto cfg = std::make_shared<std::string>(defaultConfigDir());
+  assets->add_option("--out", *out, "assets folder")->capture_default_str();
+  assets->add_option("--config-dir", *cfg, "folder of the YAML configs")->capture_default_str();
+  assets->callback([out, cfg] {
+    writeSimAssets(*out, loadObjectCatalog(*cfg + "/objects.yaml"));
+    std::printf("wrote cylinder.obj and the label textures to %s\n", out->c_str());
+  });
+  auto* snap = sim->add_subcommand("snapshot", "One simulated RGB-D frame: colour PNG, 16-bit depth PNG (mm), PCD, camera_info");
+  auto o = std::make_shared<SnapshotOptions>();
+  snap->add_option("--seed", o->seed, "placement and noise seed")->capture_default_str();
+  snap->add_option("--object", o->object, "object to place (configs/objects.yaml)")->capture_default_str();
+  snap->add_option("--out", o->out, "output folder")->capture_default_str();
+  snap->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
+  snap->add_flag("--no-noise", o->no_noise, "perfect depth (no sensor model)");
+  snap->callback([o] { runSnapshot(*o); });
+}
+
+}  // namespace vsgrasp::cli
