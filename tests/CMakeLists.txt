@@ -30,3 +30,7 @@ vsgrasp_test(test_perception
   perception/test_matching.cpp
   perception/test_database.cpp)
 target_link_libraries(test_perception PRIVATE vsgrasp_perception)
+
+vsgrasp_test(test_drivers
+  drivers/test_drivers.cpp)
+target_link_libraries(test_drivers PRIVATE vsgrasp_drivers)

@@ -59,7 +59,12 @@ void applyDepthSensorModel(cv::Mat& depth, const PinholeIntrinsics& k, const Dep
         z[u] = nan;
         continue;
       }
-      d += p.noise_coeff * d * d * gauss(rng);
+      // The z^2 law is the total error of the sensor, quantisation included:
+      // the Gaussian part makes up what the disparity step (uniform error,
+      // step / sqrt(12)) does not already give.
+      const double law = p.noise_coeff * d * d;
+      const double step = p.quantise ? d * d / (fb * p.subpixel) : 0.0;
+      d += std::sqrt(std::max(0.0, law * law - step * step / 12.0)) * gauss(rng);
       if (p.quantise) {
         const double disparity = std::round(fb / d * p.subpixel) / p.subpixel;
         d = disparity > 0 ? fb / disparity : std::numeric_limits<double>::quiet_NaN();

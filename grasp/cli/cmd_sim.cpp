@@ -8,6 +8,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/pcd_io.h"
+#include "vsgrasp/clouds/tum.h"
 #include "vsgrasp/drivers/sim_assets.h"
 #include "vsgrasp/drivers/sim_cell.h"
 
@@ -44,7 +45,56 @@ void runSnapshot(const SnapshotOptions& o) {
   std::printf("wrote %s/{color.png, depth.png, camera_info.yaml, frame.pcd}\n", o.out.c_str());
 }
 
+struct RecordOptions {
+  std::string source = "sim", out, object = "water_bottle", config_dir = defaultConfigDir();
+  int frames = 30;
+  std::uint64_t seed = 1;
+};
+
+void runRecord(const RecordOptions& o) {
+  std::unique_ptr<SimCell> cell;
+  std::unique_ptr<RgbdCamera> camera;
+  if (o.source == "sim") {
+    const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
+    cell = std::make_unique<SimCell>(loadSimConfig(o.config_dir), objects, o.seed);
+    cell->placeObject(o.object);
+    camera = std::make_unique<SimCamera>(*cell);
+  } else if (o.source == "openni2") {
+    camera = std::make_unique<OpenNI2Camera>();
+  } else {
+    camera = std::make_unique<DatasetCamera>(o.source);
+  }
+  TumWriter writer(o.out);
+  int n = 0;
+  for (; n < o.frames; ++n) {
+    if (auto* ds = dynamic_cast<DatasetCamera*>(camera.get())) {
+      try {
+        writer.add(ds->grab());
+      } catch (const Error&) {
+        if (ds->finished()) break;  // a recording shorter than --frames
+        throw;
+      }
+      continue;
+    }
+    writer.add(camera->grab());
+  }
+  writer.close();
+  std::printf("recorded %d frames from %s into %s (TUM RGB-D layout)\n", n, camera->name().c_str(), o.out.c_str());
+}
+
 }  // namespace
+
+void addRecordCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("record", "Record frames from a source into a TUM RGB-D folder");
+  auto o = std::make_shared<RecordOptions>();
+  cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair)")->capture_default_str();
+  cmd->add_option("--frames", o->frames, "frames to record")->check(CLI::Range(1, 1000000))->capture_default_str();
+  cmd->add_option("--out", o->out, "output folder")->required();
+  cmd->add_option("--object", o->object, "sim: object on the table")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "sim: placement and noise seed")->capture_default_str();
+  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
+  cmd->callback([o] { runRecord(*o); });
+}
 
 void addSimCommand(CLI::App& app) {
   auto* sim = app.add_subcommand("sim", "The MuJoCo simulation of the robot, camera and objects");

@@ -15,5 +15,6 @@ void addBenchFeaturesCommand(CLI::App& bench);
 void addDbCommand(CLI::App& app);
 void addBenchDbCommand(CLI::App& bench);
 void addSimCommand(CLI::App& app);
+void addRecordCommand(CLI::App& app);
 
 }  // namespace vsgrasp::cli

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addBenchDbCommand(*bench);
   vsgrasp::cli::addDbCommand(app);
   vsgrasp::cli::addSimCommand(app);
+  vsgrasp::cli::addRecordCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -3,8 +3,8 @@
 //  - range: nothing nearer than min_range_m or farther than max_range_m;
 //  - disparity quantisation: depth comes from a disparity measured in steps
 //    of 1/subpixel px, d = f b / z, so z is quantised more coarsely far away;
-//  - noise growing with z^2: sigma_z = noise_coeff * z^2 (Khoshelham and
-//    Elberink 2012: 1.425e-3 m^-1);
+//  - noise growing with z^2: sigma_z = noise_coeff * z^2 in total (Khoshelham
+//    and Elberink 2012: 1.425e-3 m^-1), the quantisation's share included;
 //  - projector shadow: surfaces the projector, baseline_m to the side of the
 //    IR camera, cannot see (beside occluding edges) get no depth.
 #include <opencv2/core.hpp>

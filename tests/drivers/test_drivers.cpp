@@ -1,0 +1,208 @@
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "../test_util.h"
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/image_io.h"
+#include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/drivers/depth_sensor_model.h"
+#include "vsgrasp/drivers/rgbd_camera.h"
+#include "vsgrasp/drivers/sim_assets.h"
+#include "vsgrasp/drivers/sim_cell.h"
+
+using namespace vsgrasp;
+using vsgrasp::test::TempDir;
+
+namespace {
+const std::string kConfigs = VSGRASP_CONFIG_DIR;
+
+double stddev(const cv::Mat& depth, double mean_of) {
+  double s = 0;
+  int n = 0;
+  for (int v = 0; v < depth.rows; ++v)
+    for (int u = 0; u < depth.cols; ++u)
+      if (std::isfinite(depth.at<float>(v, u))) s += std::pow(depth.at<float>(v, u) - mean_of, 2), ++n;
+  return std::sqrt(s / n);
+}
+
+SimCell makeCell(std::uint64_t seed) {
+  return SimCell(loadSimConfig(kConfigs), loadObjectCatalog(kConfigs + "/objects.yaml"), seed);
+}
+}  // namespace
+
+TEST(DepthSensor, NoiseFollowsTheZSquaredLawOnAFlatWall) {
+  const PinholeIntrinsics k = kinectDefaultIntrinsics();
+  DepthSensorParams p;
+  p.shadows = false;
+  std::mt19937_64 rng(3);
+  for (double z : {1.0, 2.0}) {
+    cv::Mat wall(k.height, k.width, CV_32FC1, cv::Scalar(z));
+    applyDepthSensorModel(wall, k, p, rng);
+    const double law = p.noise_coeff * z * z;
+    EXPECT_NEAR(stddev(wall, z), law, 0.2 * law) << "at " << z << " m";
+  }
+}
+
+TEST(DepthSensor, RangeAndQuantisation) {
+  const PinholeIntrinsics k = kinectDefaultIntrinsics();
+  DepthSensorParams p;
+  p.noise_coeff = 0;
+  p.shadows = false;
+  std::mt19937_64 rng(1);
+  cv::Mat d(1, 5, CV_32FC1);
+  d.at<float>(0, 0) = 0.3f, d.at<float>(0, 1) = 4.0f, d.at<float>(0, 2) = 1.0f, d.at<float>(0, 3) = 2.0f;
+  d.at<float>(0, 4) = 2.0043f;
+  applyDepthSensorModel(d, k, p, rng);
+  EXPECT_TRUE(std::isnan(d.at<float>(0, 0)));
+  EXPECT_TRUE(std::isnan(d.at<float>(0, 1)));
+  // Quantised through disparity: depth steps of z^2 / (f b subpixel), 3 mm at 1 m, 13 mm at 2 m.
+  const double fb = k.fx * p.baseline_m, step2 = 4.0 / (fb * p.subpixel);
+  EXPECT_NEAR(d.at<float>(0, 2), 1.0, 0.0016);
+  EXPECT_NEAR(d.at<float>(0, 3), 2.0, step2 / 2 + 1e-6);
+  for (int u = 2; u < 5; ++u) {  // every output lies on the disparity grid
+    const double steps = fb / d.at<float>(0, u) * p.subpixel;
+    EXPECT_NEAR(steps, std::round(steps), 1e-3);
+  }
+}
+
+TEST(DepthSensor, ProjectorShadowFallsBesideOccludingEdges) {
+  SyntheticScene s;
+  s.planes.push_back({{2.0, 0, 0}, {-1, 0, 0}, {}});
+  SceneBox box;
+  box.pose.translation() = Eigen::Vector3d(1.0, 0, 0.5);
+  box.half_extents = {0.05, 0.1, 0.1};
+  s.boxes.push_back(box);
+  const PinholeIntrinsics k = kinectDefaultIntrinsics();
+  RgbdFrame f = s.render(k, lookAt({0, 0, 0.5}, {1, 0, 0.5}));
+  DepthSensorParams p;
+  p.noise_coeff = 0;
+  p.quantise = false;
+  std::mt19937_64 rng(1);
+  cv::Mat d = f.depth.clone();
+  applyDepthSensorModel(d, k, p, rng);
+  // Row through the box: right of its right edge (projector on the left), a
+  // band of width f b (1/z_near - 1/z_far) loses its depth.
+  const int v = 240;
+  int edge = -1;
+  for (int u = 320; u < 639; ++u)
+    if (f.depth.at<float>(v, u) < 1.5f && f.depth.at<float>(v, u + 1) > 1.5f) edge = u;
+  ASSERT_GT(edge, 0);
+  const double band = k.fx * p.baseline_m * (1 / 0.95 - 1 / 2.0);
+  int missing = 0;
+  for (int u = edge + 1; u < 639 && std::isnan(d.at<float>(v, u)); ++u) ++missing;
+  EXPECT_NEAR(missing, band, 2.0);
+  EXPECT_TRUE(std::isfinite(d.at<float>(v, edge)));  // the occluder itself keeps its depth
+}
+
+TEST(Sim, DepthBeforeNoiseMatchesTheTableWithinAMillimetre) {
+  SimCell cell = makeCell(1);
+  cell.placeObject("water_bottle");
+  const RgbdFrame f = cell.grab(false);
+  const PinholeIntrinsics& k = f.intrinsics;
+  int checked = 0;
+  for (int u : {100, 320, 540})
+    for (int v : {300, 400, 470}) {
+      // Ray through the pixel, hit with the table top z = -0.05.
+      const Eigen::Vector3d dir = f.T_base_camera.linear() * k.backproject(u, v, 1.0);
+      const Eigen::Vector3d o = f.T_base_camera.translation();
+      const double t = (-0.05 - o.z()) / dir.z();
+      const Eigen::Vector3d hit = o + t * dir;
+      if (hit.x() < 0.25 || hit.x() > 0.95 || std::abs(hit.y()) > 0.55) continue;  // off the table
+      const float z = f.depth.at<float>(v, u);
+      if (!std::isfinite(z) || std::abs(z - t) > 0.05) continue;  // something else in the way
+      EXPECT_NEAR(z, t, 0.001) << u << "," << v;
+      ++checked;
+    }
+  EXPECT_GE(checked, 4);
+}
+
+TEST(Sim, AKnownPointProjectsWhereItIsSeen) {
+  SimCell cell = makeCell(2);
+  const Eigen::Vector3d base = cell.placeObject("water_bottle");
+  const RgbdFrame f = cell.grab(false);
+  const Eigen::Vector3d axis_mid = base + Eigen::Vector3d(0, 0, 0.115);
+  const Eigen::Vector3d p = f.T_base_camera.inverse() * axis_mid;
+  const Eigen::Vector2d px = f.intrinsics.project(p);
+  ASSERT_TRUE(f.intrinsics.contains(px.x(), px.y()));
+  const float z = f.depth.at<float>(int(std::lround(px.y())), int(std::lround(px.x())));
+  // The ray to the axis meets the bottle's front r before the axis,
+  // horizontally: z_front = z_axis (1 - r / h), h = horizontal distance to the axis.
+  const Eigen::Vector3d cam = f.T_base_camera.translation();
+  const double h = (axis_mid - cam).head<2>().norm();
+  EXPECT_NEAR(z, p.z() * (1 - 0.035 / h), 0.003);
+  // Intrinsics agree with the 45-degree vertical field of view.
+  EXPECT_NEAR(f.intrinsics.fy, 240.0 / std::tan(22.5 * M_PI / 180), 1e-6);
+}
+
+TEST(Sim, SameSeedSameFrames) {
+  SimCell a = makeCell(9), b = makeCell(9), c = makeCell(10);
+  const Eigen::Vector3d pa = a.placeObject("soda_can");
+  EXPECT_EQ(pa, b.placeObject("soda_can"));
+  EXPECT_NE(pa, c.placeObject("soda_can"));
+  const RgbdFrame fa = a.grab(), fb = b.grab();
+  EXPECT_EQ(cv::norm(fa.color, fb.color, cv::NORM_INF), 0.0);
+  cv::Mat da = fa.depth.clone(), db = fb.depth.clone();
+  cv::patchNaNs(da, -1);
+  cv::patchNaNs(db, -1);
+  EXPECT_EQ(cv::norm(da, db, cv::NORM_INF), 0.0);
+}
+
+TEST(Sim, MujocoErrorsThrowInsteadOfWaitingOnStdin) {
+  SimCell cell = makeCell(1);  // installs the handlers
+  EXPECT_ERROR_MENTIONS(mju_error("simulated failure"), "MuJoCo error", "simulated failure");
+}
+
+TEST(Sim, MissingOrInvalidSceneNamesTheFile) {
+  TempDir dir;
+  EXPECT_ERROR_MENTIONS(MujocoWorld(dir / "none.xml"), "none.xml", "no such MJCF");
+  std::ofstream(dir / "bad.xml") << "<mujoco><worldbody><geom type='sphere'/></worldbody><bogus/></mujoco>";
+  EXPECT_ERROR_MENTIONS(MujocoWorld(dir / "bad.xml"), "bad.xml", "invalid MJCF");
+  SimCell cell = makeCell(1);
+  EXPECT_ERROR_MENTIONS(cell.world().cameraId("nope"), "no camera named 'nope'");
+  EXPECT_ERROR_MENTIONS(cell.placeObject("teapot"), "teapot", "water_bottle");
+}
+
+TEST(Sim, ConfigErrorsNameFileAndField) {
+  TempDir dir;
+  for (const char* f : {"objects.yaml", "sim.yaml"}) {
+    std::ifstream in(kConfigs + "/" + f);
+    std::string t((std::istreambuf_iterator<char>(in)), {});
+    if (std::string(f) == "sim.yaml") t.replace(t.find("diameter_m: 0.20"), 16, "diameter_m: -1");
+    std::ofstream(dir / f) << t;
+  }
+  EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", "placement.diameter_m");
+}
+
+TEST(Drivers, OpenNI2WithoutADeviceSaysSo) {
+  try {
+    OpenNI2Camera cam;
+    GTEST_SKIP() << "an OpenNI2 device is connected: " << cam.name();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no OpenNI2 device"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Drivers, DatasetCameraEndsWithAClearError) {
+  TempDir dir;
+  writePngPair(dir / "pair", SyntheticScene{}.render(kinectDefaultIntrinsics(), Eigen::Isometry3d::Identity()));
+  DatasetCamera cam(dir / "pair");
+  EXPECT_NO_THROW(cam.grab());
+  EXPECT_ERROR_MENTIONS(cam.grab(), "end of the recorded frames");
+  EXPECT_TRUE(cam.finished());
+}
+
+TEST(Drivers, CylinderMeshHasWrappedTextureCoordinates) {
+  const std::string obj = cylinderObj(16);
+  int v = 0, vt = 0, f = 0;
+  std::istringstream in(obj);
+  std::string line;
+  while (std::getline(in, line)) v += line.rfind("v ", 0) == 0, vt += line.rfind("vt ", 0) == 0, f += line.rfind("f ", 0) == 0;
+  EXPECT_EQ(v, 2 * 17 + 2);  // the seam column twice, plus the two cap centres
+  EXPECT_EQ(vt, 2 * 17 + 1);
+  EXPECT_EQ(f, 4 * 16);
+  EXPECT_NE(obj.find("vt 1 1"), std::string::npos);  // u runs from 0 to 1 around
+}
