@@ -17,7 +17,8 @@ check() {  # check NAME EXPECTED_EXIT PATTERN -- command...
 
 check help 0 "info" -- "$bin" --help
 check no-subcommand 106 "subcommand" -- "$bin"
-check demo 0 "demo: 3 ROIs|, 3 ROIs" -- "$bin" demo --out "$tmp/demo"
+check demo 0 "demo: 13 superpixels, 3 ROIs" -- "$bin" demo --out "$tmp/demo" --no-sim
+check demo-sim 0 "demo \(sim\): reliable after" -- "$bin" demo --out "$tmp/demo_sim"
 check info-demo-pcd 0 '"width": 640' -- "$bin" info "$tmp/demo/frame.pcd" --json
 check info-demo-pair 0 "PNG pair" -- "$bin" info "$tmp/demo/frame"
 check info-demo-fx 0 '"fx": 52[45]\.' -- "$bin" info "$tmp/demo/frame.pcd" --json
@@ -63,6 +64,16 @@ PY
 else
   echo "skip: $data/oxford not found (shared data absent)"
 fi
+
+# sim snapshot / record
+check sim-snapshot 0 "wrote" -- "$bin" sim snapshot --seed 3 --object soda_can --out "$tmp/snap"
+check sim-snapshot-pair 0 '"valid_fraction": 0\.[6-9]' -- "$bin" info "$tmp/snap" --json
+check sim-snapshot-unknown 1 "known objects" -- "$bin" sim snapshot --object teapot --out "$tmp/snap2"
+check record-sim 0 "recorded 3 frames" -- "$bin" record --source sim --frames 3 --out "$tmp/rec"
+check record-tum 0 '"frames": 3' -- "$bin" info "$tmp/rec" --json
+check record-openni2 1 "no OpenNI2 device" -- "$bin" record --source openni2 --frames 1 --out "$tmp/oni"
+if [ -e "$tmp/oni" ]; then fail=$((fail + 1)); echo "FAIL record-openni2 left a folder"; else pass=$((pass + 1)); fi
+check record-dataset 0 "recorded 1 frames" -- "$bin" record --source "$tmp/snap" --frames 5 --out "$tmp/rec2"
 
 # db build / info / bench db
 check db-build 0 "1 references of water_bottle" -- "$bin" db build --object water_bottle --out "$tmp/bottle.vsgdb" "$tmp/demo/frame.pcd"
