@@ -16,3 +16,8 @@ sensor:                               # Asus Xtion PRO LIVE depth model
   quantise: true                      # bool, quantise depth through the disparity; default true
   rate_hz: 30                         # Hz, frame rate; default 30
 pan_tilt_home_rad: [0.0, 0.85]        # rad, pan and tilt at the start of a trial (tilt > 0 looks down); default [0.0, 0.85]
+arm_error:                            # the low-accuracy arm (paper: ~3 cm, not repeatable)
+  sigma_m: 0.0188                     # m, per-axis std of the fresh error at every move (mean |e| = 1.596 sigma = 30 mm); default 0.0188
+  drift_step_m: 0.002                 # m, per-move step of the slow drift (bounded random walk); default 0.002
+  drift_max_m: 0.010                  # m, bound of the drift; default 0.010
+  seed: 1                             # error generator seed (a trial's seed is added); default 1

@@ -53,8 +53,14 @@
     <default class="visual">
       <geom contype="0" conaffinity="0"/>
     </default>
+    <!-- Arm links do not collide with each other (contype 2 & conaffinity 1 = 0)
+         but do with the table and objects (contype 1, conaffinity 1). -->
+    <default class="arm">
+      <geom material="arm" contype="2" conaffinity="1"/>
+      <joint damping="12" armature="0.1"/>
+    </default>
     <default class="finger">
-      <geom material="finger" friction="1.5 0.02 0.0001" condim="4" priority="1"/>
+      <geom material="finger" friction="1.5 0.02 0.0001" condim="4" priority="1" contype="2" conaffinity="1"/>
     </default>
     <position kp="400" forcerange="-150 150"/>
   </default>
@@ -88,29 +94,29 @@
     </body>
 
     <!-- 7-DOF arm, links along +z in the zero pose. -->
-    <body name="arm_base" pos="0 0 0">
-      <geom type="cylinder" size="0.06 0.05" pos="0 0 0.05" material="arm"/>
+    <body name="arm_base" pos="0 0 0" childclass="arm">
+      <geom type="cylinder" size="0.06 0.05" pos="0 0 0.05"/>
       <body name="shoulder" pos="0 0 0.10">
         <joint name="j1_shoulder_yaw" axis="0 0 1" range="-2.6 2.6"/>
-        <geom type="cylinder" size="0.05 0.04" material="arm"/>
+        <geom type="cylinder" size="0.05 0.04"/>
         <body name="upper_arm" pos="0 0 0.05">
           <joint name="j2_shoulder_pitch" axis="0 1 0" range="-2.0 2.0"/>
-          <geom type="capsule" fromto="0 0 0 0 0 0.36" size="0.04" material="arm"/>
+          <geom type="capsule" fromto="0 0 0 0 0 0.36" size="0.04"/>
           <body name="upper_arm_roll" pos="0 0 0.20">
             <joint name="j3_upper_arm_roll" axis="0 0 1" range="-2.6 2.6"/>
             <inertial pos="0 0 0" mass="0.3" diaginertia="0.001 0.001 0.001"/>
             <body name="forearm" pos="0 0 0.20">
               <joint name="j4_elbow" axis="0 1 0" range="-2.4 2.4"/>
-              <geom type="capsule" fromto="0 0 0 0 0 0.36" size="0.035" material="arm"/>
+              <geom type="capsule" fromto="0 0 0 0 0 0.36" size="0.035"/>
               <body name="forearm_roll" pos="0 0 0.20">
                 <joint name="j5_forearm_roll" axis="0 0 1" range="-2.6 2.6"/>
                 <inertial pos="0 0 0" mass="0.3" diaginertia="0.001 0.001 0.001"/>
                 <body name="wrist" pos="0 0 0.20">
                   <joint name="j6_wrist_pitch" axis="0 1 0" range="-2.0 2.0"/>
-                  <geom type="sphere" size="0.035" material="arm"/>
+                  <geom type="sphere" size="0.035"/>
                   <body name="hand" pos="0 0 0.04">
                     <joint name="j7_wrist_roll" axis="0 0 1" range="-2.9 2.9"/>
-                    <geom name="palm" type="box" size="0.085 0.03 0.02" pos="0 0 0.03" material="arm"/>
+                    <geom name="palm" type="box" size="0.085 0.03 0.02" pos="0 0 0.03"/>
                     <!-- Gripper basis G (paper Eq. FingerPosWithMargin): origin at the finger
                          roots, x across the opening, z from the fingertips back to the wrist. -->
                     <site name="gripper_basis" pos="0 0 0.05" euler="3.14159265 0 0" size="0.005"/>

@@ -26,6 +26,7 @@ SimConfig loadSimConfig(const std::string& dir) {
   const auto home = root.numbers("pan_tilt_home_rad", 2, 2, -3.2, 3.2);
   c.pan_home_rad = home[0];
   c.tilt_home_rad = home[1];
+  c.arm_error = parseArmErrorParams(root.child("arm_error"));
   root.rejectUnknownKeys();
   return c;
 }

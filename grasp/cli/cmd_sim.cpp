@@ -1,5 +1,7 @@
 // `vsgrasp sim make-assets` and `vsgrasp sim snapshot`.
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 
@@ -82,6 +84,58 @@ void runRecord(const RecordOptions& o) {
   std::printf("recorded %d frames from %s into %s (TUM RGB-D layout)\n", n, camera->name().c_str(), o.out.c_str());
 }
 
+struct ArmErrorOptions {
+  int moves = 200;
+  std::uint64_t seed = 1;
+  bool json = false;
+  std::string config_dir = defaultConfigDir();
+};
+
+void runArmError(const ArmErrorOptions& o) {
+  SimConfig cfg = loadSimConfig(o.config_dir);
+  cfg.arm_error.seed += o.seed;
+  SimCell cell(cfg, loadObjectCatalog(o.config_dir + "/objects.yaml"), o.seed);
+  cell.placeObject("water_bottle");
+  SimArm arm(cell.world(), cfg.arm_error);
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> ux(0.40, 0.60), uy(-0.15, 0.15), uz(0.05, 0.25);  // around the grasping area
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = Eigen::Vector3d::UnitY();   // x_G across the opening, horizontal
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = -Eigen::Vector3d::UnitX();  // z_G back to the wrist: approach along +x
+  std::vector<double> err_mm;
+  int unreachable = 0;
+  const double wall0 = double(std::clock()) / CLOCKS_PER_SEC;
+  for (int i = 0; i < o.moves; ++i) {
+    T.translation() = Eigen::Vector3d(ux(rng), uy(rng), uz(rng));
+    try {
+      arm.commandPose(T);
+    } catch (const Error&) {
+      ++unreachable;
+      continue;
+    }
+    for (int k = 0; k < 750; ++k) {  // up to 1.5 s to settle
+      cell.world().step(10);
+      if (!arm.state().moving && k > 20) break;
+    }
+    err_mm.push_back(1000 * (arm.truePose().translation() - T.translation()).norm());
+  }
+  if (err_mm.empty()) throw Error("sim arm-error: no commanded pose was reachable");
+  std::vector<double> s = err_mm;
+  std::sort(s.begin(), s.end());
+  double mean = 0;
+  for (double e : s) mean += e / double(s.size());
+  auto q = [&](double f) { return s[std::min(s.size() - 1, std::size_t(f * double(s.size() - 1) + 0.5))]; };
+  const double cpu_s = double(std::clock()) / CLOCKS_PER_SEC - wall0;
+  if (o.json) {
+    std::printf("{\"moves\": %zu, \"unreachable\": %d, \"mean_mm\": %.2f, \"p50_mm\": %.2f, \"p90_mm\": %.2f, \"max_mm\": %.2f, \"cpu_s\": %.2f}\n",
+                s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
+    return;
+  }
+  std::printf("end-effector error over %zu moves (%d unreachable): mean %.1f mm, p50 %.1f, p90 %.1f, max %.1f mm (%.1f s CPU)\n",
+              s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
+}
+
 }  // namespace
 
 void addRecordCommand(CLI::App& app) {
@@ -116,6 +170,13 @@ void addSimCommand(CLI::App& app) {
   snap->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   snap->add_flag("--no-noise", o->no_noise, "perfect depth (no sensor model)");
   snap->callback([o] { runSnapshot(*o); });
+  auto* ae = sim->add_subcommand("arm-error", "End-effector error distribution of the simulated low-accuracy arm");
+  auto a = std::make_shared<ArmErrorOptions>();
+  ae->add_option("--moves", a->moves, "random commanded poses")->check(CLI::Range(1, 100000))->capture_default_str();
+  ae->add_option("--seed", a->seed, "seed")->capture_default_str();
+  ae->add_option("--config-dir", a->config_dir, "folder of the YAML configs")->capture_default_str();
+  ae->add_flag("--json", a->json, "print the statistics as JSON");
+  ae->callback([a] { runArmError(*a); });
 }
 
 }  // namespace vsgrasp::cli

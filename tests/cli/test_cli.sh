@@ -75,6 +75,14 @@ check record-openni2 1 "no OpenNI2 device" -- "$bin" record --source openni2 --f
 if [ -e "$tmp/oni" ]; then fail=$((fail + 1)); echo "FAIL record-openni2 left a folder"; else pass=$((pass + 1)); fi
 check record-dataset 0 "recorded 1 frames" -- "$bin" record --source "$tmp/snap" --frames 5 --out "$tmp/rec2"
 
+out="$("$bin" sim arm-error --moves 40 --json)"
+if python3 - "$out" <<'PY'
+import json, sys
+j = json.loads(sys.argv[1])
+assert j["moves"] >= 35 and 18 <= j["mean_mm"] <= 50 and j["p50_mm"] <= j["p90_mm"] <= j["max_mm"], j
+PY
+then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL sim-arm-error: $out"; fi
+
 # db build / info / bench db
 check db-build 0 "1 references of water_bottle" -- "$bin" db build --object water_bottle --out "$tmp/bottle.vsgdb" "$tmp/demo/frame.pcd"
 check db-info 0 '"references": 1' -- "$bin" db info "$tmp/bottle.vsgdb" --json

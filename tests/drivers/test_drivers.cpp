@@ -206,3 +206,43 @@ TEST(Drivers, CylinderMeshHasWrappedTextureCoordinates) {
   EXPECT_EQ(f, 4 * 16);
   EXPECT_NE(obj.find("vt 1 1"), std::string::npos);  // u runs from 0 to 1 around
 }
+
+TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
+  SimConfig cfg = loadSimConfig(kConfigs);
+  SimCell cell(cfg, loadObjectCatalog(kConfigs + "/objects.yaml"), 4);
+  cell.placeObject("water_bottle");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = -Eigen::Vector3d::UnitX();
+  T.translation() = Eigen::Vector3d(0.5, 0.05, 0.15);
+  // Nominal kinematics: inverse then forward gives the pose back.
+  ArmErrorParams exact;
+  exact.sigma_m = exact.drift_step_m = 0;
+  SimArm arm(cell.world(), exact);
+  const ArmJoints q = arm.inverse(T, arm.state().commanded);
+  EXPECT_LT((arm.forward(q).translation() - T.translation()).norm(), 0.002);
+  // With no injected error the servos land within a centimetre (gravity sag).
+  arm.commandPose(T);
+  cell.world().step(1000);
+  EXPECT_LT((arm.truePose().translation() - T.translation()).norm(), 0.01);
+  EXPECT_FALSE(arm.state().moving);
+  // Out of reach is an error naming the problem, not a silent pose.
+  Eigen::Isometry3d far = T;
+  far.translation() = Eigen::Vector3d(2.0, 0, 0.2);
+  EXPECT_ERROR_MENTIONS(arm.commandPose(far), "out of reach");
+  // The injected error: fresh per move, mean |e| = sigma 2 sqrt(2 / pi) (30 mm by default).
+  SimArm noisy(cell.world(), cfg.arm_error);
+  double sum = 0;
+  const int moves = 200;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  for (int i = 0; i < moves; ++i) {
+    noisy.commandPose(T);
+    if (i == 0) first = noisy.lastError();
+    sum += noisy.lastError().norm();
+  }
+  const double expected = cfg.arm_error.sigma_m * 2 * std::sqrt(2 / M_PI);
+  EXPECT_NEAR(sum / moves, expected, 0.15 * expected);
+  noisy.commandPose(T);
+  EXPECT_GT((noisy.lastError() - first).norm(), 1e-3) << "the error is not repeatable";
+}

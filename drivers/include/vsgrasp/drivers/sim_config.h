@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/depth_sensor_model.h"
 
 namespace vsgrasp {
@@ -17,6 +18,7 @@ struct SimConfig {
   DepthSensorParams sensor;
   double rate_hz = 30;
   double pan_home_rad = 0.0, tilt_home_rad = 0.85;
+  ArmErrorParams arm_error;
 };
 
 // Throws vsgrasp::Error naming file and field.
