@@ -136,7 +136,36 @@ void runArmError(const ArmErrorOptions& o) {
               s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
 }
 
+void runBenchSim(double seconds, bool json, const std::string& config_dir) {
+  SimCell cell(loadSimConfig(config_dir), loadObjectCatalog(config_dir + "/objects.yaml"), 1);
+  cell.placeObject("water_bottle");
+  SimCamera camera(cell);
+  camera.grab();  // the first frame creates the GL context: not timed
+  const double t0 = cell.world().time();
+  const auto w0 = std::chrono::steady_clock::now();
+  int frames = 0;
+  while (cell.world().time() - t0 < seconds) camera.grab(), ++frames;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  const double sim = cell.world().time() - t0, ratio = sim / wall;
+  if (json)
+    std::printf("{\"sim_s\": %.3f, \"wall_s\": %.3f, \"frames\": %d, \"realtime_factor\": %.2f}\n", sim, wall, frames, ratio);
+  else
+    std::printf("simulated %.2f s with a 30 Hz RGB-D frame rendered each period (%d frames, depth model on) in %.2f s: "
+                "%.2fx real time\n", sim, frames, wall, ratio);
+}
+
 }  // namespace
+
+void addBenchSimCommand(CLI::App& bench) {
+  auto* cmd = bench.add_subcommand("sim", "Simulated seconds per wall second with the 30 Hz camera rendering every frame");
+  auto seconds = std::make_shared<double>(5.0);
+  auto json = std::make_shared<bool>(false);
+  auto cfg = std::make_shared<std::string>(defaultConfigDir());
+  cmd->add_option("--seconds", *seconds, "simulated time")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+  cmd->add_option("--config-dir", *cfg, "folder of the YAML configs")->capture_default_str();
+  cmd->add_flag("--json", *json, "print the figures as JSON");
+  cmd->callback([seconds, json, cfg] { runBenchSim(*seconds, *json, *cfg); });
+}
 
 void addRecordCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("record", "Record frames from a source into a TUM RGB-D folder");

@@ -16,5 +16,6 @@ void addDbCommand(CLI::App& app);
 void addBenchDbCommand(CLI::App& bench);
 void addSimCommand(CLI::App& app);
 void addRecordCommand(CLI::App& app);
+void addBenchSimCommand(CLI::App& bench);
 
 }  // namespace vsgrasp::cli

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addDbCommand(app);
   vsgrasp::cli::addSimCommand(app);
   vsgrasp::cli::addRecordCommand(app);
+  vsgrasp::cli::addBenchSimCommand(*bench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

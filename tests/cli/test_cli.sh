@@ -69,6 +69,7 @@ fi
 check sim-snapshot 0 "wrote" -- "$bin" sim snapshot --seed 3 --object soda_can --out "$tmp/snap"
 check sim-snapshot-pair 0 '"valid_fraction": 0\.[6-9]' -- "$bin" info "$tmp/snap" --json
 check sim-snapshot-unknown 1 "known objects" -- "$bin" sim snapshot --object teapot --out "$tmp/snap2"
+check bench-sim 0 "x real time" -- "$bin" bench sim --seconds 0.5
 check record-sim 0 "recorded 3 frames" -- "$bin" record --source sim --frames 3 --out "$tmp/rec"
 check record-tum 0 '"frames": 3' -- "$bin" info "$tmp/rec" --json
 check record-openni2 1 "no OpenNI2 device" -- "$bin" record --source openni2 --frames 1 --out "$tmp/oni"
