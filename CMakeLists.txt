@@ -21,6 +21,11 @@ if(VSGRASP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Debian's PCL 1.13 is built as C++14, where Eigen-aligned classes use their
+# own operator new/delete; a C++17 user would switch to the standard aligned
+# new and free PCL's objects with the wrong allocator (PCL pull request 5793
+# sets this for PCL >= 1.14). Keep Eigen's C++14 mechanism everywhere.
+add_compile_definitions(EIGEN_HAS_CXX17_OVERALIGN=0)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
 # Only the PCL components we use: keeps include paths and link lines short.

@@ -238,7 +238,11 @@ RgbdFrame bottleFrame(const Eigen::Vector3d& base, double yaw, const cv::Mat& la
   c.material.texture_size_m = {2 * M_PI * 0.035, 0.23};
   // Rotating the bottle about its axis shifts the label around it.
   const int shift = int(yaw / (2 * M_PI) * label.cols) % label.cols;
-  if (shift > 0) cv::hconcat(label.colRange(shift, label.cols), label.colRange(0, shift), c.material.texture);
+  if (shift > 0) {
+    cv::Mat rolled;  // a new buffer: the material's texture shares the label's
+    cv::hconcat(label.colRange(shift, label.cols), label.colRange(0, shift), rolled);
+    c.material.texture = rolled;
+  }
   s.cylinders.push_back(c);
   RgbdFrame f = s.render(defaultSyntheticIntrinsics(), lookAt({-0.10, 0.0, 0.60}, {0.50, 0.0, 0.05}));
   f.stamp_s = stamp;
