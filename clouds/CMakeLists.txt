@@ -1,6 +1,7 @@
 # vsgrasp_clouds: RGB-D frames, organised clouds, dataset readers/writers,
 # validated configuration. The bottom of the dependency graph.
 add_library(vsgrasp_clouds
+  src/atomic_file.cpp
   src/rgbd_frame.cpp
   src/organized_cloud.cpp
   src/pcd_io.cpp

@@ -10,6 +10,7 @@
 #include <limits>
 #include <sstream>
 
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 
@@ -32,15 +33,6 @@ cv::Mat readImage(const std::string& path) {
   }
   if (img.empty()) throw Error(path + ": cannot decode image (corrupt, truncated or not an image)");
   return img;
-}
-
-void moveIntoPlace(const fs::path& tmp, const fs::path& dest) {
-  std::error_code ec;
-  fs::rename(tmp, dest, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error(dest.string() + ": cannot move the written file into place");
-  }
 }
 
 }  // namespace
@@ -85,13 +77,7 @@ void writeCameraInfo(const std::string& path, const PinholeIntrinsics& k, const 
   y << "]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n";
   y << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, 0, " << k.fy
     << ", " << k.cy << ", 0, 0, 0, 1, 0]\n";
-  const fs::path tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << y.str();
-    if (!out) throw Error(path + ": cannot write camera_info file");
-  }
-  moveIntoPlace(tmp, path);
+  writeFileAtomically(path, y.str());
 }
 
 cv::Mat readDepthPng(const std::string& path, double units_per_m, cv::Size expected) {
@@ -146,21 +132,13 @@ cv::Mat readColorImage(const std::string& path, cv::Size expected) {
 }
 
 void writeImage(const std::string& path, const cv::Mat& image) {
-  const fs::path dest(path);
-  // Keep the extension last: OpenCV picks the encoder from it.
-  const fs::path tmp = dest.parent_path() / (".tmp-" + dest.filename().string());
-  bool ok = false;
-  try {
-    ok = cv::imwrite(tmp.string(), image);
-  } catch (const cv::Exception& e) {
-    ok = false;
-  }
-  if (!ok) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw Error(path + ": cannot write image");
-  }
-  moveIntoPlace(tmp, dest);
+  writeViaTemporary(path, [&](const std::string& tmp) {
+    try {
+      return cv::imwrite(tmp, image);  // the temporary keeps the extension: OpenCV picks the encoder from it
+    } catch (const cv::Exception&) {
+      return false;
+    }
+  });
 }
 
 bool isPngPairFolder(const std::string& dir) {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <system_error>
 
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/error.h"
 
 namespace fs = std::filesystem;
@@ -100,21 +101,10 @@ PcdContents readOrganizedPcd(const std::string& path) {
 }
 
 void writePcd(const std::string& path, const Cloud& cloud) {
-  const fs::path dest(path);
-  std::error_code ec;
-  if (dest.has_parent_path() && !fs::is_directory(dest.parent_path(), ec))
-    throw Error(path + ": folder " + dest.parent_path().string() + " does not exist");
-  const fs::path tmp = dest.string() + ".tmp";
-  pcl::PCDWriter writer;
-  if (writer.writeBinaryCompressed(tmp.string(), cloud) < 0) {
-    fs::remove(tmp, ec);
-    throw Error(path + ": cannot write PCD file");
-  }
-  fs::rename(tmp, dest, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error(path + ": cannot move the written PCD file into place: " + ec.message());
-  }
+  writeViaTemporary(path, [&](const std::string& tmp) {
+    pcl::PCDWriter writer;
+    return writer.writeBinaryCompressed(tmp, cloud) >= 0;
+  });
 }
 
 }  // namespace vsgrasp

@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 
@@ -137,15 +138,10 @@ void TumWriter::close() {
   if (closed_) return;
   closed_ = true;
   auto write_list = [&](const std::string& file, const std::vector<StampedFile>& list, const char* what) {
-    const fs::path dest = fs::path(dir_) / file, tmp = dest.string() + ".tmp";
-    {
-      std::ofstream out(tmp);
-      out << "# " << what << " images\n# written by vsgrasp\n# timestamp filename\n" << std::fixed
-          << std::setprecision(6);
-      for (const auto& f : list) out << f.stamp_s << " " << f.path << "\n";
-      if (!out) throw Error(dest.string() + ": cannot write");
-    }
-    fs::rename(tmp, dest);
+    std::ostringstream out;
+    out << "# " << what << " images\n# written by vsgrasp\n# timestamp filename\n" << std::fixed << std::setprecision(6);
+    for (const auto& f : list) out << f.stamp_s << " " << f.path << "\n";
+    writeFileAtomically((fs::path(dir_) / file).string(), out.str());
   };
   write_list("rgb.txt", rgb_, "color");
   write_list("depth.txt", depth_, "depth");

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
@@ -39,13 +40,7 @@ void writeSimAssets(const std::string& dir, const ObjectCatalog& objects) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create folder: " + ec.message());
-  const fs::path obj = fs::path(dir) / "cylinder.obj", tmp = obj.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << cylinderObj();
-    if (!out) throw Error(obj.string() + ": cannot write");
-  }
-  fs::rename(tmp, obj);
+  writeFileAtomically((fs::path(dir) / "cylinder.obj").string(), cylinderObj());
   unsigned seed = 1;
   for (const ObjectSpec& o : objects.objects)
     writeImage((fs::path(dir) / (o.name + "_label.png")).string(), makeLabelTexture(seed++ * 7919u, 512, 256));

@@ -6,9 +6,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <iostream>
 
 #include "commands.h"
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
@@ -186,10 +188,10 @@ void runBench(const BenchOptions& o) {
   fs::create_directories(o.out, ec);
   const fs::path csv = fs::path(o.out) / "matching_time.csv";
   {
-    std::ofstream out(csv);
+    std::ostringstream out;
     out << "size;all_ms;probabilistic_ms\n";
     for (std::size_t i = 0; i < o.sizes.size(); ++i) out << o.sizes[i] << ";" << all[i] << ";" << prob[i] << "\n";
-    if (!out) throw Error(csv.string() + ": cannot write");
+    writeFileAtomically(csv.string(), out.str());
   }
   // A PNG plot when gnuplot is there.
   std::string plot = "";

@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
@@ -70,17 +71,14 @@ void runDetect(const DetectOptions& o) {
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   const double ms = timeDetect(*det, img, mask, 5, kps, desc);
-  const fs::path out(o.out), tmp = out.parent_path() / (".tmp-" + out.filename().string());
-  {
-    cv::FileStorage fsw(tmp.string(), cv::FileStorage::WRITE);
-    if (!fsw.isOpened()) throw Error(o.out + ": cannot write");
+  writeViaTemporary(o.out, [&](const std::string& tmp) {
+    cv::FileStorage fsw(tmp, cv::FileStorage::WRITE);
+    if (!fsw.isOpened()) return false;
     cv::write(fsw, "keypoints", kps);
     fsw << "descriptors" << desc;
     fsw << "detector" << p.detector;
-  }
-  std::error_code ec;
-  fs::rename(tmp, out, ec);
-  if (ec) throw Error(o.out + ": cannot move the written file into place: " + ec.message());
+    return true;
+  });
   if (o.json)
     std::cout << nlohmann::json{{"keypoints", kps.size()}, {"ms", ms}}.dump() << "\n";
   else

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
@@ -33,16 +34,6 @@ nlohmann::json roiJson(const Roi& r, std::size_t i) {
           {"axis", {r.axis.x(), r.axis.y(), r.axis.z()}},
           {"width_m", r.width_m},
           {"height_m", r.height_m}};
-}
-
-void writeText(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw Error(path.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
 }
 
 void run(const Options& o) {
@@ -77,8 +68,8 @@ void run(const Options& o) {
     for (const auto& [stem, image] : fig.panels) writeImage((fs::path(o.out) / (stem + ".png")).string(), image);
     writeImage((fs::path(o.out) / "roi_labels.png").string(), roiLabelImage(r.rois, frame->depth.size()));
     const int column = o.column >= 0 ? o.column : frame->width() / 2;
-    writeText(fs::path(o.out) / "column_derivatives.csv", columnDerivativesCsv(r.depth_m, column));
-    writeText(fs::path(o.out) / "rois.json", doc.dump(2) + "\n");
+    writeFileAtomically((fs::path(o.out) / "column_derivatives.csv").string(), columnDerivativesCsv(r.depth_m, column));
+    writeFileAtomically((fs::path(o.out) / "rois.json").string(), doc.dump(2) + "\n");
   }
   if (o.json) {
     std::cout << doc.dump(2) << "\n";

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <numeric>
 
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 
@@ -117,24 +118,12 @@ void ReferenceDatabase::save(const std::string& path) const {
     if (!d.empty()) w.bytes(d.data, d.total() * d.elemSize());
   }
   const std::uint64_t sum = fnv1a(w.data());
-  const fs::path dest(path), tmp = dest.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw Error(path + ": cannot write reference database");
-    out.write(kMagic, sizeof kMagic);
-    const std::uint32_t version = kVersion;
-    out.write(reinterpret_cast<const char*>(&version), sizeof version);
-    out.write(w.data().data(), std::streamsize(w.data().size()));
-    out.write(reinterpret_cast<const char*>(&sum), sizeof sum);
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw Error(path + ": cannot write reference database");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, dest, ec);
-  if (ec) throw Error(path + ": cannot move the written database into place: " + ec.message());
+  std::string file(kMagic, sizeof kMagic);
+  const std::uint32_t version = kVersion;
+  file.append(reinterpret_cast<const char*>(&version), sizeof version);
+  file += w.data();
+  file.append(reinterpret_cast<const char*>(&sum), sizeof sum);
+  writeFileAtomically(path, file);
 }
 
 ReferenceDatabase ReferenceDatabase::load(const std::string& path) {

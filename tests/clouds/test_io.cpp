@@ -35,7 +35,7 @@ TEST(Pcd, WriteReadRoundTrip) {
   const RgbdFrame f = demoFrame();
   const Cloud::Ptr cloud = frameToCloud(f);
   writePcd(dir / "a.pcd", *cloud);
-  EXPECT_FALSE(fs::exists(dir / "a.pcd.tmp"));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 1) << "no temporary left behind";
   // binary_compressed, as the design asks
   std::ifstream in(dir / "a.pcd");
   std::string header((std::istreambuf_iterator<char>(in)), {});
