@@ -20,7 +20,7 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev
   libopenni2-dev
-  xvfb xauth gnuplot-nox
+  xvfb xauth gnuplot-nox python3
 )
 
 if [ "${VSGRASP_SKIP_APT:-0}" != 1 ]; then
