@@ -103,7 +103,7 @@ void addDemoCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("demo", "The pipeline so far: ROIs on a generated frame; detection and position filter in the simulation");
   auto out = std::make_shared<std::string>("vsgrasp_demo");
   auto no_sim = std::make_shared<bool>(false);
-  auto refs = std::make_shared<int>(24);
+  auto refs = std::make_shared<int>(50);  // the paper: 50 RGB-D images per object
   auto seed = std::make_shared<std::uint64_t>(1);
   cmd->add_option("--out", *out, "output folder")->capture_default_str();
   cmd->add_flag("--no-sim", *no_sim, "only the generated frame, no MuJoCo");
