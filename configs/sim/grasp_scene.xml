@@ -165,6 +165,12 @@
     </body>
   </worldbody>
 
+  <!-- A parallel gripper: the fingers move together (coupled like a rack), so
+       closing centres the object between them. -->
+  <equality>
+    <joint joint1="finger_left" joint2="finger_right" polycoef="0 1 0 0 0"/>
+  </equality>
+
   <actuator>
     <position name="j1" joint="j1_shoulder_yaw"/>
     <position name="j2" joint="j2_shoulder_pitch" kp="800" forcerange="-300 300"/>
@@ -173,8 +179,8 @@
     <position name="j5" joint="j5_forearm_roll"/>
     <position name="j6" joint="j6_wrist_pitch"/>
     <position name="j7" joint="j7_wrist_roll"/>
-    <position name="finger_left" joint="finger_left" kp="300" forcerange="-40 40"/>
-    <position name="finger_right" joint="finger_right" kp="300" forcerange="-40 40"/>
+    <position name="finger_left" joint="finger_left" kp="3000" forcerange="-40 40"/>
+    <position name="finger_right" joint="finger_right" kp="3000" forcerange="-40 40"/>
     <position name="pan" joint="pan" kp="50" forcerange="-10 10"/>
     <position name="tilt" joint="tilt" kp="50" forcerange="-10 10"/>
   </actuator>

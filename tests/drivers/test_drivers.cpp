@@ -246,3 +246,55 @@ TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
   noisy.commandPose(T);
   EXPECT_GT((noisy.lastError() - first).norm(), 1e-3) << "the error is not repeatable";
 }
+
+TEST(SimPhysics, CentredGraspLiftsTheBottleFifteenCentimetresWithoutSlip) {
+  SimCell cell = makeCell(5);
+  const Eigen::Vector3d base = cell.placeObject("water_bottle");
+  cell.world().step(100);
+  ArmErrorParams exact;
+  exact.sigma_m = exact.drift_step_m = 0;
+  SimArm arm(cell.world(), exact);
+  const int body = cell.world().bodyId("water_bottle");
+  auto bottle = [&] {
+    const double* p = cell.world().data()->xpos + 3 * body;
+    return Eigen::Vector3d(p[0], p[1], p[2]);
+  };
+  // A side grasp perpendicular to the axis, below the centre of mass (0.4 kg).
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = -Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d grasp(base.x() - 0.035, base.y(), base.z() + 0.09);
+  auto go = [&](const Eigen::Vector3d& p, double seconds) {
+    T.translation() = p;
+    arm.commandPose(T);
+    cell.world().step(int(seconds / 0.002));
+  };
+  arm.commandGripper(0.11);
+  go({0.42, base.y(), 0.22}, 2.0);
+  go(grasp + Eigen::Vector3d(-0.15, 0, 0.10), 1.5);
+  go(grasp + Eigen::Vector3d(-0.15, 0, 0), 1.0);
+  go(grasp, 1.5);
+  EXPECT_LT((bottle().head<2>() - base.head<2>()).norm(), 0.02) << "the approach must not knock the bottle over";
+  arm.commandGripper(0.06);  // slightly less than the 70 mm diameter
+  cell.world().step(500);
+  const Eigen::Vector3d before = bottle();
+  const double rel_before = before.z() - arm.truePose().translation().z();
+  for (int k = 1; k <= 30; ++k) go(grasp + Eigen::Vector3d(0, 0, 0.005 * k), 0.05);  // lift 15 cm in 5 mm steps
+  cell.world().step(500);
+  const Eigen::Vector3d after = bottle();
+  const double slip = (after.z() - arm.truePose().translation().z()) - rel_before;
+  EXPECT_GT(after.z() - before.z(), 0.12) << "lifted";
+  EXPECT_LT(std::abs(slip), 0.005) << "slip in the fingers";
+  // The contacts are observable: both fingers touch the bottle.
+  const mjModel* m = cell.world().model();
+  const mjData* d = cell.world().data();
+  bool left = false, right = false;
+  for (int i = 0; i < d->ncon; ++i) {
+    const int b1 = m->geom_bodyid[d->contact[i].geom1], b2 = m->geom_bodyid[d->contact[i].geom2];
+    const int other = b1 == body ? b2 : b2 == body ? b1 : -1;
+    left = left || other == cell.world().bodyId("finger_left");
+    right = right || other == cell.world().bodyId("finger_right");
+  }
+  EXPECT_TRUE(left && right);
+}
