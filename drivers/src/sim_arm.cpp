@@ -42,6 +42,7 @@ SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error) : world_(world),
   site_ = world_.siteId("gripper_basis");
   for (int i = 0; i < kArmJoints; ++i) {
     qadr_[i] = world_.model()->jnt_qposadr[world_.jointId(kJoints[i])];
+    dof_[i] = world_.model()->jnt_dofadr[world_.jointId(kJoints[i])];
     act_[i] = world_.actuatorId(kActuators[i]);
   }
   finger_act_[0] = world_.actuatorId("finger_left");
@@ -90,8 +91,7 @@ ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& 
     mj_jacSite(m, d, jacp.data(), jacr.data(), site_);
     Eigen::Matrix<double, 6, kArmJoints> J;
     for (int i = 0; i < kArmJoints; ++i) {
-      const int dof = m->jnt_dofadr[world_.jointId(kJoints[i])];
-      for (int r = 0; r < 3; ++r) J(r, i) = jacp[r * m->nv + dof], J(r + 3, i) = jacr[r * m->nv + dof];
+      for (int r = 0; r < 3; ++r) J(r, i) = jacp[r * m->nv + dof_[i]], J(r + 3, i) = jacr[r * m->nv + dof_[i]];
     }
     Eigen::Matrix<double, 6, 1> e;
     e << ep, 0.5 * er;
@@ -151,7 +151,7 @@ ArmState SimArm::state() const {
   double speed = 0;
   for (int i = 0; i < kArmJoints; ++i) {
     s.measured[i] = world_.data()->qpos[qadr_[i]];
-    speed = std::max(speed, std::abs(world_.data()->qvel[world_.model()->jnt_dofadr[world_.jointId(kJoints[i])]]));
+    speed = std::max(speed, std::abs(world_.data()->qvel[dof_[i]]));
   }
   s.moving = speed > 0.01;
   return s;

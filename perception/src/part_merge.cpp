@@ -47,8 +47,6 @@ std::vector<pcl::PointIndices> mergeParts(const Cloud& cloud, const cv::Mat& dep
   if (p.enabled && m > 1) {
     // Contacts between candidates, counted in a dense m x m table (m is small:
     // tens of regions), or a sorted key list when it is not.
-    const bool scaled = ep.mode == DepthEdgeParams::Mode::DepthScaled;
-    const float t1_m = float(ep.jump_threshold_mm_px * 1e-3);
     const bool dense = m <= 1024;
     std::vector<int> table(dense ? std::size_t(m) * m : 0, 0);
     std::vector<std::uint64_t> keys;
@@ -56,7 +54,7 @@ std::vector<pcl::PointIndices> mergeParts(const Cloud& cloud, const cv::Mat& dep
       const int a = cand[L[j]], c = cand[L[i]];
       if (a < 0 || a == c) return;
       const float z = std::min(Z[i], Z[j]), gap = std::abs(Z[i] - Z[j]);
-      if (gap > (scaled ? t1_m * z * z : t1_m) && !(p.across_jumps && gap <= p.max_gap_m)) return;
+      if (gap > ep.jumpStepM(z) && !(p.across_jumps && gap <= p.max_gap_m)) return;
       const int lo = std::min(a, c), hi = std::max(a, c);
       if (dense)
         ++table[std::size_t(lo) * m + hi];

@@ -96,8 +96,6 @@ void segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& edges, co
   if (p.restore_band_px > 0 && sp.count > 0) {
     // Breadth-first growth, one ring per step, into valid contour pixels.
     const int w = depth_m.cols, h = depth_m.rows;
-    const bool scaled = ep.mode == DepthEdgeParams::Mode::DepthScaled;
-    const float t1_m = float(ep.jump_threshold_mm_px * 1e-3);
     std::vector<int> frontier, next;
     int* L = sp.labels.ptr<int>(0);
     const float* Z = depth_m.ptr<float>(0);
@@ -106,7 +104,7 @@ void segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& edges, co
     auto grow = [&](int i, int j) {  // from labelled i into unlabelled j?
       if (L[j] || !V[j]) return;
       const float zi = Z[i];
-      if (std::abs(Z[j] - zi) > (scaled ? t1_m * zi * zi : t1_m)) return;  // never across a jump
+      if (std::abs(Z[j] - zi) > ep.jumpStepM(zi)) return;  // never across a jump
       L[j] = L[i];
       ++sp.pixel_count[L[i]];
       next.push_back(j);

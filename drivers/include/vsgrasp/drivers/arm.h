@@ -81,7 +81,7 @@ class SimArm : public Arm {
   std::mt19937_64 rng_;
   Eigen::Vector3d drift_ = Eigen::Vector3d::Zero(), last_error_ = Eigen::Vector3d::Zero();
   ArmState state_;
-  int site_, qadr_[kArmJoints], act_[kArmJoints], finger_act_[2];
+  int site_, qadr_[kArmJoints], dof_[kArmJoints], act_[kArmJoints], finger_act_[2];
 };
 
 class SimPanTilt : public PanTilt {

@@ -52,6 +52,12 @@ struct DepthEdgeParams {
 
   // Throws vsgrasp::Error naming the parameter when a value is out of range.
   void validate() const;
+  // The largest depth step between neighbouring pixels at depth z_m that is
+  // not a jump, in metres (the jump threshold, scaled as the mode says).
+  float jumpStepM(float z_m) const {
+    const float t = float(jump_threshold_mm_px * 1e-3);
+    return mode == Mode::DepthScaled ? t * z_m * z_m : t;
+  }
 };
 
 struct DepthEdgeImages {
