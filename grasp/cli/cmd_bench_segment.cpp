@@ -16,6 +16,7 @@
 #include "pcl_peer.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/pcd_io.h"
 #include "vsgrasp/perception/impl/cylinder_size_filter.hpp"
@@ -41,10 +42,6 @@ double percentile(std::vector<double> v, double q) {
   const std::size_t i = std::size_t(pos);
   const double f = pos - double(i);
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 // Ground truth of a labelled frame: mOSD labels 0 invalid, 1..9 background,

@@ -13,6 +13,7 @@
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/pcd_io.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
@@ -174,7 +175,7 @@ void runBench(const BenchOptions& o) {
         for (const FeatureSet& q : queries)
           if (q.keypoints.size() >= 4 && matchFeatures(q, refs[picked[k]], p.matching).valid(p.matching)) matched[k] = true;
       if (probabilistic) w.update(picked, matched);
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(msSince(t0));
     }
     std::sort(ms.begin(), ms.end());
     return ms[ms.size() / 2];

@@ -13,6 +13,7 @@
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/perception/features.h"
 
@@ -21,10 +22,6 @@ namespace fs = std::filesystem;
 namespace vsgrasp::cli {
 
 namespace {
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 cv::Mat readAnyImage(const std::string& path) {
   std::error_code ec;

@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/pcd_io.h"
 #include "vsgrasp/clouds/tum.h"
@@ -34,7 +35,7 @@ void runSnapshot(const SnapshotOptions& o) {
   cell.world().step(50);  // let it settle on the table (0.1 s)
   const auto t0 = std::chrono::steady_clock::now();
   const RgbdFrame f = cell.grab(!o.no_noise);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double ms = msSince(t0);
   std::error_code ec;
   fs::create_directories(o.out, ec);
   if (ec) throw Error(o.out + ": cannot create output folder: " + ec.message());

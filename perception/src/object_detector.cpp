@@ -7,14 +7,9 @@
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/stopwatch.h"
 
 namespace vsgrasp {
-
-namespace {
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
 
 DetectorParams loadDetectorParams(const std::string& path) {
   const ConfigNode root = ConfigNode::loadFile(path);

@@ -7,6 +7,7 @@
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/perception/impl/cylinder_size_filter.hpp"
 #include "vsgrasp/perception/impl/depth_edge_filter.hpp"
 
@@ -139,12 +140,6 @@ SizeBounds RoiExtractor::bounds() const {
   }
   return b;
 }
-
-namespace {
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
 
 RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optional<Eigen::Vector3f>& up_in) const {
   requireOrganized(*cloud, "ROI extraction input");
