@@ -173,6 +173,10 @@ void run(const Options& o) {
   for (const std::string& file : files) {
     const PcdContents pcd = readOrganizedPcd(file);
     labelled = labelled || !pcd.labels.empty();
+    // Every method is scored against the same truth: the variants differ in
+    // their edge thresholds only, so their size bounds are the configured ones.
+    const std::optional<GroundTruth> gt =
+        pcd.labels.empty() ? std::nullopt : std::optional<GroundTruth>(groundTruth(pcd, variants[0].extractor.bounds()));
     for (Variant& var : variants) {
       RoiExtractor& ex = var.extractor;
       RoiResult r;
@@ -188,9 +192,8 @@ void run(const Options& o) {
       if (!pcd.labels.empty()) {
         std::vector<const pcl::Indices*> rois;
         for (const Roi& roi : r.rois) rois.push_back(&roi.indices);
-        const GroundTruth gt = groundTruth(pcd, ex.bounds());
-        var.score.add(gt, rois);
-        if (o.verbose && &var == &variants[0]) explain(file, gt, r);
+        var.score.add(*gt, rois);
+        if (o.verbose && &var == &variants[0]) explain(file, *gt, r);
       }
     }
     if (o.no_peer) continue;
@@ -210,7 +213,7 @@ void run(const Options& o) {
     if (!pcd.labels.empty()) {
       std::vector<const pcl::Indices*> rois;
       for (const Roi& roi : peer_rois) rois.push_back(&roi.indices);
-      peer_score.add(groundTruth(pcd, ex.bounds()), rois);
+      peer_score.add(*gt, rois);
     }
   }
 
