@@ -11,6 +11,7 @@ add_library(vsgrasp_clouds
   src/intrinsics_estimation.cpp
   src/config.cpp
   src/catalog.cpp
+  src/camera_mount.cpp
   src/synthetic_scene.cpp
 )
 target_include_directories(vsgrasp_clouds PUBLIC

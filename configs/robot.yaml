@@ -13,11 +13,11 @@ gripper:                            # paper Eq. (FingerPosWithMargin)
   max_opening_m: 0.110              # m, inner opening fully open; default 0.110
   max_error_m: 0.040                # m, epsilon: margin of the finger spaces E1/E2; default 0.040
 pan_tilt:
-  pan_axis_in_base_m: [-0.10, 0.0, 0.55]  # m, a point on the pan axis (vertical); default [-0.10, 0, 0.55]
+  pan_axis_in_base_m: [-0.10, 0.0, 0.65]  # m, the pan joint on its (vertical) axis; default [-0.10, 0, 0.65]
   tilt_height_m: 0.05               # m, tilt axis above the pan joint, [0, 1]; default 0.05
   camera_in_tilt_m: [0.03, 0.0, 0.04]     # m, optical centre in the tilt frame; default [0.03, 0, 0.04]
   pan_min_rad: -1.57                # rad; default -1.57
   pan_max_rad: 1.57                 # rad; default 1.57
-  tilt_min_rad: -1.30               # rad (negative looks down); default -1.30
-  tilt_max_rad: 0.50                # rad; default 0.50
+  tilt_min_rad: -0.50               # rad (positive tilt looks down); default -0.50
+  tilt_max_rad: 1.30                # rad; default 1.30
   max_speed_rad_s: 2.0              # rad/s, [0.01, 20]; default 2.0

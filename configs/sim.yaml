@@ -16,6 +16,11 @@ sensor:                               # Asus Xtion PRO LIVE depth model
   quantise: true                      # bool, quantise depth through the disparity; default true
   rate_hz: 30                         # Hz, frame rate; default 30
 pan_tilt_home_rad: [0.0, 0.85]        # rad, pan and tilt at the start of a trial (tilt > 0 looks down); default [0.0, 0.85]
+arm:                                  # the simulated arm's servo loop
+  max_joint_speed_rad_s: 1.0          # rad/s, speed of every joint's set-point towards its command, [0.01, 10]; default 1.0
+  gravity_compensation: true          # bool, the controller cancels gravity on the links (no sag); default true
+  home_rad: [-1.509, 0.433, 1.085, 2.145, 2.461, 0.724, -1.447]  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera); default as shown
+pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]; default 2.0
 arm_error:                            # the low-accuracy arm (paper: ~3 cm, not repeatable)
   sigma_m: 0.0188                     # m, per-axis std of the fresh error at every move (mean |e| = 1.596 sigma = 30 mm); default 0.0188
   drift_step_m: 0.002                 # m, per-move step of the slow drift (bounded random walk); default 0.002

@@ -32,5 +32,6 @@ vsgrasp_test(test_perception
 target_link_libraries(test_perception PRIVATE vsgrasp_perception)
 
 vsgrasp_test(test_drivers
-  drivers/test_drivers.cpp)
+  drivers/test_drivers.cpp
+  drivers/test_motion.cpp)
 target_link_libraries(test_drivers PRIVATE vsgrasp_drivers)

@@ -128,7 +128,21 @@ MujocoWorld::~MujocoWorld() {
 
 double MujocoWorld::time() const { return d_->time; }
 void MujocoWorld::step(int n) {
-  for (int i = 0; i < n; ++i) mj_step(m_, d_);
+  for (int i = 0; i < n; ++i) {
+    for (auto& [id, hook] : pre_step_) hook();
+    mj_step(m_, d_);
+  }
+}
+int MujocoWorld::addPreStep(std::function<void()> hook) {
+  pre_step_.emplace_back(next_hook_, std::move(hook));
+  return next_hook_++;
+}
+void MujocoWorld::removePreStep(int handle) {
+  for (auto it = pre_step_.begin(); it != pre_step_.end(); ++it)
+    if (it->first == handle) {
+      pre_step_.erase(it);
+      return;
+    }
 }
 void MujocoWorld::forward() { mj_forward(m_, d_); }
 

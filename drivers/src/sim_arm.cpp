@@ -9,9 +9,10 @@
 
 namespace vsgrasp {
 
+const std::array<const char*, kArmJoints> kArmJointNames = {"j1_shoulder_yaw", "j2_shoulder_pitch", "j3_upper_arm_roll",
+                                                            "j4_elbow", "j5_forearm_roll", "j6_wrist_pitch", "j7_wrist_roll"};
 namespace {
-const char* kJoints[kArmJoints] = {"j1_shoulder_yaw", "j2_shoulder_pitch", "j3_upper_arm_roll", "j4_elbow",
-                                   "j5_forearm_roll", "j6_wrist_pitch", "j7_wrist_roll"};
+const auto& kJoints = kArmJointNames;
 const char* kActuators[kArmJoints] = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
 
 Eigen::Isometry3d sitePose(const mjModel* m, const mjData* d, int site) {
@@ -37,8 +38,22 @@ ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
   return p;
 }
 
-SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error) : world_(world), p_(error), rng_(error.seed) {
+void ArmMotionParams::validate() const {
+  if (!(max_joint_speed_rad_s > 0)) throw Error("arm motion: max_joint_speed_rad_s must be > 0");
+}
+
+ArmMotionParams parseArmMotionParams(const ConfigNode& s) {
+  ArmMotionParams p;
+  p.max_joint_speed_rad_s = s.number("max_joint_speed_rad_s", 0.01, 10.0);
+  p.gravity_compensation = s.flag("gravity_compensation");
+  s.rejectUnknownKeys();
+  return p;
+}
+
+SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionParams& motion)
+    : world_(world), p_(error), motion_(motion), scratch_(mj_makeData(world.model())), rng_(error.seed) {
   p_.validate();
+  motion_.validate();
   site_ = world_.siteId("gripper_basis");
   for (int i = 0; i < kArmJoints; ++i) {
     qadr_[i] = world_.model()->jnt_qposadr[world_.jointId(kJoints[i])];
@@ -48,18 +63,56 @@ SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error) : world_(world),
   finger_act_[0] = world_.actuatorId("finger_left");
   finger_act_[1] = world_.actuatorId("finger_right");
   for (int i = 0; i < kArmJoints; ++i) state_.commanded[i] = world_.data()->qpos[qadr_[i]];
+  target_ = setpoint_ = state_.commanded;
   state_.commanded_pose = forward(state_.commanded);
+  hook_ = world_.addPreStep([this] { preStep(); });
+}
+
+SimArm::~SimArm() {
+  world_.removePreStep(hook_);
+  mj_deleteData(scratch_);
+}
+
+void SimArm::preStep() {
+  const mjModel* m = world_.model();
+  mjData* d = world_.data();
+  const double max_step = motion_.max_joint_speed_rad_s * m->opt.timestep;
+  // Follow the waypoints; all joints arrive at each one together.
+  const ArmJoints& goal = next_waypoint_ < path_.size() ? path_[next_waypoint_] : target_;
+  double longest = 0;
+  for (int i = 0; i < kArmJoints; ++i) longest = std::max(longest, std::abs(goal[i] - setpoint_[i]));
+  const double scale = longest > max_step ? max_step / longest : 1.0;
+  if (scale == 1.0 && next_waypoint_ < path_.size()) ++next_waypoint_;
+  for (int i = 0; i < kArmJoints; ++i) {
+    setpoint_[i] += scale * (goal[i] - setpoint_[i]);
+    d->ctrl[act_[i]] = setpoint_[i];
+    // qfrc_bias is from the previous step: one 2 ms step of lag is negligible.
+    d->qfrc_applied[dof_[i]] = motion_.gravity_compensation ? d->qfrc_bias[dof_[i]] : 0.0;
+  }
+}
+
+void SimArm::reset(const ArmJoints& q) {
+  mjData* d = world_.data();
+  for (int i = 0; i < kArmJoints; ++i) {
+    d->qpos[qadr_[i]] = q[i];
+    d->qvel[dof_[i]] = 0;
+    d->ctrl[act_[i]] = q[i];
+  }
+  target_ = setpoint_ = state_.commanded = q;
+  path_.clear();
+  state_.commanded_pose = forward(q);
+  state_.fault.clear();
+  commandGripper(0.11);
+  mj_forward(world_.model(), d);
 }
 
 Eigen::Isometry3d SimArm::forward(const ArmJoints& q) const {
   const mjModel* m = world_.model();
-  mjData* d = mj_makeData(m);
+  mjData* d = scratch_;
   mju_copy(d->qpos, world_.data()->qpos, m->nq);
   for (int i = 0; i < kArmJoints; ++i) d->qpos[qadr_[i]] = q[i];
   mj_kinematics(m, d);
-  const Eigen::Isometry3d T = sitePose(m, d, site_);
-  mj_deleteData(d);
-  return T;
+  return sitePose(m, d, site_);
 }
 
 ArmJoints SimArm::inverse(const Eigen::Isometry3d& target, const ArmJoints& seed) const {
@@ -71,9 +124,9 @@ ArmJoints SimArm::inverse(const Eigen::Isometry3d& target, const ArmJoints& seed
   }
 }
 
-ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& seed) const {
+ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& seed, bool strict) const {
   const mjModel* m = world_.model();
-  mjData* d = mj_makeData(m);
+  mjData* d = scratch_;
   mju_copy(d->qpos, world_.data()->qpos, m->nq);
   ArmJoints q = seed;
   std::vector<mjtNum> jacp(3 * m->nv), jacr(3 * m->nv);
@@ -103,32 +156,48 @@ ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& 
       q[i] = std::clamp(q[i] + std::clamp(dq(i), -0.2, 0.2), double(m->jnt_range[2 * j]), double(m->jnt_range[2 * j + 1]));
     }
   }
-  mj_deleteData(d);
-  if (pos_err > 0.002 || rot_err > 0.05)
+  if (strict && (pos_err > 0.002 || rot_err > 0.05))
     throw Error("arm: pose out of reach (" + std::to_string(1000 * pos_err) + " mm, " + std::to_string(rot_err) +
                 " rad from the target)");
   return q;
 }
 
 void SimArm::commandJoints(const ArmJoints& q) {
-  state_.commanded = q;
+  state_.commanded = target_ = q;
   state_.commanded_pose = forward(q);
-  for (int i = 0; i < kArmJoints; ++i) world_.data()->ctrl[act_[i]] = q[i];
   state_.moving = true;
 }
 
 void SimArm::commandPose(const Eigen::Isometry3d& T) {
   // The real arm misses: fresh error per move plus drift; the model does not know.
   std::normal_distribution<double> g(0.0, 1.0);
-  drift_ += p_.drift_step_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
-  if (drift_.norm() > p_.drift_max_m) drift_ *= p_.drift_max_m / drift_.norm();
-  last_error_ = drift_ + p_.sigma_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
-  Eigen::Isometry3d reached = T;
-  reached.translation() += last_error_;
-  const ArmJoints q = inverse(reached, state_.commanded);
-  inverse(T, state_.commanded);  // the nominal target must be reachable too
-  for (int i = 0; i < kArmJoints; ++i) world_.data()->ctrl[act_[i]] = q[i];
-  state_.commanded = q;
+  Eigen::Vector3d drift = drift_ + p_.drift_step_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
+  if (drift.norm() > p_.drift_max_m) drift *= p_.drift_max_m / drift.norm();
+  const Eigen::Vector3d error = drift + p_.sigma_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
+  // A straight line (1 cm, 0.05 rad steps) from where the arm was told to be,
+  // so the arm does not sweep through the scene between distant poses.
+  const Eigen::Isometry3d from = forward(target_);
+  Eigen::Isometry3d to = T;
+  to.translation() += error;
+  const Eigen::Quaterniond q0(from.linear()), q1(to.linear());
+  const double dist = (to.translation() - from.translation()).norm(), turn = q0.angularDistance(q1);
+  const int steps = std::max(1, int(std::ceil(std::max(dist / 0.01, turn / 0.05))));
+  std::vector<ArmJoints> path;
+  ArmJoints q = target_;
+  for (int k = 1; k <= steps; ++k) {
+    const double s = double(k) / steps;
+    Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
+    W.linear() = q0.slerp(s, q1).toRotationMatrix();
+    W.translation() = (1 - s) * from.translation() + s * to.translation();
+    q = k < steps ? inverseFrom(W, q, false) : inverse(W, q);  // waypoints: best effort
+    path.push_back(q);
+  }
+  inverse(T, q);  // the nominal target must be reachable too
+  drift_ = drift;
+  last_error_ = error;
+  path_ = std::move(path);
+  next_waypoint_ = 0;
+  state_.commanded = target_ = path_.back();
   state_.commanded_pose = T;
   state_.moving = true;
 }
@@ -142,7 +211,9 @@ void SimArm::commandGripper(double opening_m) {
 }
 
 void SimArm::stop() {
-  for (int i = 0; i < kArmJoints; ++i) world_.data()->ctrl[act_[i]] = world_.data()->qpos[qadr_[i]];
+  for (int i = 0; i < kArmJoints; ++i) target_[i] = setpoint_[i] = world_.data()->qpos[qadr_[i]];
+  path_.clear();
+  state_.commanded = target_;
   state_.moving = false;
 }
 
@@ -153,26 +224,35 @@ ArmState SimArm::state() const {
     s.measured[i] = world_.data()->qpos[qadr_[i]];
     speed = std::max(speed, std::abs(world_.data()->qvel[dof_[i]]));
   }
-  s.moving = speed > 0.01;
+  bool settling = false;
+  for (int i = 0; i < kArmJoints; ++i) settling = settling || std::abs(target_[i] - setpoint_[i]) > 1e-9;
+  s.moving = settling || speed > 0.01;
   return s;
 }
 
 Eigen::Isometry3d SimArm::truePose() const { return sitePose(world_.model(), world_.data(), site_); }
 
-SimPanTilt::SimPanTilt(MujocoWorld& w) : world_(w) {
+SimPanTilt::SimPanTilt(MujocoWorld& w, double max_speed_rad_s) : world_(w), speed_(max_speed_rad_s) {
+  if (!(speed_ > 0)) throw Error("pan-tilt: max_speed_rad_s must be > 0");
   const mjModel* m = w.model();
   const int pj = w.jointId("pan"), tj = w.jointId("tilt");
   pan_q_ = m->jnt_qposadr[pj], tilt_q_ = m->jnt_qposadr[tj];
   lo_ = {m->jnt_range[2 * pj], m->jnt_range[2 * tj]};
   hi_ = {m->jnt_range[2 * pj + 1], m->jnt_range[2 * tj + 1]};
   pan_act_ = w.actuatorId("pan"), tilt_act_ = w.actuatorId("tilt");
-  cmd_ = measured();
+  cmd_ = setpoint_ = measured();
+  hook_ = w.addPreStep([this] {
+    const double step = speed_ * world_.model()->opt.timestep;
+    for (int i = 0; i < 2; ++i) setpoint_[i] += std::clamp(cmd_[i] - setpoint_[i], -step, step);
+    world_.data()->ctrl[pan_act_] = setpoint_.x();
+    world_.data()->ctrl[tilt_act_] = setpoint_.y();
+  });
 }
+
+SimPanTilt::~SimPanTilt() { world_.removePreStep(hook_); }
 
 void SimPanTilt::command(double pan, double tilt) {
   cmd_ = {std::clamp(pan, lo_.x(), hi_.x()), std::clamp(tilt, lo_.y(), hi_.y())};
-  world_.data()->ctrl[pan_act_] = cmd_.x();
-  world_.data()->ctrl[tilt_act_] = cmd_.y();
 }
 
 Eigen::Vector2d SimPanTilt::measured() const { return {world_.data()->qpos[pan_q_], world_.data()->qpos[tilt_q_]}; }

@@ -10,6 +10,12 @@ namespace vsgrasp {
 
 SimCell::SimCell(const SimConfig& c, const ObjectCatalog& objects, std::uint64_t seed)
     : cfg_(c), objects_(objects), world_(c.scene_path), rng_(seed), camera_(world_.cameraId(c.camera)) {
+  // The arm at its home pose, as at the start of every trial.
+  for (int i = 0; i < kArmJoints; ++i) {
+    const int j = world_.jointId(kArmJointNames[i]);
+    world_.data()->qpos[world_.model()->jnt_qposadr[j]] = c.arm_home_rad[i];
+    world_.data()->ctrl[world_.actuatorId(std::string("j") + std::to_string(i + 1))] = c.arm_home_rad[i];
+  }
   setPanTilt(c.pan_home_rad, c.tilt_home_rad);
 }
 

@@ -26,6 +26,12 @@ SimConfig loadSimConfig(const std::string& dir) {
   const auto home = root.numbers("pan_tilt_home_rad", 2, 2, -3.2, 3.2);
   c.pan_home_rad = home[0];
   c.tilt_home_rad = home[1];
+  const ConfigNode arm = root.child("arm");
+  arm.allow("home_rad");
+  const auto home_q = arm.numbers("home_rad", kArmJoints, kArmJoints, -3.2, 3.2);
+  std::copy(home_q.begin(), home_q.end(), c.arm_home_rad.begin());
+  c.arm_motion = parseArmMotionParams(arm);
+  c.pan_tilt_max_speed_rad_s = root.number("pan_tilt_max_speed_rad_s", 0.01, 20);
   c.arm_error = parseArmErrorParams(root.child("arm_error"));
   root.rejectUnknownKeys();
   return c;

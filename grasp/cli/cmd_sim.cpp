@@ -97,7 +97,8 @@ void runArmError(const ArmErrorOptions& o) {
   cfg.arm_error.seed += o.seed;
   SimCell cell(cfg, loadObjectCatalog(o.config_dir + "/objects.yaml"), o.seed);
   cell.placeObject("water_bottle");
-  SimArm arm(cell.world(), cfg.arm_error);
+  SimArm arm(cell.world(), cfg.arm_error, cfg.arm_motion);
+  arm.reset(cfg.arm_home_rad);
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> ux(0.40, 0.60), uy(-0.15, 0.15), uz(0.05, 0.25);  // around the grasping area
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -115,9 +116,9 @@ void runArmError(const ArmErrorOptions& o) {
       ++unreachable;
       continue;
     }
-    for (int k = 0; k < 750; ++k) {  // up to 1.5 s to settle
+    for (int k = 0; k < 1500; ++k) {  // up to 30 s to get there and settle
       cell.world().step(10);
-      if (!arm.state().moving && k > 20) break;
+      if (!arm.state().moving && k > 25) break;
     }
     err_mm.push_back(1000 * (arm.truePose().translation() - T.translation()).norm());
   }

@@ -222,9 +222,9 @@ TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
   SimArm arm(cell.world(), exact);
   const ArmJoints q = arm.inverse(T, arm.state().commanded);
   EXPECT_LT((arm.forward(q).translation() - T.translation()).norm(), 0.002);
-  // With no injected error the servos land within a centimetre (gravity sag).
+  // With no injected error the servos land within a centimetre.
   arm.commandPose(T);
-  cell.world().step(1000);
+  for (int k = 0; k < 100 && arm.state().moving; ++k) cell.world().step(100);
   EXPECT_LT((arm.truePose().translation() - T.translation()).norm(), 0.01);
   EXPECT_FALSE(arm.state().moving);
   // Out of reach is an error naming the problem, not a silent pose.
@@ -269,6 +269,7 @@ TEST(SimPhysics, CentredGraspLiftsTheBottleFifteenCentimetresWithoutSlip) {
     T.translation() = p;
     arm.commandPose(T);
     cell.world().step(int(seconds / 0.002));
+    for (int k = 0; k < 100 && arm.state().moving; ++k) cell.world().step(50);
   };
   arm.commandGripper(0.11);
   go({0.42, base.y(), 0.22}, 2.0);

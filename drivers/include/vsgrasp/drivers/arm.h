@@ -10,6 +10,9 @@
 #include <array>
 #include <random>
 #include <string>
+#include <vector>
+
+struct mjData_;
 
 namespace vsgrasp {
 
@@ -18,6 +21,8 @@ class ConfigNode;
 
 constexpr int kArmJoints = 7;
 using ArmJoints = std::array<double, kArmJoints>;
+// MJCF joint names of the simulated arm, j1..j7 (configs/sim/grasp_scene.xml).
+extern const std::array<const char*, kArmJoints> kArmJointNames;
 
 struct ArmState {
   ArmJoints commanded{}, measured{};    // rad
@@ -31,8 +36,9 @@ class Arm {
  public:
   virtual ~Arm() = default;
   virtual void commandJoints(const ArmJoints& q) = 0;
-  // Gripper basis G (see configs/robot.yaml) in the base frame. Throws
-  // vsgrasp::Error when the pose is out of reach.
+  // Gripper basis G (see configs/robot.yaml) in the base frame, reached along
+  // a straight line from the previous command. Throws vsgrasp::Error when the
+  // pose is out of reach (the arm keeps its previous command).
   virtual void commandPose(const Eigen::Isometry3d& T_base_gripper) = 0;
   virtual void commandGripper(double opening_m) = 0;
   virtual void stop() = 0;
@@ -56,9 +62,25 @@ struct ArmErrorParams {
 };
 ArmErrorParams parseArmErrorParams(const ConfigNode& section);
 
+// How the simulated arm moves: each joint's servo set-point runs towards the
+// commanded angle at a bounded speed (a joint-space interpolated trajectory,
+// so small Cartesian steps stay close to straight lines), and the controller
+// compensates gravity as the iARM's does.
+struct ArmMotionParams {
+  double max_joint_speed_rad_s = 1.0;
+  bool gravity_compensation = true;
+  void validate() const;
+};
+ArmMotionParams parseArmMotionParams(const ConfigNode& section);
+
 class SimArm : public Arm {
  public:
-  SimArm(MujocoWorld& world, const ArmErrorParams& error);
+  SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionParams& motion = {});
+  ~SimArm() override;
+  SimArm(const SimArm&) = delete;
+  SimArm& operator=(const SimArm&) = delete;
+  // Puts the arm at `q` at rest (kinematically), gripper open: a trial's start.
+  void reset(const ArmJoints& q);
   void commandJoints(const ArmJoints& q) override;
   void commandPose(const Eigen::Isometry3d& T_base_gripper) override;
   void commandGripper(double opening_m) override;
@@ -75,9 +97,16 @@ class SimArm : public Arm {
   const Eigen::Vector3d& lastError() const { return last_error_; }
 
  private:
-  ArmJoints inverseFrom(const Eigen::Isometry3d& T, const ArmJoints& seed) const;
+  ArmJoints inverseFrom(const Eigen::Isometry3d& T, const ArmJoints& seed, bool strict = true) const;
+  void preStep();
   MujocoWorld& world_;
   ArmErrorParams p_;
+  ArmMotionParams motion_;
+  ArmJoints target_{}, setpoint_{};  // commanded joints; servo set-points on their way there
+  std::vector<ArmJoints> path_;      // joint waypoints of a Cartesian straight line, next first
+  std::size_t next_waypoint_ = 0;
+  mjData_* scratch_;                 // kinematics of the nominal model, apart from the world's state
+  int hook_;
   std::mt19937_64 rng_;
   Eigen::Vector3d drift_ = Eigen::Vector3d::Zero(), last_error_ = Eigen::Vector3d::Zero();
   ArmState state_;
@@ -86,15 +115,20 @@ class SimArm : public Arm {
 
 class SimPanTilt : public PanTilt {
  public:
-  explicit SimPanTilt(MujocoWorld& world);
+  // The set-points run towards the command at `max_speed_rad_s`.
+  SimPanTilt(MujocoWorld& world, double max_speed_rad_s);
+  ~SimPanTilt() override;
+  SimPanTilt(const SimPanTilt&) = delete;
+  SimPanTilt& operator=(const SimPanTilt&) = delete;
   void command(double pan_rad, double tilt_rad) override;
   Eigen::Vector2d commanded() const override { return cmd_; }
   Eigen::Vector2d measured() const override;
 
  private:
   MujocoWorld& world_;
-  Eigen::Vector2d cmd_ = Eigen::Vector2d::Zero(), lo_, hi_;
-  int pan_act_, tilt_act_, pan_q_, tilt_q_;
+  double speed_;
+  Eigen::Vector2d cmd_ = Eigen::Vector2d::Zero(), setpoint_, lo_, hi_;
+  int pan_act_, tilt_act_, pan_q_, tilt_q_, hook_;
 };
 
 }  // namespace vsgrasp

@@ -2,6 +2,8 @@
 // A MuJoCo model and its state, with headless RGB-D rendering (EGL, Mesa's
 // surfaceless platform). Scenes are MJCF files in configs/sim/.
 #include <Eigen/Geometry>
+#include <functional>
+#include <vector>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -27,6 +29,10 @@ class MujocoWorld {
   mjData_* data() const { return d_; }
   double time() const;
   void step(int n = 1);
+  // Called before every physics step (simulated drivers: speed limits, gravity compensation).
+  // Returns a handle for removePreStep.
+  int addPreStep(std::function<void()> hook);
+  void removePreStep(int handle);
   void forward();
 
   int cameraId(const std::string& name) const;  // throws naming the camera
@@ -51,6 +57,8 @@ class MujocoWorld {
   mjData_* d_ = nullptr;
   std::unique_ptr<Renderer> renderer_;
   std::string path_;
+  std::vector<std::pair<int, std::function<void()>>> pre_step_;
+  int next_hook_ = 0;
 };
 
 }  // namespace vsgrasp

@@ -18,6 +18,9 @@ struct SimConfig {
   DepthSensorParams sensor;
   double rate_hz = 30;
   double pan_home_rad = 0.0, tilt_home_rad = 0.85;
+  double pan_tilt_max_speed_rad_s = 2.0;
+  ArmMotionParams arm_motion;
+  ArmJoints arm_home_rad{};
   ArmErrorParams arm_error;
 };
 

@@ -1,0 +1,141 @@
+// The simulated arm's and pan-tilt's motion, the camera mount model and the
+// injected model error; off-centre grasps.
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+
+#include "../test_util.h"
+#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/drivers/arm.h"
+#include "vsgrasp/drivers/sim_cell.h"
+
+using namespace vsgrasp;
+
+namespace {
+const std::string kConfigs = VSGRASP_CONFIG_DIR;
+
+SimCell makeCell(std::uint64_t seed) {
+  return SimCell(loadSimConfig(kConfigs), loadObjectCatalog(kConfigs + "/objects.yaml"), seed);
+}
+
+Eigen::Isometry3d sideGrasp(const Eigen::Vector3d& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = -Eigen::Vector3d::UnitX();
+  T.translation() = p;
+  return T;
+}
+
+ArmErrorParams exact() {
+  ArmErrorParams e;
+  e.sigma_m = e.drift_step_m = 0;
+  return e;
+}
+
+Eigen::Vector3d bodyPos(SimCell& cell, const std::string& name) {
+  const double* p = cell.world().data()->xpos + 3 * cell.world().bodyId(name);
+  return {p[0], p[1], p[2]};
+}
+}  // namespace
+
+TEST(CameraMount, NominalModelMatchesTheSimulatedMount) {
+  SimCell cell = makeCell(1);
+  const RobotModel robot = loadRobotModel(kConfigs + "/robot.yaml");
+  const int cam = cell.world().cameraId("rgbd");
+  for (const auto& [pan, tilt] : std::vector<std::pair<double, double>>{{0, 0}, {0.3, 0.85}, {-0.7, 1.1}, {1.2, -0.3}}) {
+    cell.setPanTilt(pan, tilt);
+    const Eigen::Isometry3d sim = cell.world().cameraPose(cam);
+    const Eigen::Isometry3d model = cameraPoseInBase(robot.pan_tilt, pan, tilt);
+    EXPECT_LT((sim.translation() - model.translation()).norm(), 1e-6) << pan << ", " << tilt;
+    EXPECT_LT((sim.linear() - model.linear()).norm(), 1e-6) << pan << ", " << tilt;
+  }
+}
+
+TEST(CameraMount, LookingAtPutsTheTargetOnTheOpticalAxis) {
+  const RobotModel robot = loadRobotModel(kConfigs + "/robot.yaml");
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.55, 0.0, 0.0), Eigen::Vector3d(0.45, -0.2, 0.25),
+                                   Eigen::Vector3d(0.7, 0.15, -0.05)}) {
+    const Eigen::Vector2d pt = panTiltLookingAt(robot.pan_tilt, p);
+    const Eigen::Vector3d in_cam = cameraPoseInBase(robot.pan_tilt, pt.x(), pt.y()).inverse() * p;
+    EXPECT_GT(in_cam.z(), 0.3);
+    EXPECT_LT(std::hypot(in_cam.x(), in_cam.y()) / in_cam.z(), 1e-3) << p.transpose();  // < 0.06 degrees
+  }
+}
+
+TEST(CameraMount, ModelErrorHasTheRequestedLengthAndMovesOnlyTheModel) {
+  std::mt19937_64 rng(3);
+  const Eigen::Vector3d a = randomModelError(0.04, rng), b = randomModelError(0.04, rng);
+  EXPECT_NEAR(a.norm(), 0.04, 1e-12);
+  EXPECT_GT((a - b).norm(), 1e-3) << "a fresh direction per trial";
+  const RobotModel robot = loadRobotModel(kConfigs + "/robot.yaml");
+  const Eigen::Isometry3d T0 = cameraPoseInBase(robot.pan_tilt, 0.2, 0.8);
+  const Eigen::Isometry3d T1 = cameraPoseInBase(robot.pan_tilt, 0.2, 0.8, a);
+  EXPECT_NEAR((T1.translation() - T0.translation() - a).norm(), 0, 1e-12);
+  EXPECT_LT((T1.linear() - T0.linear()).norm(), 1e-12);
+}
+
+TEST(SimArm, GravityCompensationRemovesTheSagAndJointsRespectTheSpeedLimit) {
+  SimCell cell = makeCell(2);
+  cell.placeObject("water_bottle");
+  SimConfig cfg = loadSimConfig(kConfigs);
+  SimArm arm(cell.world(), exact(), cfg.arm_motion);
+  arm.reset(cfg.arm_home_rad);
+  const Eigen::Isometry3d T = sideGrasp({0.45, -0.1, 0.2});
+  arm.commandPose(T);
+  const ArmJoints start = arm.state().measured;
+  cell.world().step(100);  // 0.2 s
+  const ArmJoints mid = arm.state().measured;
+  for (int i = 0; i < kArmJoints; ++i)
+    EXPECT_LE(std::abs(mid[i] - start[i]), cfg.arm_motion.max_joint_speed_rad_s * 0.2 + 0.01) << "joint " << i + 1;
+  EXPECT_TRUE(arm.state().moving);
+  for (int k = 0; k < 100 && arm.state().moving; ++k) cell.world().step(100);
+  EXPECT_FALSE(arm.state().moving);
+  EXPECT_LT((arm.truePose().translation() - T.translation()).norm(), 0.003) << "sag with gravity compensation";
+  // Without compensation the links sag under gravity: the compensation is what removes it.
+  ArmMotionParams no_comp = cfg.arm_motion;
+  no_comp.gravity_compensation = false;
+  SimCell cell2 = makeCell(2);
+  SimArm sagging(cell2.world(), exact(), no_comp);
+  sagging.reset(cfg.arm_home_rad);
+  sagging.commandPose(T);
+  cell2.world().step(5000);
+  EXPECT_GT((sagging.truePose().translation() - T.translation()).norm(), 0.004);
+}
+
+TEST(SimPanTilt, MovesAtItsSpeedLimitAndStaysInItsRange) {
+  SimCell cell = makeCell(1);
+  SimPanTilt pt(cell.world(), 1.0);
+  const Eigen::Vector2d start = pt.measured();
+  pt.command(start.x() + 0.8, start.y());
+  cell.world().step(200);  // 0.4 s at 1 rad/s
+  EXPECT_LT(pt.measured().x() - start.x(), 0.45);
+  cell.world().step(500);
+  EXPECT_NEAR(pt.measured().x(), start.x() + 0.8, 0.01);
+  pt.command(5.0, -5.0);
+  EXPECT_NEAR(pt.commanded().x(), 1.57, 1e-9);
+  EXPECT_NEAR(pt.commanded().y(), -0.5, 1e-9);
+}
+
+TEST(SimPhysics, OffCentreClosingPushesTheObject) {
+  // The gripper closes 3 cm beside the axis: the first finger to touch pushes
+  // the bottle sideways (it slides or tilts) instead of it staying put.
+  SimCell cell = makeCell(5);
+  const Eigen::Vector3d base = cell.placeObject("water_bottle");
+  SimConfig cfg = loadSimConfig(kConfigs);
+  SimArm arm(cell.world(), exact(), cfg.arm_motion);
+  arm.reset(cfg.arm_home_rad);
+  cell.world().step(100);
+  const Eigen::Vector3d grasp(base.x() - 0.035, base.y() + 0.03, base.z() + 0.09);
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(grasp + Eigen::Vector3d(-0.15, 0, 0.10)),
+                                   Eigen::Vector3d(grasp + Eigen::Vector3d(-0.15, 0, 0)), grasp}) {
+    arm.commandPose(sideGrasp(p));
+    for (int k = 0; k < 60 && arm.state().moving; ++k) cell.world().step(50);
+  }
+  const Eigen::Vector3d before = bodyPos(cell, "water_bottle");
+  arm.commandGripper(0.06);
+  cell.world().step(750);
+  const Eigen::Vector3d after = bodyPos(cell, "water_bottle");
+  EXPECT_GT((after - before).head<2>().norm(), 0.01) << "pushed sideways by the closing finger";
+}
