@@ -64,3 +64,11 @@ position_filter:                      # outlier-rejecting object position filter
   max_q: 0.02                         # m, Q(F') at or below this is reliable (Q is an error: weighted mean distance x recency / alpha); default 0.02
   min_entries: 6                      # entries F' needs before it can be reliable, [1, l - j]; default 6
   min_age_s: 0.0333                   # s, floor of T - t_i so a detection from this instant has a finite weight; default 0.0333 (one frame)
+gripper:                              # gripper tracking (paper §VI)
+  max_intensity: 60                   # 0..255, colour test: a finger pixel has max(R, G, B) <= this (black fingers); default 60
+  min_finger_pixels: 25               # px, the largest superpixel of a finger space must have at least this many, >= 1; default 25
+  finger_distance_tolerance_m: 0.025  # m, two fingers farther than this from the expected distance g_w -> failure; default 0.025
+  measurement_std_m: 0.006            # m, Kalman: per-axis std of a gripper measurement; default 0.006
+  acceleration_std_m_s2: 0.5          # m/s^2, Kalman: white-acceleration process noise; default 0.5
+  failure_inflation: 1.5              # Kalman: covariance multiplied by this on a failed detection, >= 1; default 1.5
+  initial_std_m: 0.05                 # m, Kalman: position std when started from the arm controller's estimate; default 0.05

@@ -28,7 +28,8 @@ vsgrasp_test(test_perception
   perception/test_roi.cpp
   perception/test_surf.cpp
   perception/test_matching.cpp
-  perception/test_database.cpp)
+  perception/test_database.cpp
+  perception/test_gripper.cpp)
 target_link_libraries(test_perception PRIVATE vsgrasp_perception)
 
 vsgrasp_test(test_drivers

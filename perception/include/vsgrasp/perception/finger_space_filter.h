@@ -1,0 +1,83 @@
+#pragma once
+// FingerSpaceFilter: keeps the points of an organised RGB cloud that may
+// belong to one finger of the gripper — the paper's space E_i (Eq.
+// FingerPosWithMargin) placed with the nominal arm kinematics:
+//
+//   E_i = { G(x,y,z) | x in [(s_i g_w - f_w)/2 - eps, (s_i g_w + f_w)/2 + eps],
+//                      y in [-f_t/2 - eps, f_t/2 + eps],  z in [-f_l - eps, eps] }
+//
+// with s_1 = -1, s_2 = +1, G the gripper basis (configs/robot.yaml). Tests run
+// cheapest first, as in the paper: inside the bounding rectangle of the
+// projected box, inside the projected polygon, colour (dark fingers), then the
+// 3D test of the point in G.
+#include <pcl/filters/filter_indices.h>
+
+#include <Eigen/Geometry>
+#include <array>
+#include <opencv2/core.hpp>
+
+#include "vsgrasp/clouds/camera.h"
+
+namespace vsgrasp {
+
+// Axis-aligned box in the gripper basis G, metres.
+struct FingerSpace {
+  Eigen::Vector3d min, max;
+  std::array<Eigen::Vector3d, 8> corners() const;
+  bool contains(const Eigen::Vector3d& p_G) const {
+    return (p_G.array() >= min.array()).all() && (p_G.array() <= max.array()).all();
+  }
+};
+
+struct FingerGeometry {
+  double gripper_width_m = 0.13;     // g_w: distance between the finger centres (opening + f_w)
+  double finger_width_m = 0.02;      // f_w
+  double finger_thickness_m = 0.015; // f_t
+  double finger_length_m = 0.06;     // f_l
+  double max_error_m = 0.04;         // epsilon
+};
+// E_i for finger i in {1, 2}.
+FingerSpace fingerSpace(const FingerGeometry& g, int finger);
+
+// What each test said about each pixel of the last run (the paper's Fig.
+// "Filtering a region of interest"); CV_8UC1 masks, CV_8UC3 space check.
+struct FingerSpaceDebug {
+  cv::Rect rectangle;       // bounding rectangle of the projected box, clipped to the image
+  cv::Mat in_projection;    // inside the projected polygon
+  cv::Mat colour_match;     // ... and dark enough
+  cv::Mat space_check;      // B, G, R = 255 where the x, y, z range of E_i holds
+  cv::Mat filtered;         // all tests passed
+};
+
+template <typename PointT>
+class FingerSpaceFilter : public pcl::FilterIndices<PointT> {
+ public:
+  using PointCloud = typename pcl::FilterIndices<PointT>::PointCloud;
+
+  FingerSpaceFilter() { this->filter_name_ = "FingerSpaceFilter"; }
+
+  // The gripper basis G in the camera's optical frame (nominal kinematics and camera model).
+  void setGripperPose(const Eigen::Isometry3d& T_camera_gripper) { T_camera_gripper_ = T_camera_gripper; }
+  void setIntrinsics(const PinholeIntrinsics& k) { intrinsics_ = k; }
+  // Throws vsgrasp::Error naming the value when a length is not positive or finger is not 1 or 2.
+  void setSpace(const FingerGeometry& g, int finger);
+  const FingerSpace& getSpace() const { return space_; }
+  // A pixel matches the finger colour when max(R, G, B) <= this (0..255).
+  void setMaxIntensity(int v);
+  void setDebug(FingerSpaceDebug* debug) { debug_ = debug; }
+
+  using pcl::FilterIndices<PointT>::filter;
+
+ protected:
+  void applyFilter(pcl::Indices& indices) override;
+
+ private:
+  Eigen::Isometry3d T_camera_gripper_ = Eigen::Isometry3d::Identity();
+  PinholeIntrinsics intrinsics_;
+  FingerSpace space_{};
+  int max_intensity_ = 60;
+  bool space_set_ = false;
+  FingerSpaceDebug* debug_ = nullptr;
+};
+
+}  // namespace vsgrasp

@@ -1,0 +1,95 @@
+#pragma once
+// Gripper tracking (paper section VI): both fingers found separately with the
+// FingerSpaceFilter, flood fill -> largest superpixel -> mean point; the
+// one/two-finger cases give one gripper position; a Kalman filter (position,
+// velocity) takes it, and failures inflate its covariance.
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Geometry>
+#include <array>
+#include <optional>
+#include <string>
+
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/clouds/camera.h"
+#include "vsgrasp/perception/finger_space_filter.h"
+
+namespace vsgrasp {
+
+class ConfigNode;
+
+struct GripperTrackerParams {
+  int max_intensity = 60;                  // colour test: max(R, G, B) of a finger pixel, 0..255
+  int min_finger_pixels = 25;              // the largest superpixel must have at least this many
+  double finger_distance_tolerance_m = 0.025;  // |measured - expected finger distance| above this -> failure
+  double measurement_std_m = 0.006;        // Kalman: per-axis std of a gripper measurement
+  double acceleration_std_m_s2 = 0.5;      // Kalman: white-acceleration process noise
+  double failure_inflation = 1.5;          // Kalman: covariance x this on a failed detection
+  double initial_std_m = 0.05;             // Kalman: position std when (re)started from the controller's estimate
+  void validate() const;
+};
+GripperTrackerParams parseGripperTrackerParams(const ConfigNode& section);
+GripperTrackerParams loadGripperTrackerParams(const std::string& perception_yaml);
+
+struct FingerDetection {
+  bool detected = false;
+  Eigen::Vector3d position_in_camera = Eigen::Vector3d::Zero();  // mean of the superpixel's points
+  int pixels = 0;            // of the largest superpixel
+  int candidate_pixels = 0;  // points that passed the finger-space filter
+};
+
+struct GripperObservation {
+  std::array<FingerDetection, 2> fingers;
+  // The gripper's grasp centre G(0, 0, -f_l / 2), camera frame; empty on failure.
+  std::optional<Eigen::Vector3d> gripper_in_camera;
+  std::string failure;  // why there is no measurement
+  double time_ms = 0;
+};
+
+struct GripperDebug {
+  std::array<FingerSpaceDebug, 2> fingers;
+};
+
+// The grasp centre in the gripper basis: between the fingers, half-way along them.
+Eigen::Vector3d graspCentreInGripper(const GripperGeometry& g);
+
+class GripperDetector {
+ public:
+  GripperDetector(const GripperTrackerParams& p, const GripperGeometry& g);
+  // `T_camera_gripper` from the nominal kinematics and the camera model;
+  // `opening_m` the commanded inner opening (sets g_w = opening + f_w).
+  GripperObservation detect(const pcl::PointCloud<pcl::PointXYZRGBA>::ConstPtr& cloud, const PinholeIntrinsics& k,
+                            const Eigen::Isometry3d& T_camera_gripper, double opening_m, GripperDebug* debug = nullptr);
+
+ private:
+  FingerDetection finger(const pcl::PointCloud<pcl::PointXYZRGBA>& cloud, const pcl::Indices& candidates, int width);
+  GripperTrackerParams p_;
+  GripperGeometry g_;
+  FingerSpaceFilter<pcl::PointXYZRGBA> filter_;
+};
+
+// Constant-velocity Kalman filter of a 3D point.
+class PointKalmanFilter {
+ public:
+  explicit PointKalmanFilter(const GripperTrackerParams& p) : p_(p) {}
+  void reset(const Eigen::Vector3d& position, double time_s);
+  bool initialised() const { return initialised_; }
+  void predict(double time_s);
+  void update(const Eigen::Vector3d& measurement);
+  void failure();  // a detection failure: the covariance grows
+  Eigen::Vector3d position() const { return x_.head<3>(); }
+  Eigen::Vector3d velocity() const { return x_.tail<3>(); }
+  Eigen::Matrix3d positionCovariance() const { return P_.topLeftCorner<3, 3>(); }
+  // Largest position standard deviation (sqrt of the largest eigenvalue), m.
+  double uncertainty_m() const;
+
+ private:
+  GripperTrackerParams p_;
+  bool initialised_ = false;
+  double t_ = 0;
+  Eigen::Matrix<double, 6, 1> x_ = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 6> P_ = Eigen::Matrix<double, 6, 6>::Identity();
+};
+
+}  // namespace vsgrasp

@@ -1,0 +1,206 @@
+// Finger-space filter, gripper detection and the gripper Kalman filter on
+// ray-cast scenes with the fingers at known poses.
+#include <gtest/gtest.h>
+
+#include "../test_util.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/organized_cloud.h"
+#include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/perception/gripper_tracker.h"
+
+using namespace vsgrasp;
+
+namespace {
+
+GripperGeometry geometry() {
+  GripperGeometry g;
+  g.width_m = 0.13, g.finger_width_m = 0.02, g.finger_thickness_m = 0.015, g.finger_length_m = 0.06;
+  g.max_opening_m = 0.11, g.max_error_m = 0.04;
+  return g;
+}
+
+// A side grasp: x_G horizontal (world y), z_G back towards the arm (-x).
+Eigen::Isometry3d sideGrasp(const Eigen::Vector3d& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = -Eigen::Vector3d::UnitX();
+  T.translation() = p;
+  return T;
+}
+
+struct Scene {
+  SyntheticScene scene;
+  Eigen::Isometry3d T_base_camera = lookAt({-0.07, 0, 0.74}, {0.55, 0, -0.05});
+  void addFinger(const Eigen::Isometry3d& T_base_gripper, int finger, double opening = 0.11) {
+    const GripperGeometry g = geometry();
+    const double s = finger == 1 ? -1 : 1, gw = opening + g.finger_width_m;
+    SceneBox b;
+    b.pose = T_base_gripper * Eigen::Translation3d(s * gw / 2, 0, -g.finger_length_m / 2);
+    b.half_extents = {g.finger_width_m / 2, g.finger_thickness_m / 2, g.finger_length_m / 2};
+    b.material.bgr = {10, 10, 10};
+    scene.boxes.push_back(b);
+  }
+  Scene() {
+    ScenePlane table{{0, 0, -0.05}, {0, 0, 1}, {}};
+    table.material.bgr = {120, 150, 180};
+    scene.planes.push_back(table);
+  }
+  pcl::PointCloud<pcl::PointXYZRGBA>::ConstPtr cloud(PinholeIntrinsics& k) const {
+    k = defaultSyntheticIntrinsics();
+    return frameToCloud(scene.render(k, T_base_camera));
+  }
+};
+
+GripperTrackerParams params() { return GripperTrackerParams{}; }
+
+}  // namespace
+
+TEST(FingerSpace, MatchesThePaperEquation) {
+  FingerGeometry g;  // g_w 0.13, f_w 0.02, f_t 0.015, f_l 0.06, eps 0.04
+  const FingerSpace e1 = fingerSpace(g, 1), e2 = fingerSpace(g, 2);
+  EXPECT_NEAR(e1.min.x(), (-0.13 - 0.02) / 2 - 0.04, 1e-12);
+  EXPECT_NEAR(e1.max.x(), (-0.13 + 0.02) / 2 + 0.04, 1e-12);
+  EXPECT_NEAR(e2.min.x(), (0.13 - 0.02) / 2 - 0.04, 1e-12);
+  EXPECT_NEAR(e2.max.x(), (0.13 + 0.02) / 2 + 0.04, 1e-12);
+  EXPECT_NEAR(e1.min.y(), -0.0075 - 0.04, 1e-12);
+  EXPECT_NEAR(e1.max.y(), 0.0075 + 0.04, 1e-12);
+  EXPECT_NEAR(e1.min.z(), -0.06 - 0.04, 1e-12);
+  EXPECT_NEAR(e1.max.z(), 0.04, 1e-12);
+  EXPECT_ERROR_MENTIONS(fingerSpace(g, 3), "finger must be 1 or 2");
+  g.finger_length_m = 0;
+  EXPECT_ERROR_MENTIONS(fingerSpace(g, 1), "finger length");
+}
+
+TEST(GripperDetector, BothFingersAtTheirTruePoseEvenWhenTheModelIsThreeCentimetresOff) {
+  Scene s;
+  const Eigen::Isometry3d truth = sideGrasp({0.42, -0.05, 0.12});
+  s.addFinger(truth, 1);
+  s.addFinger(truth, 2);
+  // A black distractor outside both finger spaces.
+  SceneBox distractor;
+  distractor.pose = Eigen::Translation3d(0.42, 0.20, 0.0) * Eigen::Isometry3d::Identity();
+  distractor.half_extents = {0.02, 0.02, 0.04};
+  distractor.material.bgr = {5, 5, 5};
+  s.scene.boxes.push_back(distractor);
+  PinholeIntrinsics k;
+  const auto cloud = s.cloud(k);
+  GripperDetector detector(params(), geometry());
+  const Eigen::Vector3d centre_true = s.T_base_camera.inverse() * (truth * graspCentreInGripper(geometry()));
+  for (const Eigen::Vector3d& model_error : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.02, -0.02, 0.01)}) {
+    Eigen::Isometry3d nominal = truth;
+    nominal.translation() += model_error;
+    GripperDebug debug;
+    const GripperObservation o = detector.detect(cloud, k, s.T_base_camera.inverse() * nominal, 0.11, &debug);
+    ASSERT_TRUE(o.fingers[0].detected && o.fingers[1].detected) << o.failure;
+    ASSERT_TRUE(o.gripper_in_camera.has_value()) << o.failure;
+    EXPECT_LT((*o.gripper_in_camera - centre_true).norm(), 0.012) << "model error " << model_error.transpose();
+    // The debug images: each test keeps a subset of the previous one.
+    for (const FingerSpaceDebug& d : debug.fingers) {
+      EXPECT_GE(cv::countNonZero(d.in_projection), cv::countNonZero(d.colour_match));
+      EXPECT_GE(cv::countNonZero(d.colour_match), cv::countNonZero(d.filtered));
+      EXPECT_GT(cv::countNonZero(d.filtered), 25);
+      EXPECT_FALSE(d.rectangle.empty());
+    }
+  }
+}
+
+TEST(GripperDetector, OneFingerGivesTheGripperThroughBetaAndNoneIsAFailure) {
+  const Eigen::Isometry3d truth = sideGrasp({0.45, 0.03, 0.10});
+  GripperDetector detector(params(), geometry());
+  const Eigen::Vector3d centre_base = truth * graspCentreInGripper(geometry());
+  for (int only : {1, 2}) {
+    Scene s;
+    s.addFinger(truth, only);
+    PinholeIntrinsics k;
+    const GripperObservation o = detector.detect(s.cloud(k), k, s.T_base_camera.inverse() * truth, 0.11);
+    EXPECT_EQ(o.fingers[only - 1].detected, true);
+    EXPECT_EQ(o.fingers[2 - only].detected, false);
+    ASSERT_TRUE(o.gripper_in_camera.has_value());
+    EXPECT_LT((s.T_base_camera * *o.gripper_in_camera - centre_base).norm(), 0.015) << "finger " << only;
+  }
+  // No fingers, only a black box beside the gripper: nothing is detected.
+  Scene s;
+  SceneBox distractor;
+  distractor.pose = truth * Eigen::Translation3d(0.0, 0.0, -0.25);  // 25 cm beyond the fingertips
+  distractor.half_extents = {0.02, 0.02, 0.02};
+  distractor.material.bgr = {5, 5, 5};
+  s.scene.boxes.push_back(distractor);
+  PinholeIntrinsics k;
+  const GripperObservation o = detector.detect(s.cloud(k), k, s.T_base_camera.inverse() * truth, 0.11);
+  EXPECT_FALSE(o.gripper_in_camera.has_value());
+  EXPECT_NE(o.failure.find("no finger"), std::string::npos) << o.failure;
+}
+
+TEST(GripperDetector, FingersAtTheWrongDistanceAreAFailure) {
+  Scene s;
+  const Eigen::Isometry3d truth = sideGrasp({0.42, 0.0, 0.12});
+  s.addFinger(truth, 1, 0.11);
+  s.addFinger(truth, 2, 0.11);
+  PinholeIntrinsics k;
+  GripperDetector detector(params(), geometry());
+  // The controller believes the gripper is nearly closed (g_w = 0.05 m): the fingers seen 13 cm apart do not fit.
+  const GripperObservation o = detector.detect(s.cloud(k), k, s.T_base_camera.inverse() * truth, 0.03);
+  EXPECT_FALSE(o.gripper_in_camera.has_value());
+  EXPECT_NE(o.failure.find("finger distance"), std::string::npos) << o.failure;
+}
+
+TEST(FingerSpaceFilter, BehavesLikeAPclFilter) {
+  Scene s;
+  const Eigen::Isometry3d truth = sideGrasp({0.42, 0.0, 0.12});
+  s.addFinger(truth, 2);
+  PinholeIntrinsics k;
+  const auto cloud = s.cloud(k);
+  FingerSpaceFilter<pcl::PointXYZRGBA> f;
+  f.setInputCloud(cloud);
+  f.setIntrinsics(k);
+  f.setGripperPose(s.T_base_camera.inverse() * truth);
+  f.setSpace(FingerGeometry{}, 2);
+  pcl::Indices kept, rest;
+  f.filter(kept);
+  f.setNegative(true);
+  f.filter(rest);
+  EXPECT_GT(kept.size(), 25u);
+  EXPECT_EQ(kept.size() + rest.size(), cloud->size());
+  // Every kept point is dark and inside E_2.
+  const Eigen::Isometry3d T_gc = (s.T_base_camera.inverse() * truth).inverse();
+  for (const auto i : kept) {
+    EXPECT_LE(std::max({(*cloud)[i].r, (*cloud)[i].g, (*cloud)[i].b}), 60);
+    EXPECT_TRUE(f.getSpace().contains(T_gc * (*cloud)[i].getVector3fMap().cast<double>()));
+  }
+  EXPECT_ERROR_MENTIONS(f.setMaxIntensity(300), "max intensity");
+  PinholeIntrinsics wrong = k;
+  wrong.width = 320;
+  f.setIntrinsics(wrong);
+  f.setNegative(false);
+  EXPECT_ERROR_MENTIONS(f.filter(kept), "do not match the cloud");
+}
+
+TEST(GripperKalman, MissingDetectionsInflateTheUncertaintyAndMeasurementsShrinkIt) {
+  GripperTrackerParams p;
+  PointKalmanFilter kf(p);
+  const Eigen::Vector3d truth(0.4, 0.1, 0.2);
+  kf.reset(truth + Eigen::Vector3d(0.03, 0, 0), 0.0);  // the controller's estimate, 3 cm off
+  const double start = kf.uncertainty_m();
+  double t = 0;
+  for (int i = 0; i < 30; ++i) {
+    kf.predict(t += 1.0 / 30);
+    kf.update(truth);
+  }
+  EXPECT_LT((kf.position() - truth).norm(), 0.003);
+  const double settled = kf.uncertainty_m();
+  EXPECT_LT(settled, start / 3);
+  double previous = settled;
+  for (int i = 0; i < 10; ++i) {
+    kf.predict(t += 1.0 / 30);
+    kf.failure();
+    EXPECT_GT(kf.uncertainty_m(), previous);
+    previous = kf.uncertainty_m();
+  }
+  EXPECT_GT(previous, 10 * settled);
+  kf.predict(t += 1.0 / 30);
+  kf.update(truth);
+  EXPECT_LT(kf.uncertainty_m(), previous / 2);
+  PointKalmanFilter fresh(p);
+  EXPECT_ERROR_MENTIONS(fresh.update(truth), "before reset");
+}
