@@ -2,7 +2,7 @@
 scene: sim/grasp_scene.xml            # MJCF file, relative to configs/; default sim/grasp_scene.xml
 camera: rgbd                          # MJCF camera name of the RGB-D sensor; default rgbd
 placement:                            # where a trial puts the object (paper: inside a 20 cm circle)
-  centre_m: [0.55, 0.0]               # m, circle centre on the table (base frame x, y); default [0.55, 0.0]
+  centre_m: [0.60, 0.0]               # m, circle centre on the table (base frame x, y); default [0.60, 0.0]
   diameter_m: 0.20                    # m, circle diameter; default 0.20
   table_height_m: -0.05               # m, table top z in the base frame; default -0.05
   park_m: [3.0, 1.0, -0.75]           # m, where the unused objects wait (out of view); default [3.0, 1.0, -0.75]
@@ -25,4 +25,5 @@ arm_error:                            # the low-accuracy arm (paper: ~3 cm, not 
   sigma_m: 0.0188                     # m, per-axis std of the fresh error at every move (mean |e| = 1.596 sigma = 30 mm); default 0.0188
   drift_step_m: 0.002                 # m, per-move step of the slow drift (bounded random walk); default 0.002
   drift_max_m: 0.010                  # m, bound of the drift; default 0.010
+  correlation_length_m: 0.15          # m, move length over which the error renews (rho = exp(-(d/L)^2); 1 cm keeps 99.6 %); default 0.15
   seed: 1                             # error generator seed (a trial's seed is added); default 1

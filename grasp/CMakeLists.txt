@@ -1,5 +1,13 @@
-# The `vsgrasp` command-line tool. The grasp library (servoing, task) joins
-# here as it is written.
+# vsgrasp_grasp: the grasp task (visual servoing, outcomes) on the driver
+# interfaces, and its simulated trial. Depends on perception and drivers.
+add_library(vsgrasp_grasp
+  src/grasp_task.cpp
+  src/sim_trial.cpp
+)
+target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers)
+
+# The `vsgrasp` command-line tool.
 add_executable(vsgrasp
   cli/main.cpp
   cli/cmd_info.cpp
@@ -9,6 +17,7 @@ add_executable(vsgrasp
   cli/cmd_features.cpp
   cli/cmd_db.cpp
   cli/cmd_sim.cpp
+  cli/cmd_grasp.cpp
   cli/pcl_peer.cpp
 )
-target_link_libraries(vsgrasp PRIVATE vsgrasp_clouds vsgrasp_perception vsgrasp_drivers ${PCL_FEATURES_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES} CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers ${PCL_FEATURES_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES} CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -26,6 +26,7 @@ Eigen::Isometry3d sitePose(const mjModel* m, const mjData* d, int site) {
 
 void ArmErrorParams::validate() const {
   if (!(sigma_m >= 0 && drift_step_m >= 0 && drift_max_m >= 0)) throw Error("arm error: magnitudes must be >= 0");
+  if (!(correlation_length_m > 0)) throw Error("arm error: correlation_length_m must be > 0");
 }
 
 ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
@@ -33,6 +34,7 @@ ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
   p.sigma_m = s.number("sigma_m", 0.0, 0.2);
   p.drift_step_m = s.number("drift_step_m", 0.0, 0.1);
   p.drift_max_m = s.number("drift_max_m", 0.0, 0.2);
+  p.correlation_length_m = s.number("correlation_length_m", 0.001, 10.0);
   p.seed = std::uint64_t(s.integer("seed", 0, 2147483647));
   s.rejectUnknownKeys();
   return p;
@@ -171,9 +173,13 @@ void SimArm::commandJoints(const ArmJoints& q) {
 void SimArm::commandPose(const Eigen::Isometry3d& T) {
   // The real arm misses: fresh error per move plus drift; the model does not know.
   std::normal_distribution<double> g(0.0, 1.0);
-  Eigen::Vector3d drift = drift_ + p_.drift_step_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
+  const double move_m = (T.translation() - state_.commanded_pose.translation()).norm();
+  const double rho = first_move_ ? 0.0 : std::exp(-std::pow(move_m / p_.correlation_length_m, 2));
+  const double renew = std::sqrt(1 - rho * rho);
+  Eigen::Vector3d drift = drift_ + renew * p_.drift_step_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
   if (drift.norm() > p_.drift_max_m) drift *= p_.drift_max_m / drift.norm();
-  const Eigen::Vector3d error = drift + p_.sigma_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
+  const Eigen::Vector3d fresh = rho * fresh_ + renew * p_.sigma_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
+  const Eigen::Vector3d error = drift + fresh;
   // A straight line (1 cm, 0.05 rad steps) from where the arm was told to be,
   // so the arm does not sweep through the scene between distant poses.
   const Eigen::Isometry3d from = forward(target_);
@@ -194,6 +200,8 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
   }
   inverse(T, q);  // the nominal target must be reachable too
   drift_ = drift;
+  fresh_ = fresh;
+  first_move_ = false;
   last_error_ = error;
   path_ = std::move(path);
   next_waypoint_ = 0;
@@ -227,6 +235,9 @@ ArmState SimArm::state() const {
   bool settling = false;
   for (int i = 0; i < kArmJoints; ++i) settling = settling || std::abs(target_[i] - setpoint_[i]) > 1e-9;
   s.moving = settling || speed > 0.01;
+  // The controller cannot see its own error: it believes it is where it was told to go.
+  s.estimated_pose = forward(s.measured);
+  s.estimated_pose.translation() -= last_error_;
   return s;
 }
 

@@ -17,5 +17,6 @@ void addBenchDbCommand(CLI::App& bench);
 void addSimCommand(CLI::App& app);
 void addRecordCommand(CLI::App& app);
 void addBenchSimCommand(CLI::App& bench);
+void addGraspCommand(CLI::App& app);
 
 }  // namespace vsgrasp::cli

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addSimCommand(app);
   vsgrasp::cli::addRecordCommand(app);
   vsgrasp::cli::addBenchSimCommand(*bench);
+  vsgrasp::cli::addGraspCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

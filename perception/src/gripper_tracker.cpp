@@ -93,11 +93,21 @@ FingerDetection GripperDetector::finger(const pcl::PointCloud<pcl::PointXYZRGBA>
   f.pixels = best_area;
   if (best_area < p_.min_finger_pixels) return f;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  std::vector<double> along;  // coordinate along z_G (fingertips at -f_l)
+  const Eigen::Vector3d z_G = z_axis_in_camera_;
   for (const auto i : candidates) {
     if (labels.at<int>(int(i) / width - v0, int(i) % width - u0) != best) continue;
-    sum += cloud[i].getVector3fMap().cast<double>();
+    const Eigen::Vector3d p = cloud[i].getVector3fMap().cast<double>();
+    sum += p;
+    along.push_back(p.dot(z_G));
   }
   f.position_in_camera = sum / best_area;
+  // The palm hides the finger roots, so the mean of what is seen sits towards
+  // the tips. The tips are seen: place the centre f_l / 2 behind them instead.
+  const std::size_t k = along.size() / 20;  // 5th percentile: robust to a stray point
+  std::nth_element(along.begin(), along.begin() + k, along.end());
+  const double centre_along = along[k] + g_.finger_length_m / 2;
+  f.position_in_camera += z_G * (centre_along - f.position_in_camera.dot(z_G));
   f.detected = true;
   return f;
 }
@@ -118,6 +128,7 @@ GripperObservation GripperDetector::detect(const pcl::PointCloud<pcl::PointXYZRG
   filter_.setInputCloud(input);
   filter_.setIntrinsics(k);
   filter_.setGripperPose(T_cg);
+  z_axis_in_camera_ = T_cg.linear().col(2);
   for (int i = 0; i < 2; ++i) {
     filter_.setSpace(fg, i + 1);
     filter_.setDebug(debug ? &debug->fingers[i] : nullptr);
@@ -191,6 +202,9 @@ void PointKalmanFilter::update(const Eigen::Vector3d& z) {
 void PointKalmanFilter::failure() {
   if (!initialised_) return;
   P_ *= p_.failure_inflation;
+  // Bounded: a lost track is "unknown within a metre", not a number that overflows.
+  const double cap = 1.0;
+  if (P_.trace() > cap) P_ *= cap / P_.trace();
 }
 
 double PointKalmanFilter::uncertainty_m() const {

@@ -236,15 +236,25 @@ TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
   double sum = 0;
   const int moves = 200;
   Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d across = T;  // 35 cm away: the error renews on the way
+  across.translation() += Eigen::Vector3d(0, -0.25, 0.25);
   for (int i = 0; i < moves; ++i) {
+    noisy.commandPose(across);
     noisy.commandPose(T);
     if (i == 0) first = noisy.lastError();
     sum += noisy.lastError().norm();
   }
   const double expected = cfg.arm_error.sigma_m * 2 * std::sqrt(2 / M_PI);
   EXPECT_NEAR(sum / moves, expected, 0.15 * expected);
+  noisy.commandPose(across);
   noisy.commandPose(T);
   EXPECT_GT((noisy.lastError() - first).norm(), 1e-3) << "the error is not repeatable";
+  // A 1 cm correction keeps most of the error: small moves are what visual servoing relies on.
+  const Eigen::Vector3d before = noisy.lastError();
+  Eigen::Isometry3d nudged = T;
+  nudged.translation().x() += 0.01;
+  noisy.commandPose(nudged);
+  EXPECT_LT((noisy.lastError() - before).norm(), 0.2 * before.norm() + 0.002);
 }
 
 TEST(SimPhysics, CentredGraspLiftsTheBottleFifteenCentimetresWithoutSlip) {

@@ -2,10 +2,14 @@
 // Arm and pan-tilt driver interfaces, and their simulated implementations.
 //
 // The simulated arm is deliberately inaccurate, like the paper's iARM: a
-// commanded gripper pose is reached with an error that is fresh at every move
+// commanded gripper pose is reached with an error that is not repeatable
 // (isotropic Gaussian, so |e| has mean sigma * 2 sqrt(2 / pi)) plus a slow
-// drift (a bounded random walk). The controller's model stays nominal: it
-// believes the commanded pose was reached.
+// drift (a bounded random walk). The error is renewed with every move, the
+// more the longer the move: e <- rho e + sqrt(1 - rho^2) sigma n with
+// rho = exp(-(d / correlation_length)^2), so a 1 cm correction keeps most of
+// it (as backlash and cable stretch do) while moving across the workspace
+// gives a fresh one. The controller's model stays nominal: it believes the
+// commanded pose was reached.
 #include <Eigen/Geometry>
 #include <array>
 #include <random>
@@ -27,6 +31,9 @@ extern const std::array<const char*, kArmJoints> kArmJointNames;
 struct ArmState {
   ArmJoints commanded{}, measured{};    // rad
   Eigen::Isometry3d commanded_pose = Eigen::Isometry3d::Identity();  // gripper basis G in base, as commanded
+  // The controller's estimate of where G is now (nominal kinematics of the
+  // encoders): as inaccurate as the arm, it follows the motion.
+  Eigen::Isometry3d estimated_pose = Eigen::Isometry3d::Identity();
   double gripper_width_m = 0;            // commanded inner opening
   bool moving = false;
   std::string fault;                     // empty when healthy
@@ -57,6 +64,7 @@ struct ArmErrorParams {
   double sigma_m = 0.0188;     // per-axis std of the fresh error: mean |e| = 30 mm
   double drift_step_m = 0.002; // per-move random-walk step of the drift
   double drift_max_m = 0.01;   // drift bound
+  double correlation_length_m = 0.15;  // move length over which the error renews
   std::uint64_t seed = 1;
   void validate() const;
 };
@@ -108,7 +116,8 @@ class SimArm : public Arm {
   mjData_* scratch_;                 // kinematics of the nominal model, apart from the world's state
   int hook_;
   std::mt19937_64 rng_;
-  Eigen::Vector3d drift_ = Eigen::Vector3d::Zero(), last_error_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d drift_ = Eigen::Vector3d::Zero(), fresh_ = Eigen::Vector3d::Zero(), last_error_ = Eigen::Vector3d::Zero();
+  bool first_move_ = true;
   ArmState state_;
   int site_, qadr_[kArmJoints], dof_[kArmJoints], act_[kArmJoints], finger_act_[2];
 };

@@ -11,7 +11,7 @@ namespace vsgrasp {
 struct SimConfig {
   std::string scene_path;  // absolute
   std::string camera = "rgbd";
-  Eigen::Vector2d placement_centre_m{0.55, 0.0};
+  Eigen::Vector2d placement_centre_m{0.60, 0.0};
   double placement_diameter_m = 0.20;
   double table_height_m = -0.05;
   Eigen::Vector3d park_m{3.0, 1.0, -0.75};

@@ -34,7 +34,9 @@ GripperTrackerParams loadGripperTrackerParams(const std::string& perception_yaml
 
 struct FingerDetection {
   bool detected = false;
-  Eigen::Vector3d position_in_camera = Eigen::Vector3d::Zero();  // mean of the superpixel's points
+  // Centre of the finger: the superpixel's mean across the finger, f_l / 2
+  // behind its tip (5th percentile along z_G) along it.
+  Eigen::Vector3d position_in_camera = Eigen::Vector3d::Zero();
   int pixels = 0;            // of the largest superpixel
   int candidate_pixels = 0;  // points that passed the finger-space filter
 };
@@ -67,6 +69,7 @@ class GripperDetector {
   GripperTrackerParams p_;
   GripperGeometry g_;
   FingerSpaceFilter<pcl::PointXYZRGBA> filter_;
+  Eigen::Vector3d z_axis_in_camera_ = Eigen::Vector3d::UnitZ();
 };
 
 // Constant-velocity Kalman filter of a 3D point.

@@ -1,0 +1,257 @@
+#include "vsgrasp/grasp/sim_trial.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/stopwatch.h"
+#include "vsgrasp/drivers/sim_cell.h"
+
+namespace fs = std::filesystem;
+
+namespace vsgrasp {
+
+SimReferee::SimReferee(SimCell& cell, const std::string& object)
+    : cell_(cell),
+      body_(cell.world().bodyId(object)),
+      left_(cell.world().bodyId("finger_left")),
+      right_(cell.world().bodyId("finger_right")),
+      arm_root_(cell.world().bodyId("arm_base")),
+      start_(objectPosition()) {}
+
+Eigen::Vector3d SimReferee::objectPosition() const {
+  const double* p = cell_.world().data()->xpos + 3 * body_;
+  return {p[0], p[1], p[2]};
+}
+
+void SimReferee::onPhase(Phase p) { phase_ = p; }
+
+void SimReferee::onFrame() {
+  if (phase_ != Phase::Approach) return;  // "touched" means before the gripper starts to close
+  const mjModel* m = cell_.world().model();
+  const mjData* d = cell_.world().data();
+  for (int i = 0; i < d->ncon; ++i) {
+    const int b1 = m->geom_bodyid[d->contact[i].geom1], b2 = m->geom_bodyid[d->contact[i].geom2];
+    const int other = b1 == body_ ? b2 : b2 == body_ ? b1 : -1;
+    if (other >= 0 && m->body_rootid[other] == arm_root_) {
+      if (!touched_)
+        first_touch_ = std::string(mj_id2name(m, mjOBJ_BODY, other)) + " at " + std::to_string(d->time) + " s";
+      touched_ = true;
+    }
+  }
+}
+
+bool SimReferee::objectKnockedOver() const {
+  const double* q = cell_.world().data()->xquat + 4 * body_;
+  const Eigen::Quaterniond r(q[0], q[1], q[2], q[3]);
+  const double tilt = std::acos(std::clamp((r * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
+  return tilt > 0.35 || (objectPosition() - start_).head<2>().norm() > 0.06;
+}
+
+bool SimReferee::heldByBothFingers() const {
+  const mjModel* m = cell_.world().model();
+  const mjData* d = cell_.world().data();
+  bool l = false, r = false;
+  for (int i = 0; i < d->ncon; ++i) {
+    const int b1 = m->geom_bodyid[d->contact[i].geom1], b2 = m->geom_bodyid[d->contact[i].geom2];
+    const int other = b1 == body_ ? b2 : b2 == body_ ? b1 : -1;
+    l = l || other == left_;
+    r = r || other == right_;
+  }
+  return l && r;
+}
+
+double SimReferee::objectRise_m() const { return objectPosition().z() - start_.z(); }
+
+std::string defaultCacheDir() {
+  if (const char* c = std::getenv("VSGRASP_CACHE_DIR"); c && *c) return c;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/vsgrasp";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/vsgrasp";
+  return (fs::temp_directory_path() / "vsgrasp-cache").string();
+}
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw Error(p.string() + ": cannot read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// FNV-1a: stable across runs and machines (std::hash is not guaranteed to be).
+std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 1469598103934665603ull) {
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+}  // namespace
+
+ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimDatabaseOptions& o,
+                                             std::string* cache_file, bool* was_cached) {
+  const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
+  const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
+  const ObjectSpec& object = objects.find(name);
+  const SimConfig sim = loadSimConfig(cfg_dir);
+  const DetectorParams p = loadDetectorParams(cfg_dir + "/perception.yaml");
+  // Everything the references depend on goes into the key.
+  std::uint64_t h = fnv1a("vsgrasp-sim-db-v1 " + name + " " + std::to_string(o.frames) + " " + std::to_string(o.seed));
+  h = fnv1a(slurp(sim.scene_path), h);
+  for (const auto& f : {"sim.yaml", "perception.yaml", "objects.yaml"}) h = fnv1a(slurp(fs::path(cfg_dir) / f), h);
+  const fs::path assets = fs::path(sim.scene_path).parent_path() / "assets";
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(assets, ec)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) h = fnv1a(f.filename().string() + slurp(f), h);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", (unsigned long long)h);
+  const fs::path dir = o.cache_dir.empty() ? defaultCacheDir() : o.cache_dir;
+  const fs::path file = dir / (name + "-" + hex + ".vsdb");
+  if (cache_file) *cache_file = file.string();
+  if (fs::is_regular_file(file, ec)) {
+    try {
+      ReferenceDatabase db = ReferenceDatabase::load(file.string());
+      if (was_cached) *was_cached = true;
+      return db;
+    } catch (const Error& e) {  // a damaged cache entry is rebuilt, not trusted
+      if (!o.quiet) std::fprintf(stderr, "%s: unreadable cached database (%s); rebuilding\n", file.c_str(), e.what());
+    }
+  }
+  if (was_cached) *was_cached = false;
+  if (!o.quiet)
+    std::fprintf(stderr, "building the reference database of %s from %d simulated frames (cached in %s)\n",
+                 name.c_str(), o.frames, dir.c_str());
+  SimCell cell(sim, objects, o.seed);
+  RoiExtractor rois(p.roi);
+  auto features = makeFeatureDetector(p.features);
+  ReferenceDatabase db;
+  db.object = object.name;
+  db.feature_params = p.features;
+  for (int i = 0; i < o.frames; ++i) {
+    cell.placeObject(object.name);  // moved around the grasping area, as in the paper
+    cell.world().step(25);
+    auto ref = makeReference(cell.grab(), object, rois, *features, p.roi_margin_px);
+    if (ref && ref->features.keypoints.size() >= 4) {
+      ref->source = "sim frame " + std::to_string(i);
+      db.references.push_back(std::move(*ref));
+    }
+  }
+  if (db.references.empty())
+    throw Error("simulated database of '" + name + "': no frame gave a reference (" + std::to_string(o.frames) + " frames)");
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(dir.string() + ": cannot create the cache folder: " + ec.message());
+  db.save(file.string());
+  return db;
+}
+
+namespace {
+
+// Fault injection wrappers (tests): the same drivers, dying on cue.
+class DyingCamera : public RgbdCamera {
+ public:
+  DyingCamera(RgbdCamera& inner, double die_after_s) : inner_(inner), die_after_s_(die_after_s) {}
+  RgbdFrame grab() override {
+    RgbdFrame f = inner_.grab();
+    if (!t0_) t0_ = f.stamp_s;
+    if (die_after_s_ >= 0 && f.stamp_s - *t0_ > die_after_s_) throw Error("no frame within 1 s (device stopped delivering)");
+    return f;
+  }
+  std::string name() const override { return inner_.name(); }
+
+ private:
+  RgbdCamera& inner_;
+  double die_after_s_;
+  std::optional<double> t0_;
+};
+
+class FailingArm : public Arm {
+ public:
+  FailingArm(SimArm& inner, SimCell& cell, double fail_after_s) : inner_(inner), cell_(cell), fail_after_s_(fail_after_s) {}
+  void commandJoints(const ArmJoints& q) override { check(), inner_.commandJoints(q); }
+  void commandPose(const Eigen::Isometry3d& T) override { check(), inner_.commandPose(T); }
+  void commandGripper(double w) override { check(), inner_.commandGripper(w); }
+  void stop() override { inner_.stop(), stopped_ = true; }
+  ArmState state() const override { return inner_.state(); }
+  bool stopped() const { return stopped_; }
+
+ private:
+  void check() {
+    if (fail_after_s_ >= 0 && cell_.world().time() > fail_after_s_) throw Error("command rejected (controller fault)");
+  }
+  SimArm& inner_;
+  SimCell& cell_;
+  double fail_after_s_;
+  bool stopped_ = false;
+};
+
+}  // namespace
+
+SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step,
+                           const std::function<void(const std::string&, const cv::Mat&)>& on_image) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
+  const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
+  GraspTaskInputs in;
+  in.object = objects.find(o.object);
+  in.config = loadGraspConfig(cfg_dir + "/grasp.yaml");
+  in.robot = loadRobotModel(cfg_dir + "/robot.yaml");
+  in.detector = loadDetectorParams(cfg_dir + "/perception.yaml");
+  in.position_filter = loadPositionFilterParams(cfg_dir + "/perception.yaml");
+  in.gripper = loadGripperTrackerParams(cfg_dir + "/perception.yaml");
+  in.method = o.method;
+  in.seed = o.seed;
+  std::mt19937_64 rng(o.seed * 7919 + 17);
+  in.model_error_m = o.model_error_m > 0 ? randomModelError(o.model_error_m, rng) : Eigen::Vector3d::Zero();
+  SimDatabaseOptions dbo;
+  dbo.config_dir = cfg_dir;
+  dbo.cache_dir = o.cache_dir;
+  ReferenceDatabase db = simulatedReferenceDatabase(o.object, dbo);
+
+  SimConfig sim = loadSimConfig(cfg_dir);
+  sim.arm_error.seed += o.seed;
+  SimCell cell(sim, objects, o.seed);
+  SimTrialResult out;
+  out.object_truth = cell.placeObject(o.object);
+  out.model_error_m = in.model_error_m;
+  cell.world().step(50);  // settle on the table
+  SimArm arm(cell.world(), sim.arm_error, sim.arm_motion);
+  arm.reset(sim.arm_home_rad);
+  SimPanTilt pan_tilt(cell.world(), sim.pan_tilt_max_speed_rad_s);
+  SimCamera sim_camera(cell);
+  DyingCamera camera(sim_camera, o.camera_dies_after_s);
+  FailingArm failing(arm, cell, o.arm_fails_after_s);
+  SimReferee referee(cell, o.object);
+  GraspTask task(in, std::move(db));
+  std::vector<double> perception_ms;
+  const Eigen::Vector3d centre_G = graspCentreInGripper(in.robot.gripper);
+  task.on_step = [&](const StepRecord& s) {
+    if (s.perception_ms > 0) perception_ms.push_back(s.perception_ms);
+    if (s.phase == Phase::Approach) {
+      // Where the grasp centre really is relative to the object's axis (horizontal), for the report.
+      const Eigen::Vector3d c = arm.truePose() * centre_G;
+      out.true_final_error_m = (c - referee.objectPosition()).head<2>().norm();
+    }
+    if (on_step) on_step(s);
+  };
+  task.on_image = on_image;
+  out.result = task.run(camera, failing, pan_tilt, referee);
+  out.first_touch = referee.firstTouch();
+  if (!perception_ms.empty()) {
+    std::nth_element(perception_ms.begin(), perception_ms.begin() + perception_ms.size() / 2, perception_ms.end());
+    out.perception_ms_median = perception_ms[perception_ms.size() / 2];
+  }
+  out.wall_s = msSince(wall0) / 1000;
+  return out;
+}
+
+}  // namespace vsgrasp
