@@ -3,7 +3,8 @@ detection_timeout_s: 30.0             # s, no reliable object estimate by then -
 arrival_timeout_s: 30.0               # s, gripper not at the grasp pose by then -> "gripper lost"; default 30
 approach:
   pre_grasp_distance_m: 0.12          # m, first stop: this far back from the grasp pose along the approach, [0, 0.5]; default 0.12
-  grasp_depth_m: 0.035                # m, finger roots to the object's axis along the approach, [0, f_l]; default 0.035
+  pre_grasp_height_m: 0.08            # m, the arm first comes this far above the pre-grasp stop, then down, [0, 0.5]; default 0.08
+  palm_clearance_m: 0.012             # m, object surface to palm: the axis is (radius + this) along the fingers, [0, 0.1]; default 0.012
   grasp_height_fraction: 0.40         # grasp centre height / object height (below the centre of mass), [0.05, 0.95]; default 0.40
 servo:                                # proportional visual correction
   gain: 0.8                           # (0, 1], fraction of (target - visual gripper) added to the request per correction; default 0.8

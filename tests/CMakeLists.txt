@@ -36,3 +36,8 @@ vsgrasp_test(test_drivers
   drivers/test_drivers.cpp
   drivers/test_motion.cpp)
 target_link_libraries(test_drivers PRIVATE vsgrasp_drivers)
+
+vsgrasp_test(test_grasp
+  grasp/test_grasp.cpp)
+target_link_libraries(test_grasp PRIVATE vsgrasp_grasp)
+target_compile_definitions(test_grasp PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")

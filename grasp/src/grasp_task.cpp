@@ -21,7 +21,8 @@ GraspConfig loadGraspConfig(const std::string& path) {
   c.arrival_timeout_s = root.number("arrival_timeout_s", 0.1, 3600);
   const ConfigNode a = root.child("approach");
   c.pre_grasp_distance_m = a.number("pre_grasp_distance_m", 0.0, 0.5);
-  c.grasp_depth_m = a.number("grasp_depth_m", 0.0, 0.3);
+  c.pre_grasp_height_m = a.number("pre_grasp_height_m", 0.0, 0.5);
+  c.palm_clearance_m = a.number("palm_clearance_m", 0.0, 0.1);
   c.grasp_height_fraction = a.number("grasp_height_fraction", 0.05, 0.95);
   a.rejectUnknownKeys();
   const ConfigNode s = root.child("servo");
@@ -83,7 +84,7 @@ const char* toString(Phase p) {
   return "?";
 }
 
-Eigen::Isometry3d graspPose(const Eigen::Vector3d& axis_point, double centre_z, const GraspConfig& c,
+Eigen::Isometry3d graspPose(const Eigen::Vector3d& axis_point, double centre_z, double radius_m, const GraspConfig& c,
                             const GripperGeometry& g) {
   Eigen::Vector3d a(axis_point.x(), axis_point.y(), 0);  // approach: from the base towards the object
   if (a.norm() < 1e-6) throw Error("grasp: the object is on the arm's base axis; no approach direction");
@@ -94,8 +95,8 @@ Eigen::Isometry3d graspPose(const Eigen::Vector3d& axis_point, double centre_z, 
   T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
   // The object's axis lies grasp_depth along the fingers, at the grasp-centre height.
   const Eigen::Vector3d axis_at_height(axis_point.x(), axis_point.y(), centre_z);
-  T.translation() = axis_at_height - a * c.grasp_depth_m;
-  (void)g;
+  const double depth = std::min(radius_m + c.palm_clearance_m, g.finger_length_m - 0.01);
+  T.translation() = axis_at_height - a * depth;
   return T;
 }
 
@@ -201,11 +202,16 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
             // E(F) is the axis point at mid-height of the visible object: the table is h/2 below.
             const double base_z = object->z() - m.in.object.height_m / 2;
             const double centre_z = base_z + c.grasp_height_fraction * m.in.object.height_m;
-            const Eigen::Isometry3d grasp = graspPose(*object, centre_z, c, gg);
+            const Eigen::Isometry3d grasp = graspPose(*object, centre_z, m.in.object.diameter_m / 2, c, gg);
             const Eigen::Vector3d back = grasp.linear().col(2);  // towards the wrist
             // Stops every 4 cm from the pre-grasp pose in: short moves keep the arm's error nearly the same.
             const int stops = std::max(1, int(std::ceil(c.pre_grasp_distance_m / 0.04)));
             waypoints.clear();
+            if (c.pre_grasp_height_m > 0) {  // come from above: nothing is swept at table height
+              Eigen::Isometry3d w = grasp;
+              w.translation() += back * c.pre_grasp_distance_m + Eigen::Vector3d(0, 0, c.pre_grasp_height_m);
+              waypoints.push_back(w);
+            }
             for (int k = stops; k >= 0; --k) {
               Eigen::Isometry3d w = grasp;
               w.translation() += back * (c.pre_grasp_distance_m * k / stops);

@@ -246,6 +246,7 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   task.on_image = on_image;
   out.result = task.run(camera, failing, pan_tilt, referee);
   out.first_touch = referee.firstTouch();
+  out.arm_stopped = failing.stopped();
   if (!perception_ms.empty()) {
     std::nth_element(perception_ms.begin(), perception_ms.begin() + perception_ms.size() / 2, perception_ms.end());
     out.perception_ms_median = perception_ms[perception_ms.size() / 2];

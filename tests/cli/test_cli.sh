@@ -18,6 +18,10 @@ check() {  # check NAME EXPECTED_EXIT PATTERN -- command...
 check help 0 "info" -- "$bin" --help
 check no-subcommand 106 "subcommand" -- "$bin"
 check demo 0 "demo: 13 superpixels, 3 ROIs" -- "$bin" demo --out "$tmp/demo" --no-sim
+check grasp-unknown-object 1 "unknown object 'teapot'|teapot" -- "$bin" grasp --object teapot --out "$tmp/grasp_bad"
+check grasp-bad-method 105 "method" -- "$bin" grasp --method fast --out "$tmp/grasp_bad"
+check grasp-json 0 '"outcome":"object (not )?touched","success":true' -- "$bin" grasp --seed 1 --json --out "$tmp/grasp"
+check grasp-run-log 0 '"phase":"approach"' -- grep -m1 approach "$tmp/grasp/run_log.jsonl"
 check demo-sim 0 "demo \(sim\): reliable after" -- "$bin" demo --out "$tmp/demo_sim"
 check info-demo-pcd 0 '"width": 640' -- "$bin" info "$tmp/demo/frame.pcd" --json
 check info-demo-pair 0 "PNG pair" -- "$bin" info "$tmp/demo/frame"

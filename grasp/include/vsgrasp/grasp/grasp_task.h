@@ -20,7 +20,7 @@ namespace vsgrasp {
 
 struct GraspConfig {
   double detection_timeout_s = 30, arrival_timeout_s = 30;
-  double pre_grasp_distance_m = 0.12, grasp_depth_m = 0.035, grasp_height_fraction = 0.40;
+  double pre_grasp_distance_m = 0.12, pre_grasp_height_m = 0.08, palm_clearance_m = 0.012, grasp_height_fraction = 0.40;
   double gain = 0.8, tolerance_m = 0.008, waypoint_tolerance_m = 0.02, max_uncertainty_m = 0.015;
   int settle_frames = 4;
   double max_correction_m = 0.06;
@@ -113,7 +113,8 @@ class GraspTask {
 
 // The grasp orientation: approach horizontal, from the arm's base towards the
 // object, perpendicular to its (vertical) axis; x_G horizontal across.
-Eigen::Isometry3d graspPose(const Eigen::Vector3d& object_axis_point, double grasp_centre_height_m,
+// The object's axis lies (radius + palm clearance) along the fingers, at most f_l - 1 cm.
+Eigen::Isometry3d graspPose(const Eigen::Vector3d& object_axis_point, double grasp_centre_height_m, double radius_m,
                             const GraspConfig& c, const GripperGeometry& g);
 
 }  // namespace vsgrasp

@@ -64,6 +64,7 @@ struct SimTrialResult {
   double true_final_error_m = -1;  // |true grasp centre - object axis| horizontally at closing
   double wall_s = 0;
   double perception_ms_median = 0;
+  bool arm_stopped = false;  // the task called Arm::stop() (on a fault, or waiting)
   std::string first_touch;  // which arm body touched the object first, and when (before closing)
 };
 
