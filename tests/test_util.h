@@ -2,11 +2,24 @@
 // Helpers shared by the test suites.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <filesystem>
 #include <random>
 #include <string>
 
 namespace vsgrasp::test {
+
+// The gripper basis of a side grasp approaching along +x: x_G horizontal
+// (world y), y_G down, z_G back towards the arm (-x).
+inline Eigen::Isometry3d sideGrasp(const Eigen::Vector3d& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = -Eigen::Vector3d::UnitX();
+  T.translation() = p;
+  return T;
+}
 
 // A fresh, empty folder under the system temp dir, removed at destruction.
 class TempDir {

@@ -5,11 +5,11 @@
 
 namespace vsgrasp {
 
-Eigen::Isometry3d cameraPoseInBase(const PanTiltGeometry& g, double pan, double tilt, const Eigen::Vector3d& err) {
+Eigen::Isometry3d cameraPoseInBase(const PanTiltGeometry& g, double pan, double tilt) {
   Eigen::Matrix3d optical;  // columns: optical x, y, z in the tilt frame at rest
   optical << 0, 0, 1, -1, 0, 0, 0, -1, 0;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translate(g.pan_axis_in_base + err);
+  T.translate(g.pan_axis_in_base);
   T.rotate(Eigen::AngleAxisd(pan, Eigen::Vector3d::UnitZ()));
   T.translate(Eigen::Vector3d(0, 0, g.tilt_height_m));
   T.rotate(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()));
@@ -34,6 +34,11 @@ Eigen::Vector2d panTiltLookingAt(const PanTiltGeometry& g, const Eigen::Vector3d
     tilt = std::atan2(down + cz, horiz - cx);
   }
   return {std::clamp(pan, g.pan_min_rad, g.pan_max_rad), std::clamp(tilt, g.tilt_min_rad, g.tilt_max_rad)};
+}
+
+PanTiltGeometry withModelError(PanTiltGeometry g, const Eigen::Vector3d& e) {
+  g.pan_axis_in_base += e;
+  return g;
 }
 
 Eigen::Vector3d randomModelError(double length_m, std::mt19937_64& rng) {

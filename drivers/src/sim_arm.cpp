@@ -11,9 +11,10 @@ namespace vsgrasp {
 
 const std::array<const char*, kArmJoints> kArmJointNames = {"j1_shoulder_yaw", "j2_shoulder_pitch", "j3_upper_arm_roll",
                                                             "j4_elbow", "j5_forearm_roll", "j6_wrist_pitch", "j7_wrist_roll"};
+const std::array<const char*, kArmJoints> kArmActuatorNames = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
 namespace {
 const auto& kJoints = kArmJointNames;
-const char* kActuators[kArmJoints] = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
+const auto& kActuators = kArmActuatorNames;
 
 Eigen::Isometry3d sitePose(const mjModel* m, const mjData* d, int site) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

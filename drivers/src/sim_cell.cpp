@@ -14,7 +14,7 @@ SimCell::SimCell(const SimConfig& c, const ObjectCatalog& objects, std::uint64_t
   for (int i = 0; i < kArmJoints; ++i) {
     const int j = world_.jointId(kArmJointNames[i]);
     world_.data()->qpos[world_.model()->jnt_qposadr[j]] = c.arm_home_rad[i];
-    world_.data()->ctrl[world_.actuatorId(std::string("j") + std::to_string(i + 1))] = c.arm_home_rad[i];
+    world_.data()->ctrl[world_.actuatorId(kArmActuatorNames[i])] = c.arm_home_rad[i];
   }
   setPanTilt(c.pan_home_rad, c.tilt_home_rad);
 }

@@ -113,9 +113,7 @@ struct GraspTask::Impl {
         filter(in.position_filter),
         gripper(in.gripper, in.robot.gripper),
         kalman(in.gripper),
-        mount_model(in.robot.pan_tilt) {
-    mount_model.pan_axis_in_base += in.model_error_m;
-  }
+        mount_model(withModelError(in.robot.pan_tilt, in.model_error_m)) {}
 };
 
 GraspTask::GraspTask(GraspTaskInputs inputs, ReferenceDatabase db)
@@ -148,7 +146,7 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
   std::size_t waypoint = 0;
   int settle = 0, corrections_here = 0;
   double phase_start = 0;
-  bool debug_written = false, lift_commanded = false, acquired = false;
+  bool debug_written = false, acquired = false;
   std::optional<double> lift_rest;
   std::optional<Eigen::Vector3d> object;
   auto finish = [&](Outcome o, double t) {
@@ -354,14 +352,12 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
           Eigen::Isometry3d up = as.commanded_pose;
           up.translation().z() += c.lift_height_m;
           arm.commandPose(up);
-          lift_commanded = true;
           phase = Phase::Lift;
           phase_start = t;
           referee.onPhase(phase);
           break;
         }
         case Phase::Lift: {
-          if (!lift_commanded) break;
           if (as.moving && t - phase_start < 20) break;
           if (!lift_rest) lift_rest = t;
           if (t - *lift_rest < c.lift_hold_s) break;
@@ -373,8 +369,9 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
           return r;
       }
     } catch (const Error& e) {
-      // A failed arm command (out of reach, driver fault) or bad perception input: stop, say why.
-      return fault(std::string(phase == Phase::Detect ? "" : "arm: ") + e.what(), t);
+      // A failed arm command (out of reach, driver fault) or bad perception input: stop, say
+      // why. Arm errors name the arm themselves.
+      return fault(e.what(), t);
     }
     if (phase == Phase::Detect) rec.perception_ms = msSince(perception0);
     if (on_step) on_step(rec);

@@ -186,7 +186,7 @@ class FailingArm : public Arm {
 
  private:
   void check() {
-    if (fail_after_s_ >= 0 && cell_.world().time() > fail_after_s_) throw Error("command rejected (controller fault)");
+    if (fail_after_s_ >= 0 && cell_.world().time() > fail_after_s_) throw Error("arm: command rejected (controller fault)");
   }
   SimArm& inner_;
   SimCell& cell_;

@@ -211,11 +211,7 @@ TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
   SimConfig cfg = loadSimConfig(kConfigs);
   SimCell cell(cfg, loadObjectCatalog(kConfigs + "/objects.yaml"), 4);
   cell.placeObject("water_bottle");
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = Eigen::Vector3d::UnitY();
-  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
-  T.linear().col(2) = -Eigen::Vector3d::UnitX();
-  T.translation() = Eigen::Vector3d(0.5, 0.05, 0.15);
+  const Eigen::Isometry3d T = vsgrasp::test::sideGrasp({0.5, 0.05, 0.15});
   // Nominal kinematics: inverse then forward gives the pose back.
   ArmErrorParams exact;
   exact.sigma_m = exact.drift_step_m = 0;
@@ -270,10 +266,7 @@ TEST(SimPhysics, CentredGraspLiftsTheBottleFifteenCentimetresWithoutSlip) {
     return Eigen::Vector3d(p[0], p[1], p[2]);
   };
   // A side grasp perpendicular to the axis, below the centre of mass (0.4 kg).
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = Eigen::Vector3d::UnitY();
-  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
-  T.linear().col(2) = -Eigen::Vector3d::UnitX();
+  Eigen::Isometry3d T = vsgrasp::test::sideGrasp(Eigen::Vector3d::Zero());
   const Eigen::Vector3d grasp(base.x() - 0.035, base.y(), base.z() + 0.09);
   auto go = [&](const Eigen::Vector3d& p, double seconds) {
     T.translation() = p;

@@ -11,21 +11,13 @@
 #include "vsgrasp/drivers/sim_cell.h"
 
 using namespace vsgrasp;
+using vsgrasp::test::sideGrasp;
 
 namespace {
 const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
 SimCell makeCell(std::uint64_t seed) {
   return SimCell(loadSimConfig(kConfigs), loadObjectCatalog(kConfigs + "/objects.yaml"), seed);
-}
-
-Eigen::Isometry3d sideGrasp(const Eigen::Vector3d& p) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = Eigen::Vector3d::UnitY();
-  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
-  T.linear().col(2) = -Eigen::Vector3d::UnitX();
-  T.translation() = p;
-  return T;
 }
 
 ArmErrorParams exact() {
@@ -71,7 +63,7 @@ TEST(CameraMount, ModelErrorHasTheRequestedLengthAndMovesOnlyTheModel) {
   EXPECT_GT((a - b).norm(), 1e-3) << "a fresh direction per trial";
   const RobotModel robot = loadRobotModel(kConfigs + "/robot.yaml");
   const Eigen::Isometry3d T0 = cameraPoseInBase(robot.pan_tilt, 0.2, 0.8);
-  const Eigen::Isometry3d T1 = cameraPoseInBase(robot.pan_tilt, 0.2, 0.8, a);
+  const Eigen::Isometry3d T1 = cameraPoseInBase(withModelError(robot.pan_tilt, a), 0.2, 0.8);
   EXPECT_NEAR((T1.translation() - T0.translation() - a).norm(), 0, 1e-12);
   EXPECT_LT((T1.linear() - T0.linear()).norm(), 1e-12);
 }

@@ -9,6 +9,7 @@
 #include "vsgrasp/perception/gripper_tracker.h"
 
 using namespace vsgrasp;
+using vsgrasp::test::sideGrasp;
 
 namespace {
 
@@ -17,16 +18,6 @@ GripperGeometry geometry() {
   g.width_m = 0.13, g.finger_width_m = 0.02, g.finger_thickness_m = 0.015, g.finger_length_m = 0.06;
   g.max_opening_m = 0.11, g.max_error_m = 0.04;
   return g;
-}
-
-// A side grasp: x_G horizontal (world y), z_G back towards the arm (-x).
-Eigen::Isometry3d sideGrasp(const Eigen::Vector3d& p) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = Eigen::Vector3d::UnitY();
-  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
-  T.linear().col(2) = -Eigen::Vector3d::UnitX();
-  T.translation() = p;
-  return T;
 }
 
 struct Scene {

@@ -11,10 +11,12 @@ namespace vsgrasp {
 
 // Optical frame (x right, y down, z forward) in the arm's base frame. At zero
 // pan and tilt the camera looks along +x; positive tilt looks down.
-// `model_error_m` is added to the camera-arm translation (paper section VII:
-// "errors were introduced in the distance between the arm and the camera").
-Eigen::Isometry3d cameraPoseInBase(const PanTiltGeometry& g, double pan_rad, double tilt_rad,
-                                   const Eigen::Vector3d& model_error_m = Eigen::Vector3d::Zero());
+Eigen::Isometry3d cameraPoseInBase(const PanTiltGeometry& g, double pan_rad, double tilt_rad);
+
+// The mount as a wrong model sees it: `model_error_m` added to the camera-arm
+// translation (paper section VII: "errors were introduced in the distance
+// between the arm and the camera"). Poses and pointing both follow from it.
+PanTiltGeometry withModelError(PanTiltGeometry g, const Eigen::Vector3d& model_error_m);
 
 // Pan and tilt that point the optical axis at `target_in_base` (clipped to the limits).
 Eigen::Vector2d panTiltLookingAt(const PanTiltGeometry& g, const Eigen::Vector3d& target_in_base);

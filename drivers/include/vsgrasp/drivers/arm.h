@@ -27,6 +27,8 @@ constexpr int kArmJoints = 7;
 using ArmJoints = std::array<double, kArmJoints>;
 // MJCF joint names of the simulated arm, j1..j7 (configs/sim/grasp_scene.xml).
 extern const std::array<const char*, kArmJoints> kArmJointNames;
+// ... and of their position actuators.
+extern const std::array<const char*, kArmJoints> kArmActuatorNames;
 
 struct ArmState {
   ArmJoints commanded{}, measured{};    // rad
