@@ -18,6 +18,7 @@ add_executable(vsgrasp
   cli/cmd_db.cpp
   cli/cmd_sim.cpp
   cli/cmd_grasp.cpp
+  cli/cmd_bench_perception.cpp
   cli/pcl_peer.cpp
 )
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers ${PCL_FEATURES_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES} CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -18,5 +18,6 @@ void addSimCommand(CLI::App& app);
 void addRecordCommand(CLI::App& app);
 void addBenchSimCommand(CLI::App& bench);
 void addGraspCommand(CLI::App& app);
+void addBenchPerceptionCommand(CLI::App& bench);
 
 }  // namespace vsgrasp::cli

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addRecordCommand(app);
   vsgrasp::cli::addBenchSimCommand(*bench);
   vsgrasp::cli::addGraspCommand(app);
+  vsgrasp::cli::addBenchPerceptionCommand(*bench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

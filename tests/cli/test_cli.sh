@@ -74,6 +74,18 @@ check sim-snapshot 0 "wrote" -- "$bin" sim snapshot --seed 3 --object soda_can -
 check sim-snapshot-pair 0 '"valid_fraction": 0\.[6-9]' -- "$bin" info "$tmp/snap" --json
 check sim-snapshot-unknown 1 "known objects" -- "$bin" sim snapshot --object teapot --out "$tmp/snap2"
 check bench-sim 0 "x real time" -- "$bin" bench sim --seconds 0.5
+out="$("$bin" bench perception --placements 1 --frames 3 --json 2>&1)"
+if python3 - "$out" <<'PY'
+import json, sys
+j = json.loads(sys.argv[1][sys.argv[1].index("{"):])
+assert j["frames"] == 3 and j["threads"] == 1, j
+st = j["stages"]
+for k in ("organised cloud", "object detection (ROIs + SURF + database)", "gripper tracking (E1/E2 + flood fill + Kalman)", "total"):
+    assert 0 < st[k]["median_ms"] <= st[k]["max_ms"], (k, st[k])
+assert abs(j["median_over_target"] - j["median_ms"] / j["target_ms"]) < 1e-9, j
+assert j["frames_with_gripper"] >= 1, j
+PY
+then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL bench-perception: $out" | head -5; fi
 check record-sim 0 "recorded 3 frames" -- "$bin" record --source sim --frames 3 --out "$tmp/rec"
 check record-tum 0 '"frames": 3' -- "$bin" info "$tmp/rec" --json
 check record-openni2 1 "no OpenNI2 device" -- "$bin" record --source openni2 --frames 1 --out "$tmp/oni"

@@ -1,0 +1,192 @@
+// `vsgrasp bench perception`: the per-frame perception load of the grasp loop
+// on one thread — organised cloud, ROIs + SURF on ROIs + reference database
+// (object detection) and gripper tracking (finger spaces E1/E2, flood fill,
+// Kalman update) — on simulated frames with the object and the open gripper
+// both in view, as during the approach. Target: median <= 16 ms, so that the
+// loop keeps up with the 30 Hz camera.
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+
+#include "commands.h"
+#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/organized_cloud.h"
+#include "vsgrasp/clouds/stopwatch.h"
+#include "vsgrasp/drivers/arm.h"
+#include "vsgrasp/drivers/sim_cell.h"
+#include "vsgrasp/drivers/sim_config.h"
+#include "vsgrasp/grasp/sim_trial.h"
+#include "vsgrasp/perception/gripper_tracker.h"
+#include "vsgrasp/perception/object_detector.h"
+
+namespace vsgrasp::cli {
+
+namespace {
+
+struct Options {
+  std::string object = "water_bottle", config_dir = defaultConfigDir();
+  int placements = 5, frames = 20, warmup = 3;
+  double target_ms = 16;
+  bool json = false;
+};
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5))];
+}
+
+struct Stage {
+  const char* name;
+  std::vector<double> ms;
+};
+
+void runBenchPerception(const Options& o) {
+  cv::setNumThreads(1);  // one thread, as the target says
+  const std::string& cfg = o.config_dir;
+  const ObjectCatalog objects = loadObjectCatalog(cfg + "/objects.yaml");
+  const ObjectSpec object = objects.find(o.object);
+  const RobotModel robot = loadRobotModel(cfg + "/robot.yaml");
+  const GraspConfig grasp = loadGraspConfig(cfg + "/grasp.yaml");
+  const DetectorParams dp = loadDetectorParams(cfg + "/perception.yaml");
+  const GripperTrackerParams gp = loadGripperTrackerParams(cfg + "/perception.yaml");
+  SimDatabaseOptions dbo;
+  dbo.config_dir = cfg;
+  dbo.quiet = o.json;
+  const ReferenceDatabase db = simulatedReferenceDatabase(o.object, dbo);
+  const Eigen::Vector3d centre_G = graspCentreInGripper(robot.gripper);
+
+  Stage cloud{"organised cloud", {}}, detect{"object detection (ROIs + SURF + database)", {}},
+      gripper{"gripper tracking (E1/E2 + flood fill + Kalman)", {}}, total{"total", {}};
+  std::vector<double> rois_per_frame;
+  int frames_with_detection = 0, frames_with_gripper = 0;
+  for (int s = 1; s <= o.placements; ++s) {
+    SimConfig sim = loadSimConfig(cfg);
+    SimCell cell(sim, objects, std::uint64_t(s));
+    const Eigen::Vector3d truth = cell.placeObject(o.object);
+    cell.world().step(50);
+    SimArm arm(cell.world(), sim.arm_error, sim.arm_motion);
+    arm.reset(sim.arm_home_rad);
+    SimPanTilt pan_tilt(cell.world(), sim.pan_tilt_max_speed_rad_s);
+    SimCamera camera(cell);
+    // The open gripper at the approach's first stop (pre-grasp distance behind and above the
+    // grasp pose): object and fingers both in view and apart, so both detectors do full work.
+    const double centre_z = truth.z() + grasp.grasp_height_fraction * object.height_m;
+    // Near the base that stop can be out of reach: then the nearer stops, as the task does.
+    const Eigen::Isometry3d grasp_pose = graspPose(truth, centre_z, object.diameter_m / 2, grasp, robot.gripper);
+    Eigen::Isometry3d pose;
+    arm.commandGripper(robot.gripper.max_opening_m);
+    for (double fraction : {1.0, 0.66, 0.33}) {
+      pose = grasp_pose;
+      pose.translation() += pose.linear().col(2) * (grasp.pre_grasp_distance_m * fraction);
+      pose.translation().z() += grasp.pre_grasp_height_m * fraction;
+      try {
+        arm.commandPose(pose);
+        break;
+      } catch (const Error&) {
+        if (fraction < 0.5) throw;
+      }
+    }
+    const Eigen::Vector2d look = panTiltLookingAt(robot.pan_tilt, pose * centre_G);
+    pan_tilt.command(look.x(), look.y());
+    for (int i = 0; i < 30 * 20 && (arm.state().moving || i < 30); ++i) camera.grab();
+    ObjectDetector detector(dp, object, db, std::uint64_t(s));
+    GripperDetector finger_detector(gp, robot.gripper);
+    PointKalmanFilter kalman(gp);
+    // The first frames of a placement pay for first-touch allocations (page faults, the
+    // detector's buffers): run them untimed, as any steady-state loop would have.
+    for (int i = 0; i < o.warmup + o.frames; ++i) {
+      const bool timed = i >= o.warmup;
+      RgbdFrame f = camera.grab();
+      const Eigen::Vector2d pt = pan_tilt.measured();
+      f.T_base_camera = cameraPoseInBase(robot.pan_tilt, pt.x(), pt.y());
+      f.pose_known = true;
+      const ArmState as = arm.state();
+      if (i == 0) kalman.reset(as.estimated_pose * centre_G, f.stamp_s);
+      const auto t0 = Clock::now();
+      const auto c = frameToCloud(f);
+      const double cloud_ms = msSince(t0);
+      const auto t1 = Clock::now();
+      const FrameDetections d = detector.detect(f);
+      const double detect_ms = msSince(t1);
+      const auto t2 = Clock::now();
+      const GripperObservation g =
+          finger_detector.detect(c, f.intrinsics, f.T_base_camera.inverse() * as.estimated_pose, as.gripper_width_m);
+      kalman.predict(f.stamp_s);
+      if (g.gripper_in_camera)
+        kalman.update(f.T_base_camera * *g.gripper_in_camera);
+      else
+        kalman.failure();
+      const double gripper_ms = msSince(t2);
+      if (!timed) continue;
+      cloud.ms.push_back(cloud_ms);
+      detect.ms.push_back(detect_ms);
+      gripper.ms.push_back(gripper_ms);
+      total.ms.push_back(cloud_ms + detect_ms + gripper_ms);
+      rois_per_frame.push_back(d.rois);
+      frames_with_detection += !d.detections.empty();
+      frames_with_gripper += bool(g.gripper_in_camera);
+    }
+  }
+  const int n = int(total.ms.size());
+  const double median = quantile(total.ms, 0.5);
+  if (o.json) {
+    nlohmann::json j;
+    j["object"] = o.object;
+    j["frames"] = n;
+    j["placements"] = o.placements;
+    j["threads"] = 1;
+    j["warmup_frames_per_placement"] = o.warmup;
+    for (const Stage* st : {&cloud, &detect, &gripper, &total})
+      j["stages"][st->name] = {{"median_ms", quantile(st->ms, 0.5)}, {"p90_ms", quantile(st->ms, 0.9)},
+                               {"max_ms", quantile(st->ms, 1.0)}};
+    j["median_ms"] = median;
+    j["target_ms"] = o.target_ms;
+    j["median_over_target"] = median / o.target_ms;
+    j["frame_period_ms"] = 1000.0 / 30;
+    j["rois_median"] = quantile(rois_per_frame, 0.5);
+    j["frames_with_object_detection"] = frames_with_detection;
+    j["frames_with_gripper"] = frames_with_gripper;
+    j["meets_target"] = median <= o.target_ms;
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::printf("perception per frame, one thread: %d frames (%d placements of %s, open gripper at the first approach stop)\n",
+              n, o.placements, o.object.c_str());
+  std::printf("  %-48s %8s %8s %8s\n", "stage", "median", "p90", "max");
+  for (const Stage* st : {&cloud, &detect, &gripper, &total})
+    std::printf("  %-48s %6.2f ms %6.2f ms %6.2f ms\n", st->name, quantile(st->ms, 0.5), quantile(st->ms, 0.9),
+                quantile(st->ms, 1.0));
+  std::printf("  ROIs per frame (median): %.0f; frames with an object detection: %d/%d; with the gripper found: %d/%d\n",
+              quantile(rois_per_frame, 0.5), frames_with_detection, n, frames_with_gripper, n);
+  std::printf("  median / target: %.2f ms / %.1f ms = %.2f (%s); 30 Hz frame period 33.3 ms\n", median, o.target_ms,
+              median / o.target_ms, median <= o.target_ms ? "meets the target" : "MISSES the target");
+}
+
+}  // namespace
+
+void addBenchPerceptionCommand(CLI::App& bench) {
+  auto* cmd = bench.add_subcommand(
+      "perception", "Per-frame perception of the grasp loop (cloud, ROIs + SURF + database, gripper tracking), one thread");
+  auto o = std::make_shared<Options>();
+  cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
+  cmd->add_option("--placements", o->placements, "object placements (seeds 1..N)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--frames", o->frames, "timed frames per placement")->check(CLI::Range(1, 10000))->capture_default_str();
+  cmd->add_option("--warmup", o->warmup, "untimed frames per placement first")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  cmd->add_option("--target-ms", o->target_ms, "median target")->check(CLI::Range(0.1, 1000.0))->capture_default_str();
+  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
+  cmd->add_flag("--json", o->json, "print the figures as JSON");
+  cmd->callback([o] { runBenchPerception(*o); });
+}
+
+}  // namespace vsgrasp::cli
