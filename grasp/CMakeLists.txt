@@ -3,9 +3,10 @@
 add_library(vsgrasp_grasp
   src/grasp_task.cpp
   src/sim_trial.cpp
+  src/campaign.cpp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers)
+target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)
 
 # The `vsgrasp` command-line tool.
 add_executable(vsgrasp
@@ -19,6 +20,7 @@ add_executable(vsgrasp
   cli/cmd_sim.cpp
   cli/cmd_grasp.cpp
   cli/cmd_bench_perception.cpp
+  cli/cmd_trials.cpp
   cli/pcl_peer.cpp
 )
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers ${PCL_FEATURES_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES} CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -41,3 +41,8 @@ vsgrasp_test(test_grasp
   grasp/test_grasp.cpp)
 target_link_libraries(test_grasp PRIVATE vsgrasp_grasp)
 target_compile_definitions(test_grasp PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")
+
+vsgrasp_test(test_campaign
+  grasp/test_campaign.cpp)
+target_link_libraries(test_campaign PRIVATE vsgrasp_grasp opencv_imgcodecs)
+target_compile_definitions(test_campaign PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

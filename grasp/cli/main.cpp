@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addBenchSimCommand(*bench);
   vsgrasp::cli::addGraspCommand(app);
   vsgrasp::cli::addBenchPerceptionCommand(*bench);
+  vsgrasp::cli::addTrialsCommand(app);
+  vsgrasp::cli::addReportCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
