@@ -95,6 +95,7 @@ void SimArm::preStep() {
 }
 
 void SimArm::reset(const ArmJoints& q) {
+  home_ = q;
   mjData* d = world_.data();
   for (int i = 0; i < kArmJoints; ++i) {
     d->qpos[qadr_[i]] = q[i];
@@ -119,11 +120,15 @@ Eigen::Isometry3d SimArm::forward(const ArmJoints& q) const {
 }
 
 ArmJoints SimArm::inverse(const Eigen::Isometry3d& target, const ArmJoints& seed) const {
-  // Damped least squares can stall in a local minimum: retry from a ready pose.
-  try {
-    return inverseFrom(target, seed);
-  } catch (const Error&) {
-    return inverseFrom(target, ArmJoints{0.0, 0.6, 0.0, 1.6, 0.0, 0.9, 0.0});
+  // Damped least squares can stall in a local minimum or on a joint limit:
+  // retry from the reset pose and from a ready pose before giving up.
+  const ArmJoints restarts[] = {seed, home_, ArmJoints{0.0, 0.6, 0.0, 1.6, 0.0, 0.9, 0.0}};
+  for (std::size_t i = 0;; ++i) {
+    try {
+      return inverseFrom(target, restarts[i]);
+    } catch (const OutOfReach&) {
+      if (i + 1 == std::size(restarts)) throw;
+    }
   }
 }
 
@@ -160,7 +165,7 @@ ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& 
     }
   }
   if (strict && (pos_err > 0.002 || rot_err > 0.05))
-    throw Error("arm: pose out of reach (" + std::to_string(1000 * pos_err) + " mm, " + std::to_string(rot_err) +
+    throw OutOfReach("arm: pose out of reach (" + std::to_string(1000 * pos_err) + " mm, " + std::to_string(rot_err) +
                 " rad from the target)");
   return q;
 }

@@ -92,6 +92,7 @@ int runGrasp(const GraspOptions& o) {
   summary["corrections"] = r.result.corrections;
   if (!r.first_touch.empty()) summary["first_touch"] = r.first_touch;
   summary["waits"] = r.result.waits;
+  summary["unreachable_corrections"] = r.result.unreachable;
   summary["object"] = o.object;
   summary["method"] = toString(t.method);
   summary["model_error_mm"] = o.model_error_mm;

@@ -146,7 +146,7 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
   std::size_t waypoint = 0;
   int settle = 0, corrections_here = 0;
   double phase_start = 0;
-  bool debug_written = false, acquired = false;
+  bool debug_written = false, lost_debug_written = false, acquired = false;
   std::optional<double> lift_rest;
   std::optional<Eigen::Vector3d> object;
   auto finish = [&](Outcome o, double t) {
@@ -223,7 +223,7 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
               try {
                 arm.commandPose(waypoints[waypoint]);
                 break;
-              } catch (const Error&) {
+              } catch (const OutOfReach&) {
                 if (waypoint + 1 == waypoints.size()) throw;
               }
             }
@@ -255,29 +255,32 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
             // tracked offset while the track is good (the arm's error changes little between stops).
             Eigen::Isometry3d believed = as.estimated_pose;
             if (m.kalman.uncertainty_m() < c.max_uncertainty_m) believed.translation() += m.kalman.position() - nominal;
+            // Debug images of the first detection and of the first loss of the track.
+            const bool want_debug = on_image && (!debug_written || (acquired && !lost_debug_written));
             GripperDebug debug;
             const GripperObservation o =
                 m.gripper.detect(cloud, f.intrinsics, f.T_base_camera.inverse() * believed, as.gripper_width_m,
-                                 debug_written || !on_image ? nullptr : &debug);
+                                 want_debug ? &debug : nullptr);
             m.kalman.predict(f.stamp_s);
             rec.fingers_seen = int(o.fingers[0].detected) + int(o.fingers[1].detected);
+            auto writeDebug = [&](const std::string& prefix) {
+              for (int i = 0; i < 2; ++i) {
+                const FingerSpaceDebug& d = debug.fingers[i];
+                const std::string n = prefix + std::to_string(i + 1) + "_";
+                cv::Mat proj = f.color.clone();
+                cv::rectangle(proj, d.rectangle, cv::Scalar(0, 255, 255), 1);
+                on_image(n + "a_projection", overlayMask(proj, d.in_projection, cv::Scalar(255, 0, 255)));
+                on_image(n + "b_colour_match", overlayMask(f.color, d.colour_match, cv::Scalar(0, 255, 0)));
+                on_image(n + "c_space_check", d.space_check);
+                on_image(n + "d_filtered", d.filtered);
+              }
+            };
             if (o.gripper_in_camera) {
               m.kalman.update(f.T_base_camera * *o.gripper_in_camera);
               acquired = true;
-              if (!debug_written && on_image) {
-                debug_written = true;
-                for (int i = 0; i < 2; ++i) {
-                  const FingerSpaceDebug& d = debug.fingers[i];
-                  const std::string n = "gripper_finger" + std::to_string(i + 1) + "_";
-                  cv::Mat proj = f.color.clone();
-                  cv::rectangle(proj, d.rectangle, cv::Scalar(0, 255, 255), 1);
-                  on_image(n + "a_projection", overlayMask(proj, d.in_projection, cv::Scalar(255, 0, 255)));
-                  on_image(n + "b_colour_match", overlayMask(f.color, d.colour_match, cv::Scalar(0, 255, 0)));
-                  on_image(n + "c_space_check", d.space_check);
-                  on_image(n + "d_filtered", d.filtered);
-                }
-              }
+              if (want_debug && !debug_written) debug_written = true, writeDebug("gripper_finger");
             } else {
+              if (want_debug && acquired) lost_debug_written = true, writeDebug("gripper_lost_finger");
               m.kalman.failure();
               rec.gripper_failure = o.failure;
             }
@@ -289,11 +292,13 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
           rec.gripper = gripper_pos;
           const Eigen::Vector3d target = waypoints[waypoint] * centre_G;
           rec.target = target;
-          // Camera focusing: keep the (estimated) gripper in the middle of the image.
+          // Camera focusing: keep the (estimated) gripper in the middle of the image; on a
+          // lost track, where the controller believes it is (the visual estimate is stale).
           if (c.camera_focus) {
-            const Eigen::Vector3d in_cam = f.T_base_camera.inverse() * gripper_pos;
+            const Eigen::Vector3d look_at = confident ? gripper_pos : nominal;
+            const Eigen::Vector3d in_cam = f.T_base_camera.inverse() * look_at;
             if (std::atan2(std::hypot(in_cam.x(), in_cam.y()), in_cam.z()) > c.camera_deadband_rad) {
-              const Eigen::Vector2d cmd = panTiltLookingAt(m.mount_model, gripper_pos);
+              const Eigen::Vector2d cmd = panTiltLookingAt(m.mount_model, look_at);
               pan_tilt.command(cmd.x(), cmd.y());
             }
           }
@@ -332,16 +337,32 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
               corrections_here = 0;
               Eigen::Isometry3d next = waypoints[waypoint];
               next.translation() += nominal - gripper_pos;
-              arm.commandPose(next);
+              try {
+                arm.commandPose(next);
+              } catch (const OutOfReach&) {
+                arm.commandPose(waypoints[waypoint]);  // without the correction, or a fault
+              }
             }
           } else if (corrections_here < c.max_corrections) {
             Eigen::Vector3d step = c.gain * e;
             if (step.norm() > c.max_correction_m) step *= c.max_correction_m / step.norm();
-            Eigen::Isometry3d corrected = as.commanded_pose;
-            corrected.translation() += step;
-            arm.commandPose(corrected);
-            ++r.corrections;
-            ++corrections_here;
+            // A correction the arm cannot reach is halved, then given up at this stop
+            // (at the last one the arrival timeout decides: "gripper lost").
+            bool sent = false;
+            for (int attempt = 0; attempt < 3 && !sent; ++attempt, step *= 0.5) {
+              Eigen::Isometry3d corrected = as.commanded_pose;
+              corrected.translation() += step;
+              try {
+                arm.commandPose(corrected);
+                sent = true;
+              } catch (const OutOfReach&) {
+                ++r.unreachable;
+              }
+            }
+            if (sent)
+              ++r.corrections, ++corrections_here;
+            else
+              corrections_here = c.max_corrections;
           }
           break;
         }

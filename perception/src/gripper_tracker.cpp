@@ -202,6 +202,10 @@ void PointKalmanFilter::update(const Eigen::Vector3d& z) {
 void PointKalmanFilter::failure() {
   if (!initialised_) return;
   P_ *= p_.failure_inflation;
+  // Without measurements the constant-velocity assumption has no support: a
+  // velocity kept through a long gap would carry the estimate (and the camera
+  // that follows it) away from a gripper that has stopped.
+  x_.tail<3>() *= 0.5;
   // Bounded: a lost track is "unknown within a metre", not a number that overflows.
   const double cap = 1.0;
   if (P_.trace() > cap) P_ *= cap / P_.trace();

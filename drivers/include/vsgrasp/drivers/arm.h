@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "vsgrasp/clouds/error.h"
+
 struct mjData_;
 
 namespace vsgrasp {
@@ -41,13 +43,21 @@ struct ArmState {
   std::string fault;                     // empty when healthy
 };
 
+// A pose the arm cannot reach (kinematics or joint limits): the command is
+// refused and the arm keeps its previous one. Not a fault: the caller may try
+// another pose.
+class OutOfReach : public Error {
+ public:
+  using Error::Error;
+};
+
 class Arm {
  public:
   virtual ~Arm() = default;
   virtual void commandJoints(const ArmJoints& q) = 0;
   // Gripper basis G (see configs/robot.yaml) in the base frame, reached along
-  // a straight line from the previous command. Throws vsgrasp::Error when the
-  // pose is out of reach (the arm keeps its previous command).
+  // a straight line from the previous command. Throws OutOfReach when the
+  // pose is out of reach (the arm keeps its previous command), vsgrasp::Error on a fault.
   virtual void commandPose(const Eigen::Isometry3d& T_base_gripper) = 0;
   virtual void commandGripper(double opening_m) = 0;
   virtual void stop() = 0;
@@ -112,6 +122,7 @@ class SimArm : public Arm {
   MujocoWorld& world_;
   ArmErrorParams p_;
   ArmMotionParams motion_;
+  ArmJoints home_{0.0, 0.6, 0.0, 1.6, 0.0, 0.9, 0.0};  // the reset pose: an IK restart
   ArmJoints target_{}, setpoint_{};  // commanded joints; servo set-points on their way there
   std::vector<ArmJoints> path_;      // joint waypoints of a Cartesian straight line, next first
   std::size_t next_waypoint_ = 0;

@@ -82,6 +82,7 @@ struct GraspResult {
   double time_s = 0, detect_time_s = -1;
   double final_error_m = -1;  // |target - visual (or nominal) gripper| at closing
   int corrections = 0, waits = 0;
+  int unreachable = 0;  // correction requests the arm refused as out of reach
 };
 
 struct GraspTaskInputs {

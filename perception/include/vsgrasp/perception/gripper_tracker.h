@@ -80,7 +80,7 @@ class PointKalmanFilter {
   bool initialised() const { return initialised_; }
   void predict(double time_s);
   void update(const Eigen::Vector3d& measurement);
-  void failure();  // a detection failure: the covariance grows
+  void failure();  // a frame without a measurement: P x failure_inflation (bounded), velocity halved
   Eigen::Vector3d position() const { return x_.head<3>(); }
   Eigen::Vector3d velocity() const { return x_.tail<3>(); }
   Eigen::Matrix3d positionCovariance() const { return P_.topLeftCorner<3, 3>(); }
