@@ -43,6 +43,7 @@ add_subdirectory(clouds)
 add_subdirectory(perception)
 add_subdirectory(drivers)
 add_subdirectory(grasp)
+add_subdirectory(viewer)
 
 if(VSGRASP_BUILD_TESTS)
   enable_testing()

@@ -46,3 +46,18 @@ vsgrasp_test(test_campaign
   grasp/test_campaign.cpp)
 target_link_libraries(test_campaign PRIVATE vsgrasp_grasp opencv_imgcodecs)
 target_compile_definitions(test_campaign PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# One virtual X server for the whole viewer suite (xvfb-run per command races on
+# display numbers); without xvfb-run the screenshot tests skip.
+add_executable(test_viewer viewer/test_viewer.cpp)
+target_link_libraries(test_viewer PRIVATE vsgrasp_viewer opencv_imgcodecs GTest::gtest_main)
+target_compile_definitions(test_viewer PRIVATE VSGRASP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+find_program(XVFB_RUN xvfb-run)
+if(XVFB_RUN)
+  add_test(NAME viewer.suite COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:test_viewer>)
+else()
+  add_test(NAME viewer.suite COMMAND test_viewer)
+endif()
+set_tests_properties(viewer.suite PROPERTIES TIMEOUT 300)
+target_compile_definitions(test_viewer PRIVATE VSGRASP_VIEWER_BIN="$<TARGET_FILE:vsgrasp-viewer>")
+add_dependencies(test_viewer vsgrasp-viewer)

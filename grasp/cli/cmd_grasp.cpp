@@ -12,6 +12,8 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
+#include "vsgrasp/clouds/organized_cloud.h"
+#include "vsgrasp/clouds/pcd_io.h"
 #include "vsgrasp/grasp/sim_trial.h"
 
 namespace fs = std::filesystem;
@@ -26,8 +28,15 @@ struct GraspOptions {
   std::string object = "water_bottle", method = "vgg", out = "vsgrasp_grasp", config_dir = defaultConfigDir();
   double model_error_mm = 0;
   std::uint64_t seed = 1;
-  bool json = false, quiet = false;
+  bool json = false, quiet = false, no_clouds = false;
 };
+
+nlohmann::json pose(const Eigen::Isometry3d& T) {  // 4x4, row-major
+  nlohmann::json j = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) j.push_back(T.matrix()(r, c));
+  return j;
+}
 
 int runGrasp(const GraspOptions& o) {
   SimTrialOptions t;
@@ -77,10 +86,17 @@ int runGrasp(const GraspOptions& o) {
     }
   };
   auto on_image = [&](const std::string& name, const cv::Mat& img) { images.emplace_back(name, img.clone()); };
+  std::vector<Snapshot> snapshots;
+  auto on_snapshot = [&](const Snapshot& s) {
+    if (o.no_clouds) return;
+    Snapshot copy = s;
+    copy.frame.color = s.frame.color.clone(), copy.frame.depth = s.frame.depth.clone();
+    snapshots.push_back(std::move(copy));
+  };
   if (progress)
     std::printf("grasp: %s, %s, model error %.0f mm, seed %llu\n", o.object.c_str(), toString(t.method),
                 o.model_error_mm, (unsigned long long)o.seed);
-  const SimTrialResult r = runSimTrial(t, on_step, on_image);
+  const SimTrialResult r = runSimTrial(t, on_step, on_image, on_snapshot);
   nlohmann::json summary;
   summary["outcome"] = toString(r.result.outcome);
   summary["success"] = isSuccess(r.result.outcome);
@@ -104,6 +120,27 @@ int runGrasp(const GraspOptions& o) {
   writeFileAtomically((fs::path(o.out) / "run_log.jsonl").string(), log.str());
   writeFileAtomically((fs::path(o.out) / "result.json").string(), summary.dump(2) + "\n");
   for (const auto& [name, img] : images) writeImage((fs::path(o.out) / (name + ".png")).string(), img);
+  // Key frames as organised clouds (camera frame) with their poses: what vsgrasp-viewer shows of a run.
+  nlohmann::json snaps = nlohmann::json::array();
+  for (const Snapshot& s : snapshots) {
+    const std::string pcd = s.name + ".pcd";
+    writePcd((fs::path(o.out) / pcd).string(), *frameToCloud(s.frame));
+    nlohmann::json j;
+    j["name"] = s.name;
+    j["pcd"] = pcd;
+    j["time_s"] = s.time_s;
+    j["T_base_camera"] = pose(s.frame.T_base_camera);
+    const PinholeIntrinsics& k = s.frame.intrinsics;
+    j["intrinsics"] = {{"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}, {"width", k.width}, {"height", k.height}};
+    if (s.T_base_gripper) j["T_base_gripper"] = pose(*s.T_base_gripper), j["opening_m"] = s.opening_m;
+    snaps.push_back(j);
+  }
+  nlohmann::json run;
+  run["object"] = o.object;
+  run["method"] = toString(t.method);
+  run["config_dir"] = fs::absolute(o.config_dir).string();
+  run["snapshots"] = snaps;
+  if (!o.no_clouds) writeFileAtomically((fs::path(o.out) / "snapshots.json").string(), run.dump(2) + "\n");
   if (o.json) {
     nlohmann::json j;
     for (const char* k : {"outcome", "success", "time_s", "detect_time_s", "final_error_mm"}) j[k] = summary[k];
@@ -142,6 +179,7 @@ void addGraspCommand(CLI::App& app) {
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm");
   cmd->add_flag("--quiet", o->quiet, "no progress lines");
+  cmd->add_flag("--no-clouds", o->no_clouds, "do not write the key frames (PCD + snapshots.json)");
   cmd->callback([o] {
     const int rc = runGrasp(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);

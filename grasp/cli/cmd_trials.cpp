@@ -154,6 +154,7 @@ pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const TrialSpec
   std::vector<std::string> args = {exe,
                                    "grasp",
                                    "--quiet",
+                                   "--no-clouds",
                                    "--object",
                                    o.object,
                                    "--method",

@@ -240,6 +240,7 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
               }
               on_image("object_detected", img);
             }
+            if (on_snapshot) on_snapshot({"object_detected", f, t, std::nullopt, 0.0});
           } else if (t > c.detection_timeout_s) {
             return finish(Outcome::ObjectNotDetected, t);
           }
@@ -278,9 +279,15 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
             if (o.gripper_in_camera) {
               m.kalman.update(f.T_base_camera * *o.gripper_in_camera);
               acquired = true;
-              if (want_debug && !debug_written) debug_written = true, writeDebug("gripper_finger");
+              if (want_debug && !debug_written) {
+                debug_written = true, writeDebug("gripper_finger");
+                if (on_snapshot) on_snapshot({"gripper_detected", f, t, believed, as.gripper_width_m});
+              }
             } else {
-              if (want_debug && acquired) lost_debug_written = true, writeDebug("gripper_lost_finger");
+              if (want_debug && acquired) {
+                lost_debug_written = true, writeDebug("gripper_lost_finger");
+                if (on_snapshot) on_snapshot({"gripper_lost", f, t, believed, as.gripper_width_m});
+              }
               m.kalman.failure();
               rec.gripper_failure = o.failure;
             }

@@ -197,7 +197,8 @@ class FailingArm : public Arm {
 }  // namespace
 
 SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step,
-                           const std::function<void(const std::string&, const cv::Mat&)>& on_image) {
+                           const std::function<void(const std::string&, const cv::Mat&)>& on_image,
+                           const std::function<void(const Snapshot&)>& on_snapshot) {
   const auto wall0 = std::chrono::steady_clock::now();
   const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
   const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
@@ -244,6 +245,7 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
     if (on_step) on_step(s);
   };
   task.on_image = on_image;
+  task.on_snapshot = on_snapshot;
   out.result = task.run(camera, failing, pan_tilt, referee);
   out.first_touch = referee.firstTouch();
   out.arm_stopped = failing.stopped();

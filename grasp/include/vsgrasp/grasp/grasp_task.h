@@ -97,6 +97,16 @@ struct GraspTaskInputs {
   std::uint64_t seed = 1;
 };
 
+// A frame kept for inspection (vsgrasp-viewer): at the object's detection,
+// the gripper's first detection and the first loss of its track.
+struct Snapshot {
+  std::string name;  // "object_detected", "gripper_detected", "gripper_lost"
+  RgbdFrame frame;   // T_base_camera is the model's (injected error included)
+  double time_s = 0;
+  std::optional<Eigen::Isometry3d> T_base_gripper;  // where the finger spaces E1/E2 were placed
+  double opening_m = 0;                             // the commanded opening then
+};
+
 class GraspTask {
  public:
   // Loads nothing itself: the database comes in built (its weights are reset).
@@ -104,6 +114,7 @@ class GraspTask {
   ~GraspTask();
   std::function<void(const StepRecord&)> on_step;                      // every control step
   std::function<void(const std::string& name, const cv::Mat&)> on_image;  // key debug images
+  std::function<void(const Snapshot&)> on_snapshot;                     // key frames
   // Never throws on driver faults: they end the task as Outcome::Error with the arm stopped.
   GraspResult run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, GraspReferee& referee);
 

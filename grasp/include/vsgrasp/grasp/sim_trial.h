@@ -69,6 +69,7 @@ struct SimTrialResult {
 };
 
 SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step = {},
-                           const std::function<void(const std::string&, const cv::Mat&)>& on_image = {});
+                           const std::function<void(const std::string&, const cv::Mat&)>& on_image = {},
+                           const std::function<void(const Snapshot&)>& on_snapshot = {});
 
 }  // namespace vsgrasp
