@@ -72,3 +72,6 @@ gripper:                              # gripper tracking (paper §VI)
   acceleration_std_m_s2: 0.5          # m/s^2, Kalman: white-acceleration process noise; default 0.5
   failure_inflation: 1.5              # Kalman: covariance multiplied by this on a failed detection, >= 1; default 1.5
   initial_std_m: 0.05                 # m, Kalman: position std when started from the arm controller's estimate; default 0.05
+  # Search while the fingers are unseen (an extension of the paper's fixed margin epsilon):
+  search_growth_m_s: 0.03             # m/s, the finger-space margin grows from epsilon by this per second unseen, [0, 1]; default 0.03
+  max_search_margin_m: 0.08           # m, up to this; wider than epsilon only both fingers at the expected distance count; default 0.08

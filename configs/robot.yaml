@@ -13,7 +13,7 @@ gripper:                            # paper Eq. (FingerPosWithMargin)
   max_opening_m: 0.110              # m, inner opening fully open; default 0.110
   max_error_m: 0.040                # m, epsilon: margin of the finger spaces E1/E2; default 0.040
 pan_tilt:
-  pan_axis_in_base_m: [-0.10, 0.35, 0.65] # m, the pan joint on its (vertical) axis, 35 cm left of the arm; default [-0.10, 0.35, 0.65]
+  pan_axis_in_base_m: [-0.10, 0.55, 0.65] # m, the pan joint on its (vertical) axis, 55 cm left of the arm; default [-0.10, 0.55, 0.65]
   tilt_height_m: 0.05               # m, tilt axis above the pan joint, [0, 1]; default 0.05
   camera_in_tilt_m: [0.03, 0.0, 0.04]     # m, optical centre in the tilt frame; default [0.03, 0, 0.04]
   pan_min_rad: -1.57                # rad; default -1.57

@@ -15,7 +15,7 @@ sensor:                               # Asus Xtion PRO LIVE depth model
   shadows: true                       # bool, no depth where the projector cannot see; default true
   quantise: true                      # bool, quantise depth through the disparity; default true
   rate_hz: 30                         # Hz, frame rate; default 30
-pan_tilt_home_rad: [-0.46, 0.78]      # rad, pan and tilt at the start of a trial (tilt > 0 looks down; pan -0.46 faces the placement circle); default [-0.46, 0.78]
+pan_tilt_home_rad: [-0.67, 0.68]      # rad, pan and tilt at the start of a trial (tilt > 0 looks down; pan -0.67 faces the placement circle); default [-0.67, 0.68]
 arm:                                  # the simulated arm's servo loop
   max_joint_speed_rad_s: 1.0          # rad/s, speed of every joint's set-point towards its command, [0.01, 10]; default 1.0
   gravity_compensation: true          # bool, the controller cancels gravity on the links (no sag); default true

@@ -77,14 +77,15 @@
       <geom type="box" size="0.03 0.03 0.34" pos="-0.35 -0.55 -0.365" material="mount"/>
     </body>
 
-    <!-- Mobile platform: arm base at the origin, the pan-tilt mast behind it and 35 cm to its
+    <!-- Mobile platform: arm base at the origin, the pan-tilt mast behind it and 55 cm to its
          left, so the camera sees the fingers beside the arm rather than through it (at 20 cm the
-         forearm hid the gripper at the first approach stop for objects straight ahead). -->
-    <body name="platform" pos="-0.10 0.17 -0.10">
-      <geom type="box" size="0.18 0.25 0.04" material="mount"/>
-      <geom type="cylinder" size="0.02 0.30" pos="0 0.18 0.34" material="mount"/>
+         forearm hid the gripper at the first approach stop for objects straight ahead; at 35 cm the wrist still did
+         in some placements). -->
+    <body name="platform" pos="-0.10 0.27 -0.10">
+      <geom type="box" size="0.18 0.35 0.04" material="mount"/>
+      <geom type="cylinder" size="0.02 0.30" pos="0 0.28 0.34" material="mount"/>
     </body>
-    <body name="pan" pos="-0.10 0.35 0.65">
+    <body name="pan" pos="-0.10 0.55 0.65">
       <joint name="pan" type="hinge" axis="0 0 1" range="-1.57 1.57" damping="0.5"/>
       <geom type="cylinder" size="0.025 0.02" material="mount" contype="0" conaffinity="0"/>
       <body name="tilt" pos="0 0 0.05">

@@ -147,6 +147,8 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
   int settle = 0, corrections_here = 0;
   double phase_start = 0;
   bool debug_written = false, lost_debug_written = false, acquired = false;
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // VGG: tracked minus the controller's gripper estimate
+  double last_seen = 0;                              // VGG: when the fingers were last found
   std::optional<double> lift_rest;
   std::optional<Eigen::Vector3d> object;
   auto finish = [&](Outcome o, double t) {
@@ -228,6 +230,7 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
               }
             }
             m.kalman.reset(waypoints[waypoint] * centre_G, f.stamp_s);
+            last_seen = t;
             phase = Phase::Approach;
             phase_start = t;
             referee.onPhase(phase);
@@ -253,15 +256,21 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
           if (vgg) {
             const auto cloud = frameToCloud(f);
             // The spaces E_i go where the controller believes the gripper is, shifted by the
-            // tracked offset while the track is good (the arm's error changes little between stops).
+            // tracked offset: the current one while the track is good, else the last one seen.
+            // The model error is constant and the arm's error changes little between stops;
+            // without the offset a lost track could only be found again within epsilon of the
+            // controller's estimate, which a 40 mm model error alone exceeds.
+            if (m.kalman.uncertainty_m() < c.max_uncertainty_m) offset = m.kalman.position() - nominal;
             Eigen::Isometry3d believed = as.estimated_pose;
-            if (m.kalman.uncertainty_m() < c.max_uncertainty_m) believed.translation() += m.kalman.position() - nominal;
+            believed.translation() += offset;
             // Debug images of the first detection and of the first loss of the track.
             const bool want_debug = on_image && (!debug_written || (acquired && !lost_debug_written));
             GripperDebug debug;
+            // Unseen for more than half a second: search with a growing margin.
+            const double margin = m.gripper.searchMargin(t - last_seen - 0.5);
             const GripperObservation o =
                 m.gripper.detect(cloud, f.intrinsics, f.T_base_camera.inverse() * believed, as.gripper_width_m,
-                                 want_debug ? &debug : nullptr);
+                                 want_debug ? &debug : nullptr, margin);
             m.kalman.predict(f.stamp_s);
             rec.fingers_seen = int(o.fingers[0].detected) + int(o.fingers[1].detected);
             auto writeDebug = [&](const std::string& prefix) {
@@ -279,6 +288,7 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
             if (o.gripper_in_camera) {
               m.kalman.update(f.T_base_camera * *o.gripper_in_camera);
               acquired = true;
+              last_seen = t;
               if (want_debug && !debug_written) {
                 debug_written = true, writeDebug("gripper_finger");
                 if (on_snapshot) on_snapshot({"gripper_detected", f, t, believed, as.gripper_width_m});
@@ -300,9 +310,9 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
           const Eigen::Vector3d target = waypoints[waypoint] * centre_G;
           rec.target = target;
           // Camera focusing: keep the (estimated) gripper in the middle of the image; on a
-          // lost track, where the controller believes it is (the visual estimate is stale).
+          // lost track, where the controller believes it is plus the last tracked offset.
           if (c.camera_focus) {
-            const Eigen::Vector3d look_at = confident ? gripper_pos : nominal;
+            const Eigen::Vector3d look_at = confident ? gripper_pos : Eigen::Vector3d(nominal + offset);
             const Eigen::Vector3d in_cam = f.T_base_camera.inverse() * look_at;
             if (std::atan2(std::hypot(in_cam.x(), in_cam.y()), in_cam.z()) > c.camera_deadband_rad) {
               const Eigen::Vector2d cmd = panTiltLookingAt(m.mount_model, look_at);

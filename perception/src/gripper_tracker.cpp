@@ -46,6 +46,8 @@ void GripperTrackerParams::validate() const {
   if (!(finger_distance_tolerance_m > 0 && measurement_std_m > 0 && acceleration_std_m_s2 > 0 &&
         failure_inflation >= 1 && initial_std_m > 0))
     throw Error("gripper tracking: tolerances and noise levels must be > 0, failure_inflation >= 1");
+  if (!(search_growth_m_s >= 0 && max_search_margin_m > 0))
+    throw Error("gripper tracking: search_growth_m_s must be >= 0 and max_search_margin_m > 0");
 }
 
 GripperTrackerParams parseGripperTrackerParams(const ConfigNode& s) {
@@ -57,12 +59,19 @@ GripperTrackerParams parseGripperTrackerParams(const ConfigNode& s) {
   p.acceleration_std_m_s2 = s.number("acceleration_std_m_s2", 1e-3, 100);
   p.failure_inflation = s.number("failure_inflation", 1.0, 100);
   p.initial_std_m = s.number("initial_std_m", 1e-3, 1.0);
+  p.search_growth_m_s = s.number("search_growth_m_s", 0.0, 1.0);
+  p.max_search_margin_m = s.number("max_search_margin_m", 0.001, 0.5);
   s.rejectUnknownKeys();
   return p;
 }
 
 GripperTrackerParams loadGripperTrackerParams(const std::string& path) {
   return parseGripperTrackerParams(ConfigNode::loadFile(path).child("gripper"));
+}
+
+double GripperDetector::searchMargin(double unseen_s) const {
+  return std::max(g_.max_error_m,
+                  std::min(p_.max_search_margin_m, g_.max_error_m + p_.search_growth_m_s * std::max(0.0, unseen_s)));
 }
 
 Eigen::Vector3d graspCentreInGripper(const GripperGeometry& g) { return {0, 0, -g.finger_length_m / 2}; }
@@ -114,7 +123,7 @@ FingerDetection GripperDetector::finger(const pcl::PointCloud<pcl::PointXYZRGBA>
 
 GripperObservation GripperDetector::detect(const pcl::PointCloud<pcl::PointXYZRGBA>::ConstPtr& input,
                                            const PinholeIntrinsics& k, const Eigen::Isometry3d& T_cg, double opening_m,
-                                           GripperDebug* debug) {
+                                           GripperDebug* debug, double margin_m) {
   if (!input) throw Error("gripper detector: no input cloud");
   const pcl::PointCloud<pcl::PointXYZRGBA>& cloud = *input;
   const auto t0 = std::chrono::steady_clock::now();
@@ -124,7 +133,8 @@ GripperObservation GripperDetector::detect(const pcl::PointCloud<pcl::PointXYZRG
   fg.finger_width_m = g_.finger_width_m;
   fg.finger_thickness_m = g_.finger_thickness_m;
   fg.finger_length_m = g_.finger_length_m;
-  fg.max_error_m = g_.max_error_m;
+  const bool searching = margin_m > g_.max_error_m;
+  fg.max_error_m = searching ? margin_m : g_.max_error_m;
   filter_.setInputCloud(input);
   filter_.setIntrinsics(k);
   filter_.setGripperPose(T_cg);
@@ -150,6 +160,9 @@ GripperObservation GripperDetector::detect(const pcl::PointCloud<pcl::PointXYZRG
     else
       o.failure = "finger distance " + std::to_string(int(std::lround(1000 * d))) + " mm, expected " +
                   std::to_string(int(std::lround(1000 * fg.gripper_width_m))) + " mm";
+  } else if (searching && (a || b)) {
+    // With the wide margin one finger's space may hold the other finger: not enough.
+    o.failure = "searching: one finger only";
   } else if (a || b) {
     const int i = a ? 0 : 1;
     o.gripper_in_camera = o.fingers[i].position_in_camera + beta(i);

@@ -123,6 +123,45 @@ TEST(GripperDetector, OneFingerGivesTheGripperThroughBetaAndNoneIsAFailure) {
   EXPECT_NE(o.failure.find("no finger"), std::string::npos) << o.failure;
 }
 
+TEST(GripperDetector, AWiderSearchMarginFindsFingersBeyondEpsilonButNeedsBoth) {
+  // The model is 6 cm off vertically (more than epsilon = 4 cm): the paper's spaces miss the fingers.
+  const Eigen::Isometry3d truth = sideGrasp({0.45, 0.0, 0.12});
+  Eigen::Isometry3d nominal = truth;
+  nominal.translation() += Eigen::Vector3d(0.0, 0.0, 0.06);
+  GripperDetector detector(params(), geometry());
+  const Eigen::Vector3d centre_base = truth * graspCentreInGripper(geometry());
+  Scene both;
+  both.addFinger(truth, 1);
+  both.addFinger(truth, 2);
+  PinholeIntrinsics k;
+  const auto cloud = both.cloud(k);
+  const Eigen::Isometry3d T_cn = both.T_base_camera.inverse() * nominal;
+  EXPECT_FALSE(detector.detect(cloud, k, T_cn, 0.11).gripper_in_camera.has_value());
+  // The search margin grows with the time unseen, from epsilon to the cap.
+  const GripperTrackerParams p = params();
+  EXPECT_DOUBLE_EQ(detector.searchMargin(-1), 0.04);
+  EXPECT_DOUBLE_EQ(detector.searchMargin(0), 0.04);
+  EXPECT_NEAR(detector.searchMargin(0.5), 0.04 + 0.5 * p.search_growth_m_s, 1e-12);
+  EXPECT_DOUBLE_EQ(detector.searchMargin(100), p.max_search_margin_m);
+  const GripperObservation o = detector.detect(cloud, k, T_cn, 0.11, nullptr, p.max_search_margin_m);
+  ASSERT_TRUE(o.gripper_in_camera.has_value()) << o.failure;
+  EXPECT_LT((both.T_base_camera * *o.gripper_in_camera - centre_base).norm(), 0.015);
+  // While searching one finger is not enough: a wide space may hold the other finger.
+  Scene one;
+  one.addFinger(truth, 2);
+  const GripperObservation o1 = detector.detect(one.cloud(k), k, T_cn, 0.11, nullptr, p.max_search_margin_m);
+  EXPECT_FALSE(o1.gripper_in_camera.has_value());
+  EXPECT_NE(o1.failure.find("one finger only"), std::string::npos) << o1.failure;
+  // Off by 6 cm across the opening, both wide spaces hold the same finger: a failure, not a
+  // wrong estimate (the distance check).
+  Eigen::Isometry3d across = truth;
+  across.translation() += truth.linear().col(0) * 0.06;
+  const GripperObservation o2 =
+      detector.detect(cloud, k, both.T_base_camera.inverse() * across, 0.11, nullptr, p.max_search_margin_m);
+  EXPECT_FALSE(o2.gripper_in_camera.has_value());
+  EXPECT_NE(o2.failure.find("finger distance"), std::string::npos) << o2.failure;
+}
+
 TEST(GripperDetector, FingersAtTheWrongDistanceAreAFailure) {
   Scene s;
   const Eigen::Isometry3d truth = sideGrasp({0.42, 0.0, 0.12});

@@ -17,7 +17,7 @@ struct SimConfig {
   Eigen::Vector3d park_m{3.0, 1.0, -0.75};
   DepthSensorParams sensor;
   double rate_hz = 30;
-  double pan_home_rad = -0.46, tilt_home_rad = 0.78;
+  double pan_home_rad = -0.67, tilt_home_rad = 0.68;
   double pan_tilt_max_speed_rad_s = 2.0;
   ArmMotionParams arm_motion;
   ArmJoints arm_home_rad{};

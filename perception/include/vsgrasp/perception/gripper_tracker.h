@@ -27,6 +27,11 @@ struct GripperTrackerParams {
   double acceleration_std_m_s2 = 0.5;      // Kalman: white-acceleration process noise
   double failure_inflation = 1.5;          // Kalman: covariance x this on a failed detection
   double initial_std_m = 0.05;             // Kalman: position std when (re)started from the controller's estimate
+  // Search when the fingers are not seen (our extension; the paper's margin is fixed):
+  // the margin grows from epsilon by this much per second unseen, up to the cap, and
+  // only both fingers at the expected distance count while it is wider than epsilon.
+  double search_growth_m_s = 0.03;
+  double max_search_margin_m = 0.08;
   void validate() const;
 };
 GripperTrackerParams parseGripperTrackerParams(const ConfigNode& section);
@@ -61,8 +66,12 @@ class GripperDetector {
   GripperDetector(const GripperTrackerParams& p, const GripperGeometry& g);
   // `T_camera_gripper` from the nominal kinematics and the camera model;
   // `opening_m` the commanded inner opening (sets g_w = opening + f_w).
+  // `margin_m` > epsilon (a search): only two fingers at the expected distance count.
   GripperObservation detect(const pcl::PointCloud<pcl::PointXYZRGBA>::ConstPtr& cloud, const PinholeIntrinsics& k,
-                            const Eigen::Isometry3d& T_camera_gripper, double opening_m, GripperDebug* debug = nullptr);
+                            const Eigen::Isometry3d& T_camera_gripper, double opening_m, GripperDebug* debug = nullptr,
+                            double margin_m = -1);
+  // The margin for a search after `unseen_s` seconds without the fingers.
+  double searchMargin(double unseen_s) const;
 
  private:
   FingerDetection finger(const pcl::PointCloud<pcl::PointXYZRGBA>& cloud, const pcl::Indices& candidates, int width);
