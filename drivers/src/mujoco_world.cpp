@@ -66,11 +66,19 @@ struct EglContext {
       error = "cannot create or make current an EGL OpenGL context";
       return;
     }
+    eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   }
   static EglContext& get() {
     static EglContext ctx;
     return ctx;
   }
+  // Current only while we render: another GL context (a viewer's GLX window) may share
+  // the thread, and a thread can have one current context at a time.
+  void makeCurrent() const {
+    if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context))
+      throw Error("headless rendering: cannot make the EGL context current (another OpenGL context is current on this thread)");
+  }
+  void release() const { eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT); }
 };
 
 }  // namespace
@@ -86,7 +94,7 @@ struct MujocoWorld::Renderer {
   Renderer(const mjModel* m) {
     EglContext& egl = EglContext::get();
     if (!egl.error.empty()) throw Error("headless rendering: " + egl.error);
-    eglMakeCurrent(egl.display, EGL_NO_SURFACE, EGL_NO_SURFACE, egl.context);
+    egl.makeCurrent();
     mjv_defaultScene(&scene);
     mjv_defaultCamera(&camera);
     mjv_defaultOption(&option);
@@ -98,9 +106,11 @@ struct MujocoWorld::Renderer {
     height = m->vis.global.offheight;
     rgb.resize(std::size_t(width) * height * 3);
     depth.resize(std::size_t(width) * height);
+    egl.release();
   }
   ~Renderer() {
-    mjr_freeContext(&context);
+    const EglContext& egl = EglContext::get();
+    if (eglMakeCurrent(egl.display, EGL_NO_SURFACE, EGL_NO_SURFACE, egl.context)) mjr_freeContext(&context), egl.release();
     mjv_freeScene(&scene);
   }
 };
@@ -192,8 +202,11 @@ void MujocoWorld::render(int cam, cv::Mat& bgr, cv::Mat& depth_m) {
   r.camera.fixedcamid = cam;
   const mjrRect viewport = {0, 0, r.width, r.height};
   mjv_updateScene(m_, d_, &r.option, nullptr, &r.camera, mjCAT_ALL, &r.scene);
+  const EglContext& egl = EglContext::get();
+  egl.makeCurrent();
   mjr_render(viewport, &r.scene, &r.context);
   mjr_readPixels(r.rgb.data(), r.depth.data(), viewport, &r.context);
+  egl.release();
   // Metric depth from the depth buffer: z = n / (1 - d (1 - n / f)).
   const double extent = m_->stat.extent;
   const double n = m_->vis.map.znear * extent, f = m_->vis.map.zfar * extent;

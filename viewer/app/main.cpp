@@ -35,9 +35,9 @@ int main(int argc, char** argv) {
       throw vsgrasp::Error("--screenshot '" + screenshot + "': expected a .png path");
     vsgrasp::requireDisplay();  // before any work: say so at once
     auto source = vsgrasp::openViewSource(what, o);
-    vsgrasp::SceneViewer viewer("vsgrasp-viewer: " + what);
     if (!screenshot.empty()) {
-      const vsgrasp::ViewFrame f = source->frame(frame);
+      const vsgrasp::ViewFrame f = source->frame(frame);  // before the window: a live source may render too
+      vsgrasp::SceneViewer viewer("vsgrasp-viewer: " + what);
       viewer.show(f, shown);
       viewer.viewFromSensor(f.intrinsics);
       viewer.screenshot(screenshot);
@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
                   f.object ? "shown" : "none", f.gripper ? "shown" : "none");
       return 0;
     }
+    vsgrasp::SceneViewer viewer("vsgrasp-viewer: " + what);
     viewer.run(*source, shown);
     return 0;
   } catch (const CLI::ParseError& e) {

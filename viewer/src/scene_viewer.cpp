@@ -78,6 +78,15 @@ struct SceneViewer::Impl {
 
   std::string id(const char* kind) { return std::string(kind) + std::to_string(shapes++); }
 
+  // The simulated camera renders with its own (EGL) context on this thread: VTK's GLX
+  // context must not stay current between our renders. VTK makes it current again itself.
+  void release() { vis->getRenderWindow()->ReleaseCurrent(); }
+  // After the image window rendered its context may be the current one: take ours, then let go.
+  void settle() {
+    vis->getRenderWindow()->MakeCurrent();
+    release();
+  }
+
   void line(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const unsigned char c[3], double width = 1) {
     double r, g, bl;
     rgb(c, r, g, bl);
@@ -182,7 +191,7 @@ struct SceneViewer::Impl {
     vis->addText(f.name, 10, 10, 12, 0.8, 0.8, 0.8, id("label"));
   }
 
-  void showImage() {
+  void showImage(bool say) {
     if (current.images.empty()) return;
     if (!images) images = std::make_unique<pcl::visualization::ImageViewer>("vsgrasp-viewer: 2D debug images");
     image_index %= current.images.size();
@@ -191,8 +200,9 @@ struct SceneViewer::Impl {
     cv::cvtColor(bgr, rgb, bgr.channels() == 1 ? cv::COLOR_GRAY2RGB : cv::COLOR_BGR2RGB);
     if (!rgb.isContinuous()) rgb = rgb.clone();
     images->showRGBImage(rgb.data, unsigned(rgb.cols), unsigned(rgb.rows));
-    std::printf("debug image %zu/%zu: %s\n", image_index + 1, current.images.size(), name.c_str());
+    if (say) std::printf("debug image %zu/%zu: %s\n", image_index + 1, current.images.size(), name.c_str());
     std::fflush(stdout);
+    settle();
   }
 };
 
@@ -200,6 +210,7 @@ SceneViewer::SceneViewer(const std::string& title) : impl_(std::make_unique<Impl
   requireDisplay();
   impl_->vis.reset(new pcl::visualization::PCLVisualizer(title));
   impl_->vis->setBackgroundColor(0, 0, 0);
+  impl_->release();
 }
 
 SceneViewer::~SceneViewer() = default;
@@ -226,6 +237,7 @@ void SceneViewer::screenshot(const std::string& png) {
     impl_->vis->saveScreenshot(tmp);
     return fs::exists(tmp) && fs::file_size(tmp) > 0;
   });
+  impl_->release();
 }
 
 void SceneViewer::run(ViewSource& source, Overlays o) {
@@ -262,18 +274,19 @@ void SceneViewer::run(ViewSource& source, Overlays o) {
   };
   load();
   viewFromSensor(m.current.intrinsics);
-  m.showImage();
+  m.showImage(true);
   while (!m.vis->wasStopped()) {
     if (source.live()) ++index, dirty = true;  // live: always the newest frame
     if (dirty) {
       dirty = false;
       load();
-      m.showImage();
+      m.showImage(!source.live());
     }
     if (reset_view) reset_view = false, viewFromSensor(m.current.intrinsics);
-    if (next_image) next_image = false, ++m.image_index, m.showImage();
+    if (next_image) next_image = false, ++m.image_index, m.showImage(true);
     m.vis->spinOnce(30);
     if (m.images) m.images->spinOnce(1);
+    m.settle();
   }
 }
 
