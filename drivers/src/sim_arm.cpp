@@ -49,6 +49,10 @@ ArmMotionParams parseArmMotionParams(const ConfigNode& s) {
   ArmMotionParams p;
   p.max_joint_speed_rad_s = s.number("max_joint_speed_rad_s", 0.01, 10.0);
   p.gravity_compensation = s.flag("gravity_compensation");
+  p.elbow_preference_gain = s.number("elbow_preference_gain", 0.0, 0.5);
+  const auto away = s.numbers("elbow_away", 3, 3, -1.0, 1.0);
+  p.elbow_away = Eigen::Vector3d(away[0], away[1], away[2]);
+  if (p.elbow_preference_gain > 0 && p.elbow_away.norm() < 1e-6) s.fail("elbow_away", "must not be zero while elbow_preference_gain > 0");
   s.rejectUnknownKeys();
   return p;
 }
@@ -58,6 +62,7 @@ SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionP
   p_.validate();
   motion_.validate();
   site_ = world_.siteId("gripper_basis");
+  if (motion_.elbow_preference_gain > 0) elbow_body_ = world_.bodyId("forearm");  // the elbow joint's body
   for (int i = 0; i < kArmJoints; ++i) {
     qadr_[i] = world_.model()->jnt_qposadr[world_.jointId(kJoints[i])];
     dof_[i] = world_.model()->jnt_dofadr[world_.jointId(kJoints[i])];
@@ -157,8 +162,21 @@ ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& 
     Eigen::Matrix<double, 6, 1> e;
     e << ep, 0.5 * er;
     const double lambda = 0.05;
-    const Eigen::Matrix<double, kArmJoints, 1> dq =
-        J.transpose() * (J * J.transpose() + lambda * lambda * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(e);
+    const Eigen::Matrix<double, 6, 6> JJt = J * J.transpose() + lambda * lambda * Eigen::Matrix<double, 6, 6>::Identity();
+    Eigen::Matrix<double, kArmJoints, 1> dq = J.transpose() * JJt.ldlt().solve(e);
+    if (elbow_body_ >= 0) {
+      // Redundancy: move the elbow along elbow_away (away from the camera mast: a raised
+      // elbow on the camera's side put the forearm across its view of the fingers) in the
+      // task's null space, so the gripper pose is unaffected.
+      mj_jacBody(m, d, jacp.data(), nullptr, elbow_body_);
+      const Eigen::Vector3d away = motion_.elbow_away.normalized();
+      Eigen::Matrix<double, kArmJoints, 1> grad;
+      for (int i = 0; i < kArmJoints; ++i)
+        grad(i) = away.x() * jacp[dof_[i]] + away.y() * jacp[m->nv + dof_[i]] + away.z() * jacp[2 * m->nv + dof_[i]];
+      const Eigen::Matrix<double, kArmJoints, kArmJoints> N =
+          Eigen::Matrix<double, kArmJoints, kArmJoints>::Identity() - J.transpose() * JJt.ldlt().solve(J);
+      dq += N * (motion_.elbow_preference_gain * grad);
+    }
     for (int i = 0; i < kArmJoints; ++i) {
       const int j = world_.jointId(kJoints[i]);
       q[i] = std::clamp(q[i] + std::clamp(dq(i), -0.2, 0.2), double(m->jnt_range[2 * j]), double(m->jnt_range[2 * j + 1]));

@@ -89,6 +89,11 @@ ArmErrorParams parseArmErrorParams(const ConfigNode& section);
 struct ArmMotionParams {
   double max_joint_speed_rad_s = 1.0;
   bool gravity_compensation = true;
+  // Redundancy resolution of the controller's IK: a null-space step of this gain
+  // (rad per m of the elbow's Jacobian, per iteration) moves the elbow along
+  // elbow_away (base frame); 0 = plain damped least squares.
+  double elbow_preference_gain = 0.05;
+  Eigen::Vector3d elbow_away = -Eigen::Vector3d::UnitY();
   void validate() const;
 };
 ArmMotionParams parseArmMotionParams(const ConfigNode& section);
@@ -133,6 +138,7 @@ class SimArm : public Arm {
   bool first_move_ = true;
   ArmState state_;
   int site_, qadr_[kArmJoints], dof_[kArmJoints], act_[kArmJoints], finger_act_[2];
+  int elbow_body_ = -1;
 };
 
 class SimPanTilt : public PanTilt {
