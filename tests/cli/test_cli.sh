@@ -201,6 +201,14 @@ check report-missing 1 "nowhere: cannot open campaign results" -- "$bin" report 
 head -c 200 "$tmp/camp/results.json" > "$tmp/cut.json"
 check report-truncated 1 "cut.json: not valid JSON" -- "$bin" report "$tmp/cut.json"
 
+# New config fields: out-of-range values name the file and field.
+mkdir -p "$tmp/badcfg2"; cp -r "$src"/configs/. "$tmp/badcfg2/"
+sed -i 's/^  elbow_away: \[0.0, -1.0, 0.0\]/  elbow_away: [0.0, 0.0, 0.0]/' "$tmp/badcfg2/sim.yaml"
+check grasp-bad-elbow 1 "sim.yaml.*arm.elbow_away" -- "$bin" grasp --config-dir "$tmp/badcfg2" --out "$tmp/bad"
+cp "$src/configs/sim.yaml" "$tmp/badcfg2/sim.yaml"
+sed -i 's/^  max_search_margin_m: 0.08 /  max_search_margin_m: 0.0 /' "$tmp/badcfg2/perception.yaml"
+check grasp-bad-search-margin 1 "perception.yaml.*gripper.max_search_margin_m" -- "$bin" grasp --config-dir "$tmp/badcfg2" --out "$tmp/bad"
+
 # README's second command must be what CI runs.
 readme_test="$(grep -m1 -A0 -E '^(\./)?scripts/test\.sh' "$src/README.md" || true)"
 if [ -n "$readme_test" ] && grep -qF "$readme_test" "$src/.ci/run"; then pass=$((pass + 1));
