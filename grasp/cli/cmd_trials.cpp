@@ -123,10 +123,7 @@ TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code,
   nlohmann::json j;
   try {
     in >> j;
-    const std::string outcome = j.at("outcome").get<std::string>();
-    t.outcome = Outcome::Error;
-    for (int i = 0; i < kOutcomes; ++i)
-      if (outcome == toString(Outcome(i))) t.outcome = Outcome(i);
+    t.outcome = parseOutcome(j.at("outcome").get<std::string>());
     t.time_s = j.at("time_s").get<double>();
     t.detect_time_s = j.at("detect_time_s").get<double>();
     t.final_error_mm = j.at("final_error_mm").get<double>();
@@ -134,7 +131,7 @@ TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code,
     t.corrections = j.at("corrections").get<int>();
     t.waits = j.at("waits").get<int>();
     t.error = j.value("error", "");
-  } catch (const nlohmann::json::exception& e) {
+  } catch (const std::exception& e) {  // JSON errors and unknown outcomes
     t.outcome = Outcome::Error;
     t.error = file.string() + ": unreadable trial result (" + e.what() + ")";
   }

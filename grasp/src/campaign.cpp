@@ -17,12 +17,6 @@ namespace vsgrasp {
 
 namespace {
 
-Outcome parseOutcome(const std::string& s, const std::string& where) {
-  for (int i = 0; i < kOutcomes; ++i)
-    if (s == toString(Outcome(i))) return Outcome(i);
-  throw Error(where + ": unknown outcome '" + s + "'");
-}
-
 template <typename T>
 T field(const nlohmann::json& j, const char* key, const std::string& where) {
   if (!j.is_object() || !j.contains(key)) throw Error(where + ": missing field '" + key + "'");
@@ -160,7 +154,11 @@ CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& sou
       throw Error(where + ": index " + std::to_string(t.spec.index) + " outside 0.." + std::to_string(r.spec.trials - 1));
     if (std::find(r.spec.methods.begin(), r.spec.methods.end(), t.spec.method) == r.spec.methods.end())
       throw Error(where + ": method " + toString(t.spec.method) + " is not one of the campaign's");
-    t.outcome = parseOutcome(field<std::string>(x, "outcome", where), where);
+    try {
+      t.outcome = parseOutcome(field<std::string>(x, "outcome", where));
+    } catch (const Error& e) {
+      throw Error(where + ": " + e.what());
+    }
     t.time_s = field<double>(x, "time_s", where);
     t.detect_time_s = field<double>(x, "detect_time_s", where);
     t.final_error_mm = field<double>(x, "final_error_mm", where);
@@ -286,12 +284,15 @@ std::string markdownReport(const CampaignResults& r) {
     << r.spec.seed + std::uint64_t(r.spec.trials) - 1 << " (the same placements for every method)";
   if (!r.date.empty() || !r.machine.empty()) s << "; measured " << r.date << " on " << r.machine;
   s << ".\n\n";
+  std::vector<MethodSummary> sums;  // one per method, in the campaign's order
+  for (GraspMethod m : r.spec.methods) sums.push_back(summarize(r, m));
   s << "| | Result | Count | Frequency |\n|---|---|---|---|\n";
   const Outcome successes[] = {Outcome::ObjectNotTouched, Outcome::ObjectTouched};
   const Outcome failures[] = {Outcome::ObjectNotDetected, Outcome::GripperLost, Outcome::GraspingFailed,
                               Outcome::LiftingFailed, Outcome::Error};
-  for (GraspMethod m : r.spec.methods) {
-    const MethodSummary x = summarize(r, m);
+  for (std::size_t mi = 0; mi < sums.size(); ++mi) {
+    const GraspMethod m = r.spec.methods[mi];
+    const MethodSummary& x = sums[mi];
     const std::string name = "**" + upper(toString(m)) + "**";
     s << "| " << name << " | **Success** | **" << x.successes << "** | **" << percent(x.successes, x.trials)
       << "** |\n";
@@ -310,8 +311,9 @@ std::string markdownReport(const CampaignResults& r) {
   }
   s << "\nObject-position convergence (the filter's Q reliable), of all trials:\n\n";
   s << "| method | within 2 s | over 4 s | median |\n|---|---|---|---|\n";
-  for (GraspMethod m : r.spec.methods) {
-    const MethodSummary x = summarize(r, m);
+  for (std::size_t mi = 0; mi < sums.size(); ++mi) {
+    const GraspMethod m = r.spec.methods[mi];
+    const MethodSummary& x = sums[mi];
     char med[32] = "–", b[160];
     if (x.median_detect_time_s >= 0) std::snprintf(med, sizeof med, "%.2f s", x.median_detect_time_s);
     std::snprintf(b, sizeof b, "| %s | %.0f %% | %.0f %% | %s |\n", upper(toString(m)).c_str(),
@@ -319,8 +321,9 @@ std::string markdownReport(const CampaignResults& r) {
     s << b;
   }
   s << "\nTrue horizontal offset of the grasp centre from the object's axis at closing (median):";
-  for (GraspMethod m : r.spec.methods) {
-    const MethodSummary x = summarize(r, m);
+  for (std::size_t mi = 0; mi < sums.size(); ++mi) {
+    const GraspMethod m = r.spec.methods[mi];
+    const MethodSummary& x = sums[mi];
     char b[96];
     if (x.median_true_final_error_mm >= 0)
       std::snprintf(b, sizeof b, " %s %.1f mm;", upper(toString(m)).c_str(), x.median_true_final_error_mm);
@@ -425,10 +428,12 @@ void writeCampaignPlots(const CampaignResults& r, const std::string& dir) {
     const int groups = 7;
     cv::Mat img(420, 860, CV_8UC3, cv::Scalar(255, 255, 255));
     const cv::Rect plot = axes(img, "Grasp outcomes by method", "frequency [%]", 100, 5, r.spec);
+    std::vector<MethodSummary> sums;
+    for (GraspMethod m : r.spec.methods) sums.push_back(summarize(r, m));
     const double gw = double(plot.width) / groups;
     for (int g = 0; g < groups; ++g) {
       for (int mi = 0; mi < nm; ++mi) {
-        const MethodSummary s = summarize(r, r.spec.methods[mi]);
+        const MethodSummary& s = sums[mi];
         const double f = s.trials > 0 ? double(s.counts[int(order[g])]) / s.trials : 0;
         const int h = int(std::lround(plot.height * f));
         const int x0 = plot.x + int(g * gw + gw * 0.15 + mi * gw * 0.7 / nm);

@@ -71,6 +71,11 @@ const char* toString(Outcome o) {
   }
   return "?";
 }
+Outcome parseOutcome(const std::string& s) {
+  for (int i = 0; i < kOutcomes; ++i)
+    if (s == toString(Outcome(i))) return Outcome(i);
+  throw Error("unknown outcome '" + s + "'");
+}
 bool isSuccess(Outcome o) { return o == Outcome::ObjectTouched || o == Outcome::ObjectNotTouched; }
 
 const char* toString(Phase p) {

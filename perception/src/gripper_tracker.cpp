@@ -74,6 +74,16 @@ double GripperDetector::searchMargin(double unseen_s) const {
                   std::min(p_.max_search_margin_m, g_.max_error_m + p_.search_growth_m_s * std::max(0.0, unseen_s)));
 }
 
+FingerGeometry fingerGeometry(const GripperGeometry& g, double opening_m) {
+  FingerGeometry fg;
+  fg.gripper_width_m = opening_m + g.finger_width_m;
+  fg.finger_width_m = g.finger_width_m;
+  fg.finger_thickness_m = g.finger_thickness_m;
+  fg.finger_length_m = g.finger_length_m;
+  fg.max_error_m = g.max_error_m;
+  return fg;
+}
+
 Eigen::Vector3d graspCentreInGripper(const GripperGeometry& g) { return {0, 0, -g.finger_length_m / 2}; }
 
 GripperDetector::GripperDetector(const GripperTrackerParams& p, const GripperGeometry& g) : p_(p), g_(g) {
@@ -128,13 +138,9 @@ GripperObservation GripperDetector::detect(const pcl::PointCloud<pcl::PointXYZRG
   const pcl::PointCloud<pcl::PointXYZRGBA>& cloud = *input;
   const auto t0 = std::chrono::steady_clock::now();
   GripperObservation o;
-  FingerGeometry fg;
-  fg.gripper_width_m = opening_m + g_.finger_width_m;
-  fg.finger_width_m = g_.finger_width_m;
-  fg.finger_thickness_m = g_.finger_thickness_m;
-  fg.finger_length_m = g_.finger_length_m;
+  FingerGeometry fg = fingerGeometry(g_, opening_m);
   const bool searching = margin_m > g_.max_error_m;
-  fg.max_error_m = searching ? margin_m : g_.max_error_m;
+  if (searching) fg.max_error_m = margin_m;
   filter_.setInputCloud(input);
   filter_.setIntrinsics(k);
   filter_.setGripperPose(T_cg);

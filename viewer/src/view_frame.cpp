@@ -16,7 +16,7 @@
 #include "vsgrasp/drivers/rgbd_camera.h"
 #include "vsgrasp/drivers/sim_cell.h"
 #include "vsgrasp/drivers/sim_config.h"
-#include "vsgrasp/perception/finger_space_filter.h"
+#include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/roi_extractor.h"
 #include "vsgrasp/perception/segmentation_debug.h"
 
@@ -176,12 +176,7 @@ class RunViewSource : public ViewSource {
     const Eigen::Isometry3d T_base_camera = poseFromJson(s["T_base_camera"], where + ".T_base_camera");
     const Eigen::Isometry3d T_cb = T_base_camera.inverse();
     const double t = s["time_s"].get<double>();
-    cv::Mat color(v.intrinsics.height, v.intrinsics.width, CV_8UC3);
-    for (int r = 0; r < color.rows; ++r)
-      for (int c = 0; c < color.cols; ++c) {
-        const auto& p = (*v.cloud)(c, r);
-        color.at<cv::Vec3b>(r, c) = cv::Vec3b(p.b, p.g, p.r);
-      }
+    const cv::Mat color = cloudToFrame(*v.cloud, v.intrinsics, where).color;
     rois_->add(v, color, (T_cb.linear() * Eigen::Vector3d::UnitZ()).cast<float>());
     // The estimates logged at (or last before) the snapshot, and the whole gripper path.
     const nlohmann::json* at = nullptr;
@@ -206,12 +201,7 @@ class RunViewSource : public ViewSource {
     }
     if (s.contains("T_base_gripper")) {
       const Eigen::Isometry3d T_cg = T_cb * poseFromJson(s["T_base_gripper"], where + ".T_base_gripper");
-      FingerGeometry fg;
-      fg.gripper_width_m = s.value("opening_m", robot_.gripper.max_opening_m) + robot_.gripper.finger_width_m;
-      fg.finger_width_m = robot_.gripper.finger_width_m;
-      fg.finger_thickness_m = robot_.gripper.finger_thickness_m;
-      fg.finger_length_m = robot_.gripper.finger_length_m;
-      fg.max_error_m = robot_.gripper.max_error_m;
+      const FingerGeometry fg = fingerGeometry(robot_.gripper, s.value("opening_m", robot_.gripper.max_opening_m));
       for (int f = 1; f <= 2; ++f) {
         const FingerSpace e = fingerSpace(fg, f);
         v.finger_spaces.push_back({T_cg, e.min, e.max});

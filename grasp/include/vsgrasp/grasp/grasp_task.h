@@ -39,6 +39,7 @@ GraspMethod parseGraspMethod(const std::string& s);  // "vgg" | "nvgg"
 // The paper's six outcomes, plus "error" (a fault: dead camera, failed arm command).
 enum class Outcome { ObjectNotDetected, GripperLost, GraspingFailed, LiftingFailed, ObjectTouched, ObjectNotTouched, Error };
 const char* toString(Outcome o);  // "object not detected", ...
+Outcome parseOutcome(const std::string& s);  // inverse of toString; throws vsgrasp::Error on an unknown name
 bool isSuccess(Outcome o);        // the object was lifted
 constexpr int kOutcomes = 7;
 

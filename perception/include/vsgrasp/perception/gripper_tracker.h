@@ -60,6 +60,8 @@ struct GripperDebug {
 
 // The grasp centre in the gripper basis: between the fingers, half-way along them.
 Eigen::Vector3d graspCentreInGripper(const GripperGeometry& g);
+// The paper's finger-space geometry for a commanded inner opening (g_w = opening + f_w), margin epsilon.
+FingerGeometry fingerGeometry(const GripperGeometry& g, double opening_m);
 
 class GripperDetector {
  public:
