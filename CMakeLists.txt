@@ -21,11 +21,9 @@ if(VSGRASP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# Debian's PCL 1.13 is built as C++14, where Eigen-aligned classes use their
-# own operator new/delete; a C++17 user would switch to the standard aligned
-# new and free PCL's objects with the wrong allocator (PCL pull request 5793
-# sets this for PCL >= 1.14). Keep Eigen's C++14 mechanism everywhere.
-add_compile_definitions(EIGEN_HAS_CXX17_OVERALIGN=0)
+# EIGEN_HAS_CXX17_OVERALIGN=0 is a PUBLIC definition of vsgrasp_clouds
+# (clouds/CMakeLists.txt), so consumers of the installed package get it too.
+# Warnings are this build's business only: not exported.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
 # Only the PCL components we use: keeps include paths and link lines short.
@@ -36,6 +34,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+include(cmake/VsgraspInstall.cmake)
+
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/vsgrasp/version.h @ONLY)
 
@@ -44,6 +44,7 @@ add_subdirectory(perception)
 add_subdirectory(drivers)
 add_subdirectory(grasp)
 add_subdirectory(viewer)
+vsgrasp_install_package()
 
 if(VSGRASP_BUILD_TESTS)
   enable_testing()

@@ -13,3 +13,4 @@ add_library(vsgrasp_drivers
 )
 target_include_directories(vsgrasp_drivers PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_drivers PUBLIC vsgrasp_clouds PUBLIC mujoco::mujoco PRIVATE EGL ${PCL_IO_LIBRARIES})
+vsgrasp_install_library(vsgrasp_drivers)

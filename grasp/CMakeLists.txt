@@ -7,6 +7,7 @@ add_library(vsgrasp_grasp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)
+vsgrasp_install_library(vsgrasp_grasp)
 
 # The `vsgrasp` command-line tool.
 add_executable(vsgrasp
@@ -24,6 +25,7 @@ add_executable(vsgrasp
   cli/cmd_trials.cpp
 )
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
+vsgrasp_install_program(vsgrasp)
 
 # `bench segment`'s PCL peers: pcl_features and pcl_segmentation load only
 # when a peer runs (pcl_peer.h). Headers only from vsgrasp_clouds (Cloud).

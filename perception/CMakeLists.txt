@@ -19,3 +19,4 @@ add_library(vsgrasp_perception
 )
 target_include_directories(vsgrasp_perception PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_perception PUBLIC vsgrasp_clouds ${PCL_FILTERS_LIBRARIES} opencv_imgproc opencv_features2d opencv_calib3d opencv_flann)
+vsgrasp_install_library(vsgrasp_perception)

@@ -65,3 +65,13 @@ endif()
 set_tests_properties(viewer.suite PROPERTIES TIMEOUT 300)
 target_compile_definitions(test_viewer PRIVATE VSGRASP_VIEWER_BIN="$<TARGET_FILE:vsgrasp-viewer>")
 add_dependencies(test_viewer vsgrasp-viewer)
+
+# The installed package: `cmake --install` of this build into a fresh prefix,
+# a consumer project built against it (tests/install/consumer) and the
+# installed tools run without env vars. Needs the whole build (install copies
+# every target); the prefix lives in the build tree so ccache hits on reruns.
+add_test(NAME install.consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-test ${CMAKE_INSTALL_LIBDIR}
+                 "${CMAKE_CXX_COMPILER_LAUNCHER}")
+set_tests_properties(install.consumer PROPERTIES TIMEOUT 900)

@@ -13,6 +13,8 @@ target_link_libraries(vsgrasp_viewer
   PUBLIC vsgrasp_perception vsgrasp_drivers
   PRIVATE ${PCL_VISUALIZATION_LIBRARIES} ${X11_LIBRARIES} nlohmann_json::nlohmann_json opencv_imgcodecs)
 target_include_directories(vsgrasp_viewer PRIVATE ${X11_INCLUDE_DIR})
+vsgrasp_install_library(vsgrasp_viewer)
 
 add_executable(vsgrasp-viewer app/main.cpp)
 target_link_libraries(vsgrasp-viewer PRIVATE vsgrasp_viewer CLI11::CLI11)
+vsgrasp_install_program(vsgrasp-viewer)

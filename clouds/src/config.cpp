@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/version.h"
+#include "vsgrasp/clouds/module_loader.h"
 
 namespace vsgrasp {
 
@@ -156,8 +156,20 @@ void ConfigNode::rejectUnknownKeys() const {
 }
 
 std::string defaultConfigDir() {
-  if (const char* env = std::getenv("VSGRASP_CONFIG_DIR"); env && *env) return env;
-  return std::string(VSGRASP_SOURCE_DIR) + "/configs";
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (const char* env = std::getenv("VSGRASP_CONFIG_DIR"); env && *env) {
+    if (!fs::is_directory(env, ec)) throw Error(std::string("VSGRASP_CONFIG_DIR=") + env + ": not a folder");
+    return env;
+  }
+  // Relative to the running executable: share/vsgrasp/configs of an install
+  // prefix; the build tree mirrors it with a link to the source configs/
+  // (written at configure time), so one rule serves both and no path is
+  // compiled in. VSGRASP_BIN_TO_CONFIG_DIR comes from GNUInstallDirs.
+  const fs::path dir = (executableDir() / VSGRASP_BIN_TO_CONFIG_DIR).lexically_normal();
+  if (fs::is_directory(dir, ec)) return dir.string();
+  throw Error("no configs folder: VSGRASP_CONFIG_DIR is not set and " + dir.string() +
+              " does not exist (set VSGRASP_CONFIG_DIR or pass --config-dir)");
 }
 
 }  // namespace vsgrasp

@@ -2,19 +2,19 @@
 
 #include <dlfcn.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <system_error>
 #include <utility>
+#include <vector>
 
 #include "vsgrasp/clouds/error.h"
 
 namespace fs = std::filesystem;
 
 namespace vsgrasp {
-
-namespace {
 
 fs::path executableDir() {
   std::error_code ec;
@@ -23,8 +23,6 @@ fs::path executableDir() {
   return exe.parent_path();
 }
 
-}  // namespace
-
 const void* loadModule(const std::string& file_name, const char* entry) {
   static std::mutex mutex;
   static std::map<std::pair<std::string, std::string>, const void*> loaded;  // (file, entry) -> table
@@ -32,8 +30,14 @@ const void* loadModule(const std::string& file_name, const char* entry) {
   const auto key = std::make_pair(file_name, std::string(entry));
   if (const auto it = loaded.find(key); it != loaded.end()) return it->second;
 
+  // $VSGRASP_MODULE_DIR (programs outside an install prefix), next to the
+  // executable (build/bin), then the install layout's lib/vsgrasp/
+  // (VSGRASP_BIN_TO_MODULE_DIR, from GNUInstallDirs).
   const fs::path dir = executableDir();
-  const fs::path candidates[] = {dir / file_name, dir / ".." / "lib" / "vsgrasp" / file_name};
+  std::vector<fs::path> candidates;
+  if (const char* env = std::getenv("VSGRASP_MODULE_DIR"); env && *env) candidates.push_back(fs::path(env) / file_name);
+  candidates.push_back(dir / file_name);
+  candidates.push_back((dir / VSGRASP_BIN_TO_MODULE_DIR / file_name).lexically_normal());
   std::error_code ec;
   const fs::path* found = nullptr;
   for (const fs::path& c : candidates)
@@ -41,9 +45,11 @@ const void* loadModule(const std::string& file_name, const char* entry) {
       found = &c;
       break;
     }
-  if (!found)
-    throw Error(file_name + ": module not found (looked for " + candidates[0].string() + " and " +
-                candidates[1].lexically_normal().string() + ")");
+  if (!found) {
+    std::string looked;
+    for (const fs::path& c : candidates) looked += (looked.empty() ? "" : ", ") + c.string();
+    throw Error(file_name + ": module not found (looked for " + looked + ")");
+  }
   // Never unloaded: the function tables it hands out live as long as the process.
   void* handle = dlopen(found->c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) throw Error(found->string() + ": cannot load module: " + dlerror());

@@ -11,25 +11,27 @@ int main(int argc, char** argv) {
   CLI::App app{"vsgrasp: depth-based visual servoing and grasping with a low-accuracy arm"};
   app.set_version_flag("--version", std::string("vsgrasp ") + VSGRASP_VERSION);
   app.require_subcommand(1);
-  vsgrasp::cli::addInfoCommand(app);
-  vsgrasp::cli::addDemoCommand(app);
-  vsgrasp::cli::addSegmentCommand(app);
-  auto* bench = app.add_subcommand("bench", "Benchmarks: figures and ratios measured in one run");
-  bench->require_subcommand(1);
-  vsgrasp::cli::addBenchSegmentCommand(*bench);
-  vsgrasp::cli::addBenchFeaturesCommand(*bench);
-  vsgrasp::cli::addFeaturesCommand(app);
-  vsgrasp::cli::addBenchDbCommand(*bench);
-  vsgrasp::cli::addDbCommand(app);
-  vsgrasp::cli::addDetectCommand(app);
-  vsgrasp::cli::addSimCommand(app);
-  vsgrasp::cli::addRecordCommand(app);
-  vsgrasp::cli::addBenchSimCommand(*bench);
-  vsgrasp::cli::addGraspCommand(app);
-  vsgrasp::cli::addBenchPerceptionCommand(*bench);
-  vsgrasp::cli::addTrialsCommand(app);
-  vsgrasp::cli::addReportCommand(app);
   try {
+    // Inside the try: option defaults look up the configs folder (defaultConfigDir()),
+    // which throws naming the places searched when there is none.
+    vsgrasp::cli::addInfoCommand(app);
+    vsgrasp::cli::addDemoCommand(app);
+    vsgrasp::cli::addSegmentCommand(app);
+    auto* bench = app.add_subcommand("bench", "Benchmarks: figures and ratios measured in one run");
+    bench->require_subcommand(1);
+    vsgrasp::cli::addBenchSegmentCommand(*bench);
+    vsgrasp::cli::addBenchFeaturesCommand(*bench);
+    vsgrasp::cli::addFeaturesCommand(app);
+    vsgrasp::cli::addBenchDbCommand(*bench);
+    vsgrasp::cli::addDbCommand(app);
+    vsgrasp::cli::addDetectCommand(app);
+    vsgrasp::cli::addSimCommand(app);
+    vsgrasp::cli::addRecordCommand(app);
+    vsgrasp::cli::addBenchSimCommand(*bench);
+    vsgrasp::cli::addGraspCommand(app);
+    vsgrasp::cli::addBenchPerceptionCommand(*bench);
+    vsgrasp::cli::addTrialsCommand(app);
+    vsgrasp::cli::addReportCommand(app);
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);

@@ -16,13 +16,12 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("vsgrasp-viewer ") + VSGRASP_VERSION);
   std::string what, screenshot, overlays = "all";
   vsgrasp::ViewOptions o;
-  o.config_dir = vsgrasp::defaultConfigDir();
   std::size_t frame = 0;
   app.add_option("source", what, "a .pcd file, a PCD / TUM RGB-D / PNG-pair folder, a `vsgrasp grasp` run folder, sim or openni2")
       ->required();
   app.add_option("--object", o.object, "ROI size bounds of this object (configs/objects.yaml); sim: the object placed");
   app.add_option("--seed", o.seed, "sim: placement seed")->capture_default_str();
-  app.add_option("--config-dir", o.config_dir, "folder of the YAML configs")->capture_default_str();
+  app.add_option("--config-dir", o.config_dir, "folder of the YAML configs (default: $VSGRASP_CONFIG_DIR, else ../share/vsgrasp/configs beside this program)");
   app.add_option("--frame", frame, "frame (or key frame of a run) to start at / to render")->capture_default_str();
   app.add_option("--screenshot", screenshot, "render one view from the sensor's viewpoint to this PNG and exit");
   app.add_option("--overlays", overlays, "all, none, or a comma list of rois,boxes,object,fingers,gripper,frustum")

@@ -58,7 +58,7 @@ class ConfigNode {
   std::shared_ptr<std::set<std::string>> used_;
 };
 
-// Where configs/ is: $VSGRASP_CONFIG_DIR if set, else the source tree's configs/.
+// configs/: $VSGRASP_CONFIG_DIR, else <exe dir>/../share/vsgrasp/configs (install or build tree); throws naming both.
 std::string defaultConfigDir();
 
 }  // namespace vsgrasp

@@ -6,11 +6,17 @@
 //
 // A module exports `extern "C" const void* ENTRY()` returning a static table
 // of function pointers (the Api struct both sides include). Modules are looked
-// for next to the running executable (build/bin), then in ../lib/vsgrasp/ of
-// it (an installed layout); no source paths are compiled in.
+// for in $VSGRASP_MODULE_DIR if set, next to the running executable
+// (build/bin), then in ../lib/vsgrasp/ of it (an installed layout); no source
+// paths are compiled in.
+#include <filesystem>
 #include <string>
 
 namespace vsgrasp {
+
+// The folder of the running executable (/proc/self/exe). Throws vsgrasp::Error
+// when it cannot be read.
+std::filesystem::path executableDir();
 
 // Loads `file_name` once per process and returns what its `entry` returns.
 // Throws vsgrasp::Error naming the module file (and dlerror()) when it is
