@@ -33,6 +33,9 @@ target_compile_definitions(vsgrasp_clouds PUBLIC "$<BUILD_INTERFACE:${_pcl_defs}
 # consumers included, keeps Eigen's C++14 mechanism.
 target_compile_definitions(vsgrasp_clouds PUBLIC EIGEN_HAS_CXX17_OVERALIGN=0)
 target_compile_features(vsgrasp_clouds PUBLIC cxx_std_17)
+if(VSGRASP_SANITIZE)  # instrumented static libraries need the sanitizer runtimes wherever they are linked
+  target_link_options(vsgrasp_clouds INTERFACE -fsanitize=address,undefined)
+endif()
 # Only relative paths (cmake/VsgraspInstall.cmake): no source path in the binaries.
 set_property(SOURCE src/config.cpp APPEND PROPERTY COMPILE_DEFINITIONS
              VSGRASP_BIN_TO_CONFIG_DIR="${VSGRASP_BIN_TO_CONFIG_DIR}")
