@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string>
 
+#include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/heap_tuning.h"
 #include "vsgrasp/clouds/image_io.h"
@@ -40,6 +41,54 @@ TEST(Modules, MissingModuleNamesTheFileAndWhereItLooked) {
   const std::string exe_dir = fs::read_symlink("/proc/self/exe").parent_path().string();
   EXPECT_NE(msg.find(exe_dir + "/vsgrasp_no_such_module.so"), std::string::npos) << msg;
   EXPECT_NE(msg.find("lib/vsgrasp/vsgrasp_no_such_module.so"), std::string::npos) << msg;
+}
+
+// Sets an environment variable for one scope and restores what was there.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    value ? setenv(name, value, 1) : unsetenv(name);
+  }
+  ~ScopedEnv() { old_.empty() ? unsetenv(name_) : setenv(name_, old_.c_str(), 1); }
+
+ private:
+  const char* name_;
+  std::string old_;
+};
+
+TEST(Modules, EnvironmentFolderIsSearchedFirst) {
+  const fs::path dir = fs::temp_directory_path() / ("vsgrasp_modules_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const ScopedEnv env("VSGRASP_MODULE_DIR", dir.c_str());
+  const std::string missing = errorOf([] { loadModule("vsgrasp_no_such_module_env.so", "entry"); });
+  EXPECT_NE(missing.find("looked for " + (dir / "vsgrasp_no_such_module_env.so").string() + ", "), std::string::npos)
+      << missing;
+  std::ofstream(dir / "vsgrasp_test_env_bogus.so") << std::string(4096, 'x');
+  const std::string bad = errorOf([] { loadModule("vsgrasp_test_env_bogus.so", "entry"); });
+  fs::remove_all(dir);
+  EXPECT_NE(bad.find((dir / "vsgrasp_test_env_bogus.so").string() + ": cannot load module: "), std::string::npos) << bad;
+}
+
+TEST(Config, DefaultConfigDirIsRelativeToTheExecutable) {
+  // The build tree mirrors an install prefix: build/share/vsgrasp/configs links the source configs/.
+  const ScopedEnv unset("VSGRASP_CONFIG_DIR", nullptr);
+  const fs::path exe_dir = fs::read_symlink("/proc/self/exe").parent_path();
+  const std::string dir = defaultConfigDir();
+  EXPECT_EQ(dir, (exe_dir / ".." / "share" / "vsgrasp" / "configs").lexically_normal().string());
+  EXPECT_TRUE(fs::is_regular_file(fs::path(dir) / "perception.yaml")) << dir;
+}
+
+TEST(Config, DefaultConfigDirFollowsTheEnvironmentAndRejectsAMissingFolder) {
+  const fs::path tmp = fs::temp_directory_path();
+  {
+    const ScopedEnv env("VSGRASP_CONFIG_DIR", tmp.c_str());
+    EXPECT_EQ(defaultConfigDir(), tmp.string());
+  }
+  const std::string missing = (tmp / ("vsgrasp_no_configs_" + std::to_string(getpid()))).string();
+  const ScopedEnv env("VSGRASP_CONFIG_DIR", missing.c_str());
+  const std::string msg = errorOf([] { defaultConfigDir(); });
+  EXPECT_NE(msg.find("VSGRASP_CONFIG_DIR=" + missing + ": not a folder"), std::string::npos) << msg;
 }
 
 TEST(Modules, UnloadableFileAndMissingEntryPointAreErrors) {
