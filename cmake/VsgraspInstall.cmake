@@ -59,10 +59,15 @@ endfunction()
 # Called once at the end of the top-level CMakeLists: configs, version.h and
 # the package files.
 function(vsgrasp_install_package)
-  if(NOT DEFINED VSGRASP_WITH_SIM OR VSGRASP_WITH_SIM)
+  if(TARGET vsgrasp_sim)
     set(VSGRASP_PACKAGE_WITH_SIM ON)
   else()
     set(VSGRASP_PACKAGE_WITH_SIM OFF)
+  endif()
+  if(NOT DEFINED VSGRASP_WITH_SIM OR VSGRASP_WITH_SIM)  # MuJoCo is a (link) dependency
+    set(VSGRASP_PACKAGE_FIND_MUJOCO ON)
+  else()
+    set(VSGRASP_PACKAGE_FIND_MUJOCO OFF)
   endif()
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/configs/ DESTINATION ${VSGRASP_INSTALL_CONFIGDIR})
   install(FILES ${PROJECT_BINARY_DIR}/generated/vsgrasp/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vsgrasp)

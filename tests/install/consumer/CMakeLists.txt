@@ -4,8 +4,19 @@ project(vsgrasp_consumer LANGUAGES C CXX)  # C: PCL's VTK dependency links MPI::
 
 find_package(vsgrasp 0.1 CONFIG REQUIRED)
 
+set(libs vsgrasp::clouds vsgrasp::perception vsgrasp::drivers vsgrasp::grasp vsgrasp::viewer)
+if(vsgrasp_WITH_SIM)
+  list(APPEND libs vsgrasp::sim)
+endif()
+foreach(t ${libs})
+  if(NOT TARGET ${t})
+    message(FATAL_ERROR "find_package(vsgrasp) gave no ${t}")
+  endif()
+endforeach()
+
 add_executable(consumer main.cpp)
 # No compile definitions or standard set here: they must come from vsgrasp::.
-target_link_libraries(consumer PRIVATE vsgrasp::perception)
+# Every target linked: their (static) link interfaces must resolve.
+target_link_libraries(consumer PRIVATE ${libs})
 target_compile_definitions(consumer PRIVATE CONSUMER_CONFIG_DIR="${vsgrasp_CONFIG_DIR}"
                                             CONSUMER_MODULE_DIR="${vsgrasp_MODULE_DIR}")
