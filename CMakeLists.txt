@@ -15,6 +15,9 @@ endif()
 
 option(VSGRASP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VSGRASP_BUILD_TESTS "Build the GoogleTest suites" ON)
+# OFF: no MuJoCo anywhere (libmujoco-dev not needed); the simulated cell, trials
+# and the viewer's live simulation are left out, everything else builds.
+option(VSGRASP_WITH_SIM "Build the MuJoCo simulation (vsgrasp_sim) and the commands that need it" ON)
 
 if(VSGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -35,6 +38,9 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+if(VSGRASP_WITH_SIM)
+  find_package(mujoco REQUIRED)  # here, not in drivers/sim: the sim tests link it too
+endif()
 
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/vsgrasp/version.h @ONLY)
@@ -43,6 +49,9 @@ add_subdirectory(clouds)
 add_subdirectory(perception)
 add_subdirectory(drivers)
 add_subdirectory(grasp)
+if(VSGRASP_WITH_SIM)
+  add_subdirectory(drivers/sim)
+endif()
 add_subdirectory(viewer)
 
 if(VSGRASP_BUILD_TESTS)

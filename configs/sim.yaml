@@ -39,6 +39,9 @@ arm:                                  # the simulated arm's servo loop
   elbow_away: [0.0, -1.0, 0.0]        # base-frame direction, away from the camera mast (the forearm hid the fingers otherwise); default [0, -1, 0]
   home_rad: [-1.509, 0.433, 1.085, 2.145, 2.461, 0.724, -1.447]  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera); default as shown
 pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]; default 2.0
+referee:                              # how the simulation judges a grasp (the outcome, not the controller)
+  max_tilt_rad: 0.35                  # rad, (0, 3.15], the object counts as knocked over when its axis tilts more than this before the lift; default 0.35
+  max_push_m: 0.06                    # m, (0, 1], ... or when its base is pushed farther than this on the table; default 0.06
 arm_error:                            # the low-accuracy arm (paper: ~3 cm, not repeatable)
   sigma_m: 0.0188                     # m, per-axis std of the fresh error at every move (mean |e| = 1.596 sigma = 30 mm); default 0.0188
   drift_step_m: 0.002                 # m, per-move step of the slow drift (bounded random walk); default 0.002

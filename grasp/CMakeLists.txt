@@ -1,14 +1,14 @@
 # vsgrasp_grasp: the grasp task (visual servoing, outcomes) on the driver
-# interfaces, and its simulated trial. Depends on perception and drivers.
+# interfaces, and campaign bookkeeping. Depends on perception and drivers;
+# no simulator (the simulated trial is vsgrasp_sim, drivers/sim/).
 add_library(vsgrasp_grasp
   src/grasp_task.cpp
-  src/sim_trial.cpp
   src/campaign.cpp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)
 
-# The `vsgrasp` command-line tool.
+# The `vsgrasp` command-line tool; the simulation's commands only with VSGRASP_WITH_SIM.
 add_executable(vsgrasp
   cli/main.cpp
   cli/cmd_info.cpp
@@ -18,11 +18,17 @@ add_executable(vsgrasp
   cli/cmd_features.cpp
   cli/cmd_db.cpp
   cli/cmd_detect.cpp
-  cli/cmd_sim.cpp
-  cli/cmd_grasp.cpp
-  cli/cmd_bench_perception.cpp
+  cli/cmd_record.cpp
   cli/cmd_trials.cpp
 )
+if(VSGRASP_WITH_SIM)
+  target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp)
+  target_link_libraries(vsgrasp PRIVATE vsgrasp_sim)
+  target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=1)
+else()
+  target_sources(vsgrasp PRIVATE cli/cmd_without_sim.cpp)
+  target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=0)
+endif()
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # `bench segment`'s PCL peers: pcl_features and pcl_segmentation load only

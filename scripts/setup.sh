@@ -5,6 +5,7 @@
 #   VSGRASP_SKIP_APT=1 ...      build only
 #   VSGRASP_BUILD_DIR=DIR ...   build elsewhere
 #   VSGRASP_SANITIZE=ON ...     AddressSanitizer + UBSan build
+#   VSGRASP_WITH_SIM=OFF ...    without the MuJoCo simulation (find_package(mujoco) disabled too)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
@@ -40,7 +41,11 @@ if [ "${VSGRASP_SKIP_APT:-0}" != 1 ]; then
   fi
 fi
 
+with_sim="${VSGRASP_WITH_SIM:-ON}"
+extra=()
+# OFF: make MuJoCo unfindable as well, so that nothing can reach it by accident.
+if [ "$with_sim" = OFF ]; then extra+=(-DCMAKE_DISABLE_FIND_PACKAGE_mujoco=TRUE); fi
 cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE="${CMAKE_BUILD_TYPE:-Release}" \
-      -DVSGRASP_SANITIZE="${VSGRASP_SANITIZE:-OFF}"
+      -DVSGRASP_SANITIZE="${VSGRASP_SANITIZE:-OFF}" -DVSGRASP_WITH_SIM="$with_sim" "${extra[@]}"
 cmake --build "$build_dir" -j "$(nproc)"
 echo "setup: built into $build_dir"

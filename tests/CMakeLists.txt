@@ -23,8 +23,13 @@ target_link_libraries(test_clouds PRIVATE vsgrasp_clouds opencv_imgcodecs)
 # The command-line tool, run as a user would: exit codes and messages.
 add_test(NAME cli.version COMMAND vsgrasp --version)
 set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "vsgrasp [0-9]+\\.[0-9]+")
-add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:vsgrasp>
-         ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
+if(VSGRASP_WITH_SIM)
+  add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:vsgrasp>
+           ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
+else()
+  add_test(NAME cli.nosim COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli_nosim.sh $<TARGET_FILE:vsgrasp>
+           $<TARGET_FILE:vsgrasp-viewer> ${PROJECT_BINARY_DIR})
+endif()
 
 vsgrasp_test(test_perception
   perception/test_roi.cpp
@@ -36,15 +41,23 @@ vsgrasp_test(test_perception
 target_link_libraries(test_perception PRIVATE vsgrasp_perception opencv_imgcodecs)
 
 vsgrasp_test(test_drivers
-  drivers/test_drivers.cpp
-  drivers/test_motion.cpp
-  drivers/test_active_stereo.cpp)
+  drivers/test_drivers.cpp)
 target_link_libraries(test_drivers PRIVATE vsgrasp_drivers)
 
 vsgrasp_test(test_grasp
   grasp/test_grasp.cpp)
 target_link_libraries(test_grasp PRIVATE vsgrasp_grasp)
-target_compile_definitions(test_grasp PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")
+
+# The simulation: world, sensor models, simulated drivers, whole trials.
+if(VSGRASP_WITH_SIM)
+  vsgrasp_test(test_sim
+    sim/test_sim_world.cpp
+    sim/test_motion.cpp
+    sim/test_active_stereo.cpp
+    sim/test_sim_trial.cpp)
+  target_link_libraries(test_sim PRIVATE vsgrasp_sim mujoco::mujoco)
+  target_compile_definitions(test_sim PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")
+endif()
 
 vsgrasp_test(test_campaign
   grasp/test_campaign.cpp)

@@ -1,5 +1,6 @@
 # vsgrasp_viewer: what the viewer shows (frames and overlays from clouds, datasets,
 # grasp runs and live sources) and its PCLVisualizer front end; vsgrasp-viewer.
+# No MuJoCo unless built with the simulation (live `sim` source).
 # scene_viewer.cpp is the only translation unit with PCL's VTK headers.
 find_package(PCL 1.12 REQUIRED COMPONENTS visualization)
 find_package(X11 REQUIRED)
@@ -13,6 +14,13 @@ target_link_libraries(vsgrasp_viewer
   PUBLIC vsgrasp_perception vsgrasp_drivers
   PRIVATE ${PCL_VISUALIZATION_LIBRARIES} ${X11_LIBRARIES} nlohmann_json::nlohmann_json opencv_imgcodecs)
 target_include_directories(vsgrasp_viewer PRIVATE ${X11_INCLUDE_DIR})
+# The live simulated source only with the simulation; files and OpenNI2 always.
+if(VSGRASP_WITH_SIM)
+  target_link_libraries(vsgrasp_viewer PRIVATE vsgrasp_sim)
+  target_compile_definitions(vsgrasp_viewer PRIVATE VSGRASP_WITH_SIM=1)
+else()
+  target_compile_definitions(vsgrasp_viewer PRIVATE VSGRASP_WITH_SIM=0)
+endif()
 
 add_executable(vsgrasp-viewer app/main.cpp)
 target_link_libraries(vsgrasp-viewer PRIVATE vsgrasp_viewer CLI11::CLI11)

@@ -19,9 +19,9 @@
 #include "vsgrasp/clouds/organized_cloud.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/drivers/arm.h"
-#include "vsgrasp/drivers/sim_cell.h"
-#include "vsgrasp/drivers/sim_config.h"
-#include "vsgrasp/grasp/sim_trial.h"
+#include "vsgrasp/sim/sim_cell.h"
+#include "vsgrasp/sim/sim_config.h"
+#include "vsgrasp/sim/sim_trial.h"
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/object_detector.h"
 

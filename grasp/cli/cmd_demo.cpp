@@ -11,7 +11,9 @@
 #include "vsgrasp/clouds/synthetic_scene.h"
 #include "vsgrasp/perception/object_detector.h"
 #include "vsgrasp/perception/segmentation_debug.h"
-#include "vsgrasp/drivers/sim_cell.h"
+#if VSGRASP_WITH_SIM
+#include "vsgrasp/sim/sim_cell.h"
+#endif
 
 namespace fs = std::filesystem;
 
@@ -19,6 +21,7 @@ namespace vsgrasp::cli {
 
 namespace {
 
+#if VSGRASP_WITH_SIM
 // The simulated part: references of the bottle moved around the grasping
 // area, then detection and the position filter on a new placement.
 void runSimulated(const std::string& out, int references, std::uint64_t seed) {
@@ -68,6 +71,11 @@ void runSimulated(const std::string& out, int references, std::uint64_t seed) {
               last.stamp_s - t0, frames + 1, with_detection, estimate->q, estimate->position.x(), estimate->position.y(),
               estimate->position.z(), truth.x(), truth.y(), truth.z(), err_mm);
 }
+#else
+void runSimulated(const std::string&, int, std::uint64_t) {
+  throw Error("demo: the simulated part needs a vsgrasp built with VSGRASP_WITH_SIM=ON (run with --no-sim)");
+}
+#endif
 
 void run(const std::string& out, bool sim, int references, std::uint64_t seed) {
   std::error_code ec;

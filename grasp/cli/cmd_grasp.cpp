@@ -14,7 +14,7 @@
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/organized_cloud.h"
 #include "vsgrasp/clouds/pcd_io.h"
-#include "vsgrasp/grasp/sim_trial.h"
+#include "vsgrasp/sim/sim_trial.h"
 
 namespace fs = std::filesystem;
 

@@ -1,4 +1,4 @@
-// `vsgrasp sim make-assets` and `vsgrasp sim snapshot`.
+// `vsgrasp sim make-assets|snapshot|arm-error` and `vsgrasp bench sim` (built with VSGRASP_WITH_SIM).
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -6,20 +6,18 @@
 #include <iostream>
 
 #include "commands.h"
+#include "sim_options.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/pcd_io.h"
-#include "vsgrasp/clouds/tum.h"
-#include "vsgrasp/drivers/sim_assets.h"
-#include "vsgrasp/drivers/sim_cell.h"
+#include "vsgrasp/sim/sim_assets.h"
+#include "vsgrasp/sim/sim_cell.h"
 
 namespace fs = std::filesystem;
 
 namespace vsgrasp::cli {
-
-namespace {
 
 // sim.yaml with the command line's overrides: --scene (a path as given) and --sensor.
 SimConfig simConfigWith(const std::string& config_dir, const std::string& scene, const std::string& sensor) {
@@ -31,6 +29,8 @@ SimConfig simConfigWith(const std::string& config_dir, const std::string& scene,
   if (!sensor.empty()) c.sensor_model = parseDepthSensorKind(sensor);
   return c;
 }
+
+namespace {
 
 struct SnapshotOptions {
   std::vector<std::string> objects{"water_bottle"};
@@ -65,43 +65,6 @@ void runSnapshot(const SnapshotOptions& o) {
               o.no_noise ? "no" : toString(cell.config().sensor_model), s.width, s.height, 100 * s.valid_fraction,
               s.min_m, s.max_m, ms);
   std::printf("wrote %s/{color.png, depth.png, camera_info.yaml, frame.pcd}\n", o.out.c_str());
-}
-
-struct RecordOptions {
-  std::string source = "sim", out, object = "water_bottle", config_dir = defaultConfigDir(), scene, sensor;
-  int frames = 30;
-  std::uint64_t seed = 1;
-};
-
-void runRecord(const RecordOptions& o) {
-  std::unique_ptr<SimCell> cell;
-  std::unique_ptr<RgbdCamera> camera;
-  if (o.source == "sim") {
-    const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
-    cell = std::make_unique<SimCell>(simConfigWith(o.config_dir, o.scene, o.sensor), objects, o.seed);
-    cell->placeObject(o.object);
-    camera = std::make_unique<SimCamera>(*cell);
-  } else if (o.source == "openni2") {
-    camera = std::make_unique<OpenNI2Camera>();
-  } else {
-    camera = std::make_unique<DatasetCamera>(o.source);
-  }
-  TumWriter writer(o.out);
-  int n = 0;
-  for (; n < o.frames; ++n) {
-    if (auto* ds = dynamic_cast<DatasetCamera*>(camera.get())) {
-      try {
-        writer.add(ds->grab());
-      } catch (const Error&) {
-        if (ds->finished()) break;  // a recording shorter than --frames
-        throw;
-      }
-      continue;
-    }
-    writer.add(camera->grab());
-  }
-  writer.close();
-  std::printf("recorded %d frames from %s into %s (TUM RGB-D layout)\n", n, camera->name().c_str(), o.out.c_str());
 }
 
 struct ArmErrorOptions {
@@ -178,8 +141,6 @@ void runBenchSim(double seconds, bool json, const std::string& config_dir, const
 
 }  // namespace
 
-constexpr const char* kSensorHelp =
-    "sim: depth sensor model instead of sim.yaml's sensor.model: structured_light (xtion) | active_stereo (d4xx)";
 
 void addBenchSimCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("sim", "Simulated seconds per wall second with the 30 Hz camera rendering every frame");
@@ -192,20 +153,6 @@ void addBenchSimCommand(CLI::App& bench) {
   cmd->add_option("--sensor", *sensor, kSensorHelp);
   cmd->add_flag("--json", *json, "print the figures as JSON");
   cmd->callback([seconds, json, cfg, sensor] { runBenchSim(*seconds, *json, *cfg, *sensor); });
-}
-
-void addRecordCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("record", "Record frames from a source into a TUM RGB-D folder");
-  auto o = std::make_shared<RecordOptions>();
-  cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair)")->capture_default_str();
-  cmd->add_option("--frames", o->frames, "frames to record")->check(CLI::Range(1, 1000000))->capture_default_str();
-  cmd->add_option("--out", o->out, "output folder")->required();
-  cmd->add_option("--object", o->object, "sim: object on the table")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "sim: placement and noise seed")->capture_default_str();
-  cmd->add_option("--scene", o->scene, "sim: MJCF scene file instead of sim.yaml's scene");
-  cmd->add_option("--sensor", o->sensor, kSensorHelp);
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->callback([o] { runRecord(*o); });
 }
 
 void addSimCommand(CLI::App& app) {

@@ -29,7 +29,9 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/grasp/campaign.h"
-#include "vsgrasp/grasp/sim_trial.h"
+#if VSGRASP_WITH_SIM
+#include "vsgrasp/sim/sim_trial.h"
+#endif
 #include "vsgrasp/version.h"
 
 extern char** environ;
@@ -241,12 +243,18 @@ int runTrials(const TrialsOptions& o) {
   const std::string exe = selfExecutable();
   const auto wall0 = Clock::now();
   // Built (or found) once here, so that parallel trials do not all build it.
+#if VSGRASP_WITH_SIM
   SimDatabaseOptions dbo;
   dbo.config_dir = o.config_dir;
   dbo.quiet = true;
   std::string cache_file;
   bool cached = false;
   simulatedReferenceDatabase(o.object, dbo, &cache_file, &cached);
+#else
+  throw Error("trials: running trials needs a vsgrasp built with VSGRASP_WITH_SIM=ON (merge and report work without)");
+  const std::string cache_file;
+  const bool cached = false;
+#endif
   std::fprintf(stderr, "trials: %zu (%d per method%s), model error %g mm, %d job(s); reference database %s (%s)\n",
                plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", o.model_error_mm, o.jobs,
                cache_file.c_str(), cached ? "cached" : "built");

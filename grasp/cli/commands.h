@@ -22,5 +22,7 @@ void addGraspCommand(CLI::App& app);
 void addBenchPerceptionCommand(CLI::App& bench);
 void addTrialsCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
+// Built without the simulation: the simulation's commands say so instead.
+void addWithoutSimCommands(CLI::App& app, CLI::App& bench);
 
 }  // namespace vsgrasp::cli

@@ -22,11 +22,15 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addBenchDbCommand(*bench);
   vsgrasp::cli::addDbCommand(app);
   vsgrasp::cli::addDetectCommand(app);
-  vsgrasp::cli::addSimCommand(app);
   vsgrasp::cli::addRecordCommand(app);
+#if VSGRASP_WITH_SIM
+  vsgrasp::cli::addSimCommand(app);
   vsgrasp::cli::addBenchSimCommand(*bench);
   vsgrasp::cli::addGraspCommand(app);
   vsgrasp::cli::addBenchPerceptionCommand(*bench);
+#else
+  vsgrasp::cli::addWithoutSimCommands(app, *bench);
+#endif
   vsgrasp::cli::addTrialsCommand(app);
   vsgrasp::cli::addReportCommand(app);
   try {

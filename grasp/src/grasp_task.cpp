@@ -10,6 +10,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/organized_cloud.h"
 #include "vsgrasp/clouds/stopwatch.h"
+#include "vsgrasp/drivers/pan_tilt_history.h"
 #include "vsgrasp/perception/position_filter.h"
 
 namespace vsgrasp {
@@ -156,6 +157,7 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
   double last_seen = 0;                              // VGG: when the fingers were last found
   std::optional<double> lift_rest;
   std::optional<Eigen::Vector3d> object;
+  PanTiltHistory mount_history;
   auto finish = [&](Outcome o, double t) {
     r.outcome = o;
     r.time_s = t;
@@ -166,7 +168,11 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
   auto fault = [&](const std::string& what, double t) {
     try {
       arm.stop();
-    } catch (const std::exception&) {
+    } catch (...) {
+    }
+    try {
+      pan_tilt.stop();
+    } catch (...) {
     }
     r.error = what;
     return finish(Outcome::Error, t);
@@ -181,7 +187,13 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
     if (!t0) t0 = f.stamp_s;
     const double t = f.stamp_s - *t0;
     r.time_s = t;
-    const Eigen::Vector2d pt = pan_tilt.measured();
+    // The mount where it was when the frame was exposed (the frame's stamp), not now.
+    try {
+      mount_history.add(pan_tilt.state());
+    } catch (const std::exception& e) {
+      return fault("pan-tilt '" + pan_tilt.name() + "': " + e.what(), t);
+    }
+    const Eigen::Vector2d pt = mount_history.at(f.stamp_s);
     f.T_base_camera = cameraPoseInBase(m.mount_model, pt.x(), pt.y());
     f.pose_known = true;
     referee.onFrame();
@@ -415,6 +427,10 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
       // A failed arm command (out of reach, driver fault) or bad perception input: stop, say
       // why. Arm errors name the arm themselves.
       return fault(e.what(), t);
+    } catch (const std::exception& e) {  // cv::Exception, std::system_error, std::bad_alloc, ...
+      return fault(std::string("unexpected ") + e.what(), t);
+    } catch (...) {
+      return fault("unknown exception", t);
     }
     if (phase == Phase::Detect) rec.perception_ms = msSince(perception0);
     if (on_step) on_step(rec);

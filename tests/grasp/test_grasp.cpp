@@ -1,28 +1,17 @@
-// The grasp task end to end on the simulated cell, its configuration, and
-// its fault handling (a camera that stops, an arm command that fails).
+// The grasp task's geometry and configuration, without the simulator.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <fstream>
 
 #include "../test_util.h"
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/grasp/sim_trial.h"
+#include "vsgrasp/grasp/grasp_task.h"
 
 using namespace vsgrasp;
 using vsgrasp::test::TempDir;
 
 namespace {
 const std::string kConfigs = VSGRASP_CONFIG_DIR;
-
-SimTrialOptions trial(std::uint64_t seed, GraspMethod m) {
-  SimTrialOptions o;
-  o.seed = seed;
-  o.method = m;
-  o.config_dir = kConfigs;
-  o.cache_dir = VSGRASP_TEST_CACHE_DIR;  // one database build shared by the tests
-  return o;
-}
 }  // namespace
 
 TEST(GraspPose, ApproachesPerpendicularToTheAxisFromTheBase) {
@@ -48,37 +37,3 @@ TEST(GraspConfig, ErrorsNameTheField) {
   EXPECT_DOUBLE_EQ(c.lift_height_m, 0.15);
 }
 
-TEST(GraspTask, VisuallyGuidedTrialLiftsTheBottle) {
-  SimTrialOptions o = trial(1, GraspMethod::VGG);
-  int approach_steps = 0, with_fingers = 0;
-  const SimTrialResult r = runSimTrial(o, [&](const StepRecord& s) {
-    if (s.phase == Phase::Approach) ++approach_steps, with_fingers += s.fingers_seen > 0;
-  });
-  EXPECT_TRUE(isSuccess(r.result.outcome)) << toString(r.result.outcome) << " " << r.result.error;
-  EXPECT_GT(r.result.detect_time_s, 0);
-  EXPECT_LT(r.result.detect_time_s, 5);
-  EXPECT_GE(r.result.final_error_m, 0);
-  EXPECT_LT(r.result.final_error_m, 0.01);
-  EXPECT_GT(with_fingers, approach_steps / 2) << "the fingers were tracked most of the approach";
-  EXPECT_LT(r.true_final_error_m, 0.02) << "the real gripper ended up at the object";
-}
-
-TEST(GraspTask, ADeadCameraEndsInAnErrorWithTheArmStopped) {
-  SimTrialOptions o = trial(2, GraspMethod::VGG);
-  o.camera_dies_after_s = 2.0;
-  const SimTrialResult r = runSimTrial(o);
-  EXPECT_EQ(r.result.outcome, Outcome::Error);
-  EXPECT_NE(r.result.error.find("camera"), std::string::npos) << r.result.error;
-  EXPECT_NE(r.result.error.find("stopped delivering"), std::string::npos) << r.result.error;
-  EXPECT_LT(r.result.time_s, 2.5) << "no hang: it ends at the fault";
-  EXPECT_TRUE(r.arm_stopped);
-}
-
-TEST(GraspTask, AFailingArmCommandEndsInAnError) {
-  SimTrialOptions o = trial(2, GraspMethod::NVGG);
-  o.arm_fails_after_s = 0.0;  // the first command after detection fails
-  const SimTrialResult r = runSimTrial(o);
-  EXPECT_EQ(r.result.outcome, Outcome::Error);
-  EXPECT_NE(r.result.error.find("controller fault"), std::string::npos) << r.result.error;
-  EXPECT_TRUE(r.arm_stopped);
-}

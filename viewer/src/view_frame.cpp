@@ -14,8 +14,10 @@
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/pcd_io.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
-#include "vsgrasp/drivers/sim_cell.h"
-#include "vsgrasp/drivers/sim_config.h"
+#if VSGRASP_WITH_SIM
+#include "vsgrasp/sim/sim_cell.h"
+#include "vsgrasp/sim/sim_config.h"
+#endif
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/roi_extractor.h"
 #include "vsgrasp/perception/segmentation_debug.h"
@@ -228,8 +230,9 @@ class RunViewSource : public ViewSource {
 // A live camera: each index past the last grabs a new frame.
 class LiveViewSource : public ViewSource {
  public:
-  LiveViewSource(std::unique_ptr<SimCell> cell, std::unique_ptr<RgbdCamera> camera, const ViewOptions& o)
-      : cell_(std::move(cell)), camera_(std::move(camera)), rois_(o) {}
+  // `owner` keeps alive what the camera needs (the simulated cell), if anything.
+  LiveViewSource(std::shared_ptr<void> owner, std::unique_ptr<RgbdCamera> camera, const ViewOptions& o)
+      : owner_(std::move(owner)), camera_(std::move(camera)), rois_(o) {}
   bool live() const override { return true; }
   std::size_t size() const override { return frames_.size(); }
   ViewFrame frame(std::size_t i) override {
@@ -239,7 +242,7 @@ class LiveViewSource : public ViewSource {
   std::string describe() const override { return "live: " + camera_->name(); }
 
  private:
-  std::unique_ptr<SimCell> cell_;  // owns the world the simulated camera renders
+  std::shared_ptr<void> owner_;
   std::unique_ptr<RgbdCamera> camera_;
   std::deque<RgbdFrame> frames_;
   RoiOverlays rois_;
@@ -251,15 +254,19 @@ std::unique_ptr<ViewSource> openViewSource(const std::string& what, const ViewOp
   ViewOptions o = options;
   if (o.config_dir.empty()) o.config_dir = defaultConfigDir();
   if (what == "sim") {
+#if VSGRASP_WITH_SIM
     const SimConfig sim = loadSimConfig(o.config_dir);
     const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
     const std::string object = o.object.empty() ? "water_bottle" : o.object;
     objects.find(object);
-    auto cell = std::make_unique<SimCell>(sim, objects, o.seed);
+    auto cell = std::make_shared<SimCell>(sim, objects, o.seed);
     cell->placeObject(object);
     cell->world().step(50);
     auto camera = std::make_unique<SimCamera>(*cell);
     return std::make_unique<LiveViewSource>(std::move(cell), std::move(camera), o);
+#else
+    throw Error("sim: this viewer was built without the MuJoCo simulation (VSGRASP_WITH_SIM=OFF)");
+#endif
   }
   if (what == "openni2") return std::make_unique<LiveViewSource>(nullptr, std::make_unique<OpenNI2Camera>(), o);
   const fs::path p(what);

@@ -1,4 +1,4 @@
-#include "vsgrasp/drivers/sim_config.h"
+#include "vsgrasp/sim/sim_config.h"
 
 #include <filesystem>
 
@@ -34,6 +34,10 @@ SimConfig loadSimConfig(const std::string& dir) {
   std::copy(home_q.begin(), home_q.end(), c.arm_home_rad.begin());
   c.arm_motion = parseArmMotionParams(arm);
   c.pan_tilt_max_speed_rad_s = root.number("pan_tilt_max_speed_rad_s", 0.01, 20);
+  const ConfigNode ref = root.child("referee");
+  c.referee.max_tilt_rad = ref.number("max_tilt_rad", 1e-3, 3.15);
+  c.referee.max_push_m = ref.number("max_push_m", 1e-3, 1.0);
+  ref.rejectUnknownKeys();
   c.arm_error = parseArmErrorParams(root.child("arm_error"));
   root.rejectUnknownKeys();
   return c;

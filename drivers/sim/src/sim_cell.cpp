@@ -1,4 +1,4 @@
-#include "vsgrasp/drivers/sim_cell.h"
+#include "vsgrasp/sim/sim_cell.h"
 
 #include <mujoco/mujoco.h>
 

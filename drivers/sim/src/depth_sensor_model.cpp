@@ -1,4 +1,4 @@
-#include "vsgrasp/drivers/depth_sensor_model.h"
+#include "vsgrasp/sim/depth_sensor_model.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 // MuJoCo world with headless EGL rendering. Kept in one translation unit: it
 // is the only place that includes MuJoCo and EGL headers.
-#include "vsgrasp/drivers/mujoco_world.h"
+#include "vsgrasp/sim/mujoco_world.h"
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>

@@ -8,7 +8,7 @@
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/drivers/arm.h"
-#include "vsgrasp/drivers/sim_cell.h"
+#include "vsgrasp/sim/sim_cell.h"
 
 using namespace vsgrasp;
 using vsgrasp::test::sideGrasp;
@@ -76,9 +76,9 @@ TEST(SimArm, GravityCompensationRemovesTheSagAndJointsRespectTheSpeedLimit) {
   arm.reset(cfg.arm_home_rad);
   const Eigen::Isometry3d T = sideGrasp({0.45, -0.1, 0.2});
   arm.commandPose(T);
-  const ArmJoints start = arm.state().measured;
+  const JointVector start = arm.state().measured;
   cell.world().step(100);  // 0.2 s
-  const ArmJoints mid = arm.state().measured;
+  const JointVector mid = arm.state().measured;
   for (int i = 0; i < kArmJoints; ++i)
     EXPECT_LE(std::abs(mid[i] - start[i]), cfg.arm_motion.max_joint_speed_rad_s * 0.2 + 0.01) << "joint " << i + 1;
   EXPECT_TRUE(arm.state().moving);

@@ -1,4 +1,4 @@
-#include "vsgrasp/drivers/sim_assets.h"
+#include "vsgrasp/sim/sim_assets.h"
 
 #include <algorithm>
 #include <cmath>

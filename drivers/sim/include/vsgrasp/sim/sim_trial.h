@@ -6,12 +6,16 @@
 #include <string>
 
 #include "vsgrasp/grasp/grasp_task.h"
+#include "vsgrasp/drivers/arm.h"
+#include "vsgrasp/drivers/rgbd_camera.h"
+#include "vsgrasp/sim/sim_config.h"
 
 namespace vsgrasp {
 
 class SimCell;
 
-// Watches the simulation's contacts and the object's pose for the outcome.
+// Watches the simulation's contacts and the object's pose for the outcome
+// (limits: sim.yaml `referee`).
 class SimReferee : public GraspReferee {
  public:
   SimReferee(SimCell& cell, const std::string& object);
@@ -26,6 +30,7 @@ class SimReferee : public GraspReferee {
 
  private:
   SimCell& cell_;
+  RefereeParams limits_;
   int body_, left_, right_, arm_root_;
   Phase phase_ = Phase::Detect;
   bool touched_ = false;
@@ -46,6 +51,16 @@ std::string defaultCacheDir();
 ReferenceDatabase simulatedReferenceDatabase(const std::string& object, const SimDatabaseOptions& o,
                                              std::string* cache_file = nullptr, bool* was_cached = nullptr);
 
+// The drivers a simulated trial hands to the task. A decorator may put
+// wrappers of its own in their place (tests inject faults this way:
+// tests/grasp/fault_drivers.h); the wrappers must outlive the trial.
+struct SimDrivers {
+  RgbdCamera* camera = nullptr;
+  Arm* arm = nullptr;
+  PanTilt* pan_tilt = nullptr;
+};
+using SimDriverDecorator = std::function<SimDrivers(const SimDrivers& sim, SimCell& cell)>;
+
 struct SimTrialOptions {
   std::string object = "water_bottle";
   GraspMethod method = GraspMethod::VGG;
@@ -53,8 +68,7 @@ struct SimTrialOptions {
   std::uint64_t seed = 1;
   std::string config_dir;    // empty: defaultConfigDir()
   std::string cache_dir;
-  double camera_dies_after_s = -1;  // fault injection for tests: the camera stops delivering
-  double arm_fails_after_s = -1;    // fault injection for tests: arm commands throw
+  SimDriverDecorator decorate_drivers;  // empty: the simulated drivers as they are
 };
 
 struct SimTrialResult {
@@ -64,7 +78,6 @@ struct SimTrialResult {
   double true_final_error_m = -1;  // |true grasp centre - object axis| horizontally at closing
   double wall_s = 0;
   double perception_ms_median = 0;
-  bool arm_stopped = false;  // the task called Arm::stop() (on a fault, or waiting)
   std::string first_touch;  // which arm body touched the object first, and when (before closing)
 };
 

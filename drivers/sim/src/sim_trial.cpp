@@ -1,4 +1,4 @@
-#include "vsgrasp/grasp/sim_trial.h"
+#include "vsgrasp/sim/sim_trial.h"
 
 #include <mujoco/mujoco.h>
 
@@ -13,7 +13,8 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
-#include "vsgrasp/drivers/sim_cell.h"
+#include "vsgrasp/sim/sim_arm.h"
+#include "vsgrasp/sim/sim_cell.h"
 
 namespace fs = std::filesystem;
 
@@ -21,6 +22,7 @@ namespace vsgrasp {
 
 SimReferee::SimReferee(SimCell& cell, const std::string& object)
     : cell_(cell),
+      limits_(cell.config().referee),
       body_(cell.world().bodyId(object)),
       left_(cell.world().bodyId("finger_left")),
       right_(cell.world().bodyId("finger_right")),
@@ -53,7 +55,7 @@ bool SimReferee::objectKnockedOver() const {
   const double* q = cell_.world().data()->xquat + 4 * body_;
   const Eigen::Quaterniond r(q[0], q[1], q[2], q[3]);
   const double tilt = std::acos(std::clamp((r * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
-  return tilt > 0.35 || (objectPosition() - start_).head<2>().norm() > 0.06;
+  return tilt > limits_.max_tilt_rad || (objectPosition() - start_).head<2>().norm() > limits_.max_push_m;
 }
 
 bool SimReferee::heldByBothFingers() const {
@@ -154,48 +156,6 @@ ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimD
   return db;
 }
 
-namespace {
-
-// Fault injection wrappers (tests): the same drivers, dying on cue.
-class DyingCamera : public RgbdCamera {
- public:
-  DyingCamera(RgbdCamera& inner, double die_after_s) : inner_(inner), die_after_s_(die_after_s) {}
-  RgbdFrame grab() override {
-    RgbdFrame f = inner_.grab();
-    if (!t0_) t0_ = f.stamp_s;
-    if (die_after_s_ >= 0 && f.stamp_s - *t0_ > die_after_s_) throw Error("no frame within 1 s (device stopped delivering)");
-    return f;
-  }
-  std::string name() const override { return inner_.name(); }
-
- private:
-  RgbdCamera& inner_;
-  double die_after_s_;
-  std::optional<double> t0_;
-};
-
-class FailingArm : public Arm {
- public:
-  FailingArm(SimArm& inner, SimCell& cell, double fail_after_s) : inner_(inner), cell_(cell), fail_after_s_(fail_after_s) {}
-  void commandJoints(const ArmJoints& q) override { check(), inner_.commandJoints(q); }
-  void commandPose(const Eigen::Isometry3d& T) override { check(), inner_.commandPose(T); }
-  void commandGripper(double w) override { check(), inner_.commandGripper(w); }
-  void stop() override { inner_.stop(), stopped_ = true; }
-  ArmState state() const override { return inner_.state(); }
-  bool stopped() const { return stopped_; }
-
- private:
-  void check() {
-    if (fail_after_s_ >= 0 && cell_.world().time() > fail_after_s_) throw Error("arm: command rejected (controller fault)");
-  }
-  SimArm& inner_;
-  SimCell& cell_;
-  double fail_after_s_;
-  bool stopped_ = false;
-};
-
-}  // namespace
-
 SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step,
                            const std::function<void(const std::string&, const cv::Mat&)>& on_image,
                            const std::function<void(const Snapshot&)>& on_snapshot) {
@@ -228,9 +188,9 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   SimArm arm(cell.world(), sim.arm_error, sim.arm_motion);
   arm.reset(sim.arm_home_rad);
   SimPanTilt pan_tilt(cell.world(), sim.pan_tilt_max_speed_rad_s);
-  SimCamera sim_camera(cell);
-  DyingCamera camera(sim_camera, o.camera_dies_after_s);
-  FailingArm failing(arm, cell, o.arm_fails_after_s);
+  SimCamera camera(cell);
+  SimDrivers drivers{&camera, &arm, &pan_tilt};
+  if (o.decorate_drivers) drivers = o.decorate_drivers(drivers, cell);
   SimReferee referee(cell, o.object);
   GraspTask task(in, std::move(db));
   std::vector<double> perception_ms;
@@ -246,9 +206,8 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   };
   task.on_image = on_image;
   task.on_snapshot = on_snapshot;
-  out.result = task.run(camera, failing, pan_tilt, referee);
+  out.result = task.run(*drivers.camera, *drivers.arm, *drivers.pan_tilt, referee);
   out.first_touch = referee.firstTouch();
-  out.arm_stopped = failing.stopped();
   if (!perception_ms.empty()) {
     std::nth_element(perception_ms.begin(), perception_ms.begin() + perception_ms.size() / 2, perception_ms.end());
     out.perception_ms_median = perception_ms[perception_ms.size() / 2];

@@ -5,9 +5,9 @@
 #include <random>
 
 #include "vsgrasp/clouds/catalog.h"
-#include "vsgrasp/drivers/mujoco_world.h"
+#include "vsgrasp/sim/mujoco_world.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
-#include "vsgrasp/drivers/sim_config.h"
+#include "vsgrasp/sim/sim_config.h"
 
 namespace vsgrasp {
 

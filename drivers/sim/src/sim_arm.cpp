@@ -4,14 +4,23 @@
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/drivers/arm.h"
-#include "vsgrasp/drivers/mujoco_world.h"
+#include "vsgrasp/sim/mujoco_world.h"
+#include "vsgrasp/sim/sim_arm.h"
 
 namespace vsgrasp {
 
 const std::array<const char*, kArmJoints> kArmJointNames = {"j1_shoulder_yaw", "j2_shoulder_pitch", "j3_upper_arm_roll",
                                                             "j4_elbow", "j5_forearm_roll", "j6_wrist_pitch", "j7_wrist_roll"};
 const std::array<const char*, kArmJoints> kArmActuatorNames = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
+ArmJoints toArmJoints(const JointVector& q, const std::string& who) {
+  if (q.size() != std::size_t(kArmJoints))
+    throw Error(who + ": " + std::to_string(q.size()) + " joint angles given, the arm has " + std::to_string(kArmJoints));
+  ArmJoints a;
+  std::copy(q.begin(), q.end(), a.begin());
+  return a;
+}
+JointVector toJointVector(const ArmJoints& q) { return JointVector(q.begin(), q.end()); }
+
 namespace {
 const auto& kJoints = kArmJointNames;
 const auto& kActuators = kArmActuatorNames;
@@ -70,9 +79,9 @@ SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionP
   }
   finger_act_[0] = world_.actuatorId("finger_left");
   finger_act_[1] = world_.actuatorId("finger_right");
-  for (int i = 0; i < kArmJoints; ++i) state_.commanded[i] = world_.data()->qpos[qadr_[i]];
-  target_ = setpoint_ = state_.commanded;
-  state_.commanded_pose = forward(state_.commanded);
+  for (int i = 0; i < kArmJoints; ++i) commanded_[i] = world_.data()->qpos[qadr_[i]];
+  target_ = setpoint_ = commanded_;
+  state_.commanded_pose = forward(commanded_);
   hook_ = world_.addPreStep([this] { preStep(); });
 }
 
@@ -107,7 +116,7 @@ void SimArm::reset(const ArmJoints& q) {
     d->qvel[dof_[i]] = 0;
     d->ctrl[act_[i]] = q[i];
   }
-  target_ = setpoint_ = state_.commanded = q;
+  target_ = setpoint_ = commanded_ = q;
   path_.clear();
   state_.commanded_pose = forward(q);
   state_.fault.clear();
@@ -188,8 +197,9 @@ ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& 
   return q;
 }
 
-void SimArm::commandJoints(const ArmJoints& q) {
-  state_.commanded = target_ = q;
+void SimArm::commandJoints(const JointVector& joints) {
+  const ArmJoints q = toArmJoints(joints, name());
+  commanded_ = target_ = q;
   state_.commanded_pose = forward(q);
   state_.moving = true;
 }
@@ -229,7 +239,7 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
   last_error_ = error;
   path_ = std::move(path);
   next_waypoint_ = 0;
-  state_.commanded = target_ = path_.back();
+  commanded_ = target_ = path_.back();
   state_.commanded_pose = T;
   state_.moving = true;
 }
@@ -245,22 +255,26 @@ void SimArm::commandGripper(double opening_m) {
 void SimArm::stop() {
   for (int i = 0; i < kArmJoints; ++i) target_[i] = setpoint_[i] = world_.data()->qpos[qadr_[i]];
   path_.clear();
-  state_.commanded = target_;
+  commanded_ = target_;
   state_.moving = false;
 }
 
 ArmState SimArm::state() const {
   ArmState s = state_;
+  s.stamp_s = world_.time();
+  s.commanded = toJointVector(commanded_);
+  ArmJoints measured;
   double speed = 0;
   for (int i = 0; i < kArmJoints; ++i) {
-    s.measured[i] = world_.data()->qpos[qadr_[i]];
+    measured[i] = world_.data()->qpos[qadr_[i]];
     speed = std::max(speed, std::abs(world_.data()->qvel[dof_[i]]));
   }
   bool settling = false;
   for (int i = 0; i < kArmJoints; ++i) settling = settling || std::abs(target_[i] - setpoint_[i]) > 1e-9;
   s.moving = settling || speed > 0.01;
   // The controller cannot see its own error: it believes it is where it was told to go.
-  s.estimated_pose = forward(s.measured);
+  s.measured = toJointVector(measured);
+  s.estimated_pose = forward(measured);
   s.estimated_pose.translation() -= last_error_;
   return s;
 }
@@ -275,7 +289,7 @@ SimPanTilt::SimPanTilt(MujocoWorld& w, double max_speed_rad_s) : world_(w), spee
   lo_ = {m->jnt_range[2 * pj], m->jnt_range[2 * tj]};
   hi_ = {m->jnt_range[2 * pj + 1], m->jnt_range[2 * tj + 1]};
   pan_act_ = w.actuatorId("pan"), tilt_act_ = w.actuatorId("tilt");
-  cmd_ = setpoint_ = measured();
+  cmd_ = setpoint_ = state().measured;
   hook_ = w.addPreStep([this] {
     const double step = speed_ * world_.model()->opt.timestep;
     for (int i = 0; i < 2; ++i) setpoint_[i] += std::clamp(cmd_[i] - setpoint_[i], -step, step);
@@ -290,6 +304,14 @@ void SimPanTilt::command(double pan, double tilt) {
   cmd_ = {std::clamp(pan, lo_.x(), hi_.x()), std::clamp(tilt, lo_.y(), hi_.y())};
 }
 
-Eigen::Vector2d SimPanTilt::measured() const { return {world_.data()->qpos[pan_q_], world_.data()->qpos[tilt_q_]}; }
+void SimPanTilt::stop() { cmd_ = setpoint_ = state().measured; }
+
+PanTiltState SimPanTilt::state() const {
+  PanTiltState s;
+  s.stamp_s = world_.time();
+  s.commanded = cmd_;
+  s.measured = {world_.data()->qpos[pan_q_], world_.data()->qpos[tilt_q_]};
+  return s;
+}
 
 }  // namespace vsgrasp

@@ -3,10 +3,16 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "vsgrasp/drivers/arm.h"
-#include "vsgrasp/drivers/depth_sensor_model.h"
+#include "vsgrasp/sim/sim_arm.h"
+#include "vsgrasp/sim/depth_sensor_model.h"
 
 namespace vsgrasp {
+
+// When the simulated judge calls a grasp failed before the lift (sim.yaml `referee`).
+struct RefereeParams {
+  double max_tilt_rad = 0;  // the object's axis tilted more than this: knocked over
+  double max_push_m = 0;    // its base pushed farther than this on the table
+};
 
 struct SimConfig {
   std::string scene_path;  // absolute
@@ -24,6 +30,7 @@ struct SimConfig {
   ArmMotionParams arm_motion;
   ArmJoints arm_home_rad{};
   ArmErrorParams arm_error;
+  RefereeParams referee;
 };
 
 // Throws vsgrasp::Error naming file and field.

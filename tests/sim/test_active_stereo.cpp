@@ -10,9 +10,9 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
-#include "vsgrasp/drivers/depth_sensor_model.h"
-#include "vsgrasp/drivers/sim_assets.h"
-#include "vsgrasp/drivers/sim_cell.h"
+#include "vsgrasp/sim/depth_sensor_model.h"
+#include "vsgrasp/sim/sim_assets.h"
+#include "vsgrasp/sim/sim_cell.h"
 
 using namespace vsgrasp;
 using vsgrasp::test::TempDir;

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# A vsgrasp built with VSGRASP_WITH_SIM=OFF: the file and dataset commands
+# work, the simulation's commands say why they cannot run, and nothing in the
+# build reached a MuJoCo header or links libmujoco.
+# Usage: test_cli_nosim.sh VSGRASP_BINARY VIEWER_BINARY BUILD_DIR
+set -u
+bin="$1"; viewer="$2"; build="$3"
+tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+pass=0; fail=0
+check() {  # check NAME EXPECTED_EXIT PATTERN -- command...
+  local name="$1" want="$2" pattern="$3"; shift 4
+  local out; out="$("$@" 2>&1)"; local rc=$?
+  if [ "$rc" -eq "$want" ] && grep -qE -- "$pattern" <<<"$out"; then
+    pass=$((pass + 1))
+  else
+    fail=$((fail + 1)); echo "FAIL $name: exit $rc (want $want), output:"; echo "$out" | head -20
+  fi
+}
+
+check demo-no-sim 0 "demo: [0-9]+ superpixels, 3 ROIs" -- "$bin" demo --out "$tmp/demo" --no-sim
+check demo-sim-refused 1 "VSGRASP_WITH_SIM=ON" -- "$bin" demo --out "$tmp/demo2"
+check segment 0 "roi 3:" -- "$bin" segment "$tmp/demo/frame.pcd" --out "$tmp/seg"
+check info 0 '"width": 640' -- "$bin" info "$tmp/demo/frame.pcd" --json
+check grasp-refused 1 "built without the MuJoCo simulation" -- "$bin" grasp
+check sim-refused 1 "built without the MuJoCo simulation" -- "$bin" sim snapshot --out "$tmp/x"
+check bench-perception-refused 1 "built without the MuJoCo simulation" -- "$bin" bench perception
+check record-sim-refused 1 "VSGRASP_WITH_SIM=OFF" -- "$bin" record --source sim --out "$tmp/rec"
+check record-dataset 0 "recorded 1 frames" -- "$bin" record --source "$tmp/demo/frame.pcd" --frames 1 --out "$tmp/rec2"
+check viewer-sim-refused 1 "without the MuJoCo simulation" -- "$viewer" sim --screenshot "$tmp/v.png"
+
+# No translation unit of this build included a MuJoCo header (the compilers'
+# dependency files list every header read), and no binary links libmujoco.
+deps="$(find "$build" -name '*.o.d' -o -name 'compiler_depend.make' | wc -l)"
+if [ "$deps" -gt 10 ] && ! find "$build" \( -name '*.o.d' -o -name 'compiler_depend.make' \) -print0 | xargs -0 grep -l -i "mujoco" >/dev/null 2>&1; then
+  pass=$((pass + 1))
+else
+  fail=$((fail + 1)); echo "FAIL no-mujoco-header: $deps dependency files; these mention mujoco:"
+  find "$build" \( -name '*.o.d' -o -name 'compiler_depend.make' \) -print0 | xargs -0 grep -l -i mujoco | head
+fi
+if ldd "$bin" "$viewer" | grep -qi mujoco; then
+  fail=$((fail + 1)); echo "FAIL no-libmujoco: $(ldd "$bin" "$viewer" | grep -i mujoco)"
+else
+  pass=$((pass + 1))
+fi
+echo "nosim cli: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

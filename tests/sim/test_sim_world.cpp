@@ -1,0 +1,281 @@
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "../test_util.h"
+#include "box_scene.h"
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/image_io.h"
+#include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/sim/depth_sensor_model.h"
+#include "vsgrasp/sim/sim_assets.h"
+#include "vsgrasp/sim/sim_cell.h"
+
+using namespace vsgrasp;
+using vsgrasp::test::TempDir;
+
+namespace {
+const std::string kConfigs = VSGRASP_CONFIG_DIR;
+
+double stddev(const cv::Mat& depth, double mean_of) {
+  double s = 0;
+  int n = 0;
+  for (int v = 0; v < depth.rows; ++v)
+    for (int u = 0; u < depth.cols; ++u)
+      if (std::isfinite(depth.at<float>(v, u))) s += std::pow(depth.at<float>(v, u) - mean_of, 2), ++n;
+  return std::sqrt(s / n);
+}
+
+SimCell makeCell(std::uint64_t seed) {
+  return SimCell(loadSimConfig(kConfigs), loadObjectCatalog(kConfigs + "/objects.yaml"), seed);
+}
+}  // namespace
+
+TEST(DepthSensor, NoiseFollowsTheZSquaredLawOnAFlatWall) {
+  const PinholeIntrinsics k = kinectDefaultIntrinsics();
+  DepthSensorParams p;
+  p.shadows = false;
+  std::mt19937_64 rng(3);
+  for (double z : {1.0, 2.0}) {
+    cv::Mat wall(k.height, k.width, CV_32FC1, cv::Scalar(z));
+    applyDepthSensorModel(wall, k, p, rng);
+    const double law = p.noise_coeff * z * z;
+    EXPECT_NEAR(stddev(wall, z), law, 0.2 * law) << "at " << z << " m";
+  }
+}
+
+TEST(DepthSensor, RangeAndQuantisation) {
+  const PinholeIntrinsics k = kinectDefaultIntrinsics();
+  DepthSensorParams p;
+  p.noise_coeff = 0;
+  p.shadows = false;
+  std::mt19937_64 rng(1);
+  cv::Mat d(1, 5, CV_32FC1);
+  d.at<float>(0, 0) = 0.3f, d.at<float>(0, 1) = 4.0f, d.at<float>(0, 2) = 1.0f, d.at<float>(0, 3) = 2.0f;
+  d.at<float>(0, 4) = 2.0043f;
+  applyDepthSensorModel(d, k, p, rng);
+  EXPECT_TRUE(std::isnan(d.at<float>(0, 0)));
+  EXPECT_TRUE(std::isnan(d.at<float>(0, 1)));
+  // Quantised through disparity: depth steps of z^2 / (f b subpixel), 3 mm at 1 m, 13 mm at 2 m.
+  const double fb = k.fx * p.baseline_m, step2 = 4.0 / (fb * p.subpixel);
+  EXPECT_NEAR(d.at<float>(0, 2), 1.0, 0.0016);
+  EXPECT_NEAR(d.at<float>(0, 3), 2.0, step2 / 2 + 1e-6);
+  for (int u = 2; u < 5; ++u) {  // every output lies on the disparity grid
+    const double steps = fb / d.at<float>(0, u) * p.subpixel;
+    EXPECT_NEAR(steps, std::round(steps), 1e-3);
+  }
+}
+
+TEST(DepthSensor, ProjectorShadowFallsBesideOccludingEdges) {
+  const SyntheticScene s = test::boxBeforeWall();
+  const PinholeIntrinsics k = kinectDefaultIntrinsics();
+  RgbdFrame f = s.render(k, test::boxCamera());
+  DepthSensorParams p;
+  p.noise_coeff = 0;
+  p.quantise = false;
+  std::mt19937_64 rng(1);
+  cv::Mat d = f.depth.clone();
+  applyDepthSensorModel(d, k, p, rng);
+  // Row through the box: right of its right edge (projector on the left), a
+  // band of width f b (1/z_near - 1/z_far) loses its depth.
+  const int v = 240;
+  int edge = -1;
+  for (int u = 320; u < 639; ++u)
+    if (f.depth.at<float>(v, u) < 1.5f && f.depth.at<float>(v, u + 1) > 1.5f) edge = u;
+  ASSERT_GT(edge, 0);
+  const double band = k.fx * p.baseline_m * (1 / 0.95 - 1 / 2.0);
+  int missing = 0;
+  for (int u = edge + 1; u < 639 && std::isnan(d.at<float>(v, u)); ++u) ++missing;
+  EXPECT_NEAR(missing, band, 2.0);
+  EXPECT_TRUE(std::isfinite(d.at<float>(v, edge)));  // the occluder itself keeps its depth
+}
+
+TEST(Sim, DepthBeforeNoiseMatchesTheTableWithinAMillimetre) {
+  SimCell cell = makeCell(1);
+  cell.placeObject("water_bottle");
+  const RgbdFrame f = cell.grab(false);
+  const PinholeIntrinsics& k = f.intrinsics;
+  int checked = 0;
+  for (int u : {100, 320, 540})
+    for (int v : {300, 400, 470}) {
+      // Ray through the pixel, hit with the table top z = -0.05.
+      const Eigen::Vector3d dir = f.T_base_camera.linear() * k.backproject(u, v, 1.0);
+      const Eigen::Vector3d o = f.T_base_camera.translation();
+      const double t = (-0.05 - o.z()) / dir.z();
+      const Eigen::Vector3d hit = o + t * dir;
+      if (hit.x() < 0.25 || hit.x() > 0.95 || std::abs(hit.y()) > 0.55) continue;  // off the table
+      const float z = f.depth.at<float>(v, u);
+      if (!std::isfinite(z) || std::abs(z - t) > 0.05) continue;  // something else in the way
+      EXPECT_NEAR(z, t, 0.001) << u << "," << v;
+      ++checked;
+    }
+  EXPECT_GE(checked, 4);
+}
+
+TEST(Sim, AKnownPointProjectsWhereItIsSeen) {
+  SimCell cell = makeCell(2);
+  const Eigen::Vector3d base = cell.placeObject("water_bottle");
+  const RgbdFrame f = cell.grab(false);
+  const Eigen::Vector3d axis_mid = base + Eigen::Vector3d(0, 0, 0.115);
+  const Eigen::Vector3d p = f.T_base_camera.inverse() * axis_mid;
+  const Eigen::Vector2d px = f.intrinsics.project(p);
+  ASSERT_TRUE(f.intrinsics.contains(px.x(), px.y()));
+  const float z = f.depth.at<float>(int(std::lround(px.y())), int(std::lround(px.x())));
+  // The ray to the axis meets the bottle's front r before the axis,
+  // horizontally: z_front = z_axis (1 - r / h), h = horizontal distance to the axis.
+  const Eigen::Vector3d cam = f.T_base_camera.translation();
+  const double h = (axis_mid - cam).head<2>().norm();
+  EXPECT_NEAR(z, p.z() * (1 - 0.035 / h), 0.003);
+  // Intrinsics agree with the 45-degree vertical field of view.
+  EXPECT_NEAR(f.intrinsics.fy, 240.0 / std::tan(22.5 * M_PI / 180), 1e-6);
+}
+
+TEST(Sim, SameSeedSameFrames) {
+  SimCell a = makeCell(9), b = makeCell(9), c = makeCell(10);
+  const Eigen::Vector3d pa = a.placeObject("soda_can");
+  EXPECT_EQ(pa, b.placeObject("soda_can"));
+  EXPECT_NE(pa, c.placeObject("soda_can"));
+  const RgbdFrame fa = a.grab(), fb = b.grab();
+  EXPECT_EQ(cv::norm(fa.color, fb.color, cv::NORM_INF), 0.0);
+  cv::Mat da = fa.depth.clone(), db = fb.depth.clone();
+  cv::patchNaNs(da, -1);
+  cv::patchNaNs(db, -1);
+  EXPECT_EQ(cv::norm(da, db, cv::NORM_INF), 0.0);
+}
+
+TEST(Sim, MujocoErrorsThrowInsteadOfWaitingOnStdin) {
+  SimCell cell = makeCell(1);  // installs the handlers
+  EXPECT_ERROR_MENTIONS(mju_error("simulated failure"), "MuJoCo error", "simulated failure");
+}
+
+TEST(Sim, MissingOrInvalidSceneNamesTheFile) {
+  TempDir dir;
+  EXPECT_ERROR_MENTIONS(MujocoWorld(dir / "none.xml"), "none.xml", "no such MJCF");
+  std::ofstream(dir / "bad.xml") << "<mujoco><worldbody><geom type='sphere'/></worldbody><bogus/></mujoco>";
+  EXPECT_ERROR_MENTIONS(MujocoWorld(dir / "bad.xml"), "bad.xml", "invalid MJCF");
+  SimCell cell = makeCell(1);
+  EXPECT_ERROR_MENTIONS(cell.world().cameraId("nope"), "no camera named 'nope'");
+  EXPECT_ERROR_MENTIONS(cell.placeObject("teapot"), "teapot", "water_bottle");
+}
+
+TEST(Sim, ConfigErrorsNameFileAndField) {
+  TempDir dir;
+  for (const char* f : {"objects.yaml", "sim.yaml"}) {
+    std::ifstream in(kConfigs + "/" + f);
+    std::string t((std::istreambuf_iterator<char>(in)), {});
+    if (std::string(f) == "sim.yaml") t.replace(t.find("diameter_m: 0.20"), 16, "diameter_m: -1");
+    std::ofstream(dir / f) << t;
+  }
+  EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", "placement.diameter_m");
+}
+
+TEST(SimAssets, CylinderMeshHasWrappedTextureCoordinates) {
+  const std::string obj = cylinderObj(16);
+  int v = 0, vt = 0, f = 0;
+  std::istringstream in(obj);
+  std::string line;
+  while (std::getline(in, line)) v += line.rfind("v ", 0) == 0, vt += line.rfind("vt ", 0) == 0, f += line.rfind("f ", 0) == 0;
+  EXPECT_EQ(v, 2 * 17 + 2);  // the seam column twice, plus the two cap centres
+  EXPECT_EQ(vt, 2 * 17 + 1);
+  EXPECT_EQ(f, 4 * 16);
+  EXPECT_NE(obj.find("vt 1 1"), std::string::npos);  // u runs from 0 to 1 around
+}
+
+TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
+  SimConfig cfg = loadSimConfig(kConfigs);
+  SimCell cell(cfg, loadObjectCatalog(kConfigs + "/objects.yaml"), 4);
+  cell.placeObject("water_bottle");
+  const Eigen::Isometry3d T = vsgrasp::test::sideGrasp({0.5, 0.05, 0.15});
+  // Nominal kinematics: inverse then forward gives the pose back.
+  ArmErrorParams exact;
+  exact.sigma_m = exact.drift_step_m = 0;
+  SimArm arm(cell.world(), exact);
+  const ArmJoints q = arm.inverse(T, toArmJoints(arm.state().commanded, "test"));
+  EXPECT_LT((arm.forward(q).translation() - T.translation()).norm(), 0.002);
+  // With no injected error the servos land within a centimetre.
+  arm.commandPose(T);
+  for (int k = 0; k < 100 && arm.state().moving; ++k) cell.world().step(100);
+  EXPECT_LT((arm.truePose().translation() - T.translation()).norm(), 0.01);
+  EXPECT_FALSE(arm.state().moving);
+  // Out of reach is an error naming the problem, not a silent pose.
+  Eigen::Isometry3d far = T;
+  far.translation() = Eigen::Vector3d(2.0, 0, 0.2);
+  EXPECT_ERROR_MENTIONS(arm.commandPose(far), "out of reach");
+  // The injected error: fresh per move, mean |e| = sigma 2 sqrt(2 / pi) (30 mm by default).
+  SimArm noisy(cell.world(), cfg.arm_error);
+  double sum = 0;
+  const int moves = 200;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d across = T;  // 35 cm away: the error renews on the way
+  across.translation() += Eigen::Vector3d(0, -0.25, 0.25);
+  for (int i = 0; i < moves; ++i) {
+    noisy.commandPose(across);
+    noisy.commandPose(T);
+    if (i == 0) first = noisy.lastError();
+    sum += noisy.lastError().norm();
+  }
+  const double expected = cfg.arm_error.sigma_m * 2 * std::sqrt(2 / M_PI);
+  EXPECT_NEAR(sum / moves, expected, 0.15 * expected);
+  noisy.commandPose(across);
+  noisy.commandPose(T);
+  EXPECT_GT((noisy.lastError() - first).norm(), 1e-3) << "the error is not repeatable";
+  // A 1 cm correction keeps most of the error: small moves are what visual servoing relies on.
+  const Eigen::Vector3d before = noisy.lastError();
+  Eigen::Isometry3d nudged = T;
+  nudged.translation().x() += 0.01;
+  noisy.commandPose(nudged);
+  EXPECT_LT((noisy.lastError() - before).norm(), 0.2 * before.norm() + 0.002);
+}
+
+TEST(SimPhysics, CentredGraspLiftsTheBottleFifteenCentimetresWithoutSlip) {
+  SimCell cell = makeCell(5);
+  const Eigen::Vector3d base = cell.placeObject("water_bottle");
+  cell.world().step(100);
+  ArmErrorParams exact;
+  exact.sigma_m = exact.drift_step_m = 0;
+  SimArm arm(cell.world(), exact);
+  const int body = cell.world().bodyId("water_bottle");
+  auto bottle = [&] {
+    const double* p = cell.world().data()->xpos + 3 * body;
+    return Eigen::Vector3d(p[0], p[1], p[2]);
+  };
+  // A side grasp perpendicular to the axis, below the centre of mass (0.4 kg).
+  Eigen::Isometry3d T = vsgrasp::test::sideGrasp(Eigen::Vector3d::Zero());
+  const Eigen::Vector3d grasp(base.x() - 0.035, base.y(), base.z() + 0.09);
+  auto go = [&](const Eigen::Vector3d& p, double seconds) {
+    T.translation() = p;
+    arm.commandPose(T);
+    cell.world().step(int(seconds / 0.002));
+    for (int k = 0; k < 100 && arm.state().moving; ++k) cell.world().step(50);
+  };
+  arm.commandGripper(0.11);
+  go({0.42, base.y(), 0.22}, 2.0);
+  go(grasp + Eigen::Vector3d(-0.15, 0, 0.10), 1.5);
+  go(grasp + Eigen::Vector3d(-0.15, 0, 0), 1.0);
+  go(grasp, 1.5);
+  EXPECT_LT((bottle().head<2>() - base.head<2>()).norm(), 0.02) << "the approach must not knock the bottle over";
+  arm.commandGripper(0.06);  // slightly less than the 70 mm diameter
+  cell.world().step(500);
+  const Eigen::Vector3d before = bottle();
+  const double rel_before = before.z() - arm.truePose().translation().z();
+  for (int k = 1; k <= 30; ++k) go(grasp + Eigen::Vector3d(0, 0, 0.005 * k), 0.05);  // lift 15 cm in 5 mm steps
+  cell.world().step(500);
+  const Eigen::Vector3d after = bottle();
+  const double slip = (after.z() - arm.truePose().translation().z()) - rel_before;
+  EXPECT_GT(after.z() - before.z(), 0.12) << "lifted";
+  EXPECT_LT(std::abs(slip), 0.005) << "slip in the fingers";
+  // The contacts are observable: both fingers touch the bottle.
+  const mjModel* m = cell.world().model();
+  const mjData* d = cell.world().data();
+  bool left = false, right = false;
+  for (int i = 0; i < d->ncon; ++i) {
+    const int b1 = m->geom_bodyid[d->contact[i].geom1], b2 = m->geom_bodyid[d->contact[i].geom2];
+    const int other = b1 == body ? b2 : b2 == body ? b1 : -1;
+    left = left || other == cell.world().bodyId("finger_left");
+    right = right || other == cell.world().bodyId("finger_right");
+  }
+  EXPECT_TRUE(left && right);
+}
