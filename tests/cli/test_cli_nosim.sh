@@ -26,7 +26,13 @@ check sim-refused 1 "built without the MuJoCo simulation" -- "$bin" sim snapshot
 check bench-perception-refused 1 "built without the MuJoCo simulation" -- "$bin" bench perception
 check record-sim-refused 1 "VSGRASP_WITH_SIM=OFF" -- "$bin" record --source sim --out "$tmp/rec"
 check record-dataset 0 "recorded 1 frames" -- "$bin" record --source "$tmp/demo/frame.pcd" --frames 1 --out "$tmp/rec2"
-check viewer-sim-refused 1 "without the MuJoCo simulation" -- "$viewer" sim --screenshot "$tmp/v.png"
+if command -v xvfb-run >/dev/null; then
+  check viewer-sim-refused 1 "without the MuJoCo simulation" -- xvfb-run -a "$viewer" sim --screenshot "$tmp/v.png"
+  check viewer-pcd 0 "" -- xvfb-run -a "$viewer" "$tmp/demo/frame.pcd" --screenshot "$tmp/v.png"
+  if [ -s "$tmp/v.png" ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL viewer-pcd wrote no PNG"; fi
+else
+  echo "SKIP viewer checks: xvfb-run not installed"
+fi
 
 # No translation unit of this build included a MuJoCo header (the compilers'
 # dependency files list every header read), and no binary links libmujoco.
