@@ -1,50 +1,50 @@
 # Simulation (MuJoCo) of the work cell. Every field is required; values are defaults.
-scene: sim/grasp_scene.xml            # MJCF file, relative to configs/; default sim/grasp_scene.xml
-camera: rgbd                          # MJCF camera name of the RGB-D sensor; default rgbd
+scene: sim/grasp_scene.xml            # MJCF file, relative to configs/
+camera: rgbd                          # MJCF camera name of the RGB-D sensor
 placement:                            # where a trial puts the object (paper: inside a 20 cm circle)
-  centre_m: [0.60, 0.0]               # m, circle centre on the table (base frame x, y); default [0.60, 0.0]
-  diameter_m: 0.20                    # m, circle diameter; default 0.20
-  table_height_m: -0.05               # m, table top z in the base frame; default -0.05
-  park_m: [3.0, 1.0, -0.75]           # m, where the unused objects wait (out of view); default [3.0, 1.0, -0.75]
+  centre_m: [0.60, 0.0]               # m, circle centre on the table (base frame x, y)
+  diameter_m: 0.20                    # m, circle diameter
+  table_height_m: -0.05               # m, table top z in the base frame
+  park_m: [3.0, 1.0, -0.75]           # m, where the unused objects wait (out of view)
 sensor:                               # the depth sensor model applied to the rendered depth
-  model: structured_light             # structured_light (Asus Xtion PRO LIVE, the paper's sensor) | active_stereo (Intel RealSense D4xx-like); default structured_light
-  rate_hz: 30                         # Hz, frame rate; default 30
+  model: structured_light             # structured_light (Asus Xtion PRO LIVE, the paper's sensor) | active_stereo (Intel RealSense D4xx-like)
+  rate_hz: 30                         # Hz, frame rate
   structured_light:                   # Asus Xtion PRO LIVE depth model
-    min_range_m: 0.5                  # m, nearer surfaces give no depth; default 0.5
-    max_range_m: 3.5                  # m, farther surfaces give no depth; default 3.5
-    baseline_m: 0.075                 # m, IR projector to IR camera (shadows, disparity); default 0.075
-    subpixel: 8                       # disparity steps per pixel (quantisation); default 8
-    noise_coeff_per_m: 1.425e-3       # 1/m, sigma_z = this * z^2 (Khoshelham and Elberink 2012); default 1.425e-3
-    shadows: true                     # bool, no depth where the projector cannot see; default true
-    quantise: true                    # bool, quantise depth through the disparity; default true
+    min_range_m: 0.5                  # m, nearer surfaces give no depth
+    max_range_m: 3.5                  # m, farther surfaces give no depth
+    baseline_m: 0.075                 # m, IR projector to IR camera (shadows, disparity)
+    subpixel: 8                       # disparity steps per pixel (quantisation)
+    noise_coeff_per_m: 1.425e-3       # 1/m, sigma_z = this * z^2 (Khoshelham and Elberink 2012)
+    shadows: true                     # bool, no depth where the projector cannot see
+    quantise: true                    # bool, quantise depth through the disparity
   active_stereo:                      # RealSense D415/D435-like active stereo (left IR camera = depth frame, right one baseline_m along +x)
-    min_range_m: 0.25                 # m, [0, 100], nearer gives no depth (~ f b / 126 px, the D4xx disparity search range, at the sim's f = 579 px); default 0.25
-    max_range_m: 4.0                  # m, [0, 100], > min_range_m, farther gives no depth; default 4.0
-    baseline_m: 0.050                 # m, [0.001, 1], left to right IR camera (D415/D435: ~50 mm); default 0.050
-    subpixel: 32                      # disparity steps per pixel, [1, 1024] (D4xx: 1/32 px); default 32
-    disparity_noise_px: 0.08          # px RMS, [0, 10], sub-pixel disparity noise on well-textured surfaces (sigma_z = z^2 * this / (f b)); default 0.08
-    low_texture_gain: 1.5             # [1, 100], sigma_d multiplier on a textureless surface lit by the projector only (0.12 px: between Intel's typical ~0.1 px on a flat wall and its 2 %-at-2 m RMS bound, ~0.2 px; 1 = texture-blind); default 1.5
-    texture_ref_grey_per_px: 6.0      # 8-bit grey levels per px, [0.01, 255], RMS colour-image gradient over the window above which a surface counts as well textured; default 6.0
-    correlated_noise_px: 0.03         # px RMS, [0, 10], smooth disparity offset (waviness of flat surfaces; 0 = off); default 0.03
-    correlation_length_px: 24         # px, [1, 1000], Gaussian correlation length of that offset; default 24
-    window_px: 7                      # px, odd in [1, 31], block-matching window: the foreground bleeds window_px / 2 px over depth jumps (1 = no edge fattening); default 7
-    jump_disparity_px: 1.0            # px, [0.01, 100], disparity step that counts as a depth jump for edge fattening; default 1.0
-    holes: true                       # bool, no depth where the right camera cannot see (left of occluding edges, the left border); default true
-    quantise: true                    # bool, quantise the disparity to 1/subpixel px; default true
-pan_tilt_home_rad: [-0.67, 0.68]      # rad, pan and tilt at the start of a trial (tilt > 0 looks down; pan -0.67 faces the placement circle); default [-0.67, 0.68]
+    min_range_m: 0.25                 # m, [0, 100], nearer gives no depth (~ f b / 126 px, the D4xx disparity search range, at the sim's f = 579 px)
+    max_range_m: 4.0                  # m, [0, 100], > min_range_m, farther gives no depth
+    baseline_m: 0.050                 # m, [0.001, 1], left to right IR camera (D415/D435: ~50 mm)
+    subpixel: 32                      # disparity steps per pixel, [1, 1024] (D4xx: 1/32 px)
+    disparity_noise_px: 0.08          # px RMS, [0, 10], sub-pixel disparity noise on well-textured surfaces (sigma_z = z^2 * this / (f b))
+    low_texture_gain: 1.5             # [1, 100], sigma_d multiplier on a textureless surface lit by the projector only (0.12 px: between Intel's typical ~0.1 px on a flat wall and its 2 %-at-2 m RMS bound, ~0.2 px; 1 = texture-blind)
+    texture_ref_grey_per_px: 6.0      # 8-bit grey levels per px, [0.01, 255], RMS colour-image gradient over the window above which a surface counts as well textured
+    correlated_noise_px: 0.03         # px RMS, [0, 10], smooth disparity offset (waviness of flat surfaces; 0 = off)
+    correlation_length_px: 24         # px, [1, 1000], Gaussian correlation length of that offset
+    window_px: 7                      # px, odd in [1, 31], block-matching window: the foreground bleeds window_px / 2 px over depth jumps (1 = no edge fattening)
+    jump_disparity_px: 1.0            # px, [0.01, 100], disparity step that counts as a depth jump for edge fattening
+    holes: true                       # bool, no depth where the right camera cannot see (left of occluding edges, the left border)
+    quantise: true                    # bool, quantise the disparity to 1/subpixel px
+pan_tilt_home_rad: [-0.67, 0.68]      # rad, pan and tilt at the start of a trial (tilt > 0 looks down; pan -0.67 faces the placement circle)
 arm:                                  # the simulated arm's servo loop
-  max_joint_speed_rad_s: 1.0          # rad/s, speed of every joint's set-point towards its command, [0.01, 10]; default 1.0
-  gravity_compensation: true          # bool, the controller cancels gravity on the links (no sag); default true
-  elbow_preference_gain: 0.05         # rad per m per IK iteration, null-space step moving the elbow along elbow_away (0 = off), [0, 0.5]; default 0.05
-  elbow_away: [0.0, -1.0, 0.0]        # base-frame direction, away from the camera mast (the forearm hid the fingers otherwise); default [0, -1, 0]
-  home_rad: [-1.509, 0.433, 1.085, 2.145, 2.461, 0.724, -1.447]  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera); default as shown
-pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]; default 2.0
+  max_joint_speed_rad_s: 1.0          # rad/s, speed of every joint's set-point towards its command, [0.01, 10]
+  gravity_compensation: true          # bool, the controller cancels gravity on the links (no sag)
+  elbow_preference_gain: 0.05         # rad per m per IK iteration, null-space step moving the elbow along elbow_away (0 = off), [0, 0.5]
+  elbow_away: [0.0, -1.0, 0.0]        # base-frame direction, away from the camera mast (the forearm hid the fingers otherwise)
+  home_rad: [-1.509, 0.433, 1.085, 2.145, 2.461, 0.724, -1.447]  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera)
+pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]
 referee:                              # how the simulation judges a grasp (the outcome, not the controller)
-  max_tilt_rad: 0.35                  # rad, (0, 3.15], the object counts as knocked over when its axis tilts more than this before the lift; default 0.35
-  max_push_m: 0.06                    # m, (0, 1], ... or when its base is pushed farther than this on the table; default 0.06
+  max_tilt_rad: 0.35                  # rad, (0, 3.15], the object counts as knocked over when its axis tilts more than this before the lift
+  max_push_m: 0.06                    # m, (0, 1], ... or when its base is pushed farther than this on the table
 arm_error:                            # the low-accuracy arm (paper: ~3 cm, not repeatable)
-  sigma_m: 0.0188                     # m, per-axis std of the fresh error at every move (mean |e| = 1.596 sigma = 30 mm); default 0.0188
-  drift_step_m: 0.002                 # m, per-move step of the slow drift (bounded random walk); default 0.002
-  drift_max_m: 0.010                  # m, bound of the drift; default 0.010
-  correlation_length_m: 0.15          # m, move length over which the error renews (rho = exp(-(d/L)^2); 1 cm keeps 99.6 %); default 0.15
-  seed: 1                             # error generator seed (a trial's seed is added); default 1
+  sigma_m: 0.0188                     # m, per-axis std of the fresh error at every move (mean |e| = 1.596 sigma = 30 mm)
+  drift_step_m: 0.002                 # m, per-move step of the slow drift (bounded random walk)
+  drift_max_m: 0.010                  # m, bound of the drift
+  correlation_length_m: 0.15          # m, move length over which the error renews (rho = exp(-(d/L)^2); 1 cm keeps 99.6 %)
+  seed: 1                             # error generator seed (a trial's seed is added)
