@@ -1,7 +1,14 @@
 # vsgrasp_grasp: the grasp task (visual servoing, outcomes) on the driver
-# interfaces, and its simulated trial. Depends on perception and drivers.
+# interfaces as a loop over explicit blocks (src/blocks/), and its simulated trial. Depends on perception and drivers.
 add_library(vsgrasp_grasp
+  src/grasp_config.cpp
   src/grasp_task.cpp
+  src/blocks/object_localiser.cpp
+  src/blocks/gripper_track.cpp
+  src/blocks/approach_plan.cpp
+  src/blocks/camera_focus.cpp
+  src/blocks/visual_servo.cpp
+  src/blocks/grasp_sequencer.cpp
   src/sim_trial.cpp
   src/campaign.cpp
 )

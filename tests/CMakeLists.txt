@@ -46,6 +46,11 @@ vsgrasp_test(test_grasp
 target_link_libraries(test_grasp PRIVATE vsgrasp_grasp)
 target_compile_definitions(test_grasp PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")
 
+# The controller's blocks on hand-made inputs, and the task loop on fake drivers: no simulator.
+vsgrasp_test(test_blocks
+  grasp/test_blocks.cpp)
+target_link_libraries(test_blocks PRIVATE vsgrasp_grasp)
+
 vsgrasp_test(test_campaign
   grasp/test_campaign.cpp)
 target_link_libraries(test_campaign PRIVATE vsgrasp_grasp opencv_imgcodecs)

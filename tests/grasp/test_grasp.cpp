@@ -26,7 +26,7 @@ SimTrialOptions trial(std::uint64_t seed, GraspMethod m) {
 }  // namespace
 
 TEST(GraspPose, ApproachesPerpendicularToTheAxisFromTheBase) {
-  GraspConfig c;
+  const GraspConfig c = loadGraspConfig(kConfigs + "/grasp.yaml");
   GripperGeometry g;
   g.finger_length_m = 0.06;
   const Eigen::Isometry3d T = graspPose({0.6, 0.1, 0.1}, 0.04, 0.035, c, g);

@@ -1,6 +1,9 @@
 #pragma once
 // The grasp task of the paper's experiments: detect the object, estimate its
 // position until reliable, approach perpendicular to its axis, close, lift.
+// A thin loop over explicit blocks (grasp/blocks/: ObjectLocaliser, ApproachPlan,
+// GripperTrack, CameraFocus, VisualServo, GraspSequencer): read the drivers, step
+// the blocks, send their commands.
 // It runs on the driver interfaces only (RgbdCamera, Arm, PanTilt), so the
 // same code drives the simulation and real hardware; a GraspReferee (the
 // simulation's contacts, or an operator) tells how it ended.
@@ -13,38 +16,12 @@
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
+#include "vsgrasp/grasp/blocks/approach_plan.h"
+#include "vsgrasp/grasp/grasp_config.h"
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/object_detector.h"
 
 namespace vsgrasp {
-
-struct GraspConfig {
-  double detection_timeout_s = 30, arrival_timeout_s = 30;
-  double pre_grasp_distance_m = 0.12, pre_grasp_height_m = 0.08, palm_clearance_m = 0.012, grasp_height_fraction = 0.40;
-  double gain = 0.8, tolerance_m = 0.008, waypoint_tolerance_m = 0.02, max_uncertainty_m = 0.015;
-  int settle_frames = 4;
-  double max_correction_m = 0.06;
-  int max_corrections = 12;
-  double close_margin_m = 0.01, close_time_s = 1.0;
-  double lift_height_m = 0.15, lift_success_height_m = 0.10, lift_hold_s = 1.0;
-  bool camera_focus = true;
-  double camera_deadband_rad = 0.05;
-};
-GraspConfig loadGraspConfig(const std::string& grasp_yaml);  // throws naming file and field
-
-enum class GraspMethod { NVGG, VGG };
-const char* toString(GraspMethod m);
-GraspMethod parseGraspMethod(const std::string& s);  // "vgg" | "nvgg"
-
-// The paper's six outcomes, plus "error" (a fault: dead camera, failed arm command).
-enum class Outcome { ObjectNotDetected, GripperLost, GraspingFailed, LiftingFailed, ObjectTouched, ObjectNotTouched, Error };
-const char* toString(Outcome o);  // "object not detected", ...
-Outcome parseOutcome(const std::string& s);  // inverse of toString; throws vsgrasp::Error on an unknown name
-bool isSuccess(Outcome o);        // the object was lifted
-constexpr int kOutcomes = 7;
-
-enum class Phase { Detect, Approach, Close, Lift, Done };
-const char* toString(Phase p);
 
 // What the referee is asked and told. The simulation answers from its
 // contacts and object pose; on a real robot an operator would.
@@ -116,18 +93,14 @@ class GraspTask {
   std::function<void(const StepRecord&)> on_step;                      // every control step
   std::function<void(const std::string& name, const cv::Mat&)> on_image;  // key debug images
   std::function<void(const Snapshot&)> on_snapshot;                     // key frames
-  // Never throws on driver faults: they end the task as Outcome::Error with the arm stopped.
+  // Never throws: any exception (a driver's, perception's, a callback's) ends the task as
+  // Outcome::Error with the arm and the pan-tilt stopped; the error names its source
+  // ("camera 'NAME': ...", "arm: ...", "pan-tilt: ...", "perception: ...", "task: ...").
   GraspResult run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, GraspReferee& referee);
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-// The grasp orientation: approach horizontal, from the arm's base towards the
-// object, perpendicular to its (vertical) axis; x_G horizontal across.
-// The object's axis lies (radius + palm clearance) along the fingers, at most f_l - 1 cm.
-Eigen::Isometry3d graspPose(const Eigen::Vector3d& object_axis_point, double grasp_centre_height_m, double radius_m,
-                            const GraspConfig& c, const GripperGeometry& g);
 
 }  // namespace vsgrasp

@@ -1,0 +1,46 @@
+#pragma once
+// ApproachPlan: the grasp pose of the located object and the stops on the way
+// to it.
+//   in:    the object's axis point (base frame, mid-height of the visible object)
+//   out:   waypoints (gripper basis G in base): from above the pre-grasp stop (when
+//          pre_grasp_height_m > 0), then stops at most stop_spacing_m apart along the
+//          approach, ending at the grasp pose; the current stop and its grasp centre
+//   state: the waypoints and the index of the current stop
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <vector>
+
+#include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/grasp/grasp_config.h"
+
+namespace vsgrasp {
+
+// The grasp orientation: approach horizontal, from the arm's base towards the
+// object, perpendicular to its (vertical) axis; x_G horizontal across.
+// The object's axis lies (radius + palm clearance) along the fingers, at most f_l - 1 cm.
+Eigen::Isometry3d graspPose(const Eigen::Vector3d& object_axis_point, double grasp_centre_height_m, double radius_m,
+                            const GraspConfig& c, const GripperGeometry& g);
+
+class ApproachPlan {
+ public:
+  ApproachPlan(const GraspConfig& c, const GripperGeometry& g);
+  // Plans for an upright object whose visible mid-height axis point is `object`; the first stop is current.
+  void plan(const Eigen::Vector3d& object, const ObjectSpec& spec);
+  const std::vector<Eigen::Isometry3d>& waypoints() const { return waypoints_; }
+  std::size_t stop() const { return stop_; }
+  const Eigen::Isometry3d& current() const { return waypoints_.at(stop_); }
+  Eigen::Vector3d target() const { return current() * centre_; }  // the current stop's grasp centre
+  bool last() const { return stop_ + 1 == waypoints_.size(); }
+  void advance();  // on to the next stop (not past the last)
+  // The current stop is out of reach: skip it (near the base the farthest stops may be). False at the last one.
+  bool skip();
+
+ private:
+  GraspConfig c_;
+  GripperGeometry g_;
+  Eigen::Vector3d centre_;
+  std::vector<Eigen::Isometry3d> waypoints_;
+  std::size_t stop_ = 0;
+};
+
+}  // namespace vsgrasp

@@ -1,0 +1,67 @@
+#pragma once
+// VisualServo: the correction law of the approach (paper section VI).
+//   in:    the gripper's grasp centre as seen (VGG: the track; NVGG: the controller's
+//          estimate), the controller's estimate, the current stop's target, whether it
+//          is the last stop, whether the track is confident and has ever seen the
+//          fingers, whether the arm moves, the commanded pose
+//   out:   one command: none, stop (wait on uncertainty), move to a corrected pose,
+//          on to the next stop (with the correction learnt so far), or close
+//   state: settle frames since the arm came to rest, corrections at this stop, the
+//          pending correction (halved when the arm refuses it), counters
+// A correction is gain * (target - gripper), clipped to max_correction_m; one the
+// arm refuses as out of reach is halved, up to reach_attempts tries, then this stop
+// gives up on better (at the last one the arrival timeout decides).
+#include <Eigen/Geometry>
+
+#include "vsgrasp/grasp/grasp_config.h"
+
+namespace vsgrasp {
+
+struct ServoInput {
+  Eigen::Vector3d gripper = Eigen::Vector3d::Zero();  // base frame
+  Eigen::Vector3d nominal = Eigen::Vector3d::Zero();  // the controller's estimate of the same point
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();   // the current stop's grasp centre
+  bool last_stop = false;
+  bool confident = true;  // the track's uncertainty is within max_uncertainty_m
+  bool seen = true;       // the fingers have been seen at least once (NVGG: always)
+  bool arm_moving = false;
+  Eigen::Isometry3d commanded_pose = Eigen::Isometry3d::Identity();
+};
+
+enum class ServoAction { None, Stop, MoveTo, NextStop, Close };
+
+struct ServoCommand {
+  ServoAction action = ServoAction::None;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // MoveTo: the corrected request
+  Eigen::Vector3d correction = Eigen::Vector3d::Zero();    // NextStop: added to the next stop
+  double error_m = -1;   // |target - gripper| when a correction was decided (Close: the final error)
+  bool waiting = false;  // stopped, or at rest waiting for the fingers to show up
+};
+
+class VisualServo {
+ public:
+  // `visual`: the gripper input is a visual track (VGG), so corrections wait settle_frames.
+  VisualServo(const GraspConfig& c, bool visual);
+  void reset();  // a new approach: no corrections yet, counters zero
+  ServoCommand step(const ServoInput& in);
+  // The arm accepted the last MoveTo.
+  void accepted();
+  // The arm refused the last MoveTo as out of reach: the same correction halved, or
+  // None when reach_attempts are used up (no more corrections at this stop).
+  ServoCommand refused();
+
+  int corrections() const { return corrections_; }
+  int waits() const { return waits_; }
+  int unreachable() const { return unreachable_; }
+
+ private:
+  ServoCommand correct(const ServoInput& in, const Eigen::Vector3d& e);
+  GraspConfig c_;
+  int settle_frames_;
+  int settle_ = 0, corrections_here_ = 0, attempt_ = 0;
+  Eigen::Vector3d step_ = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d from_ = Eigen::Isometry3d::Identity();
+  int corrections_ = 0, waits_ = 0, unreachable_ = 0;
+};
+
+}  // namespace vsgrasp

@@ -1,0 +1,41 @@
+#pragma once
+// The grasp task's vocabulary: its configuration (configs/grasp.yaml), the
+// methods, phases and outcomes. Shared by the task and its blocks.
+#include <string>
+
+namespace vsgrasp {
+
+// configs/grasp.yaml is the one place of the defaults (with units and ranges):
+// the fields here are value-initialised and the loader requires every one.
+struct GraspConfig {
+  double detection_timeout_s{}, arrival_timeout_s{};
+  double pre_grasp_distance_m{}, pre_grasp_height_m{}, palm_clearance_m{}, grasp_height_fraction{};
+  double stop_spacing_m{};
+  double gain{}, tolerance_m{}, waypoint_tolerance_m{}, max_uncertainty_m{};
+  int settle_frames{};
+  double max_correction_m{};
+  int max_corrections{};
+  int reach_attempts{};
+  double unseen_before_search_s{};
+  double close_margin_m{}, close_time_s{};
+  double lift_height_m{}, lift_success_height_m{}, lift_hold_s{}, lift_motion_timeout_s{};
+  bool camera_focus{};
+  double camera_deadband_rad{};
+};
+GraspConfig loadGraspConfig(const std::string& grasp_yaml);  // throws naming file and field
+
+enum class GraspMethod { NVGG, VGG };
+const char* toString(GraspMethod m);
+GraspMethod parseGraspMethod(const std::string& s);  // "vgg" | "nvgg"
+
+// The paper's six outcomes, plus "error" (a fault: dead camera, failed arm command).
+enum class Outcome { ObjectNotDetected, GripperLost, GraspingFailed, LiftingFailed, ObjectTouched, ObjectNotTouched, Error };
+const char* toString(Outcome o);  // "object not detected", ...
+Outcome parseOutcome(const std::string& s);  // inverse of toString; throws vsgrasp::Error on an unknown name
+bool isSuccess(Outcome o);        // the object was lifted
+constexpr int kOutcomes = 7;
+
+enum class Phase { Detect, Approach, Close, Lift, Done };
+const char* toString(Phase p);
+
+}  // namespace vsgrasp

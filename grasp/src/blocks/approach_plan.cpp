@@ -1,0 +1,62 @@
+#include "vsgrasp/grasp/blocks/approach_plan.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/perception/gripper_tracker.h"
+
+namespace vsgrasp {
+
+Eigen::Isometry3d graspPose(const Eigen::Vector3d& axis_point, double centre_z, double radius_m, const GraspConfig& c,
+                            const GripperGeometry& g) {
+  Eigen::Vector3d a(axis_point.x(), axis_point.y(), 0);  // approach: from the base towards the object
+  if (a.norm() < 1e-6) throw Error("grasp: the object is on the arm's base axis; no approach direction");
+  a.normalize();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(2) = -a;                                 // z_G from the fingertips back to the wrist
+  T.linear().col(0) = Eigen::Vector3d::UnitZ().cross(a);  // x_G across the opening, horizontal
+  T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
+  // The object's axis lies grasp_depth along the fingers, at the grasp-centre height.
+  const Eigen::Vector3d axis_at_height(axis_point.x(), axis_point.y(), centre_z);
+  const double depth = std::min(radius_m + c.palm_clearance_m, g.finger_length_m - 0.01);
+  T.translation() = axis_at_height - a * depth;
+  return T;
+}
+
+ApproachPlan::ApproachPlan(const GraspConfig& c, const GripperGeometry& g)
+    : c_(c), g_(g), centre_(graspCentreInGripper(g)) {}
+
+void ApproachPlan::plan(const Eigen::Vector3d& object, const ObjectSpec& spec) {
+  // The axis point is at mid-height of the visible object: the table is h/2 below.
+  const double base_z = object.z() - spec.height_m / 2;
+  const double centre_z = base_z + c_.grasp_height_fraction * spec.height_m;
+  const Eigen::Isometry3d grasp = graspPose(object, centre_z, spec.diameter_m / 2, c_, g_);
+  const Eigen::Vector3d back = grasp.linear().col(2);  // towards the wrist
+  // Short moves between stops keep the arm's error nearly the same.
+  const int stops = std::max(1, int(std::ceil(c_.pre_grasp_distance_m / c_.stop_spacing_m)));
+  waypoints_.clear();
+  if (c_.pre_grasp_height_m > 0) {  // come from above: nothing is swept at table height
+    Eigen::Isometry3d w = grasp;
+    w.translation() += back * c_.pre_grasp_distance_m + Eigen::Vector3d(0, 0, c_.pre_grasp_height_m);
+    waypoints_.push_back(w);
+  }
+  for (int k = stops; k >= 0; --k) {
+    Eigen::Isometry3d w = grasp;
+    w.translation() += back * (c_.pre_grasp_distance_m * k / stops);
+    waypoints_.push_back(w);
+  }
+  stop_ = 0;
+}
+
+void ApproachPlan::advance() {
+  if (!last()) ++stop_;
+}
+
+bool ApproachPlan::skip() {
+  if (last()) return false;
+  ++stop_;
+  return true;
+}
+
+}  // namespace vsgrasp

@@ -1,0 +1,75 @@
+#include "vsgrasp/grasp/blocks/visual_servo.h"
+
+namespace vsgrasp {
+
+VisualServo::VisualServo(const GraspConfig& c, bool visual) : c_(c), settle_frames_(visual ? c.settle_frames : 0) {}
+
+void VisualServo::reset() { settle_ = corrections_here_ = attempt_ = corrections_ = waits_ = unreachable_ = 0; }
+
+ServoCommand VisualServo::step(const ServoInput& in) {
+  ServoCommand cmd;
+  if (!in.seen) {
+    // Not seen yet: the controller's estimate is all there is; the arm goes on to the
+    // first stop and waits there for the fingers to show up.
+    cmd.waiting = !in.arm_moving;
+    return cmd;
+  }
+  if (!in.confident) {  // stop and wait for the filter to stabilise
+    if (in.arm_moving) cmd.action = ServoAction::Stop, ++waits_;
+    cmd.waiting = true;
+    settle_ = 0;
+    return cmd;
+  }
+  if (in.arm_moving) {
+    settle_ = 0;
+    return cmd;
+  }
+  if (settle_frames_ > 0 && ++settle_ < settle_frames_) return cmd;  // let the track settle on the resting arm
+  settle_ = 0;
+  const Eigen::Vector3d e = in.target - in.gripper;
+  const double tolerance = in.last_stop ? c_.tolerance_m : c_.waypoint_tolerance_m;
+  if (e.norm() <= tolerance || (!in.last_stop && corrections_here_ >= c_.max_corrections)) {
+    cmd.error_m = e.norm();
+    if (in.last_stop) {
+      cmd.action = ServoAction::Close;
+    } else {  // on to the next stop, keeping the correction learnt so far
+      cmd.action = ServoAction::NextStop;
+      cmd.correction = in.nominal - in.gripper;
+      corrections_here_ = 0;
+    }
+    return cmd;
+  }
+  if (corrections_here_ < c_.max_corrections) return correct(in, e);
+  return cmd;  // given up on better at the last stop: the arrival timeout decides
+}
+
+ServoCommand VisualServo::correct(const ServoInput& in, const Eigen::Vector3d& e) {
+  step_ = c_.gain * e;
+  if (step_.norm() > c_.max_correction_m) step_ *= c_.max_correction_m / step_.norm();
+  from_ = in.commanded_pose;
+  attempt_ = 0;
+  ServoCommand cmd;
+  cmd.action = ServoAction::MoveTo;
+  cmd.pose = from_;
+  cmd.pose.translation() += step_;
+  cmd.error_m = e.norm();
+  return cmd;
+}
+
+void VisualServo::accepted() { ++corrections_, ++corrections_here_; }
+
+ServoCommand VisualServo::refused() {
+  ++unreachable_;
+  ServoCommand cmd;
+  if (++attempt_ >= c_.reach_attempts) {
+    corrections_here_ = c_.max_corrections;  // no more at this stop
+    return cmd;
+  }
+  step_ *= 0.5;
+  cmd.action = ServoAction::MoveTo;
+  cmd.pose = from_;
+  cmd.pose.translation() += step_;
+  return cmd;
+}
+
+}  // namespace vsgrasp

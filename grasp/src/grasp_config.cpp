@@ -1,0 +1,101 @@
+#include "vsgrasp/grasp/grasp_config.h"
+
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+
+namespace vsgrasp {
+
+namespace {
+
+void loadApproach(const ConfigNode& a, GraspConfig& c) {
+  c.pre_grasp_distance_m = a.number("pre_grasp_distance_m", 0.0, 0.5);
+  c.pre_grasp_height_m = a.number("pre_grasp_height_m", 0.0, 0.5);
+  c.palm_clearance_m = a.number("palm_clearance_m", 0.0, 0.1);
+  c.grasp_height_fraction = a.number("grasp_height_fraction", 0.05, 0.95);
+  c.stop_spacing_m = a.number("stop_spacing_m", 0.005, 0.5);
+  a.rejectUnknownKeys();
+}
+
+void loadServo(const ConfigNode& s, GraspConfig& c) {
+  c.gain = s.number("gain", 0.01, 1.0);
+  c.tolerance_m = s.number("tolerance_m", 0.0005, 0.1);
+  c.waypoint_tolerance_m = s.number("waypoint_tolerance_m", 0.0005, 0.2);
+  c.max_uncertainty_m = s.number("max_uncertainty_m", 0.001, 1.0);
+  c.settle_frames = s.integer("settle_frames", 0, 100);
+  c.max_correction_m = s.number("max_correction_m", 0.001, 0.5);
+  c.max_corrections = s.integer("max_corrections", 1, 1000);
+  c.reach_attempts = s.integer("reach_attempts", 1, 20);
+  s.rejectUnknownKeys();
+}
+
+void loadCloseAndLift(const ConfigNode& cl, const ConfigNode& l, GraspConfig& c) {
+  c.close_margin_m = cl.number("margin_m", 0.0, 0.05);
+  c.close_time_s = cl.number("time_s", 0.05, 30);
+  cl.rejectUnknownKeys();
+  c.lift_height_m = l.number("height_m", 0.01, 0.5);
+  c.lift_success_height_m = l.number("success_height_m", 0.0, 0.5);
+  if (c.lift_success_height_m > c.lift_height_m) l.fail("success_height_m", "must not exceed height_m");
+  c.lift_hold_s = l.number("hold_s", 0.0, 30);
+  c.lift_motion_timeout_s = l.number("motion_timeout_s", 0.1, 600);
+  l.rejectUnknownKeys();
+}
+
+}  // namespace
+
+GraspConfig loadGraspConfig(const std::string& path) {
+  const ConfigNode root = ConfigNode::loadFile(path);
+  GraspConfig c;
+  c.detection_timeout_s = root.number("detection_timeout_s", 0.1, 3600);
+  c.arrival_timeout_s = root.number("arrival_timeout_s", 0.1, 3600);
+  loadApproach(root.child("approach"), c);
+  loadServo(root.child("servo"), c);
+  const ConfigNode tr = root.child("track");
+  c.unseen_before_search_s = tr.number("unseen_before_search_s", 0.0, 10.0);
+  tr.rejectUnknownKeys();
+  loadCloseAndLift(root.child("close"), root.child("lift"), c);
+  const ConfigNode cam = root.child("camera");
+  c.camera_focus = cam.flag("focus");
+  c.camera_deadband_rad = cam.number("deadband_rad", 0.0, 1.0);
+  cam.rejectUnknownKeys();
+  root.rejectUnknownKeys();
+  return c;
+}
+
+const char* toString(GraspMethod m) { return m == GraspMethod::VGG ? "vgg" : "nvgg"; }
+GraspMethod parseGraspMethod(const std::string& s) {
+  if (s == "vgg" || s == "VGG") return GraspMethod::VGG;
+  if (s == "nvgg" || s == "NVGG") return GraspMethod::NVGG;
+  throw Error("unknown grasp method '" + s + "' (expected vgg or nvgg)");
+}
+
+const char* toString(Outcome o) {
+  switch (o) {
+    case Outcome::ObjectNotDetected: return "object not detected";
+    case Outcome::GripperLost: return "gripper lost";
+    case Outcome::GraspingFailed: return "grasping failed";
+    case Outcome::LiftingFailed: return "lifting failed";
+    case Outcome::ObjectTouched: return "object touched";
+    case Outcome::ObjectNotTouched: return "object not touched";
+    case Outcome::Error: return "error";
+  }
+  return "?";
+}
+Outcome parseOutcome(const std::string& s) {
+  for (int i = 0; i < kOutcomes; ++i)
+    if (s == toString(Outcome(i))) return Outcome(i);
+  throw Error("unknown outcome '" + s + "'");
+}
+bool isSuccess(Outcome o) { return o == Outcome::ObjectTouched || o == Outcome::ObjectNotTouched; }
+
+const char* toString(Phase p) {
+  switch (p) {
+    case Phase::Detect: return "detect";
+    case Phase::Approach: return "approach";
+    case Phase::Close: return "close";
+    case Phase::Lift: return "lift";
+    case Phase::Done: return "done";
+  }
+  return "?";
+}
+
+}  // namespace vsgrasp

@@ -1,0 +1,370 @@
+// The grasp controller's blocks on hand-made inputs: no simulator, no drivers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include "../test_util.h"
+#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/grasp/blocks/approach_plan.h"
+#include "vsgrasp/grasp/blocks/camera_focus.h"
+#include "vsgrasp/grasp/blocks/grasp_sequencer.h"
+#include "vsgrasp/grasp/blocks/gripper_track.h"
+#include "vsgrasp/grasp/blocks/object_localiser.h"
+#include "vsgrasp/grasp/blocks/visual_servo.h"
+
+using namespace vsgrasp;
+
+namespace {
+const std::string kConfigs = VSGRASP_CONFIG_DIR;
+GraspConfig config() { return loadGraspConfig(kConfigs + "/grasp.yaml"); }
+RobotModel robot() { return loadRobotModel(kConfigs + "/robot.yaml"); }
+ObjectSpec bottle() { return loadObjectCatalog(kConfigs + "/objects.yaml").find("water_bottle"); }
+
+// A resting, confident arm whose grasp centre is at `gripper`, heading for `target`.
+ServoInput at(const Eigen::Vector3d& gripper, const Eigen::Vector3d& target, bool last = false) {
+  ServoInput in;
+  in.gripper = in.nominal = gripper;
+  in.target = target;
+  in.last_stop = last;
+  return in;
+}
+
+// Steps until the servo acts (the settle frames), at most `frames` times.
+ServoCommand firstAction(VisualServo& s, const ServoInput& in, int frames = 200) {
+  ServoCommand c;
+  for (int i = 0; i < frames && c.action == ServoAction::None; ++i) c = s.step(in);
+  return c;
+}
+}  // namespace
+
+TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
+  const GraspConfig c = config();
+  EXPECT_DOUBLE_EQ(c.stop_spacing_m, 0.04);
+  EXPECT_DOUBLE_EQ(c.unseen_before_search_s, 0.5);
+  EXPECT_DOUBLE_EQ(c.lift_motion_timeout_s, 20.0);
+  EXPECT_EQ(c.reach_attempts, 3);
+  struct Case { const char* from; const char* to; const char* field; };
+  for (const Case& k : {Case{"stop_spacing_m: 0.04", "stop_spacing_m: 0", "approach.stop_spacing_m"},
+                        Case{"unseen_before_search_s: 0.5", "unseen_before_search_s: -1", "track.unseen_before_search_s"},
+                        Case{"motion_timeout_s: 20.0", "motion_timeout_s: 1e9", "lift.motion_timeout_s"},
+                        Case{"reach_attempts: 3", "reach_attempts: 0", "servo.reach_attempts"},
+                        Case{"reach_attempts: 3", "reach_attempts: 2.5", "servo.reach_attempts"}}) {
+    vsgrasp::test::TempDir dir;
+    std::ifstream in(kConfigs + "/grasp.yaml");
+    std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto at = yaml.find(k.from);
+    ASSERT_NE(at, std::string::npos) << k.from;
+    yaml.replace(at, std::strlen(k.from), k.to);
+    std::ofstream(dir / "grasp.yaml") << yaml;
+    EXPECT_ERROR_MENTIONS(loadGraspConfig(dir / "grasp.yaml"), k.field);
+  }
+  vsgrasp::test::TempDir dir;  // a missing field is an error, not a default
+  std::ifstream in(kConfigs + "/grasp.yaml");
+  std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  yaml.replace(yaml.find("  stop_spacing_m"), yaml.find('\n', yaml.find("  stop_spacing_m")) - yaml.find("  stop_spacing_m") + 1, "");
+  std::ofstream(dir / "grasp.yaml") << yaml;
+  EXPECT_ERROR_MENTIONS(loadGraspConfig(dir / "grasp.yaml"), "stop_spacing_m");
+}
+
+TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
+  GraspConfig c = config();
+  const RobotModel rm = robot();
+  const ObjectSpec o = bottle();
+  const Eigen::Vector3d object(0.6, 0.1, 0.1);
+  for (double spacing : {0.04, 0.05, 0.5}) {
+    c.stop_spacing_m = spacing;
+    ApproachPlan plan(c, rm.gripper);
+    plan.plan(object, o);
+    const int stops = int(std::ceil(c.pre_grasp_distance_m / spacing));
+    ASSERT_EQ(plan.waypoints().size(), std::size_t(stops + 1 + 1)) << spacing;
+    const double centre_z = object.z() - o.height_m / 2 + c.grasp_height_fraction * o.height_m;
+    const Eigen::Isometry3d grasp = graspPose(object, centre_z, o.diameter_m / 2, c, rm.gripper);
+    EXPECT_TRUE(plan.waypoints().back().isApprox(grasp, 1e-12)) << "ends at the grasp pose";
+    // The first waypoint is above the pre-grasp stop, the second at it.
+    const auto& w = plan.waypoints();
+    EXPECT_NEAR((w[0].translation() - w[1].translation()).z(), c.pre_grasp_height_m, 1e-12);
+    EXPECT_NEAR((w[1].translation() - grasp.translation()).norm(), c.pre_grasp_distance_m, 1e-12);
+    for (std::size_t k = 2; k < w.size(); ++k)
+      EXPECT_LE((w[k].translation() - w[k - 1].translation()).norm(), spacing + 1e-12);
+  }
+  c.pre_grasp_height_m = 0;  // straight in: no waypoint above
+  c.stop_spacing_m = 0.04;
+  ApproachPlan plan(c, rm.gripper);
+  plan.plan(object, o);
+  EXPECT_EQ(plan.waypoints().size(), std::size_t(std::ceil(c.pre_grasp_distance_m / 0.04) + 1));
+  // Unreachable stops are skipped up to the last one; the target is the stop's grasp centre.
+  std::size_t skipped = 0;
+  while (plan.skip()) ++skipped;
+  EXPECT_EQ(skipped, plan.waypoints().size() - 1);
+  EXPECT_TRUE(plan.last());
+  EXPECT_TRUE(plan.target().isApprox(plan.waypoints().back() * graspCentreInGripper(rm.gripper)));
+}
+
+TEST(VisualServo, ClipsALargeErrorToMaxCorrectionAfterTheSettleFrames) {
+  const GraspConfig c = config();
+  VisualServo s(c, true);
+  const ServoInput in = at({0.5, 0, 0.1}, {0.6, 0, 0.1});  // 10 cm short
+  for (int i = 1; i < c.settle_frames; ++i) EXPECT_EQ(s.step(in).action, ServoAction::None) << "settling, frame " << i;
+  const ServoCommand cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo);
+  ASSERT_GT(c.gain * 0.1, c.max_correction_m) << "the test needs a clipped correction";
+  EXPECT_NEAR(cmd.pose.translation().norm(), c.max_correction_m, 1e-12);
+  EXPECT_NEAR(cmd.pose.translation().x(), c.max_correction_m, 1e-12) << "along the error";
+  s.accepted();
+  EXPECT_EQ(s.corrections(), 1);
+  // A small error: gain times the error, no clipping.
+  VisualServo n(c, false);  // NVGG: no settle frames
+  const ServoCommand small = n.step(at({0.5, 0, 0.1}, {0.52, 0, 0.1}));
+  ASSERT_EQ(small.action, ServoAction::MoveTo);
+  EXPECT_NEAR(small.pose.translation().x(), c.gain * 0.02, 1e-12);
+}
+
+TEST(VisualServo, StopsAndWaitsWhenUncertainOrUnseen) {
+  const GraspConfig c = config();
+  VisualServo s(c, true);
+  ServoInput in = at({0.5, 0, 0.1}, {0.6, 0, 0.1});
+  in.confident = false;
+  in.arm_moving = true;
+  const ServoCommand stop = s.step(in);
+  EXPECT_EQ(stop.action, ServoAction::Stop);
+  EXPECT_TRUE(stop.waiting);
+  EXPECT_EQ(s.waits(), 1);
+  in.arm_moving = false;  // at rest, still uncertain: wait without commands
+  for (int i = 0; i < 10; ++i) {
+    const ServoCommand w = s.step(in);
+    EXPECT_EQ(w.action, ServoAction::None);
+    EXPECT_TRUE(w.waiting);
+  }
+  EXPECT_EQ(s.waits(), 1) << "only a moving arm is stopped";
+  in.confident = true, in.seen = false;  // never seen: go on to the stop, wait there
+  EXPECT_EQ(s.step(in).action, ServoAction::None);
+  EXPECT_TRUE(s.step(in).waiting);
+  in.arm_moving = true;
+  EXPECT_FALSE(s.step(in).waiting);
+  EXPECT_EQ(s.step(in).action, ServoAction::None);
+}
+
+TEST(VisualServo, HalvesAnUnreachableCorrectionThenGivesUpAtThisStop) {
+  const GraspConfig c = config();
+  VisualServo s(c, false);
+  ServoInput in = at({0.5, 0, 0.1}, {0.52, 0, 0.1});
+  in.nominal = {0.49, 0, 0.1};  // the controller believes 1 cm less
+  ServoCommand cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo);
+  const double first = cmd.pose.translation().x();
+  for (int k = 1; k < c.reach_attempts; ++k) {
+    cmd = s.refused();
+    ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "attempt " << k;
+    EXPECT_NEAR(cmd.pose.translation().x(), first / std::pow(2.0, k), 1e-12);
+  }
+  EXPECT_EQ(s.refused().action, ServoAction::None) << "after reach_attempts tries";
+  EXPECT_EQ(s.unreachable(), c.reach_attempts);
+  EXPECT_EQ(s.corrections(), 0);
+  // Given up on better at this stop: on to the next, keeping the correction learnt so far.
+  const ServoCommand next = s.step(in);
+  ASSERT_EQ(next.action, ServoAction::NextStop);
+  EXPECT_TRUE(next.correction.isApprox(Eigen::Vector3d(-0.01, 0, 0), 1e-12));
+  // At the last stop it waits for the arrival timeout instead.
+  VisualServo t(c, false);
+  in.last_stop = true;
+  t.step(in);
+  for (int k = 0; k < c.reach_attempts; ++k) t.refused();
+  EXPECT_EQ(t.step(in).action, ServoAction::None);
+}
+
+TEST(VisualServo, ClosesWithinToleranceAtTheLastStop) {
+  const GraspConfig c = config();
+  VisualServo s(c, true);
+  const Eigen::Vector3d target(0.6, 0, 0.1);
+  const ServoInput near = at(target + Eigen::Vector3d(0, 0.5 * c.tolerance_m, 0), target, true);
+  const ServoCommand cmd = firstAction(s, near);
+  ASSERT_EQ(cmd.action, ServoAction::Close);
+  EXPECT_NEAR(cmd.error_m, 0.5 * c.tolerance_m, 1e-12);
+  // The same error at an intermediate stop is within its (wider) tolerance: next stop.
+  VisualServo w(c, true);
+  EXPECT_EQ(firstAction(w, at(near.gripper, target, false)).action, ServoAction::NextStop);
+  // Between the two tolerances: correct at the last stop.
+  VisualServo x(c, true);
+  const double between = 0.5 * (c.tolerance_m + c.waypoint_tolerance_m);
+  EXPECT_EQ(firstAction(x, at(target + Eigen::Vector3d(between, 0, 0), target, true)).action, ServoAction::MoveTo);
+}
+
+TEST(CameraFocus, DoesNothingInsideTheDeadband) {
+  GraspConfig c = config();
+  const PanTiltGeometry g = robot().pan_tilt;
+  const Eigen::Isometry3d T = cameraPoseInBase(g, 0.1, 0.3);
+  const CameraFocus focus(g, c);
+  const double inside = 0.5 * c.camera_deadband_rad, outside = 3 * c.camera_deadband_rad;
+  EXPECT_FALSE(focus.step(T * Eigen::Vector3d(std::tan(inside), 0, 1), T)) << "inside the deadband";
+  const Eigen::Vector3d off = T * Eigen::Vector3d(std::tan(outside), 0, 1);
+  const auto cmd = focus.step(off, T);
+  ASSERT_TRUE(cmd) << "outside the deadband";
+  EXPECT_TRUE(cmd->isApprox(panTiltLookingAt(g, off)));
+  // Commanded there, the point is (nearly) centred: no further command.
+  EXPECT_FALSE(focus.step(off, cameraPoseInBase(g, cmd->x(), cmd->y())));
+  c.camera_focus = false;
+  EXPECT_FALSE(CameraFocus(g, c).step(off, T)) << "focusing off";
+}
+
+TEST(GraspSequencer, TimeoutsOfDetectionAndArrival) {
+  const GraspConfig c = config();
+  GraspSequencer s(c);
+  s.reset();
+  EXPECT_FALSE(s.timedOut(c.detection_timeout_s - 0.01));
+  EXPECT_EQ(s.timedOut(c.detection_timeout_s + 0.01), Outcome::ObjectNotDetected);
+  s.enter(Phase::Approach, 2.0);  // the arrival timeout counts from the approach's start
+  EXPECT_FALSE(s.timedOut(2.0 + c.arrival_timeout_s - 0.01));
+  EXPECT_EQ(s.timedOut(2.0 + c.arrival_timeout_s + 0.01), Outcome::GripperLost);
+}
+
+TEST(GraspSequencer, CloseThenLiftThenJudge) {
+  const GraspConfig c = config();
+  GraspSequencer s(c);
+  s.reset();
+  s.enter(Phase::Close, 10.0);
+  EXPECT_FALSE(s.verdictDue(10.0 + 0.5 * c.close_time_s, false)) << "still closing";
+  ASSERT_TRUE(s.verdictDue(10.0 + c.close_time_s, false));
+  RefereeVerdict held;
+  held.held_by_both_fingers = true;
+  RefereeVerdict knocked = held;
+  knocked.knocked_over = true;
+  EXPECT_EQ(GraspSequencer(s).decide(knocked, Eigen::Isometry3d::Identity(), 11.0).outcome, Outcome::GraspingFailed);
+  EXPECT_EQ(GraspSequencer(s).decide(RefereeVerdict(), Eigen::Isometry3d::Identity(), 11.0).outcome,
+            Outcome::GraspingFailed) << "not held by both fingers";
+  Eigen::Isometry3d commanded = Eigen::Isometry3d::Identity();
+  commanded.translation() = Eigen::Vector3d(0.5, 0.1, 0.05);
+  const SequencerDecision lift = s.decide(held, commanded, 11.0);
+  EXPECT_FALSE(lift.outcome);
+  ASSERT_TRUE(lift.lift_to);
+  EXPECT_TRUE(lift.lift_to->translation().isApprox(Eigen::Vector3d(0.5, 0.1, 0.05 + c.lift_height_m)));
+  EXPECT_EQ(s.phase(), Phase::Lift);
+  // The arm still moves: judged only after the lift's motion timeout, then held for hold_s.
+  EXPECT_FALSE(s.verdictDue(11.0 + 0.5 * c.lift_motion_timeout_s, true));
+  EXPECT_FALSE(s.verdictDue(11.0 + c.lift_motion_timeout_s, true)) << "came to rest (timeout) now; hold first";
+  EXPECT_TRUE(s.verdictDue(11.0 + c.lift_motion_timeout_s + c.lift_hold_s, true));
+  RefereeVerdict risen = held;
+  risen.rise_m = c.lift_success_height_m + 0.01;
+  RefereeVerdict short_rise = held;
+  short_rise.rise_m = 0.5 * c.lift_success_height_m;
+  EXPECT_EQ(GraspSequencer(s).decide(short_rise, commanded, 40.0).outcome, Outcome::LiftingFailed);
+  RefereeVerdict dropped = risen;
+  dropped.held_by_both_fingers = false;
+  EXPECT_EQ(GraspSequencer(s).decide(dropped, commanded, 40.0).outcome, Outcome::LiftingFailed);
+  RefereeVerdict touched = risen;
+  touched.touched_before_closing = true;
+  EXPECT_EQ(GraspSequencer(s).decide(touched, commanded, 40.0).outcome, Outcome::ObjectTouched);
+  EXPECT_EQ(s.decide(risen, commanded, 40.0).outcome, Outcome::ObjectNotTouched);
+  EXPECT_EQ(s.phase(), Phase::Done);
+}
+
+TEST(GraspSequencer, LiftAtRestIsJudgedAfterTheHold) {
+  const GraspConfig c = config();
+  GraspSequencer s(c);
+  s.reset();
+  s.enter(Phase::Lift, 5.0);
+  EXPECT_FALSE(s.verdictDue(5.5, true)) << "moving";
+  EXPECT_FALSE(s.verdictDue(6.0, false)) << "at rest from now";
+  EXPECT_FALSE(s.verdictDue(6.0 + 0.5 * c.lift_hold_s, false));
+  EXPECT_TRUE(s.verdictDue(6.0 + c.lift_hold_s, false));
+}
+
+namespace {
+PinholeIntrinsics smallCamera() {
+  PinholeIntrinsics k;
+  k.width = 160, k.height = 120, k.fx = k.fy = 130, k.cx = 79.5, k.cy = 59.5;
+  return k;
+}
+}  // namespace
+
+TEST(GripperTrack, GrowsItsSearchMarginOnlyAfterTheUnseenTime) {
+  const GraspConfig c = config();
+  const RobotModel rm = robot();
+  const GripperTrackerParams p = loadGripperTrackerParams(kConfigs + "/perception.yaml");
+  GripperTrack track(p, rm.gripper, c);
+  track.reset();
+  const Eigen::Isometry3d pose = vsgrasp::test::sideGrasp({0.55, 0.0, 0.1});
+  const Eigen::Vector3d centre = pose * graspCentreInGripper(rm.gripper);
+  track.start(centre, 100.0, 0.0);
+  RgbdFrame f = makeEmptyFrame(smallCamera());  // nothing to see: the fingers stay unseen
+  f.pose_known = true;
+  f.T_base_camera = cameraPoseInBase(rm.pan_tilt, 0, 0.5);
+  TrackInput in;
+  in.estimated_pose = pose;
+  in.opening_m = rm.gripper.max_opening_m;
+  in.debug_wanted = true;
+  double trace = 0;
+  for (double t = 0.1; t < 2.0; t += 0.1) {
+    f.stamp_s = 100.0 + t;
+    in.t_s = t;
+    const TrackOutput o = track.update(f, in);
+    EXPECT_EQ(o.fingers_seen, 0);
+    EXPECT_FALSE(o.failure.empty());
+    EXPECT_FALSE(o.acquired);
+    EXPECT_EQ(o.event, TrackEvent::None) << "no first detection, so no loss either";
+    EXPECT_FALSE(o.confident);
+    EXPECT_TRUE(o.look_at.isApprox(centre)) << "unconfident and no offset learnt: the controller's estimate";
+    EXPECT_GT(o.covariance.trace(), trace) << "failures inflate the covariance";
+    trace = o.covariance.trace();
+    const double expected = t <= c.unseen_before_search_s + 1e-9
+                                ? rm.gripper.max_error_m
+                                : std::min(p.max_search_margin_m,
+                                           rm.gripper.max_error_m + p.search_growth_m_s * (t - c.unseen_before_search_s));
+    EXPECT_NEAR(o.margin_m, expected, 1e-9) << "t = " << t;
+  }
+  EXPECT_EQ(track.lastSeen_s(), 0.0);
+  EXPECT_GT(track.searchMargin(2.0), rm.gripper.max_error_m);
+}
+
+namespace {
+// A database the detector accepts (one reference without features): for tests of the filter side.
+ReferenceDatabase oneEmptyReference(const ObjectSpec& o, const DetectorParams& d) {
+  ReferenceDatabase db;
+  db.object = o.name;
+  db.feature_params = d.features;
+  db.references.emplace_back();
+  return db;
+}
+}  // namespace
+
+TEST(ObjectLocaliser, ReliableAfterConsistentDetectionsAndLatchesTheFirst) {
+  const ObjectSpec o = bottle();
+  const DetectorParams d = loadDetectorParams(kConfigs + "/perception.yaml");
+  const PositionFilterParams fp = loadPositionFilterParams(kConfigs + "/perception.yaml");
+  ObjectLocaliser loc(d, fp, o, oneEmptyReference(o, d), 1);
+  loc.reset();
+  RgbdFrame empty = makeEmptyFrame(smallCamera());
+  empty.pose_known = true;
+  const LocaliserOutput none = loc.step(empty, 0.0);
+  EXPECT_EQ(none.detections, 0);
+  EXPECT_FALSE(none.estimate);
+  EXPECT_FALSE(none.reliable());
+  const Eigen::Vector3d h(0.6, 0.1, 0.1);
+  int reliable_at = -1;
+  for (int i = 0; i < 20 && reliable_at < 0; ++i) {
+    ObjectDetection x;
+    x.h = h + Eigen::Vector3d(0.001 * (i % 3), -0.001 * (i % 2), 0);  // a millimetre of noise
+    x.q = 40, x.t = 0.034 * i;
+    const LocaliserOutput out = loc.update({x}, x.t, x.t);
+    EXPECT_EQ(out.detections, 1);
+    ASSERT_TRUE(out.estimate);
+    if (out.reliable()) reliable_at = i;
+  }
+  ASSERT_GE(reliable_at, fp.min_entries - 1 + fp.rejected) << "not before the filter holds enough entries";
+  ASSERT_TRUE(loc.object());
+  EXPECT_LT((*loc.object() - h).norm(), 0.003);
+  EXPECT_DOUBLE_EQ(loc.detectTime_s(), 0.034 * reliable_at);
+  // Scattered detections (10 cm apart) never become reliable.
+  ObjectLocaliser scattered(d, fp, o, oneEmptyReference(o, d), 1);
+  for (int i = 0; i < 20; ++i) {
+    ObjectDetection x;
+    x.h = h + Eigen::Vector3d(0.1 * (i % 2), 0.1 * ((i / 2) % 2), 0);
+    x.q = 40, x.t = 0.034 * i;
+    EXPECT_FALSE(scattered.update({x}, x.t, x.t).reliable()) << i;
+  }
+  EXPECT_FALSE(scattered.object());
+}
