@@ -306,96 +306,86 @@ nlohmann::json metrics(const Tally& t) {
           {"rois", t.score.rois},                    {"correct", t.score.correct}};
 }
 
-void run(const Options& o) {
-  cv::setNumThreads(1);  // one thread, as the targets say
-  // Keep freed memory in the heap: otherwise glibc returns large blocks to the
-  // kernel and every frame pays fresh page faults at random (the peer's
-  // integral images vary 50-220 ms per call from that alone on this VM).
-  // Both methods then run in their steady state.
-  mallopt(M_MMAP_THRESHOLD, 512 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
-  const std::optional<PinholeIntrinsics> organise = organiseIntrinsics(o.organise);
-  std::vector<Peer> peers = choosePeers(o);  // before any frame: bad names fail fast
-  const std::vector<FrameSet> sets = frameSets(o);
+// Frames, and the methods timed and scored on them.
+struct Bench {
+  std::vector<FrameSet> sets;
   std::vector<std::pair<std::string, std::size_t>> files;  // file, set
-  for (std::size_t k = 0; k < sets.size(); ++k)
-    for (const std::string& f : sets[k].files) files.emplace_back(f, k);
-  const RoiParams configured = loadRoiParams(o.config_dir + "/perception.yaml");
-  std::vector<Variant> variants;
-  variants.push_back({"configured", configured, RoiExtractor(configured), {}, {}, {}, {}, {}, {}});
-  RoiParams fixed = configured;  // the paper's fixed thresholds, same values at 1 m
-  fixed.edges.mode = DepthEdgeParams::Mode::Fixed;
-  variants.push_back({"fixed_thresholds", fixed, RoiExtractor(fixed), {}, {}, {}, {}, {}, {}});
-  for (Variant& v : variants) v.t.sets.resize(sets.size());
-  for (Peer& p : peers) p.t.sets.resize(sets.size());
+  std::vector<Variant> variants;                           // ours: configured, then fixed thresholds
+  std::vector<Peer> peers;
   bool labelled = false;
+  const Peer* organised() const {
+    for (const Peer& p : peers)
+      if (p.id == "organised") return &p;
+    return nullptr;
+  }
+};
 
-  for (const auto& [file, set] : files) {
-    const PcdContents pcd = readOrganizedPcd(file, organise);
-    if (pcd.organised) reportOrganised(file, *pcd.organised, *organise);
-    labelled = labelled || !pcd.labels.empty();
-    // Every method is scored against the same truth: the variants differ in
-    // their edge thresholds only, so their size bounds are the configured ones.
-    const std::optional<GroundTruth> gt =
-        pcd.labels.empty() ? std::nullopt : std::optional<GroundTruth>(groundTruth(pcd, variants[0].extractor.bounds()));
-    for (Variant& var : variants) {
-      RoiExtractor& ex = var.extractor;
-      RoiResult r;
-      for (int rep = 0; rep < o.repeats; ++rep) {
-        r = {};  // let go of the last result so the extractor reuses its buffers
-        r = ex.extract(pcd.cloud, std::nullopt);
-        var.t.time(set, r.times.total_ms);
-        var.edges.push_back(r.times.edges_ms);
-        var.superpixels.push_back(r.times.superpixels_ms);
-        var.support.push_back(r.times.support_ms);
-        var.merge.push_back(r.times.merge_ms);
-        var.filter.push_back(r.times.filter_ms);
-      }
-      if (!pcd.labels.empty()) {
-        std::vector<const pcl::Indices*> rois;
-        for (const Roi& roi : r.rois) rois.push_back(&roi.indices);
-        var.t.score(set, *gt, rois);
-        if (o.verbose && &var == &variants[0]) explain(file, *gt, r);
-      }
+void timeVariants(const Options& o, const std::string& file, std::size_t set, const PcdContents& pcd,
+                  const std::optional<GroundTruth>& gt, std::vector<Variant>& variants) {
+  for (Variant& var : variants) {
+    RoiExtractor& ex = var.extractor;
+    RoiResult r;
+    for (int rep = 0; rep < o.repeats; ++rep) {
+      r = {};  // let go of the last result so the extractor reuses its buffers
+      r = ex.extract(pcd.cloud, std::nullopt);
+      var.t.time(set, r.times.total_ms);
+      var.edges.push_back(r.times.edges_ms);
+      var.superpixels.push_back(r.times.superpixels_ms);
+      var.support.push_back(r.times.support_ms);
+      var.merge.push_back(r.times.merge_ms);
+      var.filter.push_back(r.times.filter_ms);
     }
-    const RoiExtractor& ex = variants[0].extractor;
-    for (Peer& peer : peers) {
-      RoiResult peer_result;  // clusters, verdicts and ROIs of the last repeat, for explain()
-      std::vector<Roi>& peer_rois = peer_result.rois;
-      CylinderSizeFilter<PointT> size;  // the same size filter on the peer's clusters
-      for (int rep = 0; rep < o.repeats; ++rep) {  // timed like ours: every repeat counts
-        const auto t0 = std::chrono::steady_clock::now();
-        std::vector<pcl::PointIndices>& clusters = peer_result.clusters = peer.segment(pcd.cloud);
-        size.setInputCloud(pcd.cloud);
-        size.setClusters(clusters);
-        size.setBounds(ex.bounds());
-        size.filter(peer_rois);
-        peer.t.time(set, msSince(t0));
-        if (std::getenv("VSGRASP_BENCH_TRACE"))
-          std::fprintf(stderr, "%s %s %.1f ms\n", peer.id.c_str(), file.c_str(), peer.t.all.ms.back());
-      }
-      if (!pcd.labels.empty()) {
-        std::vector<const pcl::Indices*> rois;
-        for (const Roi& roi : peer_rois) rois.push_back(&roi.indices);
-        peer.t.score(set, *gt, rois);
-        if (o.verbose) {
-          peer_result.verdicts = size.getVerdicts();
-          peer_result.shapes = size.getShapes();
-          std::printf("%s: ", peer.label.c_str());
-          explain(file, *gt, peer_result);
-        }
+    if (!pcd.labels.empty()) {
+      std::vector<const pcl::Indices*> rois;
+      for (const Roi& roi : r.rois) rois.push_back(&roi.indices);
+      var.t.score(set, *gt, rois);
+      if (o.verbose && &var == &variants[0]) explain(file, *gt, r);
+    }
+  }
+}
+
+void timePeers(const Options& o, const std::string& file, std::size_t set, const PcdContents& pcd,
+               const std::optional<GroundTruth>& gt, const RoiExtractor& ex, std::vector<Peer>& peers) {
+  for (Peer& peer : peers) {
+    RoiResult peer_result;  // clusters, verdicts and ROIs of the last repeat, for explain()
+    std::vector<Roi>& peer_rois = peer_result.rois;
+    CylinderSizeFilter<PointT> size;  // the same size filter on the peer's clusters
+    for (int rep = 0; rep < o.repeats; ++rep) {  // timed like ours: every repeat counts
+      const auto t0 = std::chrono::steady_clock::now();
+      std::vector<pcl::PointIndices>& clusters = peer_result.clusters = peer.segment(pcd.cloud);
+      size.setInputCloud(pcd.cloud);
+      size.setClusters(clusters);
+      size.setBounds(ex.bounds());
+      size.filter(peer_rois);
+      peer.t.time(set, msSince(t0));
+      if (std::getenv("VSGRASP_BENCH_TRACE"))
+        std::fprintf(stderr, "%s %s %.1f ms\n", peer.id.c_str(), file.c_str(), peer.t.all.ms.back());
+    }
+    if (!pcd.labels.empty()) {
+      std::vector<const pcl::Indices*> rois;
+      for (const Roi& roi : peer_rois) rois.push_back(&roi.indices);
+      peer.t.score(set, *gt, rois);
+      if (o.verbose) {
+        peer_result.verdicts = size.getVerdicts();
+        peer_result.shapes = size.getShapes();
+        std::printf("%s: ", peer.label.c_str());
+        explain(file, *gt, peer_result);
       }
     }
   }
+}
 
-  const Variant& main = variants[0];
-  const Variant& f = variants[1];
-  const Peer* organised = nullptr;
-  for (const Peer& p : peers)
-    if (p.id == "organised") organised = &p;
+nlohmann::json summaryJson(const Options& o, const Bench& b) {
+  const std::vector<FrameSet>& sets = b.sets;
+  const std::vector<Peer>& peers = b.peers;
+  const Variant& main = b.variants[0];
+  const Variant& f = b.variants[1];
+  const Peer* organised = b.organised();
+  const std::size_t frames = b.files.size();
+  const bool labelled = b.labelled;
   const double main_median = percentile(main.t.all.ms, 0.5);
   const double speedup = organised ? percentile(organised->t.all.ms, 0.5) / main_median : NAN;
-  nlohmann::json j = {{"frames", files.size()},
+  nlohmann::json j = {{"frames", frames},
                       {"repeats", o.repeats},
                       {"threads", 1},
                       {"threshold_mode", toString(main.params.edges.mode)},
@@ -435,10 +425,19 @@ void run(const Options& o) {
     pj["per_set"] = nlohmann::json::object();
     for (std::size_t k = 0; k < sets.size(); ++k) pj["per_set"][sets[k].name] = metrics(p.t.sets[k]);
   }
-  if (o.json) {
-    std::cout << j.dump(2) << "\n";
-    return;
-  }
+  return j;
+}
+
+void printSummary(const Options& o, const Bench& b) {
+  const std::vector<FrameSet>& sets = b.sets;
+  const std::vector<Peer>& peers = b.peers;
+  const Variant& main = b.variants[0];
+  const Variant& f = b.variants[1];
+  const Peer* organised = b.organised();
+  const double main_median = percentile(main.t.all.ms, 0.5);
+  const double speedup = organised ? percentile(organised->t.all.ms, 0.5) / main_median : NAN;
+  const std::size_t frames = b.files.size();
+  const bool labelled = b.labelled;
   auto line = [&](const std::string& name, const Tally& t) {
     const Score& s = t.score;
     std::printf("%-22s %10.2f %10.2f   recall %5.1f %%  precision %5.1f %%  (%d/%d objects, %d/%d ROIs)\n", name.c_str(),
@@ -455,7 +454,7 @@ void run(const Options& o) {
       for (const Peer& p : peers) line(p.label, p.t.sets[k]);
       std::printf("\n");
     }
-  std::printf("ROI pipeline on %zu frames x %d repeats, one thread%s\n", files.size(), o.repeats,
+  std::printf("ROI pipeline on %zu frames x %d repeats, one thread%s\n", frames, o.repeats,
               sets.size() > 1 ? " (all sets)" : "");
   std::printf("%-22s %10s %10s\n", "stage", "median ms", "p90 ms");
   for (auto [name, v] : {std::pair{"edges", &main.edges}, {"superpixels", &main.superpixels}, {"support plane", &main.support}, {"part merge", &main.merge}, {"size filter", &main.filter},
@@ -471,6 +470,45 @@ void run(const Options& o) {
   if (labelled)
     std::printf("objects counted for recall: %d of %d (those inside the configured size bounds)\n", main.t.all.score.objects,
                 main.t.all.score.objects_total);
+}
+
+void run(const Options& o) {
+  cv::setNumThreads(1);  // one thread, as the targets say
+  // Keep freed memory in the heap: otherwise glibc returns large blocks to the
+  // kernel and every frame pays fresh page faults at random (the peer's
+  // integral images vary 50-220 ms per call from that alone on this VM).
+  // Both methods then run in their steady state.
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
+  const std::optional<PinholeIntrinsics> organise = organiseIntrinsics(o.organise);
+  Bench b;
+  b.peers = choosePeers(o);  // before any frame: bad names fail fast
+  b.sets = frameSets(o);
+  for (std::size_t k = 0; k < b.sets.size(); ++k)
+    for (const std::string& f : b.sets[k].files) b.files.emplace_back(f, k);
+  const RoiParams configured = loadRoiParams(o.config_dir + "/perception.yaml");
+  b.variants.push_back({"configured", configured, RoiExtractor(configured), {}, {}, {}, {}, {}, {}});
+  RoiParams fixed = configured;  // the paper's fixed thresholds, same values at 1 m
+  fixed.edges.mode = DepthEdgeParams::Mode::Fixed;
+  b.variants.push_back({"fixed_thresholds", fixed, RoiExtractor(fixed), {}, {}, {}, {}, {}, {}});
+  for (Variant& v : b.variants) v.t.sets.resize(b.sets.size());
+  for (Peer& p : b.peers) p.t.sets.resize(b.sets.size());
+  for (const auto& [file, set] : b.files) {
+    const PcdContents pcd = readOrganizedPcd(file, organise);
+    if (pcd.organised) reportOrganised(file, *pcd.organised, *organise);
+    b.labelled = b.labelled || !pcd.labels.empty();
+    // Every method is scored against the same truth: the variants differ in
+    // their edge thresholds only, so their size bounds are the configured ones.
+    const std::optional<GroundTruth> gt =
+        pcd.labels.empty() ? std::nullopt : std::optional<GroundTruth>(groundTruth(pcd, b.variants[0].extractor.bounds()));
+    timeVariants(o, file, set, pcd, gt, b.variants);
+    timePeers(o, file, set, pcd, gt, b.variants[0].extractor, b.peers);
+  }
+  if (o.json) {
+    std::cout << summaryJson(o, b).dump(2) << "\n";
+    return;
+  }
+  printSummary(o, b);
 }
 
 }  // namespace

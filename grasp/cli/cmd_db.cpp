@@ -137,66 +137,90 @@ struct BenchOptions {
   bool json = false;
 };
 
-void runBench(const BenchOptions& o) {
-  cv::setNumThreads(1);
-  DetectorParams p = loadDetectorParams(o.config_dir + "/perception.yaml");
-  // Query ROIs: from a real frame when given, else the generated demo scene.
-  RgbdFrame frame;
-  std::string frame_name = "generated table scene";
+// Query ROIs' frame: a real one when given, else the generated demo scene.
+RgbdFrame benchFrame(const BenchOptions& o, std::string& frame_name) {
+  frame_name = "generated table scene";
   if (!o.frame.empty()) {
     auto src = openFrameSource(o.frame);
     auto f = src->next();
     if (!f) throw Error(o.frame + ": holds no frames");
-    frame = *f;
     frame_name = o.frame;
-  } else {
-    SyntheticScene s = demoTableScene();
-    for (std::size_t i = 0; i < s.cylinders.size(); ++i) {
-      s.cylinders[i].material.texture = makeLabelTexture(unsigned(100 + i));
-      s.cylinders[i].material.texture_size_m = {2 * M_PI * s.cylinders[i].radius_m, s.cylinders[i].height_m};
-    }
-    frame = s.render(defaultSyntheticIntrinsics(), demoCameraPose());
+    return *f;
   }
+  SyntheticScene s = demoTableScene();
+  for (std::size_t i = 0; i < s.cylinders.size(); ++i) {
+    s.cylinders[i].material.texture = makeLabelTexture(unsigned(100 + i));
+    s.cylinders[i].material.texture_size_m = {2 * M_PI * s.cylinders[i].radius_m, s.cylinders[i].height_m};
+  }
+  return s.render(defaultSyntheticIntrinsics(), demoCameraPose());
+}
+
+// References: features of generated label patches.
+std::vector<IndexedFeatures> labelReferences(int n, cv::Feature2D& detector, const MatchParams& m) {
+  std::vector<IndexedFeatures> refs;
+  for (int i = 0; i < n; ++i) {
+    FeatureSet fs;
+    cv::Mat grey;
+    cv::cvtColor(makeLabelTexture(unsigned(1000 + i), 160, 200), grey, cv::COLOR_BGR2GRAY);
+    detector.detectAndCompute(grey, cv::noArray(), fs.keypoints, fs.descriptors);
+    fs.region = cv::Rect(0, 0, 160, 200);
+    refs.emplace_back(std::move(fs), m);
+  }
+  return refs;
+}
+
+// Median matching time per frame against the first n references (all, or the probabilistic subset).
+double medianMatchingMs(const BenchOptions& o, const DetectorParams& p, const std::vector<FeatureSet>& queries,
+                        const std::vector<IndexedFeatures>& refs, int n, bool probabilistic) {
+  ReferenceWeights w(std::size_t(n), p.database);
+  std::mt19937_64 rng(1);
+  std::vector<double> ms;
+  for (int f = 0; f < o.frames; ++f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<int> picked;
+    if (probabilistic)
+      picked = w.pick(p.database.subset_size, rng);
+    else
+      for (int i = 0; i < n; ++i) picked.push_back(i);
+    std::vector<bool> matched(picked.size(), false);
+    for (std::size_t k = 0; k < picked.size(); ++k)
+      for (const FeatureSet& q : queries)
+        if (q.keypoints.size() >= 4 && matchFeatures(q, refs[picked[k]], p.matching).valid(p.matching)) matched[k] = true;
+    if (probabilistic) w.update(picked, matched);
+    ms.push_back(msSince(t0));
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms[ms.size() / 2];
+}
+
+// A PNG plot of the CSV when gnuplot is there; its path, or "".
+std::string plotMatchingTime(const std::string& out, const fs::path& csv) {
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "";
+  const fs::path png = fs::path(out) / "matching_time.png", gp = fs::path(out) / "matching_time.gp";
+  std::ofstream(gp) << "set terminal pngcairo size 640,400\nset output '" << png.string()
+                    << "'\nset datafile separator ';'\nset key top left\nset xlabel 'Size of the database'\n"
+                       "set ylabel 'Matching time [ms]'\nplot '" << csv.string()
+                    << "' using 1:2 with linespoints title 'All references', '' using 1:3 with linespoints title "
+                       "'Probabilistic database'\n";
+  if (std::system(("gnuplot '" + gp.string() + "' 2>/dev/null").c_str()) == 0) return png.string();
+  return "";
+}
+
+void runBench(const BenchOptions& o) {
+  cv::setNumThreads(1);
+  DetectorParams p = loadDetectorParams(o.config_dir + "/perception.yaml");
+  std::string frame_name;
+  const RgbdFrame frame = benchFrame(o, frame_name);
   RoiExtractor rois(p.roi);
   const RoiResult r = rois.extract(frame);
   auto detector = makeFeatureDetector(p.features);
   std::vector<FeatureSet> queries;
   for (const Roi& roi : r.rois) queries.push_back(computeRoiFeatures(*detector, frame.color, roi, p.roi_margin_px));
-  // References: features of generated label patches, as many as the largest size.
-  std::vector<IndexedFeatures> refs;
-  for (int i = 0; i < o.sizes.back(); ++i) {
-    FeatureSet fs;
-    cv::Mat grey;
-    cv::cvtColor(makeLabelTexture(unsigned(1000 + i), 160, 200), grey, cv::COLOR_BGR2GRAY);
-    detector->detectAndCompute(grey, cv::noArray(), fs.keypoints, fs.descriptors);
-    fs.region = cv::Rect(0, 0, 160, 200);
-    refs.emplace_back(std::move(fs), p.matching);
-  }
-  auto timeFrames = [&](int n, bool probabilistic) {
-    ReferenceWeights w(std::size_t(n), p.database);
-    std::mt19937_64 rng(1);
-    std::vector<double> ms;
-    for (int f = 0; f < o.frames; ++f) {
-      const auto t0 = std::chrono::steady_clock::now();
-      std::vector<int> picked;
-      if (probabilistic)
-        picked = w.pick(p.database.subset_size, rng);
-      else
-        for (int i = 0; i < n; ++i) picked.push_back(i);
-      std::vector<bool> matched(picked.size(), false);
-      for (std::size_t k = 0; k < picked.size(); ++k)
-        for (const FeatureSet& q : queries)
-          if (q.keypoints.size() >= 4 && matchFeatures(q, refs[picked[k]], p.matching).valid(p.matching)) matched[k] = true;
-      if (probabilistic) w.update(picked, matched);
-      ms.push_back(msSince(t0));
-    }
-    std::sort(ms.begin(), ms.end());
-    return ms[ms.size() / 2];
-  };
+  const std::vector<IndexedFeatures> refs = labelReferences(o.sizes.back(), *detector, p.matching);
   std::vector<double> all, prob;
   for (int n : o.sizes) {
-    all.push_back(timeFrames(n, false));
-    prob.push_back(timeFrames(n, true));
+    all.push_back(medianMatchingMs(o, p, queries, refs, n, false));
+    prob.push_back(medianMatchingMs(o, p, queries, refs, n, true));
   }
   std::error_code ec;
   fs::create_directories(o.out, ec);
@@ -207,17 +231,7 @@ void runBench(const BenchOptions& o) {
     for (std::size_t i = 0; i < o.sizes.size(); ++i) out << o.sizes[i] << ";" << all[i] << ";" << prob[i] << "\n";
     writeFileAtomically(csv.string(), out.str());
   }
-  // A PNG plot when gnuplot is there.
-  std::string plot = "";
-  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
-    const fs::path png = fs::path(o.out) / "matching_time.png", gp = fs::path(o.out) / "matching_time.gp";
-    std::ofstream(gp) << "set terminal pngcairo size 640,400\nset output '" << png.string()
-                      << "'\nset datafile separator ';'\nset key top left\nset xlabel 'Size of the database'\n"
-                         "set ylabel 'Matching time [ms]'\nplot '" << csv.string()
-                      << "' using 1:2 with linespoints title 'All references', '' using 1:3 with linespoints title "
-                         "'Probabilistic database'\n";
-    if (std::system(("gnuplot '" + gp.string() + "' 2>/dev/null").c_str()) == 0) plot = png.string();
-  }
+  const std::string plot = plotMatchingTime(o.out, csv);
   const double ratio = prob.back() / prob.front();
   if (o.json) {
     std::cout << nlohmann::json{{"sizes", o.sizes},

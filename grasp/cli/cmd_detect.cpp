@@ -60,6 +60,143 @@ Overlap overlapWithLabels(const Roi& roi, const std::vector<std::uint32_t>& labe
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 nlohmann::json box(const cv::Rect& r) { return {r.x, r.y, r.width, r.height}; }
 
+nlohmann::json estimateJson(const std::optional<PositionEstimate>& e) {
+  if (!e) return nullptr;
+  return {{"E", vec(e->position)}, {"Q", e->q}, {"axis", vec(e->axis)}, {"entries", e->entries}, {"reliable", e->reliable}};
+}
+
+// A frame's labels (mOSD PCD frames; empty otherwise) and how its ROIs lie on them.
+struct FrameLabels {
+  std::vector<std::uint32_t> labels;
+  std::map<int, int> object_pixels;  // labelled objects: pixels with depth
+  std::vector<Overlap> overlaps;     // per ROI
+  bool empty() const { return labels.empty(); }
+  nlohmann::json overlapJson(int roi) const {
+    if (labels.empty()) return nullptr;
+    const Overlap& v = overlaps[std::size_t(roi)];
+    return {{"label", v.label}, {"iou", v.iou}, {"containment", v.containment}};
+  }
+};
+
+FrameLabels frameLabels(std::vector<std::uint32_t> labels, const RgbdFrame& frame, const FrameDetections& d) {
+  FrameLabels l;
+  l.labels = std::move(labels);
+  for (std::size_t i = 0; i < l.labels.size(); ++i)
+    if (l.labels[i] >= 20 && std::isfinite(frame.depth.ptr<float>()[i])) ++l.object_pixels[int(l.labels[i] / 10 * 10)];
+  for (const Roi& roi : d.regions) l.overlaps.push_back(l.empty() ? Overlap{} : overlapWithLabels(roi, l.labels, l.object_pixels));
+  return l;
+}
+
+nlohmann::json frameJson(const std::string& file, const RgbdFrame& frame, const FrameDetections& d,
+                         const FrameLabels& l, const std::optional<PositionEstimate>& estimate) {
+  nlohmann::json rois = nlohmann::json::array();
+  for (std::size_t i = 0; i < d.regions.size(); ++i) {
+    const Roi& r = d.regions[i];
+    nlohmann::json j = {{"id", i + 1}, {"bbox", box(r.bbox)}, {"pixels", r.pixel_count},
+                        {"width_m", r.width_m}, {"height_m", r.height_m}};
+    if (!l.empty()) j["on_label"] = l.overlapJson(int(i));
+    rois.push_back(j);
+  }
+  nlohmann::json dets = nlohmann::json::array();
+  for (std::size_t i = 0; i < d.detections.size(); ++i) {
+    const ObjectDetection& x = d.detections[i];
+    nlohmann::json j = {{"h", vec(x.h)}, {"q", x.q}, {"t", x.t}, {"a", vec(x.a)},
+                        {"roi", d.detection_roi[i] + 1}, {"bbox", box(d.regions[std::size_t(d.detection_roi[i])].bbox)},
+                        {"reference", d.detection_reference[i]}};
+    if (!l.empty()) j["on_label"] = l.overlapJson(d.detection_roi[i]);
+    dets.push_back(j);
+  }
+  nlohmann::json fj = {{"frame", file},
+                       {"stamp", frame.stamp_s},
+                       {"frame_of_positions", frame.pose_known ? "robot base" : "camera"},
+                       {"rois", rois},
+                       {"detections", dets},
+                       {"times_ms", {{"rois", d.roi_ms}, {"features", d.features_ms}, {"matching", d.matching_ms},
+                                     {"total", d.total_ms}}}};
+  if (!l.empty()) {
+    nlohmann::json objs = nlohmann::json::object();
+    for (const auto& [label, n] : l.object_pixels) objs[std::to_string(label)] = n;
+    fj["labelled_objects_px"] = objs;
+  }
+  fj["filter"] = estimateJson(estimate);
+  return fj;
+}
+
+void printEstimate(const char* what, const std::optional<PositionEstimate>& e, const char* none) {
+  if (e)
+    std::printf("%s: E(F) (%.3f, %.3f, %.3f) m, Q(F) %.4f, %d entries, %s\n", what, e->position.x(), e->position.y(),
+                e->position.z(), e->q, e->entries, e->reliable ? "reliable" : "not reliable");
+  else
+    std::printf("%s: %s\n", what, none);
+}
+
+void printFrame(const std::string& file, const RgbdFrame& frame, const FrameDetections& d, const FrameLabels& l,
+                const std::optional<PositionEstimate>& estimate) {
+  std::printf("%s t=%.3f s: %d ROIs, %zu detections (%.1f ms)%s\n", file.c_str(), frame.stamp_s, d.rois,
+              d.detections.size(), d.total_ms, frame.pose_known ? "" : " [camera frame]");
+  for (std::size_t i = 0; i < d.detections.size(); ++i) {
+    const ObjectDetection& x = d.detections[i];
+    const Roi& r = d.regions[std::size_t(d.detection_roi[i])];
+    std::printf("  detection %zu: h (%.3f, %.3f, %.3f) m, q %.0f, a (%.2f, %.2f, %.2f), ROI %d bbox %d,%d %dx%d, "
+                "reference %d",
+                i + 1, x.h.x(), x.h.y(), x.h.z(), x.q, x.a.x(), x.a.y(), x.a.z(), d.detection_roi[i] + 1, r.bbox.x,
+                r.bbox.y, r.bbox.width, r.bbox.height, d.detection_reference[i]);
+    if (!l.empty()) {
+      const Overlap& v = l.overlaps[std::size_t(d.detection_roi[i])];
+      if (v.label)
+        std::printf(", on label %d (IoU %.2f, %.0f %% of the ROI)", v.label, v.iou, 100 * v.containment);
+      else
+        std::printf(", on no labelled object");
+    }
+    std::printf("\n");
+  }
+  printEstimate("  filter", estimate, "empty");
+}
+
+// The sequence's frames through the detector and the filter.
+struct SequenceRun {
+  nlohmann::json frames_json = nlohmann::json::array();
+  int frames = 0, with_detection = 0, labelled_frames = 0;
+  bool pose_unknown = false, pose_known = false;
+  std::optional<PositionEstimate> estimate;
+};
+
+SequenceRun runSequence(const Options& o, ObjectDetector& detector, PositionFilter& filter) {
+  const FrameSourceOptions source_options = frameSourceOptions(o.organise);
+  SequenceRun s;
+  double last_stamp = -INFINITY;
+  for (const std::string& path : o.frames) {
+    auto source = openFrameSource(path, source_options);
+    const auto* pcd_source = dynamic_cast<const PcdFolderSource*>(source.get());
+    double offset_s = 0;
+    bool first = true;
+    while (auto frame = source->next()) {
+      if (first && frame->stamp_s <= last_stamp) offset_s = last_stamp + 1.0 / 30.0 - frame->stamp_s;
+      first = false;
+      frame->stamp_s += offset_s;
+      last_stamp = frame->stamp_s;
+      (frame->pose_known ? s.pose_known : s.pose_unknown) = true;
+      const std::string file = pcd_source ? pcd_source->lastFile() : path + "#" + std::to_string(s.frames);
+      const FrameDetections d = detector.detect(*frame);
+      for (const ObjectDetection& x : d.detections) filter.add(x);
+      s.estimate = filter.estimate(frame->stamp_s);
+      ++s.frames;
+      s.with_detection += !d.detections.empty();
+      const FrameLabels l =
+          frameLabels(pcd_source ? pcd_source->lastLabels() : std::vector<std::uint32_t>{}, *frame, d);
+      s.labelled_frames += !l.empty();
+      s.frames_json.push_back(frameJson(file, *frame, d, l, s.estimate));
+      if (!o.json) printFrame(file, *frame, d, l, s.estimate);
+    }
+  }
+  if (s.frames == 0) {
+    std::string list;
+    for (const auto& f : o.frames) list += (list.empty() ? "" : ", ") + f;
+    throw Error("detect: the sequence (" + list + ") holds no frames");
+  }
+  return s;
+}
+
 void run(const Options& o) {
   const std::string cfg = o.config_dir + "/perception.yaml";
   ReferenceDatabase db = ReferenceDatabase::load(o.db);
@@ -72,132 +209,23 @@ void run(const Options& o) {
   const std::size_t references = db.references.size();
   ObjectDetector detector(p, object, std::move(db), o.seed);
   PositionFilter filter(loadPositionFilterParams(cfg));
-  const FrameSourceOptions source_options = frameSourceOptions(o.organise);
-
-  nlohmann::json frames_json = nlohmann::json::array();
-  int frames = 0, with_detection = 0, labelled_frames = 0;
-  bool pose_unknown = false, pose_known = false;
-  double last_stamp = -INFINITY;
-  std::optional<PositionEstimate> estimate;
   if (!o.json)
     std::printf("detect %s with %s (%zu references, %s database)\n", object.name.c_str(), o.db.c_str(), references,
                 p.database.mode == DatabaseParams::Mode::All ? "all references each frame" : "probabilistic");
-  for (const std::string& path : o.frames) {
-    auto source = openFrameSource(path, source_options);
-    const auto* pcd_source = dynamic_cast<const PcdFolderSource*>(source.get());
-    double offset_s = 0;
-    bool first = true;
-    while (auto frame = source->next()) {
-      if (first && frame->stamp_s <= last_stamp) offset_s = last_stamp + 1.0 / 30.0 - frame->stamp_s;
-      first = false;
-      frame->stamp_s += offset_s;
-      last_stamp = frame->stamp_s;
-      (frame->pose_known ? pose_known : pose_unknown) = true;
-      const std::string file = pcd_source ? pcd_source->lastFile() : path + "#" + std::to_string(frames);
-      const std::vector<std::uint32_t> labels = pcd_source ? pcd_source->lastLabels() : std::vector<std::uint32_t>{};
-
-      const FrameDetections d = detector.detect(*frame);
-      for (const ObjectDetection& x : d.detections) filter.add(x);
-      estimate = filter.estimate(frame->stamp_s);
-      ++frames;
-      with_detection += !d.detections.empty();
-
-      std::map<int, int> object_pixels;  // labelled objects: pixels with depth
-      for (std::size_t i = 0; i < labels.size(); ++i)
-        if (labels[i] >= 20 && std::isfinite(frame->depth.ptr<float>()[i])) ++object_pixels[int(labels[i] / 10 * 10)];
-      labelled_frames += !labels.empty();
-      std::vector<Overlap> overlaps;
-      for (const Roi& roi : d.regions) overlaps.push_back(labels.empty() ? Overlap{} : overlapWithLabels(roi, labels, object_pixels));
-      auto overlapJson = [&](int roi) -> nlohmann::json {
-        if (labels.empty()) return nullptr;
-        const Overlap& v = overlaps[std::size_t(roi)];
-        return {{"label", v.label}, {"iou", v.iou}, {"containment", v.containment}};
-      };
-
-      nlohmann::json rois = nlohmann::json::array();
-      for (std::size_t i = 0; i < d.regions.size(); ++i) {
-        const Roi& r = d.regions[i];
-        nlohmann::json j = {{"id", i + 1}, {"bbox", box(r.bbox)}, {"pixels", r.pixel_count},
-                            {"width_m", r.width_m}, {"height_m", r.height_m}};
-        if (!labels.empty()) j["on_label"] = overlapJson(int(i));
-        rois.push_back(j);
-      }
-      nlohmann::json dets = nlohmann::json::array();
-      for (std::size_t i = 0; i < d.detections.size(); ++i) {
-        const ObjectDetection& x = d.detections[i];
-        nlohmann::json j = {{"h", vec(x.h)}, {"q", x.q}, {"t", x.t}, {"a", vec(x.a)},
-                            {"roi", d.detection_roi[i] + 1}, {"bbox", box(d.regions[std::size_t(d.detection_roi[i])].bbox)},
-                            {"reference", d.detection_reference[i]}};
-        if (!labels.empty()) j["on_label"] = overlapJson(d.detection_roi[i]);
-        dets.push_back(j);
-      }
-      nlohmann::json fj = {{"frame", file},
-                           {"stamp", frame->stamp_s},
-                           {"frame_of_positions", frame->pose_known ? "robot base" : "camera"},
-                           {"rois", rois},
-                           {"detections", dets},
-                           {"times_ms", {{"rois", d.roi_ms}, {"features", d.features_ms}, {"matching", d.matching_ms},
-                                         {"total", d.total_ms}}}};
-      if (!labels.empty()) {
-        nlohmann::json objs = nlohmann::json::object();
-        for (const auto& [label, n] : object_pixels) objs[std::to_string(label)] = n;
-        fj["labelled_objects_px"] = objs;
-      }
-      if (estimate)
-        fj["filter"] = {{"E", vec(estimate->position)}, {"Q", estimate->q}, {"axis", vec(estimate->axis)},
-                        {"entries", estimate->entries}, {"reliable", estimate->reliable}};
-      else
-        fj["filter"] = nullptr;
-      frames_json.push_back(fj);
-
-      if (o.json) continue;
-      std::printf("%s t=%.3f s: %d ROIs, %zu detections (%.1f ms)%s\n", file.c_str(), frame->stamp_s, d.rois,
-                  d.detections.size(), d.total_ms, frame->pose_known ? "" : " [camera frame]");
-      for (std::size_t i = 0; i < d.detections.size(); ++i) {
-        const ObjectDetection& x = d.detections[i];
-        const Roi& r = d.regions[std::size_t(d.detection_roi[i])];
-        std::printf("  detection %zu: h (%.3f, %.3f, %.3f) m, q %.0f, a (%.2f, %.2f, %.2f), ROI %d bbox %d,%d %dx%d, "
-                    "reference %d",
-                    i + 1, x.h.x(), x.h.y(), x.h.z(), x.q, x.a.x(), x.a.y(), x.a.z(), d.detection_roi[i] + 1, r.bbox.x,
-                    r.bbox.y, r.bbox.width, r.bbox.height, d.detection_reference[i]);
-        if (!labels.empty()) {
-          const Overlap& v = overlaps[std::size_t(d.detection_roi[i])];
-          if (v.label)
-            std::printf(", on label %d (IoU %.2f, %.0f %% of the ROI)", v.label, v.iou, 100 * v.containment);
-          else
-            std::printf(", on no labelled object");
-        }
-        std::printf("\n");
-      }
-      if (estimate)
-        std::printf("  filter: E(F) (%.3f, %.3f, %.3f) m, Q(F) %.4f, %d entries, %s\n", estimate->position.x(),
-                    estimate->position.y(), estimate->position.z(), estimate->q, estimate->entries,
-                    estimate->reliable ? "reliable" : "not reliable");
-      else
-        std::printf("  filter: empty\n");
-    }
-  }
-  if (frames == 0) {
-    std::string list;
-    for (const auto& f : o.frames) list += (list.empty() ? "" : ", ") + f;
-    throw Error("detect: the sequence (" + list + ") holds no frames");
-  }
-  const std::string positions = pose_known && pose_unknown ? "mixed: robot base frame where the pose is known, else camera frame"
-                                : pose_known                 ? "robot base frame"
-                                                             : "camera frame (the frames have no camera pose)";
+  const SequenceRun s = runSequence(o, detector, filter);
+  const std::string positions = s.pose_known && s.pose_unknown
+                                    ? "mixed: robot base frame where the pose is known, else camera frame"
+                                : s.pose_known ? "robot base frame"
+                                               : "camera frame (the frames have no camera pose)";
   nlohmann::json doc = {{"object", object.name},
                         {"database", o.db},
                         {"references", references},
                         {"database_mode", p.database.mode == DatabaseParams::Mode::All ? "all" : "probabilistic"},
                         {"positions_in", positions},
-                        {"frames", frames_json},
-                        {"summary", {{"frames", frames}, {"frames_with_detection", with_detection},
-                                     {"labelled_frames", labelled_frames}}}};
-  if (estimate)
-    doc["estimate"] = {{"E", vec(estimate->position)}, {"Q", estimate->q}, {"axis", vec(estimate->axis)},
-                       {"entries", estimate->entries}, {"reliable", estimate->reliable}};
-  else
-    doc["estimate"] = nullptr;
+                        {"frames", s.frames_json},
+                        {"summary", {{"frames", s.frames}, {"frames_with_detection", s.with_detection},
+                                     {"labelled_frames", s.labelled_frames}}}};
+  doc["estimate"] = estimateJson(s.estimate);
   if (!o.out.empty()) {
     std::error_code ec;
     fs::create_directories(o.out, ec);
@@ -208,13 +236,8 @@ void run(const Options& o) {
     std::cout << doc.dump(2) << "\n";
     return;
   }
-  std::printf("%d frames, %d with a detection; positions in the %s\n", frames, with_detection, positions.c_str());
-  if (estimate)
-    std::printf("final estimate: E(F) (%.3f, %.3f, %.3f) m, Q(F) %.4f, %d entries, %s\n", estimate->position.x(),
-                estimate->position.y(), estimate->position.z(), estimate->q, estimate->entries,
-                estimate->reliable ? "reliable" : "not reliable");
-  else
-    std::printf("final estimate: none (no detection)\n");
+  std::printf("%d frames, %d with a detection; positions in the %s\n", s.frames, s.with_detection, positions.c_str());
+  printEstimate("final estimate", s.estimate, "none (no detection)");
   if (!o.out.empty()) std::printf("wrote %s\n", (fs::path(o.out) / "detections.json").string().c_str());
 }
 

@@ -437,6 +437,9 @@ check grasp-bad-elbow 1 "sim.yaml.*arm.elbow_away" -- "$bin" grasp --config-dir 
 cp "$src/configs/sim.yaml" "$tmp/badcfg2/sim.yaml"
 sed -i 's/^  max_search_margin_m: 0.08 /  max_search_margin_m: 0.0 /' "$tmp/badcfg2/perception.yaml"
 check grasp-bad-search-margin 1 "perception.yaml.*gripper.max_search_margin_m" -- "$bin" grasp --config-dir "$tmp/badcfg2" --out "$tmp/bad"
+cp "$src/configs/perception.yaml" "$tmp/badcfg2/perception.yaml"
+sed -i 's/^  stop_spacing_m: 0.04 /  stop_spacing_m: 0.0 /' "$tmp/badcfg2/grasp.yaml"
+check grasp-bad-stop-spacing 1 "grasp.yaml.*approach.stop_spacing_m" -- "$bin" grasp --config-dir "$tmp/badcfg2" --out "$tmp/bad"
 
 # README's second command must be what CI runs.
 readme_test="$(grep -m1 -A0 -E '^(\./)?scripts/test\.sh' "$src/README.md" || true)"
