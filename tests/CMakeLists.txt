@@ -48,7 +48,8 @@ target_compile_definitions(test_grasp PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_
 
 # The controller's blocks on hand-made inputs, and the task loop on fake drivers: no simulator.
 vsgrasp_test(test_blocks
-  grasp/test_blocks.cpp)
+  grasp/test_blocks.cpp
+  grasp/test_task_faults.cpp)
 target_link_libraries(test_blocks PRIVATE vsgrasp_grasp)
 
 vsgrasp_test(test_campaign
