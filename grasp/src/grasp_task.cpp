@@ -9,6 +9,7 @@
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
+#include "vsgrasp/drivers/pan_tilt_history.h"
 #include "vsgrasp/grasp/blocks/camera_focus.h"
 #include "vsgrasp/grasp/blocks/grasp_sequencer.h"
 #include "vsgrasp/grasp/blocks/gripper_track.h"
@@ -25,8 +26,10 @@ class TaskFault : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-std::string withSource(const std::string& source, const std::string& what) {
-  if (what.rfind(source + ":", 0) == 0) return what;  // named already ("arm: ...")
+// "SOURCE: WHAT"; a WHAT that names the kind of device itself ("arm: ...") loses that prefix.
+std::string withSource(const std::string& source, std::string what) {
+  const std::string kind = source.substr(0, source.find(' ')) + ": ";
+  if (what.rfind(kind, 0) == 0) what.erase(0, kind.size());
   return source + ": " + what;
 }
 
@@ -48,11 +51,21 @@ std::string withSource(const std::string& source, const std::string& what) {
 
 // Calls f; whatever it throws becomes a fault of `source`.
 template <class F>
-auto from(const char* source, F&& f) -> decltype(f()) {
+auto from(const std::string& source, F&& f) -> decltype(f()) {
   try {
     return f();
   } catch (...) {
     rethrowFrom(source);
+  }
+}
+
+// "camera 'NAME'": a device as fault messages name it.
+template <class Device>
+std::string sourceName(const char* kind, const Device& d) {
+  try {
+    return std::string(kind) + " '" + d.name() + "'";
+  } catch (...) {
+    return kind;
   }
 }
 
@@ -81,6 +94,8 @@ struct GraspTask::Impl {
   PanTilt* pan_tilt = nullptr;
   GraspReferee* referee = nullptr;
   const GraspTask* task = nullptr;
+  std::string camera_src, arm_src, pan_tilt_src;  // "camera 'NAME'", ...: what faults are called
+  PanTiltHistory mount_history;                   // the mount's pose at each frame's exposure
   GraspResult r;
   std::optional<double> t0;
 
@@ -106,7 +121,6 @@ struct GraspTask::Impl {
   void fault(const std::string& what);
   void showObject(const RgbdFrame& f, double t);
   void showTrack(const RgbdFrame& f, const TrackOutput& o, double t, double opening_m);
-  std::string cameraName() const;
 };
 
 GraspTask::GraspTask(GraspTaskInputs inputs, ReferenceDatabase db)
@@ -115,6 +129,8 @@ GraspTask::~GraspTask() = default;
 
 void GraspTask::Impl::begin(RgbdCamera& c, Arm& a, PanTilt& p, GraspReferee& ref, const GraspTask& t) {
   camera = &c, arm = &a, pan_tilt = &p, referee = &ref, task = &t;
+  camera_src = sourceName("camera", c), arm_src = sourceName("arm", a), pan_tilt_src = sourceName("pan-tilt", p);
+  mount_history.clear();
   localiser.reset();  // every reference equally likely: a new task
   track.reset();
   servo.reset();
@@ -123,30 +139,28 @@ void GraspTask::Impl::begin(RgbdCamera& c, Arm& a, PanTilt& p, GraspReferee& ref
   t0.reset();
 }
 
-std::string GraspTask::Impl::cameraName() const {
-  try {
-    return camera->name();
-  } catch (...) {
-    return "?";
-  }
-}
-
 bool GraspTask::Impl::step() {
   RgbdFrame f;
   try {
     f = camera->grab();
   } catch (...) {
-    rethrowFrom("camera '" + cameraName() + "'");
+    rethrowFrom(camera_src);
   }
   if (!t0) t0 = f.stamp_s;
   const double t = f.stamp_s - *t0;
   r.time_s = t;
-  const Eigen::Vector2d pt = from("pan-tilt", [&] { return pan_tilt->measured(); });
+  // The mount where it was when the frame was exposed (the frame's stamp), not now.
+  const Eigen::Vector2d pt = from(pan_tilt_src, [&] {
+    const PanTiltState s = pan_tilt->state();
+    if (!s.fault.empty()) throw Error(s.fault);
+    mount_history.add(s);
+    return mount_history.at(f.stamp_s);
+  });
   f.T_base_camera = cameraPoseInBase(mount_model, pt.x(), pt.y());
   f.pose_known = true;
   referee->onFrame();
-  const ArmState as = from("arm", [&] { return arm->state(); });
-  if (!as.fault.empty()) throw TaskFault(withSource("arm", as.fault));
+  const ArmState as = from(arm_src, [&] { return arm->state(); });
+  if (!as.fault.empty()) throw TaskFault(withSource(arm_src, as.fault));
   StepRecord rec;
   rec.time_s = t;
   rec.phase = seq.phase();
@@ -178,10 +192,10 @@ bool GraspTask::Impl::detect(const RgbdFrame& f, double t, StepRecord& rec) {
   r.detect_time_s = localiser.detectTime_s();
   plan.plan(*localiser.object(), in.object);
   servo.reset();
-  from("arm", [&] { arm->commandGripper(in.robot.gripper.max_opening_m); });
+  from(arm_src, [&] { arm->commandGripper(in.robot.gripper.max_opening_m); });
   for (;;) {  // near the base the farthest stops may be out of reach: start at the first reachable one
     try {
-      from("arm", [&] { arm->commandPose(plan.current()); });
+      from(arm_src, [&] { arm->commandPose(plan.current()); });
       break;
     } catch (const OutOfReach&) {
       if (!plan.skip()) throw;
@@ -212,7 +226,7 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
   rec.gripper = si.gripper;
   si.target = plan.target(), si.last_stop = plan.last();
   rec.target = si.target;
-  if (const auto pt = focus.step(look_at, f.T_base_camera)) from("pan-tilt", [&] { pan_tilt->command(pt->x(), pt->y()); });
+  if (const auto pt = focus.step(look_at, f.T_base_camera)) from(pan_tilt_src, [&] { pan_tilt->command(pt->x(), pt->y()); });
   if (const auto o = seq.timedOut(t)) return finish(*o, t);
   si.arm_moving = as.moving, si.commanded_pose = as.commanded_pose;
   const ServoCommand cmd = servo.step(si);
@@ -224,11 +238,11 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
 void GraspTask::Impl::execute(ServoCommand cmd, double t) {
   switch (cmd.action) {
     case ServoAction::None: return;
-    case ServoAction::Stop: from("arm", [&] { arm->stop(); }); return;
+    case ServoAction::Stop: from(arm_src, [&] { arm->stop(); }); return;
     case ServoAction::MoveTo:
       while (cmd.action == ServoAction::MoveTo) {
         try {
-          from("arm", [&] { arm->commandPose(cmd.pose); });
+          from(arm_src, [&] { arm->commandPose(cmd.pose); });
           servo.accepted();
           return;
         } catch (const OutOfReach&) {
@@ -241,15 +255,15 @@ void GraspTask::Impl::execute(ServoCommand cmd, double t) {
       Eigen::Isometry3d next = plan.current();
       next.translation() += cmd.correction;
       try {
-        from("arm", [&] { arm->commandPose(next); });
+        from(arm_src, [&] { arm->commandPose(next); });
       } catch (const OutOfReach&) {
-        from("arm", [&] { arm->commandPose(plan.current()); });  // without the correction, or a fault
+        from(arm_src, [&] { arm->commandPose(plan.current()); });  // without the correction, or a fault
       }
       return;
     }
     case ServoAction::Close:
       r.final_error_m = cmd.error_m;
-      from("arm", [&] { arm->commandGripper(std::max(0.0, in.object.diameter_m - in.config.close_margin_m)); });
+      from(arm_src, [&] { arm->commandGripper(std::max(0.0, in.object.diameter_m - in.config.close_margin_m)); });
       seq.enter(Phase::Close, t);
       referee->onPhase(Phase::Close);
       return;
@@ -266,7 +280,7 @@ bool GraspTask::Impl::closeAndLift(const ArmState& as, double t) {
   const SequencerDecision d = seq.decide(v, as.commanded_pose, t);
   if (d.outcome) return finish(*d.outcome, t);
   if (d.lift_to) {
-    from("arm", [&] { arm->commandPose(*d.lift_to); });
+    from(arm_src, [&] { arm->commandPose(*d.lift_to); });
     referee->onPhase(Phase::Lift);
   }
   return false;
@@ -287,8 +301,7 @@ void GraspTask::Impl::fault(const std::string& what) {
   } catch (...) {
   }
   try {
-    const Eigen::Vector2d here = pan_tilt->measured();
-    pan_tilt->command(here.x(), here.y());
+    pan_tilt->stop();
   } catch (...) {
   }
   r.outcome = Outcome::Error;
@@ -341,7 +354,7 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
   } catch (const TaskFault& e) {
     m.fault(e.what());
   } catch (const OutOfReach& e) {  // the last stop out of reach, or the lift
-    m.fault(withSource("arm", e.what()));
+    m.fault(withSource(m.arm_src, e.what()));
   } catch (const std::exception& e) {  // planning, the referee, a callback
     m.fault(withSource("task", e.what()));
   } catch (...) {

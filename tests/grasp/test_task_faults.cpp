@@ -73,7 +73,9 @@ class FakeArm : public Arm {
  public:
   Trap trap;  // on state()
   int stops = 0;
-  void commandJoints(const ArmJoints&) override {}
+  std::string name() const override { return "fake arm"; }
+  int joints() const override { return 6; }
+  void commandJoints(const JointVector&) override {}
   void commandPose(const Eigen::Isometry3d&) override {}
   void commandGripper(double) override {}
   void stop() override { ++stops; }
@@ -85,15 +87,18 @@ class FakeArm : public Arm {
 
 class FakePanTilt : public PanTilt {
  public:
-  Trap trap;  // on measured()
+  Trap trap;  // on state()
   int stops = 0;
+  std::string name() const override { return "fake mount"; }
   void command(double, double) override {}
-  Eigen::Vector2d commanded() const override { return {0, 0.5}; }
-  Eigen::Vector2d measured() const override {
+  void stop() override { ++stops; }
+  PanTiltState state() const override {
     const_cast<Trap&>(trap).tick();
-    return {0, 0.5};
+    PanTiltState s;
+    s.stamp_s = 100 + trap.calls / 30.0;
+    s.commanded = s.measured = Eigen::Vector2d(0, 0.5);
+    return s;
   }
-  void stop() { ++stops; }
 };
 
 class QuietReferee : public GraspReferee {
@@ -154,13 +159,13 @@ TEST(GraspTaskFaults, EveryKindFromEveryDriverEndsInAnErrorNamingItsSource) {
     {
       Drivers d;
       d.arm.trap = {3, k};
-      expectFault(task.run(d.camera, d.arm, d.pan_tilt, d.referee), d, "arm", k);
+      expectFault(task.run(d.camera, d.arm, d.pan_tilt, d.referee), d, "arm 'fake arm'", k);
       EXPECT_EQ(d.camera.trap.calls, 3);
     }
     {
       Drivers d;
       d.pan_tilt.trap = {5, k};
-      expectFault(task.run(d.camera, d.arm, d.pan_tilt, d.referee), d, "pan-tilt", k);
+      expectFault(task.run(d.camera, d.arm, d.pan_tilt, d.referee), d, "pan-tilt 'fake mount'", k);
     }
   }
   EXPECT_GT(steps, 0);
@@ -187,6 +192,7 @@ TEST(GraspTaskFaults, ACallbackThatThrowsIsATaskFault) {
   EXPECT_EQ(r.outcome, Outcome::Error);
   EXPECT_EQ(r.error, "task: disk full");
   EXPECT_GE(d.arm.stops, 1);
+  EXPECT_GE(d.pan_tilt.stops, 1);
 }
 
 TEST(GraspTaskFaults, NoFaultNoErrorAndNoStop) {
