@@ -95,7 +95,7 @@ class GraspTask {
   std::function<void(const Snapshot&)> on_snapshot;                     // key frames
   // Never throws: any exception (a driver's, perception's, a callback's) ends the task as
   // Outcome::Error with the arm and the pan-tilt stopped; the error names its source
-  // ("camera 'NAME': ...", "arm: ...", "pan-tilt: ...", "perception: ...", "task: ...").
+  // ("camera 'NAME': ...", "arm 'NAME': ...", "pan-tilt 'NAME': ...", "perception: ...", "task: ...").
   GraspResult run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, GraspReferee& referee);
 
  private:
