@@ -1,8 +1,15 @@
 # vsgrasp_grasp: the grasp task (visual servoing, outcomes) on the driver
-# interfaces, and campaign bookkeeping. Depends on perception and drivers;
-# no simulator (the simulated trial is vsgrasp_sim, drivers/sim/).
+# interfaces as a loop over explicit blocks (src/blocks/), and campaign bookkeeping.
+# Depends on perception and drivers; no simulator (the simulated trial is vsgrasp_sim, drivers/sim/).
 add_library(vsgrasp_grasp
+  src/grasp_config.cpp
   src/grasp_task.cpp
+  src/blocks/object_localiser.cpp
+  src/blocks/gripper_track.cpp
+  src/blocks/approach_plan.cpp
+  src/blocks/camera_focus.cpp
+  src/blocks/visual_servo.cpp
+  src/blocks/grasp_sequencer.cpp
   src/campaign.cpp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

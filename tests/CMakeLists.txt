@@ -59,6 +59,12 @@ if(VSGRASP_WITH_SIM)
   target_compile_definitions(test_sim PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")
 endif()
 
+# The controller's blocks on hand-made inputs, and the task loop on fake drivers: no simulator.
+vsgrasp_test(test_blocks
+  grasp/test_blocks.cpp
+  grasp/test_task_faults.cpp)
+target_link_libraries(test_blocks PRIVATE vsgrasp_grasp)
+
 vsgrasp_test(test_campaign
   grasp/test_campaign.cpp)
 target_link_libraries(test_campaign PRIVATE vsgrasp_grasp opencv_imgcodecs)

@@ -15,7 +15,7 @@ const std::string kConfigs = VSGRASP_CONFIG_DIR;
 }  // namespace
 
 TEST(GraspPose, ApproachesPerpendicularToTheAxisFromTheBase) {
-  GraspConfig c;
+  const GraspConfig c = loadGraspConfig(kConfigs + "/grasp.yaml");
   GripperGeometry g;
   g.finger_length_m = 0.06;
   const Eigen::Isometry3d T = graspPose({0.6, 0.1, 0.1}, 0.04, 0.035, c, g);
