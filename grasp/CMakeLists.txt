@@ -4,6 +4,7 @@ add_library(vsgrasp_grasp
   src/grasp_task.cpp
   src/sim_trial.cpp
   src/campaign.cpp
+  src/run_record.cpp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)

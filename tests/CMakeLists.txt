@@ -46,6 +46,12 @@ vsgrasp_test(test_grasp
 target_link_libraries(test_grasp PRIVATE vsgrasp_grasp)
 target_compile_definitions(test_grasp PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")
 
+# The run folder's writer and reader: vsgrasp_grasp only, no simulator run.
+vsgrasp_test(test_run_record
+  grasp/test_run_record.cpp)
+target_link_libraries(test_run_record PRIVATE vsgrasp_grasp)
+target_compile_definitions(test_run_record PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
 vsgrasp_test(test_campaign
   grasp/test_campaign.cpp)
 target_link_libraries(test_campaign PRIVATE vsgrasp_grasp opencv_imgcodecs)
@@ -54,7 +60,7 @@ target_compile_definitions(test_campaign PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAK
 # One virtual X server for the whole viewer suite (xvfb-run per command races on
 # display numbers); without xvfb-run the screenshot tests skip.
 add_executable(test_viewer viewer/test_viewer.cpp)
-target_link_libraries(test_viewer PRIVATE vsgrasp_viewer opencv_imgcodecs GTest::gtest_main)
+target_link_libraries(test_viewer PRIVATE vsgrasp_viewer vsgrasp_grasp opencv_imgcodecs GTest::gtest_main)
 target_compile_definitions(test_viewer PRIVATE VSGRASP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 find_program(XVFB_RUN xvfb-run)
 if(XVFB_RUN)

@@ -11,7 +11,7 @@ add_library(vsgrasp_viewer
 target_include_directories(vsgrasp_viewer PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_viewer
   PUBLIC vsgrasp_perception vsgrasp_drivers
-  PRIVATE ${PCL_VISUALIZATION_LIBRARIES} ${X11_LIBRARIES} nlohmann_json::nlohmann_json opencv_imgcodecs)
+  PRIVATE vsgrasp_grasp ${PCL_VISUALIZATION_LIBRARIES} ${X11_LIBRARIES})  # grasp: the run record's reader
 target_include_directories(vsgrasp_viewer PRIVATE ${X11_INCLUDE_DIR})
 
 add_executable(vsgrasp-viewer app/main.cpp)

@@ -29,6 +29,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/grasp/sim_trial.h"
 #include "vsgrasp/version.h"
 
@@ -107,33 +108,30 @@ std::string trialDirName(const TrialSpec& t) {
   return b;
 }
 
-// The result.json a `vsgrasp grasp` child wrote, as a trial record.
+// The run record a `vsgrasp grasp` child wrote (its summary), as a trial record.
 TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code, double wall_s, const std::string& why) {
   TrialRecord t;
   t.spec = spec;
   t.wall_s = wall_s;
-  const fs::path file = dir / "result.json";
-  if (!why.empty() || !fs::exists(file)) {
+  if (!why.empty() || !fs::exists(dir / "run.json")) {
     t.outcome = Outcome::Error;
-    t.error = !why.empty() ? why : "trial process exited with " + std::to_string(exit_code) + " and wrote no result: " +
-                                       lastLine(dir / "output.txt");
+    t.error = !why.empty() ? why : "trial process exited with " + std::to_string(exit_code) +
+                                       " and wrote no run record: " + lastLine(dir / "output.txt");
     return t;
   }
-  std::ifstream in(file);
-  nlohmann::json j;
   try {
-    in >> j;
-    t.outcome = parseOutcome(j.at("outcome").get<std::string>());
-    t.time_s = j.at("time_s").get<double>();
-    t.detect_time_s = j.at("detect_time_s").get<double>();
-    t.final_error_mm = j.at("final_error_mm").get<double>();
-    t.true_final_error_mm = j.at("true_final_error_mm").get<double>();
-    t.corrections = j.at("corrections").get<int>();
-    t.waits = j.at("waits").get<int>();
-    t.error = j.value("error", "");
-  } catch (const std::exception& e) {  // JSON errors and unknown outcomes
+    const RunSummary s = loadRunRecord(dir.string(), {false, false, false}).summary;
+    t.outcome = s.outcome;
+    t.time_s = s.time_s;
+    t.detect_time_s = s.detect_time_s;
+    t.final_error_mm = s.final_error_mm;
+    t.true_final_error_mm = s.true_final_error_mm;
+    t.corrections = s.corrections;
+    t.waits = s.waits;
+    t.error = s.error;
+  } catch (const Error& e) {  // names the file: unreadable, foreign or other version
     t.outcome = Outcome::Error;
-    t.error = file.string() + ": unreadable trial result (" + e.what() + ")";
+    t.error = std::string("unreadable trial record: ") + e.what();
   }
   return t;
 }
@@ -147,7 +145,8 @@ struct Running {
 
 pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const TrialSpec& t, const fs::path& dir) {
   fs::create_directories(dir);
-  fs::remove(dir / "result.json");  // a stale result must not pass for this run's
+  fs::remove(dir / "run.json");  // a stale record must not pass for this run's
+  fs::remove(dir / "result.json");
   std::vector<std::string> args = {exe,
                                    "grasp",
                                    "--quiet",

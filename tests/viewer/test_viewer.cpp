@@ -14,6 +14,7 @@
 #include "vsgrasp/clouds/organized_cloud.h"
 #include "vsgrasp/clouds/pcd_io.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/viewer/scene_viewer.h"
 #include "vsgrasp/viewer/view_frame.h"
 
@@ -45,6 +46,22 @@ bool haveDisplay() {
 }
 
 const std::string kViewer = VSGRASP_VIEWER_BIN;
+
+// Gripper: fingers along +x, opening along y.
+Eigen::Isometry3d gripperPose() {
+  Eigen::Isometry3d T_bg = Eigen::Isometry3d::Identity();
+  T_bg.linear().col(2) = -Eigen::Vector3d::UnitX();
+  T_bg.linear().col(0) = Eigen::Vector3d::UnitY();
+  T_bg.linear().col(1) = T_bg.linear().col(2).cross(T_bg.linear().col(0));
+  T_bg.translation() = Eigen::Vector3d(0.35, -0.10, 0.15);
+  return T_bg;
+}
+
+std::string poseText(const Eigen::Isometry3d& T) {
+  std::string s = "[";
+  for (int i = 0; i < 16; ++i) s += std::to_string(T.matrix()(i / 4, i % 4)) + (i < 15 ? "," : "]");
+  return s;
+}
 
 class Viewer : public ::testing::Test {
  protected:
@@ -144,40 +161,42 @@ TEST_F(Viewer, MetricBoxesAndFrustumAreDrawn) {
 }
 
 TEST_F(Viewer, GraspRunShowsFingerSpacesObjectAndGripper) {
-  // A run folder as `vsgrasp grasp` writes it: one key frame with the pose the finger
-  // spaces were placed at, and a run log with the estimates.
+  // A run folder as `vsgrasp grasp` writes it (format vsgrasp-run 1): one key frame with
+  // the pose the finger spaces were placed at, and a run log with the estimates.
   const Eigen::Isometry3d T_bc = demoCameraPose();
   const Eigen::Vector3d object(0.55, 0.05, 0.115);  // E(F), base frame
-  Eigen::Isometry3d T_bg = Eigen::Isometry3d::Identity();  // gripper: fingers along +x, opening along y
-  T_bg.linear().col(2) = -Eigen::Vector3d::UnitX();
-  T_bg.linear().col(0) = Eigen::Vector3d::UnitY();
-  T_bg.linear().col(1) = T_bg.linear().col(2).cross(T_bg.linear().col(0));
-  T_bg.translation() = Eigen::Vector3d(0.35, -0.10, 0.15);
-  writePcd((dir / "gripper_detected.pcd").string(), *frameToCloud(frame));
-  auto pose = [](const Eigen::Isometry3d& T) {
-    std::string s = "[";
-    for (int i = 0; i < 16; ++i) s += std::to_string(T.matrix()(i / 4, i % 4)) + (i < 15 ? "," : "]");
-    return s;
-  };
-  const PinholeIntrinsics& k = frame.intrinsics;
-  std::ofstream(dir / "snapshots.json") << "{\"object\":\"water_bottle\",\"method\":\"vgg\",\"config_dir\":\"" VSGRASP_CONFIG_DIR
-                                          "\",\"snapshots\":[{\"name\":\"gripper_detected\",\"pcd\":\"gripper_detected.pcd\","
-                                          "\"time_s\":2.0,\"T_base_camera\":"
-                                        << pose(T_bc) << ",\"T_base_gripper\":" << pose(T_bg)
-                                        << ",\"opening_m\":0.11,\"intrinsics\":{\"fx\":" << k.fx << ",\"fy\":" << k.fy
-                                        << ",\"cx\":" << k.cx << ",\"cy\":" << k.cy << ",\"width\":" << k.width
-                                        << ",\"height\":" << k.height << "}}]}\n";
+  const Eigen::Isometry3d T_bg = gripperPose();
   const Eigen::Vector3d g = T_bg * Eigen::Vector3d(0, 0, -0.03);
-  std::ofstream(dir / "run_log.jsonl") << "{\"t\":1.9,\"phase\":\"approach\",\"object\":[" << object.x() << ","
-                                       << object.y() << "," << object.z() << "],\"object_reliable\":true,\"gripper\":["
-                                       << g.x() << "," << g.y() << "," << g.z()
-                                       << "],\"gripper_std_m\":[0.01,0.01,0.01]}\n";
+  const PinholeIntrinsics& k = frame.intrinsics;
+  RunMetadata meta;
+  meta.object = "water_bottle";
+  meta.config_dir = VSGRASP_CONFIG_DIR;
+  RunRecordWriter record(meta);
+  StepRecord step;
+  step.time_s = 1.9, step.phase = Phase::Approach;
+  step.object = object, step.object_reliable = true;
+  step.gripper = g, step.gripper_cov = Eigen::Matrix3d::Identity() * 1e-4;
+  record.addStep(step);
+  step.time_s = 2.5, step.gripper = g + Eigen::Vector3d(0.05, 0, 0);  // after the key frame: on the path only
+  record.addStep(step);
+  Snapshot key;
+  key.name = "gripper_detected", key.frame = frame, key.time_s = 2.0, key.T_base_gripper = T_bg, key.opening_m = 0.11;
+  record.addSnapshot(key);
+  cv::Mat panel(40, 60, CV_8UC1, cv::Scalar(128));
+  record.addImage("gripper_finger1_d_filtered", panel);
+  record.save(dir.string());
   auto src = openViewSource(dir.string(), {});
   ASSERT_EQ(src->size(), 1u);
   const ViewFrame f = src->frame(0);
   ASSERT_EQ(f.finger_spaces.size(), 2u);
   ASSERT_TRUE(f.object);
   ASSERT_TRUE(f.gripper);
+  EXPECT_EQ(f.gripper_path.size(), 2u);
+  EXPECT_NEAR(f.gripper->covariance.trace(), 3e-4, 1e-12);  // a rotation keeps the trace
+  bool panel_shown = false;
+  for (const auto& [name, img] : f.images)
+    panel_shown |= name == "gripper_finger1_d_filtered" && img.type() == CV_8UC3 && img.cols == 60;
+  EXPECT_TRUE(panel_shown);
   // The finger spaces sit where the paper's E_i put them: camera frame = T_cb * T_bg * E_i.
   const Eigen::Vector3d e1_centre = f.finger_spaces[0].pose * (0.5 * (f.finger_spaces[0].min + f.finger_spaces[0].max));
   const Eigen::Vector3d e1_base = T_bc * e1_centre;
@@ -203,6 +222,51 @@ TEST_F(Viewer, GraspRunShowsFingerSpacesObjectAndGripper) {
   EXPECT_GT(inside, 0.9 * cv::countNonZero(cyan));
   const cv::Mat with_object = screenshot(dir.string(), "object");
   EXPECT_GT(cv::countNonZero(colour(with_object, OverlayColours::object, 60)), 200);
+}
+
+TEST_F(Viewer, UnversionedRunFolderIsRefusedWithAClearMessage) {
+  // A run folder as vsgrasp wrote it before the format had a name and version:
+  // snapshots.json beside the key frame and the run log, no run.json.
+  writePcd((dir / "gripper_detected.pcd").string(), *frameToCloud(frame));
+  const PinholeIntrinsics& k = frame.intrinsics;
+  std::ofstream(dir / "snapshots.json") << "{\"object\":\"water_bottle\",\"method\":\"vgg\",\"config_dir\":\"" VSGRASP_CONFIG_DIR
+                                          "\",\"snapshots\":[{\"name\":\"gripper_detected\",\"pcd\":\"gripper_detected.pcd\","
+                                          "\"time_s\":2.0,\"T_base_camera\":"
+                                        << poseText(demoCameraPose()) << ",\"T_base_gripper\":" << poseText(gripperPose())
+                                        << ",\"opening_m\":0.11,\"intrinsics\":{\"fx\":" << k.fx << ",\"fy\":" << k.fy
+                                        << ",\"cx\":" << k.cx << ",\"cy\":" << k.cy << ",\"width\":" << k.width
+                                        << ",\"height\":" << k.height << "}}]}\n";
+  std::ofstream(dir / "run_log.jsonl") << "{\"t\":1.9,\"phase\":\"approach\",\"object\":[0.55,0.05,0.115],"
+                                          "\"object_reliable\":true}\n";
+  std::string message;
+  try {
+    openViewSource(dir.string(), {});
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find((dir / "run.json").string() + ": missing"), std::string::npos) << message;
+  EXPECT_NE(message.find("unversioned"), std::string::npos) << message;
+  EXPECT_NE(message.find("vsgrasp-run version 1"), std::string::npos) << message;
+  // The same from the command line: exit code 1 and the message, no screenshot.
+  if (!haveDisplay()) GTEST_SKIP() << "no X display: run under xvfb-run (ctest does)";
+  const CommandResult r = run(kViewer + " " + dir.string() + " --screenshot " + (dir / "x.png").string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("unversioned"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "x.png"));
+}
+
+TEST_F(Viewer, RunWithoutKeyFramesSaysHowToGetThem) {
+  RunMetadata meta;
+  meta.object = "water_bottle";
+  RunRecordWriter record(meta);
+  record.addStep(StepRecord{});
+  record.save(dir.string());
+  try {
+    openViewSource(dir.string(), {VSGRASP_CONFIG_DIR, "", 1});
+    ADD_FAILURE() << "a run without key frames opened";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("without --no-clouds"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(Viewer, BadInputGivesAClearErrorAndNoFile) {

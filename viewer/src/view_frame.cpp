@@ -1,21 +1,19 @@
 #include "vsgrasp/viewer/view_frame.h"
 
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <deque>
 #include <filesystem>
-#include <fstream>
 
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
-#include "vsgrasp/clouds/pcd_io.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
 #include "vsgrasp/drivers/sim_cell.h"
 #include "vsgrasp/drivers/sim_config.h"
+#include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/roi_extractor.h"
 #include "vsgrasp/perception/segmentation_debug.h"
@@ -99,130 +97,82 @@ class DatasetViewSource : public ViewSource {
   RoiOverlays rois_;
 };
 
-Eigen::Isometry3d poseFromJson(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_array() || j.size() != 16) throw Error(where + ": expected a 4x4 row-major pose (16 numbers)");
-  Eigen::Matrix4d m;
-  for (int i = 0; i < 16; ++i) {
-    if (!j[i].is_number()) throw Error(where + ": pose entries must be numbers");
-    m(i / 4, i % 4) = j[i].get<double>();
-  }
-  Eigen::Isometry3d T;
-  T.matrix() = m;
-  return T;
-}
-
-Eigen::Vector3d vec3(const nlohmann::json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()}; }
-
-// The key frames of a `vsgrasp grasp` run with the run log's estimates.
+// The key frames of a `vsgrasp grasp` run (run_record.h) with the run log's estimates.
 class RunViewSource : public ViewSource {
  public:
-  RunViewSource(const fs::path& dir, ViewOptions o) : dir_(dir) {
-    const fs::path file = dir / "snapshots.json";
-    std::ifstream in(file);
-    if (!in) throw Error(file.string() + ": cannot open");
-    try {
-      in >> run_;
-      run_.at("snapshots").get<std::vector<nlohmann::json>>();
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(file.string() + ": not a grasp run's snapshots.json (" + e.what() + ")");
-    }
-    if (run_["snapshots"].empty()) throw Error(file.string() + ": the run kept no frame (run with a newer vsgrasp grasp)");
-    if (o.config_dir.empty()) o.config_dir = run_.value("config_dir", defaultConfigDir());
-    if (!fs::exists(o.config_dir + "/robot.yaml")) o.config_dir = defaultConfigDir();
-    if (o.object.empty()) o.object = run_.value("object", "");
-    options_ = o;
+  RunViewSource(const fs::path& dir, ViewOptions o) : dir_(dir), run_(loadRunRecord(dir.string())) {
+    if (run_.snapshots.empty())
+      throw Error(dir.string() + ": a grasp run without key frames; rerun `vsgrasp grasp` without --no-clouds");
+    if (o.config_dir.empty()) o.config_dir = run_.metadata.config_dir;
+    if (o.config_dir.empty() || !fs::exists(o.config_dir + "/robot.yaml")) o.config_dir = defaultConfigDir();
+    if (o.object.empty()) o.object = run_.metadata.object;
     robot_ = loadRobotModel(o.config_dir + "/robot.yaml");
     if (!o.object.empty()) object_ = loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);
     rois_ = std::make_unique<RoiOverlays>(o);
-    std::ifstream log(dir / "run_log.jsonl");
-    std::string line;
-    int n = 0;
-    while (std::getline(log, line)) {
-      ++n;
-      if (line.empty()) continue;
-      try {
-        steps_.push_back(nlohmann::json::parse(line));
-      } catch (const nlohmann::json::exception&) {
-        throw Error((dir / "run_log.jsonl").string() + ":" + std::to_string(n) + ": not a JSON object");
-      }
+    for (auto& [name, img] : run_.images) {  // the viewer shows BGR
+      if (img.depth() != CV_8U) continue;
+      if (img.channels() == 1) cv::cvtColor(img, img, cv::COLOR_GRAY2BGR);
+      if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2BGR);
+      if (img.channels() == 3) images_.emplace_back(name, img);
     }
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.path().extension() == ".png") pngs_.push_back(e.path());
-    std::sort(pngs_.begin(), pngs_.end());
+    std::sort(images_.begin(), images_.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   }
-  std::size_t size() const override { return run_["snapshots"].size(); }
+  std::size_t size() const override { return run_.snapshots.size(); }
   std::string describe() const override {
-    return "grasp run " + dir_.string() + " (" + run_.value("method", "?") + ", " + run_.value("object", "?") + ", " +
-           std::to_string(size()) + " key frames, " + std::to_string(steps_.size()) + " logged steps)";
+    return "grasp run " + dir_.string() + " (" + toString(run_.metadata.method) + ", " + run_.metadata.object + ", " +
+           std::to_string(size()) + " key frames, " + std::to_string(run_.steps.size()) + " logged steps)";
   }
   ViewFrame frame(std::size_t i) override {
     if (i >= size()) throw Error(dir_.string() + ": no key frame " + std::to_string(i));
-    const nlohmann::json& s = run_["snapshots"][i];
-    const std::string where = (dir_ / "snapshots.json").string() + ": snapshots[" + std::to_string(i) + "]";
+    const Snapshot& s = run_.snapshots[i];
     ViewFrame v;
-    try {
-      v.name = "run " + dir_.filename().string() + ": " + s.at("name").get<std::string>() + " at " +
-               std::to_string(s.at("time_s").get<double>()).substr(0, 5) + " s";
-      v.cloud = readOrganizedPcd((dir_ / s.at("pcd").get<std::string>()).string()).cloud;
-      const auto& k = s.at("intrinsics");
-      v.intrinsics.fx = k.at("fx"), v.intrinsics.fy = k.at("fy"), v.intrinsics.cx = k.at("cx"), v.intrinsics.cy = k.at("cy");
-      v.intrinsics.width = k.at("width"), v.intrinsics.height = k.at("height");
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(where + ": " + e.what());
+    v.name = "run " + dir_.filename().string() + ": " + s.name + " at " + std::to_string(s.time_s).substr(0, 5) + " s";
+    v.cloud = frameToCloud(s.frame);
+    v.intrinsics = s.frame.intrinsics;
+    const Eigen::Isometry3d T_cb = s.frame.T_base_camera.inverse();
+    rois_->add(v, s.frame.color, (T_cb.linear() * Eigen::Vector3d::UnitZ()).cast<float>());
+    addEstimates(v, T_cb, s.time_s);
+    if (s.T_base_gripper) {
+      const FingerGeometry fg = fingerGeometry(robot_.gripper, s.opening_m);
+      for (int f = 1; f <= 2; ++f) {
+        const FingerSpace e = fingerSpace(fg, f);
+        v.finger_spaces.push_back({T_cb * *s.T_base_gripper, e.min, e.max});
+      }
     }
-    if (int(v.cloud->width) != v.intrinsics.width || int(v.cloud->height) != v.intrinsics.height)
-      throw Error(where + ": the cloud is " + std::to_string(v.cloud->width) + "x" + std::to_string(v.cloud->height) +
-                  ", the intrinsics say " + std::to_string(v.intrinsics.width) + "x" + std::to_string(v.intrinsics.height));
-    const Eigen::Isometry3d T_base_camera = poseFromJson(s["T_base_camera"], where + ".T_base_camera");
-    const Eigen::Isometry3d T_cb = T_base_camera.inverse();
-    const double t = s["time_s"].get<double>();
-    const cv::Mat color = cloudToFrame(*v.cloud, v.intrinsics, where).color;
-    rois_->add(v, color, (T_cb.linear() * Eigen::Vector3d::UnitZ()).cast<float>());
-    // The estimates logged at (or last before) the snapshot, and the whole gripper path.
-    const nlohmann::json* at = nullptr;
-    for (const auto& step : steps_) {
-      if (step.contains("gripper")) v.gripper_path.push_back(T_cb * vec3(step["gripper"]));
-      if (step.value("t", 1e9) <= t + 1e-9) at = &step;
+    v.images.insert(v.images.end(), images_.begin(), images_.end());
+    return v;
+  }
+
+ private:
+  // The estimates logged at (or last before) time t, and the whole gripper path.
+  void addEstimates(ViewFrame& v, const Eigen::Isometry3d& T_cb, double t) const {
+    const StepRecord* at = nullptr;
+    for (const StepRecord& step : run_.steps) {
+      if (step.gripper) v.gripper_path.push_back(T_cb * *step.gripper);
+      if (step.time_s <= t + 1e-9) at = &step;
     }
-    if (at && at->value("object_reliable", false) && at->contains("object") && object_) {
-      const Eigen::Vector3d mid = vec3((*at)["object"]);  // E(F): the axis at mid-height
+    if (at && at->object_reliable && at->object && object_) {
+      const Eigen::Vector3d mid = *at->object;  // E(F): the axis at mid-height
       CylinderOverlay c;
       c.base = T_cb * (mid - Eigen::Vector3d(0, 0, object_->height_m / 2));
       c.axis = T_cb.linear() * Eigen::Vector3d(0, 0, object_->height_m);
       c.radius_m = object_->diameter_m / 2;
       v.object = c;
     }
-    if (at && at->contains("gripper") && at->contains("gripper_std_m")) {
+    if (at && at->gripper) {
       GripperOverlay g;
-      g.position = T_cb * vec3((*at)["gripper"]);
-      const Eigen::Vector3d sd = vec3((*at)["gripper_std_m"]);
-      g.covariance = T_cb.linear() * sd.cwiseAbs2().asDiagonal() * T_cb.linear().transpose();
+      g.position = T_cb * *at->gripper;
+      g.covariance = T_cb.linear() * at->gripper_cov * T_cb.linear().transpose();
       v.gripper = g;
     }
-    if (s.contains("T_base_gripper")) {
-      const Eigen::Isometry3d T_cg = T_cb * poseFromJson(s["T_base_gripper"], where + ".T_base_gripper");
-      const FingerGeometry fg = fingerGeometry(robot_.gripper, s.value("opening_m", robot_.gripper.max_opening_m));
-      for (int f = 1; f <= 2; ++f) {
-        const FingerSpace e = fingerSpace(fg, f);
-        v.finger_spaces.push_back({T_cg, e.min, e.max});
-      }
-    }
-    for (const fs::path& p : pngs_) {
-      cv::Mat img = cv::imread(p.string(), cv::IMREAD_COLOR);
-      if (!img.empty()) v.images.emplace_back(p.stem().string(), img);
-    }
-    return v;
   }
 
- private:
   fs::path dir_;
-  nlohmann::json run_;
-  ViewOptions options_;
+  RunRecord run_;
   RobotModel robot_;
   std::optional<ObjectSpec> object_;
   std::unique_ptr<RoiOverlays> rois_;
-  std::vector<nlohmann::json> steps_;
-  std::vector<fs::path> pngs_;
+  std::vector<std::pair<std::string, cv::Mat>> images_;
 };
 
 // A live camera: each index past the last grabs a new frame.
@@ -263,9 +213,7 @@ std::unique_ptr<ViewSource> openViewSource(const std::string& what, const ViewOp
   }
   if (what == "openni2") return std::make_unique<LiveViewSource>(nullptr, std::make_unique<OpenNI2Camera>(), o);
   const fs::path p(what);
-  if (fs::is_directory(p) && fs::exists(p / "snapshots.json")) return std::make_unique<RunViewSource>(p, o);
-  if (fs::is_directory(p) && fs::exists(p / "run_log.jsonl"))
-    throw Error(what + ": a grasp run without key frames (snapshots.json); rerun `vsgrasp grasp` without --no-clouds");
+  if (looksLikeRunFolder(what)) return std::make_unique<RunViewSource>(p, o);  // refuses old, unversioned ones
   return std::make_unique<DatasetViewSource>(what, o);
 }
 

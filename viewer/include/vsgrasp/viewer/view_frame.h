@@ -57,7 +57,8 @@ struct ViewOptions {
 };
 
 // A sequence of frames: a PCD file or folder, a TUM RGB-D or PNG-pair folder,
-// a grasp run folder (snapshots.json, written by `vsgrasp grasp`), or a live
+// a grasp run folder (run.json manifest, format "vsgrasp-run": vsgrasp/grasp/
+// run_record.h; older unversioned run folders are refused), or a live
 // source ("sim", "openni2"). Frames are numbered from 0; live sources grab a
 // new frame for each index past the last one.
 class ViewSource {
