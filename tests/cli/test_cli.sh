@@ -22,6 +22,10 @@ check grasp-unknown-object 1 "unknown object 'teapot'|teapot" -- "$bin" grasp --
 check grasp-bad-method 105 "method" -- "$bin" grasp --method fast --out "$tmp/grasp_bad"
 check grasp-json 0 '"outcome":"object (not )?touched","success":true' -- "$bin" grasp --seed 1 --json --out "$tmp/grasp"
 check grasp-run-log 0 '"phase":"approach"' -- grep -m1 approach "$tmp/grasp/run_log.jsonl"
+check grasp-run-record 0 '"format_version": 1' -- grep -A1 '"format": "vsgrasp-run"' "$tmp/grasp/run.json"
+touch "$tmp/plain_file"
+check grasp-out-not-a-folder 1 "plain_file: cannot write a run folder there: it exists and is not a folder" -- \
+  "$bin" grasp --out "$tmp/plain_file"
 check demo-sim 0 "demo \(sim\): reliable after" -- "$bin" demo --out "$tmp/demo_sim"
 check info-demo-pcd 0 '"width": 640' -- "$bin" info "$tmp/demo/frame.pcd" --json
 check info-demo-pair 0 "PNG pair" -- "$bin" info "$tmp/demo/frame"
