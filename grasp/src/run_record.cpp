@@ -123,6 +123,7 @@ json manifestJson(const RunRecord& r) {
   j["config_dir"] = m.config_dir;
   j["result"] = kResult;
   j["run_log"] = kRunLog;
+  j["run_log_steps"] = r.steps.size();  // a run log cut at a line boundary is told
   j["images"] = json::array();
   for (const auto& [name, img] : r.images) j["images"].push_back({{"name", name}, {"file", name + ".png"}});
   j["snapshots"] = json::array();
@@ -508,7 +509,14 @@ RunRecord loadRunRecord(const std::string& folder, const RunLoadOptions& o) {
   r.metadata = metadataFrom(m, where);
   const fs::path result = listedFile(dir, m, "result", where);
   r.summary = summaryFrom(readJsonFile(result, " (the result listed in run.json)"), result.string());
-  if (o.steps) r.steps = readRunLog(listedFile(dir, m, "run_log", where));
+  if (o.steps) {
+    const fs::path log = listedFile(dir, m, "run_log", where);
+    r.steps = readRunLog(log);
+    const auto listed = value<std::size_t>(m, "run_log_steps", where);
+    if (r.steps.size() != listed)
+      throw Error(log.string() + ": " + std::to_string(r.steps.size()) + " steps, " + where + " says " +
+                  std::to_string(listed) + " (truncated or not this run's log)");
+  }
   if (o.images)
     forEachListed(m, "images", where, [&](const json& j, const std::string& w) {
       r.images.emplace_back(value<std::string>(j, "name", w), readImageFile(listedFile(dir, j, "file", w).string()));

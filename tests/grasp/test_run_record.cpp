@@ -409,6 +409,9 @@ TEST_F(RunRecordTest, MissingAndCorruptFilesAreNamed) {
   std::ofstream(log) << lines.substr(0, lines.find('\n') + 20);  // line 2 cut short
   e = errorOf([&] { loadRunRecord(run.string()); });
   EXPECT_NE(e.find(log.string() + ":2"), std::string::npos) << e;
+  std::ofstream(log) << lines.substr(0, lines.rfind('\n', lines.size() - 2) + 1);  // the last line gone
+  e = errorOf([&] { loadRunRecord(run.string()); });
+  EXPECT_NE(e.find(log.string() + ": 2 steps, " + (run / "run.json").string() + " says 3"), std::string::npos) << e;
   std::ofstream(log) << "{\"t\":1,\"phase\":\"hover\"}\n";
   e = errorOf([&] { loadRunRecord(run.string()); });
   EXPECT_NE(e.find(log.string() + ":1: field 'phase': unknown phase 'hover'"), std::string::npos) << e;

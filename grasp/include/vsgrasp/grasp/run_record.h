@@ -9,7 +9,7 @@
 //                    "format": "vsgrasp-run", "format_version": 1,
 //                    "vsgrasp_version": the writer's, "object", "method" ("vgg"|"nvgg"),
 //                    "seed", "model_error_mm", "config_dir",
-//                    "result": "result.json", "run_log": "run_log.jsonl",
+//                    "result": "result.json", "run_log": "run_log.jsonl", "run_log_steps": its lines,
 //                    "images": [{"name", "file"}]            key debug images (PNG),
 //                    "snapshots": [{"name", "pcd", "time_s", "stamp_s", "pose_known", "frame_id",
 //                                   "T_base_camera" (16 numbers, 4x4 row-major, m),
