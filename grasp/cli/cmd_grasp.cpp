@@ -9,7 +9,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/run_record.h"
-#include "vsgrasp/grasp/sim_trial.h"
+#include "vsgrasp/sim/sim_trial.h"
 
 namespace fs = std::filesystem;
 
