@@ -222,6 +222,53 @@ void printOutcome(const CampaignResults& r, const fs::path& dir, bool json) {
               dir.string().c_str());
 }
 
+// Runs the plan's trials as child processes, --jobs at a time, into `done`;
+// false when interrupted (the children are killed).
+bool runPlan(const std::string& exe, const TrialsOptions& o, const std::vector<TrialSpec>& plan, const fs::path& out,
+             std::vector<TrialRecord>& done) {
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::deque<TrialSpec> pending(plan.begin(), plan.end());
+  std::map<pid_t, Running> running;
+  Progress progress(int(plan.size()), isatty(STDERR_FILENO) && !o.json);
+  while (!pending.empty() || !running.empty()) {
+    if (g_interrupted) {
+      for (auto& [pid, r] : running) kill(pid, SIGKILL);
+      for (auto& [pid, r] : running) waitpid(pid, nullptr, 0);
+      return false;
+    }
+    while (!pending.empty() && int(running.size()) < o.jobs) {
+      const TrialSpec t = pending.front();
+      pending.pop_front();
+      const fs::path dir = out / "trials" / trialDirName(t);
+      const pid_t pid = spawnTrial(exe, o, t, dir);
+      running[pid] = {t, dir, Clock::now()};
+    }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid > 0 && running.count(pid)) {
+      const Running r = running[pid];
+      running.erase(pid);
+      const double wall = msSince(r.start) / 1000;
+      std::string why;
+      if (r.killed)
+        why = "trial took longer than --trial-timeout " + std::to_string(int(o.trial_timeout_s)) + " s (wall); killed";
+      else if (WIFSIGNALED(status))
+        why = "trial process died of signal " + std::to_string(WTERMSIG(status)) + ": " + lastLine(r.dir / "output.txt");
+      const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      done.push_back(readTrial(r.spec, r.dir, code, wall, why));
+      progress.finished(done.back(), int(done.size()));
+      continue;
+    }
+    for (auto& [p, r] : running)
+      if (!r.killed && msSince(r.start) / 1000 > o.trial_timeout_s) kill(p, SIGKILL), r.killed = true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return true;
+}
+
 int runTrials(const TrialsOptions& o) {
   CampaignSpec spec;
   spec.object = o.object;
@@ -258,48 +305,11 @@ int runTrials(const TrialsOptions& o) {
                plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", o.model_error_mm, o.jobs,
                cache_file.c_str(), cached ? "cached" : "built");
 
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  std::deque<TrialSpec> pending(plan.begin(), plan.end());
-  std::map<pid_t, Running> running;
   std::vector<TrialRecord> done;
-  Progress progress(int(plan.size()), isatty(STDERR_FILENO) && !o.json);
-  while (!pending.empty() || !running.empty()) {
-    if (g_interrupted) {
-      for (auto& [pid, r] : running) kill(pid, SIGKILL);
-      for (auto& [pid, r] : running) waitpid(pid, nullptr, 0);
-      std::fprintf(stderr, "\ntrials: interrupted after %zu of %zu trials; nothing written to %s/results.json\n",
-                   done.size(), plan.size(), o.out.c_str());
-      return 130;
-    }
-    while (!pending.empty() && int(running.size()) < o.jobs) {
-      const TrialSpec t = pending.front();
-      pending.pop_front();
-      const fs::path dir = out / "trials" / trialDirName(t);
-      const pid_t pid = spawnTrial(exe, o, t, dir);
-      running[pid] = {t, dir, Clock::now()};
-    }
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid > 0 && running.count(pid)) {
-      const Running r = running[pid];
-      running.erase(pid);
-      const double wall = msSince(r.start) / 1000;
-      std::string why;
-      if (r.killed)
-        why = "trial took longer than --trial-timeout " + std::to_string(int(o.trial_timeout_s)) + " s (wall); killed";
-      else if (WIFSIGNALED(status))
-        why = "trial process died of signal " + std::to_string(WTERMSIG(status)) + ": " + lastLine(r.dir / "output.txt");
-      const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      done.push_back(readTrial(r.spec, r.dir, code, wall, why));
-      progress.finished(done.back(), int(done.size()));
-      continue;
-    }
-    for (auto& [p, r] : running)
-      if (!r.killed && msSince(r.start) / 1000 > o.trial_timeout_s) kill(p, SIGKILL), r.killed = true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (!runPlan(exe, o, plan, out, done)) {
+    std::fprintf(stderr, "\ntrials: interrupted after %zu of %zu trials; nothing written to %s/results.json\n",
+                 done.size(), plan.size(), o.out.c_str());
+    return 130;
   }
   CampaignResults results;
   results.spec = spec;
