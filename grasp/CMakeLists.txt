@@ -11,6 +11,7 @@ add_library(vsgrasp_grasp
   src/blocks/visual_servo.cpp
   src/blocks/grasp_sequencer.cpp
   src/campaign.cpp
+  src/run_record.cpp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)

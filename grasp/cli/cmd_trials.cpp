@@ -29,6 +29,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/grasp/run_record.h"
 #if VSGRASP_WITH_SIM
 #include "vsgrasp/sim/sim_trial.h"
 #endif
@@ -109,33 +110,30 @@ std::string trialDirName(const TrialSpec& t) {
   return b;
 }
 
-// The result.json a `vsgrasp grasp` child wrote, as a trial record.
+// The run record a `vsgrasp grasp` child wrote (its summary), as a trial record.
 TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code, double wall_s, const std::string& why) {
   TrialRecord t;
   t.spec = spec;
   t.wall_s = wall_s;
-  const fs::path file = dir / "result.json";
-  if (!why.empty() || !fs::exists(file)) {
+  if (!why.empty() || !fs::exists(dir / "run.json")) {
     t.outcome = Outcome::Error;
-    t.error = !why.empty() ? why : "trial process exited with " + std::to_string(exit_code) + " and wrote no result: " +
-                                       lastLine(dir / "output.txt");
+    t.error = !why.empty() ? why : "trial process exited with " + std::to_string(exit_code) +
+                                       " and wrote no run record: " + lastLine(dir / "output.txt");
     return t;
   }
-  std::ifstream in(file);
-  nlohmann::json j;
   try {
-    in >> j;
-    t.outcome = parseOutcome(j.at("outcome").get<std::string>());
-    t.time_s = j.at("time_s").get<double>();
-    t.detect_time_s = j.at("detect_time_s").get<double>();
-    t.final_error_mm = j.at("final_error_mm").get<double>();
-    t.true_final_error_mm = j.at("true_final_error_mm").get<double>();
-    t.corrections = j.at("corrections").get<int>();
-    t.waits = j.at("waits").get<int>();
-    t.error = j.value("error", "");
-  } catch (const std::exception& e) {  // JSON errors and unknown outcomes
+    const RunSummary s = loadRunRecord(dir.string(), {false, false, false}).summary;
+    t.outcome = s.outcome;
+    t.time_s = s.time_s;
+    t.detect_time_s = s.detect_time_s;
+    t.final_error_mm = s.final_error_mm;
+    t.true_final_error_mm = s.true_final_error_mm;
+    t.corrections = s.corrections;
+    t.waits = s.waits;
+    t.error = s.error;
+  } catch (const Error& e) {  // names the file: unreadable, foreign or other version
     t.outcome = Outcome::Error;
-    t.error = file.string() + ": unreadable trial result (" + e.what() + ")";
+    t.error = std::string("unreadable trial record: ") + e.what();
   }
   return t;
 }
@@ -149,7 +147,8 @@ struct Running {
 
 pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const TrialSpec& t, const fs::path& dir) {
   fs::create_directories(dir);
-  fs::remove(dir / "result.json");  // a stale result must not pass for this run's
+  fs::remove(dir / "run.json");  // a stale record must not pass for this run's
+  fs::remove(dir / "result.json");
   std::vector<std::string> args = {exe,
                                    "grasp",
                                    "--quiet",
@@ -223,6 +222,53 @@ void printOutcome(const CampaignResults& r, const fs::path& dir, bool json) {
               dir.string().c_str());
 }
 
+// Runs the plan's trials as child processes, --jobs at a time, into `done`;
+// false when interrupted (the children are killed).
+bool runPlan(const std::string& exe, const TrialsOptions& o, const std::vector<TrialSpec>& plan, const fs::path& out,
+             std::vector<TrialRecord>& done) {
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::deque<TrialSpec> pending(plan.begin(), plan.end());
+  std::map<pid_t, Running> running;
+  Progress progress(int(plan.size()), isatty(STDERR_FILENO) && !o.json);
+  while (!pending.empty() || !running.empty()) {
+    if (g_interrupted) {
+      for (auto& [pid, r] : running) kill(pid, SIGKILL);
+      for (auto& [pid, r] : running) waitpid(pid, nullptr, 0);
+      return false;
+    }
+    while (!pending.empty() && int(running.size()) < o.jobs) {
+      const TrialSpec t = pending.front();
+      pending.pop_front();
+      const fs::path dir = out / "trials" / trialDirName(t);
+      const pid_t pid = spawnTrial(exe, o, t, dir);
+      running[pid] = {t, dir, Clock::now()};
+    }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid > 0 && running.count(pid)) {
+      const Running r = running[pid];
+      running.erase(pid);
+      const double wall = msSince(r.start) / 1000;
+      std::string why;
+      if (r.killed)
+        why = "trial took longer than --trial-timeout " + std::to_string(int(o.trial_timeout_s)) + " s (wall); killed";
+      else if (WIFSIGNALED(status))
+        why = "trial process died of signal " + std::to_string(WTERMSIG(status)) + ": " + lastLine(r.dir / "output.txt");
+      const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      done.push_back(readTrial(r.spec, r.dir, code, wall, why));
+      progress.finished(done.back(), int(done.size()));
+      continue;
+    }
+    for (auto& [p, r] : running)
+      if (!r.killed && msSince(r.start) / 1000 > o.trial_timeout_s) kill(p, SIGKILL), r.killed = true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return true;
+}
+
 int runTrials(const TrialsOptions& o) {
   CampaignSpec spec;
   spec.object = o.object;
@@ -259,48 +305,11 @@ int runTrials(const TrialsOptions& o) {
                plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", o.model_error_mm, o.jobs,
                cache_file.c_str(), cached ? "cached" : "built");
 
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  std::deque<TrialSpec> pending(plan.begin(), plan.end());
-  std::map<pid_t, Running> running;
   std::vector<TrialRecord> done;
-  Progress progress(int(plan.size()), isatty(STDERR_FILENO) && !o.json);
-  while (!pending.empty() || !running.empty()) {
-    if (g_interrupted) {
-      for (auto& [pid, r] : running) kill(pid, SIGKILL);
-      for (auto& [pid, r] : running) waitpid(pid, nullptr, 0);
-      std::fprintf(stderr, "\ntrials: interrupted after %zu of %zu trials; nothing written to %s/results.json\n",
-                   done.size(), plan.size(), o.out.c_str());
-      return 130;
-    }
-    while (!pending.empty() && int(running.size()) < o.jobs) {
-      const TrialSpec t = pending.front();
-      pending.pop_front();
-      const fs::path dir = out / "trials" / trialDirName(t);
-      const pid_t pid = spawnTrial(exe, o, t, dir);
-      running[pid] = {t, dir, Clock::now()};
-    }
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid > 0 && running.count(pid)) {
-      const Running r = running[pid];
-      running.erase(pid);
-      const double wall = msSince(r.start) / 1000;
-      std::string why;
-      if (r.killed)
-        why = "trial took longer than --trial-timeout " + std::to_string(int(o.trial_timeout_s)) + " s (wall); killed";
-      else if (WIFSIGNALED(status))
-        why = "trial process died of signal " + std::to_string(WTERMSIG(status)) + ": " + lastLine(r.dir / "output.txt");
-      const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      done.push_back(readTrial(r.spec, r.dir, code, wall, why));
-      progress.finished(done.back(), int(done.size()));
-      continue;
-    }
-    for (auto& [p, r] : running)
-      if (!r.killed && msSince(r.start) / 1000 > o.trial_timeout_s) kill(p, SIGKILL), r.killed = true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (!runPlan(exe, o, plan, out, done)) {
+    std::fprintf(stderr, "\ntrials: interrupted after %zu of %zu trials; nothing written to %s/results.json\n",
+                 done.size(), plan.size(), o.out.c_str());
+    return 130;
   }
   CampaignResults results;
   results.spec = spec;
