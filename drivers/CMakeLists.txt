@@ -1,7 +1,14 @@
 # vsgrasp_drivers: camera, pan-tilt and arm interfaces; recorded datasets,
 # OpenNI2 and the MuJoCo simulation behind them. Depends on vsgrasp_clouds.
 find_package(mujoco REQUIRED)
+# The arm's nominal kinematics from its URDF: urdfdom reads it, Orocos KDL computes
+# (arm_kinematics.cpp only). Not kdl_parser: Debian's libkdl_parser links the ROS 1
+# runtime (roscpp, rosconsole, log4cxx, libpython: 44 libraries) and its CMake config
+# needs ROS's Python packages.
+find_package(orocos_kdl REQUIRED)
+find_package(urdfdom REQUIRED)
 add_library(vsgrasp_drivers
+  src/arm_kinematics.cpp
   src/dataset_camera.cpp
   src/depth_sensor_model.cpp
   src/mujoco_world.cpp
@@ -12,4 +19,6 @@ add_library(vsgrasp_drivers
   src/sim_arm.cpp
 )
 target_include_directories(vsgrasp_drivers PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(vsgrasp_drivers PUBLIC vsgrasp_clouds PUBLIC mujoco::mujoco PRIVATE EGL ${PCL_IO_LIBRARIES})
+target_link_libraries(vsgrasp_drivers PUBLIC vsgrasp_clouds PUBLIC mujoco::mujoco PRIVATE EGL ${PCL_IO_LIBRARIES}
+                      PRIVATE ${orocos_kdl_LIBRARIES} urdfdom::urdfdom_model)
+target_include_directories(vsgrasp_drivers PRIVATE ${orocos_kdl_INCLUDE_DIRS})

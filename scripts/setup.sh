@@ -20,6 +20,7 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev
   libopenni2-dev
+  liborocos-kdl-dev liburdfdom-dev
   xvfb xauth gnuplot-nox python3
 )
 

@@ -36,6 +36,7 @@ vsgrasp_test(test_perception
 target_link_libraries(test_perception PRIVATE vsgrasp_perception opencv_imgcodecs)
 
 vsgrasp_test(test_drivers
+  drivers/test_arm_kinematics.cpp
   drivers/test_drivers.cpp
   drivers/test_motion.cpp
   drivers/test_active_stereo.cpp)

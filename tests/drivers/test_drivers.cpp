@@ -1,6 +1,8 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <cstdio>
+#include <random>
 #include <fstream>
 #include <sstream>
 
@@ -10,7 +12,9 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/drivers/arm_kinematics.h"
 #include "vsgrasp/drivers/depth_sensor_model.h"
+#include "vsgrasp/drivers/mujoco_world.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
 #include "vsgrasp/drivers/sim_assets.h"
 #include "vsgrasp/drivers/sim_cell.h"
@@ -201,6 +205,59 @@ TEST(Drivers, CylinderMeshHasWrappedTextureCoordinates) {
   EXPECT_EQ(vt, 2 * 17 + 1);
   EXPECT_EQ(f, 4 * 16);
   EXPECT_NE(obj.find("vt 1 1"), std::string::npos);  // u runs from 0 to 1 around
+}
+
+// configs/robot/arm.urdf (the controller's nominal model, KDL) against the MJCF the simulation
+// runs: same joints, limits and gripper-basis pose at the zero, home and limit poses and at
+// random joint vectors within the limits.
+TEST(ArmKinematicsVsMjcf, ForwardKinematicsAgree) {
+  const SimConfig cfg = loadSimConfig(kConfigs);
+  MujocoWorld world(cfg.scene_path);
+  const mjModel* m = world.model();
+  mjData* d = world.data();
+  const ArmKinematics k = ArmKinematics::fromUrdf(kConfigs + "/robot/arm.urdf", "arm_base", "gripper_basis");
+  ASSERT_EQ(k.joints(), kArmJoints);
+  int qadr[kArmJoints];
+  for (int i = 0; i < kArmJoints; ++i) {
+    const int j = world.jointId(kArmJointNames[i]);
+    EXPECT_EQ(k.jointNames()[i], kArmJointNames[i]);
+    EXPECT_DOUBLE_EQ(k.lower()[i], m->jnt_range[2 * j]) << kArmJointNames[i];
+    EXPECT_DOUBLE_EQ(k.upper()[i], m->jnt_range[2 * j + 1]) << kArmJointNames[i];
+    qadr[i] = m->jnt_qposadr[j];
+  }
+  const int site = world.siteId("gripper_basis"), elbow = world.bodyId("forearm");
+  std::vector<Eigen::VectorXd> poses = {Eigen::VectorXd::Zero(kArmJoints), k.lower(), k.upper(),
+                                        Eigen::Map<const Eigen::VectorXd>(cfg.arm_home_rad.data(), kArmJoints)};
+  Eigen::VectorXd alternating = k.lower();
+  for (int i = 1; i < kArmJoints; i += 2) alternating[i] = k.upper()[i];
+  poses.push_back(alternating);
+  std::mt19937_64 rng(2026);
+  for (int s = 0; s < 250; ++s) {
+    Eigen::VectorXd q(kArmJoints);
+    for (int i = 0; i < kArmJoints; ++i) q[i] = std::uniform_real_distribution<double>(k.lower()[i], k.upper()[i])(rng);
+    poses.push_back(q);
+  }
+  double worst_m = 0, worst_rad = 0, worst_elbow_m = 0;
+  for (const Eigen::VectorXd& q : poses) {
+    for (int i = 0; i < kArmJoints; ++i) d->qpos[qadr[i]] = q[i];
+    mj_kinematics(m, d);
+    Eigen::Isometry3d mj = Eigen::Isometry3d::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) mj.linear()(r, c) = d->site_xmat[9 * site + 3 * r + c];
+    mj.translation() = Eigen::Map<const Eigen::Vector3d>(d->site_xpos + 3 * site);
+    const Eigen::Isometry3d kdl = k.forward(q);
+    worst_m = std::max(worst_m, (kdl.translation() - mj.translation()).norm());
+    worst_rad = std::max(worst_rad, Eigen::AngleAxisd(kdl.linear().transpose() * mj.linear()).angle());
+    worst_elbow_m = std::max(worst_elbow_m, (k.forward(q, "forearm").translation() -
+                                             Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * elbow)).norm());
+  }
+  EXPECT_LT(worst_m, 0.001);
+  EXPECT_LT(worst_rad, 0.001);
+  EXPECT_LT(worst_elbow_m, 0.001);
+  std::printf("URDF vs MJCF at %zu joint vectors: worst gripper-basis error %.3g m, %.3g rad; elbow %.3g m\n",
+              poses.size(), worst_m, worst_rad, worst_elbow_m);
+  RecordProperty("worst_position_m", std::to_string(worst_m));
+  RecordProperty("worst_rotation_rad", std::to_string(worst_rad));
 }
 
 TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
