@@ -37,6 +37,7 @@ arm:                                  # the simulated arm's servo loop
   gravity_compensation: true          # bool, the controller cancels gravity on the links (no sag); default true
   elbow_preference_gain: 0.05         # rad per m per IK iteration, null-space step moving the elbow along elbow_away (0 = off), [0, 0.5]; default 0.05
   elbow_away: [0.0, -1.0, 0.0]        # base-frame direction, away from the camera mast (the forearm hid the fingers otherwise); default [0, -1, 0]
+  urdf: robot/arm.urdf                # the controller's nominal kinematics (forward/inverse, straight-line waypoints), relative to configs/; MuJoCo stays the physical truth; default robot/arm.urdf
   home_rad: [-1.509, 0.433, 1.085, 2.145, 2.461, 0.724, -1.447]  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera); default as shown
 pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]; default 2.0
 arm_error:                            # the low-accuracy arm (paper: ~3 cm, not repeatable)

@@ -21,6 +21,7 @@ add_executable(vsgrasp
   cli/cmd_sim.cpp
   cli/cmd_grasp.cpp
   cli/cmd_bench_perception.cpp
+  cli/cmd_bench_kinematics.cpp
   cli/cmd_trials.cpp
 )
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,6 +1,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
@@ -15,6 +16,15 @@ const std::array<const char*, kArmJoints> kArmActuatorNames = {"j1", "j2", "j3",
 namespace {
 const auto& kJoints = kArmJointNames;
 const auto& kActuators = kArmActuatorNames;
+
+// The chain from the base to the gripper basis G (configs/robot/arm.urdf: the MJCF's site).
+ArmKinematics nominalKinematics(const std::string& urdf_path) {
+  try {
+    return ArmKinematics::fromUrdf(urdf_path, "arm_base", "gripper_basis");
+  } catch (const Error& e) {
+    throw Error(std::string("sim arm (sim.yaml arm.urdf): ") + e.what());
+  }
+}
 
 Eigen::Isometry3d sitePose(const mjModel* m, const mjData* d, int site) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -43,6 +53,7 @@ ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
 
 void ArmMotionParams::validate() const {
   if (!(max_joint_speed_rad_s > 0)) throw Error("arm motion: max_joint_speed_rad_s must be > 0");
+  if (urdf_path.empty()) throw Error("arm motion: urdf_path (sim.yaml arm.urdf) is not set");
 }
 
 ArmMotionParams parseArmMotionParams(const ConfigNode& s) {
@@ -53,16 +64,29 @@ ArmMotionParams parseArmMotionParams(const ConfigNode& s) {
   const auto away = s.numbers("elbow_away", 3, 3, -1.0, 1.0);
   p.elbow_away = Eigen::Vector3d(away[0], away[1], away[2]);
   if (p.elbow_preference_gain > 0 && p.elbow_away.norm() < 1e-6) s.fail("elbow_away", "must not be zero while elbow_preference_gain > 0");
+  p.urdf_path = (std::filesystem::path(s.file()).parent_path() / s.text("urdf")).string();  // read by SimArm
   s.rejectUnknownKeys();
   return p;
 }
 
 SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionParams& motion)
-    : world_(world), p_(error), motion_(motion), scratch_(mj_makeData(world.model())), rng_(error.seed) {
+    : world_(world), p_(error), motion_((motion.validate(), motion)),
+      nominal_(nominalKinematics(motion.urdf_path)), rng_(error.seed) {
   p_.validate();
-  motion_.validate();
   site_ = world_.siteId("gripper_basis");
-  if (motion_.elbow_preference_gain > 0) elbow_body_ = world_.bodyId("forearm");  // the elbow joint's body
+  if (nominal_.joints() != kArmJoints)
+    throw Error("sim arm: " + motion_.urdf_path + " has " + std::to_string(nominal_.joints()) +
+                " joints from arm_base to gripper_basis, the MJCF arm " + std::to_string(kArmJoints));
+  for (int i = 0; i < kArmJoints; ++i)
+    if (nominal_.jointNames()[i] != kJoints[i])
+      throw Error("sim arm: joint " + std::to_string(i + 1) + " of " + motion_.urdf_path + " is '" +
+                  nominal_.jointNames()[i] + "', the MJCF's '" + kJoints[i] + "'");
+  // Redundancy: move the elbow along elbow_away (away from the camera mast: a raised elbow
+  // on the camera's side put the forearm across its view of the fingers) in the task's null
+  // space, so the gripper pose is unaffected.
+  ik_.elbow_gain = motion_.elbow_preference_gain;
+  ik_.elbow_link = "forearm";  // the elbow joint's link
+  ik_.elbow_away = motion_.elbow_away;
   for (int i = 0; i < kArmJoints; ++i) {
     qadr_[i] = world_.model()->jnt_qposadr[world_.jointId(kJoints[i])];
     dof_[i] = world_.model()->jnt_dofadr[world_.jointId(kJoints[i])];
@@ -76,10 +100,7 @@ SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionP
   hook_ = world_.addPreStep([this] { preStep(); });
 }
 
-SimArm::~SimArm() {
-  world_.removePreStep(hook_);
-  mj_deleteData(scratch_);
-}
+SimArm::~SimArm() { world_.removePreStep(hook_); }
 
 void SimArm::preStep() {
   const mjModel* m = world_.model();
@@ -115,14 +136,11 @@ void SimArm::reset(const ArmJoints& q) {
   mj_forward(world_.model(), d);
 }
 
-Eigen::Isometry3d SimArm::forward(const ArmJoints& q) const {
-  const mjModel* m = world_.model();
-  mjData* d = scratch_;
-  mju_copy(d->qpos, world_.data()->qpos, m->nq);
-  for (int i = 0; i < kArmJoints; ++i) d->qpos[qadr_[i]] = q[i];
-  mj_kinematics(m, d);
-  return sitePose(m, d, site_);
-}
+namespace {
+Eigen::VectorXd toVector(const ArmJoints& q) { return Eigen::Map<const Eigen::VectorXd>(q.data(), Eigen::Index(q.size())); }
+}  // namespace
+
+Eigen::Isometry3d SimArm::forward(const ArmJoints& q) const { return nominal_.forward(toVector(q)); }
 
 ArmJoints SimArm::inverse(const Eigen::Isometry3d& target, const ArmJoints& seed) const {
   // Damped least squares can stall in a local minimum or on a joint limit:
@@ -138,54 +156,12 @@ ArmJoints SimArm::inverse(const Eigen::Isometry3d& target, const ArmJoints& seed
 }
 
 ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& seed, bool strict) const {
-  const mjModel* m = world_.model();
-  mjData* d = scratch_;
-  mju_copy(d->qpos, world_.data()->qpos, m->nq);
-  ArmJoints q = seed;
-  std::vector<mjtNum> jacp(3 * m->nv), jacr(3 * m->nv);
-  double pos_err = 1e9, rot_err = 1e9;
-  for (int it = 0; it < 200; ++it) {
-    for (int i = 0; i < kArmJoints; ++i) d->qpos[qadr_[i]] = q[i];
-    mj_kinematics(m, d);
-    mj_comPos(m, d);
-    const Eigen::Isometry3d T = sitePose(m, d, site_);
-    const Eigen::Vector3d ep = target.translation() - T.translation();
-    const Eigen::AngleAxisd aa(target.linear() * T.linear().transpose());
-    const Eigen::Vector3d er = aa.angle() * aa.axis();
-    pos_err = ep.norm(), rot_err = er.norm();
-    if (pos_err < 2e-4 && rot_err < 2e-3) break;
-    mj_jacSite(m, d, jacp.data(), jacr.data(), site_);
-    Eigen::Matrix<double, 6, kArmJoints> J;
-    for (int i = 0; i < kArmJoints; ++i) {
-      for (int r = 0; r < 3; ++r) J(r, i) = jacp[r * m->nv + dof_[i]], J(r + 3, i) = jacr[r * m->nv + dof_[i]];
-    }
-    Eigen::Matrix<double, 6, 1> e;
-    e << ep, 0.5 * er;
-    const double lambda = 0.05;
-    const Eigen::Matrix<double, 6, 6> JJt = J * J.transpose() + lambda * lambda * Eigen::Matrix<double, 6, 6>::Identity();
-    Eigen::Matrix<double, kArmJoints, 1> dq = J.transpose() * JJt.ldlt().solve(e);
-    if (elbow_body_ >= 0) {
-      // Redundancy: move the elbow along elbow_away (away from the camera mast: a raised
-      // elbow on the camera's side put the forearm across its view of the fingers) in the
-      // task's null space, so the gripper pose is unaffected.
-      mj_jacBody(m, d, jacp.data(), nullptr, elbow_body_);
-      const Eigen::Vector3d away = motion_.elbow_away.normalized();
-      Eigen::Matrix<double, kArmJoints, 1> grad;
-      for (int i = 0; i < kArmJoints; ++i)
-        grad(i) = away.x() * jacp[dof_[i]] + away.y() * jacp[m->nv + dof_[i]] + away.z() * jacp[2 * m->nv + dof_[i]];
-      const Eigen::Matrix<double, kArmJoints, kArmJoints> N =
-          Eigen::Matrix<double, kArmJoints, kArmJoints>::Identity() - J.transpose() * JJt.ldlt().solve(J);
-      dq += N * (motion_.elbow_preference_gain * grad);
-    }
-    for (int i = 0; i < kArmJoints; ++i) {
-      const int j = world_.jointId(kJoints[i]);
-      q[i] = std::clamp(q[i] + std::clamp(dq(i), -0.2, 0.2), double(m->jnt_range[2 * j]), double(m->jnt_range[2 * j + 1]));
-    }
-  }
-  if (strict && (pos_err > 0.002 || rot_err > 0.05))
-    throw OutOfReach("arm: pose out of reach (" + std::to_string(1000 * pos_err) + " mm, " + std::to_string(rot_err) +
-                " rad from the target)");
-  return q;
+  IkOptions o = ik_;
+  o.strict = strict;
+  const Eigen::VectorXd q = nominal_.inverse(target, toVector(seed), o);
+  ArmJoints out;
+  std::copy(q.data(), q.data() + q.size(), out.begin());
+  return out;
 }
 
 void SimArm::commandJoints(const ArmJoints& q) {

@@ -20,6 +20,7 @@ void addRecordCommand(CLI::App& app);
 void addBenchSimCommand(CLI::App& bench);
 void addGraspCommand(CLI::App& app);
 void addBenchPerceptionCommand(CLI::App& bench);
+void addBenchKinematicsCommand(CLI::App& bench);
 void addTrialsCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 

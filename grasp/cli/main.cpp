@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   vsgrasp::cli::addBenchSimCommand(*bench);
   vsgrasp::cli::addGraspCommand(app);
   vsgrasp::cli::addBenchPerceptionCommand(*bench);
+  vsgrasp::cli::addBenchKinematicsCommand(*bench);
   vsgrasp::cli::addTrialsCommand(app);
   vsgrasp::cli::addReportCommand(app);
   try {

@@ -268,7 +268,11 @@ TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
   // Nominal kinematics: inverse then forward gives the pose back.
   ArmErrorParams exact;
   exact.sigma_m = exact.drift_step_m = 0;
-  SimArm arm(cell.world(), exact);
+  SimArm arm(cell.world(), exact, cfg.arm_motion);
+  // The nominal model is the URDF: a missing one names the file and the field.
+  ArmMotionParams no_urdf = cfg.arm_motion;
+  no_urdf.urdf_path = kConfigs + "/robot/none.urdf";
+  EXPECT_ERROR_MENTIONS(SimArm(cell.world(), exact, no_urdf), "sim.yaml arm.urdf", "none.urdf");
   const ArmJoints q = arm.inverse(T, arm.state().commanded);
   EXPECT_LT((arm.forward(q).translation() - T.translation()).norm(), 0.002);
   // With no injected error the servos land within a centimetre.
@@ -281,7 +285,7 @@ TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
   far.translation() = Eigen::Vector3d(2.0, 0, 0.2);
   EXPECT_ERROR_MENTIONS(arm.commandPose(far), "out of reach");
   // The injected error: fresh per move, mean |e| = sigma 2 sqrt(2 / pi) (30 mm by default).
-  SimArm noisy(cell.world(), cfg.arm_error);
+  SimArm noisy(cell.world(), cfg.arm_error, cfg.arm_motion);
   double sum = 0;
   const int moves = 200;
   Eigen::Vector3d first = Eigen::Vector3d::Zero();
@@ -312,7 +316,7 @@ TEST(SimPhysics, CentredGraspLiftsTheBottleFifteenCentimetresWithoutSlip) {
   cell.world().step(100);
   ArmErrorParams exact;
   exact.sigma_m = exact.drift_step_m = 0;
-  SimArm arm(cell.world(), exact);
+  SimArm arm(cell.world(), exact, loadSimConfig(kConfigs).arm_motion);
   const int body = cell.world().bodyId("water_bottle");
   auto bottle = [&] {
     const double* p = cell.world().data()->xpos + 3 * body;

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/drivers/arm_kinematics.h"
 
 struct mjData_;
 
@@ -94,13 +95,15 @@ struct ArmMotionParams {
   // elbow_away (base frame); 0 = plain damped least squares.
   double elbow_preference_gain = 0.05;
   Eigen::Vector3d elbow_away = -Eigen::Vector3d::UnitY();
+  // The controller's nominal kinematics (configs/robot/arm.urdf, sim.yaml arm.urdf), absolute.
+  std::string urdf_path;
   void validate() const;
 };
 ArmMotionParams parseArmMotionParams(const ConfigNode& section);
 
 class SimArm : public Arm {
  public:
-  SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionParams& motion = {});
+  SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionParams& motion);
   ~SimArm() override;
   SimArm(const SimArm&) = delete;
   SimArm& operator=(const SimArm&) = delete;
@@ -114,7 +117,7 @@ class SimArm : public Arm {
 
   // Where the gripper basis really is (simulation ground truth).
   Eigen::Isometry3d truePose() const;
-  // Nominal forward kinematics of joint angles (no error).
+  // Nominal forward kinematics of joint angles (no error): the URDF's (ArmKinematics), not MuJoCo's.
   Eigen::Isometry3d forward(const ArmJoints& q) const;
   // Nominal inverse kinematics (damped least squares from `seed`); throws when
   // the pose cannot be reached within 2 mm and 0.05 rad.
@@ -131,14 +134,14 @@ class SimArm : public Arm {
   ArmJoints target_{}, setpoint_{};  // commanded joints; servo set-points on their way there
   std::vector<ArmJoints> path_;      // joint waypoints of a Cartesian straight line, next first
   std::size_t next_waypoint_ = 0;
-  mjData_* scratch_;                 // kinematics of the nominal model, apart from the world's state
+  ArmKinematics nominal_;            // the controller's model; MuJoCo is only the physical truth
+  IkOptions ik_;
   int hook_;
   std::mt19937_64 rng_;
   Eigen::Vector3d drift_ = Eigen::Vector3d::Zero(), fresh_ = Eigen::Vector3d::Zero(), last_error_ = Eigen::Vector3d::Zero();
   bool first_move_ = true;
   ArmState state_;
   int site_, qadr_[kArmJoints], dof_[kArmJoints], act_[kArmJoints], finger_act_[2];
-  int elbow_body_ = -1;
 };
 
 class SimPanTilt : public PanTilt {
