@@ -44,6 +44,8 @@ check segment-missing 1 "nowhere.pcd" -- "$bin" segment "$tmp/nowhere.pcd"
 mkdir -p "$tmp/badcfg"; cp "$src"/configs/*.yaml "$tmp/badcfg/"
 sed -i 's/k2_px: 6 /k2_px: -1 /' "$tmp/badcfg/perception.yaml"
 check segment-bad-config 1 "roi.depth_edges.k2_px" -- "$bin" segment "$tmp/demo/frame.pcd" --config-dir "$tmp/badcfg"
+# The nominal kinematics: KDL on the URDF answers as the former MuJoCo path did (IK within 2 mm on every pose).
+check bench-kinematics 0 '"ik_kdl_reached":20,' -- "$bin" bench kinematics --poses 20 --json
 check bench-segment 0 "speed-up vs peer" -- "$bin" bench segment "$tmp/demo/frame.pcd" --repeats 1
 check bench-segment-bad-peer 1 "--peers: unknown peer 'fast'" -- "$bin" bench segment "$tmp/demo/frame.pcd" --peers organised,fast
 check bench-segment-none-and-peer 1 "--peers: 'none' cannot" -- "$bin" bench segment "$tmp/demo/frame.pcd" --peers none,lccp
