@@ -189,7 +189,7 @@ Eigen::VectorXd ArmKinematics::inverse(const Eigen::Isometry3d& target, const Ei
   KDL::ChainFkSolverPos_recursive fk(k.chain);
   KDL::ChainJntToJacSolver jac(k.chain);
   KDL::JntArray qk{unsigned(n)};
-  KDL::Jacobian Jk{unsigned(n)}, Je{unsigned(n)};
+  KDL::Jacobian Jk{unsigned(n)};
   KDL::Frame F;
   const Eigen::Vector3d away = o.elbow_away.normalized();
   Eigen::VectorXd q = seed;
@@ -213,11 +213,16 @@ Eigen::VectorXd ArmKinematics::inverse(const Eigen::Isometry3d& target, const Ei
     Eigen::VectorXd dq = J.transpose() * ldlt.solve(e);
     if (elbow) {
       // Push the elbow along `away` in the tip task's null space: the tip pose is unaffected.
-      jac.JntToJac(qk, Je, elbow_segments);
-      Eigen::VectorXd grad = Je.data.topRows<3>().transpose() * away;
-      grad.tail(n - elbow_joints).setZero();
-      const Eigen::MatrixXd N = Eigen::MatrixXd::Identity(n, n) - J.transpose() * ldlt.solve(J);
-      dq += N * (o.elbow_gain * grad);
+      // The elbow's velocity from the tip's twist (v_e = v + w x (p_e - p)) and N g applied as
+      // g - J^T (J J^T + lambda^2 I)^-1 J g: no second Jacobian, no n x n projector.
+      KDL::Frame E;
+      fk.JntToCart(qk, E, elbow_segments);
+      const Eigen::Vector3d r = Eigen::Vector3d(E.p.x(), E.p.y(), E.p.z()) - T.translation();
+      Eigen::VectorXd grad = Eigen::VectorXd::Zero(n);
+      for (int i = 0; i < elbow_joints; ++i)
+        grad[i] = away.dot(J.col(i).head<3>() + J.col(i).tail<3>().cross(r));
+      grad *= o.elbow_gain;
+      dq += grad - J.transpose() * ldlt.solve(J * grad);
     }
     for (int i = 0; i < n; ++i)
       q[i] = std::clamp(q[i] + std::clamp(dq[i], -o.max_step_rad, o.max_step_rad), k.lower[i], k.upper[i]);
