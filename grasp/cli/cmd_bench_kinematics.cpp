@@ -15,10 +15,10 @@
 #include "commands.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/stopwatch.h"
-#include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/arm_kinematics.h"
-#include "vsgrasp/drivers/mujoco_world.h"
-#include "vsgrasp/drivers/sim_config.h"
+#include "vsgrasp/sim/mujoco_world.h"
+#include "vsgrasp/sim/sim_arm.h"
+#include "vsgrasp/sim/sim_config.h"
 
 namespace vsgrasp::cli {
 
