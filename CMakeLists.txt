@@ -24,11 +24,9 @@ if(VSGRASP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# Debian's PCL 1.13 is built as C++14, where Eigen-aligned classes use their
-# own operator new/delete; a C++17 user would switch to the standard aligned
-# new and free PCL's objects with the wrong allocator (PCL pull request 5793
-# sets this for PCL >= 1.14). Keep Eigen's C++14 mechanism everywhere.
-add_compile_definitions(EIGEN_HAS_CXX17_OVERALIGN=0)
+# EIGEN_HAS_CXX17_OVERALIGN=0 is a PUBLIC definition of vsgrasp_clouds
+# (clouds/CMakeLists.txt), so consumers of the installed package get it too.
+# Warnings are this build's business only: not exported.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
 # Only the PCL components we use: keeps include paths and link lines short.
@@ -42,6 +40,8 @@ if(VSGRASP_WITH_SIM)
   find_package(mujoco REQUIRED)  # here, not in drivers/sim: the sim tests link it too
 endif()
 
+include(cmake/VsgraspInstall.cmake)
+
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/vsgrasp/version.h @ONLY)
 
@@ -53,6 +53,7 @@ if(VSGRASP_WITH_SIM)
   add_subdirectory(drivers/sim)
 endif()
 add_subdirectory(viewer)
+vsgrasp_install_package()
 
 if(VSGRASP_BUILD_TESTS)
   enable_testing()

@@ -18,3 +18,4 @@ target_include_directories(vsgrasp_drivers PUBLIC $<BUILD_INTERFACE:${CMAKE_CURR
 target_link_libraries(vsgrasp_drivers PUBLIC vsgrasp_clouds PRIVATE ${PCL_IO_LIBRARIES}
                       PRIVATE ${orocos_kdl_LIBRARIES} urdfdom::urdfdom_model)
 target_include_directories(vsgrasp_drivers PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+vsgrasp_install_library(vsgrasp_drivers)

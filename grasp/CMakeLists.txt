@@ -7,6 +7,7 @@ add_library(vsgrasp_grasp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)
+vsgrasp_install_library(vsgrasp_grasp)
 
 # The `vsgrasp` command-line tool; the simulation's commands only with VSGRASP_WITH_SIM.
 add_executable(vsgrasp
@@ -30,6 +31,7 @@ else()
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=0)
 endif()
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
+vsgrasp_install_program(vsgrasp)
 
 # `bench segment`'s PCL peers: pcl_features and pcl_segmentation load only
 # when a peer runs (pcl_peer.h). Headers only from vsgrasp_clouds (Cloud).

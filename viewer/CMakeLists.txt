@@ -21,6 +21,8 @@ if(VSGRASP_WITH_SIM)
 else()
   target_compile_definitions(vsgrasp_viewer PRIVATE VSGRASP_WITH_SIM=0)
 endif()
+vsgrasp_install_library(vsgrasp_viewer)
 
 add_executable(vsgrasp-viewer app/main.cpp)
 target_link_libraries(vsgrasp-viewer PRIVATE vsgrasp_viewer CLI11::CLI11)
+vsgrasp_install_program(vsgrasp-viewer)

@@ -16,3 +16,4 @@ add_library(vsgrasp_sim
 target_include_directories(vsgrasp_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # MuJoCo stays PRIVATE: no public header of ours includes it.
 target_link_libraries(vsgrasp_sim PUBLIC vsgrasp_drivers vsgrasp_grasp PRIVATE mujoco::mujoco EGL)
+vsgrasp_install_library(vsgrasp_sim)
