@@ -4,7 +4,7 @@
 
      Every number is copied from configs/sim/grasp_scene.xml (MuJoCo 2.2.2 MJCF), body
      "arm_base" and its descendants; keep the two in step (the test
-     ArmKinematicsVsMjcf.ForwardKinematicsAgree checks it):
+     ArmKinematicsVsMjcf.ForwardKinematicsAgree in tests/sim checks it):
      - joint <origin xyz>: the child body's `pos` in its parent body (the MJCF joints
        have no `pos` of their own, so each joint sits at its body's origin);
      - joint <axis>: the MJCF joint `axis`; joint names are the MJCF joint names;
