@@ -31,8 +31,8 @@ add_executable(vsgrasp
   cli/cmd_trials.cpp
 )
 if(VSGRASP_WITH_SIM)
-  target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp)
-  target_link_libraries(vsgrasp PRIVATE vsgrasp_sim)
+  target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp cli/cmd_bench_kinematics.cpp)
+  target_link_libraries(vsgrasp PRIVATE vsgrasp_sim mujoco::mujoco)  # mujoco: bench kinematics' peer
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=1)
 else()
   target_sources(vsgrasp PRIVATE cli/cmd_without_sim.cpp)

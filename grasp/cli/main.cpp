@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
     vsgrasp::cli::addBenchSimCommand(*bench);
     vsgrasp::cli::addGraspCommand(app);
     vsgrasp::cli::addBenchPerceptionCommand(*bench);
+    vsgrasp::cli::addBenchKinematicsCommand(*bench);
 #else
     vsgrasp::cli::addWithoutSimCommands(app, *bench);
 #endif
