@@ -101,3 +101,11 @@ add_test(NAME install.consumer
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-test ${CMAKE_INSTALL_LIBDIR}
                  "${CMAKE_CXX_COMPILER_LAUNCHER}")
 set_tests_properties(install.consumer PROPERTIES TIMEOUT 900)
+
+# Issue 15's readability target: no function in grasp/ longer than 80 lines.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME style.grasp_function_lengths
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/function_lengths.py --max 80 --top 3
+                   ${PROJECT_SOURCE_DIR}/grasp/src ${PROJECT_SOURCE_DIR}/grasp/cli ${PROJECT_SOURCE_DIR}/grasp/include)
+endif()
