@@ -3,17 +3,7 @@
 # Usage: test_cli.sh VSGRASP_BINARY SHARED_DATA_DIR SOURCE_DIR
 set -u
 bin="$1"; data="$2"; src="$3"
-tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
-pass=0; fail=0
-check() {  # check NAME EXPECTED_EXIT PATTERN -- command...
-  local name="$1" want="$2" pattern="$3"; shift 4
-  local out; out="$("$@" 2>&1)"; local rc=$?
-  if [ "$rc" -eq "$want" ] && grep -qE -- "$pattern" <<<"$out"; then
-    pass=$((pass + 1))
-  else
-    fail=$((fail + 1)); echo "FAIL $name: exit $rc (want $want), output:"; echo "$out" | head -20
-  fi
-}
+. "$(dirname "${BASH_SOURCE[0]}")/check.sh"
 
 check help 0 "info" -- "$bin" --help
 check no-subcommand 106 "subcommand" -- "$bin"

@@ -5,17 +5,7 @@
 # Usage: test_cli_nosim.sh VSGRASP_BINARY VIEWER_BINARY BUILD_DIR
 set -u
 bin="$1"; viewer="$2"; build="$3"
-tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
-pass=0; fail=0
-check() {  # check NAME EXPECTED_EXIT PATTERN -- command...
-  local name="$1" want="$2" pattern="$3"; shift 4
-  local out; out="$("$@" 2>&1)"; local rc=$?
-  if [ "$rc" -eq "$want" ] && grep -qE -- "$pattern" <<<"$out"; then
-    pass=$((pass + 1))
-  else
-    fail=$((fail + 1)); echo "FAIL $name: exit $rc (want $want), output:"; echo "$out" | head -20
-  fi
-}
+. "$(dirname "${BASH_SOURCE[0]}")/check.sh"
 
 check demo-no-sim 0 "demo: [0-9]+ superpixels, 3 ROIs" -- "$bin" demo --out "$tmp/demo" --no-sim
 check demo-sim-refused 1 "VSGRASP_WITH_SIM=ON" -- "$bin" demo --out "$tmp/demo2"
