@@ -40,7 +40,7 @@ if(VSGRASP_WITH_SIM)
   find_package(mujoco REQUIRED)  # here, not in drivers/sim: the sim tests link it too
 endif()
 
-include(cmake/VsgraspInstall.cmake)
+include(scripts/cmake/VsgraspInstall.cmake)  # CMake helpers live in scripts/: the top level is fixed
 
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/vsgrasp/version.h @ONLY)

@@ -36,7 +36,7 @@ target_compile_features(vsgrasp_clouds PUBLIC cxx_std_17)
 if(VSGRASP_SANITIZE)  # instrumented static libraries need the sanitizer runtimes wherever they are linked
   target_link_options(vsgrasp_clouds INTERFACE -fsanitize=address,undefined)
 endif()
-# Only relative paths (cmake/VsgraspInstall.cmake): no source path in the binaries.
+# Only relative paths (scripts/cmake/VsgraspInstall.cmake): no source path in the binaries.
 set_property(SOURCE src/config.cpp APPEND PROPERTY COMPILE_DEFINITIONS
              VSGRASP_BIN_TO_CONFIG_DIR="${VSGRASP_BIN_TO_CONFIG_DIR}")
 set_property(SOURCE src/module_loader.cpp APPEND PROPERTY COMPILE_DEFINITIONS

@@ -67,7 +67,7 @@ function(vsgrasp_install_package)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/configs/ DESTINATION ${VSGRASP_INSTALL_CONFIGDIR})
   install(FILES ${PROJECT_BINARY_DIR}/generated/vsgrasp/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vsgrasp)
   install(EXPORT vsgrasp-targets NAMESPACE vsgrasp:: FILE vsgrasp-targets.cmake DESTINATION ${VSGRASP_INSTALL_CMAKEDIR})
-  configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/vsgrasp-config.cmake.in
+  configure_package_config_file(${PROJECT_SOURCE_DIR}/scripts/cmake/vsgrasp-config.cmake.in
                                 ${PROJECT_BINARY_DIR}/vsgrasp-config.cmake
                                 INSTALL_DESTINATION ${VSGRASP_INSTALL_CMAKEDIR}
                                 PATH_VARS VSGRASP_INSTALL_CONFIGDIR VSGRASP_INSTALL_MODULEDIR)
