@@ -164,6 +164,7 @@ bool GraspTask::Impl::step() {
   StepRecord rec;
   rec.time_s = t;
   rec.phase = seq.phase();
+  rec.pan_tilt_rad = pt;
   rec.commanded = as.commanded_pose * centre_G;
   if (localiser.object()) rec.object = *localiser.object(), rec.object_reliable = true;
   const auto perception0 = std::chrono::steady_clock::now();

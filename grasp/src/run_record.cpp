@@ -45,6 +45,7 @@ json stepJson(const StepRecord& s) {
   json j;
   j["t"] = num(s.time_s);
   j["phase"] = toString(s.phase);
+  j["pan_tilt_rad"] = {num(s.pan_tilt_rad.x()), num(s.pan_tilt_rad.y())};
   if (s.object) j["object"] = vec(*s.object);
   j["object_q"] = num(s.object_q);
   j["object_reliable"] = s.object_reliable;
@@ -356,6 +357,8 @@ StepRecord stepFrom(const json& j, const std::string& where) {
   StepRecord s;
   s.time_s = dbl(j, "t", where);
   s.phase = parsed(j, "phase", where, parsePhase);
+  // Added within version 1: older v1 logs lack it (read as zero).
+  if (j.contains("pan_tilt_rad")) s.pan_tilt_rad = numbers(j["pan_tilt_rad"], 2, 1, fieldPath(where, "pan_tilt_rad"));
   if (j.contains("object")) s.object = vec3(j, "object", where);
   s.object_q = dbl(j, "object_q", where);
   s.object_reliable = value<bool>(j, "object_reliable", where);

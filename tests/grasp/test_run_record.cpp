@@ -146,6 +146,7 @@ void expectSameStep(const StepRecord& a, const StepRecord& b, std::size_t i) {
   SCOPED_TRACE("step " + std::to_string(i));
   EXPECT_TRUE(same(a.time_s, b.time_s));
   EXPECT_EQ(a.phase, b.phase);
+  EXPECT_TRUE(same(a.pan_tilt_rad.x(), b.pan_tilt_rad.x()) && same(a.pan_tilt_rad.y(), b.pan_tilt_rad.y()));
   ASSERT_EQ(bool(a.object), bool(b.object));
   if (a.object) {
     EXPECT_TRUE(sameMatrix(*a.object, *b.object));
@@ -261,7 +262,9 @@ class RunRecordTest : public ::testing::Test {
 }  // namespace
 
 TEST_F(RunRecordTest, HandMadeRecordSurvivesSaveAndLoad) {
-  const RunRecord r = handMadeRecord();
+  RunRecord r = handMadeRecord();
+  // Not in the frozen fixture (added within version 1; an older log reads as zero).
+  for (std::size_t i = 0; i < r.steps.size(); ++i) r.steps[i].pan_tilt_rad = {-0.67 + 0.01 * double(i), 0.68};
   saveRunRecord(r, run.string());
   const nlohmann::json m = readJson(run / "run.json");
   EXPECT_EQ(m["format"], "vsgrasp-run");

@@ -5,7 +5,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
 #include <new>
+#include <vector>
 #include <system_error>
 
 #include "vsgrasp/clouds/error.h"
@@ -204,4 +206,44 @@ TEST(GraspTaskFaults, NoFaultNoErrorAndNoStop) {
   EXPECT_GT(r.time_s, 0.5);
   EXPECT_EQ(d.arm.stops, 0);
   EXPECT_EQ(d.pan_tilt.stops, 0);
+}
+
+// A mount panning at 2 rad/s that the task can only read one frame period
+// (33 ms) after each exposure: the pose paired with a frame is the mount's at
+// the frame's stamp (interpolated in its stamped history), not the newest one.
+class LateMovingPanTilt : public PanTilt {
+ public:
+  explicit LateMovingPanTilt(const FakeCamera& camera) : camera_(camera) {}
+  static constexpr double kSpeed = 2.0, kReadDelay = 0.033;
+  static double panAt(double stamp_s) { return -1.0 + kSpeed * (stamp_s - 100); }
+  std::string name() const override { return "late mount"; }
+  void command(double, double) override {}
+  void stop() override {}
+  PanTiltState state() const override {
+    PanTiltState s;
+    s.stamp_s = 100 + camera_.trap.calls / 30.0 + kReadDelay;  // the last exposure, 33 ms ago
+    s.commanded = s.measured = Eigen::Vector2d(panAt(s.stamp_s), 0.5);
+    return s;
+  }
+
+ private:
+  const FakeCamera& camera_;
+};
+
+TEST(GraspTaskMount, EachFrameGetsTheMountPoseAtItsExposureStamp) {
+  GraspTask task = makeTask(0.5);
+  Drivers d;
+  LateMovingPanTilt mount(d.camera);
+  std::vector<StepRecord> steps;
+  task.on_step = [&](const StepRecord& s) { steps.push_back(s); };
+  task.run(d.camera, d.arm, mount, d.referee);
+  ASSERT_GT(steps.size(), 10u);
+  for (std::size_t k = 1; k < steps.size(); ++k) {  // the first frame has no earlier sample to interpolate from
+    const double exposure = 100 + double(k + 1) / 30.0;
+    EXPECT_NEAR(steps[k].pan_tilt_rad.x(), LateMovingPanTilt::panAt(exposure), 1e-9) << "frame " << k;
+    EXPECT_NEAR(steps[k].pan_tilt_rad.y(), 0.5, 1e-12);
+  }
+  // Reading the mount after grab() instead would be 66 mrad off at 2 rad/s.
+  EXPECT_GT(std::abs(LateMovingPanTilt::panAt(100 + 2 / 30.0 + LateMovingPanTilt::kReadDelay) -
+                     LateMovingPanTilt::panAt(100 + 2 / 30.0)), 0.06);
 }

@@ -40,6 +40,9 @@ class GraspReferee {
 struct StepRecord {
   double time_s = 0;
   Phase phase = Phase::Detect;
+  // Pan and tilt (rad) at the frame's exposure, the pose its T_base_camera was made from
+  // (interpolated in the mount's stamped history; the mount is read after the frame).
+  Eigen::Vector2d pan_tilt_rad = Eigen::Vector2d::Zero();
   std::optional<Eigen::Vector3d> object;  // base frame (the model's)
   double object_q = 0;
   bool object_reliable = false;
