@@ -28,6 +28,9 @@ endif()
 # (clouds/CMakeLists.txt), so consumers of the installed package get it too.
 # Warnings are this build's business only: not exported.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+# __FILE__ (in assert, CV_Assert, our errors) relative to the tree: no source or
+# build path compiled into the binaries (install.consumer checks).
+add_compile_options("-ffile-prefix-map=${PROJECT_SOURCE_DIR}/=" "-ffile-prefix-map=${PROJECT_BINARY_DIR}/=")
 
 # Only the PCL components we use: keeps include paths and link lines short.
 find_package(PCL 1.12 REQUIRED COMPONENTS common io filters features segmentation)
