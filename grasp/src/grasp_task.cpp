@@ -305,13 +305,10 @@ void GraspTask::Impl::fault(const std::string& what) {
     pan_tilt->stop();
   } catch (...) {
   }
-  r.outcome = Outcome::Error;
   r.error = what;
-  r.corrections = servo.corrections(), r.waits = servo.waits(), r.unreachable = servo.unreachable();
-  seq.enter(Phase::Done, r.time_s);
   try {
-    referee->onPhase(Phase::Done);
-  } catch (...) {
+    finish(Outcome::Error, r.time_s);
+  } catch (...) {  // the referee's onPhase: the fault is already the outcome
   }
 }
 

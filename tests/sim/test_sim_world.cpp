@@ -177,6 +177,26 @@ TEST(Sim, ConfigErrorsNameFileAndField) {
   EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", "placement.diameter_m");
 }
 
+// The referee's limits (sim.yaml `referee`): loaded as written, out-of-range values named.
+TEST(Sim, RefereeLimitsAreReadAndRangeChecked) {
+  const SimConfig c = loadSimConfig(kConfigs);
+  EXPECT_DOUBLE_EQ(c.referee.max_tilt_rad, 0.35);
+  EXPECT_DOUBLE_EQ(c.referee.max_push_m, 0.06);
+  std::ifstream in(kConfigs + "/sim.yaml");
+  const std::string yaml((std::istreambuf_iterator<char>(in)), {});
+  const std::pair<const char*, const char*> cases[] = {{"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},
+                                                       {"max_push_m: 0.06", "max_push_m: 0"}};
+  for (const auto& [from, to] : cases) {
+    TempDir dir;
+    std::string t = yaml;
+    ASSERT_NE(t.find(from), std::string::npos) << from;
+    t.replace(t.find(from), std::string(from).size(), to);
+    std::ofstream(dir / "sim.yaml") << t;
+    EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml",
+                          std::string("referee.") + std::string(to).substr(0, std::string(to).find(':')));
+  }
+}
+
 TEST(SimAssets, CylinderMeshHasWrappedTextureCoordinates) {
   const std::string obj = cylinderObj(16);
   int v = 0, vt = 0, f = 0;
