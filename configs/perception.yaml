@@ -91,6 +91,7 @@ database:                             # probabilistic database of references (pa
   max_weight_factor: 20               # M = min(1, this / n): the largest weight, > 1
   gain_success: 0.3                   # Gs, learning rate towards M when a picked reference matched an ROI, (0, 1)
   gain_failure: 0.04                  # Gf, learning rate towards m when it matched none, (0, 1)
+  compete_other_objects: true         # bool (beyond the paper), an ROI that matches one reference of each other object in the database (drawn at random per frame) with at least as many inliers as its best match of the target gives no detection: it is that other object
   roi_margin_px: 16                   # px, context kept around each ROI's box when computing its features
 position_filter:                      # outlier-rejecting object position filter (paper §V)
   capacity: 10                        # l, last detections kept, >= 1

@@ -6,6 +6,10 @@ placement:                            # where a trial puts the object (paper: in
   diameter_m: 0.20                    # m, circle diameter
   table_height_m: -0.05               # m, table top z in the base frame
   park_m: [3.0, 1.0, -0.75]           # m, where the unused objects wait (out of view)
+database_all_objects: true            # bool, a trial's reference database holds every object's references (the paper: 50 frames of each of five objects; the task names its target), false: the target's only
+distractors:                          # --distractors N (beyond the paper): other objects of the set on the table
+  ring_m: 0.20                        # m, [0.01, 2], they stand within this of the placement circle's edge (never touching the circle)
+  corridor_half_width_m: 0.12         # m, [0, 1], and at least this (+ their radius) from the line from the arm's base to the target: the approach comes along it (gripper 0.13 m wide)
 sensor:                               # the depth sensor model applied to the rendered depth
   model: structured_light             # structured_light (Asus Xtion PRO LIVE, the paper's sensor) | active_stereo (Intel RealSense D4xx-like)
   rate_hz: 30                         # Hz, frame rate
@@ -40,12 +44,4 @@ arm:                                  # the simulated arm's servo loop
   urdf: robot/arm.urdf                # the controller's nominal kinematics (forward/inverse, straight-line waypoints), relative to configs/; MuJoCo stays the physical truth
   home_rad: [-1.509, 0.433, 1.085, 2.145, 2.461, 0.724, -1.447]  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera)
 pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]
-referee:                              # how the simulation judges a grasp (the outcome, not the controller)
-  max_tilt_rad: 0.35                  # rad, (0, 3.15], the object counts as knocked over when its axis tilts more than this before the lift
-  max_push_m: 0.06                    # m, (0, 1], ... or when its base is pushed farther than this on the table
-arm_error:                            # the low-accuracy arm (paper: ~3 cm, not repeatable)
-  sigma_m: 0.0188                     # m, per-axis std of the fresh error at every move (mean |e| = 1.596 sigma = 30 mm)
-  drift_step_m: 0.002                 # m, per-move step of the slow drift (bounded random walk)
-  drift_max_m: 0.010                  # m, bound of the drift
-  correlation_length_m: 0.15          # m, move length over which the error renews (rho = exp(-(d/L)^2); 1 cm keeps 99.6 %)
-  seed: 1                             # error generator seed (a trial's seed is added)
+# The arm error model and the judge are the world's: configs/worlds/NAME.yaml (--world).

@@ -63,7 +63,8 @@ endif()
 # The controller's blocks on hand-made inputs, and the task loop on fake drivers: no simulator.
 vsgrasp_test(test_blocks
   grasp/test_blocks.cpp
-  grasp/test_task_faults.cpp)
+  grasp/test_task_faults.cpp
+  grasp/test_judge.cpp)
 target_link_libraries(test_blocks PRIVATE vsgrasp_grasp)
 
 # The run folder's writer and reader: vsgrasp_grasp only, no simulator run.

@@ -202,11 +202,11 @@ void run(const Options& o) {
   ReferenceDatabase db = ReferenceDatabase::load(o.db);
   const std::string name = o.object.empty() ? db.object : o.object;
   const ObjectSpec object = loadObjectCatalog(o.config_dir + "/objects.yaml").find(name);
-  if (db.object != object.name)
-    throw Error(o.db + ": the database holds references of '" + db.object + "', not of --object '" + object.name + "'");
+  if (db.count(object.name) == 0)
+    throw Error(o.db + ": the database holds no reference of --object '" + object.name + "'");
   DetectorParams p = loadDetectorParams(cfg);
   if (o.all_references) p.database.mode = DatabaseParams::Mode::All;
-  const std::size_t references = db.references.size();
+  const std::size_t references = db.count(object.name);
   ObjectDetector detector(p, object, std::move(db), o.seed);
   PositionFilter filter(loadPositionFilterParams(cfg));
   if (!o.json)

@@ -6,8 +6,10 @@
 #include <filesystem>
 
 #include "commands.h"
+#include "sim_options.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/grasp/campaign.h"
 #include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/sim/sim_trial.h"
 
@@ -18,9 +20,10 @@ namespace vsgrasp::cli {
 namespace {
 
 struct GraspOptions {
-  std::string object = "water_bottle", method = "vgg", out = "vsgrasp_grasp", config_dir = defaultConfigDir();
+  std::string object = "water_bottle", world = "harsh", method = "vgg", out = "vsgrasp_grasp", config_dir = defaultConfigDir();
   double model_error_mm = 0;
   std::uint64_t seed = 1;
+  int distractors = 0;
   bool json = false, quiet = false, no_clouds = false;
 };
 
@@ -95,13 +98,19 @@ int runGrasp(const GraspOptions& o) {
   t.model_error_m = o.model_error_mm / 1000;
   t.seed = o.seed;
   t.config_dir = o.config_dir;
-  loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);  // unknown names fail before any work
+  t.world = o.world;
+  t.distractors = o.distractors;
+  worldFile(o.config_dir, o.world);  // an unknown world fails before any work
+  const ObjectCatalog catalog = loadObjectCatalog(o.config_dir + "/objects.yaml");
+  catalog.find(o.object);  // unknown names fail before any work
+  checkDistractors(o.distractors, catalog);
   checkRunFolderWritable(o.out);  // ... and so does an output folder the record cannot go to
   RunMetadata meta;
   meta.object = o.object;
   meta.method = t.method;
   meta.seed = o.seed;
   meta.model_error_mm = o.model_error_mm;
+  meta.world = o.world;
   meta.config_dir = fs::absolute(o.config_dir).string();
   RunRecordWriter record(meta);  // saved at the end, into place at once: no half-written run folder
   ProgressPrinter progress;
@@ -115,9 +124,12 @@ int runGrasp(const GraspOptions& o) {
     if (!o.no_clouds) record.addSnapshot(s);
   };
   if (show)
-    std::printf("grasp: %s, %s, model error %.0f mm, seed %llu\n", o.object.c_str(), toString(t.method),
-                o.model_error_mm, (unsigned long long)o.seed);
+    std::printf("grasp: %s, %s, %s world, model error %.0f mm, seed %llu\n", o.object.c_str(), toString(t.method),
+                o.world.c_str(), o.model_error_mm, (unsigned long long)o.seed);
   const SimTrialResult r = runSimTrial(t, on_step, on_image, on_snapshot);
+  RunMetadata with = meta;
+  for (const auto& [name, at] : r.distractors) with.distractors.push_back(name);
+  record.setMetadata(with);
   record.setSummary(summaryOf(r));
   record.save(o.out);
   printResult(o, r, record.record());
@@ -134,6 +146,10 @@ void addGraspCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("grasp", "One grasp trial on the simulated work cell (the main job)");
   auto o = std::make_shared<GraspOptions>();
   cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
+  cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
+  cmd->add_option("--distractors", o->distractors,
+                  "other objects of the set on the table (beyond the paper; sim.yaml distractors)")
+      ->capture_default_str();
   cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
       ->check(CLI::IsMember({"vgg", "nvgg"}))
       ->capture_default_str();

@@ -71,11 +71,11 @@ struct ArmErrorOptions {
   int moves = 200;
   std::uint64_t seed = 1;
   bool json = false;
-  std::string config_dir = defaultConfigDir();
+  std::string config_dir = defaultConfigDir(), world = "harsh";
 };
 
 void runArmError(const ArmErrorOptions& o) {
-  SimConfig cfg = loadSimConfig(o.config_dir);
+  SimConfig cfg = loadSimConfig(o.config_dir, o.world);
   cfg.arm_error.seed += o.seed;
   SimCell cell(cfg, loadObjectCatalog(o.config_dir + "/objects.yaml"), o.seed);
   cell.placeObject("water_bottle");
@@ -112,12 +112,12 @@ void runArmError(const ArmErrorOptions& o) {
   auto q = [&](double f) { return s[std::min(s.size() - 1, std::size_t(f * double(s.size() - 1) + 0.5))]; };
   const double cpu_s = double(std::clock()) / CLOCKS_PER_SEC - wall0;
   if (o.json) {
-    std::printf("{\"moves\": %zu, \"unreachable\": %d, \"mean_mm\": %.2f, \"p50_mm\": %.2f, \"p90_mm\": %.2f, \"max_mm\": %.2f, \"cpu_s\": %.2f}\n",
-                s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
+    std::printf("{\"world\": \"%s\", \"moves\": %zu, \"unreachable\": %d, \"mean_mm\": %.2f, \"p50_mm\": %.2f, \"p90_mm\": %.2f, \"max_mm\": %.2f, \"cpu_s\": %.2f}\n",
+                o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
     return;
   }
-  std::printf("end-effector error over %zu moves (%d unreachable): mean %.1f mm, p50 %.1f, p90 %.1f, max %.1f mm (%.1f s CPU)\n",
-              s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
+  std::printf("%s world: end-effector error over %zu moves (%d unreachable): mean %.1f mm, p50 %.1f, p90 %.1f, max %.1f mm (%.1f s CPU)\n",
+              o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
 }
 
 void runBenchSim(double seconds, bool json, const std::string& config_dir, const std::string& sensor) {
@@ -183,6 +183,7 @@ void addSimCommand(CLI::App& app) {
   auto a = std::make_shared<ArmErrorOptions>();
   ae->add_option("--moves", a->moves, "random commanded poses")->check(CLI::Range(1, 100000))->capture_default_str();
   ae->add_option("--seed", a->seed, "seed")->capture_default_str();
+  ae->add_option("--world", a->world, kWorldHelp)->capture_default_str();
   ae->add_option("--config-dir", a->config_dir, "folder of the YAML configs")->capture_default_str();
   ae->add_flag("--json", a->json, "print the statistics as JSON");
   ae->callback([a] { runArmError(*a); });

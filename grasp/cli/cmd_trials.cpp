@@ -47,10 +47,10 @@ std::atomic<bool> g_interrupted{false};
 void onSignal(int) { g_interrupted = true; }
 
 struct TrialsOptions {
-  std::string method = "both", object = "water_bottle", out = "vsgrasp_trials", shard = "1/1";
+  std::string method = "both", object = "water_bottle", world = "harsh", out = "vsgrasp_trials", shard = "1/1";
   std::string config_dir = defaultConfigDir();
   double model_error_mm = 0, trial_timeout_s = 900;
-  int trials = 50, jobs = 1;
+  int trials = 50, jobs = 1, distractors = 0;
   std::uint64_t seed = 1;
   bool json = false;
 };
@@ -105,8 +105,9 @@ std::string lastLine(const fs::path& file) {
 }
 
 std::string trialDirName(const TrialSpec& t) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%s_%03d_seed%llu", toString(t.method), t.index, (unsigned long long)t.seed);
+  char b[160];
+  std::snprintf(b, sizeof b, "%s_%s_%03d_seed%llu", t.object.c_str(), toString(t.method), t.index,
+                (unsigned long long)t.seed);
   return b;
 }
 
@@ -154,7 +155,11 @@ pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const TrialSpec
                                    "--quiet",
                                    "--no-clouds",
                                    "--object",
-                                   o.object,
+                                   t.object,
+                                   "--distractors",
+                                   std::to_string(o.distractors),
+                                   "--world",
+                                   o.world,
                                    "--method",
                                    toString(t.method),
                                    "--model-error",
@@ -269,9 +274,18 @@ bool runPlan(const std::string& exe, const TrialsOptions& o, const std::vector<T
   return true;
 }
 
-int runTrials(const TrialsOptions& o) {
+// The campaign the options describe; unknown objects and bad distractor counts fail here.
+CampaignSpec campaignSpecOf(const TrialsOptions& o, const ObjectCatalog& catalog) {
   CampaignSpec spec;
-  spec.object = o.object;
+  if (o.object == "all") {
+    spec.objects.clear();
+    for (const ObjectSpec& s : catalog.objects) spec.objects.push_back(s.name);
+  } else {
+    spec.objects = {catalog.find(o.object).name};  // unknown names fail before any work
+  }
+  spec.world = o.world;
+  spec.distractors = o.distractors;
+  checkDistractors(o.distractors, catalog);
   spec.model_error_mm = o.model_error_mm;
   spec.trials = o.trials;
   spec.seed = o.seed;
@@ -279,7 +293,12 @@ int runTrials(const TrialsOptions& o) {
     spec.methods = {GraspMethod::NVGG, GraspMethod::VGG};
   else
     spec.methods = {parseGraspMethod(o.method)};
-  loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);  // unknown names fail before any work
+  return spec;
+}
+
+int runTrials(const TrialsOptions& o) {
+  const ObjectCatalog catalog = loadObjectCatalog(o.config_dir + "/objects.yaml");
+  const CampaignSpec spec = campaignSpecOf(o, catalog);
   const auto [shard, shards] = parseShard(o.shard);
   const std::vector<TrialSpec> plan = planTrials(spec, shard, shards);
   const fs::path out(o.out);
@@ -290,19 +309,27 @@ int runTrials(const TrialsOptions& o) {
   const auto wall0 = Clock::now();
   // Built (or found) once here, so that parallel trials do not all build it.
 #if VSGRASP_WITH_SIM
+  worldFile(o.config_dir, o.world);  // an unknown world fails before any work
   SimDatabaseOptions dbo;
   dbo.config_dir = o.config_dir;
   dbo.quiet = true;
   std::string cache_file;
   bool cached = false;
-  simulatedReferenceDatabase(o.object, dbo, &cache_file, &cached);
+  if (loadSimConfig(o.config_dir).database_all_objects) {
+    int built = 0;
+    simulatedDatabaseOfAllObjects(dbo, &built);
+    cached = built == 0;
+    cache_file = "of all " + std::to_string(catalog.objects.size()) + " objects, " + std::to_string(built) + " built";
+  } else {
+    simulatedReferenceDatabase(spec.objects.front(), dbo, &cache_file, &cached);
+  }
 #else
   throw Error("trials: running trials needs a vsgrasp built with VSGRASP_WITH_SIM=ON (merge and report work without)");
   const std::string cache_file;
   const bool cached = false;
 #endif
-  std::fprintf(stderr, "trials: %zu (%d per method%s), model error %g mm, %d job(s); reference database %s (%s)\n",
-               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", o.model_error_mm, o.jobs,
+  std::fprintf(stderr, "trials: %zu (%d per method and object%s), %s world, %d distractor(s), model error %g mm, %d job(s); reference database %s (%s)\n",
+               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", o.world.c_str(), o.distractors, o.model_error_mm, o.jobs,
                cache_file.c_str(), cached ? "cached" : "built");
 
   std::vector<TrialRecord> done;
@@ -352,7 +379,14 @@ void addTrialsCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--trials", o->trials, "trials per method")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--seed", o->seed, "trial k uses seed + k (placement, arm error, model error)")->capture_default_str();
-  cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
+  cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml), or all: each object in its own trials")
+      ->capture_default_str();
+  cmd->add_option("--distractors", o->distractors,
+                  "other objects of the set on the table in every trial (beyond the paper; sim.yaml distractors)")
+      ->capture_default_str();
+  cmd->add_option("--world", o->world,
+                  "simulated conditions: paper | harsh (configs/worlds/NAME.yaml: arm error model, judge), or a world file")
+      ->capture_default_str();
   cmd->add_option("--out", o->out, "output folder (results.json, report.md, plots, trials/)")->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--shard", o->shard, "run slice i of n (trial indices k with k mod n = i-1)")->capture_default_str();

@@ -6,8 +6,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/error.h"
@@ -28,13 +30,14 @@ T field(const nlohmann::json& j, const char* key, const std::string& where) {
 }
 
 bool sameSpec(const CampaignSpec& a, const CampaignSpec& b) {
-  return a.object == b.object && a.methods == b.methods && a.model_error_mm == b.model_error_mm &&
+  return a.objects == b.objects && a.distractors == b.distractors && a.world == b.world && a.methods == b.methods && a.model_error_mm == b.model_error_mm &&
          a.trials == b.trials && a.seed == b.seed;
 }
 
 std::string describe(const CampaignSpec& c) {
   std::ostringstream s;
-  s << c.object << ", model error " << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed
+  for (const std::string& o : c.objects) s << o << ", ";
+  s << "world " << c.world << ", " << c.distractors << " distractors" << ", model error " << c.world << ", model error " << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed
     << ", methods";
   for (GraspMethod m : c.methods) s << " " << toString(m);
   return s.str();
@@ -67,6 +70,38 @@ std::string percent(int count, int total) {
 
 }  // namespace
 
+namespace {
+
+// A row per object and method: trials, success and each failure.
+std::string byObjectTable(const CampaignResults& r) {
+  std::ostringstream s;
+  const Outcome failures[] = {Outcome::ObjectNotDetected, Outcome::GripperLost, Outcome::GraspingFailed,
+                              Outcome::LiftingFailed, Outcome::Error};
+  s << "\nBy object:\n\n| object | method | trials | success |";
+  for (Outcome o : failures) s << " " << toString(o) << " |";
+  s << "\n|---|---|---|---|";
+  for (std::size_t i = 0; i < std::size(failures); ++i) s << "---|";
+  s << "\n";
+  for (const std::string& o : r.spec.objects)
+    for (GraspMethod m : r.spec.methods) {
+      const MethodSummary x = summarize(r, m, o);
+      s << "| " << o << " | " << upper(toString(m)) << " | " << x.trials << " | " << x.successes << " ("
+        << percent(x.successes, x.trials) << ") |";
+      for (Outcome f : failures) s << " " << x.counts[int(f)] << " |";
+      s << "\n";
+    }
+  return s.str();
+}
+
+}  // namespace
+
+void checkDistractors(int n, const ObjectCatalog& catalog) {
+  const int most = int(catalog.objects.size()) - 1;
+  if (n < 0 || n > most)
+    throw Error("--distractors " + std::to_string(n) + ": must be in 0.." + std::to_string(most) +
+                " (the other objects of configs/objects.yaml)");
+}
+
 std::vector<TrialSpec> planTrials(const CampaignSpec& c, int shard, int shard_count) {
   if (shard_count < 1 || shard < 0 || shard >= shard_count)
     throw Error("shard " + std::to_string(shard + 1) + "/" + std::to_string(shard_count) +
@@ -74,15 +109,20 @@ std::vector<TrialSpec> planTrials(const CampaignSpec& c, int shard, int shard_co
   if (c.trials < 1) throw Error("campaign: trials must be at least 1");
   if (c.methods.empty()) throw Error("campaign: no method");
   std::vector<TrialSpec> out;
+  if (c.objects.empty()) throw Error("campaign: no object");
   for (int k = shard; k < c.trials; k += shard_count)
-    for (GraspMethod m : c.methods) out.push_back({k, c.seed + std::uint64_t(k), m});
+    for (const std::string& o : c.objects)
+      for (GraspMethod m : c.methods) out.push_back({k, c.seed + std::uint64_t(k), m, o});
   return out;
 }
 
 nlohmann::json toJson(const CampaignResults& r) {
   nlohmann::json j;
   j["format"] = "vsgrasp-campaign-1";
-  j["object"] = r.spec.object;
+  j["object"] = r.spec.objects.size() == 1 ? r.spec.objects.front() : "all";
+  j["objects"] = r.spec.objects;
+  j["world"] = r.spec.world;
+  j["distractors"] = r.spec.distractors;
   j["methods"] = nlohmann::json::array();
   for (GraspMethod m : r.spec.methods) j["methods"].push_back(toString(m));
   j["model_error_mm"] = r.spec.model_error_mm;
@@ -99,6 +139,7 @@ nlohmann::json toJson(const CampaignResults& r) {
     x["index"] = t.spec.index;
     x["seed"] = t.spec.seed;
     x["method"] = toString(t.spec.method);
+    x["object"] = t.spec.object;
     x["model_error_mm"] = r.spec.model_error_mm;
     x["outcome"] = toString(t.outcome);
     x["success"] = isSuccess(t.outcome);
@@ -119,7 +160,13 @@ CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& sou
   if (!j.is_object() || j.value("format", "") != "vsgrasp-campaign-1")
     throw Error(source + ": not a vsgrasp campaign results file (format vsgrasp-campaign-1)");
   CampaignResults r;
-  r.spec.object = field<std::string>(j, "object", source);
+  // Files from before per-object campaigns name one object.
+  r.spec.objects = j.contains("objects") ? field<std::vector<std::string>>(j, "objects", source)
+                                         : std::vector<std::string>{field<std::string>(j, "object", source)};
+  if (r.spec.objects.empty()) throw Error(source + ": field 'objects' is empty");
+  r.spec.distractors = j.contains("distractors") ? field<int>(j, "distractors", source) : 0;
+  // Results written before worlds existed were all measured in today's harsh world.
+  r.spec.world = j.contains("world") ? field<std::string>(j, "world", source) : "harsh";
   r.spec.methods.clear();
   for (const auto& m : field<std::vector<std::string>>(j, "methods", source)) {
     try {
@@ -152,6 +199,9 @@ CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& sou
     }
     if (t.spec.index < 0 || t.spec.index >= r.spec.trials)
       throw Error(where + ": index " + std::to_string(t.spec.index) + " outside 0.." + std::to_string(r.spec.trials - 1));
+    t.spec.object = x.contains("object") ? field<std::string>(x, "object", where) : r.spec.objects.front();
+    if (std::find(r.spec.objects.begin(), r.spec.objects.end(), t.spec.object) == r.spec.objects.end())
+      throw Error(where + ": object '" + t.spec.object + "' is not one of the campaign's");
     if (std::find(r.spec.methods.begin(), r.spec.methods.end(), t.spec.method) == r.spec.methods.end())
       throw Error(where + ": method " + toString(t.spec.method) + " is not one of the campaign's");
     try {
@@ -194,7 +244,7 @@ CampaignResults mergeCampaignResults(const std::vector<CampaignResults>& parts) 
   out.trials.clear();
   out.shard = parts.size() == 1 ? parts.front().shard : "merged";
   out.wall_s = 0;
-  std::map<std::pair<int, int>, TrialRecord> seen;  // (method, index)
+  std::map<std::tuple<int, int, int>, TrialRecord> seen;  // (object, method, index)
   for (std::size_t p = 0; p < parts.size(); ++p) {
     const CampaignResults& r = parts[p];
     if (!sameSpec(r.spec, out.spec))
@@ -202,9 +252,11 @@ CampaignResults mergeCampaignResults(const std::vector<CampaignResults>& parts) 
                   ") is not of the same campaign as part 1 (" + describe(out.spec) + ")");
     out.wall_s = std::max(out.wall_s, r.wall_s);  // shards run side by side
     for (const TrialRecord& t : r.trials) {
-      const auto key = std::make_pair(int(t.spec.method), t.spec.index);
+      const int object = int(std::find(out.spec.objects.begin(), out.spec.objects.end(), t.spec.object) -
+                             out.spec.objects.begin());
+      const auto key = std::make_tuple(object, int(t.spec.method), t.spec.index);
       if (!seen.emplace(key, t).second)
-        throw Error("merge: trial " + std::to_string(t.spec.index) + " (" + toString(t.spec.method) +
+        throw Error("merge: trial " + std::to_string(t.spec.index) + " (" + t.spec.object + ", " + toString(t.spec.method) +
                     ", seed " + std::to_string(t.spec.seed) + ") appears twice (shards overlap)");
     }
   }
@@ -216,19 +268,19 @@ std::vector<TrialSpec> missingTrials(const CampaignResults& r) {
   std::vector<TrialSpec> out;
   for (const TrialSpec& s : planTrials(r.spec)) {
     const bool have = std::any_of(r.trials.begin(), r.trials.end(), [&](const TrialRecord& t) {
-      return t.spec.method == s.method && t.spec.index == s.index;
+      return t.spec.method == s.method && t.spec.index == s.index && t.spec.object == s.object;
     });
     if (!have) out.push_back(s);
   }
   return out;
 }
 
-MethodSummary summarize(const CampaignResults& r, GraspMethod m) {
+MethodSummary summarize(const CampaignResults& r, GraspMethod m, const std::string& object) {
   MethodSummary s;
   std::vector<double> detect, err;
   int within2 = 0, over4 = 0;
   for (const TrialRecord& t : r.trials) {
-    if (t.spec.method != m) continue;
+    if (t.spec.method != m || (!object.empty() && t.spec.object != object)) continue;
     ++s.trials;
     ++s.counts[int(t.outcome)];
     if (t.detect_time_s >= 0) {
@@ -266,9 +318,19 @@ nlohmann::json summaryJson(const CampaignResults& r) {
     for (int i = 0; i < kOutcomes; ++i) x["outcomes"][toString(Outcome(i))] = s.counts[i];
     j["methods"][toString(m)] = x;
   }
-  j["object"] = r.spec.object;
+  j["objects"] = r.spec.objects;
+  j["world"] = r.spec.world;
+  j["distractors"] = r.spec.distractors;
   j["model_error_mm"] = r.spec.model_error_mm;
   j["wall_s"] = r.wall_s;
+  if (r.spec.objects.size() > 1) {
+    j["by_object"] = nlohmann::json::object();
+    for (const std::string& o : r.spec.objects)
+      for (GraspMethod m : r.spec.methods) {
+        const MethodSummary s = summarize(r, m, o);
+        j["by_object"][o][toString(m)] = {{"trials", s.trials}, {"successes", s.successes}, {"success_rate", s.success_rate}};
+      }
+  }
   return j;
 }
 
@@ -280,8 +342,13 @@ std::string markdownReport(const CampaignResults& r) {
   else
     std::snprintf(title, sizeof title, "Grasping results by method");
   s << "## " << title << "\n\n";
-  s << "Object: " << r.spec.object << "; " << r.spec.trials << " trials per method, seeds " << r.spec.seed << "–"
-    << r.spec.seed + std::uint64_t(r.spec.trials) - 1 << " (the same placements for every method)";
+  s << (r.spec.objects.size() > 1 ? "Objects: " : "Object: ");
+  for (std::size_t i = 0; i < r.spec.objects.size(); ++i) s << (i ? ", " : "") << r.spec.objects[i];
+  s << "; world: " << r.spec.world;
+  if (r.spec.distractors > 0) s << "; " << r.spec.distractors << " distractor(s) on the table";
+  s << "; " << r.spec.trials << " trials per method" << (r.spec.objects.size() > 1 ? " and object" : "") << ", seeds "
+    << r.spec.seed << "–" << r.spec.seed + std::uint64_t(r.spec.trials) - 1
+    << " (the same placements for every method)";
   if (!r.date.empty() || !r.machine.empty()) s << "; measured " << r.date << " on " << r.machine;
   s << ".\n\n";
   std::vector<MethodSummary> sums;  // one per method, in the campaign's order
@@ -332,9 +399,11 @@ std::string markdownReport(const CampaignResults& r) {
     s << b;
   }
   s << "\n";
+  if (r.spec.objects.size() > 1) s << byObjectTable(r);
   const auto missing = missingTrials(r);
   if (!missing.empty()) {
-    s << "\n**Incomplete**: " << missing.size() << " of " << r.spec.trials * int(r.spec.methods.size())
+    s << "\n**Incomplete**: " << missing.size() << " of "
+      << r.spec.trials * int(r.spec.methods.size()) * int(r.spec.objects.size())
       << " trials missing (shard " << r.shard << "; merge the other shards with `vsgrasp trials merge`).\n";
   }
   return s.str();

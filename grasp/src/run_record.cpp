@@ -81,6 +81,7 @@ json summaryJson(const RunRecord& r) {
   j["object"] = r.metadata.object;
   j["method"] = toString(r.metadata.method);
   j["model_error_mm"] = num(r.metadata.model_error_mm);
+  j["world"] = r.metadata.world;
   j["model_error_vector_m"] = vec(s.model_error_vector_m);
   j["seed"] = r.metadata.seed;
   j["wall_s"] = num(s.wall_s);
@@ -121,6 +122,8 @@ json manifestJson(const RunRecord& r) {
   j["method"] = toString(m.method);
   j["seed"] = m.seed;
   j["model_error_mm"] = num(m.model_error_mm);
+  j["world"] = m.world;
+  j["distractors"] = m.distractors;
   j["config_dir"] = m.config_dir;
   j["result"] = kResult;
   j["run_log"] = kRunLog;
@@ -330,6 +333,10 @@ RunMetadata metadataFrom(const json& m, const std::string& where) {
   r.method = parsed(m, "method", where, parseGraspMethod);
   r.seed = value<std::uint64_t>(m, "seed", where);
   r.model_error_mm = dbl(m, "model_error_mm", where);
+  // Optional within format 1: records from before worlds existed were made in the harsh world.
+  if (m.is_object() && m.contains("world")) r.world = value<std::string>(m, "world", where);
+  if (m.is_object() && m.contains("distractors"))
+    r.distractors = value<std::vector<std::string>>(m, "distractors", where);
   r.config_dir = value<std::string>(m, "config_dir", where);
   return r;
 }

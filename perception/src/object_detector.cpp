@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <set>
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
@@ -43,13 +45,54 @@ Eigen::Vector3d cylinderAxisPoint(const Roi& roi, double radius_m, const std::op
 ObjectDetector::ObjectDetector(const DetectorParams& p, const ObjectSpec& object, ReferenceDatabase db,
                                std::uint64_t seed)
     : p_(p), object_(object), db_(std::move(db)),
-      weights_(std::max<std::size_t>(db_.references.size(), 1), p.database), rois_(p.roi),
+      weights_(std::max<std::size_t>(db_.count(object.name), 1), p.database), rois_(p.roi),
       features_(makeFeatureDetector(db_.feature_params)), rng_(seed) {
   if (db_.references.empty()) throw Error("object detector: the reference database of '" + object.name + "' is empty");
-  if (db_.object != object.name)
-    throw Error("object detector: the database was built for '" + db_.object + "', not '" + object.name + "'");
+  const std::vector<std::string> names = db_.objects();
+  if (db_.count(object.name) == 0) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
+    throw Error("object detector: the database holds no reference of '" + object.name + "' (it holds " + list + ")");
+  }
   rois_.setObject(object);
-  for (const Reference& r : db_.references) refs_.emplace_back(r.features, p_.matching);
+  std::vector<std::string> other_names;
+  for (const std::string& n : names)
+    if (n != object.name) other_names.push_back(n);
+  others_.resize(other_names.size());
+  for (int i = 0; i < int(db_.references.size()); ++i) {
+    const Reference& r = db_.references[i];
+    refs_.emplace_back(r.features, p_.matching);
+    const std::string& n = db_.objectOf(r);
+    if (n == object.name)
+      target_.push_back(i);
+    else
+      others_[std::size_t(std::find(other_names.begin(), other_names.end(), n) - other_names.begin())].push_back(i);
+  }
+}
+
+int ObjectDetector::dropOtherObjects(const std::vector<FeatureSet>& roi_features, std::vector<ObjectDetection>& d,
+                                     std::vector<int>& roi_of, std::vector<int>& ref_of) {
+  std::vector<int> drawn;  // one reference of each other object, this frame
+  for (const std::vector<int>& refs : others_) {
+    std::uniform_int_distribution<std::size_t> u(0, refs.size() - 1);
+    drawn.push_back(refs[u(rng_)]);
+  }
+  std::map<int, double> best_q;  // per ROI with a detection: its best target match
+  for (std::size_t i = 0; i < d.size(); ++i) best_q[roi_of[i]] = std::max(best_q[roi_of[i]], d[i].q);
+  std::set<int> other;
+  for (const auto& [roi, q] : best_q)
+    for (int ref : drawn) {
+      const HomographyMatch m = matchFeatures(roi_features[roi], refs_[ref], p_.matching);
+      if (m.valid(p_.matching) && m.inlier_count >= q) {
+        other.insert(roi);
+        break;
+      }
+    }
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (!other.count(roi_of[i])) d[kept] = d[i], roi_of[kept] = roi_of[i], ref_of[kept] = ref_of[i], ++kept;
+  d.resize(kept), roi_of.resize(kept), ref_of.resize(kept);
+  return int(other.size());
 }
 
 void ObjectDetector::reset() { weights_.reset(); }
@@ -67,9 +110,9 @@ FrameDetections ObjectDetector::detect(const RgbdFrame& frame) {
   out.features_ms = msSince(t1);
 
   const auto t2 = std::chrono::steady_clock::now();
-  std::vector<int> picked;
+  std::vector<int> picked;  // indices into target_ (the weights' order)
   if (p_.database.mode == DatabaseParams::Mode::All) {
-    for (int i = 0; i < int(refs_.size()); ++i) picked.push_back(i);
+    for (int i = 0; i < int(target_.size()); ++i) picked.push_back(i);
   } else {
     picked = weights_.pick(p_.database.subset_size, rng_);
   }
@@ -79,7 +122,7 @@ FrameDetections ObjectDetector::detect(const RgbdFrame& frame) {
   for (std::size_t k = 0; k < picked.size(); ++k)
     for (std::size_t i = 0; i < r.rois.size(); ++i) {
       if (roi_features[i].keypoints.size() < 4) continue;
-      const HomographyMatch m = matchFeatures(roi_features[i], refs_[picked[k]], p_.matching);
+      const HomographyMatch m = matchFeatures(roi_features[i], refs_[target_[picked[k]]], p_.matching);
       if (!m.valid(p_.matching)) continue;
       matched[k] = true;
       ObjectDetection d;
@@ -91,11 +134,17 @@ FrameDetections ObjectDetector::detect(const RgbdFrame& frame) {
       d.t = frame.stamp_s;
       out.detections.push_back(d);
       roi_of.push_back(int(i));
-      ref_of.push_back(picked[k]);
+      ref_of.push_back(target_[picked[k]]);
     }
+  if (p_.database.compete_other_objects && !others_.empty() && !out.detections.empty()) {
+    out.rejected_as_other = dropOtherObjects(roi_features, out.detections, roi_of, ref_of);
+    // A reference counts as matched only by an ROI that stayed the target's.
+    for (std::size_t k = 0; k < picked.size(); ++k)
+      matched[k] = std::find(ref_of.begin(), ref_of.end(), target_[picked[k]]) != ref_of.end();
+  }
   if (p_.database.mode == DatabaseParams::Mode::Probabilistic) weights_.update(picked, matched);
   for (std::size_t k = 0; k < picked.size(); ++k)
-    if (matched[k]) out.picked.push_back(picked[k]);
+    if (matched[k]) out.picked.push_back(target_[picked[k]]);
   // Sorted as one record so ROI and reference follow their detection (the
   // same comparisons as sorting the detections alone: the same order).
   struct Found {

@@ -18,7 +18,7 @@ namespace vsgrasp {
 // ---- file format ----------------------------------------------------------
 // "VSGRDB\0\1" magic, u32 version, then the payload, then u64 FNV-1a of the
 // payload. Payload: strings as u32 length + bytes; object, detector name,
-// feature parameters; u32 count; per reference: source, stamp, roi size,
+// feature parameters; u32 count; per reference: source, (version 2: object,) stamp, roi size,
 // metric size, region, keypoints (x y size angle response octave class_id),
 // descriptor matrix (type, rows, cols, raw bytes).
 
@@ -85,7 +85,39 @@ class Reader {
 
 }  // namespace
 
-void ReferenceDatabase::save(const std::string& path) const {
+std::vector<std::string> ReferenceDatabase::objects() const {
+  std::vector<std::string> names;
+  for (const Reference& r : references)
+    if (std::find(names.begin(), names.end(), objectOf(r)) == names.end()) names.push_back(objectOf(r));
+  return names;
+}
+
+std::size_t ReferenceDatabase::count(const std::string& name) const {
+  return std::size_t(std::count_if(references.begin(), references.end(),
+                                   [&](const Reference& r) { return objectOf(r) == name; }));
+}
+
+void ReferenceDatabase::add(const ReferenceDatabase& other) {
+  if (references.empty() && object.empty()) feature_params = other.feature_params, object = other.object;
+  const FeatureParams &a = feature_params, &b = other.feature_params;
+  if (a.detector != b.detector || a.hessian_threshold != b.hessian_threshold || a.octaves != b.octaves ||
+      a.octave_layers != b.octave_layers || a.extended != b.extended || a.upright != b.upright ||
+      a.max_features != b.max_features)
+    throw Error("reference database: the references of '" + other.object +
+                "' were computed with other feature parameters than those of '" + object + "'");
+  for (Reference r : other.references) {
+    r.object = other.objectOf(r);
+    references.push_back(std::move(r));
+  }
+}
+
+void ReferenceDatabase::save(const std::string& path, std::uint32_t version) const {
+  if (version != 1 && version != kVersion)
+    throw Error(path + ": cannot write reference database version " + std::to_string(version));
+  if (version == 1)
+    for (const Reference& r : references)
+      if (objectOf(r) != object)
+        throw Error(path + ": version 1 holds one object's references; '" + objectOf(r) + "' is not '" + object + "'");
   Writer w;
   w.str(object);
   w.str(feature_params.detector);
@@ -98,6 +130,7 @@ void ReferenceDatabase::save(const std::string& path) const {
   w.pod(std::uint32_t(references.size()));
   for (const Reference& r : references) {
     w.str(r.source);
+    if (version >= 2) w.str(objectOf(r));
     w.pod(r.stamp_s);
     w.pod(std::int32_t(r.roi_size_px.width));
     w.pod(std::int32_t(r.roi_size_px.height));
@@ -119,7 +152,6 @@ void ReferenceDatabase::save(const std::string& path) const {
   }
   const std::uint64_t sum = fnv1a(w.data());
   std::string file(kMagic, sizeof kMagic);
-  const std::uint32_t version = kVersion;
   file.append(reinterpret_cast<const char*>(&version), sizeof version);
   file += w.data();
   file.append(reinterpret_cast<const char*>(&sum), sizeof sum);
@@ -134,8 +166,8 @@ ReferenceDatabase ReferenceDatabase::load(const std::string& path) {
     throw Error(path + ": not a vsgrasp reference database (bad magic)");
   std::uint32_t version;
   std::memcpy(&version, all.data() + sizeof kMagic, 4);
-  if (version != kVersion)
-    throw Error(path + ": reference database version " + std::to_string(version) + ", this build reads version " +
+  if (version < 1 || version > kVersion)
+    throw Error(path + ": reference database version " + std::to_string(version) + ", this build reads versions 1 to " +
                 std::to_string(kVersion) + " (rebuild it with vsgrasp db build)");
   const std::string payload = all.substr(sizeof kMagic + 4, all.size() - sizeof kMagic - 4 - 8);
   std::uint64_t sum;
@@ -155,6 +187,7 @@ ReferenceDatabase ReferenceDatabase::load(const std::string& path) {
   for (std::uint32_t i = 0; i < n; ++i) {
     Reference ref;
     ref.source = r.str();
+    ref.object = version >= 2 ? r.str() : db.object;
     ref.stamp_s = r.pod<double>();
     ref.roi_size_px.width = r.pod<std::int32_t>();
     ref.roi_size_px.height = r.pod<std::int32_t>();
@@ -207,6 +240,7 @@ DatabaseParams parseDatabaseParams(const ConfigNode& d) {
   p.max_weight_factor = d.number("max_weight_factor", 1.001, 1e6);
   p.gain_success = d.number("gain_success", 1e-6, 0.999999);
   p.gain_failure = d.number("gain_failure", 1e-6, 0.999999);
+  p.compete_other_objects = d.flag("compete_other_objects");
   d.rejectUnknownKeys();
   return p;
 }

@@ -396,7 +396,7 @@ assert len(r["trials"]) == 6 and {t["seed"] for t in r["trials"]} == {1, 2, 3}, 
 for f in ("report.md", "convergence_time.png", "outcomes.png"):
     assert os.path.getsize(os.path.join(d, f)) > 0, f
 for t in r["trials"]:
-    assert os.path.exists(os.path.join(d, "trials", "%s_%03d_seed%d" % (t["method"], t["index"], t["seed"]), "run_log.jsonl")), t
+    assert os.path.exists(os.path.join(d, "trials", "%s_%s_%03d_seed%d" % (t["object"], t["method"], t["index"], t["seed"]), "run_log.jsonl")), t
 PY
 then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL trials-smoke (exit $rc): $out"; tail -5 "$tmp/camp.err"; fi
 grep -q "ETA" "$tmp/camp.err" && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL trials-progress: no ETA in progress lines"; }
@@ -422,6 +422,21 @@ check trials-bad-shard 1 "--shard '3/2'" -- "$bin" trials --trials 2 --shard 3/2
 check trials-unknown-object 1 "teapot" -- "$bin" trials --trials 2 --object teapot --out "$tmp/bad"
 check trials-merge-overlap 1 "appears twice" -- "$bin" trials merge "$tmp/s1" "$tmp/s1" --out "$tmp/bad"
 check trials-merge-other 1 "not of the same campaign" -- "$bin" trials merge "$tmp/s1" "$src/tests/grasp/data/table2_results.json" --out "$tmp/bad"
+# Worlds and distractors: bad values are named; a grasp in the paper world among two
+# distractors records both in its run folder.
+check trials-unknown-world 1 "unknown world 'moon'.*harsh, paper" -- "$bin" trials --trials 2 --world moon --out "$tmp/bad"
+check grasp-unknown-world 1 "unknown world 'moon'" -- "$bin" grasp --world moon --out "$tmp/bad"
+check trials-bad-distractors 1 "--distractors 5: must be in 0..4" -- "$bin" trials --trials 2 --distractors 5 --out "$tmp/bad"
+check grasp-bad-distractors 1 "--distractors -1" -- "$bin" grasp --distractors -1 --out "$tmp/bad"
+"$bin" grasp --world paper --distractors 2 --seed 4 --quiet --no-clouds --out "$tmp/gd" >/dev/null 2>&1; rc=$?
+if [ "$rc" -le 4 ] && [ "$rc" -ne 1 ] && python3 - "$tmp/gd" <<'PY'
+import json, sys, os
+m = json.load(open(os.path.join(sys.argv[1], "run.json")))
+r = json.load(open(os.path.join(sys.argv[1], "result.json")))
+assert m["world"] == "paper" and r["world"] == "paper", (m.get("world"), r.get("world"))
+assert len(m["distractors"]) == 2 and "water_bottle" not in m["distractors"], m["distractors"]
+PY
+then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL grasp-paper-distractors (exit $rc)"; fi
 check report-missing 1 "nowhere: cannot open campaign results" -- "$bin" report "$tmp/nowhere"
 head -c 200 "$tmp/camp/results.json" > "$tmp/cut.json"
 check report-truncated 1 "cut.json: not valid JSON" -- "$bin" report "$tmp/cut.json"

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <tuple>
 
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/campaign.h"
@@ -262,4 +263,72 @@ TEST(Campaign, PlotsShowEachMethodsBars) {
   EXPECT_EQ(cv::countNonZero(m), 0);
   EXPECT_THROW(writeCampaignPlots(r, dir + "/no/such/folder"), Error);
   fs::remove_all(dir);
+}
+
+// --object all: every object in its own trials, the same seeds for each; shards
+// merge back keyed by (object, method, index); the report has a row per object.
+TEST(Campaign, PerObjectCampaignsShardMergeAndReportByObject) {
+  CampaignSpec c;
+  c.objects = {"water_bottle", "soda_can", "mug"};
+  c.trials = 4;
+  c.world = "paper";
+  c.distractors = 2;
+  const auto all = planTrials(c);
+  ASSERT_EQ(all.size(), 4u * 3u * 2u);
+  std::set<std::tuple<std::string, int, int>> seen;
+  for (const TrialSpec& t : all) EXPECT_TRUE(seen.emplace(t.object, int(t.method), t.index).second);
+  const CampaignResults merged = mergeCampaignResults({run(c, 0, 2), run(c, 1, 2)});
+  EXPECT_EQ(merged.trials.size(), all.size());
+  EXPECT_TRUE(missingTrials(merged).empty());
+  // In (object, method, index) order.
+  EXPECT_EQ(merged.trials.front().spec.object, "water_bottle");
+  EXPECT_EQ(merged.trials.back().spec.object, "mug");
+  // A missing mug trial is told as missing, not hidden by the bottle's trial of the same index.
+  CampaignResults partial = merged;
+  partial.trials.pop_back();
+  ASSERT_EQ(missingTrials(partial).size(), 1u);
+  EXPECT_EQ(missingTrials(partial).front().object, "mug");
+  // Through the file: objects, world and distractors kept.
+  const CampaignResults back = campaignFromJson(toJson(merged), "mem");
+  EXPECT_EQ(back.spec.objects, c.objects);
+  EXPECT_EQ(back.spec.world, "paper");
+  EXPECT_EQ(back.spec.distractors, 2);
+  EXPECT_EQ(toJson(back), toJson(merged));
+  // A shard of another world, or other distractors, is another campaign.
+  CampaignSpec other = c;
+  other.world = "harsh";
+  EXPECT_THROW(mergeCampaignResults({run(c, 0, 2), run(other, 1, 2)}), Error);
+  other = c;
+  other.distractors = 0;
+  EXPECT_THROW(mergeCampaignResults({run(c, 0, 2), run(other, 1, 2)}), Error);
+  const std::string md = markdownReport(merged);
+  EXPECT_NE(md.find("world: paper"), std::string::npos);
+  EXPECT_NE(md.find("2 distractor(s)"), std::string::npos);
+  EXPECT_NE(md.find("By object:"), std::string::npos);
+  for (const std::string& o : c.objects) {
+    const MethodSummary s = summarize(merged, GraspMethod::VGG, o);
+    EXPECT_EQ(s.trials, 4);
+    char row[128];
+    std::snprintf(row, sizeof row, "| %s | VGG | 4 | %d (", o.c_str(), s.successes);
+    EXPECT_NE(md.find(row), std::string::npos) << row << "\n" << md;
+  }
+  EXPECT_EQ(summarize(merged, GraspMethod::VGG).trials, 12);
+  const nlohmann::json sj = summaryJson(merged);
+  EXPECT_EQ(sj["by_object"]["soda_can"]["vgg"]["trials"], 4);
+}
+
+// Results written before worlds and per-object campaigns: one object, the harsh world.
+TEST(Campaign, OlderResultsReadAsOneObjectInTheHarshWorld) {
+  std::ifstream in(kFixture);
+  nlohmann::json j;
+  in >> j;
+  ASSERT_FALSE(j.contains("objects"));
+  ASSERT_FALSE(j.contains("world"));
+  const CampaignResults r = campaignFromJson(j, kFixture);
+  EXPECT_EQ(r.spec.objects, std::vector<std::string>{j["object"].get<std::string>()});
+  EXPECT_EQ(r.spec.world, "harsh");
+  EXPECT_EQ(r.spec.distractors, 0);
+  for (const TrialRecord& t : r.trials) EXPECT_EQ(t.spec.object, r.spec.objects.front());
+  j["trials"][0]["object"] = "teapot";
+  EXPECT_THROW(campaignFromJson(j, "x.json"), Error);
 }

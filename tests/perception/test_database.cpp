@@ -159,9 +159,9 @@ TEST(Database, TruncatedCorruptAndOtherVersionFilesAreErrors) {
   std::string flipped = bytes;
   flipped[bytes.size() / 2] ^= 0x5a;
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("flip.vsgdb", flipped)), "flip.vsgdb", "checksum");
-  std::string v2 = bytes;
-  v2[8] = 2;
-  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("v2.vsgdb", v2)), "version 2");
+  std::string v3 = bytes;
+  v3[8] = 3;
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("v3.vsgdb", v3)), "version 3", "versions 1 to 2");
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("junk.vsgdb", "hello")), "bad magic");
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(dir / "none.vsgdb"), "none.vsgdb");
 }
@@ -318,5 +318,87 @@ TEST(ObjectDetector, EmptyOrForeignDatabaseIsAnError) {
   empty.object = "water_bottle";
   EXPECT_ERROR_MENTIONS(ObjectDetector(p, objects.find("water_bottle"), empty), "empty");
   ReferenceDatabase other = smallDatabase();
-  EXPECT_ERROR_MENTIONS(ObjectDetector(p, objects.find("soda_can"), other), "built for 'water_bottle'");
+  EXPECT_ERROR_MENTIONS(ObjectDetector(p, objects.find("soda_can"), other), "no reference of 'soda_can'",
+                        "'water_bottle'");
+}
+
+// The paper's database holds several objects (version 2 labels each reference);
+// version 1 files (one object) still load, and a mix cannot be written as one.
+TEST(Database, SeveralObjectsRoundTripAndVersionOneStillReads) {
+  TempDir dir;
+  ReferenceDatabase all = smallDatabase();  // water_bottle
+  ReferenceDatabase can = smallDatabase();
+  can.object = "soda_can";
+  can.references.pop_back();
+  all.add(can);
+  EXPECT_EQ(all.objects(), (std::vector<std::string>{"water_bottle", "soda_can"}));
+  EXPECT_EQ(all.count("water_bottle"), 3u);
+  EXPECT_EQ(all.count("soda_can"), 2u);
+  all.save(dir / "all.vsgdb");
+  const ReferenceDatabase back = ReferenceDatabase::load(dir / "all.vsgdb");
+  ASSERT_EQ(back.references.size(), 5u);
+  EXPECT_EQ(back.objectOf(back.references[0]), "water_bottle");
+  EXPECT_EQ(back.objectOf(back.references[4]), "soda_can");
+  EXPECT_ERROR_MENTIONS(all.save(dir / "v1.vsgdb", 1), "version 1", "soda_can");
+  const ReferenceDatabase one = smallDatabase();
+  one.save(dir / "v1.vsgdb", 1);
+  const ReferenceDatabase v1 = ReferenceDatabase::load(dir / "v1.vsgdb");
+  EXPECT_EQ(v1.objects(), (std::vector<std::string>{"water_bottle"}));
+  EXPECT_EQ(v1.references.size(), 3u);
+  EXPECT_EQ(v1.references[1].object, "water_bottle");
+  // References computed with other feature parameters do not mix.
+  ReferenceDatabase odd = smallDatabase();
+  odd.object = "mug";
+  odd.feature_params.hessian_threshold *= 2;
+  EXPECT_ERROR_MENTIONS(all.add(odd), "'mug'", "feature parameters");
+}
+
+// Another object's references compete for the ROIs: an ROI that one of them matches
+// as well as the target is that object and gives no detection.
+TEST(ObjectDetector, AnRoiThatIsAnotherObjectGivesNoDetection) {
+  const ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
+  const ObjectSpec bottle = objects.find("water_bottle");
+  DetectorParams p = loadDetectorParams(kConfigs + "/perception.yaml");
+  p.database.mode = DatabaseParams::Mode::All;
+  RoiExtractor rois(p.roi);
+  auto features = makeFeatureDetector(p.features);
+  const auto refs = [&](unsigned texture, const std::string& name) {
+    ReferenceDatabase db;
+    db.object = name;
+    db.feature_params = p.features;
+    // One reference, from the pose the object is then seen at: a sure match.
+    const RgbdFrame f = bottleFrame({0.53, 0.02, 0}, 0.9, makeLabelTexture(texture), 1);
+    auto ref = makeReference(f, bottle, rois, *features, p.roi_margin_px);
+    if (ref) db.references.push_back(*ref);
+    return db;
+  };
+  const ReferenceDatabase target = refs(3, "water_bottle");
+  ASSERT_EQ(target.references.size(), 1u);
+  // The scene shows an object that looks exactly like the references of "detergent_bottle".
+  ReferenceDatabase lookalike = target;
+  lookalike.object = "detergent_bottle";
+  ReferenceDatabase with_lookalike = target, with_other = target;
+  with_lookalike.add(lookalike);
+  with_other.add(refs(7, "detergent_bottle"));  // a different label
+  const auto detections = [&](const ReferenceDatabase& db, bool compete, int* rejected) {
+    DetectorParams q = p;
+    q.database.compete_other_objects = compete;
+    ObjectDetector od(q, bottle, db, 5);
+    int n = 0;
+    *rejected = 0;
+    for (int k = 0; k < 6; ++k) {
+      const FrameDetections d = od.detect(bottleFrame({0.53, 0.02, 0}, 0.9, makeLabelTexture(3), 10 + k / 30.0));
+      n += int(d.detections.size()), *rejected += d.rejected_as_other;
+      for (int ref : d.detection_reference) EXPECT_EQ(db.objectOf(db.references[std::size_t(ref)]), "water_bottle");
+    }
+    return n;
+  };
+  int rejected = 0;
+  const int alone = detections(target, true, &rejected);
+  ASSERT_GT(alone, 0);
+  EXPECT_EQ(rejected, 0);
+  EXPECT_EQ(detections(with_other, true, &rejected), alone) << "another label does not steal the bottle's ROI";
+  EXPECT_EQ(detections(with_lookalike, true, &rejected), 0) << "the ROI is as much the look-alike as the target";
+  EXPECT_GT(rejected, 0);
+  EXPECT_EQ(detections(with_lookalike, false, &rejected), alone) << "without competition the target's matches stand";
 }

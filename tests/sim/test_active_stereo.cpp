@@ -243,6 +243,7 @@ TEST(ActiveStereo, SimYamlSelectsTheModelAndNamesBadFields) {
   for (const auto& [edit, field] : cases) {
     TempDir dir;
     std::ofstream(dir / "sim.yaml") << simYamlWith(edit.first, edit.second);
+    std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");  // sim.yaml's world (harsh by default)
     if (field.empty()) {
       EXPECT_EQ(loadSimConfig(dir.path().string()).sensor_model, DepthSensorKind::active_stereo);
       continue;

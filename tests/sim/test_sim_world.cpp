@@ -1,5 +1,6 @@
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -177,23 +178,83 @@ TEST(Sim, ConfigErrorsNameFileAndField) {
   EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", "placement.diameter_m");
 }
 
-// The referee's limits (sim.yaml `referee`): loaded as written, out-of-range values named.
-TEST(Sim, RefereeLimitsAreReadAndRangeChecked) {
-  const SimConfig c = loadSimConfig(kConfigs);
-  EXPECT_DOUBLE_EQ(c.referee.max_tilt_rad, 0.35);
-  EXPECT_DOUBLE_EQ(c.referee.max_push_m, 0.06);
-  std::ifstream in(kConfigs + "/sim.yaml");
+// The worlds (configs/worlds/NAME.yaml): every field read as written; out-of-range
+// values, unknown keys and unknown worlds named.
+TEST(SimWorld, WorldsAreLoadedFieldByField) {
+  EXPECT_EQ(worldNames(kConfigs), (std::vector<std::string>{"harsh", "paper"}));
+  const SimConfig h = loadSimConfig(kConfigs);  // harsh is the default
+  EXPECT_EQ(h.world, "harsh");
+  EXPECT_DOUBLE_EQ(h.arm_error.sigma_m, 0.0188);
+  EXPECT_DOUBLE_EQ(h.arm_error.drift_step_m, 0.002);
+  EXPECT_DOUBLE_EQ(h.arm_error.drift_max_m, 0.010);
+  EXPECT_DOUBLE_EQ(h.arm_error.correlation_length_m, 0.15);
+  EXPECT_DOUBLE_EQ(h.arm_error.max_error_m, 0.0);
+  EXPECT_EQ(h.arm_error.seed, 1u);
+  EXPECT_EQ(h.judge.touched_by, JudgeParams::Toucher::Arm);
+  EXPECT_TRUE(h.judge.knock_over_fails);
+  EXPECT_DOUBLE_EQ(h.judge.max_tilt_rad, 0.35);
+  EXPECT_DOUBLE_EQ(h.judge.max_push_m, 0.06);
+  const SimConfig p = loadSimConfig(kConfigs, "paper");
+  EXPECT_EQ(p.world, "paper");
+  EXPECT_DOUBLE_EQ(p.arm_error.sigma_m, 0.0116);
+  EXPECT_DOUBLE_EQ(p.arm_error.drift_step_m, 0.001);
+  EXPECT_DOUBLE_EQ(p.arm_error.drift_max_m, 0.005);
+  EXPECT_DOUBLE_EQ(p.arm_error.max_error_m, 0.040);
+  EXPECT_EQ(p.judge.touched_by, JudgeParams::Toucher::Gripper);
+  EXPECT_FALSE(p.judge.knock_over_fails);
+  // The world changes nothing else of the cell.
+  EXPECT_EQ(p.scene_path, h.scene_path);
+  EXPECT_EQ(p.placement_centre_m, h.placement_centre_m);
+}
+
+TEST(SimWorld, BadWorldsAreNamed) {
+  EXPECT_ERROR_MENTIONS(loadSimConfig(kConfigs, "nosuch"), "unknown world 'nosuch'", "harsh, paper");
+  EXPECT_ERROR_MENTIONS(loadSimConfig(kConfigs, "/nonexistent/w.yaml"), "/nonexistent/w.yaml", "does not exist");
+  std::ifstream in(kConfigs + "/worlds/paper.yaml");
   const std::string yaml((std::istreambuf_iterator<char>(in)), {});
-  const std::pair<const char*, const char*> cases[] = {{"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},
-                                                       {"max_push_m: 0.06", "max_push_m: 0"}};
+  const std::pair<const char*, const char*> cases[] = {
+      {"sigma_m: 0.0116", "sigma_m: -0.01"},          {"drift_step_m: 0.001", "drift_step_m: 0.5"},
+      {"drift_max_m: 0.005", "drift_max_m: 0.3"},     {"correlation_length_m: 0.15", "correlation_length_m: 0"},
+      {"max_error_m: 0.040", "max_error_m: 2"},       {"seed: 1", "seed: -1"},
+      {"touched_by: gripper", "touched_by: elbow"},   {"knock_over_fails: false", "knock_over_fails: maybe"},
+      {"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},    {"max_push_m: 0.06", "max_push_m: 0"}};
   for (const auto& [from, to] : cases) {
     TempDir dir;
     std::string t = yaml;
     ASSERT_NE(t.find(from), std::string::npos) << from;
     t.replace(t.find(from), std::string(from).size(), to);
-    std::ofstream(dir / "sim.yaml") << t;
-    EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml",
-                          std::string("referee.") + std::string(to).substr(0, std::string(to).find(':')));
+    const std::string file = dir / "w.yaml";
+    std::ofstream(file) << t;
+    const std::string key(to, std::string(to).find(':'));
+    EXPECT_ERROR_MENTIONS(loadSimConfig(kConfigs, file), "w.yaml", key);
+  }
+  TempDir dir;
+  std::ofstream(dir / "w.yaml") << yaml << "gripper_slack_m: 0.02\n";
+  EXPECT_ERROR_MENTIONS(loadSimConfig(kConfigs, dir / "w.yaml"), "w.yaml", "gripper_slack_m");
+}
+
+// The paper world's arm never misses by more than epsilon; the harsh one does.
+TEST(SimWorld, PaperArmErrorIsBoundedByEpsilon) {
+  for (const char* world : {"paper", "harsh"}) {
+    SimConfig c = loadSimConfig(kConfigs, world);
+    SimCell cell(c, loadObjectCatalog(kConfigs + "/objects.yaml"), 3);
+    SimArm arm(cell.world(), c.arm_error, c.arm_motion);
+    arm.reset(c.arm_home_rad);
+    double worst = 0;
+    for (int i = 0; i < 60; ++i) {
+      Eigen::Isometry3d T = test::sideGrasp(Eigen::Vector3d(0.45 + 0.002 * (i % 7), -0.1 + 0.01 * (i % 20), 0.15));
+      T.translation().x() += 0.3 * (i % 2);  // long moves renew the error
+      try {
+        arm.commandPose(T);
+      } catch (const Error&) {
+        continue;
+      }
+      worst = std::max(worst, arm.lastError().norm());  // the miss this move will end with
+    }
+    if (std::string(world) == "paper")
+      EXPECT_LE(worst, 0.040 + 1e-12);
+    else
+      EXPECT_GT(worst, 0.040) << "the unbounded harsh arm should miss by more than 40 mm in 60 renewed moves";
   }
 }
 
@@ -360,4 +421,39 @@ TEST(SimPhysics, CentredGraspLiftsTheBottleFifteenCentimetresWithoutSlip) {
     right = right || other == cell.world().bodyId("finger_right");
   }
   EXPECT_TRUE(left && right);
+}
+
+// Distractors stand on the table around the placement circle, never touching it,
+// each other or the approach corridor; the target's placement is what it is without them.
+TEST(SimWorld, DistractorsKeepTheirDistance) {
+  const SimConfig c = loadSimConfig(kConfigs);
+  const ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
+  const std::vector<std::string> others = {"soda_can", "coffee_can", "mug", "detergent_bottle"};
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    SimCell plain(c, objects, seed), cluttered(c, objects, seed);
+    const Eigen::Vector3d target = plain.placeObject("water_bottle");
+    ASSERT_EQ(cluttered.placeObject("water_bottle"), target) << "the target draws first, as without distractors";
+    const std::vector<Eigen::Vector3d> at = cluttered.placeDistractors(others, target);
+    ASSERT_EQ(at.size(), others.size());
+    const Eigen::Vector2d centre = c.placement_centre_m, t = target.head<2>();
+    for (std::size_t i = 0; i < at.size(); ++i) {
+      const double r = objects.find(others[i]).diameter_m / 2;
+      const Eigen::Vector2d p = at[i].head<2>();
+      EXPECT_GE((p - centre).norm(), c.placement_diameter_m / 2 + r + SimCell::kPlacementGapM - 1e-9) << others[i];
+      EXPECT_LE((p - centre).norm(), c.placement_diameter_m / 2 + c.distractor_ring_m + 1e-9) << others[i];
+      const double s = std::clamp(p.dot(t) / t.squaredNorm(), 0.0, 1.0);
+      EXPECT_GE((p - s * t).norm(), c.distractor_corridor_half_width_m + r - 1e-9) << others[i] << " in the corridor";
+      EXPECT_LE(std::abs(p.x() - 0.60), 0.40 - r + 1e-9) << "on the table";
+      EXPECT_LE(std::abs(p.y()), 0.60 - r + 1e-9) << "on the table";
+      for (std::size_t j = 0; j < i; ++j)
+        EXPECT_GE((p - at[j].head<2>()).norm(), r + objects.find(others[j]).diameter_m / 2 + SimCell::kPlacementGapM);
+      // The body is really there (MuJoCo's free joint).
+      const double* x = cluttered.world().data()->xpos + 3 * cluttered.world().bodyId(others[i]);
+      EXPECT_NEAR(x[0], p.x(), 1e-6);
+      EXPECT_NEAR(x[1], p.y(), 1e-6);
+    }
+  }
+  SimCell cell(c, objects, 1);
+  const Eigen::Vector3d target = cell.placeObject("water_bottle");
+  EXPECT_ERROR_MENTIONS(cell.placeDistractors({"teapot"}, target), "teapot");
 }

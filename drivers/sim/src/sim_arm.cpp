@@ -47,6 +47,7 @@ Eigen::Isometry3d sitePose(const mjModel* m, const mjData* d, int site) {
 void ArmErrorParams::validate() const {
   if (!(sigma_m >= 0 && drift_step_m >= 0 && drift_max_m >= 0)) throw Error("arm error: magnitudes must be >= 0");
   if (!(correlation_length_m > 0)) throw Error("arm error: correlation_length_m must be > 0");
+  if (!(max_error_m >= 0)) throw Error("arm error: max_error_m must be >= 0");
 }
 
 ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
@@ -55,6 +56,7 @@ ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
   p.drift_step_m = s.number("drift_step_m", 0.0, 0.1);
   p.drift_max_m = s.number("drift_max_m", 0.0, 0.2);
   p.correlation_length_m = s.number("correlation_length_m", 0.001, 10.0);
+  p.max_error_m = s.number("max_error_m", 0.0, 1.0);
   p.seed = std::uint64_t(s.integer("seed", 0, 2147483647));
   s.rejectUnknownKeys();
   return p;
@@ -189,7 +191,9 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
   Eigen::Vector3d drift = drift_ + renew * p_.drift_step_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
   if (drift.norm() > p_.drift_max_m) drift *= p_.drift_max_m / drift.norm();
   const Eigen::Vector3d fresh = rho * fresh_ + renew * p_.sigma_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
-  const Eigen::Vector3d error = drift + fresh;
+  Eigen::Vector3d error = drift + fresh;
+  // A bounded arm (the paper's epsilon is "the maximal error"): no move misses by more.
+  if (p_.max_error_m > 0 && error.norm() > p_.max_error_m) error *= p_.max_error_m / error.norm();
   // A straight line (1 cm, 0.05 rad steps) from where the arm was told to be,
   // so the arm does not sweep through the scene between distant poses.
   const Eigen::Isometry3d from = forward(target_);

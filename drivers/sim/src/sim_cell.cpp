@@ -78,6 +78,44 @@ std::vector<Eigen::Vector3d> SimCell::placeObjects(const std::vector<std::string
   return placed;
 }
 
+std::vector<Eigen::Vector3d> SimCell::placeDistractors(const std::vector<std::string>& names,
+                                                       const Eigen::Vector3d& target) {
+  mjModel* m = world_.model();
+  mjData* d = world_.data();
+  const int top = mj_name2id(m, mjOBJ_GEOM, "table_top");
+  if (top < 0) throw Error(cfg_.scene_path + ": no geom 'table_top' to place distractors on");
+  const Eigen::Vector2d table_c(d->geom_xpos[3 * top], d->geom_xpos[3 * top + 1]);
+  const Eigen::Vector2d table_h(m->geom_size[3 * top], m->geom_size[3 * top + 1]);  // half sizes (axis-aligned)
+  const Eigen::Vector2d centre = cfg_.placement_centre_m, to_target = target.head<2>();
+  const double circle_r = cfg_.placement_diameter_m / 2;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Eigen::Vector3d> placed;
+  std::vector<double> radius;
+  for (const std::string& name : names) {
+    const double r = objects_.find(name).diameter_m / 2;
+    const double inner = circle_r + r + kPlacementGapM, outer = circle_r + cfg_.distractor_ring_m;
+    if (outer <= inner) throw Error("sim: distractors.ring_m leaves no room for '" + name + "' around the circle");
+    bool free = false;
+    for (int attempt = 0; attempt < 2000 && !free; ++attempt) {
+      const double rho = std::sqrt(inner * inner + u(rng_) * (outer * outer - inner * inner)), a = 2 * M_PI * u(rng_);
+      const Eigen::Vector2d p = centre + rho * Eigen::Vector2d(std::cos(a), std::sin(a));
+      // Distance to the segment from the base (origin) to the target.
+      const double s = std::clamp(p.dot(to_target) / to_target.squaredNorm(), 0.0, 1.0);
+      free = (p - s * to_target).norm() >= cfg_.distractor_corridor_half_width_m + r &&
+             ((p - table_c).array().abs() <= table_h.array() - r).all();
+      for (std::size_t j = 0; j < placed.size() && free; ++j)
+        free = (p - placed[j].head<2>()).norm() >= r + radius[j] + kPlacementGapM;
+      if (free) placed.emplace_back(p.x(), p.y(), cfg_.table_height_m), radius.push_back(r);
+    }
+    if (!free) throw Error("sim: no free place on the table for distractor '" + name + "'");
+    const int j = mj_name2id(m, mjOBJ_JOINT, name.c_str());
+    if (j < 0) throw Error(cfg_.scene_path + ": the scene has no free joint for object '" + name + "'");
+    setFreeBody(m, d, j, placed.back() + Eigen::Vector3d(0, 0, 0.001), 2 * M_PI * u(rng_));
+  }
+  mj_forward(m, d);
+  return placed;
+}
+
 void SimCell::setPanTilt(double pan, double tilt) {
   mjModel* m = world_.model();
   mjData* d = world_.data();

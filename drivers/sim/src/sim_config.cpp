@@ -1,12 +1,37 @@
 #include "vsgrasp/sim/sim_config.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/error.h"
 
 namespace vsgrasp {
 
-SimConfig loadSimConfig(const std::string& dir) {
+std::vector<std::string> worldNames(const std::string& dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(dir) / "worlds", ec))
+    if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string worldFile(const std::string& dir, const std::string& world) {
+  if (world.find('/') != std::string::npos || (world.size() > 5 && world.substr(world.size() - 5) == ".yaml")) {
+    if (!std::filesystem::is_regular_file(world)) throw Error("world file '" + world + "' does not exist");
+    return world;
+  }
+  const std::vector<std::string> known = worldNames(dir);
+  if (std::find(known.begin(), known.end(), world) == known.end()) {
+    std::string list;
+    for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
+    throw Error("unknown world '" + world + "' (" + dir + "/worlds has: " + (list.empty() ? "none" : list) + ")");
+  }
+  return (std::filesystem::path(dir) / "worlds" / (world + ".yaml")).string();
+}
+
+SimConfig loadSimConfig(const std::string& dir, const std::string& world) {
   const ConfigNode root = ConfigNode::loadFile(dir + "/sim.yaml");
   SimConfig c;
   c.scene_path = (std::filesystem::path(dir) / root.text("scene")).string();
@@ -19,6 +44,11 @@ SimConfig loadSimConfig(const std::string& dir) {
   const auto park = pl.numbers("park_m", 3, 3, -50, 50);
   c.park_m = {park[0], park[1], park[2]};
   pl.rejectUnknownKeys();
+  c.database_all_objects = root.flag("database_all_objects");
+  const ConfigNode dis = root.child("distractors");
+  c.distractor_ring_m = dis.number("ring_m", 0.01, 2.0);
+  c.distractor_corridor_half_width_m = dis.number("corridor_half_width_m", 0.0, 1.0);
+  dis.rejectUnknownKeys();
   const ConfigNode s = root.child("sensor");
   c.sensor_model = parseDepthSensorKind(s.choice("model", {"structured_light", "active_stereo"}));
   c.rate_hz = s.number("rate_hz", 0.1, 1000);
@@ -34,12 +64,12 @@ SimConfig loadSimConfig(const std::string& dir) {
   std::copy(home_q.begin(), home_q.end(), c.arm_home_rad.begin());
   c.arm_motion = parseArmMotionParams(arm);
   c.pan_tilt_max_speed_rad_s = root.number("pan_tilt_max_speed_rad_s", 0.01, 20);
-  const ConfigNode ref = root.child("referee");
-  c.referee.max_tilt_rad = ref.number("max_tilt_rad", 1e-3, 3.15);
-  c.referee.max_push_m = ref.number("max_push_m", 1e-3, 1.0);
-  ref.rejectUnknownKeys();
-  c.arm_error = parseArmErrorParams(root.child("arm_error"));
   root.rejectUnknownKeys();
+  const ConfigNode w = ConfigNode::loadFile(worldFile(dir, world));
+  c.world = world;
+  c.arm_error = parseArmErrorParams(w.child("arm_error"));
+  c.judge = parseJudgeParams(w.child("judge"));
+  w.rejectUnknownKeys();
   return c;
 }
 

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "vsgrasp/clouds/camera_mount.h"
@@ -22,56 +23,48 @@ namespace vsgrasp {
 
 SimReferee::SimReferee(SimCell& cell, const std::string& object)
     : cell_(cell),
-      limits_(cell.config().referee),
+      judge_(cell.config().judge),
       body_(cell.world().bodyId(object)),
       left_(cell.world().bodyId("finger_left")),
       right_(cell.world().bodyId("finger_right")),
-      arm_root_(cell.world().bodyId("arm_base")),
-      start_(objectPosition()) {}
+      hand_(cell.world().bodyId("hand")),
+      arm_root_(cell.world().bodyId("arm_base")) {
+  judge_.start(observe());
+}
 
 Eigen::Vector3d SimReferee::objectPosition() const {
   const double* p = cell_.world().data()->xpos + 3 * body_;
   return {p[0], p[1], p[2]};
 }
 
-void SimReferee::onPhase(Phase p) { phase_ = p; }
+void SimReferee::onFrame() { judge_.observe(observe()); }
 
-void SimReferee::onFrame() {
-  if (phase_ != Phase::Approach) return;  // "touched" means before the gripper starts to close
+JudgeObservation SimReferee::observe() const {
   const mjModel* m = cell_.world().model();
   const mjData* d = cell_.world().data();
+  JudgeObservation o;
+  o.t_s = d->time;
+  o.object_position = objectPosition();
+  const double* q = d->xquat + 4 * body_;
+  o.object_orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+  const auto in_gripper = [&](int b) {
+    for (; b > 0; b = m->body_parentid[b])
+      if (b == hand_) return true;
+    return false;
+  };
   for (int i = 0; i < d->ncon; ++i) {
     const int b1 = m->geom_bodyid[d->contact[i].geom1], b2 = m->geom_bodyid[d->contact[i].geom2];
     const int other = b1 == body_ ? b2 : b2 == body_ ? b1 : -1;
-    if (other >= 0 && m->body_rootid[other] == arm_root_) {
-      if (!touched_)
-        first_touch_ = std::string(mj_id2name(m, mjOBJ_BODY, other)) + " at " + std::to_string(d->time) + " s";
-      touched_ = true;
-    }
+    if (other < 0 || m->body_rootid[other] != arm_root_) continue;
+    const bool gripper = in_gripper(other);
+    o.gripper_contact = o.gripper_contact || gripper;
+    o.arm_contact = o.arm_contact || !gripper;
+    o.left_finger_contact = o.left_finger_contact || other == left_;
+    o.right_finger_contact = o.right_finger_contact || other == right_;
+    if (o.toucher.empty() || gripper) o.toucher = mj_id2name(m, mjOBJ_BODY, other);
   }
+  return o;
 }
-
-bool SimReferee::objectKnockedOver() const {
-  const double* q = cell_.world().data()->xquat + 4 * body_;
-  const Eigen::Quaterniond r(q[0], q[1], q[2], q[3]);
-  const double tilt = std::acos(std::clamp((r * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0));
-  return tilt > limits_.max_tilt_rad || (objectPosition() - start_).head<2>().norm() > limits_.max_push_m;
-}
-
-bool SimReferee::heldByBothFingers() const {
-  const mjModel* m = cell_.world().model();
-  const mjData* d = cell_.world().data();
-  bool l = false, r = false;
-  for (int i = 0; i < d->ncon; ++i) {
-    const int b1 = m->geom_bodyid[d->contact[i].geom1], b2 = m->geom_bodyid[d->contact[i].geom2];
-    const int other = b1 == body_ ? b2 : b2 == body_ ? b1 : -1;
-    l = l || other == left_;
-    r = r || other == right_;
-  }
-  return l && r;
-}
-
-double SimReferee::objectRise_m() const { return objectPosition().z() - start_.z(); }
 
 std::string defaultCacheDir() {
   if (const char* c = std::getenv("VSGRASP_CACHE_DIR"); c && *c) return c;
@@ -81,6 +74,12 @@ std::string defaultCacheDir() {
 }
 
 namespace {
+
+// sim.yaml database.all_objects: the paper's five-object database, else the target's references only.
+ReferenceDatabase simDatabase(const std::string& cfg_dir, const std::string& object, const SimDatabaseOptions& dbo) {
+  if (loadSimConfig(cfg_dir).database_all_objects) return simulatedDatabaseOfAllObjects(dbo);
+  return simulatedReferenceDatabase(object, dbo);
+}
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -156,6 +155,21 @@ ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimD
   return db;
 }
 
+ReferenceDatabase simulatedDatabaseOfAllObjects(const SimDatabaseOptions& o, int* built) {
+  const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
+  const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
+  ReferenceDatabase all;
+  if (built) *built = 0;
+  for (std::size_t i = 0; i < objects.objects.size(); ++i) {
+    SimDatabaseOptions oi = o;
+    oi.seed = o.seed + i;  // the first object's references are those of a one-object database
+    bool cached = true;
+    all.add(simulatedReferenceDatabase(objects.objects[i].name, oi, nullptr, &cached));
+    if (built && !cached) ++*built;
+  }
+  return all;
+}
+
 SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step,
                            const std::function<void(const std::string&, const cv::Mat&)>& on_image,
                            const std::function<void(const Snapshot&)>& on_snapshot) {
@@ -176,13 +190,26 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   SimDatabaseOptions dbo;
   dbo.config_dir = cfg_dir;
   dbo.cache_dir = o.cache_dir;
-  ReferenceDatabase db = simulatedReferenceDatabase(o.object, dbo);
+  ReferenceDatabase db = simDatabase(cfg_dir, o.object, dbo);
 
-  SimConfig sim = loadSimConfig(cfg_dir);
+  SimConfig sim = loadSimConfig(cfg_dir, o.world);
   sim.arm_error.seed += o.seed;
   SimCell cell(sim, objects, o.seed);
   SimTrialResult out;
   out.object_truth = cell.placeObject(o.object);
+  if (o.distractors > 0) {
+    std::vector<std::string> others;
+    for (const ObjectSpec& s : objects.objects)
+      if (s.name != o.object) others.push_back(s.name);
+    if (o.distractors > int(others.size()))
+      throw Error("--distractors " + std::to_string(o.distractors) + ": the object set has only " +
+                  std::to_string(others.size()) + " objects besides '" + o.object + "'");
+    std::mt19937_64 pick(o.seed * 104729 + 3);  // which ones: the trial's seed, apart from the placement's draws
+    std::shuffle(others.begin(), others.end(), pick);
+    others.resize(std::size_t(o.distractors));
+    const std::vector<Eigen::Vector3d> at = cell.placeDistractors(others, out.object_truth);
+    for (std::size_t i = 0; i < others.size(); ++i) out.distractors.push_back({others[i], at[i]});
+  }
   out.model_error_m = in.model_error_m;
   cell.world().step(50);  // settle on the table
   SimArm arm(cell.world(), sim.arm_error, sim.arm_motion);

@@ -16,22 +16,31 @@
 namespace vsgrasp {
 
 struct CampaignSpec {
-  std::string object = "water_bottle";
+  // The objects grasped, each in its own trials (the paper: one object). Every trial's
+  // database holds all five objects' references, whichever is grasped.
+  std::vector<std::string> objects{"water_bottle"};
+  std::string world = "harsh";  // the simulated conditions (configs/worlds/NAME.yaml)
+  int distractors = 0;          // other objects of the set on the table in every trial
   std::vector<GraspMethod> methods{GraspMethod::NVGG, GraspMethod::VGG};
   double model_error_mm = 0;
-  int trials = 50;         // per method (the paper: 50)
+  int trials = 50;         // per method and object (the paper: 50)
   std::uint64_t seed = 1;  // trial k uses seed + k, for every method: same placements
 };
+
+// --distractors N: 0 to the number of other objects in the catalogue; throws
+// vsgrasp::Error naming the flag and the limit otherwise.
+void checkDistractors(int n, const ObjectCatalog& catalog);
 
 struct TrialSpec {
   int index = 0;  // 0 .. trials-1
   std::uint64_t seed = 1;
   GraspMethod method = GraspMethod::VGG;
+  std::string object = "water_bottle";
 };
 
 // The trials of shard `shard` (0-based) of `shard_count`: trial indices k with
 // k mod shard_count == shard (interleaved, so slices take equal time), every
-// method of each. Throws when the shard is out of range.
+// object and method of each. Throws when the shard is out of range.
 std::vector<TrialSpec> planTrials(const CampaignSpec& c, int shard = 0, int shard_count = 1);
 
 struct TrialRecord {
@@ -61,7 +70,7 @@ CampaignResults loadCampaignResults(const std::string& path);  // throws naming 
 void saveCampaignResults(const std::string& path, const CampaignResults& r);  // atomically
 
 // Combines shards of one campaign. Throws when their specs differ or a trial
-// appears twice; trials come out in (method, index) order. Missing trials are
+// appears twice; trials come out in (object, method, index) order. Missing trials are
 // allowed (a partial campaign) and listed by missingTrials().
 CampaignResults mergeCampaignResults(const std::vector<CampaignResults>& parts);
 std::vector<TrialSpec> missingTrials(const CampaignResults& r);
@@ -75,11 +84,13 @@ struct MethodSummary {
   double detected_over_4s_rate = 0;    // of all trials
   double median_detect_time_s = -1, median_true_final_error_mm = -1;
 };
-MethodSummary summarize(const CampaignResults& r, GraspMethod m);
+// Of method `m`'s trials; of one object's only when `object` is not empty.
+MethodSummary summarize(const CampaignResults& r, GraspMethod m, const std::string& object = "");
 nlohmann::json summaryJson(const CampaignResults& r);  // {"methods": {...}, "model_error_mm", "wall_s"}
 
 // The paper's table layout (Result / Count / Frequency, Success and Failure
-// with their sub-rows, zero rows left out) for every method, in Markdown.
+// with their sub-rows, zero rows left out) for every method, in Markdown; with
+// several objects, then a row per object and method.
 std::string markdownReport(const CampaignResults& r);
 
 // PNG plots: `convergence_time.png` (histogram of the object-detection

@@ -56,6 +56,8 @@ struct RunMetadata {
   GraspMethod method = GraspMethod::VGG;
   std::uint64_t seed = 1;
   double model_error_mm = 0;  // length of the random camera-arm model error
+  std::string world = "harsh";  // simulated conditions (configs/worlds/NAME.yaml; optional in format 1: harsh)
+  std::vector<std::string> distractors;  // other objects on the table (optional in format 1: none)
   std::string config_dir;     // absolute when written by `vsgrasp grasp`
   std::string vsgrasp_version;  // of the writer; empty: save() writes this build's
 };
@@ -93,6 +95,7 @@ class RunRecordWriter {
   void addImage(const std::string& name, const cv::Mat& image);
   void addSnapshot(const Snapshot& s);
   void setSummary(const RunSummary& s) { record_.summary = s; }
+  void setMetadata(const RunMetadata& m) { record_.metadata = m; }  // what was learnt during the run (its distractors)
   const RunRecord& record() const { return record_; }
   // saveRunRecord(record(), folder).
   void save(const std::string& folder) const;

@@ -36,17 +36,20 @@ PositionFilterParams loadPositionFilterParams(const std::string& perception_yaml
 struct FrameDetections {
   std::vector<ObjectDetection> detections;  // valid matches, best first
   std::vector<int> detection_roi;           // per detection: its ROI, an index into `regions`
-  std::vector<int> detection_reference;     // per detection: the reference it matched
+  std::vector<int> detection_reference;     // per detection: the reference it matched (index in the database)
   std::vector<Roi> regions;                 // this frame's ROIs of the object's size
-  std::vector<int> picked;                  // references matched this frame
+  std::vector<int> picked;                  // references matched this frame (indices in the database)
+  int rejected_as_other = 0;                // ROIs that matched another object at least as well (their detections dropped)
   int rois = 0;
   double roi_ms = 0, features_ms = 0, matching_ms = 0, total_ms = 0;
 };
 
 class ObjectDetector {
  public:
-  // Throws vsgrasp::Error when the database is empty or was built for
-  // another object or with other feature parameters.
+  // The database may hold several objects' references (the paper: five); `object`
+  // names the target: only its references are picked and weighted, the others
+  // compete for the ROIs (database.compete_other_objects). Throws vsgrasp::Error
+  // when the database holds no reference of `object` (naming those it holds).
   ObjectDetector(const DetectorParams& p, const ObjectSpec& object, ReferenceDatabase db, std::uint64_t seed = 1);
   void reset();  // weights back to uniform: a new task
   FrameDetections detect(const RgbdFrame& frame);
@@ -54,10 +57,16 @@ class ObjectDetector {
   const ReferenceDatabase& database() const { return db_; }
 
  private:
+  // Drops the detections of ROIs that one reference of each other object (drawn at
+  // random) matches with at least the ROI's best target inliers; returns how many ROIs.
+  int dropOtherObjects(const std::vector<FeatureSet>& roi_features, std::vector<ObjectDetection>& d,
+                       std::vector<int>& roi_of, std::vector<int>& ref_of);
   DetectorParams p_;
   ObjectSpec object_;
   ReferenceDatabase db_;
-  std::vector<IndexedFeatures> refs_;
+  std::vector<IndexedFeatures> refs_;          // every reference's, database order
+  std::vector<int> target_;                    // the target's references (database indices); weights_ follow this order
+  std::vector<std::vector<int>> others_;       // per other object, its references
   ReferenceWeights weights_;
   RoiExtractor rois_;
   cv::Ptr<cv::Feature2D> features_;

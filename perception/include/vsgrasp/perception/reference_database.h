@@ -33,18 +33,31 @@ struct Reference {
   float width_m = 0, height_m = 0;  // the ROI's metric size
   double stamp_s = 0;
   std::string source;        // frame it came from
+  std::string object;        // the object it shows (empty: the database's `object`)
 };
 
+// The paper's database holds the references of several objects (50 frames of each
+// of five); the task's user names the one to grasp. Version 2 labels each
+// reference with its object; version 1 files (one object) are still read.
 struct ReferenceDatabase {
-  static constexpr std::uint32_t kVersion = 1;
-  std::string object;
+  static constexpr std::uint32_t kVersion = 2;
+  std::string object;  // the object of references without a label of their own (version 1: of all)
   FeatureParams feature_params;
   std::vector<Reference> references;
+
+  const std::string& objectOf(const Reference& r) const { return r.object.empty() ? object : r.object; }
+  std::vector<std::string> objects() const;  // the objects with references, in order of first appearance
+  std::size_t count(const std::string& object) const;  // references of `object`
+  // Appends `other`'s references, each labelled with its object. Throws when the
+  // feature parameters differ (their descriptors would not match ours).
+  void add(const ReferenceDatabase& other);
 
   // Versioned binary file with a checksum; written atomically. Throws
   // vsgrasp::Error naming the file on I/O errors, a wrong magic or version,
   // truncation or a checksum mismatch.
-  void save(const std::string& path) const;
+  // `version` 1 writes the old single-object format (refused when references of
+  // other objects are in), for older readers.
+  void save(const std::string& path, std::uint32_t version = kVersion) const;
   static ReferenceDatabase load(const std::string& path);
 };
 
@@ -55,6 +68,7 @@ struct DatabaseParams {
   double max_weight_factor = 20;   // M = min(1, this / n)
   double gain_success = 0.3;       // Gs
   double gain_failure = 0.04;      // Gf
+  bool compete_other_objects = true;  // an ROI matching another object as well as the target is that object
   void validate() const;
 };
 DatabaseParams parseDatabaseParams(const ConfigNode& section);

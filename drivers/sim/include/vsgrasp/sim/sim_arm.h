@@ -40,6 +40,7 @@ struct ArmErrorParams {
   double drift_step_m = 0.002; // per-move random-walk step of the drift
   double drift_max_m = 0.01;   // drift bound
   double correlation_length_m = 0.15;  // move length over which the error renews
+  double max_error_m = 0;              // the error vector is clipped to this length (0 = unbounded)
   std::uint64_t seed = 1;
   void validate() const;
 };

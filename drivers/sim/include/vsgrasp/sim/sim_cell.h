@@ -26,6 +26,16 @@ class SimCell {
   // order given. Throws naming the objects when they do not fit.
   std::vector<Eigen::Vector3d> placeObjects(const std::vector<std::string>& objects);
   static constexpr double kPlacementGapM = 0.01;
+  // Distractors (beyond the paper): `names`, other objects of the set, at random places
+  // on the table around the placement circle, with a random turn. None touches the
+  // circle (its side at least kPlacementGapM outside it: the target's place stays free
+  // wherever the target is) nor another distractor; none stands in the approach corridor
+  // from the arm's base to `target` (half-width sim.yaml distractors.corridor_half_width_m
+  // plus its radius: the approach comes along that line); each is within
+  // distractors.ring_m of the circle and on the table top. Call after placeObject: the
+  // target and its draws are unchanged. Bases in the order given; throws naming the
+  // object that does not fit.
+  std::vector<Eigen::Vector3d> placeDistractors(const std::vector<std::string>& names, const Eigen::Vector3d& target);
   // Pan and tilt, set directly (a kinematic pose; the actuators follow).
   void setPanTilt(double pan_rad, double tilt_rad);
   // One RGB-D frame from the sensor (noise from the cell's generator).

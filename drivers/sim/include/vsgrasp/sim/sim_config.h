@@ -2,17 +2,13 @@
 // configs/sim.yaml: which scene, where objects go, the depth sensor model.
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
+#include "vsgrasp/grasp/grasp_judge.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/depth_sensor_model.h"
 
 namespace vsgrasp {
-
-// When the simulated judge calls a grasp failed before the lift (sim.yaml `referee`).
-struct RefereeParams {
-  double max_tilt_rad = 0;  // the object's axis tilted more than this: knocked over
-  double max_push_m = 0;    // its base pushed farther than this on the table
-};
 
 struct SimConfig {
   std::string scene_path;  // absolute
@@ -21,6 +17,9 @@ struct SimConfig {
   double placement_diameter_m = 0.20;
   double table_height_m = -0.05;
   Eigen::Vector3d park_m{3.0, 1.0, -0.75};
+  bool database_all_objects = true;  // trials' database: every object's references (the paper), else the target's
+  double distractor_ring_m = 0.20;               // distractors stand within this of the placement circle
+  double distractor_corridor_half_width_m = 0.12;  // ... and this far from the base-to-target line (+ their radius)
   DepthSensorKind sensor_model = DepthSensorKind::structured_light;
   DepthSensorParams sensor;          // structured_light (Xtion)
   ActiveStereoParams active_stereo;  // active_stereo (D4xx)
@@ -29,11 +28,19 @@ struct SimConfig {
   double pan_tilt_max_speed_rad_s = 2.0;
   ArmMotionParams arm_motion;
   ArmJoints arm_home_rad{};
+  // The world (configs/worlds/NAME.yaml): the arm's error and how outcomes are judged.
+  std::string world = "harsh";  // its name (a file given by path: the path)
   ArmErrorParams arm_error;
-  RefereeParams referee;
+  JudgeParams judge;
 };
 
-// Throws vsgrasp::Error naming file and field.
-SimConfig loadSimConfig(const std::string& config_dir);
+// The worlds a config folder holds (configs/worlds/*.yaml), sorted.
+std::vector<std::string> worldNames(const std::string& config_dir);
+// `world`: a name in configs/worlds/, or a path to a world file (containing '/'
+// or ending in .yaml). Throws vsgrasp::Error naming the file and field, or the
+// unknown world and the known ones.
+std::string worldFile(const std::string& config_dir, const std::string& world);
+// sim.yaml and the world's file. Throws vsgrasp::Error naming file and field.
+SimConfig loadSimConfig(const std::string& config_dir, const std::string& world = "harsh");
 
 }  // namespace vsgrasp

@@ -5,6 +5,7 @@
 #include <functional>
 #include <string>
 
+#include "vsgrasp/grasp/grasp_judge.h"
 #include "vsgrasp/grasp/grasp_task.h"
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
@@ -14,28 +15,29 @@ namespace vsgrasp {
 
 class SimCell;
 
-// Watches the simulation's contacts and the object's pose for the outcome
-// (limits: sim.yaml `referee`).
+// The simulation's side of the judge: each control step it reads the object's
+// pose and its contacts from MuJoCo and hands them to a GraspJudge, whose rules
+// are the world's (configs/worlds/NAME.yaml `judge`). The gripper is the "hand"
+// body and everything below it (palm, fingers); the arm is every other body of
+// the arm's tree.
 class SimReferee : public GraspReferee {
  public:
   SimReferee(SimCell& cell, const std::string& object);
-  void onPhase(Phase p) override;
+  void onPhase(Phase p) override { judge_.onPhase(p); }
   void onFrame() override;
-  bool touchedBeforeClosing() const override { return touched_; }
-  bool objectKnockedOver() const override;
-  bool heldByBothFingers() const override;
-  double objectRise_m() const override;
+  bool touchedBeforeClosing() const override { return judge_.touchedBeforeClosing(); }
+  bool objectKnockedOver() const override { return judge_.objectKnockedOver(); }
+  bool heldByBothFingers() const override { return judge_.heldByBothFingers(); }
+  double objectRise_m() const override { return judge_.objectRise_m(); }
   Eigen::Vector3d objectPosition() const;  // body origin (the base of its axis), base frame
-  const std::string& firstTouch() const { return first_touch_; }  // "body at t s", empty if none
+  const std::string& firstTouch() const { return judge_.firstTouch(); }  // "body at t s", empty if none
+  const GraspJudge& judge() const { return judge_; }
 
  private:
+  JudgeObservation observe() const;
   SimCell& cell_;
-  RefereeParams limits_;
-  int body_, left_, right_, arm_root_;
-  Phase phase_ = Phase::Detect;
-  bool touched_ = false;
-  std::string first_touch_;
-  Eigen::Vector3d start_;
+  GraspJudge judge_;
+  int body_, left_, right_, hand_, arm_root_;
 };
 
 struct SimDatabaseOptions {
@@ -50,6 +52,9 @@ std::string defaultCacheDir();
 // parameters are unchanged (a content hash names the file), else builds and caches it.
 ReferenceDatabase simulatedReferenceDatabase(const std::string& object, const SimDatabaseOptions& o,
                                              std::string* cache_file = nullptr, bool* was_cached = nullptr);
+// The paper's database: the references of every object of configs/objects.yaml (each
+// built and cached as above, object i of the catalogue from seed o.seed + i).
+ReferenceDatabase simulatedDatabaseOfAllObjects(const SimDatabaseOptions& o, int* built = nullptr);
 
 // The drivers a simulated trial hands to the task. A decorator may put
 // wrappers of its own in their place (tests inject faults this way:
@@ -63,9 +68,11 @@ using SimDriverDecorator = std::function<SimDrivers(const SimDrivers& sim, SimCe
 
 struct SimTrialOptions {
   std::string object = "water_bottle";
+  std::string world = "harsh";  // configs/worlds/NAME.yaml, or a path to a world file
   GraspMethod method = GraspMethod::VGG;
   double model_error_m = 0;  // length of the random vector added to the camera-arm transform
   std::uint64_t seed = 1;
+  int distractors = 0;       // other objects of the set on the table (beyond the paper), 0..4
   std::string config_dir;    // empty: defaultConfigDir()
   std::string cache_dir;
   SimDriverDecorator decorate_drivers;  // empty: the simulated drivers as they are
@@ -79,6 +86,7 @@ struct SimTrialResult {
   double wall_s = 0;
   double perception_ms_median = 0;
   std::string first_touch;  // which arm body touched the object first, and when (before closing)
+  std::vector<std::pair<std::string, Eigen::Vector3d>> distractors;  // name, base on the table
 };
 
 SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step = {},
