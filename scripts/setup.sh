@@ -23,6 +23,7 @@ packages=(
   libopenni2-dev
   liborocos-kdl-dev liburdfdom-dev
   xvfb xauth gnuplot-nox python3
+  slurm-wlm munge
 )
 
 if [ "${VSGRASP_SKIP_APT:-0}" != 1 ]; then
