@@ -202,8 +202,11 @@ void run(const Options& o) {
   ReferenceDatabase db = ReferenceDatabase::load(o.db);
   const std::string name = o.object.empty() ? db.object : o.object;
   const ObjectSpec object = loadObjectCatalog(o.config_dir + "/objects.yaml").find(name);
-  if (db.count(object.name) == 0)
-    throw Error(o.db + ": the database holds no reference of --object '" + object.name + "'");
+  if (db.count(object.name) == 0) {
+    std::string held;
+    for (const std::string& n : db.objects()) held += (held.empty() ? "'" : ", '") + n + "'";
+    throw Error(o.db + ": the database holds no reference of --object '" + object.name + "' (it holds " + held + ")");
+  }
   DetectorParams p = loadDetectorParams(cfg);
   if (o.all_references) p.database.mode = DatabaseParams::Mode::All;
   const std::size_t references = db.count(object.name);

@@ -294,7 +294,7 @@ check detect-text 0 "positions in the camera frame \(the frames have no camera p
 check detect-missing-db 1 "nowhere.vsgdb" -- "$bin" detect "$tmp/recwb" --db "$tmp/nowhere.vsgdb" --out "$tmp/det_bad"
 check detect-corrupt-db 1 "cut.vsgdb" -- "$bin" detect "$tmp/recwb" --db "$tmp/cut.vsgdb"
 check detect-unknown-object 1 "unknown object 'teapot'" -- "$bin" detect "$tmp/recwb" --db "$tmp/wb.vsgdb" --object teapot
-check detect-other-object 1 "wb.vsgdb: the database holds references of 'water_bottle', not of --object 'mug'" -- "$bin" detect "$tmp/recwb" --db "$tmp/wb.vsgdb" --object mug
+check detect-other-object 1 "wb.vsgdb: the database holds no reference of --object 'mug' \\(it holds 'water_bottle'\\)" -- "$bin" detect "$tmp/recwb" --db "$tmp/wb.vsgdb" --object mug
 mkdir -p "$tmp/emptyseq"
 check detect-empty-sequence 1 "emptyseq" -- "$bin" detect "$tmp/emptyseq" --db "$tmp/wb.vsgdb"
 check detect-missing-frames 1 "nowhere" -- "$bin" detect "$tmp/nowhere" --db "$tmp/wb.vsgdb"

@@ -11,7 +11,7 @@ import sys
 
 # Per-trial fields that depend on the machine's load, not on the seed.
 WALL_CLOCK = {"wall_s"}
-CAMPAIGN_FIELDS = ("format", "object", "methods", "model_error_mm", "trials_per_method", "seed", "version")
+CAMPAIGN_FIELDS = ("format", "object", "objects", "world", "distractors", "methods", "model_error_mm", "trials_per_method", "seed", "version")
 
 
 def load(path):
@@ -34,7 +34,7 @@ def main():
     def by_key(r, name):
         out = {}
         for t in r.get("trials", []):
-            key = (t["method"], t["index"])
+            key = (t.get("object", ""), t["method"], t["index"])
             if key in out:
                 problems.append(f"{name}: trial {key} twice")
             out[key] = t
