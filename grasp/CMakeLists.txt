@@ -3,6 +3,7 @@
 # Depends on perception and drivers; no simulator (the simulated trial is vsgrasp_sim, drivers/sim/).
 add_library(vsgrasp_grasp
   src/grasp_config.cpp
+  src/method_profile.cpp
   src/grasp_task.cpp
   src/blocks/object_localiser.cpp
   src/blocks/gripper_track.cpp

@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/sim/sim_trial.h"
 
@@ -19,6 +20,7 @@ namespace {
 
 struct GraspOptions {
   std::string object = "water_bottle", method = "vgg", out = "vsgrasp_grasp", config_dir = defaultConfigDir();
+  std::string profile = kDefaultProfile;
   double model_error_mm = 0;
   std::uint64_t seed = 1;
   bool json = false, quiet = false, no_clouds = false;
@@ -95,6 +97,8 @@ int runGrasp(const GraspOptions& o) {
   t.model_error_m = o.model_error_mm / 1000;
   t.seed = o.seed;
   t.config_dir = o.config_dir;
+  t.profile = o.profile;
+  const std::string profile = loadMethodProfile(o.profile, o.config_dir).name;  // so do unknown profiles
   loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);  // unknown names fail before any work
   checkRunFolderWritable(o.out);  // ... and so does an output folder the record cannot go to
   RunMetadata meta;
@@ -115,8 +119,8 @@ int runGrasp(const GraspOptions& o) {
     if (!o.no_clouds) record.addSnapshot(s);
   };
   if (show)
-    std::printf("grasp: %s, %s, model error %.0f mm, seed %llu\n", o.object.c_str(), toString(t.method),
-                o.model_error_mm, (unsigned long long)o.seed);
+    std::printf("grasp: %s, %s, profile %s, model error %.0f mm, seed %llu\n", o.object.c_str(), toString(t.method),
+                profile.c_str(), o.model_error_mm, (unsigned long long)o.seed);
   const SimTrialResult r = runSimTrial(t, on_step, on_image, on_snapshot);
   record.setSummary(summaryOf(r));
   record.save(o.out);
@@ -141,6 +145,7 @@ void addGraspCommand(CLI::App& app) {
       ->check(CLI::Range(0.0, 500.0))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
+  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
   cmd->add_option("--out", o->out, "output folder: the run record (run.json, result.json, run_log.jsonl, debug images, key frames)")->capture_default_str();
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm");

@@ -29,6 +29,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
 #if VSGRASP_WITH_SIM
 #include "vsgrasp/sim/sim_trial.h"
@@ -49,6 +50,7 @@ void onSignal(int) { g_interrupted = true; }
 struct TrialsOptions {
   std::string method = "both", object = "water_bottle", out = "vsgrasp_trials", shard = "1/1";
   std::string config_dir = defaultConfigDir();
+  std::string profile = kDefaultProfile;
   double model_error_mm = 0, trial_timeout_s = 900;
   int trials = 50, jobs = 1;
   std::uint64_t seed = 1;
@@ -161,6 +163,8 @@ pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const TrialSpec
                                    std::to_string(o.model_error_mm),
                                    "--seed",
                                    std::to_string(t.seed),
+                                   "--profile",
+                                   o.profile,
                                    "--out",
                                    dir.string(),
                                    "--config-dir",
@@ -275,6 +279,7 @@ int runTrials(const TrialsOptions& o) {
   spec.model_error_mm = o.model_error_mm;
   spec.trials = o.trials;
   spec.seed = o.seed;
+  spec.profile = loadMethodProfile(o.profile, o.config_dir).name;  // unknown profiles fail before any work
   if (o.method == "both")
     spec.methods = {GraspMethod::NVGG, GraspMethod::VGG};
   else
@@ -293,6 +298,7 @@ int runTrials(const TrialsOptions& o) {
   SimDatabaseOptions dbo;
   dbo.config_dir = o.config_dir;
   dbo.quiet = true;
+  dbo.profile = o.profile;
   std::string cache_file;
   bool cached = false;
   simulatedReferenceDatabase(o.object, dbo, &cache_file, &cached);
@@ -301,8 +307,8 @@ int runTrials(const TrialsOptions& o) {
   const std::string cache_file;
   const bool cached = false;
 #endif
-  std::fprintf(stderr, "trials: %zu (%d per method%s), model error %g mm, %d job(s); reference database %s (%s)\n",
-               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", o.model_error_mm, o.jobs,
+  std::fprintf(stderr, "trials: %zu (%d per method%s), profile %s, model error %g mm, %d job(s); reference database %s (%s)\n",
+               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", spec.profile.c_str(), o.model_error_mm, o.jobs,
                cache_file.c_str(), cached ? "cached" : "built");
 
   std::vector<TrialRecord> done;
@@ -353,6 +359,7 @@ void addTrialsCommand(CLI::App& app) {
   cmd->add_option("--trials", o->trials, "trials per method")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--seed", o->seed, "trial k uses seed + k (placement, arm error, model error)")->capture_default_str();
   cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
+  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
   cmd->add_option("--out", o->out, "output folder (results.json, report.md, plots, trials/)")->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--shard", o->shard, "run slice i of n (trial indices k with k mod n = i-1)")->capture_default_str();

@@ -26,4 +26,8 @@ void addReportCommand(CLI::App& app);
 // Built without the simulation: the simulation's commands say so instead.
 void addWithoutSimCommands(CLI::App& app, CLI::App& bench);
 
+constexpr const char* kProfileHelp =
+    "method profile: vsgrasp (ours, every extension) | paper (the paper's method as written) | a path to a profile "
+    "YAML file (see configs/profiles/)";
+
 }  // namespace vsgrasp::cli

@@ -29,12 +29,12 @@ T field(const nlohmann::json& j, const char* key, const std::string& where) {
 
 bool sameSpec(const CampaignSpec& a, const CampaignSpec& b) {
   return a.object == b.object && a.methods == b.methods && a.model_error_mm == b.model_error_mm &&
-         a.trials == b.trials && a.seed == b.seed;
+         a.trials == b.trials && a.seed == b.seed && a.profile == b.profile;
 }
 
 std::string describe(const CampaignSpec& c) {
   std::ostringstream s;
-  s << c.object << ", model error " << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed
+  s << c.object << ", profile " << c.profile << ", model error " << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed
     << ", methods";
   for (GraspMethod m : c.methods) s << " " << toString(m);
   return s.str();
@@ -83,6 +83,7 @@ nlohmann::json toJson(const CampaignResults& r) {
   nlohmann::json j;
   j["format"] = "vsgrasp-campaign-1";
   j["object"] = r.spec.object;
+  j["profile"] = r.spec.profile;
   j["methods"] = nlohmann::json::array();
   for (GraspMethod m : r.spec.methods) j["methods"].push_back(toString(m));
   j["model_error_mm"] = r.spec.model_error_mm;
@@ -120,6 +121,8 @@ CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& sou
     throw Error(source + ": not a vsgrasp campaign results file (format vsgrasp-campaign-1)");
   CampaignResults r;
   r.spec.object = field<std::string>(j, "object", source);
+  // Results from before method profiles were all of our method.
+  r.spec.profile = j.contains("profile") ? field<std::string>(j, "profile", source) : std::string("vsgrasp");
   r.spec.methods.clear();
   for (const auto& m : field<std::vector<std::string>>(j, "methods", source)) {
     try {
@@ -267,6 +270,7 @@ nlohmann::json summaryJson(const CampaignResults& r) {
     j["methods"][toString(m)] = x;
   }
   j["object"] = r.spec.object;
+  j["profile"] = r.spec.profile;
   j["model_error_mm"] = r.spec.model_error_mm;
   j["wall_s"] = r.wall_s;
   return j;
@@ -280,7 +284,7 @@ std::string markdownReport(const CampaignResults& r) {
   else
     std::snprintf(title, sizeof title, "Grasping results by method");
   s << "## " << title << "\n\n";
-  s << "Object: " << r.spec.object << "; " << r.spec.trials << " trials per method, seeds " << r.spec.seed << "–"
+  s << "Object: " << r.spec.object << "; method profile " << r.spec.profile << "; " << r.spec.trials << " trials per method, seeds " << r.spec.seed << "–"
     << r.spec.seed + std::uint64_t(r.spec.trials) - 1 << " (the same placements for every method)";
   if (!r.date.empty() || !r.machine.empty()) s << "; measured " << r.date << " on " << r.machine;
   s << ".\n\n";

@@ -225,7 +225,7 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
     if (o.event != TrackEvent::None) showTrack(f, o, t, as.gripper_width_m);
   }
   rec.gripper = si.gripper;
-  si.target = plan.target(), si.last_stop = plan.last();
+  si.target = plan.target(), si.last_stop = plan.last(), si.stop_pose = plan.current();
   rec.target = si.target;
   if (const auto pt = focus.step(look_at, f.T_base_camera)) from(pan_tilt_src, [&] { pan_tilt->command(pt->x(), pt->y()); });
   if (const auto o = seq.timedOut(t)) return finish(*o, t);

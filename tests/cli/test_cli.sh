@@ -426,6 +426,28 @@ check report-missing 1 "nowhere: cannot open campaign results" -- "$bin" report 
 head -c 200 "$tmp/camp/results.json" > "$tmp/cut.json"
 check report-truncated 1 "cut.json: not valid JSON" -- "$bin" report "$tmp/cut.json"
 
+# Method profiles: the default campaign above is recorded as vsgrasp; a 3-trial smoke
+# campaign with the paper's method, given as a path to its file (what an ablation script
+# does), is recorded under the file's name; unknown profiles and bad fields fail naming them.
+out="$("$bin" trials --profile "$src/configs/profiles/paper.yaml" --method both --trials 3 --jobs 2 --out "$tmp/camp_paper" --json 2>"$tmp/camp_paper.err")"; rc=$?
+if [ "$rc" -le 1 ] && python3 - "$out" "$tmp/camp" "$tmp/camp_paper" <<'PY'
+import json, sys, os
+s = json.loads(sys.argv[1])
+assert s["profile"] == "paper", s
+for m in s["methods"].values():
+    assert m["trials"] == 3 and sum(m["outcomes"].values()) == 3, m
+for d, name in ((sys.argv[2], "vsgrasp"), (sys.argv[3], "paper")):
+    assert json.load(open(os.path.join(d, "results.json")))["profile"] == name, d
+    assert "method profile " + name in open(os.path.join(d, "report.md")).read(), d
+PY
+then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL trials-profile-paper (exit $rc): $out"; tail -5 "$tmp/camp_paper.err"; fi
+check trials-unknown-profile 1 "unknown profile 'nosuch'" -- "$bin" trials --trials 2 --profile nosuch --out "$tmp/bad"
+check grasp-unknown-profile 1 "unknown profile 'nosuch' \\(known: paper, vsgrasp" -- "$bin" grasp --profile nosuch --out "$tmp/bad"
+check grasp-missing-profile-file 1 "nowhere.yaml': not found" -- "$bin" grasp --profile "$tmp/nowhere.yaml" --out "$tmp/bad"
+sed 's/mode: while_moving/mode: sometimes/' "$src/configs/profiles/paper.yaml" > "$tmp/bad_profile.yaml"
+check grasp-bad-profile-field 1 "bad_profile.yaml" -- "$bin" grasp --profile "$tmp/bad_profile.yaml" --out "$tmp/bad"
+check grasp-bad-profile-field-name 1 "servo.mode" -- "$bin" grasp --profile "$tmp/bad_profile.yaml" --out "$tmp/bad"
+
 # New config fields: out-of-range values name the file and field.
 mkdir -p "$tmp/badcfg2"; cp -r "$src"/configs/. "$tmp/badcfg2/"
 sed -i 's/^  elbow_away: \[0.0, -1.0, 0.0\]/  elbow_away: [0.0, 0.0, 0.0]/' "$tmp/badcfg2/sim.yaml"

@@ -10,12 +10,14 @@
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/synthetic_scene.h"
 #include "vsgrasp/grasp/blocks/approach_plan.h"
 #include "vsgrasp/grasp/blocks/camera_focus.h"
 #include "vsgrasp/grasp/blocks/grasp_sequencer.h"
 #include "vsgrasp/grasp/blocks/gripper_track.h"
 #include "vsgrasp/grasp/blocks/object_localiser.h"
 #include "vsgrasp/grasp/blocks/visual_servo.h"
+#include "vsgrasp/grasp/method_profile.h"
 
 using namespace vsgrasp;
 
@@ -367,4 +369,201 @@ TEST(ObjectLocaliser, ReliableAfterConsistentDetectionsAndLatchesTheFirst) {
     EXPECT_FALSE(scattered.update({x}, x.t, x.t).reliable()) << i;
   }
   EXPECT_FALSE(scattered.object());
+}
+
+// --- Method profiles (configs/profiles/): the paper's switches, block by block.
+
+namespace {
+GraspConfig paperConfig() {
+  GraspConfig c = config();
+  RobotModel rm = robot();
+  applyMethodProfile(loadMethodProfile("paper", kConfigs), c, rm);
+  return c;
+}
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+}  // namespace
+
+TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
+  const MethodProfile paper = loadMethodProfile("paper", kConfigs), ours = loadMethodProfile("vsgrasp", kConfigs);
+  EXPECT_EQ(paper.name, "paper");
+  EXPECT_EQ(ours.name, "vsgrasp");
+  EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin && paper.servo_while_moving &&
+              paper.home_facing_placement && !paper.elbow_preference);
+  EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin || ours.servo_while_moving ||
+               ours.home_facing_placement || !ours.elbow_preference);
+  // Ours keeps robot.yaml's mount (the scene's); the paper's camera stands above the arm's base.
+  EXPECT_TRUE(ours.pan_axis_in_base_m.isApprox(robot().pan_tilt.pan_axis_in_base, 0));
+  EXPECT_NEAR(paper.pan_axis_in_base_m.y(), 0.0, 1e-12);
+  // Applied: vsgrasp leaves a grasp.yaml config as it was, paper sets the task's switches and the mount.
+  GraspConfig c = config();
+  RobotModel rm = robot();
+  applyMethodProfile(ours, c, rm);
+  EXPECT_FALSE(c.finger_spaces_at_estimate || c.constant_search_margin || c.servo_while_moving);
+  applyMethodProfile(paper, c, rm);
+  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.servo_while_moving);
+  EXPECT_TRUE(rm.pan_tilt.pan_axis_in_base.isApprox(paper.pan_axis_in_base_m, 0));
+  // A path works as well as a name (ablation profiles written by scripts).
+  EXPECT_EQ(loadMethodProfile(kConfigs + "/profiles/paper.yaml", "/nowhere").name, "paper");
+}
+
+TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
+  const std::string yaml = slurp(kConfigs + "/profiles/paper.yaml");
+  for (const char* field : {"name", "finger_spaces", "search_margin", "mode", "pan_axis_in_base_m", "home",
+                            "elbow_preference"}) {
+    vsgrasp::test::TempDir dir;
+    std::string cut = yaml;
+    const std::size_t at = cut.find(std::string(field) + ":");
+    ASSERT_NE(at, std::string::npos) << field;
+    cut.erase(at, cut.find('\n', at) - at + 1);
+    std::ofstream(dir / "p.yaml") << cut;
+    // arm's only field gone leaves `arm:` empty: then the map itself is missing.
+    EXPECT_ERROR_MENTIONS(loadMethodProfile(dir / "p.yaml", kConfigs), std::strcmp(field, "elbow_preference") ? field : "'arm'");
+  }
+  struct Bad {
+    const char *from, *to, *field;
+  };
+  for (const Bad& b : {Bad{"mode: while_moving", "mode: sometimes", "servo.mode"},
+                       Bad{"finger_spaces: at_estimate", "finger_spaces: near", "track.finger_spaces"},
+                       Bad{"[-0.10, 0.0, 0.65]", "[-0.10, 9.0, 0.65]", "camera.pan_axis_in_base_m"},
+                       Bad{"elbow_preference: false", "elbow_preference: perhaps", "arm.elbow_preference"},
+                       Bad{"home: facing_placement", "home: facing_placement\n  extra: 1", "camera.extra"}}) {
+    vsgrasp::test::TempDir dir;
+    std::string bad = yaml;
+    bad.replace(bad.find(b.from), std::strlen(b.from), b.to);
+    std::ofstream(dir / "p.yaml") << bad;
+    EXPECT_ERROR_MENTIONS(loadMethodProfile(dir / "p.yaml", kConfigs), b.field);
+    EXPECT_ERROR_MENTIONS(loadMethodProfile(dir / "p.yaml", kConfigs), "p.yaml");
+  }
+  EXPECT_ERROR_MENTIONS(loadMethodProfile("nosuch", kConfigs), "unknown profile 'nosuch' (known: paper, vsgrasp");
+  EXPECT_ERROR_MENTIONS(loadMethodProfile("/nowhere/p.yaml", kConfigs), "/nowhere/p.yaml");
+}
+
+TEST(ApproachPlan, CorrectedWhileMovingGoesFromThePreGraspStopToTheGraspInOneMove) {
+  const GraspConfig c = paperConfig();
+  ASSERT_GT(c.pre_grasp_distance_m, c.stop_spacing_m) << "the test needs stops between in our plan";
+  ApproachPlan plan(c, robot().gripper);
+  plan.plan({0.6, 0.1, 0.1}, bottle());
+  ASSERT_EQ(plan.waypoints().size(), 3u) << "above the pre-grasp stop, at it, the grasp";
+  EXPECT_NEAR((plan.waypoints()[1].translation() - plan.waypoints()[2].translation()).norm(), c.pre_grasp_distance_m, 1e-12);
+}
+
+TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
+  const GraspConfig c = paperConfig();
+  VisualServo s(c, true);
+  s.reset();
+  // Moving towards the stop; the track sees the gripper 2 cm off the controller's estimate in y.
+  ServoInput in = at({0.50, 0.00, 0.1}, {0.60, 0, 0.1});
+  in.nominal = {0.50, 0.02, 0.1};
+  in.arm_moving = true;
+  in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
+  in.commanded_pose = in.stop_pose;
+  ServoCommand cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "no settle frames, no rest needed";
+  const Eigen::Vector3d step = c.gain * Eigen::Vector3d(0, 0.02, 0);
+  EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step, 1e-12)) << cmd.pose.translation().transpose();
+  s.accepted();
+  // The same view again: the correction grows by gain of what is left of the seen error.
+  in.commanded_pose = cmd.pose;
+  cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo);
+  EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step + c.gain * (Eigen::Vector3d(0, 0.02, 0) - step), 1e-12));
+  s.accepted();
+  // Converged (the seen error is the correction): nothing new to send.
+  in.nominal = in.gripper + (cmd.pose.translation() - in.stop_pose.translation());
+  in.commanded_pose = cmd.pose;
+  EXPECT_EQ(s.step(in).action, ServoAction::None);
+  // Uncertain while moving: stop and wait; confident again, the request goes out again although unchanged.
+  in.confident = false;
+  EXPECT_EQ(s.step(in).action, ServoAction::Stop);
+  EXPECT_EQ(s.waits(), 1);
+  in.confident = true, in.arm_moving = false;
+  cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "after a stop";
+  EXPECT_TRUE(cmd.pose.translation().isApprox(in.commanded_pose.translation(), 1e-12));
+  s.accepted();
+  // Within the stop's tolerance: on to the next one with the correction; at the last one: close.
+  const Eigen::Vector3d correction = cmd.pose.translation() - in.stop_pose.translation();
+  ServoInput there = in;
+  there.gripper = there.target + Eigen::Vector3d(0.5 * c.waypoint_tolerance_m, 0, 0);
+  there.arm_moving = true;
+  cmd = s.step(there);
+  ASSERT_EQ(cmd.action, ServoAction::NextStop);
+  EXPECT_TRUE(cmd.correction.isApprox(correction, 1e-12));
+  there.last_stop = true;
+  there.gripper = there.target + Eigen::Vector3d(0.5 * c.tolerance_m, 0, 0);
+  EXPECT_EQ(s.step(there).action, ServoAction::Close);
+}
+
+namespace {
+// Both fingers rendered at `truth`, seen from a camera above the arm's base.
+RgbdFrame fingersAt(const Eigen::Isometry3d& truth, const GripperGeometry& g, double stamp_s) {
+  SyntheticScene scene;
+  ScenePlane table{{0, 0, -0.05}, {0, 0, 1}, {}};
+  table.material.bgr = {120, 150, 180};
+  scene.planes.push_back(table);
+  for (double s : {-1.0, 1.0}) {
+    SceneBox b;
+    b.pose = truth * Eigen::Translation3d(s * (g.max_opening_m + g.finger_width_m) / 2, 0, -g.finger_length_m / 2);
+    b.half_extents = {g.finger_width_m / 2, g.finger_thickness_m / 2, g.finger_length_m / 2};
+    b.material.bgr = {10, 10, 10};
+    scene.boxes.push_back(b);
+  }
+  const Eigen::Isometry3d T = lookAt({-0.07, 0, 0.74}, {0.55, 0, -0.05});
+  RgbdFrame f = scene.render(defaultSyntheticIntrinsics(), T);
+  f.T_base_camera = T, f.pose_known = true, f.stamp_s = stamp_s;
+  return f;
+}
+}  // namespace
+
+TEST(GripperTrack, PaperPlacesTheFingerSpacesAtTheEstimateNotShiftedByTheTrackedOffset) {
+  const RobotModel rm = robot();
+  const GripperTrackerParams p = loadGripperTrackerParams(kConfigs + "/perception.yaml");
+  const Eigen::Isometry3d estimate = vsgrasp::test::sideGrasp({0.45, -0.05, 0.12});
+  Eigen::Isometry3d truth = estimate;
+  truth.translation() += Eigen::Vector3d(0.02, -0.015, 0.01);  // within epsilon of the estimate
+  const Eigen::Vector3d offset = truth.translation() - estimate.translation();
+  for (bool paper : {false, true}) {
+    const GraspConfig c = paper ? paperConfig() : config();
+    GripperTrack track(p, rm.gripper, c);
+    track.reset();
+    track.start(estimate * graspCentreInGripper(rm.gripper), 0.0, 0.0);
+    TrackInput in;
+    in.estimated_pose = estimate, in.opening_m = rm.gripper.max_opening_m;
+    TrackOutput o;
+    for (int k = 1; k <= 40; ++k) {
+      in.t_s = k / 30.0;
+      o = track.update(fingersAt(truth, rm.gripper, in.t_s), in);
+    }
+    ASSERT_TRUE(o.acquired && o.confident) << (paper ? "paper" : "vsgrasp") << ": " << o.failure;
+    EXPECT_LT((o.position - truth * graspCentreInGripper(rm.gripper)).norm(), 0.01);
+    const Eigen::Vector3d shift = o.believed.translation() - estimate.translation();
+    if (paper)
+      EXPECT_TRUE(shift.isZero(0)) << "E1/E2 at the controller's estimate: " << shift.transpose();
+    else
+      EXPECT_LT((shift - offset).norm(), 0.01) << "E1/E2 shifted by the tracked offset: " << shift.transpose();
+  }
+}
+
+TEST(GripperTrack, PaperKeepsTheSearchMarginAtEpsilon) {
+  const GraspConfig c = paperConfig();
+  const RobotModel rm = robot();
+  const GripperTrackerParams p = loadGripperTrackerParams(kConfigs + "/perception.yaml");
+  ASSERT_GT(p.search_growth_m_s, 0) << "the test needs a growing margin in our method";
+  GripperTrack track(p, rm.gripper, c);
+  track.reset();
+  const Eigen::Isometry3d pose = vsgrasp::test::sideGrasp({0.55, 0.0, 0.1});
+  track.start(pose * graspCentreInGripper(rm.gripper), 100.0, 0.0);
+  RgbdFrame f = makeEmptyFrame(smallCamera());  // nothing to see
+  f.pose_known = true;
+  f.T_base_camera = cameraPoseInBase(rm.pan_tilt, 0, 0.5);
+  TrackInput in;
+  in.estimated_pose = pose, in.opening_m = rm.gripper.max_opening_m;
+  for (double t = 0.5; t < 5.0; t += 0.5) {
+    f.stamp_s = 100.0 + t, in.t_s = t;
+    EXPECT_EQ(track.update(f, in).margin_m, rm.gripper.max_error_m) << "t = " << t;
+  }
+  EXPECT_EQ(track.searchMargin(60.0), rm.gripper.max_error_m);
 }

@@ -9,8 +9,30 @@
 
 namespace vsgrasp {
 
+namespace {
+// The pan body (base frame = world: it hangs from the world body) and the mast (the
+// cylinder of the unrotated platform) under it, moved to a method profile's pan axis;
+// untouched when equal.
+void moveMount(MujocoWorld& w, const Eigen::Vector3d& axis) {
+  mjModel* m = w.model();
+  double* pan = m->body_pos + 3 * w.bodyId("pan");
+  if (Eigen::Map<const Eigen::Vector3d>(pan) == axis) return;
+  Eigen::Map<Eigen::Vector3d> moved(pan);
+  moved = axis;
+  const int body = w.bodyId("platform");
+  int mast = -1;
+  for (int g = 0; g < m->ngeom; ++g)
+    if (m->geom_bodyid[g] == body && m->geom_type[g] == mjGEOM_CYLINDER) mast = g;
+  if (mast < 0) throw Error("sim: the scene's platform has no mast (cylinder) to move with the pan-tilt");
+  const double* platform = m->body_pos + 3 * body;
+  m->geom_pos[3 * mast] = axis.x() - platform[0];
+  m->geom_pos[3 * mast + 1] = axis.y() - platform[1];
+}
+}  // namespace
+
 SimCell::SimCell(const SimConfig& c, const ObjectCatalog& objects, std::uint64_t seed)
     : cfg_(c), objects_(objects), world_(c.scene_path), rng_(seed), camera_(world_.cameraId(c.camera)) {
+  if (c.pan_axis_m) moveMount(world_, *c.pan_axis_m);
   // The arm at its home pose, as at the start of every trial.
   for (int i = 0; i < kArmJoints; ++i) {
     const int j = world_.jointId(kArmJointNames[i]);

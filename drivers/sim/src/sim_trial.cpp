@@ -98,15 +98,40 @@ std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 1469598103934665603u
 
 }  // namespace
 
+void applyMethodProfile(const MethodProfile& p, SimConfig& sim, const RobotModel& robot) {
+  sim.pan_axis_m = p.pan_axis_in_base_m;
+  if (p.home_facing_placement) {
+    const Eigen::Vector3d centre(sim.placement_centre_m.x(), sim.placement_centre_m.y(), sim.table_height_m);
+    const Eigen::Vector2d home = panTiltLookingAt(robot.pan_tilt, centre);
+    sim.pan_home_rad = home.x(), sim.tilt_home_rad = home.y();
+  }
+  if (!p.elbow_preference) sim.arm_motion.elbow_preference_gain = 0;
+}
+
 ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimDatabaseOptions& o,
                                              std::string* cache_file, bool* was_cached) {
   const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
   const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
   const ObjectSpec& object = objects.find(name);
-  const SimConfig sim = loadSimConfig(cfg_dir);
+  SimConfig sim = loadSimConfig(cfg_dir);
+  const SimConfig yaml = sim;
+  RobotModel robot = loadRobotModel(cfg_dir + "/robot.yaml");
+  const Eigen::Vector3d scene_mount = robot.pan_tilt.pan_axis_in_base;
+  GraspConfig unused;
+  const MethodProfile profile = loadMethodProfile(o.profile, cfg_dir);
+  applyMethodProfile(profile, unused, robot);
+  applyMethodProfile(profile, sim, robot);
   const DetectorParams p = loadDetectorParams(cfg_dir + "/perception.yaml");
-  // Everything the references depend on goes into the key.
-  std::uint64_t h = fnv1a("vsgrasp-sim-db-v1 " + name + " " + std::to_string(o.frames) + " " + std::to_string(o.seed));
+  // Everything the references depend on goes into the key; a moved camera too (the
+  // configs' own mount keeps the key it always had).
+  std::string key = "vsgrasp-sim-db-v1 " + name + " " + std::to_string(o.frames) + " " + std::to_string(o.seed);
+  if (*sim.pan_axis_m != scene_mount || sim.pan_home_rad != yaml.pan_home_rad || sim.tilt_home_rad != yaml.tilt_home_rad) {
+    char mount[160];
+    std::snprintf(mount, sizeof mount, " mount %.17g %.17g %.17g home %.17g %.17g", sim.pan_axis_m->x(),
+                  sim.pan_axis_m->y(), sim.pan_axis_m->z(), sim.pan_home_rad, sim.tilt_home_rad);
+    key += mount;
+  }
+  std::uint64_t h = fnv1a(key);
   h = fnv1a(slurp(sim.scene_path), h);
   for (const auto& f : {"sim.yaml", "perception.yaml", "camera_profiles.yaml", "objects.yaml"}) h = fnv1a(slurp(fs::path(cfg_dir) / f), h);
   const fs::path assets = fs::path(sim.scene_path).parent_path() / "assets";
@@ -166,6 +191,8 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   in.object = objects.find(o.object);
   in.config = loadGraspConfig(cfg_dir + "/grasp.yaml");
   in.robot = loadRobotModel(cfg_dir + "/robot.yaml");
+  const MethodProfile profile = loadMethodProfile(o.profile, cfg_dir);
+  applyMethodProfile(profile, in.config, in.robot);
   in.detector = loadDetectorParams(cfg_dir + "/perception.yaml");
   in.position_filter = loadPositionFilterParams(cfg_dir + "/perception.yaml");
   in.gripper = loadGripperTrackerParams(cfg_dir + "/perception.yaml");
@@ -176,9 +203,11 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   SimDatabaseOptions dbo;
   dbo.config_dir = cfg_dir;
   dbo.cache_dir = o.cache_dir;
+  dbo.profile = o.profile;
   ReferenceDatabase db = simulatedReferenceDatabase(o.object, dbo);
 
   SimConfig sim = loadSimConfig(cfg_dir);
+  applyMethodProfile(profile, sim, in.robot);
   sim.arm_error.seed += o.seed;
   SimCell cell(sim, objects, o.seed);
   SimTrialResult out;

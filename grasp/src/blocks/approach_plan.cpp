@@ -33,8 +33,9 @@ void ApproachPlan::plan(const Eigen::Vector3d& object, const ObjectSpec& spec) {
   const double centre_z = base_z + c_.grasp_height_fraction * spec.height_m;
   const Eigen::Isometry3d grasp = graspPose(object, centre_z, spec.diameter_m / 2, c_, g_);
   const Eigen::Vector3d back = grasp.linear().col(2);  // towards the wrist
-  // Short moves between stops keep the arm's error nearly the same.
-  const int stops = std::max(1, int(std::ceil(c_.pre_grasp_distance_m / c_.stop_spacing_m)));
+  // Short moves between stops keep the arm's error nearly the same. Corrected while moving
+  // (the paper), the arm goes from the pre-grasp stop to the grasp pose in one move.
+  const int stops = c_.servo_while_moving ? 1 : std::max(1, int(std::ceil(c_.pre_grasp_distance_m / c_.stop_spacing_m)));
   waypoints_.clear();
   if (c_.pre_grasp_height_m > 0) {  // come from above: nothing is swept at table height
     Eigen::Isometry3d w = grasp;

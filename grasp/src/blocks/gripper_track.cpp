@@ -19,6 +19,7 @@ void GripperTrack::start(const Eigen::Vector3d& grasp_centre, double stamp_s, do
 }
 
 double GripperTrack::searchMargin(double t_s) const {
+  if (c_.constant_search_margin) return detector_.searchMargin(0);  // epsilon
   return detector_.searchMargin(t_s - last_seen_s_ - c_.unseen_before_search_s);
 }
 
@@ -26,7 +27,8 @@ TrackOutput GripperTrack::update(const RgbdFrame& f, const TrackInput& in) {
   const Eigen::Vector3d nominal = in.estimated_pose * centre_;
   const auto cloud = frameToCloud(f);
   // The offset is learnt while the track is good, and kept through a loss.
-  if (kalman_.uncertainty_m() < c_.max_uncertainty_m) offset_ = kalman_.position() - nominal;
+  if (!c_.finger_spaces_at_estimate && kalman_.uncertainty_m() < c_.max_uncertainty_m)
+    offset_ = kalman_.position() - nominal;
   TrackOutput out;
   out.believed = in.estimated_pose;
   out.believed.translation() += offset_;

@@ -4,7 +4,11 @@ namespace vsgrasp {
 
 VisualServo::VisualServo(const GraspConfig& c, bool visual) : c_(c), settle_frames_(visual ? c.settle_frames : 0) {}
 
-void VisualServo::reset() { settle_ = corrections_here_ = attempt_ = corrections_ = waits_ = unreachable_ = 0; }
+void VisualServo::reset() {
+  settle_ = corrections_here_ = attempt_ = corrections_ = waits_ = unreachable_ = 0;
+  correction_.setZero();
+  stopped_ = false;
+}
 
 ServoCommand VisualServo::step(const ServoInput& in) {
   ServoCommand cmd;
@@ -15,11 +19,12 @@ ServoCommand VisualServo::step(const ServoInput& in) {
     return cmd;
   }
   if (!in.confident) {  // stop and wait for the filter to stabilise
-    if (in.arm_moving) cmd.action = ServoAction::Stop, ++waits_;
+    if (in.arm_moving) cmd.action = ServoAction::Stop, ++waits_, stopped_ = true;
     cmd.waiting = true;
     settle_ = 0;
     return cmd;
   }
+  if (c_.servo_while_moving) return whileMoving(in);
   if (in.arm_moving) {
     settle_ = 0;
     return cmd;
@@ -56,7 +61,35 @@ ServoCommand VisualServo::correct(const ServoInput& in, const Eigen::Vector3d& e
   return cmd;
 }
 
-void VisualServo::accepted() { ++corrections_, ++corrections_here_; }
+ServoCommand VisualServo::whileMoving(const ServoInput& in) {
+  ServoCommand cmd;
+  const Eigen::Vector3d e = in.target - in.gripper;
+  const double tolerance = in.last_stop ? c_.tolerance_m : c_.waypoint_tolerance_m;
+  if (e.norm() <= tolerance) {
+    cmd.error_m = e.norm();
+    cmd.action = in.last_stop ? ServoAction::Close : ServoAction::NextStop;
+    cmd.correction = correction_;
+    stopped_ = false;
+    return cmd;
+  }
+  // Proportional: the correction follows the seen error of the controller's estimate.
+  step_ = c_.gain * ((in.nominal - in.gripper) - correction_);
+  if (step_.norm() > c_.max_correction_m) step_ *= c_.max_correction_m / step_.norm();
+  from_ = in.stop_pose;
+  from_.translation() += correction_;
+  cmd.pose = from_;
+  cmd.pose.translation() += step_;
+  if (!stopped_ && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= kResendM) return cmd;
+  attempt_ = 0;
+  cmd.action = ServoAction::MoveTo;
+  cmd.error_m = e.norm();
+  return cmd;
+}
+
+void VisualServo::accepted() {
+  ++corrections_, ++corrections_here_;
+  if (c_.servo_while_moving) correction_ += step_, stopped_ = false;
+}
 
 ServoCommand VisualServo::refused() {
   ++unreachable_;

@@ -21,6 +21,7 @@ struct CampaignSpec {
   double model_error_mm = 0;
   int trials = 50;         // per method (the paper: 50)
   std::uint64_t seed = 1;  // trial k uses seed + k, for every method: same placements
+  std::string profile = "vsgrasp";  // the method profile's name (configs/profiles/)
 };
 
 struct TrialSpec {

@@ -21,6 +21,11 @@ struct GraspConfig {
   double lift_height_m{}, lift_success_height_m{}, lift_hold_s{}, lift_motion_timeout_s{};
   bool camera_focus{};
   double camera_deadband_rad{};
+  // The method's switches: from a method profile (configs/profiles/, applyMethodProfile), not
+  // grasp.yaml. Value-initialised they are our method (the vsgrasp profile); set, the paper's.
+  bool finger_spaces_at_estimate{};  // E1/E2 at the controller's estimate, not shifted by the tracked offset
+  bool constant_search_margin{};     // the finger spaces' margin stays epsilon however long the fingers are unseen
+  bool servo_while_moving{};         // a proportional correction every confident frame as the arm moves, no stops between
 };
 GraspConfig loadGraspConfig(const std::string& grasp_yaml);  // throws naming file and field
 

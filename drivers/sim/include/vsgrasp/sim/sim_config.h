@@ -1,6 +1,7 @@
 #pragma once
 // configs/sim.yaml: which scene, where objects go, the depth sensor model.
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 
 #include "vsgrasp/sim/sim_arm.h"
@@ -31,6 +32,9 @@ struct SimConfig {
   ArmJoints arm_home_rad{};
   ArmErrorParams arm_error;
   RefereeParams referee;
+  // Not from sim.yaml: a method profile's mount. The cell moves the scene's pan body (the
+  // camera with it) and the mast geom under it here; empty: the scene's own.
+  std::optional<Eigen::Vector3d> pan_axis_m;
 };
 
 // Throws vsgrasp::Error naming file and field.

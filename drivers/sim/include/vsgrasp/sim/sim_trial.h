@@ -6,6 +6,7 @@
 #include <string>
 
 #include "vsgrasp/grasp/grasp_task.h"
+#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
 #include "vsgrasp/sim/sim_config.h"
@@ -43,6 +44,7 @@ struct SimDatabaseOptions {
   int frames = 50;                    // the paper: 50 RGB-D images per object
   std::uint64_t seed = 1000;          // placements of the database frames (not the trials')
   bool quiet = false;
+  std::string profile = kDefaultProfile;  // method profile: its mount is the camera's (a moved one goes into the key)
 };
 // $VSGRASP_CACHE_DIR, else $XDG_CACHE_HOME/vsgrasp, else ~/.cache/vsgrasp.
 std::string defaultCacheDir();
@@ -69,7 +71,14 @@ struct SimTrialOptions {
   std::string config_dir;    // empty: defaultConfigDir()
   std::string cache_dir;
   SimDriverDecorator decorate_drivers;  // empty: the simulated drivers as they are
+  std::string profile = kDefaultProfile;  // method profile: a name (configs/profiles/NAME.yaml) or a path
 };
+
+// A method profile's simulation parts: the mount (sim.pan_axis_m), the pan-tilt home
+// (sim.yaml's, or, camera.home facing_placement, the pan and tilt of `robot`'s mount
+// pointing at the placement centre on the table) and the elbow preference (off: gain 0).
+// `robot` is the nominal model with the profile applied.
+void applyMethodProfile(const MethodProfile& p, SimConfig& sim, const RobotModel& robot);
 
 struct SimTrialResult {
   GraspResult result;

@@ -4,7 +4,8 @@
 //   in:    the object's axis point (base frame, mid-height of the visible object)
 //   out:   waypoints (gripper basis G in base): from above the pre-grasp stop (when
 //          pre_grasp_height_m > 0), then stops at most stop_spacing_m apart along the
-//          approach, ending at the grasp pose; the current stop and its grasp centre
+//          approach (servo_while_moving: none between the pre-grasp stop and the grasp),
+//          ending at the grasp pose; the current stop and its grasp centre
 //   state: the waypoints and the index of the current stop
 #include <Eigen/Geometry>
 #include <cstddef>

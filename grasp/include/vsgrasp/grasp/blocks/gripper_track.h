@@ -16,6 +16,8 @@
 // stops; without the offset a lost track could only be found again within epsilon
 // of the controller's estimate, which a 40 mm model error alone exceeds. Unseen for
 // more than unseen_before_search_s, the search margin grows (GripperDetector::searchMargin).
+// The paper's switches (GraspConfig): finger_spaces_at_estimate keeps the offset zero (E1/E2
+// at the controller's estimate), constant_search_margin keeps the margin at epsilon.
 #include <Eigen/Geometry>
 #include <string>
 

@@ -11,6 +11,12 @@
 // A correction is gain * (target - gripper), clipped to max_correction_m; one the
 // arm refuses as out of reach is halved, up to reach_attempts tries, then this stop
 // gives up on better (at the last one the arrival timeout decides).
+// servo_while_moving (the paper): every confident frame, moving or not, the request is
+// the stop's planned pose plus a correction that follows the seen error of the
+// controller's estimate (nominal - gripper) by gain per frame (clipped as above); a
+// new request goes out when it differs by more than kResendM from the last one, or
+// after a stop. On to the next stop within its tolerance (keeping the correction),
+// close within tolerance_m at the last one. No settle frames, no max_corrections.
 #include <Eigen/Geometry>
 
 #include "vsgrasp/grasp/grasp_config.h"
@@ -26,6 +32,7 @@ struct ServoInput {
   bool seen = true;       // the fingers have been seen at least once (NVGG: always)
   bool arm_moving = false;
   Eigen::Isometry3d commanded_pose = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d stop_pose = Eigen::Isometry3d::Identity();  // the current stop as planned (servo_while_moving)
 };
 
 enum class ServoAction { None, Stop, MoveTo, NextStop, Close };
@@ -40,6 +47,7 @@ struct ServoCommand {
 
 class VisualServo {
  public:
+  static constexpr double kResendM = 0.001;  // servo_while_moving: smaller changes of the request are not sent
   // `visual`: the gripper input is a visual track (VGG), so corrections wait settle_frames.
   VisualServo(const GraspConfig& c, bool visual);
   void reset();  // a new approach: no corrections yet, counters zero
@@ -56,11 +64,14 @@ class VisualServo {
 
  private:
   ServoCommand correct(const ServoInput& in, const Eigen::Vector3d& e);
+  ServoCommand whileMoving(const ServoInput& in);
   GraspConfig c_;
   int settle_frames_;
   int settle_ = 0, corrections_here_ = 0, attempt_ = 0;
   Eigen::Vector3d step_ = Eigen::Vector3d::Zero();
   Eigen::Isometry3d from_ = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d correction_ = Eigen::Vector3d::Zero();  // servo_while_moving: request minus planned stop
+  bool stopped_ = false;  // servo_while_moving: the arm was stopped on uncertainty, the request must go out again
   int corrections_ = 0, waits_ = 0, unreachable_ = 0;
 };
 
