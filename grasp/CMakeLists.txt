@@ -4,6 +4,7 @@
 add_library(vsgrasp_grasp
   src/grasp_config.cpp
   src/grasp_judge.cpp
+  src/method_profile.cpp
   src/grasp_task.cpp
   src/blocks/object_localiser.cpp
   src/blocks/gripper_track.cpp

@@ -10,6 +10,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/sim/sim_trial.h"
 
@@ -21,6 +22,7 @@ namespace {
 
 struct GraspOptions {
   std::string object = "water_bottle", world = "harsh", method = "vgg", out = "vsgrasp_grasp", config_dir = defaultConfigDir();
+  std::string profile = kDefaultProfile;
   double model_error_mm = 0;
   std::uint64_t seed = 1;
   int distractors = 0;
@@ -100,9 +102,11 @@ int runGrasp(const GraspOptions& o) {
   t.config_dir = o.config_dir;
   t.world = o.world;
   t.distractors = o.distractors;
+  t.profile = o.profile;
   worldFile(o.config_dir, o.world);  // an unknown world fails before any work
+  const std::string profile = loadMethodProfile(o.profile, o.config_dir).name;  // so do unknown profiles
   const ObjectCatalog catalog = loadObjectCatalog(o.config_dir + "/objects.yaml");
-  catalog.find(o.object);  // unknown names fail before any work
+  catalog.find(o.object);  // ... and unknown objects
   checkDistractors(o.distractors, catalog);
   checkRunFolderWritable(o.out);  // ... and so does an output folder the record cannot go to
   RunMetadata meta;
@@ -124,8 +128,8 @@ int runGrasp(const GraspOptions& o) {
     if (!o.no_clouds) record.addSnapshot(s);
   };
   if (show)
-    std::printf("grasp: %s, %s, %s world, model error %.0f mm, seed %llu\n", o.object.c_str(), toString(t.method),
-                o.world.c_str(), o.model_error_mm, (unsigned long long)o.seed);
+    std::printf("grasp: %s, %s, profile %s, %s world, model error %.0f mm, seed %llu\n", o.object.c_str(),
+                toString(t.method), profile.c_str(), o.world.c_str(), o.model_error_mm, (unsigned long long)o.seed);
   const SimTrialResult r = runSimTrial(t, on_step, on_image, on_snapshot);
   RunMetadata with = meta;
   for (const auto& [name, at] : r.distractors) with.distractors.push_back(name);
@@ -157,6 +161,7 @@ void addGraspCommand(CLI::App& app) {
       ->check(CLI::Range(0.0, 500.0))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
+  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
   cmd->add_option("--out", o->out, "output folder: the run record (run.json, result.json, run_log.jsonl, debug images, key frames)")->capture_default_str();
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm");

@@ -29,6 +29,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
 #if VSGRASP_WITH_SIM
 #include "vsgrasp/sim/sim_trial.h"
@@ -49,6 +50,7 @@ void onSignal(int) { g_interrupted = true; }
 struct TrialsOptions {
   std::string method = "both", object = "water_bottle", world = "harsh", out = "vsgrasp_trials", shard = "1/1";
   std::string config_dir = defaultConfigDir();
+  std::string profile = kDefaultProfile;
   double model_error_mm = 0, trial_timeout_s = 900;
   int trials = 50, jobs = 1, distractors = 0;
   std::uint64_t seed = 1;
@@ -166,6 +168,8 @@ pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const TrialSpec
                                    std::to_string(o.model_error_mm),
                                    "--seed",
                                    std::to_string(t.seed),
+                                   "--profile",
+                                   o.profile,
                                    "--out",
                                    dir.string(),
                                    "--config-dir",
@@ -289,6 +293,7 @@ CampaignSpec campaignSpecOf(const TrialsOptions& o, const ObjectCatalog& catalog
   spec.model_error_mm = o.model_error_mm;
   spec.trials = o.trials;
   spec.seed = o.seed;
+  spec.profile = loadMethodProfile(o.profile, o.config_dir).name;  // unknown profiles fail before any work
   if (o.method == "both")
     spec.methods = {GraspMethod::NVGG, GraspMethod::VGG};
   else
@@ -313,6 +318,7 @@ int runTrials(const TrialsOptions& o) {
   SimDatabaseOptions dbo;
   dbo.config_dir = o.config_dir;
   dbo.quiet = true;
+  dbo.profile = o.profile;
   std::string cache_file;
   bool cached = false;
   if (loadSimConfig(o.config_dir).database_all_objects) {
@@ -328,8 +334,8 @@ int runTrials(const TrialsOptions& o) {
   const std::string cache_file;
   const bool cached = false;
 #endif
-  std::fprintf(stderr, "trials: %zu (%d per method and object%s), %s world, %d distractor(s), model error %g mm, %d job(s); reference database %s (%s)\n",
-               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", o.world.c_str(), o.distractors, o.model_error_mm, o.jobs,
+  std::fprintf(stderr, "trials: %zu (%d per method and object%s), profile %s, %s world, %d distractor(s), model error %g mm, %d job(s); reference database %s (%s)\n",
+               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", spec.profile.c_str(), o.world.c_str(), o.distractors, o.model_error_mm, o.jobs,
                cache_file.c_str(), cached ? "cached" : "built");
 
   std::vector<TrialRecord> done;
@@ -387,6 +393,7 @@ void addTrialsCommand(CLI::App& app) {
   cmd->add_option("--world", o->world,
                   "simulated conditions: paper | harsh (configs/worlds/NAME.yaml: arm error model, judge), or a world file")
       ->capture_default_str();
+  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
   cmd->add_option("--out", o->out, "output folder (results.json, report.md, plots, trials/)")->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--shard", o->shard, "run slice i of n (trial indices k with k mod n = i-1)")->capture_default_str();

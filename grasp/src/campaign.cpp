@@ -30,14 +30,15 @@ T field(const nlohmann::json& j, const char* key, const std::string& where) {
 }
 
 bool sameSpec(const CampaignSpec& a, const CampaignSpec& b) {
-  return a.objects == b.objects && a.distractors == b.distractors && a.world == b.world && a.methods == b.methods && a.model_error_mm == b.model_error_mm &&
-         a.trials == b.trials && a.seed == b.seed;
+  return a.objects == b.objects && a.distractors == b.distractors && a.world == b.world && a.profile == b.profile &&
+         a.methods == b.methods && a.model_error_mm == b.model_error_mm && a.trials == b.trials && a.seed == b.seed;
 }
 
 std::string describe(const CampaignSpec& c) {
   std::ostringstream s;
   for (const std::string& o : c.objects) s << o << ", ";
-  s << "world " << c.world << ", " << c.distractors << " distractors" << ", model error " << c.world << ", model error " << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed
+  s << "profile " << c.profile << ", world " << c.world << ", " << c.distractors << " distractors, model error "
+    << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed
     << ", methods";
   for (GraspMethod m : c.methods) s << " " << toString(m);
   return s.str();
@@ -121,6 +122,7 @@ nlohmann::json toJson(const CampaignResults& r) {
   j["format"] = "vsgrasp-campaign-1";
   j["object"] = r.spec.objects.size() == 1 ? r.spec.objects.front() : "all";
   j["objects"] = r.spec.objects;
+  j["profile"] = r.spec.profile;
   j["world"] = r.spec.world;
   j["distractors"] = r.spec.distractors;
   j["methods"] = nlohmann::json::array();
@@ -167,6 +169,8 @@ CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& sou
   r.spec.distractors = j.contains("distractors") ? field<int>(j, "distractors", source) : 0;
   // Results written before worlds existed were all measured in today's harsh world.
   r.spec.world = j.contains("world") ? field<std::string>(j, "world", source) : "harsh";
+  // Results from before method profiles were all of our method.
+  r.spec.profile = j.contains("profile") ? field<std::string>(j, "profile", source) : std::string("vsgrasp");
   r.spec.methods.clear();
   for (const auto& m : field<std::vector<std::string>>(j, "methods", source)) {
     try {
@@ -319,6 +323,7 @@ nlohmann::json summaryJson(const CampaignResults& r) {
     j["methods"][toString(m)] = x;
   }
   j["objects"] = r.spec.objects;
+  j["profile"] = r.spec.profile;
   j["world"] = r.spec.world;
   j["distractors"] = r.spec.distractors;
   j["model_error_mm"] = r.spec.model_error_mm;
@@ -344,7 +349,7 @@ std::string markdownReport(const CampaignResults& r) {
   s << "## " << title << "\n\n";
   s << (r.spec.objects.size() > 1 ? "Objects: " : "Object: ");
   for (std::size_t i = 0; i < r.spec.objects.size(); ++i) s << (i ? ", " : "") << r.spec.objects[i];
-  s << "; world: " << r.spec.world;
+  s << "; method profile " << r.spec.profile << "; world: " << r.spec.world;
   if (r.spec.distractors > 0) s << "; " << r.spec.distractors << " distractor(s) on the table";
   s << "; " << r.spec.trials << " trials per method" << (r.spec.objects.size() > 1 ? " and object" : "") << ", seeds "
     << r.spec.seed << "–" << r.spec.seed + std::uint64_t(r.spec.trials) - 1

@@ -1,6 +1,7 @@
 #pragma once
 // configs/sim.yaml: which scene, where objects go, the depth sensor model.
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,9 @@ struct SimConfig {
   std::string world = "harsh";  // its name (a file given by path: the path)
   ArmErrorParams arm_error;
   JudgeParams judge;
+  // Not from sim.yaml: a method profile's mount. The cell moves the scene's pan body (the
+  // camera with it) and the mast geom under it here; empty: the scene's own.
+  std::optional<Eigen::Vector3d> pan_axis_m;
 };
 
 // The worlds a config folder holds (configs/worlds/*.yaml), sorted.
