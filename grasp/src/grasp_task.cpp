@@ -166,6 +166,7 @@ bool GraspTask::Impl::step() {
   rec.phase = seq.phase();
   rec.pan_tilt_rad = pt;
   rec.commanded = as.commanded_pose * centre_G;
+  rec.estimated = as.estimated_pose * centre_G;
   if (localiser.object()) rec.object = *localiser.object(), rec.object_reliable = true;
   const auto perception0 = std::chrono::steady_clock::now();
   bool ended = false;

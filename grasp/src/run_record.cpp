@@ -58,6 +58,8 @@ json stepJson(const StepRecord& s) {
   j["fingers_seen"] = s.fingers_seen;
   if (!s.gripper_failure.empty()) j["gripper_failure"] = s.gripper_failure;
   j["commanded"] = vec(s.commanded);
+  j["estimated"] = vec(s.estimated);
+  if (s.true_gripper) j["true_gripper"] = vec(*s.true_gripper);
   if (s.target) j["target"] = vec(*s.target);
   j["waiting"] = s.waiting;
   j["perception_ms"] = num(s.perception_ms);
@@ -375,6 +377,9 @@ StepRecord stepFrom(const json& j, const std::string& where) {
   s.fingers_seen = value<int>(j, "fingers_seen", where);
   if (j.contains("gripper_failure")) s.gripper_failure = value<std::string>(j, "gripper_failure", where);
   s.commanded = vec3(j, "commanded", where);
+  // Added within version 1: older v1 logs lack them (estimated read as zero).
+  if (j.contains("estimated")) s.estimated = vec3(j, "estimated", where);
+  if (j.contains("true_gripper")) s.true_gripper = vec3(j, "true_gripper", where);
   if (j.contains("target")) s.target = vec3(j, "target", where);
   s.waiting = value<bool>(j, "waiting", where);
   s.perception_ms = dbl(j, "perception_ms", where);

@@ -497,6 +497,37 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   EXPECT_EQ(s.step(there).action, ServoAction::Close);
 }
 
+TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
+  // A lagging arm: every frame its estimate covers only 10 % of the way to the request,
+  // and the real gripper is 3 cm off that estimate. A law that adds gain * (target - seen)
+  // every frame, before the arm has answered the last request, would pile corrections up
+  // (the request runs away); the paper's request follows the offset (estimate - seen), which
+  // the lag does not change, so it settles at the target plus the offset.
+  const GraspConfig c = paperConfig();
+  VisualServo s(c, true);
+  s.reset();
+  const Eigen::Vector3d offset(0.01, -0.03, 0.005);  // estimate minus the real gripper
+  ServoInput in = at({0.45, 0.0, 0.15}, {0.60, 0.0, 0.10});
+  in.last_stop = true;
+  in.arm_moving = true;
+  in.stop_pose.translation() = in.target;
+  in.commanded_pose = in.stop_pose;
+  Eigen::Vector3d nominal = in.gripper + offset;
+  double largest_m = 0;
+  for (int frame = 0; frame < 400; ++frame) {
+    in.nominal = nominal, in.gripper = nominal - offset;
+    const ServoCommand cmd = s.step(in);
+    if (cmd.action == ServoAction::Close) break;
+    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted();
+    const Eigen::Vector3d request = in.commanded_pose.translation();
+    largest_m = std::max(largest_m, (request - in.target).norm());
+    nominal += 0.1 * (request - nominal);
+  }
+  EXPECT_TRUE(in.commanded_pose.translation().isApprox(in.target + offset, 1e-2)) << in.commanded_pose.translation().transpose();
+  EXPECT_LE(largest_m, offset.norm() + VisualServo::kResendM) << "the request overshot the offset: corrections piled up";
+  EXPECT_LE((in.gripper - in.target).norm(), c.tolerance_m + 0.1 * offset.norm());
+}
+
 namespace {
 // Both fingers rendered at `truth`, seen from a camera above the arm's base.
 RgbdFrame fingersAt(const Eigen::Isometry3d& truth, const GripperGeometry& g, double stamp_s) {

@@ -2,7 +2,9 @@
 // injected model error; off-centre grasps.
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "../test_util.h"
 #include "vsgrasp/clouds/camera_mount.h"
@@ -94,6 +96,46 @@ TEST(SimArm, GravityCompensationRemovesTheSagAndJointsRespectTheSpeedLimit) {
   sagging.commandPose(T);
   cell2.world().step(5000);
   EXPECT_GT((sagging.truePose().translation() - T.translation()).norm(), 0.004);
+}
+
+namespace {
+// The gripper's path (one point per camera frame at 30 Hz) on a move from the home pose to
+// `T`, with (resend) or without the same goal re-sent, 2 mm apart, every other frame early on.
+std::vector<Eigen::Vector3d> pathTo(const Eigen::Isometry3d& T, bool resend) {
+  SimCell cell = makeCell(2);
+  SimConfig cfg = loadSimConfig(kConfigs);
+  SimArm arm(cell.world(), exact(), cfg.arm_motion);
+  arm.reset(cfg.arm_home_rad);
+  arm.commandPose(T);
+  std::vector<Eigen::Vector3d> path;
+  for (int k = 0; k < 400 && arm.state().moving; ++k) {
+    cell.world().step(17);
+    path.push_back(arm.truePose().translation());
+    if (resend && k % 2 == 0 && k < 60) {
+      Eigen::Isometry3d again = T;
+      again.translation().y() += (k % 4 == 0 ? 0.002 : -0.002);
+      arm.commandPose(again);
+    }
+  }
+  EXPECT_FALSE(arm.state().moving);
+  return path;
+}
+}  // namespace
+
+TEST(SimArm, RequestsMidMoveKeepTheGripperOnItsPath) {
+  // The paper's servo corrects the request while the arm moves: the same goal, a few mm
+  // apart, arrives every few frames. Each must go on from where the arm's set-point is,
+  // so the gripper keeps to the path of the single move; re-planned from the old goal's
+  // end, the set-point swoops from here to there in joint space, far off that path.
+  const Eigen::Isometry3d T = sideGrasp({0.49, 0.02, 0.16});
+  const std::vector<Eigen::Vector3d> alone = pathTo(T, false), resent = pathTo(T, true);
+  double worst_m = 0;
+  for (const Eigen::Vector3d& p : resent) {
+    double nearest = 1e9;
+    for (const Eigen::Vector3d& q : alone) nearest = std::min(nearest, (p - q).norm());
+    worst_m = std::max(worst_m, nearest);
+  }
+  EXPECT_LT(worst_m, 0.01) << "off the single move's path by " << 1000 * worst_m << " mm";
 }
 
 TEST(SimPanTilt, MovesAtItsSpeedLimitAndStaysInItsRange) {

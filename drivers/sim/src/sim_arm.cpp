@@ -194,16 +194,19 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
   Eigen::Vector3d error = drift + fresh;
   // A bounded arm (the paper's epsilon is "the maximal error"): no move misses by more.
   if (p_.max_error_m > 0 && error.norm() > p_.max_error_m) error *= p_.max_error_m / error.norm();
-  // A straight line (1 cm, 0.05 rad steps) from where the arm was told to be,
-  // so the arm does not sweep through the scene between distant poses.
-  const Eigen::Isometry3d from = forward(target_);
+  // A straight line (1 cm, 0.05 rad steps) from where the arm's servo set-point is
+  // now, so the arm does not sweep through the scene between distant poses. Not from
+  // the last goal: a request that arrives mid-move (the paper's correction while
+  // moving) would send the set-point from here straight, in joint space, to the end
+  // of the new line, far off the straight path. At rest the two are the same.
+  const Eigen::Isometry3d from = forward(setpoint_);
   Eigen::Isometry3d to = T;
   to.translation() += error;
   const Eigen::Quaterniond q0(from.linear()), q1(to.linear());
   const double dist = (to.translation() - from.translation()).norm(), turn = q0.angularDistance(q1);
   const int steps = std::max(1, int(std::ceil(std::max(dist / 0.01, turn / 0.05))));
   std::vector<ArmJoints> path;
-  ArmJoints q = target_;
+  ArmJoints q = setpoint_;
   for (int k = 1; k <= steps; ++k) {
     const double s = double(k) / steps;
     Eigen::Isometry3d W = Eigen::Isometry3d::Identity();

@@ -251,12 +251,13 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   GraspTask task(in, std::move(db));
   std::vector<double> perception_ms;
   const Eigen::Vector3d centre_G = graspCentreInGripper(in.robot.gripper);
-  task.on_step = [&](const StepRecord& s) {
+  task.on_step = [&](const StepRecord& step) {
+    StepRecord s = step;
+    s.true_gripper = arm.truePose() * centre_G;
     if (s.perception_ms > 0) perception_ms.push_back(s.perception_ms);
     if (s.phase == Phase::Approach) {
       // Where the grasp centre really is relative to the object's axis (horizontal), for the report.
-      const Eigen::Vector3d c = arm.truePose() * centre_G;
-      out.true_final_error_m = (c - referee.objectPosition()).head<2>().norm();
+      out.true_final_error_m = (*s.true_gripper - referee.objectPosition()).head<2>().norm();
     }
     if (on_step) on_step(s);
   };

@@ -52,6 +52,8 @@ struct StepRecord {
   int fingers_seen = 0;
   std::string gripper_failure;
   Eigen::Vector3d commanded = Eigen::Vector3d::Zero();  // grasp centre as requested from the arm
+  Eigen::Vector3d estimated = Eigen::Vector3d::Zero();  // grasp centre by the controller's estimate (joint readings)
+  std::optional<Eigen::Vector3d> true_gripper;          // the simulation only: where the grasp centre really is
   std::optional<Eigen::Vector3d> target;                // where the grasp centre should go
   bool waiting = false;                                 // stopped on uncertainty
   double perception_ms = 0;

@@ -24,7 +24,9 @@
 //                  "detections", "gripper" (m; absent when none), "gripper_std_m" (for readers:
 //                  sqrt of the covariance's diagonal), "gripper_cov_m2" (9 numbers, row-major;
 //                  absent when zero), "fingers_seen", "gripper_failure" (absent when empty),
-//                  "commanded" (m), "target" (m; absent when none), "waiting", "perception_ms"
+//                  "commanded" (m), "estimated" (m, the controller's estimate of the grasp
+//                  centre), "true_gripper" (m, simulation only; absent otherwise), "target"
+//                  (m; absent when none), "waiting", "perception_ms"
 //   NAME.png       each key image; NAME.pcd each key frame as an organised cloud in the
 //                  camera frame (binary_compressed PCD)
 // Numbers that are not finite are written as null and read back as NaN.
