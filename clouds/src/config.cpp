@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -153,6 +154,34 @@ void ConfigNode::rejectUnknownKeys() const {
     const std::string key = it->first.as<std::string>();
     if (!used_->count(key)) fail(key, "is not a known field (misspelt?)");
   }
+}
+
+std::vector<std::string> namedConfigs(const std::string& folder) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(folder, ec))
+    if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string namedConfigFile(const std::string& folder, const std::string& name, const std::string& what) {
+  namespace fs = std::filesystem;
+  if (name.empty()) throw Error(what + ": empty name (give a name in " + folder + " or a path to a YAML file)");
+  const auto ends = [&](const std::string& e) {
+    return name.size() >= e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0;
+  };
+  std::error_code ec;
+  if (name.find('/') != std::string::npos || ends(".yaml") || ends(".yml")) {
+    if (!fs::is_regular_file(name, ec)) throw Error(what + " file '" + name + "': not found (it does not exist or is not a file)");
+    return name;
+  }
+  const fs::path file = fs::path(folder) / (name + ".yaml");
+  if (fs::is_regular_file(file, ec)) return file.string();
+  std::string known;
+  for (const auto& n : namedConfigs(folder)) known += (known.empty() ? "" : ", ") + n;
+  throw Error("unknown " + what + " '" + name + "' (known: " + (known.empty() ? "none in " + folder : known) +
+              "; or give the path to a " + what + " YAML file)");
 }
 
 std::string defaultConfigDir() {

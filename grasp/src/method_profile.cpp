@@ -1,34 +1,9 @@
 #include "vsgrasp/grasp/method_profile.h"
 
-#include <algorithm>
-#include <filesystem>
-
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 
-namespace fs = std::filesystem;
-
 namespace vsgrasp {
-
-namespace {
-
-bool looksLikePath(const std::string& s) {
-  auto ends = [&](const std::string& e) { return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0; };
-  return s.find('/') != std::string::npos || ends(".yaml") || ends(".yml");
-}
-
-std::string knownProfiles(const fs::path& dir) {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  std::string s;
-  for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
-  return s.empty() ? "none in " + dir.string() : s;
-}
-
-}  // namespace
 
 MethodProfile parseMethodProfile(const ConfigNode& root) {
   MethodProfile p;
@@ -55,16 +30,7 @@ MethodProfile parseMethodProfile(const ConfigNode& root) {
 }
 
 MethodProfile loadMethodProfile(const std::string& name_or_path, const std::string& config_dir) {
-  if (name_or_path.empty()) throw Error("profile: empty name (expected a name such as paper or vsgrasp, or a path)");
-  const fs::path dir = fs::path(config_dir) / "profiles";
-  fs::path file = looksLikePath(name_or_path) ? fs::path(name_or_path) : dir / (name_or_path + ".yaml");
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) {
-    if (looksLikePath(name_or_path)) throw Error("profile file '" + name_or_path + "': not found");
-    throw Error("unknown profile '" + name_or_path + "' (known: " + knownProfiles(dir) +
-                "; or give the path to a profile YAML file)");
-  }
-  return parseMethodProfile(ConfigNode::loadFile(file.string()));
+  return parseMethodProfile(ConfigNode::loadFile(namedConfigFile(config_dir + "/profiles", name_or_path, "profile")));
 }
 
 void applyMethodProfile(const MethodProfile& p, GraspConfig& c, RobotModel& robot) {

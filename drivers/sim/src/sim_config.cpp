@@ -1,34 +1,15 @@
 #include "vsgrasp/sim/sim_config.h"
 
-#include <algorithm>
 #include <filesystem>
 
 #include "vsgrasp/clouds/config.h"
-#include "vsgrasp/clouds/error.h"
 
 namespace vsgrasp {
 
-std::vector<std::string> worldNames(const std::string& dir) {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(dir) / "worlds", ec))
-    if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> worldNames(const std::string& dir) { return namedConfigs(dir + "/worlds"); }
 
 std::string worldFile(const std::string& dir, const std::string& world) {
-  if (world.find('/') != std::string::npos || (world.size() > 5 && world.substr(world.size() - 5) == ".yaml")) {
-    if (!std::filesystem::is_regular_file(world)) throw Error("world file '" + world + "' does not exist");
-    return world;
-  }
-  const std::vector<std::string> known = worldNames(dir);
-  if (std::find(known.begin(), known.end(), world) == known.end()) {
-    std::string list;
-    for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
-    throw Error("unknown world '" + world + "' (" + dir + "/worlds has: " + (list.empty() ? "none" : list) + ")");
-  }
-  return (std::filesystem::path(dir) / "worlds" / (world + ".yaml")).string();
+  return namedConfigFile(dir + "/worlds", world, "world");
 }
 
 SimConfig loadSimConfig(const std::string& dir, const std::string& world) {

@@ -14,6 +14,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
+#include "vsgrasp/grasp/campaign.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
 
@@ -74,12 +75,6 @@ std::string defaultCacheDir() {
 }
 
 namespace {
-
-// sim.yaml database.all_objects: the paper's five-object database, else the target's references only.
-ReferenceDatabase simDatabase(const std::string& cfg_dir, const std::string& object, const SimDatabaseOptions& dbo) {
-  if (loadSimConfig(cfg_dir).database_all_objects) return simulatedDatabaseOfAllObjects(dbo);
-  return simulatedReferenceDatabase(object, dbo);
-}
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -218,21 +213,21 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   dbo.config_dir = cfg_dir;
   dbo.cache_dir = o.cache_dir;
   dbo.profile = o.profile;
-  ReferenceDatabase db = simDatabase(cfg_dir, o.object, dbo);
-
   SimConfig sim = loadSimConfig(cfg_dir, o.world);
+  // sim.yaml database_all_objects: the paper's five-object database, else the target's references only.
+  ReferenceDatabase db = sim.database_all_objects ? simulatedDatabaseOfAllObjects(dbo)
+                                                  : simulatedReferenceDatabase(o.object, dbo);
+
   applyMethodProfile(profile, sim, in.robot);
   sim.arm_error.seed += o.seed;
   SimCell cell(sim, objects, o.seed);
   SimTrialResult out;
   out.object_truth = cell.placeObject(o.object);
+  checkDistractors(o.distractors, objects);
   if (o.distractors > 0) {
     std::vector<std::string> others;
     for (const ObjectSpec& s : objects.objects)
       if (s.name != o.object) others.push_back(s.name);
-    if (o.distractors > int(others.size()))
-      throw Error("--distractors " + std::to_string(o.distractors) + ": the object set has only " +
-                  std::to_string(others.size()) + " objects besides '" + o.object + "'");
     std::mt19937_64 pick(o.seed * 104729 + 3);  // which ones: the trial's seed, apart from the placement's draws
     std::shuffle(others.begin(), others.end(), pick);
     others.resize(std::size_t(o.distractors));

@@ -58,6 +58,14 @@ class ConfigNode {
   std::shared_ptr<std::set<std::string>> used_;
 };
 
+// Configs chosen by name (worlds, method profiles): `folder`/NAME.yaml, or a path
+// to such a file (given with a '/' or ending in .yaml or .yml).
+// The names in `folder` (its *.yaml, sorted).
+std::vector<std::string> namedConfigs(const std::string& folder);
+// The file `name_or_path` stands for. Throws vsgrasp::Error: "unknown WHAT 'NAME'
+// (known: a, b; or give the path to a WHAT YAML file)" or "WHAT file 'PATH': not found (...)".
+std::string namedConfigFile(const std::string& folder, const std::string& name_or_path, const std::string& what);
+
 // configs/: $VSGRASP_CONFIG_DIR, else <exe dir>/../share/vsgrasp/configs (install or build tree); throws naming both.
 std::string defaultConfigDir();
 

@@ -40,9 +40,8 @@ struct SimConfig {
 
 // The worlds a config folder holds (configs/worlds/*.yaml), sorted.
 std::vector<std::string> worldNames(const std::string& config_dir);
-// `world`: a name in configs/worlds/, or a path to a world file (containing '/'
-// or ending in .yaml). Throws vsgrasp::Error naming the file and field, or the
-// unknown world and the known ones.
+// `world`: a name in configs/worlds/, or a path to a world file (namedConfigFile,
+// clouds/config.h). Throws vsgrasp::Error naming an unknown world and the known ones.
 std::string worldFile(const std::string& config_dir, const std::string& world);
 // sim.yaml and the world's file. Throws vsgrasp::Error naming file and field.
 SimConfig loadSimConfig(const std::string& config_dir, const std::string& world = "harsh");
