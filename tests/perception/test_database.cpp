@@ -402,3 +402,24 @@ TEST(ObjectDetector, AnRoiThatIsAnotherObjectGivesNoDetection) {
   EXPECT_GT(rejected, 0);
   EXPECT_EQ(detections(with_lookalike, false, &rejected), alone) << "without competition the target's matches stand";
 }
+
+// perception.yaml database.compete_other_objects: read as written, a bad value named.
+TEST(Database, CompeteOtherObjectsIsReadAndABadValueNamed) {
+  EXPECT_TRUE(loadDetectorParams(kConfigs + "/perception.yaml").database.compete_other_objects);
+  std::ifstream in(kConfigs + "/perception.yaml");
+  std::string yaml((std::istreambuf_iterator<char>(in)), {});
+  const std::string from = "compete_other_objects: true";
+  ASSERT_NE(yaml.find(from), std::string::npos);
+  for (const char* to : {"compete_other_objects: false", "compete_other_objects: often"}) {
+    TempDir dir;
+    std::string t = yaml;
+    t.replace(t.find(from), from.size(), to);
+    std::ofstream(dir / "perception.yaml") << t;
+    std::filesystem::copy_file(kConfigs + "/camera_profiles.yaml", dir / "camera_profiles.yaml");
+    if (std::string(to).find("false") != std::string::npos)
+      EXPECT_FALSE(loadDetectorParams(dir / "perception.yaml").database.compete_other_objects);
+    else
+      EXPECT_ERROR_MENTIONS(loadDetectorParams(dir / "perception.yaml"), "perception.yaml",
+                            "database.compete_other_objects");
+  }
+}

@@ -457,3 +457,26 @@ TEST(SimWorld, DistractorsKeepTheirDistance) {
   const Eigen::Vector3d target = cell.placeObject("water_bottle");
   EXPECT_ERROR_MENTIONS(cell.placeDistractors({"teapot"}, target), "teapot");
 }
+
+// sim.yaml's database and distractor fields: read as written, bad values named.
+TEST(SimWorld, DatabaseAndDistractorFieldsAreReadAndRangeChecked) {
+  const SimConfig c = loadSimConfig(kConfigs);
+  EXPECT_TRUE(c.database_all_objects);
+  EXPECT_DOUBLE_EQ(c.distractor_ring_m, 0.20);
+  EXPECT_DOUBLE_EQ(c.distractor_corridor_half_width_m, 0.12);
+  std::ifstream in(kConfigs + "/sim.yaml");
+  const std::string yaml((std::istreambuf_iterator<char>(in)), {});
+  const std::pair<const char*, const char*> cases[][2] = {
+      {{"database_all_objects: true", "database_all_objects: some"}, {"database_all_objects", ""}},
+      {{"ring_m: 0.20", "ring_m: 0"}, {"distractors.ring_m", ""}},
+      {{"corridor_half_width_m: 0.12", "corridor_half_width_m: -0.1"}, {"distractors.corridor_half_width_m", ""}}};
+  for (const auto& k : cases) {
+    TempDir dir;
+    std::string t = yaml;
+    ASSERT_NE(t.find(k[0].first), std::string::npos) << k[0].first;
+    t.replace(t.find(k[0].first), std::string(k[0].first).size(), k[0].second);
+    std::ofstream(dir / "sim.yaml") << t;
+    std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");
+    EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", k[1].first);
+  }
+}
