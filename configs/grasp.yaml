@@ -17,6 +17,7 @@ servo:                                # proportional visual correction
   max_correction_m: 0.06              # m, a single correction is clipped to this length, [0.001, 0.5]
   max_corrections: 12                 # corrections per stop before giving up on better ("gripper lost" at the timeout), [1, 1000]
   reach_attempts: 3                   # tries of a correction the arm refuses as out of reach, each half the last; then given up at this stop, [1, 20]
+  resend_threshold_m: 0.001           # m, correcting while moving (profile servo.mode while_moving): a new request goes to the arm only when it differs from the last by more than this, [0, 0.05]
 track:                                # the gripper track (VGG)
   unseen_before_search_s: 0.5         # s, fingers unseen this long: search with a margin growing from epsilon (perception.yaml gripper.search_*), [0, 10]
 close:

@@ -25,6 +25,7 @@ void loadServo(const ConfigNode& s, GraspConfig& c) {
   c.max_correction_m = s.number("max_correction_m", 0.001, 0.5);
   c.max_corrections = s.integer("max_corrections", 1, 1000);
   c.reach_attempts = s.integer("reach_attempts", 1, 20);
+  c.resend_threshold_m = s.number("resend_threshold_m", 0.0, 0.05);
   s.rejectUnknownKeys();
 }
 

@@ -79,7 +79,7 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in) {
   from_.translation() += correction_;
   cmd.pose = from_;
   cmd.pose.translation() += step_;
-  if (!stopped_ && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= kResendM) return cmd;
+  if (!stopped_ && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= c_.resend_threshold_m) return cmd;
   attempt_ = 0;
   cmd.action = ServoAction::MoveTo;
   cmd.error_m = e.norm();

@@ -14,7 +14,7 @@
 // servo_while_moving (the paper): every confident frame, moving or not, the request is
 // the stop's planned pose plus a correction that follows the seen error of the
 // controller's estimate (nominal - gripper) by gain per frame (clipped as above); a
-// new request goes out when it differs by more than kResendM from the last one, or
+// new request goes out when it differs by more than servo.resend_threshold_m from the last one, or
 // after a stop. On to the next stop within its tolerance (keeping the correction),
 // close within tolerance_m at the last one. No settle frames, no max_corrections.
 #include <Eigen/Geometry>
@@ -47,7 +47,6 @@ struct ServoCommand {
 
 class VisualServo {
  public:
-  static constexpr double kResendM = 0.001;  // servo_while_moving: smaller changes of the request are not sent
   // `visual`: the gripper input is a visual track (VGG), so corrections wait settle_frames.
   VisualServo(const GraspConfig& c, bool visual);
   void reset();  // a new approach: no corrections yet, counters zero
