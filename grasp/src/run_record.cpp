@@ -60,6 +60,7 @@ json stepJson(const StepRecord& s) {
   j["commanded"] = vec(s.commanded);
   j["estimated"] = vec(s.estimated);
   if (s.true_gripper) j["true_gripper"] = vec(*s.true_gripper);
+  if (s.true_object) j["true_object"] = vec(*s.true_object);
   if (s.target) j["target"] = vec(*s.target);
   j["waiting"] = s.waiting;
   j["perception_ms"] = num(s.perception_ms);
@@ -380,6 +381,7 @@ StepRecord stepFrom(const json& j, const std::string& where) {
   // Added within version 1: older v1 logs lack them (estimated read as zero).
   if (j.contains("estimated")) s.estimated = vec3(j, "estimated", where);
   if (j.contains("true_gripper")) s.true_gripper = vec3(j, "true_gripper", where);
+  if (j.contains("true_object")) s.true_object = vec3(j, "true_object", where);
   if (j.contains("target")) s.target = vec3(j, "target", where);
   s.waiting = value<bool>(j, "waiting", where);
   s.perception_ms = dbl(j, "perception_ms", where);

@@ -92,6 +92,9 @@ RunRecord handMadeRecord() {
   a.gripper_cov << 1e-4, 2e-6, -3e-6, 2.5e-6, 4e-4, 1e-7, -3e-6, 1e-7, 9e-4;  // not quite symmetric: kept as is
   a.fingers_seen = 2;
   a.target = Eigen::Vector3d(0.5, 0.02, 0.1);
+  a.estimated = Eigen::Vector3d(0.36, -0.11, 0.14);
+  a.true_gripper = Eigen::Vector3d(0.37, -0.09, 0.16);
+  a.true_object = Eigen::Vector3d(0.52, 0.03, -0.05);
   a.waiting = true;
   r.steps.push_back(a);
   StepRecord b = step(2.1, Phase::Close);
@@ -162,6 +165,13 @@ void expectSameStep(const StepRecord& a, const StepRecord& b, std::size_t i) {
   EXPECT_EQ(a.fingers_seen, b.fingers_seen);
   EXPECT_EQ(a.gripper_failure, b.gripper_failure);
   EXPECT_TRUE(sameMatrix(a.commanded, b.commanded));
+  EXPECT_TRUE(sameMatrix(a.estimated, b.estimated));
+  for (const auto& [x, y] : {std::pair{&a.true_gripper, &b.true_gripper}, std::pair{&a.true_object, &b.true_object}}) {
+    ASSERT_EQ(bool(*x), bool(*y));
+    if (*x) {
+      EXPECT_TRUE(sameMatrix(**x, **y));
+    }
+  }
   ASSERT_EQ(bool(a.target), bool(b.target));
   if (a.target) {
     EXPECT_TRUE(sameMatrix(*a.target, *b.target));
@@ -463,5 +473,8 @@ TEST_F(RunRecordTest, FrozenVersion1FolderStillReads) {
   // VSGRASP_WRITE_RUN_FIXTURE=DIR writes it (for a new version's fixture).
   if (const char* out = std::getenv("VSGRASP_WRITE_RUN_FIXTURE")) saveRunRecord(handMadeRecord(), out);
   if (!fs::exists(kFixture / "run.json")) FAIL() << kFixture << ": the fixture is missing";
-  expectSameRecord(handMadeRecord(), loadRunRecord(kFixture.string()), false);
+  // Fields added within version 1 after the fixture was saved read as absent (estimated: zero).
+  RunRecord expected = handMadeRecord();
+  for (StepRecord& s : expected.steps) s.estimated.setZero(), s.true_gripper.reset(), s.true_object.reset();
+  expectSameRecord(expected, loadRunRecord(kFixture.string()), false);
 }

@@ -249,6 +249,7 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   task.on_step = [&](const StepRecord& step) {
     StepRecord s = step;
     s.true_gripper = arm.truePose() * centre_G;
+    s.true_object = referee.objectPosition();
     if (s.perception_ms > 0) perception_ms.push_back(s.perception_ms);
     if (s.phase == Phase::Approach) {
       // Where the grasp centre really is relative to the object's axis (horizontal), for the report.

@@ -54,6 +54,7 @@ struct StepRecord {
   Eigen::Vector3d commanded = Eigen::Vector3d::Zero();  // grasp centre as requested from the arm
   Eigen::Vector3d estimated = Eigen::Vector3d::Zero();  // grasp centre by the controller's estimate (joint readings)
   std::optional<Eigen::Vector3d> true_gripper;          // the simulation only: where the grasp centre really is
+  std::optional<Eigen::Vector3d> true_object;           // the simulation only: where the target object's base really is
   std::optional<Eigen::Vector3d> target;                // where the grasp centre should go
   bool waiting = false;                                 // stopped on uncertainty
   double perception_ms = 0;

@@ -25,7 +25,8 @@
 //                  sqrt of the covariance's diagonal), "gripper_cov_m2" (9 numbers, row-major;
 //                  absent when zero), "fingers_seen", "gripper_failure" (absent when empty),
 //                  "commanded" (m), "estimated" (m, the controller's estimate of the grasp
-//                  centre), "true_gripper" (m, simulation only; absent otherwise), "target"
+//                  centre), "true_gripper" (m, simulation only; absent otherwise), "true_object"
+//                  (m, the object's base, simulation only; absent otherwise), "target"
 //                  (m; absent when none), "waiting", "perception_ms"
 //   NAME.png       each key image; NAME.pcd each key frame as an organised cloud in the
 //                  camera frame (binary_compressed PCD)
