@@ -36,10 +36,21 @@ PositionFilterParams loadPositionFilterParams(const std::string& path) {
 }
 
 Eigen::Vector3d cylinderAxisPoint(const Roi& roi, double radius_m, const std::optional<Eigen::Vector3f>& up) {
-  Eigen::Vector3d sight = roi.centroid.cast<double>();
-  if (up) sight -= sight.dot(up->cast<double>().normalized()) * up->cast<double>().normalized();  // horizontal
-  if (sight.norm() < 1e-9) return roi.centroid.cast<double>();
-  return roi.centroid.cast<double>() + sight.normalized() * (M_PI / 4.0) * radius_m;
+  const Eigen::Vector3d c = roi.centroid.cast<double>();
+  Eigen::Vector3d sight = c;
+  double top_share = 0;  // of the ROI's points on the flat top (see the header)
+  if (up) {
+    const Eigen::Vector3d u = up->cast<double>().normalized();
+    sight -= sight.dot(u) * u;  // horizontal
+    const double down = c.norm() > 1e-9 ? -c.normalized().dot(u) : 0.0;  // sin of the elevation
+    if (down > 0) {
+      const double top = M_PI * radius_m * down;
+      const double side = 2.0 * std::max(0.0, double(roi.height_m)) * std::sqrt(std::max(0.0, 1 - down * down));
+      top_share = top / (top + side);
+    }
+  }
+  if (sight.norm() < 1e-9) return c;
+  return c + sight.normalized() * (1 - top_share) * (M_PI / 4.0) * radius_m;
 }
 
 ObjectDetector::ObjectDetector(const DetectorParams& p, const ObjectSpec& object, ReferenceDatabase db,

@@ -311,6 +311,61 @@ TEST(ObjectDetector, FindsTheBottleAndTheFilterBecomesReliable) {
   EXPECT_GT(max_w, 1.5 / db.references.size());
 }
 
+// A capped cylinder ray-cast from a pinhole camera at several elevations: the axis
+// point from the visible points' centroid is within 1.5 mm of the true axis
+// horizontally. The flat top's share matters from above: ignoring it (the side's
+// offset alone) misses by several millimetres at 40 degrees.
+TEST(ObjectDetector, CylinderAxisPointAccountsForTheVisibleTop) {
+  const double r = 0.035, h = 0.23, range = 0.9;
+  for (double elevation_deg : {0.0, 20.0, 40.0, 60.0}) {
+    SCOPED_TRACE("elevation " + std::to_string(elevation_deg) + " deg");
+    const double e = elevation_deg * M_PI / 180;
+    // World: z up, the axis on z through the origin, base at z = 0. The camera looks
+    // along -x towards the axis point at mid-height, from `elevation` above it.
+    const Eigen::Vector3d eye(range * std::cos(e), 0, h / 2 + range * std::sin(e));
+    const Eigen::Vector3d fwd = (Eigen::Vector3d(0, 0, h / 2) - eye).normalized();
+    const Eigen::Vector3d right = fwd.cross(Eigen::Vector3d::UnitZ()).normalized(), down = fwd.cross(right);
+    std::vector<Eigen::Vector3f> in_camera;  // x right, y down, z forward
+    const double f_px = 525;
+    for (int v = -240; v < 240; ++v)
+      for (int u = -320; u < 320; ++u) {
+        const Eigen::Vector3d d = (fwd + right * (u / f_px) + down * (v / f_px)).normalized();
+        double best = 1e9;
+        // Side: |(eye + t d)_xy| = r, z in [0, h].
+        const double a = d.head<2>().squaredNorm(), b = 2 * eye.head<2>().dot(d.head<2>()),
+                     c = eye.head<2>().squaredNorm() - r * r, disc = b * b - 4 * a * c;
+        if (a > 1e-12 && disc >= 0) {
+          const double t = (-b - std::sqrt(disc)) / (2 * a);
+          const double z = eye.z() + t * d.z();
+          if (t > 0 && z >= 0 && z <= h) best = t;
+        }
+        if (std::abs(d.z()) > 1e-12) {  // top: z = h, inside the radius
+          const double t = (h - eye.z()) / d.z();
+          if (t > 0 && t < best && (eye + t * d).head<2>().norm() <= r) best = t;
+        }
+        if (best == 1e9) continue;
+        const Eigen::Vector3d p = eye + best * d - eye;
+        in_camera.emplace_back(float(p.dot(right)), float(p.dot(down)), float(p.dot(fwd)));
+      }
+    ASSERT_GT(in_camera.size(), 1000u);
+    const Eigen::Vector3f up_cam(float(right.z()), float(down.z()), float(fwd.z()));  // world z in the camera frame
+    const RegionShape shape = measureShape(in_camera, up_cam);
+    Roi roi;
+    roi.centroid = shape.centroid, roi.axis = shape.axis, roi.height_m = shape.height_m;
+    const Eigen::Vector3d axis_cam = cylinderAxisPoint(roi, r, up_cam);
+    // Back to the world: the horizontal distance from the true axis.
+    const Eigen::Vector3d w = eye + right * axis_cam.x() + down * axis_cam.y() + fwd * axis_cam.z();
+    EXPECT_LT(w.head<2>().norm(), 0.0015) << "axis point at " << w.transpose();
+    if (elevation_deg >= 40) {  // the side's offset alone is not enough from above
+      const Eigen::Vector3d c = shape.centroid.cast<double>();
+      Eigen::Vector3d sight = c - c.dot(up_cam.cast<double>()) * up_cam.cast<double>();
+      const Eigen::Vector3d side_only = c + sight.normalized() * (M_PI / 4) * r;
+      const Eigen::Vector3d ws = eye + right * side_only.x() + down * side_only.y() + fwd * side_only.z();
+      EXPECT_GT(ws.head<2>().norm(), 0.003) << "the top's share should matter here";
+    }
+  }
+}
+
 TEST(ObjectDetector, EmptyOrForeignDatabaseIsAnError) {
   const ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
   const DetectorParams p = loadDetectorParams(kConfigs + "/perception.yaml");

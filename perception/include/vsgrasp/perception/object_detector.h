@@ -8,8 +8,14 @@
 // front of the axis. For a visible half-cylinder seen from distance d >> r,
 // pixels are uniform across its width, so the mean depth offset of the
 // surface from the axis is r * E[cos t] with density cos t on [-pi/2, pi/2],
-// i.e. r * pi / 4. h is the centroid moved back by (pi / 4) r along the
-// horizontal line of sight (along the line of sight when gravity is unknown).
+// i.e. r * pi / 4. Seen from above (elevation e of the line of sight over the
+// horizontal), the flat top is visible too: its points are centred on the axis
+// and take a share s = pi r sin e / (pi r sin e + 2 h cos e) of the pixels (the
+// top's projected area pi r^2 sin e against the side's 2 r h cos e, h the visible
+// height, the ROI's extent along the axis). h is the centroid moved back by
+// (1 - s) (pi / 4) r along the horizontal line of sight (along the line of sight,
+// s = 0, when gravity is unknown). Without the top's share a camera 40 degrees
+// above the objects placed the axis 5 mm too far (measured on the simulated bottle).
 // The axis a is the ROI's axis (gravity or PCA). h and a are in the robot
 // base frame when the frame's camera pose is known, else the camera frame.
 #include <random>
