@@ -10,6 +10,7 @@ namespace {
 void loadApproach(const ConfigNode& a, GraspConfig& c) {
   c.pre_grasp_distance_m = a.number("pre_grasp_distance_m", 0.0, 0.5);
   c.pre_grasp_height_m = a.number("pre_grasp_height_m", 0.0, 0.5);
+  c.over_top_clearance_m = a.number("over_top_clearance_m", 0.0, 0.5);
   c.palm_clearance_m = a.number("palm_clearance_m", 0.0, 0.1);
   c.grasp_height_fraction = a.number("grasp_height_fraction", 0.05, 0.95);
   c.stop_spacing_m = a.number("stop_spacing_m", 0.005, 0.5);

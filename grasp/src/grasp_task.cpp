@@ -252,17 +252,23 @@ void GraspTask::Impl::execute(ServoCommand cmd, double t) {
         }
       }
       return;
-    case ServoAction::NextStop: {
+    case ServoAction::NextStop:
       plan.advance();
-      Eigen::Isometry3d next = plan.current();
-      next.translation() += cmd.correction;
-      try {
-        from(arm_src, [&] { arm->commandPose(next); });
-      } catch (const OutOfReach&) {
-        from(arm_src, [&] { arm->commandPose(plan.current()); });  // without the correction, or a fault
+      for (;;) {  // with the correction; else without it; else the stop after it (as at the start)
+        Eigen::Isometry3d next = plan.current();
+        next.translation() += cmd.correction;
+        try {
+          from(arm_src, [&] { arm->commandPose(next); });
+          return;
+        } catch (const OutOfReach&) {
+        }
+        try {
+          from(arm_src, [&] { arm->commandPose(plan.current()); });
+          return;
+        } catch (const OutOfReach&) {
+          if (!plan.skip()) throw;
+        }
       }
-      return;
-    }
     case ServoAction::Close:
       r.final_error_m = cmd.error_m;
       from(arm_src, [&] { arm->commandGripper(std::max(0.0, in.object.diameter_m - in.config.close_margin_m)); });

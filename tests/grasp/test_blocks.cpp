@@ -89,9 +89,13 @@ TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
     const double centre_z = object.z() - o.height_m / 2 + c.grasp_height_fraction * o.height_m;
     const Eigen::Isometry3d grasp = graspPose(object, centre_z, o.diameter_m / 2, c, rm.gripper);
     EXPECT_TRUE(plan.waypoints().back().isApprox(grasp, 1e-12)) << "ends at the grasp pose";
-    // The first waypoint is above the pre-grasp stop, the second at it.
+    // The first waypoint is above the pre-grasp stop (and above the bottle's top), the second at it.
     const auto& w = plan.waypoints();
-    EXPECT_NEAR((w[0].translation() - w[1].translation()).z(), c.pre_grasp_height_m, 1e-12);
+    const double top_z = object.z() + o.height_m / 2;
+    const double above = std::max(c.pre_grasp_height_m, top_z + c.over_top_clearance_m - centre_z);
+    EXPECT_GT(above, c.pre_grasp_height_m) << "the 23 cm bottle's top decides";
+    EXPECT_NEAR((w[0].translation() - w[1].translation()).z(), above, 1e-12);
+    EXPECT_NEAR(w[0].translation().z(), top_z + c.over_top_clearance_m, 1e-12);
     EXPECT_NEAR((w[1].translation() - grasp.translation()).norm(), c.pre_grasp_distance_m, 1e-12);
     for (std::size_t k = 2; k < w.size(); ++k)
       EXPECT_LE((w[k].translation() - w[k - 1].translation()).norm(), spacing + 1e-12);
@@ -107,6 +111,30 @@ TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
   EXPECT_EQ(skipped, plan.waypoints().size() - 1);
   EXPECT_TRUE(plan.last());
   EXPECT_TRUE(plan.target().isApprox(plan.waypoints().back() * graspCentreInGripper(rm.gripper)));
+}
+
+TEST(ApproachPlan, AnUnreachablePreGraspStopOfTheOneMoveApproachComesCloserInSpacingSteps) {
+  GraspConfig c = config();
+  c.servo_while_moving = true;  // the paper's servo: above, pre-grasp stop, grasp pose
+  c.pre_grasp_distance_m = 0.12, c.stop_spacing_m = 0.04;
+  const RobotModel rm = robot();
+  ApproachPlan plan(c, rm.gripper);
+  plan.plan(Eigen::Vector3d(0.5, 0.0, 0.1), bottle());
+  ASSERT_EQ(plan.waypoints().size(), 3u);
+  const Eigen::Vector3d grasp = plan.waypoints().back().translation();
+  const Eigen::Vector3d back = plan.waypoints().back().linear().col(2);
+  ASSERT_TRUE(plan.skip());  // the stop above is dropped, not lowered
+  EXPECT_TRUE(plan.current().isApprox(plan.waypoints()[1], 1e-12));
+  EXPECT_NEAR((plan.current().translation() - grasp).norm(), 0.12, 1e-9);
+  for (double d : {0.08, 0.04}) {  // nearer along the approach, orientation kept
+    ASSERT_TRUE(plan.skip());
+    EXPECT_FALSE(plan.last());
+    EXPECT_TRUE((plan.current().translation() - (grasp + back * d)).isZero(1e-9)) << d;
+    EXPECT_TRUE(plan.current().linear().isApprox(plan.waypoints().back().linear(), 1e-12));
+  }
+  ASSERT_TRUE(plan.skip());  // 4 cm from the grasp: dropped
+  EXPECT_TRUE(plan.last());
+  EXPECT_FALSE(plan.skip());
 }
 
 TEST(VisualServo, ClipsALargeErrorToMaxCorrectionAfterTheSettleFrames) {
@@ -393,7 +421,7 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   EXPECT_EQ(paper.name, "paper");
   EXPECT_EQ(ours.name, "vsgrasp");
   EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin && paper.servo_while_moving &&
-              paper.home_facing_placement && !paper.elbow_preference);
+              paper.home_facing_placement && paper.elbow_preference);  // the arm's redundancy: see paper.yaml
   EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin || ours.servo_while_moving ||
                ours.home_facing_placement || !ours.elbow_preference);
   // Ours keeps robot.yaml's mount (the scene's); the paper's camera stands above the arm's base.
@@ -430,7 +458,7 @@ TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
   for (const Bad& b : {Bad{"mode: while_moving", "mode: sometimes", "servo.mode"},
                        Bad{"finger_spaces: at_estimate", "finger_spaces: near", "track.finger_spaces"},
                        Bad{"[-0.10, 0.0, 0.65]", "[-0.10, 9.0, 0.65]", "camera.pan_axis_in_base_m"},
-                       Bad{"elbow_preference: false", "elbow_preference: perhaps", "arm.elbow_preference"},
+                       Bad{"elbow_preference: true", "elbow_preference: perhaps", "arm.elbow_preference"},
                        Bad{"home: facing_placement", "home: facing_placement\n  extra: 1", "camera.extra"}}) {
     vsgrasp::test::TempDir dir;
     std::string bad = yaml;

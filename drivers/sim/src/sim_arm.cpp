@@ -212,10 +212,20 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
     Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
     W.linear() = q0.slerp(s, q1).toRotationMatrix();
     W.translation() = (1 - s) * from.translation() + s * to.translation();
-    q = k < steps ? inverseFrom(W, q, false) : inverse(W, q);  // waypoints: best effort
+    if (k < steps) {
+      q = inverseFrom(W, q, false);  // waypoints: best effort
+    } else {
+      try {
+        q = inverse(W, q);
+      } catch (const OutOfReach&) {
+        // The error is the arm's, not a smaller workspace: a pose the model can reach is
+        // commanded, and the real arm ends as near to its erroneous goal as it gets.
+        q = inverseFrom(W, q, false);
+      }
+    }
     path.push_back(q);
   }
-  inverse(T, q);  // the nominal target must be reachable too
+  inverse(T, q);  // the nominal target must be reachable: only that refuses a request
   drift_ = drift;
   fresh_ = fresh;
   first_move_ = false;

@@ -37,9 +37,14 @@ void ApproachPlan::plan(const Eigen::Vector3d& object, const ObjectSpec& spec) {
   // (the paper), the arm goes from the pre-grasp stop to the grasp pose in one move.
   const int stops = c_.servo_while_moving ? 1 : std::max(1, int(std::ceil(c_.pre_grasp_distance_m / c_.stop_spacing_m)));
   waypoints_.clear();
+  above_ = c_.pre_grasp_height_m > 0;
   if (c_.pre_grasp_height_m > 0) {  // come from above: nothing is swept at table height
+    // The arm moves in straight lines: from its start to this stop the hand must pass
+    // over the object's top, not through a tall object's upper part.
+    const double top_z = base_z + spec.height_m;
+    const double above = std::max(c_.pre_grasp_height_m, top_z + c_.over_top_clearance_m - centre_z);
     Eigen::Isometry3d w = grasp;
-    w.translation() += back * c_.pre_grasp_distance_m + Eigen::Vector3d(0, 0, c_.pre_grasp_height_m);
+    w.translation() += back * c_.pre_grasp_distance_m + Eigen::Vector3d(0, 0, above);
     waypoints_.push_back(w);
   }
   for (int k = stops; k >= 0; --k) {
@@ -56,7 +61,12 @@ void ApproachPlan::advance() {
 
 bool ApproachPlan::skip() {
   if (last()) return false;
-  ++stop_;
+  Eigen::Isometry3d& w = waypoints_[stop_];
+  const Eigen::Vector3d to_next = waypoints_[stop_ + 1].translation() - w.translation();
+  if ((above_ && stop_ == 0) || to_next.norm() <= c_.stop_spacing_m + 1e-9)
+    ++stop_;
+  else
+    w.translation() += to_next.normalized() * c_.stop_spacing_m;
   return true;
 }
 

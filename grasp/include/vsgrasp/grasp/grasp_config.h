@@ -9,7 +9,7 @@ namespace vsgrasp {
 // the fields here are value-initialised and the loader requires every one.
 struct GraspConfig {
   double detection_timeout_s{}, arrival_timeout_s{};
-  double pre_grasp_distance_m{}, pre_grasp_height_m{}, palm_clearance_m{}, grasp_height_fraction{};
+  double pre_grasp_distance_m{}, pre_grasp_height_m{}, over_top_clearance_m{}, palm_clearance_m{}, grasp_height_fraction{};
   double stop_spacing_m{};
   double gain{}, tolerance_m{}, waypoint_tolerance_m{}, max_uncertainty_m{};
   int settle_frames{};

@@ -3,7 +3,7 @@
 // to it.
 //   in:    the object's axis point (base frame, mid-height of the visible object)
 //   out:   waypoints (gripper basis G in base): from above the pre-grasp stop (when
-//          pre_grasp_height_m > 0), then stops at most stop_spacing_m apart along the
+//          pre_grasp_height_m > 0; at least over_top_clearance_m above the object's top), then stops at most stop_spacing_m apart along the
 //          approach (servo_while_moving: none between the pre-grasp stop and the grasp),
 //          ending at the grasp pose; the current stop and its grasp centre
 //   state: the waypoints and the index of the current stop
@@ -33,7 +33,11 @@ class ApproachPlan {
   Eigen::Vector3d target() const { return current() * centre_; }  // the current stop's grasp centre
   bool last() const { return stop_ + 1 == waypoints_.size(); }
   void advance();  // on to the next stop (not past the last)
-  // The current stop is out of reach: skip it (near the base the farthest stops may be). False at the last one.
+  // The current stop is out of reach (near the base the farthest stops may be): the stop
+  // above the pre-grasp stop is dropped; a stop farther than stop_spacing_m from the next
+  // one moves that much towards it (one move from the pre-grasp stop to the grasp, the
+  // paper's servo, has no stops between to fall back on); a nearer one is dropped.
+  // False at the last one.
   bool skip();
 
  private:
@@ -42,6 +46,7 @@ class ApproachPlan {
   Eigen::Vector3d centre_;
   std::vector<Eigen::Isometry3d> waypoints_;
   std::size_t stop_ = 0;
+  bool above_ = false;  // waypoints_[0] is the stop above the pre-grasp stop
 };
 
 }  // namespace vsgrasp
