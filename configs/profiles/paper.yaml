@@ -11,4 +11,9 @@ camera:                               # where the pan-tilt stands (paper section
   pan_axis_in_base_m: [-0.10, 0.0, 0.65]   # m, each in [-5, 5], the pan joint in the arm's base frame: replaces robot.yaml pan_tilt.pan_axis_in_base_m, and the simulated cell moves its pan body and mast here (paper: above the arm's base; 10 cm behind it, as our mast, so the mast clears the turning shoulder)
   home: facing_placement              # sim_yaml (sim.yaml pan_tilt_home_rad) | facing_placement (computed: the pan and tilt that point the camera at sim.yaml placement.centre_m on the table, from this mount)
 arm:                                  # the simulated arm
-  elbow_preference: false             # bool, true (ours): the IK moves the elbow along sim.yaml arm.elbow_away (gain arm.elbow_preference_gain) | false (paper: plain damped least squares)
+  # bool: true: the IK moves the elbow along sim.yaml arm.elbow_away (gain arm.elbow_preference_gain) | false: plain damped
+  # least squares. The paper does not describe its arm's controller, only that its camera above the base saw the gripper;
+  # ours with plain least squares raises the elbow into that camera's line of sight to the hand (the forearm hides the
+  # fingers at the grasp) and, near the base, flips the arm between stops. So the paper profile keeps the preference:
+  # the arm's redundancy is the cell's, not the method's (README ablation: the effect of false).
+  elbow_preference: true
