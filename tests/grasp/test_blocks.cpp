@@ -82,6 +82,7 @@ TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
   const Eigen::Vector3d object(0.6, 0.1, 0.1);
   for (double spacing : {0.04, 0.05, 0.5}) {
     c.stop_spacing_m = spacing;
+    c.over_top_clearance_m = spacing == 0.05 ? 0.0 : 0.07;  // 0: off, the stop is pre_grasp_height_m above
     ApproachPlan plan(c, rm.gripper);
     plan.plan(object, o);
     const int stops = int(std::ceil(c.pre_grasp_distance_m / spacing));
@@ -92,10 +93,14 @@ TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
     // The first waypoint is above the pre-grasp stop (and above the bottle's top), the second at it.
     const auto& w = plan.waypoints();
     const double top_z = object.z() + o.height_m / 2;
-    const double above = std::max(c.pre_grasp_height_m, top_z + c.over_top_clearance_m - centre_z);
-    EXPECT_GT(above, c.pre_grasp_height_m) << "the 23 cm bottle's top decides";
+    const double above = c.over_top_clearance_m > 0
+                             ? std::max(c.pre_grasp_height_m, top_z + c.over_top_clearance_m - centre_z)
+                             : c.pre_grasp_height_m;
     EXPECT_NEAR((w[0].translation() - w[1].translation()).z(), above, 1e-12);
-    EXPECT_NEAR(w[0].translation().z(), top_z + c.over_top_clearance_m, 1e-12);
+    if (c.over_top_clearance_m > 0) {
+      EXPECT_GT(above, c.pre_grasp_height_m) << "the 23 cm bottle's top decides";
+      EXPECT_NEAR(w[0].translation().z(), top_z + c.over_top_clearance_m, 1e-12);
+    }
     EXPECT_NEAR((w[1].translation() - grasp.translation()).norm(), c.pre_grasp_distance_m, 1e-12);
     for (std::size_t k = 2; k < w.size(); ++k)
       EXPECT_LE((w[k].translation() - w[k - 1].translation()).norm(), spacing + 1e-12);

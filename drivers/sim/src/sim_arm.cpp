@@ -199,6 +199,19 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
   // the last goal: a request that arrives mid-move (the paper's correction while
   // moving) would send the set-point from here straight, in joint space, to the end
   // of the new line, far off the straight path. At rest the two are the same.
+  inverse(T, setpoint_);  // the nominal target must be reachable: only that refuses a request
+  // The error is the arm's, not a smaller workspace: where the erroneous goal lies out of
+  // reach, the arm misses by less (the error shrunk until the goal is reachable).
+  for (const double shrink : {1.0, 0.5, 0.25, 0.0}) {
+    Eigen::Isometry3d goal = T;
+    goal.translation() += shrink * error;
+    try {
+      if (shrink > 0) inverse(goal, setpoint_);
+      error *= shrink;
+      break;
+    } catch (const OutOfReach&) {
+    }
+  }
   const Eigen::Isometry3d from = forward(setpoint_);
   Eigen::Isometry3d to = T;
   to.translation() += error;
@@ -212,20 +225,9 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
     Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
     W.linear() = q0.slerp(s, q1).toRotationMatrix();
     W.translation() = (1 - s) * from.translation() + s * to.translation();
-    if (k < steps) {
-      q = inverseFrom(W, q, false);  // waypoints: best effort
-    } else {
-      try {
-        q = inverse(W, q);
-      } catch (const OutOfReach&) {
-        // The error is the arm's, not a smaller workspace: a pose the model can reach is
-        // commanded, and the real arm ends as near to its erroneous goal as it gets.
-        q = inverseFrom(W, q, false);
-      }
-    }
+    q = k < steps ? inverseFrom(W, q, false) : inverse(W, q);  // waypoints: best effort
     path.push_back(q);
   }
-  inverse(T, q);  // the nominal target must be reachable: only that refuses a request
   drift_ = drift;
   fresh_ = fresh;
   first_move_ = false;

@@ -42,7 +42,9 @@ void ApproachPlan::plan(const Eigen::Vector3d& object, const ObjectSpec& spec) {
     // The arm moves in straight lines: from its start to this stop the hand must pass
     // over the object's top, not through a tall object's upper part.
     const double top_z = base_z + spec.height_m;
-    const double above = std::max(c_.pre_grasp_height_m, top_z + c_.over_top_clearance_m - centre_z);
+    const double above = c_.over_top_clearance_m > 0
+                             ? std::max(c_.pre_grasp_height_m, top_z + c_.over_top_clearance_m - centre_z)
+                             : c_.pre_grasp_height_m;
     Eigen::Isometry3d w = grasp;
     w.translation() += back * c_.pre_grasp_distance_m + Eigen::Vector3d(0, 0, above);
     waypoints_.push_back(w);

@@ -3,7 +3,8 @@
 // to it.
 //   in:    the object's axis point (base frame, mid-height of the visible object)
 //   out:   waypoints (gripper basis G in base): from above the pre-grasp stop (when
-//          pre_grasp_height_m > 0; at least over_top_clearance_m above the object's top), then stops at most stop_spacing_m apart along the
+//          pre_grasp_height_m > 0; with over_top_clearance_m > 0 at least that far above the
+//          object's top), then stops at most stop_spacing_m apart along the
 //          approach (servo_while_moving: none between the pre-grasp stop and the grasp),
 //          ending at the grasp pose; the current stop and its grasp centre
 //   state: the waypoints and the index of the current stop
