@@ -115,6 +115,7 @@ int runGrasp(const GraspOptions& o) {
   meta.seed = o.seed;
   meta.model_error_mm = o.model_error_mm;
   meta.world = o.world;
+  meta.profile = profile;
   meta.config_dir = fs::absolute(o.config_dir).string();
   RunRecordWriter record(meta);  // saved at the end, into place at once: no half-written run folder
   ProgressPrinter progress;

@@ -85,6 +85,7 @@ json summaryJson(const RunRecord& r) {
   j["method"] = toString(r.metadata.method);
   j["model_error_mm"] = num(r.metadata.model_error_mm);
   j["world"] = r.metadata.world;
+  j["profile"] = r.metadata.profile;
   j["model_error_vector_m"] = vec(s.model_error_vector_m);
   j["seed"] = r.metadata.seed;
   j["wall_s"] = num(s.wall_s);
@@ -126,6 +127,7 @@ json manifestJson(const RunRecord& r) {
   j["seed"] = m.seed;
   j["model_error_mm"] = num(m.model_error_mm);
   j["world"] = m.world;
+  j["profile"] = m.profile;
   j["distractors"] = m.distractors;
   j["config_dir"] = m.config_dir;
   j["result"] = kResult;
@@ -338,6 +340,8 @@ RunMetadata metadataFrom(const json& m, const std::string& where) {
   r.model_error_mm = dbl(m, "model_error_mm", where);
   // Optional within format 1: records from before worlds existed were made in the harsh world.
   if (m.is_object() && m.contains("world")) r.world = value<std::string>(m, "world", where);
+  // ... and before profiles, with the vsgrasp method.
+  if (m.is_object() && m.contains("profile")) r.profile = value<std::string>(m, "profile", where);
   if (m.is_object() && m.contains("distractors"))
     r.distractors = value<std::vector<std::string>>(m, "distractors", where);
   r.config_dir = value<std::string>(m, "config_dir", where);

@@ -72,6 +72,7 @@ RunRecord handMadeRecord() {
   r.metadata.method = GraspMethod::NVGG;
   r.metadata.seed = 12345678901234ull;
   r.metadata.model_error_mm = 40;
+  r.metadata.world = "paper", r.metadata.profile = "paper", r.metadata.distractors = {"mug", "soda_can"};
   r.metadata.config_dir = "/opt/vsgrasp/configs";
   r.metadata.vsgrasp_version = "0.0-test";
   RunSummary& s = r.summary;
@@ -209,6 +210,9 @@ void expectSameRecord(const RunRecord& a, const RunRecord& b, bool same_version 
   EXPECT_EQ(a.metadata.method, b.metadata.method);
   EXPECT_EQ(a.metadata.seed, b.metadata.seed);
   EXPECT_TRUE(same(a.metadata.model_error_mm, b.metadata.model_error_mm));
+  EXPECT_EQ(a.metadata.world, b.metadata.world);
+  EXPECT_EQ(a.metadata.profile, b.metadata.profile);
+  EXPECT_EQ(a.metadata.distractors, b.metadata.distractors);
   EXPECT_EQ(a.metadata.config_dir, b.metadata.config_dir);
   if (same_version) {
     EXPECT_EQ(a.metadata.vsgrasp_version, b.metadata.vsgrasp_version);
@@ -476,5 +480,6 @@ TEST_F(RunRecordTest, FrozenVersion1FolderStillReads) {
   // Fields added within version 1 after the fixture was saved read as absent (estimated: zero).
   RunRecord expected = handMadeRecord();
   for (StepRecord& s : expected.steps) s.estimated.setZero(), s.true_gripper.reset(), s.true_object.reset();
+  expected.metadata.world = "harsh", expected.metadata.profile = "vsgrasp", expected.metadata.distractors.clear();
   expectSameRecord(expected, loadRunRecord(kFixture.string()), false);
 }

@@ -8,7 +8,8 @@
 //   run.json       the manifest, written last (a folder without it is not a run):
 //                    "format": "vsgrasp-run", "format_version": 1,
 //                    "vsgrasp_version": the writer's, "object", "method" ("vgg"|"nvgg"),
-//                    "seed", "model_error_mm", "config_dir",
+//                    "seed", "model_error_mm", "config_dir", "world", "profile" and
+//                    "distractors" (added within version 1: absent means harsh, vsgrasp, none),
 //                    "result": "result.json", "run_log": "run_log.jsonl", "run_log_steps": its lines,
 //                    "images": [{"name", "file"}]            key debug images (PNG),
 //                    "snapshots": [{"name", "pcd", "time_s", "stamp_s", "pose_known", "frame_id",
@@ -60,6 +61,7 @@ struct RunMetadata {
   std::uint64_t seed = 1;
   double model_error_mm = 0;  // length of the random camera-arm model error
   std::string world = "harsh";  // simulated conditions (configs/worlds/NAME.yaml; optional in format 1: harsh)
+  std::string profile = "vsgrasp";  // method profile's name (configs/profiles/NAME.yaml; optional in format 1: vsgrasp)
   std::vector<std::string> distractors;  // other objects on the table (optional in format 1: none)
   std::string config_dir;     // absolute when written by `vsgrasp grasp`
   std::string vsgrasp_version;  // of the writer; empty: save() writes this build's
