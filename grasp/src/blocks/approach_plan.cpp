@@ -37,7 +37,6 @@ void ApproachPlan::plan(const Eigen::Vector3d& object, const ObjectSpec& spec) {
   // (the paper), the arm goes from the pre-grasp stop to the grasp pose in one move.
   const int stops = c_.servo_while_moving ? 1 : std::max(1, int(std::ceil(c_.pre_grasp_distance_m / c_.stop_spacing_m)));
   waypoints_.clear();
-  above_ = c_.pre_grasp_height_m > 0;
   if (c_.pre_grasp_height_m > 0) {  // come from above: nothing is swept at table height
     // The arm moves in straight lines: from its start to this stop the hand must pass
     // over the object's top, not through a tall object's upper part.
@@ -65,7 +64,8 @@ bool ApproachPlan::skip() {
   if (last()) return false;
   Eigen::Isometry3d& w = waypoints_[stop_];
   const Eigen::Vector3d to_next = waypoints_[stop_ + 1].translation() - w.translation();
-  if ((above_ && stop_ == 0) || to_next.norm() <= c_.stop_spacing_m + 1e-9)
+  const bool above_pre_grasp = c_.pre_grasp_height_m > 0 && stop_ == 0;  // plan() put that stop first
+  if (above_pre_grasp || to_next.norm() <= c_.stop_spacing_m + 1e-9)
     ++stop_;
   else
     w.translation() += to_next.normalized() * c_.stop_spacing_m;

@@ -47,7 +47,6 @@ class ApproachPlan {
   Eigen::Vector3d centre_;
   std::vector<Eigen::Isometry3d> waypoints_;
   std::size_t stop_ = 0;
-  bool above_ = false;  // waypoints_[0] is the stop above the pre-grasp stop
 };
 
 }  // namespace vsgrasp
