@@ -116,6 +116,9 @@ struct GraspTask::Impl {
   bool detect(const RgbdFrame& f, double t, StepRecord& rec);
   bool approach(const RgbdFrame& f, const ArmState& as, double t, StepRecord& rec);
   void execute(ServoCommand cmd, double t);
+  // Commands the current stop, with `correction` added first when given, else without it;
+  // an unreachable stop is skipped (ApproachPlan::skip) until one is reached, or rethrows.
+  void commandStop(const Eigen::Vector3d* correction);
   bool closeAndLift(const ArmState& as, double t);
   bool finish(Outcome o, double t);
   void fault(const std::string& what);
@@ -195,14 +198,7 @@ bool GraspTask::Impl::detect(const RgbdFrame& f, double t, StepRecord& rec) {
   plan.plan(*localiser.object(), in.object);
   servo.reset();
   from(arm_src, [&] { arm->commandGripper(in.robot.gripper.max_opening_m); });
-  for (;;) {  // near the base the farthest stops may be out of reach: start at the first reachable one
-    try {
-      from(arm_src, [&] { arm->commandPose(plan.current()); });
-      break;
-    } catch (const OutOfReach&) {
-      if (!plan.skip()) throw;
-    }
-  }
+  commandStop(nullptr);  // near the base the farthest stops may be out of reach: start at the first reachable one
   track.start(plan.target(), f.stamp_s, t);
   seq.enter(Phase::Approach, t);
   referee->onPhase(Phase::Approach);
@@ -254,27 +250,34 @@ void GraspTask::Impl::execute(ServoCommand cmd, double t) {
       return;
     case ServoAction::NextStop:
       plan.advance();
-      for (;;) {  // with the correction; else without it; else the stop after it (as at the start)
-        Eigen::Isometry3d next = plan.current();
-        next.translation() += cmd.correction;
-        try {
-          from(arm_src, [&] { arm->commandPose(next); });
-          return;
-        } catch (const OutOfReach&) {
-        }
-        try {
-          from(arm_src, [&] { arm->commandPose(plan.current()); });
-          return;
-        } catch (const OutOfReach&) {
-          if (!plan.skip()) throw;
-        }
-      }
+      commandStop(&cmd.correction);  // as at the start, with the correction learnt so far
+      return;
     case ServoAction::Close:
       r.final_error_m = cmd.error_m;
       from(arm_src, [&] { arm->commandGripper(std::max(0.0, in.object.diameter_m - in.config.close_margin_m)); });
       seq.enter(Phase::Close, t);
       referee->onPhase(Phase::Close);
       return;
+  }
+}
+
+void GraspTask::Impl::commandStop(const Eigen::Vector3d* correction) {
+  for (;;) {
+    if (correction) {
+      Eigen::Isometry3d corrected = plan.current();
+      corrected.translation() += *correction;
+      try {
+        from(arm_src, [&] { arm->commandPose(corrected); });
+        return;
+      } catch (const OutOfReach&) {
+      }
+    }
+    try {
+      from(arm_src, [&] { arm->commandPose(plan.current()); });
+      return;
+    } catch (const OutOfReach&) {
+      if (!plan.skip()) throw;
+    }
   }
 }
 
