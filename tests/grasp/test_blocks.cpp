@@ -51,13 +51,16 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
   EXPECT_DOUBLE_EQ(c.lift_motion_timeout_s, 20.0);
   EXPECT_EQ(c.reach_attempts, 3);
   EXPECT_DOUBLE_EQ(c.resend_threshold_m, 0.001);
+  EXPECT_DOUBLE_EQ(c.over_top_clearance_m, 0.0);
   struct Case { const char* from; const char* to; const char* field; };
   for (const Case& k : {Case{"stop_spacing_m: 0.04", "stop_spacing_m: 0", "approach.stop_spacing_m"},
                         Case{"unseen_before_search_s: 0.5", "unseen_before_search_s: -1", "track.unseen_before_search_s"},
                         Case{"motion_timeout_s: 20.0", "motion_timeout_s: 1e9", "lift.motion_timeout_s"},
                         Case{"reach_attempts: 3", "reach_attempts: 0", "servo.reach_attempts"},
                         Case{"reach_attempts: 3", "reach_attempts: 2.5", "servo.reach_attempts"},
-                        Case{"resend_threshold_m: 0.001", "resend_threshold_m: 0.5", "servo.resend_threshold_m"}}) {
+                        Case{"resend_threshold_m: 0.001", "resend_threshold_m: 0.5", "servo.resend_threshold_m"},
+                        Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: -0.1", "approach.over_top_clearance_m"},
+                        Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"}}) {
     vsgrasp::test::TempDir dir;
     std::ifstream in(kConfigs + "/grasp.yaml");
     std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
