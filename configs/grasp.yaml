@@ -10,7 +10,7 @@ approach:
   grasp_height_fraction: 0.40         # grasp centre height / object height (below the centre of mass), [0.05, 0.95]
   stop_spacing_m: 0.04                # m, stops at most this far apart from the pre-grasp stop in: short moves keep the arm's error nearly the same, [0.005, 0.5]
 servo:                                # proportional visual correction
-  gain: 0.8                           # fraction of (target - visual gripper) added to the request per correction, [0.01, 1]
+  gain: 0.8                           # fraction of (target - visual gripper) added to the request per correction (stop_and_look; while_moving: moving_time_constant_s), [0.01, 1]
   tolerance_m: 0.008                  # m, arrived at the grasp pose when |target - gripper| is below this, [0.0005, 0.1]
   waypoint_tolerance_m: 0.02          # m, same for the stops before it, [0.0005, 0.2]
   max_uncertainty_m: 0.015            # m, Kalman position std above this: the arm stops and waits, [0.001, 1]
@@ -18,6 +18,12 @@ servo:                                # proportional visual correction
   max_correction_m: 0.06              # m, a single correction is clipped to this length, [0.001, 0.5]
   max_corrections: 12                 # corrections per stop before giving up on better ("gripper lost" at the timeout), [1, 1000]
   reach_attempts: 3                   # tries of a correction the arm refuses as out of reach, each half the last; then given up at this stop, [1, 20]
+  # s, correcting while moving (profile servo.mode while_moving): the correction follows the seen offset of the
+  # controller's estimate (estimate - track) as a first-order filter of this time constant, [0.01, 10]. Longer than
+  # the loop's delay (the Kalman track's response, sqrt(measurement std / acceleration std) = 0.11 s with
+  # perception.yaml's values, plus about 0.1 s for the arm to answer a cm-sized request), so the request does not
+  # chase the track's lag behind a fast move; 3 time constants (1.5 s) are well within an approach.
+  moving_time_constant_s: 0.5
   resend_threshold_m: 0.001           # m, correcting while moving (profile servo.mode while_moving): a new request goes to the arm only when it differs from the last by more than this, [0, 0.05]
 track:                                # the gripper track (VGG)
   unseen_before_search_s: 0.5         # s, fingers unseen this long: search with a margin growing from epsilon (perception.yaml gripper.search_*), [0, 10]

@@ -41,6 +41,9 @@ arm:                                  # the simulated arm's servo loop
   gravity_compensation: true          # bool, the controller cancels gravity on the links (no sag)
   elbow_preference_gain: 0.05         # rad per m per IK iteration, null-space step moving the elbow along elbow_away (0 = off), [0, 0.5]
   elbow_away: [0.0, -1.0, 0.0]        # base-frame direction, away from the camera mast (the forearm hid the fingers otherwise)
+  joint_limit_gain: 0.05              # rad per IK iteration at a joint limit, null-space step back from it (0 = off), [0, 0.5]; a joint on its limit stalls the IK short of reachable poses
+  joint_limit_margin_rad: 0.3         # rad, distance from a joint limit where that step starts (it grows linearly to the limit), [0.01, 1]
+  blend_distance_m: 0.05              # m, a pose requested mid-move within this of the running move's goal (and 0.05 rad) bends the rest of that move instead of starting a new line from the set-point (0 = never), [0, 0.2]
   urdf: robot/arm.urdf                # the controller's nominal kinematics (forward/inverse, straight-line waypoints), relative to configs/; MuJoCo stays the physical truth
   home_rad: [-1.509, 0.433, 1.085, 2.145, 2.461, 0.724, -1.447]  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera)
 pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]

@@ -179,6 +179,8 @@ Eigen::VectorXd ArmKinematics::inverse(const Eigen::Isometry3d& target, const Ei
   if (!target.matrix().allFinite()) throw Error(k.where() + ": IK target pose is not finite");
   if (o.max_iterations < 1 || !(o.damping >= 0) || !(o.max_step_rad > 0))
     throw Error(k.where() + ": IK options need max_iterations >= 1, damping >= 0, max_step_rad > 0");
+  if (!(o.limit_gain >= 0) || !(o.limit_margin_rad > 0))
+    throw Error(k.where() + ": IK options need limit_gain >= 0 and limit_margin_rad > 0");
   const bool elbow = o.elbow_gain != 0;
   int elbow_segments = 0, elbow_joints = 0;
   if (elbow) {
@@ -211,19 +213,26 @@ Eigen::VectorXd ArmKinematics::inverse(const Eigen::Isometry3d& target, const Ei
         J * J.transpose() + o.damping * o.damping * Eigen::Matrix<double, 6, 6>::Identity();
     const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(JJt);
     Eigen::VectorXd dq = J.transpose() * ldlt.solve(e);
+    // Null-space preferences, each applied as g - J^T (J J^T + lambda^2 I)^-1 J g: the tip
+    // pose is unaffected (to first order), no second Jacobian, no n x n projector.
+    Eigen::VectorXd pref = Eigen::VectorXd::Zero(n);
+    if (o.limit_gain > 0)
+      for (int i = 0; i < n; ++i) {
+        const double m = std::min(o.limit_margin_rad, 0.5 * (k.upper[i] - k.lower[i]));
+        const double low = std::max(0.0, m - (q[i] - k.lower[i])), high = std::max(0.0, m - (k.upper[i] - q[i]));
+        pref[i] = o.limit_gain * (low - high) / m;
+      }
     if (elbow) {
-      // Push the elbow along `away` in the tip task's null space: the tip pose is unaffected.
-      // The elbow's velocity from the tip's twist (v_e = v + w x (p_e - p)) and N g applied as
-      // g - J^T (J J^T + lambda^2 I)^-1 J g: no second Jacobian, no n x n projector.
+      // Push the elbow along `away`: its velocity from the tip's twist, v_e = v + w x (p_e - p).
       KDL::Frame E;
       fk.JntToCart(qk, E, elbow_segments);
       const Eigen::Vector3d r = Eigen::Vector3d(E.p.x(), E.p.y(), E.p.z()) - T.translation();
       Eigen::VectorXd grad = Eigen::VectorXd::Zero(n);
       for (int i = 0; i < elbow_joints; ++i)
         grad[i] = away.dot(J.col(i).head<3>() + J.col(i).tail<3>().cross(r));
-      grad *= o.elbow_gain;
-      dq += grad - J.transpose() * ldlt.solve(J * grad);
+      pref += o.elbow_gain * grad;
     }
+    if (o.limit_gain > 0 || elbow) dq += pref - J.transpose() * ldlt.solve(J * pref);
     for (int i = 0; i < n; ++i)
       q[i] = std::clamp(q[i] + std::clamp(dq[i], -o.max_step_rad, o.max_step_rad), k.lower[i], k.upper[i]);
   }

@@ -226,7 +226,7 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
   rec.target = si.target;
   if (const auto pt = focus.step(look_at, f.T_base_camera)) from(pan_tilt_src, [&] { pan_tilt->command(pt->x(), pt->y()); });
   if (const auto o = seq.timedOut(t)) return finish(*o, t);
-  si.arm_moving = as.moving, si.commanded_pose = as.commanded_pose;
+  si.arm_moving = as.moving, si.commanded_pose = as.commanded_pose, si.t_s = t;
   const ServoCommand cmd = servo.step(si);
   rec.waiting = cmd.waiting;
   execute(cmd, t);

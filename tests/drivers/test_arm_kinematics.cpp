@@ -165,6 +165,39 @@ TEST(ArmKinematics, ElbowPreferenceMovesTheElbowAlongElbowAwayNotTheGripper) {
   EXPECT_LT(mean_dy[1], mean_dy[0] - 0.005);
 }
 
+TEST(ArmKinematics, JointLimitAvoidanceStepsOffTheLimitsWithoutMovingTheGripper) {
+  // Seeds with the forearm roll (j5) on its limit, as the controller's waypoints left it:
+  // plain least squares leaves the joint clamped there, the null-space step takes it off.
+  const ArmKinematics k = arm();
+  std::mt19937_64 rng(11);
+  IkOptions avoid;
+  avoid.limit_gain = 0.05;
+  int solved = 0, on_limit_plain = 0, on_limit_avoid = 0;
+  for (int s = 0; s < 100; ++s) {
+    const Eigen::VectorXd q = randomJoints(k, rng, 0.3);
+    Eigen::Isometry3d T = k.forward(q);
+    T.translation() += Eigen::Vector3d(0.02, -0.01, 0.01);  // a step away: the IK must iterate
+    Eigen::VectorXd seed = q;
+    seed[4] = k.upper()[4];
+    try {
+      const Eigen::VectorXd plain = k.inverse(T, seed), off = k.inverse(T, seed, avoid);
+      EXPECT_LT((k.forward(off).translation() - T.translation()).norm(), 0.002) << "pose " << s;
+      EXPECT_LT(angleBetween(k.forward(off), T), 0.05) << "pose " << s;
+      ++solved;
+      on_limit_plain += k.upper()[4] - plain[4] < 1e-3;
+      on_limit_avoid += k.upper()[4] - off[4] < 1e-3;
+    } catch (const OutOfReach&) {
+    }
+  }
+  std::printf("j5 left on its limit: %d of %d solutions plain, %d with limit avoidance\n", on_limit_plain, solved, on_limit_avoid);
+  EXPECT_GE(solved, 50);
+  EXPECT_GE(on_limit_plain, solved / 6) << "the seeds no longer hold j5 on its limit";
+  EXPECT_LE(on_limit_avoid, on_limit_plain / 4);
+  IkOptions bad;
+  bad.limit_margin_rad = 0;
+  EXPECT_ERROR_MENTIONS(k.inverse(k.forward(Eigen::VectorXd::Zero(7)), Eigen::VectorXd::Zero(7), bad), "limit_margin_rad");
+}
+
 TEST(ArmKinematics, OutOfReachIsRefusedWhenStrictAndBestEffortOtherwise) {
   const ArmKinematics k = arm();
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();

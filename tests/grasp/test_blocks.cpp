@@ -52,6 +52,7 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
   EXPECT_EQ(c.reach_attempts, 3);
   EXPECT_DOUBLE_EQ(c.resend_threshold_m, 0.001);
   EXPECT_DOUBLE_EQ(c.over_top_clearance_m, 0.0);
+  EXPECT_DOUBLE_EQ(c.moving_time_constant_s, 0.5);
   struct Case { const char* from; const char* to; const char* field; };
   for (const Case& k : {Case{"stop_spacing_m: 0.04", "stop_spacing_m: 0", "approach.stop_spacing_m"},
                         Case{"unseen_before_search_s: 0.5", "unseen_before_search_s: -1", "track.unseen_before_search_s"},
@@ -60,6 +61,7 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
                         Case{"reach_attempts: 3", "reach_attempts: 2.5", "servo.reach_attempts"},
                         Case{"resend_threshold_m: 0.001", "resend_threshold_m: 0.5", "servo.resend_threshold_m"},
                         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: -0.1", "approach.over_top_clearance_m"},
+                        Case{"moving_time_constant_s: 0.5", "moving_time_constant_s: 0", "servo.moving_time_constant_s"},
                         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"}}) {
     vsgrasp::test::TempDir dir;
     std::ifstream in(kConfigs + "/grasp.yaml");
@@ -492,22 +494,28 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   const GraspConfig c = paperConfig();
   VisualServo s(c, true);
   s.reset();
-  // Moving towards the stop; the track sees the gripper 2 cm off the controller's estimate in y.
+  // Moving towards the stop; the track sees the gripper 5 cm off the controller's estimate in y.
+  const Eigen::Vector3d offset(0, 0.05, 0);
   ServoInput in = at({0.50, 0.00, 0.1}, {0.60, 0, 0.1});
-  in.nominal = {0.50, 0.02, 0.1};
+  in.nominal = in.gripper + offset;
   in.arm_moving = true;
   in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
   in.commanded_pose = in.stop_pose;
+  in.t_s = 2.0;
+  EXPECT_EQ(s.step(in).action, ServoAction::None) << "the filter's first frame: no time has passed";
+  const double dt = 1.0 / 30, alpha = 1 - std::exp(-dt / c.moving_time_constant_s);
+  in.t_s += dt;
   ServoCommand cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "no settle frames, no rest needed";
-  const Eigen::Vector3d step = c.gain * Eigen::Vector3d(0, 0.02, 0);
+  const Eigen::Vector3d step = alpha * offset;
   EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step, 1e-12)) << cmd.pose.translation().transpose();
   s.accepted();
-  // The same view again: the correction grows by gain of what is left of the seen error.
+  // The same view a frame later: the correction grows by alpha of what is left of the seen offset.
   in.commanded_pose = cmd.pose;
+  in.t_s += dt;
   cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo);
-  EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step + c.gain * (Eigen::Vector3d(0, 0.02, 0) - step), 1e-12));
+  EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step + alpha * (offset - step), 1e-12));
   s.accepted();
   // Converged (the seen error is the correction): nothing new to send.
   in.nominal = in.gripper + (cmd.pose.translation() - in.stop_pose.translation());
@@ -518,6 +526,7 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   EXPECT_EQ(s.step(in).action, ServoAction::Stop);
   EXPECT_EQ(s.waits(), 1);
   in.confident = true, in.arm_moving = false;
+  in.t_s += dt;
   cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "after a stop";
   EXPECT_TRUE(cmd.pose.translation().isApprox(in.commanded_pose.translation(), 1e-12));
@@ -553,7 +562,7 @@ TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
   Eigen::Vector3d nominal = in.gripper + offset;
   double largest_m = 0;
   for (int frame = 0; frame < 400; ++frame) {
-    in.nominal = nominal, in.gripper = nominal - offset;
+    in.nominal = nominal, in.gripper = nominal - offset, in.t_s = frame / 30.0;
     const ServoCommand cmd = s.step(in);
     if (cmd.action == ServoAction::Close) break;
     if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted();
@@ -564,6 +573,32 @@ TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
   EXPECT_TRUE(in.commanded_pose.translation().isApprox(in.target + offset, 1e-2)) << in.commanded_pose.translation().transpose();
   EXPECT_LE(largest_m, offset.norm() + c.resend_threshold_m) << "the request overshot the offset: corrections piled up";
   EXPECT_LE((in.gripper - in.target).norm(), c.tolerance_m + 0.1 * offset.norm());
+}
+
+TEST(VisualServo, PaperCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceTheyAddUp) {
+  // At rest 4 mm off: each 30 Hz frame's step (alpha * 4 mm, about 0.26 mm) is below the resend
+  // threshold, yet the request must go out once the filtered correction has moved by more than
+  // it, and after one time constant the correction covers 1 - 1/e of the offset.
+  const GraspConfig c = paperConfig();
+  ASSERT_LT((1 - std::exp(-1.0 / 30 / c.moving_time_constant_s)) * 0.004, c.resend_threshold_m) << "the test needs sub-threshold steps";
+  VisualServo s(c, true);
+  s.reset();
+  const Eigen::Vector3d offset(0.004, 0, 0);  // estimate minus the real gripper
+  ServoInput in = at({0.50, 0.0, 0.1}, {0.60, 0.0, 0.1});
+  in.last_stop = true;
+  in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
+  in.commanded_pose = in.stop_pose;
+  in.nominal = in.gripper + offset;
+  int sent = 0;
+  for (int frame = 0; frame <= 15; ++frame) {  // 0.5 s
+    in.t_s = frame / 30.0;
+    const ServoCommand cmd = s.step(in);
+    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted(), ++sent;
+  }
+  EXPECT_GE(sent, 1) << "a residual below the resend threshold per frame was never corrected";
+  const double expected = (1 - std::exp(-0.5 / c.moving_time_constant_s)) * offset.norm();
+  const double corrected = (in.commanded_pose.translation() - in.stop_pose.translation()).x();
+  EXPECT_NEAR(corrected, expected, c.resend_threshold_m + 1e-9) << "after 0.5 s";
 }
 
 namespace {

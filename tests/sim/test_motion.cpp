@@ -173,3 +173,47 @@ TEST(SimPhysics, OffCentreClosingPushesTheObject) {
   const Eigen::Vector3d after = bodyPos(cell, "water_bottle");
   EXPECT_GT((after - before).head<2>().norm(), 0.01) << "pushed sideways by the closing finger";
 }
+
+
+namespace {
+// Streams a request every camera frame (30 Hz) from the home pose: `T` with 2 mm of noise,
+// as the paper's servo does; the distance of the true gripper from `T` after `seconds`.
+double streamedMiss(SimArm& arm, SimCell& cell, const SimConfig& cfg, const Eigen::Isometry3d& T, double seconds) {
+  arm.reset(cfg.arm_home_rad);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 0.002);
+  for (int frame = 0; frame < int(seconds * 30); ++frame) {
+    Eigen::Isometry3d request = T;
+    request.translation() += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    arm.commandPose(request);
+    cell.world().step(17);
+  }
+  return (arm.truePose().translation() - T.translation()).norm();
+}
+}  // namespace
+
+TEST(SimArm, RequestsStreamedFromHomeReachTheGoalAcrossABranchChange) {
+  // From the home pose the IK's branch winds the forearm roll onto its limit on the way to a
+  // grasp pose in front of the base; reaching it takes a swing in joint space. Requests that
+  // arrive every frame must bend the running move (SimArm::blend), not restart a line from the
+  // set-point each time: restarted, the swing never completes and the gripper stays centimetres off.
+  SimConfig cfg = loadSimConfig(kConfigs);
+  Eigen::Vector3d a(0.62, 0.07, 0);
+  a.normalize();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(2) = -a;
+  T.linear().col(0) = Eigen::Vector3d::UnitZ().cross(a);
+  T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
+  T.translation() = Eigen::Vector3d(0.49, 0.054, 0.157);
+  for (const bool blend : {true, false}) {
+    SimCell cell = makeCell(2);
+    SimConfig c = cfg;
+    if (!blend) c.arm_motion.blend_distance_m = 0;
+    SimArm arm(cell.world(), exact(), c.arm_motion);
+    const double miss_m = streamedMiss(arm, cell, c, T, 6.0);
+    if (blend)
+      EXPECT_LT(miss_m, 0.006) << "streamed requests did not reach the goal: " << 1000 * miss_m << " mm off";
+    else
+      EXPECT_GT(miss_m, 0.01) << "the test no longer needs blending (restarted lines reach the goal too)";
+  }
+}

@@ -64,6 +64,7 @@ ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
 
 void ArmMotionParams::validate() const {
   if (!(max_joint_speed_rad_s > 0)) throw Error("arm motion: max_joint_speed_rad_s must be > 0");
+  if (!(joint_limit_gain >= 0 && joint_limit_margin_rad > 0)) throw Error("arm motion: joint_limit_gain must be >= 0 and joint_limit_margin_rad > 0");
   if (urdf_path.empty()) throw Error("arm motion: urdf_path (sim.yaml arm.urdf) is not set");
 }
 
@@ -75,6 +76,9 @@ ArmMotionParams parseArmMotionParams(const ConfigNode& s) {
   const auto away = s.numbers("elbow_away", 3, 3, -1.0, 1.0);
   p.elbow_away = Eigen::Vector3d(away[0], away[1], away[2]);
   if (p.elbow_preference_gain > 0 && p.elbow_away.norm() < 1e-6) s.fail("elbow_away", "must not be zero while elbow_preference_gain > 0");
+  p.blend_distance_m = s.number("blend_distance_m", 0.0, 0.2);
+  p.joint_limit_gain = s.number("joint_limit_gain", 0.0, 0.5);
+  p.joint_limit_margin_rad = s.number("joint_limit_margin_rad", 0.01, 1.0);
   p.urdf_path = (std::filesystem::path(s.file()).parent_path() / s.text("urdf")).string();  // read by SimArm
   s.rejectUnknownKeys();
   return p;
@@ -98,6 +102,10 @@ SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionP
   ik_.elbow_gain = motion_.elbow_preference_gain;
   ik_.elbow_link = "forearm";  // the elbow joint's link
   ik_.elbow_away = motion_.elbow_away;
+  // Off its limits: a joint clamped there stalls the least squares short of reachable poses
+  // (the forearm roll and wrist roll wound onto their limits on streamed corrections).
+  ik_.limit_gain = motion_.joint_limit_gain;
+  ik_.limit_margin_rad = motion_.joint_limit_margin_rad;
   for (int i = 0; i < kArmJoints; ++i) {
     qadr_[i] = world_.model()->jnt_qposadr[world_.jointId(kJoints[i])];
     dof_[i] = world_.model()->jnt_dofadr[world_.jointId(kJoints[i])];
@@ -141,6 +149,7 @@ void SimArm::reset(const ArmJoints& q) {
   }
   target_ = setpoint_ = commanded_ = q;
   path_.clear();
+  line_.clear();
   state_.commanded_pose = forward(q);
   state_.fault.clear();
   commandGripper(0.11);
@@ -194,11 +203,6 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
   Eigen::Vector3d error = drift + fresh;
   // A bounded arm (the paper's epsilon is "the maximal error"): no move misses by more.
   if (p_.max_error_m > 0 && error.norm() > p_.max_error_m) error *= p_.max_error_m / error.norm();
-  // A straight line (1 cm, 0.05 rad steps) from where the arm's servo set-point is
-  // now, so the arm does not sweep through the scene between distant poses. Not from
-  // the last goal: a request that arrives mid-move (the paper's correction while
-  // moving) would send the set-point from here straight, in joint space, to the end
-  // of the new line, far off the straight path. At rest the two are the same.
   inverse(T, setpoint_);  // the nominal target must be reachable: only that refuses a request
   // The error is the arm's, not a smaller workspace: where the erroneous goal lies out of
   // reach, the arm misses by less (the error shrunk until the goal is reachable).
@@ -212,13 +216,30 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
     } catch (const OutOfReach&) {
     }
   }
-  const Eigen::Isometry3d from = forward(setpoint_);
   Eigen::Isometry3d to = T;
   to.translation() += error;
+  if (!blend(to)) planLine(to);
+  drift_ = drift;
+  fresh_ = fresh;
+  first_move_ = false;
+  last_error_ = error;
+  commanded_ = target_ = path_.back();
+  state_.commanded_pose = T;
+  state_.moving = true;
+}
+
+// A straight line (1 cm, 0.05 rad steps) from where the arm's servo set-point is now to
+// `to`, so the arm does not sweep through the scene between distant poses. From the
+// set-point, not from the last goal: a request that arrives mid-move far off the running
+// move would otherwise send the set-point from here straight, in joint space, to the end
+// of the new line. At rest the two are the same.
+void SimArm::planLine(const Eigen::Isometry3d& to) {
+  const Eigen::Isometry3d from = forward(setpoint_);
   const Eigen::Quaterniond q0(from.linear()), q1(to.linear());
   const double dist = (to.translation() - from.translation()).norm(), turn = q0.angularDistance(q1);
   const int steps = std::max(1, int(std::ceil(std::max(dist / 0.01, turn / 0.05))));
   std::vector<ArmJoints> path;
+  std::vector<Eigen::Isometry3d> line;
   ArmJoints q = setpoint_;
   for (int k = 1; k <= steps; ++k) {
     const double s = double(k) / steps;
@@ -227,16 +248,41 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
     W.translation() = (1 - s) * from.translation() + s * to.translation();
     q = k < steps ? inverseFrom(W, q, false) : inverse(W, q);  // waypoints: best effort
     path.push_back(q);
+    line.push_back(W);
   }
-  drift_ = drift;
-  fresh_ = fresh;
-  first_move_ = false;
-  last_error_ = error;
   path_ = std::move(path);
+  line_ = std::move(line);
   next_waypoint_ = 0;
-  commanded_ = target_ = path_.back();
-  state_.commanded_pose = T;
-  state_.moving = true;
+}
+
+// A request that arrives mid-move a little off the running move's goal (the paper's
+// correction while moving) bends the rest of that move: each waypoint still ahead is
+// shifted by its share of the goal's change and re-solved from its old joints, so the
+// arm keeps its course and its IK branch. Replanned from the set-point instead, every
+// frame's request started a new line whose last waypoint the arm never reached (a move
+// that changes branch swings in joint space for seconds).
+bool SimArm::blend(const Eigen::Isometry3d& to) {
+  const bool running = !path_.empty() && (next_waypoint_ < path_.size() || setpoint_ != target_);
+  if (!running) return false;
+  const Eigen::Vector3d shift = to.translation() - line_.back().translation();
+  const double turn = Eigen::Quaterniond(to.linear()).angularDistance(Eigen::Quaterniond(line_.back().linear()));
+  if (shift.norm() > motion_.blend_distance_m || turn > 0.05) return false;
+  const std::size_t first = std::min(next_waypoint_, path_.size() - 1), n = path_.size() - first;
+  std::vector<ArmJoints> path = path_;
+  std::vector<Eigen::Isometry3d> line = line_;
+  try {
+    for (std::size_t k = first; k < path.size(); ++k) {
+      const double s = double(k - first + 1) / double(n);
+      line[k].translation() += s * shift;
+      if (k + 1 == path.size()) line[k].linear() = to.linear();
+      path[k] = k + 1 < path.size() ? inverseFrom(line[k], path_[k], false) : inverseFrom(line[k], path_[k]);
+    }
+  } catch (const OutOfReach&) {
+    return false;  // not from the old branch: a new line
+  }
+  path_ = std::move(path);
+  line_ = std::move(line);
+  return true;
 }
 
 void SimArm::commandGripper(double opening_m) {
@@ -250,6 +296,7 @@ void SimArm::commandGripper(double opening_m) {
 void SimArm::stop() {
   for (int i = 0; i < kArmJoints; ++i) target_[i] = setpoint_[i] = world_.data()->qpos[qadr_[i]];
   path_.clear();
+  line_.clear();
   commanded_ = target_;
   state_.moving = false;
 }

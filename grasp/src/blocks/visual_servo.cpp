@@ -1,5 +1,7 @@
 #include "vsgrasp/grasp/blocks/visual_servo.h"
 
+#include <cmath>
+
 namespace vsgrasp {
 
 VisualServo::VisualServo(const GraspConfig& c, bool visual) : c_(c), settle_frames_(visual ? c.settle_frames : 0) {}
@@ -7,6 +9,8 @@ VisualServo::VisualServo(const GraspConfig& c, bool visual) : c_(c), settle_fram
 void VisualServo::reset() {
   settle_ = corrections_here_ = attempt_ = corrections_ = waits_ = unreachable_ = 0;
   correction_.setZero();
+  sent_.setZero();
+  last_t_s_ = -1;
   stopped_ = false;
 }
 
@@ -63,20 +67,30 @@ ServoCommand VisualServo::correct(const ServoInput& in, const Eigen::Vector3d& e
 
 ServoCommand VisualServo::whileMoving(const ServoInput& in) {
   ServoCommand cmd;
+  // The correction is a first-order filter of the seen offset of the controller's estimate
+  // (nominal - gripper): frame-rate independent, and slower than the loop (the track's and
+  // the arm's response), so the request does not chase the track's lag behind a fast move.
+  // It is the controller's state, updated every confident frame whether or not a request
+  // goes out: a residual below the resend threshold still builds up until one does.
+  const double dt = last_t_s_ < 0 ? 0.0 : std::max(0.0, in.t_s - last_t_s_);
+  last_t_s_ = in.t_s;
+  const double alpha = 1.0 - std::exp(-dt / c_.moving_time_constant_s);
+  Eigen::Vector3d step = alpha * ((in.nominal - in.gripper) - correction_);
+  if (step.norm() > c_.max_correction_m) step *= c_.max_correction_m / step.norm();
+  correction_ += step;
   const Eigen::Vector3d e = in.target - in.gripper;
   const double tolerance = in.last_stop ? c_.tolerance_m : c_.waypoint_tolerance_m;
   if (e.norm() <= tolerance) {
     cmd.error_m = e.norm();
     cmd.action = in.last_stop ? ServoAction::Close : ServoAction::NextStop;
     cmd.correction = correction_;
+    sent_ = correction_;  // the next stop goes out with it
     stopped_ = false;
     return cmd;
   }
-  // Proportional: the correction follows the seen error of the controller's estimate.
-  step_ = c_.gain * ((in.nominal - in.gripper) - correction_);
-  if (step_.norm() > c_.max_correction_m) step_ *= c_.max_correction_m / step_.norm();
   from_ = in.stop_pose;
-  from_.translation() += correction_;
+  from_.translation() += sent_;
+  step_ = correction_ - sent_;
   cmd.pose = from_;
   cmd.pose.translation() += step_;
   if (!stopped_ && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= c_.resend_threshold_m) return cmd;
@@ -88,7 +102,7 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in) {
 
 void VisualServo::accepted() {
   ++corrections_, ++corrections_here_;
-  if (c_.servo_while_moving) correction_ += step_, stopped_ = false;
+  if (c_.servo_while_moving) sent_ += step_, stopped_ = false;
 }
 
 ServoCommand VisualServo::refused() {

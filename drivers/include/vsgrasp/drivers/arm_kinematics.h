@@ -29,6 +29,12 @@ struct IkOptions {
   double elbow_gain = 0.0;
   std::string elbow_link;           // a link of the chain; required when elbow_gain > 0
   Eigen::Vector3d elbow_away = -Eigen::Vector3d::UnitY();  // base frame, any length > 0
+  // Joint-limit avoidance: a joint closer than limit_margin_rad to a limit is pushed
+  // back by limit_gain * (penetration / margin) rad per iteration, in the same null
+  // space. A joint that sits on its limit is clamped and the tip task loses that joint:
+  // damped least squares then stalls short of poses the arm can reach. 0 = off.
+  double limit_gain = 0.0;
+  double limit_margin_rad = 0.3;
 };
 
 class ArmKinematics {

@@ -17,6 +17,7 @@ struct GraspConfig {
   int max_corrections{};
   int reach_attempts{};
   double resend_threshold_m{};  // while moving: smaller changes of the request are not sent
+  double moving_time_constant_s{};  // while moving: the correction's first-order filter
   double unseen_before_search_s{};
   double close_margin_m{}, close_time_s{};
   double lift_height_m{}, lift_success_height_m{}, lift_hold_s{}, lift_motion_timeout_s{};

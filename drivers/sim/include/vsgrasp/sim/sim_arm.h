@@ -58,6 +58,13 @@ struct ArmMotionParams {
   // elbow_away (base frame); 0 = plain damped least squares.
   double elbow_preference_gain = 0.05;
   Eigen::Vector3d elbow_away = -Eigen::Vector3d::UnitY();
+  // Joint-limit avoidance of the same IK (IkOptions::limit_gain, limit_margin_rad): rad per
+  // iteration at a limit, and the distance from a limit where it starts; gain 0 = off.
+  double joint_limit_gain = 0.05;
+  double joint_limit_margin_rad = 0.3;
+  // A pose requested mid-move within this distance (and 0.05 rad) of the running move's
+  // goal bends that move (SimArm::blend) instead of starting a new line; 0 = never.
+  double blend_distance_m = 0.05;
   // The controller's nominal kinematics (configs/robot/arm.urdf, sim.yaml arm.urdf), absolute.
   std::string urdf_path;
   void validate() const;
@@ -91,6 +98,8 @@ class SimArm : public Arm {
 
  private:
   ArmJoints inverseFrom(const Eigen::Isometry3d& T, const ArmJoints& seed, bool strict = true) const;
+  void planLine(const Eigen::Isometry3d& to);
+  bool blend(const Eigen::Isometry3d& to);
   void preStep();
   MujocoWorld& world_;
   ArmErrorParams p_;
@@ -98,6 +107,7 @@ class SimArm : public Arm {
   ArmJoints home_{0.0, 0.6, 0.0, 1.6, 0.0, 0.9, 0.0};  // the reset pose: an IK restart
   ArmJoints commanded_{}, target_{}, setpoint_{};  // commanded joints; servo set-points on their way there
   std::vector<ArmJoints> path_;      // joint waypoints of a Cartesian straight line, next first
+  std::vector<Eigen::Isometry3d> line_;  // ... and the poses they were solved for
   std::size_t next_waypoint_ = 0;
   ArmKinematics nominal_;            // the controller's model; MuJoCo is only the physical truth
   IkOptions ik_;

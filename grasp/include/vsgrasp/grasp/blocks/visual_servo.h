@@ -13,8 +13,9 @@
 // gives up on better (at the last one the arrival timeout decides).
 // servo_while_moving (the paper): every confident frame, moving or not, the request is
 // the stop's planned pose plus a correction that follows the seen error of the
-// controller's estimate (nominal - gripper) by gain per frame (clipped as above); a
-// new request goes out when it differs by more than servo.resend_threshold_m from the last one, or
+// controller's estimate (nominal - gripper) as a first-order filter of time constant
+// servo.moving_time_constant_s (each frame's step clipped as above); a new request goes
+// out when it differs by more than servo.resend_threshold_m from the last one sent, or
 // after a stop. On to the next stop within its tolerance (keeping the correction),
 // close within tolerance_m at the last one. No settle frames, no max_corrections.
 #include <Eigen/Geometry>
@@ -31,6 +32,7 @@ struct ServoInput {
   bool confident = true;  // the track's uncertainty is within max_uncertainty_m
   bool seen = true;       // the fingers have been seen at least once (NVGG: always)
   bool arm_moving = false;
+  double t_s = 0;  // the frame's time (servo_while_moving: the filter's time step)
   Eigen::Isometry3d commanded_pose = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d stop_pose = Eigen::Isometry3d::Identity();  // the current stop as planned (servo_while_moving)
 };
@@ -69,7 +71,9 @@ class VisualServo {
   int settle_ = 0, corrections_here_ = 0, attempt_ = 0;
   Eigen::Vector3d step_ = Eigen::Vector3d::Zero();
   Eigen::Isometry3d from_ = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d correction_ = Eigen::Vector3d::Zero();  // servo_while_moving: request minus planned stop
+  Eigen::Vector3d correction_ = Eigen::Vector3d::Zero();  // servo_while_moving: the filtered offset
+  Eigen::Vector3d sent_ = Eigen::Vector3d::Zero();        // ... and the part of it the arm accepted
+  double last_t_s_ = -1;
   bool stopped_ = false;  // servo_while_moving: the arm was stopped on uncertainty, the request must go out again
   int corrections_ = 0, waits_ = 0, unreachable_ = 0;
 };
