@@ -24,6 +24,11 @@ servo:                                # proportional visual correction
   # perception.yaml's values, plus about 0.1 s for the arm to answer a cm-sized request), so the request does not
   # chase the track's lag behind a fast move; 3 time constants (1.5 s) are well within an approach.
   moving_time_constant_s: 0.5
+  # m/s, correcting while moving: the request leads the arm from the pre-grasp stop to the grasp at this speed, advancing
+  # only on confident frames, so the correction acts along that move instead of after it, [0, 1]; 0 = the grasp pose is
+  # requested at once and the arm covers the 0.12 m in about 0.3 s, faster than the correction can follow. 0.08 m/s takes
+  # the pre-grasp distance (approach.pre_grasp_distance_m) in 3 time constants (moving_time_constant_s).
+  moving_approach_speed_m_s: 0.08
   resend_threshold_m: 0.001           # m, correcting while moving (profile servo.mode while_moving): a new request goes to the arm only when it differs from the last by more than this, [0, 0.05]
 track:                                # the gripper track (VGG)
   unseen_before_search_s: 0.5         # s, fingers unseen this long: search with a margin growing from epsilon (perception.yaml gripper.search_*), [0, 10]

@@ -28,6 +28,7 @@ void loadServo(const ConfigNode& s, GraspConfig& c) {
   c.reach_attempts = s.integer("reach_attempts", 1, 20);
   c.resend_threshold_m = s.number("resend_threshold_m", 0.0, 0.05);
   c.moving_time_constant_s = s.number("moving_time_constant_s", 0.01, 10.0);
+  c.moving_approach_speed_m_s = s.number("moving_approach_speed_m_s", 0.0, 1.0);
   s.rejectUnknownKeys();
 }
 

@@ -222,7 +222,7 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
     if (o.event != TrackEvent::None) showTrack(f, o, t, as.gripper_width_m);
   }
   rec.gripper = si.gripper;
-  si.target = plan.target(), si.last_stop = plan.last(), si.stop_pose = plan.current();
+  si.target = plan.target(), si.last_stop = plan.last(), si.stop_pose = plan.current(), si.previous_stop_pose = plan.previous();
   rec.target = si.target;
   if (const auto pt = focus.step(look_at, f.T_base_camera)) from(pan_tilt_src, [&] { pan_tilt->command(pt->x(), pt->y()); });
   if (const auto o = seq.timedOut(t)) return finish(*o, t);
@@ -250,6 +250,7 @@ void GraspTask::Impl::execute(ServoCommand cmd, double t) {
       return;
     case ServoAction::NextStop:
       plan.advance();
+      if (plan.last() && servo.leadsTheLastStop()) return;  // the servo's requests lead the arm there
       commandStop(&cmd.correction);  // as at the start, with the correction learnt so far
       return;
     case ServoAction::Close:

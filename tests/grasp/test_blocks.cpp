@@ -53,6 +53,7 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
   EXPECT_DOUBLE_EQ(c.resend_threshold_m, 0.001);
   EXPECT_DOUBLE_EQ(c.over_top_clearance_m, 0.0);
   EXPECT_DOUBLE_EQ(c.moving_time_constant_s, 0.5);
+  EXPECT_DOUBLE_EQ(c.moving_approach_speed_m_s, 0.08);
   struct Case { const char* from; const char* to; const char* field; };
   for (const Case& k : {Case{"stop_spacing_m: 0.04", "stop_spacing_m: 0", "approach.stop_spacing_m"},
                         Case{"unseen_before_search_s: 0.5", "unseen_before_search_s: -1", "track.unseen_before_search_s"},
@@ -62,6 +63,7 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
                         Case{"resend_threshold_m: 0.001", "resend_threshold_m: 0.5", "servo.resend_threshold_m"},
                         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: -0.1", "approach.over_top_clearance_m"},
                         Case{"moving_time_constant_s: 0.5", "moving_time_constant_s: 0", "servo.moving_time_constant_s"},
+                        Case{"moving_approach_speed_m_s: 0.08", "moving_approach_speed_m_s: -1", "servo.moving_approach_speed_m_s"},
                         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"}}) {
     vsgrasp::test::TempDir dir;
     std::ifstream in(kConfigs + "/grasp.yaml");
@@ -558,6 +560,7 @@ TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
   in.last_stop = true;
   in.arm_moving = true;
   in.stop_pose.translation() = in.target;
+  in.previous_stop_pose = in.stop_pose;  // no lead: the law alone
   in.commanded_pose = in.stop_pose;
   Eigen::Vector3d nominal = in.gripper + offset;
   double largest_m = 0;
@@ -587,6 +590,7 @@ TEST(VisualServo, PaperCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceT
   ServoInput in = at({0.50, 0.0, 0.1}, {0.60, 0.0, 0.1});
   in.last_stop = true;
   in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
+  in.previous_stop_pose = in.stop_pose;  // no lead: the filter alone
   in.commanded_pose = in.stop_pose;
   in.nominal = in.gripper + offset;
   int sent = 0;
@@ -599,6 +603,40 @@ TEST(VisualServo, PaperCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceT
   const double expected = (1 - std::exp(-0.5 / c.moving_time_constant_s)) * offset.norm();
   const double corrected = (in.commanded_pose.translation() - in.stop_pose.translation()).x();
   EXPECT_NEAR(corrected, expected, c.resend_threshold_m + 1e-9) << "after 0.5 s";
+}
+
+TEST(VisualServo, PaperLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt) {
+  const GraspConfig c = paperConfig();
+  ASSERT_GT(c.moving_approach_speed_m_s, 0);
+  VisualServo s(c, true);
+  s.reset();
+  EXPECT_TRUE(s.leadsTheLastStop());
+  ServoInput in = at({0.46, 0.0, 0.1}, {0.60, 0.0, 0.1});  // the gripper stays behind: no Close
+  in.last_stop = true;
+  in.previous_stop_pose.translation() = Eigen::Vector3d(0.46, 0, 0.1);
+  in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
+  in.commanded_pose = in.previous_stop_pose;
+  in.nominal = in.gripper;  // no seen offset: the request is the lead alone
+  const double dt = 1.0 / 30;
+  auto requested_x = [&](int frames, bool confident) {
+    for (int k = 0; k < frames; ++k) {
+      in.t_s += dt, in.confident = confident;
+      const ServoCommand cmd = s.step(in);
+      if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted();
+    }
+    return in.commanded_pose.translation().x();
+  };
+  in.t_s = 1.0;
+  requested_x(1, true);  // the first frame: no time step yet
+  EXPECT_NEAR(requested_x(15, true), 0.46 + 0.5 * c.moving_approach_speed_m_s, c.resend_threshold_m + 1e-9) << "after 0.5 s";
+  const double before_wait = in.commanded_pose.translation().x();
+  requested_x(30, false);
+  EXPECT_DOUBLE_EQ(in.commanded_pose.translation().x(), before_wait) << "the lead went on while the servo waited";
+  EXPECT_NEAR(requested_x(15, true), 0.46 + 1.0 * c.moving_approach_speed_m_s, c.resend_threshold_m + 2 * c.moving_approach_speed_m_s * dt);
+  EXPECT_NEAR(requested_x(90, true), 0.58, 1e-9) << "the lead ends at the stop";
+  GraspConfig at_once = c;
+  at_once.moving_approach_speed_m_s = 0;
+  EXPECT_FALSE(VisualServo(at_once, true).leadsTheLastStop());
 }
 
 namespace {

@@ -11,11 +11,16 @@ void VisualServo::reset() {
   correction_.setZero();
   sent_.setZero();
   last_t_s_ = -1;
+  lead_m_ = 0;
   stopped_ = false;
 }
 
 ServoCommand VisualServo::step(const ServoInput& in) {
   ServoCommand cmd;
+  // One frame's time step, whether or not the servo acts on it: frames spent waiting do
+  // not count towards the while-moving filter or the lead.
+  frame_dt_s_ = last_t_s_ < 0 ? 0.0 : std::max(0.0, in.t_s - last_t_s_);
+  last_t_s_ = in.t_s;
   if (!in.seen) {
     // Not seen yet: the controller's estimate is all there is; the arm goes on to the
     // first stop and waits there for the fingers to show up.
@@ -72,8 +77,7 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in) {
   // the arm's response), so the request does not chase the track's lag behind a fast move.
   // It is the controller's state, updated every confident frame whether or not a request
   // goes out: a residual below the resend threshold still builds up until one does.
-  const double dt = last_t_s_ < 0 ? 0.0 : std::max(0.0, in.t_s - last_t_s_);
-  last_t_s_ = in.t_s;
+  const double dt = frame_dt_s_;
   const double alpha = 1.0 - std::exp(-dt / c_.moving_time_constant_s);
   Eigen::Vector3d step = alpha * ((in.nominal - in.gripper) - correction_);
   if (step.norm() > c_.max_correction_m) step *= c_.max_correction_m / step.norm();
@@ -89,6 +93,11 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in) {
     return cmd;
   }
   from_ = in.stop_pose;
+  if (in.last_stop && leadsTheLastStop()) {
+    const Eigen::Vector3d way = in.stop_pose.translation() - in.previous_stop_pose.translation();
+    lead_m_ = std::min(way.norm(), lead_m_ + c_.moving_approach_speed_m_s * dt);
+    if (way.norm() > 0) from_.translation() = in.previous_stop_pose.translation() + way * (lead_m_ / way.norm());
+  }
   from_.translation() += sent_;
   step_ = correction_ - sent_;
   cmd.pose = from_;

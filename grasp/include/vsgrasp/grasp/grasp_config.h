@@ -18,6 +18,7 @@ struct GraspConfig {
   int reach_attempts{};
   double resend_threshold_m{};  // while moving: smaller changes of the request are not sent
   double moving_time_constant_s{};  // while moving: the correction's first-order filter
+  double moving_approach_speed_m_s{};  // while moving: the request leads the arm to the last stop at this speed (0: at once)
   double unseen_before_search_s{};
   double close_margin_m{}, close_time_s{};
   double lift_height_m{}, lift_success_height_m{}, lift_hold_s{}, lift_motion_timeout_s{};

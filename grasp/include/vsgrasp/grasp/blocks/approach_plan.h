@@ -31,6 +31,7 @@ class ApproachPlan {
   const std::vector<Eigen::Isometry3d>& waypoints() const { return waypoints_; }
   std::size_t stop() const { return stop_; }
   const Eigen::Isometry3d& current() const { return waypoints_.at(stop_); }
+  const Eigen::Isometry3d& previous() const { return waypoints_.at(stop_ > 0 ? stop_ - 1 : 0); }  // the first: itself
   Eigen::Vector3d target() const { return current() * centre_; }  // the current stop's grasp centre
   bool last() const { return stop_ + 1 == waypoints_.size(); }
   void advance();  // on to the next stop (not past the last)

@@ -16,7 +16,10 @@
 // controller's estimate (nominal - gripper) as a first-order filter of time constant
 // servo.moving_time_constant_s (each frame's step clipped as above); a new request goes
 // out when it differs by more than servo.resend_threshold_m from the last one sent, or
-// after a stop. On to the next stop within its tolerance (keeping the correction),
+// after a stop. With servo.moving_approach_speed_m_s > 0 the last stop's planned pose is
+// not requested at once: the request leads the arm there from the previous stop at that
+// speed, advancing only on confident frames (it waits with the arm), so the correction
+// acts along the move (leadsTheLastStop: the task does not command that stop itself). On to the next stop within its tolerance (keeping the correction),
 // close within tolerance_m at the last one. No settle frames, no max_corrections.
 #include <Eigen/Geometry>
 
@@ -35,6 +38,7 @@ struct ServoInput {
   double t_s = 0;  // the frame's time (servo_while_moving: the filter's time step)
   Eigen::Isometry3d commanded_pose = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d stop_pose = Eigen::Isometry3d::Identity();  // the current stop as planned (servo_while_moving)
+  Eigen::Isometry3d previous_stop_pose = Eigen::Isometry3d::Identity();  // the one before it (the first: itself)
 };
 
 enum class ServoAction { None, Stop, MoveTo, NextStop, Close };
@@ -59,6 +63,10 @@ class VisualServo {
   // None when reach_attempts are used up (no more corrections at this stop).
   ServoCommand refused();
 
+  // servo_while_moving with moving_approach_speed_m_s > 0: the requests lead the arm to the
+  // last stop; on to it, the task must not command the stop itself.
+  bool leadsTheLastStop() const { return c_.servo_while_moving && c_.moving_approach_speed_m_s > 0; }
+
   int corrections() const { return corrections_; }
   int waits() const { return waits_; }
   int unreachable() const { return unreachable_; }
@@ -73,7 +81,8 @@ class VisualServo {
   Eigen::Isometry3d from_ = Eigen::Isometry3d::Identity();
   Eigen::Vector3d correction_ = Eigen::Vector3d::Zero();  // servo_while_moving: the filtered offset
   Eigen::Vector3d sent_ = Eigen::Vector3d::Zero();        // ... and the part of it the arm accepted
-  double last_t_s_ = -1;
+  double last_t_s_ = -1, frame_dt_s_ = 0;
+  double lead_m_ = 0;  // how far the request has led from the previous stop towards the last one
   bool stopped_ = false;  // servo_while_moving: the arm was stopped on uncertainty, the request must go out again
   int corrections_ = 0, waits_ = 0, unreachable_ = 0;
 };
