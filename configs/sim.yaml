@@ -45,6 +45,10 @@ arm:                                  # the simulated arm's servo loop
   joint_limit_margin_rad: 0.3         # rad, distance from a joint limit where that step starts (it grows linearly to the limit), [0.01, 1]
   blend_distance_m: 0.05              # m, a pose requested mid-move within this of the running move's goal (and 0.05 rad) bends the rest of that move instead of starting a new line from the set-point (0 = never), [0, 0.2]
   urdf: robot/arm.urdf                # the controller's nominal kinematics (forward/inverse, straight-line waypoints), relative to configs/; MuJoCo stays the physical truth
-  home_rad: [-1.509, 0.433, 1.085, 2.145, 2.461, 0.724, -1.447]  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera)
+  # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera).
+  # The wrist's branch with j5 far from its limits (j5 - pi, -j6, j7 + pi of the same pose): from the other one
+  # (j5 = 2.461, 0.14 rad from its limit) the forearm roll wound onto its limit and the arm flipped its wrist in
+  # joint space on the way to the grasp, sweeping the hand ~18 cm around (a test: SimArm.HomeIsOffTheJointLimits...).
+  home_rad: [-1.509, 0.433, 1.085, 2.145, -0.681, -0.724, 1.695]
 pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]
 # The arm error model and the judge are the world's: configs/worlds/NAME.yaml (--world).

@@ -217,3 +217,56 @@ TEST(SimArm, RequestsStreamedFromHomeReachTheGoalAcrossABranchChange) {
       EXPECT_GT(miss_m, 0.01) << "the test no longer needs blending (restarted lines reach the goal too)";
   }
 }
+namespace {
+// The farthest the true gripper strays from the straight segment of the last move, from the
+// pre-grasp stop in to the grasp (where the object is near), after the stops above the
+// pre-grasp stop and at it from `home`, for side grasps across the placement circle.
+double worstSweep(const SimConfig& cfg, const ArmJoints& home) {
+  double worst_m = 0;
+  for (int k = 0; k < 8; ++k) {
+    SimCell cell = makeCell(2);
+    SimArm arm(cell.world(), exact(), cfg.arm_motion);
+    arm.reset(home);
+    const double angle = k * M_PI / 4;
+    const Eigen::Vector3d object(cfg.placement_centre_m.x() + 0.1 * std::cos(angle), cfg.placement_centre_m.y() + 0.1 * std::sin(angle), 0.10);
+    const Eigen::Vector3d a = Eigen::Vector3d(object.x(), object.y(), 0).normalized();
+    Eigen::Isometry3d grasp = Eigen::Isometry3d::Identity();
+    grasp.linear().col(2) = -a;
+    grasp.linear().col(0) = Eigen::Vector3d::UnitZ().cross(a);
+    grasp.linear().col(1) = grasp.linear().col(2).cross(grasp.linear().col(0));
+    grasp.translation() = object - 0.045 * a;
+    Eigen::Isometry3d pre = grasp, above = grasp;
+    pre.translation() -= 0.12 * a;
+    above.translation() += -0.12 * a + Eigen::Vector3d(0, 0, 0.08);
+    for (const Eigen::Isometry3d* stop : {&above, &pre, &grasp}) {
+      const Eigen::Vector3d from = arm.truePose().translation(), to = stop->translation();
+      try {
+        arm.commandPose(*stop);
+      } catch (const OutOfReach&) {
+        continue;  // near the base: the task skips such a stop too
+      }
+      for (int f = 0; f < 300 && arm.state().moving; ++f) {
+        cell.world().step(17);
+        const Eigen::Vector3d p = arm.truePose().translation();
+        const double s = std::clamp((p - from).dot(to - from) / std::max(1e-9, (to - from).squaredNorm()), 0.0, 1.0);
+        if (stop == &grasp) worst_m = std::max(worst_m, (p - (from + s * (to - from))).norm());
+      }
+    }
+  }
+  return worst_m;
+}
+}  // namespace
+
+TEST(SimArm, FromHomeTheApproachesAcrossThePlacementCircleStayOnTheirLines) {
+  // The home pose's wrist branch decides whether the approach needs a wrist flip: from the
+  // other branch of the same pose (j5 - pi, -j6, j7 + pi: j5 0.14 rad from its limit) the
+  // forearm roll winds onto its limit and the last moves swing the wrist over in joint space,
+  // the hand sweeping far off the straight line through the object's neighbourhood.
+  const SimConfig cfg = loadSimConfig(kConfigs);
+  ArmJoints other = cfg.arm_home_rad;
+  other[4] += other[4] < 0 ? M_PI : -M_PI, other[5] = -other[5], other[6] += other[6] < 0 ? M_PI : -M_PI;
+  const double home_m = worstSweep(cfg, cfg.arm_home_rad), other_m = worstSweep(cfg, other);
+  std::printf("worst sweep off the line: %.1f mm from the configured home, %.1f mm from its other wrist branch\n", 1000 * home_m, 1000 * other_m);
+  EXPECT_LT(home_m, 0.03);
+  EXPECT_GT(other_m, 0.06) << "the other branch no longer flips: the test lost its witness";
+}
