@@ -542,6 +542,7 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   ASSERT_EQ(cmd.action, ServoAction::NextStop);
   EXPECT_TRUE(cmd.correction.isApprox(correction, 1e-12));
   there.last_stop = true;
+  there.previous_stop_pose = there.stop_pose;  // nothing left to lead
   there.gripper = there.target + Eigen::Vector3d(0.5 * c.tolerance_m, 0, 0);
   EXPECT_EQ(s.step(there).action, ServoAction::Close);
 }
@@ -634,6 +635,19 @@ TEST(VisualServo, PaperLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt)
   EXPECT_DOUBLE_EQ(in.commanded_pose.translation().x(), before_wait) << "the lead went on while the servo waited";
   EXPECT_NEAR(requested_x(15, true), 0.46 + 1.0 * c.moving_approach_speed_m_s, c.resend_threshold_m + 2 * c.moving_approach_speed_m_s * dt);
   EXPECT_NEAR(requested_x(90, true), 0.58, 1e-9) << "the lead ends at the stop";
+  // Within tolerance of the grasp while the request still leads there: no closing yet (it
+  // would grasp short along the fingers); once the request is the grasp pose: close.
+  s.reset();
+  in.commanded_pose = in.previous_stop_pose;
+  in.gripper = in.target, in.nominal = in.gripper;
+  in.t_s = 10.0;
+  int frames_to_close = 0;
+  for (ServoCommand cmd; cmd.action != ServoAction::Close && frames_to_close < 200; ++frames_to_close) {
+    in.t_s += dt;
+    cmd = s.step(in);
+    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted();
+  }
+  EXPECT_NEAR(frames_to_close * dt, 0.12 / c.moving_approach_speed_m_s, 2 * dt) << "closed before the lead reached the grasp";
   GraspConfig at_once = c;
   at_once.moving_approach_speed_m_s = 0;
   EXPECT_FALSE(VisualServo(at_once, true).leadsTheLastStop());

@@ -82,9 +82,20 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in) {
   Eigen::Vector3d step = alpha * ((in.nominal - in.gripper) - correction_);
   if (step.norm() > c_.max_correction_m) step *= c_.max_correction_m / step.norm();
   correction_ += step;
+  from_ = in.stop_pose;
+  bool led_there = true;  // the request has reached the stop (always, when it does not lead)
+  if (in.last_stop && leadsTheLastStop()) {
+    const Eigen::Vector3d way = in.stop_pose.translation() - in.previous_stop_pose.translation();
+    lead_m_ = std::min(way.norm(), lead_m_ + c_.moving_approach_speed_m_s * dt);
+    if (way.norm() > 0) from_.translation() = in.previous_stop_pose.translation() + way * (lead_m_ / way.norm());
+    led_there = lead_m_ >= way.norm();
+  }
+  from_.translation() += sent_;
+  // Close only once the request is the grasp pose itself: closing within tolerance of a
+  // request still leading there would grasp that much short along the fingers.
   const Eigen::Vector3d e = in.target - in.gripper;
   const double tolerance = in.last_stop ? c_.tolerance_m : c_.waypoint_tolerance_m;
-  if (e.norm() <= tolerance) {
+  if (e.norm() <= tolerance && led_there) {
     cmd.error_m = e.norm();
     cmd.action = in.last_stop ? ServoAction::Close : ServoAction::NextStop;
     cmd.correction = correction_;
@@ -92,13 +103,6 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in) {
     stopped_ = false;
     return cmd;
   }
-  from_ = in.stop_pose;
-  if (in.last_stop && leadsTheLastStop()) {
-    const Eigen::Vector3d way = in.stop_pose.translation() - in.previous_stop_pose.translation();
-    lead_m_ = std::min(way.norm(), lead_m_ + c_.moving_approach_speed_m_s * dt);
-    if (way.norm() > 0) from_.translation() = in.previous_stop_pose.translation() + way * (lead_m_ / way.norm());
-  }
-  from_.translation() += sent_;
   step_ = correction_ - sent_;
   cmd.pose = from_;
   cmd.pose.translation() += step_;
