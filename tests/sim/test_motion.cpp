@@ -176,10 +176,16 @@ TEST(SimPhysics, OffCentreClosingPushesTheObject) {
 
 
 namespace {
-// Streams a request every camera frame (30 Hz) from the home pose: `T` with 2 mm of noise,
-// as the paper's servo does; the distance of the true gripper from `T` after `seconds`.
-double streamedMiss(SimArm& arm, SimCell& cell, const SimConfig& cfg, const Eigen::Isometry3d& T, double seconds) {
-  arm.reset(cfg.arm_home_rad);
+// The home pose's other wrist branch (j5 -/+ pi, -j6, j7 -/+ pi): the same gripper pose.
+ArmJoints otherWristBranch(ArmJoints q) {
+  q[4] += q[4] < 0 ? M_PI : -M_PI, q[5] = -q[5], q[6] += q[6] < 0 ? M_PI : -M_PI;
+  return q;
+}
+
+// Streams a request every camera frame (30 Hz) from `start`: `T` with 2 mm of noise, as the
+// paper's servo does; the distance of the true gripper from `T` after `seconds`.
+double streamedMiss(SimArm& arm, SimCell& cell, const ArmJoints& start, const Eigen::Isometry3d& T, double seconds) {
+  arm.reset(start);
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0, 0.002);
   for (int frame = 0; frame < int(seconds * 30); ++frame) {
@@ -193,8 +199,8 @@ double streamedMiss(SimArm& arm, SimCell& cell, const SimConfig& cfg, const Eige
 }  // namespace
 
 TEST(SimArm, RequestsStreamedFromHomeReachTheGoalAcrossABranchChange) {
-  // From the home pose the IK's branch winds the forearm roll onto its limit on the way to a
-  // grasp pose in front of the base; reaching it takes a swing in joint space. Requests that
+  // From the home pose's other wrist branch the IK winds the forearm roll onto its limit on the
+  // way to a grasp pose in front of the base; reaching it takes a swing in joint space. Requests that
   // arrive every frame must bend the running move (SimArm::blend), not restart a line from the
   // set-point each time: restarted, the swing never completes and the gripper stays centimetres off.
   SimConfig cfg = loadSimConfig(kConfigs);
@@ -210,7 +216,7 @@ TEST(SimArm, RequestsStreamedFromHomeReachTheGoalAcrossABranchChange) {
     SimConfig c = cfg;
     if (!blend) c.arm_motion.blend_distance_m = 0;
     SimArm arm(cell.world(), exact(), c.arm_motion);
-    const double miss_m = streamedMiss(arm, cell, c, T, 6.0);
+    const double miss_m = streamedMiss(arm, cell, otherWristBranch(c.arm_home_rad), T, 6.0);
     if (blend)
       EXPECT_LT(miss_m, 0.006) << "streamed requests did not reach the goal: " << 1000 * miss_m << " mm off";
     else
@@ -263,9 +269,7 @@ TEST(SimArm, FromHomeTheApproachesAcrossThePlacementCircleStayOnTheirLines) {
   // forearm roll winds onto its limit and the last moves swing the wrist over in joint space,
   // the hand sweeping far off the straight line through the object's neighbourhood.
   const SimConfig cfg = loadSimConfig(kConfigs);
-  ArmJoints other = cfg.arm_home_rad;
-  other[4] += other[4] < 0 ? M_PI : -M_PI, other[5] = -other[5], other[6] += other[6] < 0 ? M_PI : -M_PI;
-  const double home_m = worstSweep(cfg, cfg.arm_home_rad), other_m = worstSweep(cfg, other);
+  const double home_m = worstSweep(cfg, cfg.arm_home_rad), other_m = worstSweep(cfg, otherWristBranch(cfg.arm_home_rad));
   std::printf("worst sweep off the line: %.1f mm from the configured home, %.1f mm from its other wrist branch\n", 1000 * home_m, 1000 * other_m);
   EXPECT_LT(home_m, 0.03);
   EXPECT_GT(other_m, 0.06) << "the other branch no longer flips: the test lost its witness";

@@ -327,7 +327,8 @@ TEST(SimArm, InverseKinematicsRoundTripAndErrorStatistics) {
   SimConfig cfg = loadSimConfig(kConfigs);
   SimCell cell(cfg, loadObjectCatalog(kConfigs + "/objects.yaml"), 4);
   cell.placeObject("water_bottle");
-  const Eigen::Isometry3d T = vsgrasp::test::sideGrasp({0.5, 0.05, 0.15});
+  // In front of the placement circle: the fingers (0.13 m long) stop short of any bottle in it.
+  const Eigen::Isometry3d T = vsgrasp::test::sideGrasp({0.40, 0.05, 0.15});
   // Nominal kinematics: inverse then forward gives the pose back.
   ArmErrorParams exact;
   exact.sigma_m = exact.drift_step_m = 0;
