@@ -244,7 +244,9 @@ if python3 - "$out" <<'PY'
 import json, sys
 j = json.loads(sys.argv[1])
 assert j["sizes"] == [10, 20] and len(j["all_ms"]) == 2 and len(j["probabilistic_ms"]) == 2, j
-assert j["all_ms"][1] > j["all_ms"][0], "all references: time grows with size"
+# Times are the benchmark's to report, not a test's to compare (a loaded machine reorders them):
+# only that each was measured.
+assert all(t > 0 for t in j["all_ms"] + j["probabilistic_ms"]), "every size was timed"
 PY
 then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL bench-db: $out"; fi
 if [ -s "$tmp/bdb/matching_time.csv" ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL bench-db wrote no csv"; fi
