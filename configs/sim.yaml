@@ -48,7 +48,8 @@ arm:                                  # the simulated arm's servo loop
   # rad, j1..j7 at the start of a trial (gripper open at (0.40, -0.20, 0.25) m pointing along +x, in view of the camera).
   # The wrist's branch with j5 far from its limits (j5 - pi, -j6, j7 + pi of the same pose): from the other one
   # (j5 = 2.461, 0.14 rad from its limit) the forearm roll wound onto its limit and the arm flipped its wrist in
-  # joint space on the way to the grasp, sweeping the hand ~18 cm around (a test: SimArm.HomeIsOffTheJointLimits...).
+  # joint space on the last move to the grasp, sweeping the hand ~9 cm off its line (test:
+  # SimArm.FromHomeTheApproachesAcrossThePlacementCircleStayOnTheirLines).
   home_rad: [-1.509, 0.433, 1.085, 2.145, -0.681, -0.724, 1.695]
 pan_tilt_max_speed_rad_s: 2.0         # rad/s, pan and tilt set-point speed, [0.01, 20]
 # The arm error model and the judge are the world's: configs/worlds/NAME.yaml (--world).

@@ -19,7 +19,7 @@ ServoCommand VisualServo::step(const ServoInput& in) {
   ServoCommand cmd;
   // One frame's time step, whether or not the servo acts on it: frames spent waiting do
   // not count towards the while-moving filter or the lead.
-  frame_dt_s_ = last_t_s_ < 0 ? 0.0 : std::max(0.0, in.t_s - last_t_s_);
+  const double dt = last_t_s_ < 0 ? 0.0 : std::max(0.0, in.t_s - last_t_s_);
   last_t_s_ = in.t_s;
   if (!in.seen) {
     // Not seen yet: the controller's estimate is all there is; the arm goes on to the
@@ -33,7 +33,7 @@ ServoCommand VisualServo::step(const ServoInput& in) {
     settle_ = 0;
     return cmd;
   }
-  if (c_.servo_while_moving) return whileMoving(in);
+  if (c_.servo_while_moving) return whileMoving(in, dt);
   if (in.arm_moving) {
     settle_ = 0;
     return cmd;
@@ -70,14 +70,13 @@ ServoCommand VisualServo::correct(const ServoInput& in, const Eigen::Vector3d& e
   return cmd;
 }
 
-ServoCommand VisualServo::whileMoving(const ServoInput& in) {
+ServoCommand VisualServo::whileMoving(const ServoInput& in, double dt) {
   ServoCommand cmd;
   // The correction is a first-order filter of the seen offset of the controller's estimate
   // (nominal - gripper): frame-rate independent, and slower than the loop (the track's and
   // the arm's response), so the request does not chase the track's lag behind a fast move.
   // It is the controller's state, updated every confident frame whether or not a request
   // goes out: a residual below the resend threshold still builds up until one does.
-  const double dt = frame_dt_s_;
   const double alpha = 1.0 - std::exp(-dt / c_.moving_time_constant_s);
   Eigen::Vector3d step = alpha * ((in.nominal - in.gripper) - correction_);
   if (step.norm() > c_.max_correction_m) step *= c_.max_correction_m / step.norm();
@@ -86,9 +85,10 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in) {
   bool led_there = true;  // the request has reached the stop (always, when it does not lead)
   if (in.last_stop && leadsTheLastStop()) {
     const Eigen::Vector3d way = in.stop_pose.translation() - in.previous_stop_pose.translation();
-    lead_m_ = std::min(way.norm(), lead_m_ + c_.moving_approach_speed_m_s * dt);
-    if (way.norm() > 0) from_.translation() = in.previous_stop_pose.translation() + way * (lead_m_ / way.norm());
-    led_there = lead_m_ >= way.norm();
+    const double length = way.norm();
+    lead_m_ = std::min(length, lead_m_ + c_.moving_approach_speed_m_s * dt);
+    if (length > 0) from_.translation() = in.previous_stop_pose.translation() + way * (lead_m_ / length);
+    led_there = lead_m_ >= length;
   }
   from_.translation() += sent_;
   // Close only once the request is the grasp pose itself: closing within tolerance of a

@@ -73,7 +73,7 @@ class VisualServo {
 
  private:
   ServoCommand correct(const ServoInput& in, const Eigen::Vector3d& e);
-  ServoCommand whileMoving(const ServoInput& in);
+  ServoCommand whileMoving(const ServoInput& in, double dt);  // dt: this frame's time step
   GraspConfig c_;
   int settle_frames_;
   int settle_ = 0, corrections_here_ = 0, attempt_ = 0;
@@ -81,7 +81,7 @@ class VisualServo {
   Eigen::Isometry3d from_ = Eigen::Isometry3d::Identity();
   Eigen::Vector3d correction_ = Eigen::Vector3d::Zero();  // servo_while_moving: the filtered offset
   Eigen::Vector3d sent_ = Eigen::Vector3d::Zero();        // ... and the part of it the arm accepted
-  double last_t_s_ = -1, frame_dt_s_ = 0;
+  double last_t_s_ = -1;
   double lead_m_ = 0;  // how far the request has led from the previous stop towards the last one
   bool stopped_ = false;  // servo_while_moving: the arm was stopped on uncertainty, the request must go out again
   int corrections_ = 0, waits_ = 0, unreachable_ = 0;
