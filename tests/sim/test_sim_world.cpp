@@ -481,3 +481,28 @@ TEST(SimWorld, DatabaseAndDistractorFieldsAreReadAndRangeChecked) {
     EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", k[1].first);
   }
 }
+
+// sim.yaml's arm fields of the IK's joint-limit avoidance and of blending mid-move requests:
+// read as written, bad values named.
+TEST(SimWorld, ArmLimitAvoidanceAndBlendFieldsAreReadAndRangeChecked) {
+  const SimConfig c = loadSimConfig(kConfigs);
+  EXPECT_DOUBLE_EQ(c.arm_motion.joint_limit_gain, 0.05);
+  EXPECT_DOUBLE_EQ(c.arm_motion.joint_limit_margin_rad, 0.3);
+  EXPECT_DOUBLE_EQ(c.arm_motion.blend_distance_m, 0.05);
+  std::ifstream in(kConfigs + "/sim.yaml");
+  const std::string yaml((std::istreambuf_iterator<char>(in)), {});
+  const std::pair<const char*, const char*> cases[][2] = {
+      {{"joint_limit_gain: 0.05", "joint_limit_gain: -0.1"}, {"arm.joint_limit_gain", ""}},
+      {{"joint_limit_margin_rad: 0.3", "joint_limit_margin_rad: 0"}, {"arm.joint_limit_margin_rad", ""}},
+      {{"blend_distance_m: 0.05", "blend_distance_m: 0.5"}, {"arm.blend_distance_m", ""}},
+      {{"blend_distance_m: 0.05", "blend_distance_m: near"}, {"arm.blend_distance_m", ""}}};
+  for (const auto& k : cases) {
+    TempDir dir;
+    std::string t = yaml;
+    ASSERT_NE(t.find(k[0].first), std::string::npos) << k[0].first;
+    t.replace(t.find(k[0].first), std::string(k[0].first).size(), k[0].second);
+    std::ofstream(dir / "sim.yaml") << t;
+    std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");
+    EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", k[1].first);
+  }
+}
