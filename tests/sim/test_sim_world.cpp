@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <initializer_list>
 #include <random>
 #include <sstream>
 
@@ -459,27 +460,39 @@ TEST(SimWorld, DistractorsKeepTheirDistance) {
   EXPECT_ERROR_MENTIONS(cell.placeDistractors({"teapot"}, target), "teapot");
 }
 
+namespace {
+// One sim.yaml text replacement and the field its error must name.
+struct BadSimYaml {
+  const char* from;
+  const char* to;
+  const char* field;
+};
+// Each case on its own copy of the configs' sim.yaml: loading it fails naming sim.yaml and the field.
+void expectNamedErrors(std::initializer_list<BadSimYaml> cases) {
+  std::ifstream in(kConfigs + "/sim.yaml");
+  const std::string yaml((std::istreambuf_iterator<char>(in)), {});
+  for (const BadSimYaml& k : cases) {
+    TempDir dir;
+    std::string t = yaml;
+    ASSERT_NE(t.find(k.from), std::string::npos) << k.from;
+    t.replace(t.find(k.from), std::string(k.from).size(), k.to);
+    std::ofstream(dir / "sim.yaml") << t;
+    std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");
+    EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", k.field);
+  }
+}
+}  // namespace
+
 // sim.yaml's database and distractor fields: read as written, bad values named.
 TEST(SimWorld, DatabaseAndDistractorFieldsAreReadAndRangeChecked) {
   const SimConfig c = loadSimConfig(kConfigs);
   EXPECT_TRUE(c.database_all_objects);
   EXPECT_DOUBLE_EQ(c.distractor_ring_m, 0.20);
   EXPECT_DOUBLE_EQ(c.distractor_corridor_half_width_m, 0.12);
-  std::ifstream in(kConfigs + "/sim.yaml");
-  const std::string yaml((std::istreambuf_iterator<char>(in)), {});
-  const std::pair<const char*, const char*> cases[][2] = {
-      {{"database_all_objects: true", "database_all_objects: some"}, {"database_all_objects", ""}},
-      {{"ring_m: 0.20", "ring_m: 0"}, {"distractors.ring_m", ""}},
-      {{"corridor_half_width_m: 0.12", "corridor_half_width_m: -0.1"}, {"distractors.corridor_half_width_m", ""}}};
-  for (const auto& k : cases) {
-    TempDir dir;
-    std::string t = yaml;
-    ASSERT_NE(t.find(k[0].first), std::string::npos) << k[0].first;
-    t.replace(t.find(k[0].first), std::string(k[0].first).size(), k[0].second);
-    std::ofstream(dir / "sim.yaml") << t;
-    std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");
-    EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", k[1].first);
-  }
+  expectNamedErrors({
+      {"database_all_objects: true", "database_all_objects: some", "database_all_objects"},
+      {"ring_m: 0.20", "ring_m: 0", "distractors.ring_m"},
+      {"corridor_half_width_m: 0.12", "corridor_half_width_m: -0.1", "distractors.corridor_half_width_m"}});
 }
 
 // sim.yaml's arm fields of the IK's joint-limit avoidance and of blending mid-move requests:
@@ -489,20 +502,9 @@ TEST(SimWorld, ArmLimitAvoidanceAndBlendFieldsAreReadAndRangeChecked) {
   EXPECT_DOUBLE_EQ(c.arm_motion.joint_limit_gain, 0.05);
   EXPECT_DOUBLE_EQ(c.arm_motion.joint_limit_margin_rad, 0.3);
   EXPECT_DOUBLE_EQ(c.arm_motion.blend_distance_m, 0.05);
-  std::ifstream in(kConfigs + "/sim.yaml");
-  const std::string yaml((std::istreambuf_iterator<char>(in)), {});
-  const std::pair<const char*, const char*> cases[][2] = {
-      {{"joint_limit_gain: 0.05", "joint_limit_gain: -0.1"}, {"arm.joint_limit_gain", ""}},
-      {{"joint_limit_margin_rad: 0.3", "joint_limit_margin_rad: 0"}, {"arm.joint_limit_margin_rad", ""}},
-      {{"blend_distance_m: 0.05", "blend_distance_m: 0.5"}, {"arm.blend_distance_m", ""}},
-      {{"blend_distance_m: 0.05", "blend_distance_m: near"}, {"arm.blend_distance_m", ""}}};
-  for (const auto& k : cases) {
-    TempDir dir;
-    std::string t = yaml;
-    ASSERT_NE(t.find(k[0].first), std::string::npos) << k[0].first;
-    t.replace(t.find(k[0].first), std::string(k[0].first).size(), k[0].second);
-    std::ofstream(dir / "sim.yaml") << t;
-    std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");
-    EXPECT_ERROR_MENTIONS(loadSimConfig(dir.path().string()), "sim.yaml", k[1].first);
-  }
+  expectNamedErrors({
+      {"joint_limit_gain: 0.05", "joint_limit_gain: -0.1", "arm.joint_limit_gain"},
+      {"joint_limit_margin_rad: 0.3", "joint_limit_margin_rad: 0", "arm.joint_limit_margin_rad"},
+      {"blend_distance_m: 0.05", "blend_distance_m: 0.5", "arm.blend_distance_m"},
+      {"blend_distance_m: 0.05", "blend_distance_m: near", "arm.blend_distance_m"}});
 }
