@@ -10,13 +10,15 @@
 
 namespace vsgrasp::test {
 
-// The gripper basis of a side grasp approaching along +x: x_G horizontal
-// (world y), y_G down, z_G back towards the arm (-x).
-inline Eigen::Isometry3d sideGrasp(const Eigen::Vector3d& p) {
+// The gripper basis of a side grasp approaching along the horizontal direction
+// `along` (default +x): x_G horizontal across (z x along), z_G back towards the arm
+// (-along), y_G = z_G x x_G (down).
+inline Eigen::Isometry3d sideGrasp(const Eigen::Vector3d& p, const Eigen::Vector3d& along = Eigen::Vector3d::UnitX()) {
+  const Eigen::Vector3d a = Eigen::Vector3d(along.x(), along.y(), 0).normalized();
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = Eigen::Vector3d::UnitY();
-  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
-  T.linear().col(2) = -Eigen::Vector3d::UnitX();
+  T.linear().col(2) = -a;
+  T.linear().col(0) = Eigen::Vector3d::UnitZ().cross(a);
+  T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
   T.translation() = p;
   return T;
 }

@@ -174,7 +174,6 @@ TEST(SimPhysics, OffCentreClosingPushesTheObject) {
   EXPECT_GT((after - before).head<2>().norm(), 0.01) << "pushed sideways by the closing finger";
 }
 
-
 namespace {
 // The home pose's other wrist branch (j5 -/+ pi, -j6, j7 -/+ pi): the same gripper pose.
 ArmJoints otherWristBranch(ArmJoints q) {
@@ -204,13 +203,7 @@ TEST(SimArm, RequestsStreamedFromHomeReachTheGoalAcrossABranchChange) {
   // arrive every frame must bend the running move (SimArm::blend), not restart a line from the
   // set-point each time: restarted, the swing never completes and the gripper stays centimetres off.
   SimConfig cfg = loadSimConfig(kConfigs);
-  Eigen::Vector3d a(0.62, 0.07, 0);
-  a.normalize();
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(2) = -a;
-  T.linear().col(0) = Eigen::Vector3d::UnitZ().cross(a);
-  T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
-  T.translation() = Eigen::Vector3d(0.49, 0.054, 0.157);
+  const Eigen::Isometry3d T = sideGrasp({0.49, 0.054, 0.157}, {0.62, 0.07, 0});
   for (const bool blend : {true, false}) {
     SimCell cell = makeCell(2);
     SimConfig c = cfg;
@@ -223,6 +216,7 @@ TEST(SimArm, RequestsStreamedFromHomeReachTheGoalAcrossABranchChange) {
       EXPECT_GT(miss_m, 0.01) << "the test no longer needs blending (restarted lines reach the goal too)";
   }
 }
+
 namespace {
 // The farthest the true gripper strays from the straight segment of the last move, from the
 // pre-grasp stop in to the grasp (where the object is near), after the stops above the
@@ -236,11 +230,7 @@ double worstSweep(const SimConfig& cfg, const ArmJoints& home) {
     const double angle = k * M_PI / 4;
     const Eigen::Vector3d object(cfg.placement_centre_m.x() + 0.1 * std::cos(angle), cfg.placement_centre_m.y() + 0.1 * std::sin(angle), 0.10);
     const Eigen::Vector3d a = Eigen::Vector3d(object.x(), object.y(), 0).normalized();
-    Eigen::Isometry3d grasp = Eigen::Isometry3d::Identity();
-    grasp.linear().col(2) = -a;
-    grasp.linear().col(0) = Eigen::Vector3d::UnitZ().cross(a);
-    grasp.linear().col(1) = grasp.linear().col(2).cross(grasp.linear().col(0));
-    grasp.translation() = object - 0.045 * a;
+    Eigen::Isometry3d grasp = sideGrasp(object - 0.045 * a, a);
     Eigen::Isometry3d pre = grasp, above = grasp;
     pre.translation() -= 0.12 * a;
     above.translation() += -0.12 * a + Eigen::Vector3d(0, 0, 0.08);
