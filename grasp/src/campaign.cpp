@@ -392,7 +392,7 @@ std::string markdownReport(const CampaignResults& r) {
                   100 * x.detected_within_2s_rate, 100 * x.detected_over_4s_rate, med);
     s << b;
   }
-  s << "\nTrue horizontal offset of the grasp centre from the object's axis at closing (median):";
+  s << "\nTrue horizontal offset at closing of the grasp centre from where the plan puts it for the real object (median):";
   for (std::size_t mi = 0; mi < sums.size(); ++mi) {
     const GraspMethod m = r.spec.methods[mi];
     const MethodSummary& x = sums[mi];

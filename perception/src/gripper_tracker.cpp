@@ -69,6 +69,22 @@ GripperTrackerParams loadGripperTrackerParams(const std::string& path) {
   return parseGripperTrackerParams(ConfigNode::loadFile(path).child("gripper"));
 }
 
+Eigen::Vector3d visibleBoxCentroidOffset(const Eigen::Matrix3d& axes, const Eigen::Vector3d& half_extents,
+                                         const Eigen::Vector3d& towards_camera) {
+  // Face pair i: area 4 h_j h_k, centre h_i n from the box centre, projected area area * (n . v).
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double weight = 0;
+  for (int i = 0; i < 3; ++i) {
+    const double area = 4 * half_extents[(i + 1) % 3] * half_extents[(i + 2) % 3];
+    const double c = axes.col(i).dot(towards_camera);
+    const double n_sign = c >= 0 ? 1.0 : -1.0;  // the face of the pair that faces the camera
+    const double w = area * std::abs(c);
+    sum += w * n_sign * half_extents[i] * axes.col(i);
+    weight += w;
+  }
+  return weight > 0 ? Eigen::Vector3d(sum / weight) : Eigen::Vector3d::Zero();
+}
+
 double GripperDetector::searchMargin(double unseen_s) const {
   return std::max(g_.max_error_m,
                   std::min(p_.max_search_margin_m, g_.max_error_m + p_.search_growth_m_s * std::max(0.0, unseen_s)));
@@ -113,7 +129,7 @@ FingerDetection GripperDetector::finger(const pcl::PointCloud<pcl::PointXYZRGBA>
   if (best_area < p_.min_finger_pixels) return f;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   std::vector<double> along;  // coordinate along z_G (fingertips at -f_l)
-  const Eigen::Vector3d z_G = z_axis_in_camera_;
+  const Eigen::Vector3d z_G = gripper_axes_in_camera_.col(2);
   for (const auto i : candidates) {
     if (labels.at<int>(int(i) / width - v0, int(i) % width - u0) != best) continue;
     const Eigen::Vector3d p = cloud[i].getVector3fMap().cast<double>();
@@ -121,11 +137,20 @@ FingerDetection GripperDetector::finger(const pcl::PointCloud<pcl::PointXYZRGBA>
     along.push_back(p.dot(z_G));
   }
   f.position_in_camera = sum / best_area;
+  // Only the faces towards the camera are seen, so the mean sits up to half the
+  // finger's width or thickness towards the camera (~5 mm from the sim's mount).
+  const Eigen::Vector3d half(g_.finger_width_m / 2, g_.finger_thickness_m / 2, g_.finger_length_m / 2);
+  f.position_in_camera -= visibleBoxCentroidOffset(gripper_axes_in_camera_, half, -f.position_in_camera.normalized());
   // The palm hides the finger roots, so the mean of what is seen sits towards
   // the tips. The tips are seen: place the centre f_l / 2 behind them instead.
-  const std::size_t k = along.size() / 20;  // 5th percentile: robust to a stray point
-  std::nth_element(along.begin(), along.begin() + k, along.end());
-  const double centre_along = along[k] + g_.finger_length_m / 2;
+  // The 5th percentile is robust to a stray point but lies 5 % of the seen length
+  // inside the tip (points spread evenly along the finger): step back by that.
+  const std::size_t k = along.size() / 20, k95 = along.size() - 1 - k;
+  std::nth_element(along.begin(), along.begin() + k95, along.end());
+  const double q95 = along[k95];
+  std::nth_element(along.begin(), along.begin() + k, along.begin() + k95);
+  const double q5 = along[k], tip = q5 - (q95 - q5) * 0.05 / 0.90;
+  const double centre_along = tip + g_.finger_length_m / 2;
   f.position_in_camera += z_G * (centre_along - f.position_in_camera.dot(z_G));
   f.detected = true;
   return f;
@@ -144,7 +169,7 @@ GripperObservation GripperDetector::detect(const pcl::PointCloud<pcl::PointXYZRG
   filter_.setInputCloud(input);
   filter_.setIntrinsics(k);
   filter_.setGripperPose(T_cg);
-  z_axis_in_camera_ = T_cg.linear().col(2);
+  gripper_axes_in_camera_ = T_cg.linear();
   for (int i = 0; i < 2; ++i) {
     filter_.setSpace(fg, i + 1);
     filter_.setDebug(debug ? &debug->fingers[i] : nullptr);

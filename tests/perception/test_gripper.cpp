@@ -97,6 +97,50 @@ TEST(GripperDetector, BothFingersAtTheirTruePoseEvenWhenTheModelIsThreeCentimetr
   }
 }
 
+TEST(VisibleBoxCentroid, FacesTowardsTheCameraPullTheMeanByTheirProjectedArea) {
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d h(0.01, 0.0075, 0.03);
+  // Seen straight along a face normal only that face is seen: the mean is on it.
+  EXPECT_TRUE(visibleBoxCentroidOffset(I, h, Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d(0.01, 0, 0)));
+  EXPECT_TRUE(visibleBoxCentroidOffset(I, h, -Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d(0, -0.0075, 0)));
+  // A cube seen along its diagonal: three equal faces, the mean h/3 along each axis.
+  const Eigen::Vector3d cube(0.01, 0.01, 0.01), diagonal = Eigen::Vector3d(1, -1, 1).normalized();
+  EXPECT_TRUE(visibleBoxCentroidOffset(I, cube, diagonal).isApprox(Eigen::Vector3d(1, -1, 1) * 0.01 / 3));
+  // Rotating the box and the view together rotates the offset.
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Vector3d v = Eigen::Vector3d(0.3, -0.5, 0.8).normalized();
+  EXPECT_TRUE(visibleBoxCentroidOffset(R, h, R * v).isApprox(R * visibleBoxCentroidOffset(I, h, v)));
+}
+
+TEST(GripperDetector, EachFingerCentreIsFoundAcrossTheFingerFromWhereverTheCameraLooks) {
+  // Cameras beside and above the fingers (as the simulated mast, 55 cm to the left) see
+  // the faces towards them; the mean of those points alone is ~5 mm off the centre.
+  const Eigen::Isometry3d truth = sideGrasp({0.45, 0.0, 0.10});
+  const GripperGeometry g = geometry();
+  for (const Eigen::Vector3d& eye : {Eigen::Vector3d(-0.10, 0.55, 0.75), Eigen::Vector3d(-0.07, 0, 0.74),
+                                     Eigen::Vector3d(0.0, -0.50, 0.50)}) {
+    Scene s;
+    s.T_base_camera = lookAt(eye, {0.45, 0.0, 0.08});
+    s.addFinger(truth, 1);
+    s.addFinger(truth, 2);
+    PinholeIntrinsics k;
+    GripperDetector detector(params(), g);
+    const Eigen::Isometry3d T_cg = s.T_base_camera.inverse() * truth;
+    const GripperObservation o = detector.detect(s.cloud(k), k, T_cg, 0.11);
+    ASSERT_TRUE(o.gripper_in_camera.has_value()) << o.failure << " camera at " << eye.transpose();
+    for (int i = 0; i < 2; ++i) {
+      const double sx = i == 0 ? -1 : 1;
+      const Eigen::Vector3d centre = truth * Eigen::Vector3d(sx * (0.11 + g.finger_width_m) / 2, 0, -g.finger_length_m / 2);
+      const Eigen::Vector3d found = truth.inverse() * (s.T_base_camera * o.fingers[i].position_in_camera);
+      const Eigen::Vector3d want = truth.inverse() * centre;
+      // Across the finger (x_G, y_G): within 1.5 mm; along it the tips decide (within 2 mm).
+      EXPECT_LT((found - want).head<2>().norm(), 0.0015) << "finger " << i + 1 << ", camera at " << eye.transpose()
+                                                         << ": off by " << 1000 * (found - want).transpose() << " mm";
+      EXPECT_LT(std::abs(found.z() - want.z()), 0.002) << "finger " << i + 1 << ", camera at " << eye.transpose() << ": along by " << 1000 * (found.z() - want.z()) << " mm";
+    }
+  }
+}
+
 TEST(GripperDetector, OneFingerGivesTheGripperThroughBetaAndNoneIsAFailure) {
   const Eigen::Isometry3d truth = sideGrasp({0.45, 0.03, 0.10});
   GripperDetector detector(params(), geometry());

@@ -14,6 +14,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
+#include "vsgrasp/grasp/blocks/approach_plan.h"
 #include "vsgrasp/grasp/campaign.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
@@ -252,8 +253,12 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
     s.true_object = referee.objectPosition();
     if (s.perception_ms > 0) perception_ms.push_back(s.perception_ms);
     if (s.phase == Phase::Approach) {
-      // Where the grasp centre really is relative to the object's axis (horizontal), for the report.
-      out.true_final_error_m = (*s.true_gripper - referee.objectPosition()).head<2>().norm();
+      // How far the real grasp centre is from where the plan puts it for the real
+      // object (horizontal), for the report: the plan holds the axis (radius + palm
+      // clearance) along the fingers, not at the grasp centre, by design.
+      const Eigen::Vector3d axis = referee.objectPosition();
+      const Eigen::Vector3d wanted = graspPose(axis, axis.z(), in.object.diameter_m / 2, in.config, in.robot.gripper) * centre_G;
+      out.true_final_error_m = (*s.true_gripper - wanted).head<2>().norm();
     }
     if (on_step) on_step(s);
   };

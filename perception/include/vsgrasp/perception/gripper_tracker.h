@@ -39,8 +39,9 @@ GripperTrackerParams loadGripperTrackerParams(const std::string& perception_yaml
 
 struct FingerDetection {
   bool detected = false;
-  // Centre of the finger: the superpixel's mean across the finger, f_l / 2
-  // behind its tip (5th percentile along z_G) along it.
+  // Centre of the finger: across it, the superpixel's mean less the offset of a
+  // box's visible faces towards the camera (visibleBoxCentroidOffset); along it,
+  // f_l / 2 behind its tip (5th percentile along z_G).
   Eigen::Vector3d position_in_camera = Eigen::Vector3d::Zero();
   int pixels = 0;            // of the largest superpixel
   int candidate_pixels = 0;  // points that passed the finger-space filter
@@ -63,6 +64,13 @@ Eigen::Vector3d graspCentreInGripper(const GripperGeometry& g);
 // The paper's finger-space geometry for a commanded inner opening (g_w = opening + f_w), margin epsilon.
 FingerGeometry fingerGeometry(const GripperGeometry& g, double opening_m);
 
+// Where the mean of a box's visible surface points lies relative to its centre, seen
+// along `towards_camera` (unit, from the box to the camera): the faces facing the
+// camera, each weighted by its projected area (points per pixel), pull the mean
+// towards the camera. `axes` are the box's unit axes as columns, `half_extents` along them.
+Eigen::Vector3d visibleBoxCentroidOffset(const Eigen::Matrix3d& axes, const Eigen::Vector3d& half_extents,
+                                         const Eigen::Vector3d& towards_camera);
+
 class GripperDetector {
  public:
   GripperDetector(const GripperTrackerParams& p, const GripperGeometry& g);
@@ -80,7 +88,7 @@ class GripperDetector {
   GripperTrackerParams p_;
   GripperGeometry g_;
   FingerSpaceFilter<pcl::PointXYZRGBA> filter_;
-  Eigen::Vector3d z_axis_in_camera_ = Eigen::Vector3d::UnitZ();
+  Eigen::Matrix3d gripper_axes_in_camera_ = Eigen::Matrix3d::Identity();
 };
 
 // Constant-velocity Kalman filter of a 3D point.

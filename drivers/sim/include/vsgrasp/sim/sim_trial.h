@@ -91,7 +91,7 @@ struct SimTrialResult {
   GraspResult result;
   Eigen::Vector3d object_truth = Eigen::Vector3d::Zero();  // axis base on the table
   Eigen::Vector3d model_error_m = Eigen::Vector3d::Zero();
-  double true_final_error_m = -1;  // |true grasp centre - object axis| horizontally at closing
+  double true_final_error_m = -1;  // |true grasp centre - the planned one for the true object|, horizontal, at closing
   double wall_s = 0;
   double perception_ms_median = 0;
   std::string first_touch;  // which arm body touched the object first, and when (before closing)
