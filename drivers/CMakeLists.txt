@@ -19,3 +19,6 @@ target_link_libraries(vsgrasp_drivers PUBLIC vsgrasp_clouds PRIVATE ${PCL_IO_LIB
                       PRIVATE ${orocos_kdl_LIBRARIES} urdfdom::urdfdom_model)
 target_include_directories(vsgrasp_drivers PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 vsgrasp_install_library(vsgrasp_drivers)
+
+# The Dynamixel X-series pan-tilt (Protocol 2.0 over Boost.Asio) and its simulated bus.
+add_subdirectory(dynamixel)
