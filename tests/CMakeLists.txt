@@ -49,6 +49,11 @@ vsgrasp_test(test_drivers
   drivers/test_drivers.cpp)
 target_link_libraries(test_drivers PRIVATE vsgrasp_drivers)
 
+# The Dynamixel pan-tilt: protocol, serial bus and driver against the simulated bus on a pseudo-terminal.
+vsgrasp_test(test_dynamixel
+  drivers/test_dynamixel.cpp)
+target_link_libraries(test_dynamixel PRIVATE vsgrasp_dynamixel vsgrasp_clouds)
+
 vsgrasp_test(test_grasp
   grasp/test_grasp.cpp)
 target_link_libraries(test_grasp PRIVATE vsgrasp_grasp)
