@@ -31,6 +31,7 @@ add_executable(vsgrasp
   cli/cmd_detect.cpp
   cli/cmd_record.cpp
   cli/cmd_trials.cpp
+  cli/cmd_bench_dynamixel.cpp
 )
 if(VSGRASP_WITH_SIM)
   target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp cli/cmd_bench_kinematics.cpp)
@@ -41,6 +42,7 @@ else()
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=0)
 endif()
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vsgrasp PRIVATE vsgrasp_dynamixel)  # bench dynamixel
 vsgrasp_install_program(vsgrasp)
 
 # `bench segment`'s PCL peers: pcl_features and pcl_segmentation load only

@@ -53,6 +53,11 @@ target_link_libraries(test_drivers PRIVATE vsgrasp_drivers)
 vsgrasp_test(test_dynamixel
   drivers/test_dynamixel.cpp)
 target_link_libraries(test_dynamixel PRIVATE vsgrasp_dynamixel vsgrasp_clouds)
+# The benchmark runs and reports a rate; no timing is asserted (the machine decides it).
+add_test(NAME bench.dynamixel
+         COMMAND bash -c "set -o pipefail; \"$0\" bench dynamixel --seconds 1 | tee /dev/stderr | grep -E '^rate: [0-9.]+ Hz$' >/dev/null"
+                 $<TARGET_FILE:vsgrasp>)
+set_tests_properties(bench.dynamixel PROPERTIES TIMEOUT 60)
 
 vsgrasp_test(test_grasp
   grasp/test_grasp.cpp)

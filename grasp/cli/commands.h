@@ -21,6 +21,7 @@ void addBenchSimCommand(CLI::App& bench);
 void addGraspCommand(CLI::App& app);
 void addBenchPerceptionCommand(CLI::App& bench);
 void addBenchKinematicsCommand(CLI::App& bench);
+void addBenchDynamixelCommand(CLI::App& bench);
 void addTrialsCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 // Built without the simulation: the simulation's commands say so instead.

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
     vsgrasp::cli::addBenchFeaturesCommand(*bench);
     vsgrasp::cli::addFeaturesCommand(app);
     vsgrasp::cli::addBenchDbCommand(*bench);
+    vsgrasp::cli::addBenchDynamixelCommand(*bench);
     vsgrasp::cli::addDbCommand(app);
     vsgrasp::cli::addDetectCommand(app);
     vsgrasp::cli::addRecordCommand(app);
