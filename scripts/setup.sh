@@ -15,7 +15,7 @@ packages=(
   libpcl-dev libvtk9-dev
   libopencv-dev
   libeigen3-dev libflann-dev
-  libboost-filesystem-dev libboost-program-options-dev libboost-system-dev
+  libboost-dev libboost-filesystem-dev libboost-program-options-dev libboost-system-dev  # libboost-dev: Asio (drivers/dynamixel)
   libmujoco-dev libqhull-dev
   libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
