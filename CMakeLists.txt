@@ -18,6 +18,9 @@ option(VSGRASP_BUILD_TESTS "Build the GoogleTest suites" ON)
 # OFF: no MuJoCo anywhere (libmujoco-dev not needed); the simulated cell, trials
 # and the viewer's live simulation are left out, everything else builds.
 option(VSGRASP_WITH_SIM "Build the MuJoCo simulation (vsgrasp_sim) and the commands that need it" ON)
+# ON: ROS 1 bags as frame sources and `record --to-bag` (drivers/rosbag), when
+# Debian's librosbag-storage-dev and libsensor-msgs-dev are found; else OFF.
+option(VSGRASP_WITH_ROSBAG "Read and write ROS 1 bags (drivers/rosbag) when Debian's ROS packages are found" ON)
 
 if(VSGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -42,6 +45,14 @@ find_package(nlohmann_json 3 REQUIRED)
 if(VSGRASP_WITH_SIM)
   find_package(mujoco REQUIRED)  # here, not in drivers/sim: the sim tests link it too
 endif()
+if(VSGRASP_WITH_ROSBAG)
+  list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/scripts/cmake)
+  find_package(Ros1Bag)  # scripts/cmake/FindRos1Bag.cmake: no catkin
+  if(NOT Ros1Bag_FOUND)  # a normal variable: the cached choice stays, found next time once installed
+    message(STATUS "ROS 1 bag support OFF: librosbag-storage-dev / libsensor-msgs-dev not found")
+    set(VSGRASP_WITH_ROSBAG OFF)
+  endif()
+endif()
 
 include(scripts/cmake/VsgraspInstall.cmake)  # CMake helpers live in scripts/: the top level is fixed
 
@@ -51,6 +62,9 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
 add_subdirectory(clouds)
 add_subdirectory(perception)
 add_subdirectory(drivers)
+if(VSGRASP_WITH_ROSBAG)
+  add_subdirectory(drivers/rosbag)
+endif()
 add_subdirectory(grasp)
 if(VSGRASP_WITH_SIM)
   add_subdirectory(drivers/sim)

@@ -6,6 +6,7 @@
 #   VSGRASP_BUILD_DIR=DIR ...   build elsewhere
 #   VSGRASP_SANITIZE=ON ...     AddressSanitizer + UBSan build
 #   VSGRASP_WITH_SIM=OFF ...    without the MuJoCo simulation (find_package(mujoco) disabled too)
+#   ROS 1 bags (VSGRASP_WITH_ROSBAG): on when librosbag-storage-dev and libsensor-msgs-dev are found
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
@@ -22,6 +23,7 @@ packages=(
   libgtest-dev libgmock-dev
   libopenni2-dev
   liborocos-kdl-dev liburdfdom-dev
+  librosbag-storage-dev libsensor-msgs-dev
   xvfb xauth gnuplot-nox python3
   slurm-wlm munge
 )

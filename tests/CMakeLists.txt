@@ -124,3 +124,10 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/function_lengths.py --max 80 --top 3
                    ${PROJECT_SOURCE_DIR}/grasp/src ${PROJECT_SOURCE_DIR}/grasp/cli ${PROJECT_SOURCE_DIR}/grasp/include)
 endif()
+
+# ROS 1 bags (drivers/rosbag): bags the tests write themselves, read back; the
+# CLI script skips (77) when vsgrasp was built without bag support.
+if(VSGRASP_WITH_ROSBAG)
+  vsgrasp_test(test_rosbag drivers/test_rosbag.cpp)
+  target_link_libraries(test_rosbag PRIVATE vsgrasp_rosbag vsgrasp_clouds Ros1Bag::Ros1Bag)
+endif()

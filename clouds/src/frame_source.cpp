@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <ctime>
 #include <filesystem>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -92,8 +93,26 @@ class SingleFrameSource : public FrameSource {
 };
 }  // namespace
 
+namespace {
+std::map<std::string, FrameSourceFactory>& factories() {
+  static std::map<std::string, FrameSourceFactory> by_extension;
+  return by_extension;
+}
+}  // namespace
+
+void registerFrameSourceFactory(const std::string& extension, FrameSourceFactory factory) {
+  factories()[extension] = std::move(factory);
+}
+
 std::unique_ptr<FrameSource> openFrameSource(const std::string& path, const FrameSourceOptions& options) {
   std::error_code ec;
+  const std::string ext = fs::path(path).extension().string();
+  if (const auto it = factories().find(ext); it != factories().end()) return it->second(path, options);
+  if (ext == ".bag")  // before the existence check: say what is missing first
+    throw Error(path + ": a ROS bag, but this vsgrasp was built without ROS bag support (VSGRASP_WITH_ROSBAG=OFF: "
+                       "install librosbag-storage-dev and libsensor-msgs-dev, then reconfigure)");
+  if (!options.topic.empty())
+    throw Error(path + ": topic '" + options.topic + "' given, but only ROS bags (.bag) have topics");
   if (!fs::exists(path, ec)) throw Error(path + ": no such file or folder");
   if (fs::is_regular_file(path, ec)) {
     if (fs::path(path).extension() == ".pcd")

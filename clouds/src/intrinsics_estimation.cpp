@@ -28,15 +28,14 @@ struct LineFit {
     return std::sqrt(std::max(0.0, sse / n));
   }
 };
-}  // namespace
 
-IntrinsicsEstimate estimateIntrinsics(const Cloud& cloud, const std::string& what) {
-  requireOrganized(cloud, what);
+// `point(u, v)` gives the pixel's point (anything with x, y, z).
+template <typename PointAt>
+IntrinsicsEstimate fitGrid(int w, int h, const PointAt& point, const std::string& what) {
   LineFit fu, fv;
-  const int w = int(cloud.width), h = int(cloud.height);
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
-      const PointT& p = cloud[pixelToIndex(u, v, w)];
+      const auto& p = point(u, v);
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || p.z <= 0.f) continue;
       fu.add(double(p.x) / p.z, u);
       fv.add(double(p.y) / p.z, v);
@@ -61,6 +60,21 @@ IntrinsicsEstimate estimateIntrinsics(const Cloud& cloud, const std::string& wha
     throw Error(what + ": XYZ grid is not a pinhole projection (estimated fx=" + std::to_string(e.intrinsics.fx) +
                 ", fy=" + std::to_string(e.intrinsics.fy) + ")");
   return e;
+}
+}  // namespace
+
+IntrinsicsEstimate estimateIntrinsics(const Cloud& cloud, const std::string& what) {
+  requireOrganized(cloud, what);
+  const int w = int(cloud.width);
+  return fitGrid(w, int(cloud.height), [&](int u, int v) -> const PointT& { return cloud[pixelToIndex(u, v, w)]; },
+                 what);
+}
+
+IntrinsicsEstimate estimateIntrinsics(const cv::Mat& xyz, const std::string& what) {
+  if (xyz.type() != CV_32FC3 || xyz.rows < 2)
+    throw Error(what + ": intrinsics need an organised XYZ grid (height > 1)");
+  return fitGrid(xyz.cols, xyz.rows, [&](int u, int v) -> const cv::Point3f& { return xyz.at<cv::Point3f>(v, u); },
+                 what);
 }
 
 }  // namespace vsgrasp

@@ -3,7 +3,8 @@
 
 namespace vsgrasp {
 
-DatasetCamera::DatasetCamera(const std::string& path) : path_(path), source_(openFrameSource(path)) {}
+DatasetCamera::DatasetCamera(const std::string& path, const FrameSourceOptions& options)
+    : path_(path), source_(openFrameSource(path, options)) {}
 
 RgbdFrame DatasetCamera::grab() {
   auto f = source_->next();

@@ -236,6 +236,18 @@ TEST(FrameSource, PcdFolderAndStampsFromNames) {
   EXPECT_ERROR_MENTIONS(openFrameSource(dir / "nothing-here"), "nothing-here");
 }
 
+// vsgrasp_clouds alone (no bag reader registered, as in a build without
+// VSGRASP_WITH_ROSBAG): a bag is a clear error; a topic only fits a bag.
+TEST(FrameSource, BagWithoutReaderAndTopicOnOtherSourcesAreErrors) {
+  TempDir dir;
+  std::ofstream(dir / "x.bag") << "#ROSBAG V2.0\n";
+  EXPECT_ERROR_MENTIONS(openFrameSource(dir / "x.bag"), "x.bag", "built without ROS bag support", "VSGRASP_WITH_ROSBAG");
+  writePcd(dir / "f.pcd", *frameToCloud(demoFrame()));
+  FrameSourceOptions o;
+  o.topic = "/camera/depth_registered/points";
+  EXPECT_ERROR_MENTIONS(openFrameSource(dir / "f.pcd", o), "f.pcd", "/camera/depth_registered/points", "only ROS bags");
+}
+
 // ---- Real frames recorded by others (../shared/data), skipped when absent ----
 
 TEST(SharedData, MilkCartoonIsOrganisedKinectFrame) {

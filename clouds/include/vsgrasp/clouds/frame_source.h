@@ -20,6 +20,10 @@ struct FrameSourceOptions {
   std::optional<PinholeIntrinsics> organise;
   // Called for every file re-projected, e.g. to report dropped points.
   std::function<void(const std::string& file, const OrganiseStats&)> on_organise;
+  // The stream inside a container file: a ROS bag's topic, or its colour and
+  // depth image topics (drivers/rosbag, bag_frame_source.h). Empty: the one
+  // stream that fits. An error for files that are not containers.
+  std::string topic;
 };
 
 class FrameSource {
@@ -66,7 +70,21 @@ class PcdFolderSource : public FrameSource {
 std::optional<double> stampFromPcdFileName(const std::string& path);
 
 // Opens whatever `path` is: a .pcd file, a folder of PCD files, a TUM RGB-D
-// folder (rgb.txt + depth.txt) or a PNG-pair folder. Throws vsgrasp::Error.
+// folder (rgb.txt + depth.txt), a PNG-pair folder, or a file whose extension
+// has a registered factory (below). Throws vsgrasp::Error.
 std::unique_ptr<FrameSource> openFrameSource(const std::string& path, const FrameSourceOptions& options = {});
+
+// Readers of formats vsgrasp_clouds must not depend on (ROS bags: the ROS
+// libraries, drivers/rosbag) register a factory for their file extension
+// (with the dot: ".bag"); openFrameSource then opens such files with it. A
+// registry rather than each command choosing the reader: every caller of
+// openFrameSource (info, bench, record --source, DatasetCamera, the viewer)
+// reads the format once the program has registered it. Registered by an
+// explicit call (e.g. registerBagFrameSource()), not a static initialiser,
+// which a static library's linker would drop. Not thread-safe: register at
+// start-up.
+using FrameSourceFactory =
+    std::function<std::unique_ptr<FrameSource>(const std::string& path, const FrameSourceOptions& options)>;
+void registerFrameSourceFactory(const std::string& extension, FrameSourceFactory factory);
 
 }  // namespace vsgrasp

@@ -22,7 +22,7 @@ class RgbdCamera {
 // A recorded dataset played back as a camera; grab() past the end is an error.
 class DatasetCamera : public RgbdCamera {
  public:
-  explicit DatasetCamera(const std::string& path);
+  explicit DatasetCamera(const std::string& path, const FrameSourceOptions& options = {});
   RgbdFrame grab() override;
   std::string name() const override { return source_->describe(); }
   bool finished() const { return finished_; }

@@ -1,0 +1,621 @@
+#include "vsgrasp/rosbag/bag_frame_source.h"
+
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/intrinsics_fit.h"
+
+namespace fs = std::filesystem;
+
+namespace vsgrasp {
+namespace {
+// A message's std_msgs/Header stamp and nothing else: pairing images by
+// stamp then reads no pixels (see the Serializer below).
+struct StampOnly {
+  ros::Time stamp;
+};
+}  // namespace
+}  // namespace vsgrasp
+
+namespace ros {
+namespace message_traits {
+// "*": instantiate<StampOnly>() accepts any message type; the callers check
+// the type from the connection first. Every type read this way starts with a
+// std_msgs/Header (seq, stamp, frame_id).
+template <>
+struct MD5Sum<vsgrasp::StampOnly> {
+  static const char* value() { return "*"; }
+  static const char* value(const vsgrasp::StampOnly&) { return "*"; }
+};
+template <>
+struct DataType<vsgrasp::StampOnly> {
+  static const char* value() { return "*"; }
+  static const char* value(const vsgrasp::StampOnly&) { return "*"; }
+};
+template <>
+struct Definition<vsgrasp::StampOnly> {
+  static const char* value() { return ""; }
+  static const char* value(const vsgrasp::StampOnly&) { return ""; }
+};
+}  // namespace message_traits
+namespace serialization {
+template <>
+struct Serializer<vsgrasp::StampOnly> {
+  template <typename Stream>
+  inline static void read(Stream& stream, vsgrasp::StampOnly& m) {
+    std::uint32_t seq;
+    stream.next(seq);
+    stream.next(m.stamp);  // the rest of the message is left unread
+  }
+};
+}  // namespace serialization
+}  // namespace ros
+
+namespace vsgrasp {
+
+namespace {
+
+constexpr const char* kCloudType = "sensor_msgs/PointCloud2";
+constexpr const char* kImageType = "sensor_msgs/Image";
+constexpr const char* kInfoType = "sensor_msgs/CameraInfo";
+
+std::string stampText(const ros::Time& t) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%u.%09u", t.sec, t.nsec);
+  return buf;
+}
+
+// "/a/b/image_raw" -> "/a/b/camera_info": image_transport's convention.
+std::string siblingInfoTopic(const std::string& topic) {
+  const auto slash = topic.rfind('/');
+  return (slash == std::string::npos ? std::string() : topic.substr(0, slash)) + "/camera_info";
+}
+
+std::string normalisedTopic(const std::string& t) { return !t.empty() && t[0] != '/' ? "/" + t : t; }
+
+PinholeIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& m, const std::string& what) {
+  PinholeIntrinsics k;
+  k.width = int(m.width);
+  k.height = int(m.height);
+  k.fx = m.K[0];
+  k.fy = m.K[4];
+  k.cx = m.K[2];
+  k.cy = m.K[5];
+  k.distortion_model = m.distortion_model.empty() ? "none" : m.distortion_model;
+  k.distortion = m.D;
+  if (!(k.fx > 0.0) || !(k.fy > 0.0)) throw Error(what + ": K has no focal lengths (an uncalibrated camera)");
+  return k;
+}
+
+struct Field {
+  std::uint32_t offset = 0;
+  bool found = false;
+};
+
+// The float32 field `name` (colour: float32 or uint32, 4 bytes either way).
+Field findField(const sensor_msgs::PointCloud2& m, const std::string& name, bool colour, const std::string& what) {
+  for (const sensor_msgs::PointField& f : m.fields) {
+    if (f.name != name) continue;
+    const bool ok = f.count == 1 && (f.datatype == sensor_msgs::PointField::FLOAT32 ||
+                                     (colour && f.datatype == sensor_msgs::PointField::UINT32));
+    if (!ok)
+      throw Error(what + ": field " + name + " has datatype " + std::to_string(int(f.datatype)) + " x " +
+                  std::to_string(f.count) + " (expected one " + (colour ? "float32 or uint32" : "float32") + ")");
+    if (std::size_t(f.offset) + 4 > m.point_step)
+      throw Error(what + ": field " + name + " at byte " + std::to_string(f.offset) + " lies outside the " +
+                  std::to_string(m.point_step) + "-byte point");
+    return {f.offset, true};
+  }
+  return {};
+}
+
+std::string fieldNames(const sensor_msgs::PointCloud2& m) {
+  std::string s;
+  for (const auto& f : m.fields) s += (s.empty() ? "" : " ") + f.name;
+  return s.empty() ? "none" : s;
+}
+
+// Organised PointCloud2 -> depth (z, NaN where a coordinate is missing) and
+// BGR colour (packed rgb's low three bytes are B, G, R on little-endian
+// data); `xyz` (CV_32FC3) too when given, for fitting intrinsics.
+void cloudToImages(const sensor_msgs::PointCloud2& m, const std::string& what, RgbdFrame& f, cv::Mat* xyz) {
+  if (m.height <= 1)
+    throw Error(what + ": unorganised cloud (" + std::to_string(m.width) + " x " + std::to_string(m.height) +
+                "): vsgrasp needs an organised cloud (height > 1, one point per pixel), e.g. a driver's "
+                "depth_registered/points");
+  if (m.is_bigendian) throw Error(what + ": big-endian cloud data is not supported");
+  const Field x = findField(m, "x", false, what), y = findField(m, "y", false, what), z = findField(m, "z", false, what);
+  if (!x.found || !y.found || !z.found) throw Error(what + ": cloud lacks x, y or z (fields: " + fieldNames(m) + ")");
+  Field c = findField(m, "rgb", true, what);
+  if (!c.found) c = findField(m, "rgba", true, what);
+  if (!c.found) throw Error(what + ": cloud has no rgb or rgba field (fields: " + fieldNames(m) + ")");
+  const std::size_t w = m.width, h = m.height;
+  if (std::size_t(m.row_step) < w * m.point_step || m.data.size() < std::size_t(m.row_step) * h)
+    throw Error(what + ": mismatched sizes: " + std::to_string(w) + " x " + std::to_string(h) + " points of " +
+                std::to_string(m.point_step) + " bytes, row_step " + std::to_string(m.row_step) + ", but " +
+                std::to_string(m.data.size()) + " bytes of data");
+  f.depth.create(int(h), int(w), CV_32FC1);
+  f.color.create(int(h), int(w), CV_8UC3);
+  if (xyz) xyz->create(int(h), int(w), CV_32FC3);
+  for (std::size_t v = 0; v < h; ++v) {
+    const std::uint8_t* row = m.data.data() + v * m.row_step;
+    float* d = f.depth.ptr<float>(int(v));
+    std::uint8_t* bgr = f.color.ptr<std::uint8_t>(int(v));
+    cv::Point3f* p = xyz ? xyz->ptr<cv::Point3f>(int(v)) : nullptr;
+    for (std::size_t u = 0; u < w; ++u, row += m.point_step) {
+      float px, py, pz;
+      std::memcpy(&px, row + x.offset, 4);
+      std::memcpy(&py, row + y.offset, 4);
+      std::memcpy(&pz, row + z.offset, 4);
+      const bool valid = std::isfinite(px) && std::isfinite(py) && std::isfinite(pz) && pz > 0.f;
+      d[u] = valid ? pz : NAN;
+      std::memcpy(bgr + 3 * u, row + c.offset, 3);
+      if (p) p[u] = valid ? cv::Point3f(px, py, pz) : cv::Point3f(NAN, NAN, NAN);
+    }
+  }
+}
+
+void checkImage(const sensor_msgs::Image& m, int bytes_per_pixel, const std::string& what) {
+  if (m.is_bigendian && bytes_per_pixel > 1) throw Error(what + ": big-endian image data is not supported");
+  if (m.width == 0 || m.height == 0 || std::size_t(m.step) < std::size_t(m.width) * bytes_per_pixel ||
+      m.data.size() < std::size_t(m.step) * m.height)
+    throw Error(what + ": mismatched sizes: " + std::to_string(m.width) + " x " + std::to_string(m.height) + " " +
+                m.encoding + ", step " + std::to_string(m.step) + ", but " + std::to_string(m.data.size()) +
+                " bytes of data");
+}
+
+cv::Mat colourImage(const sensor_msgs::Image& m, const std::string& what) {
+  if (m.encoding != "rgb8" && m.encoding != "bgr8")
+    throw Error(what + ": colour encoding '" + m.encoding + "' is not supported (rgb8 or bgr8)");
+  checkImage(m, 3, what);
+  const cv::Mat in(int(m.height), int(m.width), CV_8UC3, const_cast<std::uint8_t*>(m.data.data()), m.step);
+  cv::Mat out(in.size(), CV_8UC3);
+  if (m.encoding == "bgr8") {
+    in.copyTo(out);
+  } else {
+    for (int v = 0; v < in.rows; ++v) {
+      const std::uint8_t* s = in.ptr<std::uint8_t>(v);
+      std::uint8_t* d = out.ptr<std::uint8_t>(v);
+      for (int u = 0; u < in.cols; ++u, s += 3, d += 3) d[0] = s[2], d[1] = s[1], d[2] = s[0];
+    }
+  }
+  return out;
+}
+
+// 16UC1: millimetres (the OpenNI / RealSense drivers' raw depth); 32FC1:
+// metres (REP 118). 0 and non-finite are missing (NaN).
+cv::Mat depthImage(const sensor_msgs::Image& m, const std::string& what) {
+  const bool mm = m.encoding == "16UC1" || m.encoding == "mono16";
+  if (!mm && m.encoding != "32FC1")
+    throw Error(what + ": depth encoding '" + m.encoding + "' is not supported (16UC1 in mm or 32FC1 in m)");
+  checkImage(m, mm ? 2 : 4, what);
+  cv::Mat out(int(m.height), int(m.width), CV_32FC1);
+  for (int v = 0; v < out.rows; ++v) {
+    const std::uint8_t* s = m.data.data() + std::size_t(v) * m.step;
+    float* d = out.ptr<float>(v);
+    for (int u = 0; u < out.cols; ++u) {
+      if (mm) {
+        std::uint16_t raw;
+        std::memcpy(&raw, s + 2 * u, 2);
+        d[u] = raw ? float(raw) * 0.001f : NAN;
+      } else {
+        float z;
+        std::memcpy(&z, s + 4 * u, 4);
+        d[u] = std::isfinite(z) && z > 0.f ? z : NAN;
+      }
+    }
+  }
+  return out;
+}
+
+struct StampedInfo {
+  ros::Time stamp;
+  PinholeIntrinsics k;
+};
+
+// The CameraInfo nearest in stamp, whatever the distance: a recording's
+// intrinsics do not change, and drivers publish one per image.
+const StampedInfo& nearestInfo(const std::vector<StampedInfo>& infos, const ros::Time& t) {
+  auto it = std::lower_bound(infos.begin(), infos.end(), t,
+                             [](const StampedInfo& i, const ros::Time& s) { return i.stamp < s; });
+  if (it == infos.end()) return infos.back();
+  if (it != infos.begin() && (t - std::prev(it)->stamp) < (it->stamp - t)) return *std::prev(it);
+  return *it;
+}
+
+}  // namespace
+
+struct BagFrameSource::Impl {
+  std::string path;
+  rosbag::Bag bag;
+  std::map<std::string, std::string> types;  // topic -> message type
+  bool clouds = true;
+  std::string cloud_topic, color_topic, depth_topic, info_topic;
+  std::vector<StampedInfo> infos;  // sorted by stamp
+  std::string intrinsics_origin;
+  std::optional<PinholeIntrinsics> fitted;  // clouds without CameraInfo: from the first cloud
+  // Clouds: streamed in bag order.
+  std::unique_ptr<rosbag::View> view;
+  rosbag::View::iterator it;
+  long count = 0;
+  // Image pairs: the matched colour and depth messages, in depth stamp order.
+  // (MessageInstance is not assignable: indices into the two lists.)
+  std::vector<rosbag::MessageInstance> color_msgs, depth_msgs;
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  std::size_t next = 0;
+  long unmatched_depth = 0;
+  double tolerance_s = 0.0;
+
+  std::string at(const std::string& topic) const { return path + ": topic " + topic; }
+
+  // Runs a rosbag call; its exceptions (ros::Exception, std::runtime_error)
+  // become vsgrasp::Error naming the file and topic.
+  template <typename F>
+  auto guarded(const std::string& what, F&& f) -> decltype(f()) {
+    try {
+      return f();
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error(what + ": " + e.what());
+    }
+  }
+
+  std::string topicList() const {
+    std::string s;
+    for (const auto& [t, type] : types) s += (s.empty() ? "" : ", ") + t + " (" + type + ")";
+    return s.empty() ? "none: the bag holds no messages" : s;
+  }
+
+  void requireTopic(const std::string& topic, const char* type) const {
+    const auto t = types.find(topic);
+    if (t == types.end()) throw Error(at(topic) + ": no such topic; the bag has " + topicList());
+    if (t->second != type) throw Error(at(topic) + ": holds " + t->second + ", expected " + type);
+  }
+
+  void readInfos(const std::string& topic) {
+    guarded(at(topic), [&] {
+      rosbag::View v(bag, rosbag::TopicQuery(topic));
+      for (const rosbag::MessageInstance& mi : v) {
+        const auto m = mi.instantiate<sensor_msgs::CameraInfo>();
+        if (!m) throw Error(at(topic) + ": CameraInfo of another message version (md5sum " + mi.getMD5Sum() + ")");
+        infos.push_back({m->header.stamp, toIntrinsics(*m, at(topic) + " at " + stampText(m->header.stamp))});
+      }
+    });
+    std::stable_sort(infos.begin(), infos.end(), [](const StampedInfo& a, const StampedInfo& b) { return a.stamp < b.stamp; });
+  }
+
+  void openClouds(const std::string& topic) {
+    cloud_topic = topic;
+    requireTopic(topic, kCloudType);
+    // A CameraInfo beside the cloud (a driver's depth_registered/camera_info,
+    // or ours) gives exact intrinsics; otherwise the first cloud's grid.
+    const std::string info = siblingInfoTopic(topic);
+    if (const auto t = types.find(info); t != types.end() && t->second == kInfoType) {
+      readInfos(info);
+      if (!infos.empty()) info_topic = info;
+    }
+    intrinsics_origin = info_topic.empty() ? "estimated from the first cloud's XYZ grid" : "from " + info_topic;
+    guarded(at(topic), [&] {
+      view = std::make_unique<rosbag::View>(bag, rosbag::TopicQuery(topic));
+      count = long(view->size());
+      it = view->begin();
+    });
+  }
+
+  // Each depth image takes the colour image nearest in stamp if it is within
+  // half a frame period (the median step between depth stamps; 1/30 s for a
+  // single image): registered streams of one camera share stamps or are
+  // offset by less than that. Depth images without such a colour image are
+  // skipped and counted.
+  void openImages(const std::string& color, const std::string& depth, const std::string& info) {
+    clouds = false;
+    color_topic = color, depth_topic = depth;
+    requireTopic(color, kImageType);
+    requireTopic(depth, kImageType);
+    if (!info.empty()) {
+      info_topic = info;
+    } else {
+      for (const std::string& t : {siblingInfoTopic(depth), siblingInfoTopic(color)})
+        if (types.count(t)) {
+          info_topic = t;
+          break;
+        }
+      if (info_topic.empty())
+        throw Error(path + ": topics " + color + "," + depth + ": no CameraInfo at " + siblingInfoTopic(depth) + " or " +
+                    siblingInfoTopic(color) + "; name it as a third topic (the bag has " + topicList() + ")");
+    }
+    requireTopic(info_topic, kInfoType);
+    readInfos(info_topic);
+    if (infos.empty()) throw Error(at(info_topic) + ": holds no messages");
+    intrinsics_origin = "from " + info_topic;
+    using Stamped = std::pair<ros::Time, std::size_t>;  // stamp, index into msgs
+    auto stamps = [&](const std::string& topic, std::vector<rosbag::MessageInstance>& msgs) {
+      return guarded(at(topic), [&] {
+        std::vector<Stamped> out;
+        rosbag::View v(bag, rosbag::TopicQuery(topic));
+        for (const rosbag::MessageInstance& mi : v) {
+          out.emplace_back(mi.instantiate<StampOnly>()->stamp, msgs.size());
+          msgs.push_back(mi);
+        }
+        std::stable_sort(out.begin(), out.end(), [](const Stamped& a, const Stamped& b) { return a.first < b.first; });
+        return out;
+      });
+    };
+    const std::vector<Stamped> c = stamps(color, color_msgs), d = stamps(depth, depth_msgs);
+    std::vector<double> steps;
+    for (std::size_t i = 1; i < d.size(); ++i) steps.push_back((d[i].first - d[i - 1].first).toSec());
+    double period = 1.0 / 30.0;
+    if (!steps.empty()) {
+      std::nth_element(steps.begin(), steps.begin() + long(steps.size() / 2), steps.end());
+      if (steps[steps.size() / 2] > 0) period = steps[steps.size() / 2];
+    }
+    tolerance_s = period / 2;
+    for (const Stamped& depth_msg : d) {
+      auto it = std::lower_bound(c.begin(), c.end(), depth_msg.first,
+                                 [](const Stamped& s, const ros::Time& t) { return s.first < t; });
+      const Stamped* best = nullptr;
+      double best_dt = tolerance_s;
+      for (auto cand : {it, it == c.begin() ? c.end() : std::prev(it)}) {
+        if (cand == c.end()) continue;
+        const double dt = std::abs((cand->first - depth_msg.first).toSec());
+        if (dt <= best_dt) best = &*cand, best_dt = dt;
+      }
+      if (best)
+        pairs.emplace_back(best->second, depth_msg.second);
+      else
+        ++unmatched_depth;
+    }
+  }
+
+  std::optional<RgbdFrame> nextCloud() {
+    const std::string what_topic = at(cloud_topic);
+    return guarded(what_topic, [&]() -> std::optional<RgbdFrame> {
+      if (it == view->end()) return std::nullopt;
+      const auto m = it->instantiate<sensor_msgs::PointCloud2>();
+      if (!m) throw Error(what_topic + ": PointCloud2 of another message version (md5sum " + it->getMD5Sum() + ")");
+      const std::string what = what_topic + " at " + stampText(m->header.stamp);
+      RgbdFrame f;
+      cv::Mat xyz;
+      const bool fit = info_topic.empty() && !fitted;
+      cloudToImages(*m, what, f, fit ? &xyz : nullptr);
+      if (fit) fitted = estimateIntrinsics(xyz, what).intrinsics;
+      if (!info_topic.empty()) {
+        f.intrinsics = nearestInfo(infos, m->header.stamp).k;
+        if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
+          throw Error(what + ": mismatched sizes: cloud " + std::to_string(f.depth.cols) + " x " +
+                      std::to_string(f.depth.rows) + ", " + info_topic + " " + std::to_string(f.intrinsics.width) +
+                      " x " + std::to_string(f.intrinsics.height));
+      } else {
+        f.intrinsics = *fitted;
+        if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
+          throw Error(what + ": mismatched sizes: cloud " + std::to_string(f.depth.cols) + " x " +
+                      std::to_string(f.depth.rows) + ", the first cloud " + std::to_string(f.intrinsics.width) +
+                      " x " + std::to_string(f.intrinsics.height));
+      }
+      f.stamp_s = m->header.stamp.toSec();
+      if (!m->header.frame_id.empty()) f.frame_id = m->header.frame_id;
+      ++it;
+      return f;
+    });
+  }
+
+  std::optional<RgbdFrame> nextPair() {
+    if (next >= pairs.size()) return std::nullopt;
+    const rosbag::MessageInstance& cm = color_msgs[pairs[next].first];
+    const rosbag::MessageInstance& dm = depth_msgs[pairs[next].second];
+    const auto d = guarded(at(depth_topic), [&] { return dm.instantiate<sensor_msgs::Image>(); });
+    const auto c = guarded(at(color_topic), [&] { return cm.instantiate<sensor_msgs::Image>(); });
+    if (!d) throw Error(at(depth_topic) + ": Image of another message version (md5sum " + dm.getMD5Sum() + ")");
+    if (!c) throw Error(at(color_topic) + ": Image of another message version (md5sum " + cm.getMD5Sum() + ")");
+    const std::string dwhat = at(depth_topic) + " at " + stampText(d->header.stamp);
+    RgbdFrame f;
+    f.depth = depthImage(*d, dwhat);
+    f.color = colourImage(*c, at(color_topic) + " at " + stampText(c->header.stamp));
+    if (f.color.size() != f.depth.size())
+      throw Error(dwhat + ": mismatched sizes: depth " + std::to_string(f.depth.cols) + " x " +
+                  std::to_string(f.depth.rows) + ", colour (" + color_topic + ") " + std::to_string(f.color.cols) +
+                  " x " + std::to_string(f.color.rows) + ": the depth must be registered to the colour image");
+    f.intrinsics = nearestInfo(infos, d->header.stamp).k;
+    if (f.intrinsics.width == 0 && f.intrinsics.height == 0)  // some drivers leave the size out
+      f.intrinsics.width = f.depth.cols, f.intrinsics.height = f.depth.rows;
+    if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
+      throw Error(dwhat + ": mismatched sizes: depth " + std::to_string(f.depth.cols) + " x " +
+                  std::to_string(f.depth.rows) + ", " + info_topic + " " + std::to_string(f.intrinsics.width) + " x " +
+                  std::to_string(f.intrinsics.height));
+    f.stamp_s = d->header.stamp.toSec();
+    if (!d->header.frame_id.empty()) f.frame_id = d->header.frame_id;
+    ++next;
+    return f;
+  }
+};
+
+BagFrameSource::BagFrameSource(const std::string& path, const std::string& topic_spec) : impl_(std::make_unique<Impl>()) {
+  Impl& b = *impl_;
+  b.path = path;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw Error(path + ": no such file");
+  if (!fs::is_regular_file(path, ec)) throw Error(path + ": not a ROS bag file (a folder?)");
+  try {
+    b.bag.open(path, rosbag::bagmode::Read);
+    rosbag::View all(b.bag);
+    for (const rosbag::ConnectionInfo* c : all.getConnections()) b.types[c->topic] = c->datatype;
+  } catch (const std::exception& e) {
+    throw Error(path + ": not a readable ROS bag, or a truncated one (rosbag: " + std::string(e.what()) + ")");
+  }
+  std::vector<std::string> topics;
+  std::stringstream ss(topic_spec);
+  for (std::string t; std::getline(ss, t, ',');)
+    if (!t.empty()) topics.push_back(normalisedTopic(t));
+  if (topics.empty()) {  // the only PointCloud2 topic
+    for (const auto& [t, type] : b.types)
+      if (type == kCloudType) topics.push_back(t);
+    if (topics.size() != 1)
+      throw Error(path + ": " + (topics.empty() ? "no PointCloud2 topic" : "several PointCloud2 topics") +
+                  "; choose with --topic CLOUD or --topic COLOR,DEPTH[,CAMERA_INFO] (the bag has " + b.topicList() +
+                  ")");
+  }
+  if (topics.size() == 1)
+    b.openClouds(topics[0]);
+  else if (topics.size() <= 3)
+    b.openImages(topics[0], topics[1], topics.size() == 3 ? topics[2] : "");
+  else
+    throw Error(path + ": topic '" + topic_spec + "': expected CLOUD or COLOR,DEPTH[,CAMERA_INFO]");
+}
+
+BagFrameSource::~BagFrameSource() = default;
+
+std::optional<RgbdFrame> BagFrameSource::next() { return impl_->clouds ? impl_->nextCloud() : impl_->nextPair(); }
+
+long BagFrameSource::size() const { return impl_->clouds ? impl_->count : long(impl_->pairs.size()); }
+
+std::string BagFrameSource::describe() const {
+  const Impl& b = *impl_;
+  std::ostringstream s;
+  if (b.clouds) {
+    s << "ROS bag " << b.path << ", PointCloud2 " << b.cloud_topic;
+  } else {
+    s << "ROS bag " << b.path << ", Image " << b.color_topic << " + " << b.depth_topic << " (matched by stamp within "
+      << 1000.0 * b.tolerance_s << " ms";
+    if (b.unmatched_depth) s << "; " << b.unmatched_depth << " depth images without colour skipped";
+    s << ")";
+  }
+  s << ", intrinsics " << b.intrinsics_origin;
+  return s.str();
+}
+
+void registerBagFrameSource() {
+  registerFrameSourceFactory(".bag", [](const std::string& path, const FrameSourceOptions& o) {
+    return std::make_unique<BagFrameSource>(path, o.topic);
+  });
+}
+
+// ---------------------------------------------------------------------------
+
+struct BagCloudWriter::Impl {
+  std::string path, tmp, topic, info_topic, frame_id;
+  rosbag::Bag bag;
+  bool closed = false;
+  sensor_msgs::PointCloud2 cloud;  // reused: its layout is fixed
+};
+
+BagCloudWriter::BagCloudWriter(const std::string& path, const std::string& topic, const std::string& frame_id)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& w = *impl_;
+  w.path = path;
+  w.topic = normalisedTopic(topic);
+  w.info_topic = siblingInfoTopic(w.topic);
+  w.frame_id = frame_id;
+  if (w.topic.size() < 2 || w.topic == w.info_topic)
+    throw Error(path + ": topic '" + topic + "' is not a usable point cloud topic name");
+  const fs::path dest(path);
+  std::error_code ec;
+  if (dest.has_parent_path() && !fs::is_directory(dest.parent_path(), ec))
+    throw Error(path + ": folder " + dest.parent_path().string() + " does not exist");
+  w.tmp = (dest.parent_path() / (".tmp-" + dest.filename().string())).string();
+  try {
+    w.bag.open(w.tmp, rosbag::bagmode::Write);
+  } catch (const std::exception& e) {
+    throw Error(path + ": cannot write (" + e.what() + ")");
+  }
+  auto field = [](const char* name, std::uint32_t offset) {
+    sensor_msgs::PointField f;
+    f.name = name;
+    f.offset = offset;
+    f.datatype = sensor_msgs::PointField::FLOAT32;
+    f.count = 1;
+    return f;
+  };
+  w.cloud.fields = {field("x", 0), field("y", 4), field("z", 8), field("rgb", 12)};
+  w.cloud.point_step = 16;
+  w.cloud.is_bigendian = false;
+  w.cloud.is_dense = false;
+}
+
+BagCloudWriter::~BagCloudWriter() {
+  if (impl_->closed) return;
+  try {
+    impl_->bag.close();
+  } catch (...) {
+  }
+  std::error_code ec;
+  fs::remove(impl_->tmp, ec);
+}
+
+void BagCloudWriter::add(const RgbdFrame& frame) {
+  Impl& w = *impl_;
+  if (w.closed) throw Error(w.path + ": add() after close()");
+  validateFrame(frame, w.path);
+  if (!(frame.stamp_s >= 0.0)) throw Error(w.path + ": frame stamp " + std::to_string(frame.stamp_s) + " s is negative");
+  sensor_msgs::PointCloud2& m = w.cloud;
+  const int width = frame.width(), height = frame.height();
+  m.header.stamp = ros::Time(frame.stamp_s);
+  m.header.frame_id = w.frame_id;
+  m.width = std::uint32_t(width);
+  m.height = std::uint32_t(height);
+  m.row_step = m.point_step * m.width;
+  m.data.resize(std::size_t(m.row_step) * m.height);
+  const PinholeIntrinsics& k = frame.intrinsics;
+  for (int v = 0; v < height; ++v) {
+    const float* d = frame.depth.ptr<float>(v);
+    const std::uint8_t* bgr = frame.color.ptr<std::uint8_t>(v);
+    std::uint8_t* out = m.data.data() + std::size_t(v) * m.row_step;
+    for (int u = 0; u < width; ++u, out += 16) {
+      const float z = d[u];
+      const bool valid = std::isfinite(z) && z > 0.f;
+      const float p[3] = {valid ? float((u - k.cx) * z / k.fx) : NAN, valid ? float((v - k.cy) * z / k.fy) : NAN,
+                          valid ? z : NAN};
+      std::memcpy(out, p, 12);
+      const std::uint8_t rgb[4] = {bgr[3 * u], bgr[3 * u + 1], bgr[3 * u + 2], 0};  // 0x00RRGGBB, little-endian
+      std::memcpy(out + 12, rgb, 4);
+    }
+  }
+  sensor_msgs::CameraInfo info;
+  info.header = m.header;
+  info.width = m.width;
+  info.height = m.height;
+  info.distortion_model = k.distortion_model;
+  info.D = k.distortion;
+  info.K = {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1};
+  info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  info.P = {k.fx, 0, k.cx, 0, 0, k.fy, k.cy, 0, 0, 0, 1, 0};
+  // Bag record times must be after ros::TIME_MIN; a stamp of 0 (a
+  // simulation's first frame) is recorded at it, its header keeps 0.
+  const ros::Time t = std::max(m.header.stamp, ros::TIME_MIN);
+  try {
+    w.bag.write(w.topic, t, m);
+    w.bag.write(w.info_topic, t, info);
+  } catch (const std::exception& e) {
+    throw Error(w.path + ": topic " + w.topic + ": cannot write (" + e.what() + ")");
+  }
+}
+
+void BagCloudWriter::close() {
+  Impl& w = *impl_;
+  if (w.closed) return;
+  try {
+    w.bag.close();
+  } catch (const std::exception& e) {
+    throw Error(w.path + ": cannot write (" + e.what() + ")");
+  }
+  w.closed = true;
+  std::error_code ec;
+  fs::rename(w.tmp, w.path, ec);
+  if (ec) {
+    fs::remove(w.tmp, ec);
+    throw Error(w.path + ": cannot move the written bag into place: " + ec.message());
+  }
+}
+
+}  // namespace vsgrasp
