@@ -52,3 +52,12 @@ target_include_directories(vsgrasp_pcl_peer PRIVATE $<TARGET_PROPERTY:vsgrasp_cl
 target_compile_definitions(vsgrasp_pcl_peer PRIVATE $<TARGET_PROPERTY:vsgrasp_clouds,INTERFACE_COMPILE_DEFINITIONS>)
 target_link_libraries(vsgrasp_pcl_peer PRIVATE ${PCL_FEATURES_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES})
 add_dependencies(vsgrasp vsgrasp_pcl_peer)
+
+# `bench read` times any frame source; ROS bags (drivers/rosbag) only with VSGRASP_WITH_ROSBAG.
+target_sources(vsgrasp PRIVATE cli/cmd_bench_read.cpp)
+if(VSGRASP_WITH_ROSBAG)
+  target_link_libraries(vsgrasp PRIVATE vsgrasp_rosbag)
+  target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_ROSBAG=1)
+else()
+  target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_ROSBAG=0)
+endif()

@@ -1,5 +1,6 @@
-// `vsgrasp bench segment PATH... [--json]`: ROI pipeline speed and, on frames
-// with a `label` field (mOSD), object recall and precision, side by side with
+// `vsgrasp bench segment PATH... [--json]`: ROI pipeline speed (PCD files or
+// folders, ROS bags) and, on frames with a `label` field (mOSD), object
+// recall and precision, side by side with
 // PCL's organised segmentation and PCL's supervoxels + LCCP on the same frames,
 // all scored the same way, per set of frames (each PATH, or --sets, or the
 // mOSD categories) and overall. One thread.
@@ -38,7 +39,7 @@ namespace {
 
 struct Options {
   std::vector<std::string> paths;
-  std::string config_dir = defaultConfigDir(), organise;
+  std::string config_dir = defaultConfigDir(), organise, topic;
   int repeats = 3;
   bool json = false, no_peer = false, verbose = false;
   std::vector<std::string> sets, peers{"organised", "lccp"};
@@ -163,16 +164,57 @@ constexpr MosdCategory kMosdCategories[] = {{"boxes", 0, 16, 0, 15},
                                             {"occluded_objects", 25, 32, 24, 30},
                                             {"cylindric_objects", 33, 44, 31, 42}};
 
+// A ROS bag's frames are named BAG#N (N from 0) and read in order from one
+// open source; PCD files are read whole (with their labels, if any).
+bool isBag(const std::string& path) { return fs::path(path).extension() == ".bag"; }
+
+class FrameLoader {
+ public:
+  FrameLoader(const Options& o, const std::optional<PinholeIntrinsics>& organise) : o_(o), organise_(organise) {}
+  PcdContents load(const std::string& name) {
+    const auto hash = name.rfind('#');
+    if (hash == std::string::npos || !isBag(name.substr(0, hash))) return readOrganizedPcd(name, organise_);
+    const std::string bag = name.substr(0, hash);
+    const long index = std::stol(name.substr(hash + 1));
+    if (bag != bag_ || index < next_) {  // frames are asked for in order: reopen only for another bag
+      source_ = openFrameSource(bag, frameSourceOptions("", o_.topic));
+      bag_ = bag, next_ = 0;
+    }
+    std::optional<RgbdFrame> f;
+    for (; next_ <= index; ++next_) f = source_->next();
+    if (!f) throw Error(name + ": the bag holds fewer frames than it said");
+    PcdContents pcd;
+    pcd.cloud = frameToCloud(*f);
+    return pcd;
+  }
+
+ private:
+  const Options& o_;
+  std::optional<PinholeIntrinsics> organise_;
+  std::string bag_;
+  std::unique_ptr<FrameSource> source_;
+  long next_ = 0;
+};
+
+std::vector<std::string> framesOf(const Options& o, const std::string& path) {
+  if (!isBag(path)) return PcdFolderSource(path).files();
+  std::vector<std::string> names;
+  const long n = openFrameSource(path, frameSourceOptions("", o.topic))->size();
+  for (long i = 0; i < n; ++i) names.push_back(path + "#" + std::to_string(i));
+  if (names.empty()) throw Error(path + ": holds no frames");
+  return names;
+}
+
 std::vector<FrameSet> frameSets(const Options& o) {
   std::vector<FrameSet> by_path;
   std::vector<std::string> all;
   for (const auto& p : o.paths) {
-    PcdFolderSource src(p);
+    const std::vector<std::string> files = framesOf(o, p);
     std::string name = p;
     for (const FrameSet& s : by_path)
       if (s.name == p) name = p + "#" + std::to_string(by_path.size() + 1);  // the same PATH twice
-    by_path.push_back({name, src.files()});
-    all.insert(all.end(), src.files().begin(), src.files().end());
+    by_path.push_back({name, files});
+    all.insert(all.end(), files.begin(), files.end());
   }
   if (o.split_mosd) {
     std::vector<FrameSet> sets;
@@ -493,8 +535,9 @@ void run(const Options& o) {
   b.variants.push_back({"fixed_thresholds", fixed, RoiExtractor(fixed), {}, {}, {}, {}, {}, {}});
   for (Variant& v : b.variants) v.t.sets.resize(b.sets.size());
   for (Peer& p : b.peers) p.t.sets.resize(b.sets.size());
+  FrameLoader loader(o, organise);
   for (const auto& [file, set] : b.files) {
-    const PcdContents pcd = readOrganizedPcd(file, organise);
+    const PcdContents pcd = loader.load(file);
     if (pcd.organised) reportOrganised(file, *pcd.organised, *organise);
     b.labelled = b.labelled || !pcd.labels.empty();
     // Every method is scored against the same truth: the variants differ in
@@ -516,10 +559,11 @@ void run(const Options& o) {
 void addBenchSegmentCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("segment", "ROI pipeline time per stage; recall/precision on labelled PCD per set; PCL peers");
   auto o = std::make_shared<Options>();
-  cmd->add_option("PATH", o->paths, "PCD files or folders")->required();
+  cmd->add_option("PATH", o->paths, "PCD files or folders, or ROS bags (see --topic)")->required();
   cmd->add_option("--repeats", o->repeats, "runs per frame")->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   addOrganiseOption(cmd, o->organise);
+  addTopicOption(cmd, o->topic);
   auto* no_peer = cmd->add_flag("--no-peer", o->no_peer, "skip PCL's segmentations (= --peers none)");
   cmd->add_option("--peers", o->peers, "PCL peers to run: organised, lccp, lccp_ec_sc, or none")
       ->delimiter(',')

@@ -1,4 +1,5 @@
-// `vsgrasp info PATH [--organise SPEC] [--json]`: what a PCD file, TUM folder or PNG pair holds.
+// `vsgrasp info PATH [--organise SPEC] [--topic TOPIC] [--json]`: what a PCD file, TUM folder, PNG pair or
+// ROS bag holds.
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -89,8 +90,8 @@ Info infoOfPcd(const std::string& path, const std::optional<PinholeIntrinsics>& 
   return info;
 }
 
-Info infoOfSource(const std::string& path, const std::string& organise) {
-  auto source = openFrameSource(path, frameSourceOptions(organise));
+Info infoOfSource(const std::string& path, const std::string& organise, const std::string& topic) {
+  auto source = openFrameSource(path, frameSourceOptions(organise, topic));
   auto frame = source->next();
   if (!frame) throw Error(path + ": holds no frames");
   Info info;
@@ -105,11 +106,11 @@ Info infoOfSource(const std::string& path, const std::string& organise) {
   return info;
 }
 
-void run(const std::string& path, const std::string& organise, bool json) {
+void run(const std::string& path, const std::string& organise, const std::string& topic, bool json) {
   const std::optional<PinholeIntrinsics> k = organiseIntrinsics(organise);  // bad spec: fail first
   std::error_code ec;
   const bool pcd_file = fs::is_regular_file(path, ec) && fs::path(path).extension() == ".pcd";
-  const Info info = pcd_file ? infoOfPcd(path, k) : infoOfSource(path, organise);
+  const Info info = pcd_file ? infoOfPcd(path, k) : infoOfSource(path, organise, topic);
   if (json) {
     nlohmann::json j;
     j["path"] = path;
@@ -167,14 +168,15 @@ void run(const std::string& path, const std::string& organise, bool json) {
 }  // namespace
 
 void addInfoCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("info", "Describe a PCD file, a PCD or TUM RGB-D folder, or a PNG-pair folder");
+  auto* cmd = app.add_subcommand("info", "Describe a PCD file, a PCD or TUM RGB-D folder, a PNG-pair folder or a ROS bag");
   auto path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
-  auto organise = std::make_shared<std::string>();
+  auto organise = std::make_shared<std::string>(), topic = std::make_shared<std::string>();
   cmd->add_option("PATH", *path, "file or folder")->required();
   addOrganiseOption(cmd, *organise);
+  addTopicOption(cmd, *topic);
   cmd->add_flag("--json", *json, "print one JSON object");
-  cmd->callback([path, organise, json] { run(*path, *organise, *json); });
+  cmd->callback([path, organise, topic, json] { run(*path, *organise, *topic, *json); });
 }
 
 }  // namespace vsgrasp::cli

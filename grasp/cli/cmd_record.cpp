@@ -1,12 +1,17 @@
 // `vsgrasp record`: frames from a source (the simulation, an OpenNI2 device,
-// a recorded dataset) into a TUM RGB-D folder.
+// a recorded dataset) into a TUM RGB-D folder and/or a ROS bag.
 #include <memory>
+#include <optional>
 
 #include "commands.h"
+#include "frame_options.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/tum.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
+#if VSGRASP_WITH_ROSBAG
+#include "vsgrasp/rosbag/bag_frame_source.h"
+#endif
 #if VSGRASP_WITH_SIM
 #include "sim_options.h"
 #include "vsgrasp/sim/sim_cell.h"
@@ -18,9 +23,52 @@ namespace {
 
 struct RecordOptions {
   std::string source = "sim", out, object = "water_bottle", config_dir = defaultConfigDir(), scene, sensor;
+  std::string topic;  // of a bag --source
+  std::string to_bag, bag_topic = "/camera/depth_registered/points", frame_id = "camera_rgb_optical_frame";
   int frames = 30;
   std::uint64_t seed = 1;
 };
+
+// Where the frames go: a TUM folder (--out), a bag (--to-bag), or both.
+class Outputs {
+ public:
+  explicit Outputs(const RecordOptions& o) {
+    if (o.out.empty() && o.to_bag.empty()) throw Error("record: give --out FOLDER (TUM RGB-D) and/or --to-bag OUT.bag");
+    if (!o.to_bag.empty()) {
+#if VSGRASP_WITH_ROSBAG
+      bag_.emplace(o.to_bag, o.bag_topic, o.frame_id);
+#else
+      throw Error(o.to_bag + ": --to-bag: this vsgrasp was built without ROS bag support (VSGRASP_WITH_ROSBAG=OFF)");
+#endif
+    }
+    if (!o.out.empty()) tum_.emplace(o.out);
+  }
+  void add(const RgbdFrame& f) {
+    if (tum_) tum_->add(f);
+#if VSGRASP_WITH_ROSBAG
+    if (bag_) bag_->add(f);
+#endif
+  }
+  void close() {
+    if (tum_) tum_->close();
+#if VSGRASP_WITH_ROSBAG
+    if (bag_) bag_->close();  // renamed into place only now
+#endif
+  }
+
+ private:
+  std::optional<TumWriter> tum_;
+#if VSGRASP_WITH_ROSBAG
+  std::optional<BagCloudWriter> bag_;
+#endif
+};
+
+std::string describeOutputs(const RecordOptions& o) {
+  std::string s;
+  if (!o.out.empty()) s = o.out + " (TUM RGB-D layout)";
+  if (!o.to_bag.empty()) s += (s.empty() ? "" : " and ") + o.to_bag + " (ROS bag, PointCloud2 " + o.bag_topic + ")";
+  return s;
+}
 
 void runRecord(const RecordOptions& o) {
 #if VSGRASP_WITH_SIM
@@ -39,9 +87,9 @@ void runRecord(const RecordOptions& o) {
   } else if (o.source == "openni2") {
     camera = std::make_unique<OpenNI2Camera>();
   } else {
-    camera = std::make_unique<DatasetCamera>(o.source);
+    camera = std::make_unique<DatasetCamera>(o.source, frameSourceOptions("", o.topic));
   }
-  TumWriter writer(o.out);
+  Outputs writer(o);
   int n = 0;
   for (; n < o.frames; ++n) {
     if (auto* ds = dynamic_cast<DatasetCamera*>(camera.get())) {
@@ -56,17 +104,21 @@ void runRecord(const RecordOptions& o) {
     writer.add(camera->grab());
   }
   writer.close();
-  std::printf("recorded %d frames from %s into %s (TUM RGB-D layout)\n", n, camera->name().c_str(), o.out.c_str());
+  std::printf("recorded %d frames from %s into %s\n", n, camera->name().c_str(), describeOutputs(o).c_str());
 }
 
 }  // namespace
 
 void addRecordCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("record", "Record frames from a source into a TUM RGB-D folder");
+  auto* cmd = app.add_subcommand("record", "Record frames from a source into a TUM RGB-D folder and/or a ROS bag");
   auto o = std::make_shared<RecordOptions>();
-  cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair)")->capture_default_str();
+  cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair, ROS bag)")->capture_default_str();
+  addTopicOption(cmd, o->topic);
   cmd->add_option("--frames", o->frames, "frames to record")->check(CLI::Range(1, 1000000))->capture_default_str();
-  cmd->add_option("--out", o->out, "output folder")->required();
+  cmd->add_option("--out", o->out, "output folder (TUM RGB-D layout)");
+  cmd->add_option("--to-bag", o->to_bag, "output ROS bag: organised PointCloud2 + CameraInfo, written whole or not at all");
+  cmd->add_option("--bag-topic", o->bag_topic, "--to-bag: PointCloud2 topic (CameraInfo beside it)")->capture_default_str();
+  cmd->add_option("--frame-id", o->frame_id, "--to-bag: header frame_id")->capture_default_str();
   cmd->add_option("--object", o->object, "sim: object on the table")->capture_default_str();
   cmd->add_option("--seed", o->seed, "sim: placement and noise seed")->capture_default_str();
   cmd->add_option("--scene", o->scene, "sim: MJCF scene file instead of sim.yaml's scene");

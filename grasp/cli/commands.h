@@ -10,6 +10,7 @@ void addInfoCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
 void addSegmentCommand(CLI::App& app);
 void addBenchSegmentCommand(CLI::App& bench);
+void addBenchReadCommand(CLI::App& bench);
 void addFeaturesCommand(CLI::App& app);
 void addBenchFeaturesCommand(CLI::App& bench);
 void addDbCommand(CLI::App& app);

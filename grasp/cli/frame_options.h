@@ -36,14 +36,24 @@ inline bool mosdLabelSelects(std::uint32_t label, int selected) {
   return selected % 10 == 0 ? int(label / 10) == selected / 10 : int(label) == selected;
 }
 
-inline FrameSourceOptions frameSourceOptions(const std::string& spec) {
+inline FrameSourceOptions frameSourceOptions(const std::string& spec, const std::string& topic = "") {
   FrameSourceOptions o;
   o.organise = organiseIntrinsics(spec);
   if (o.organise) {
     const PinholeIntrinsics k = *o.organise;
     o.on_organise = [k](const std::string& file, const OrganiseStats& s) { reportOrganised(file, s, k); };
   }
+  o.topic = topic;
   return o;
+}
+
+// `--topic` for every command that reads frames: which stream of a ROS bag
+// (drivers/rosbag/include/vsgrasp/rosbag/bag_frame_source.h).
+inline void addTopicOption(CLI::App* cmd, std::string& topic) {
+  cmd->add_option("--topic", topic,
+                  "ROS bag: an organised PointCloud2 topic (e.g. /camera/depth_registered/points), or COLOR,DEPTH[,INFO] "
+                  "Image topics (e.g. /camera/color/image_raw,/camera/aligned_depth_to_color/image_raw; CameraInfo "
+                  "from the depth topic's namespace unless INFO names it); default: the bag's only PointCloud2 topic");
 }
 
 }  // namespace vsgrasp::cli

@@ -5,9 +5,15 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/heap_tuning.h"
 #include "vsgrasp/version.h"
+#if VSGRASP_WITH_ROSBAG
+#include "vsgrasp/rosbag/bag_frame_source.h"
+#endif
 
 int main(int argc, char** argv) {
   vsgrasp::tuneHeapForLargeBuffers();  // first frames as fast as later ones
+#if VSGRASP_WITH_ROSBAG
+  vsgrasp::registerBagFrameSource();  // openFrameSource() reads *.bag from here on
+#endif
   CLI::App app{"vsgrasp: depth-based visual servoing and grasping with a low-accuracy arm"};
   app.set_version_flag("--version", std::string("vsgrasp ") + VSGRASP_VERSION);
   app.require_subcommand(1);
@@ -20,6 +26,7 @@ int main(int argc, char** argv) {
     auto* bench = app.add_subcommand("bench", "Benchmarks: figures and ratios measured in one run");
     bench->require_subcommand(1);
     vsgrasp::cli::addBenchSegmentCommand(*bench);
+    vsgrasp::cli::addBenchReadCommand(*bench);
     vsgrasp::cli::addBenchFeaturesCommand(*bench);
     vsgrasp::cli::addFeaturesCommand(app);
     vsgrasp::cli::addBenchDbCommand(*bench);
