@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # ROS bags from the command line: `record --to-bag` from a small source, then
 # `info`, `bench read` and `bench segment` on that bag, and bad bags.
-# Usage: test_rosbag_cli.sh VSGRASP_BINARY. Exit 77 (skipped) when vsgrasp
+# Usage: test_rosbag_cli.sh VSGRASP_BINARY [VIEWER_BINARY]. Exit 77 (skipped) when vsgrasp
 # was built without ROS bag support.
 set -u
 bin="$1"
+viewer="${2:-}"
 . "$(dirname "${BASH_SOURCE[0]}")/check.sh"
 
 touch "$tmp/probe.bag"
@@ -29,6 +30,13 @@ check tum-written 0 "rgb/" -- cat "$tmp/tum/rgb.txt"
 check info-two 0 "PointCloud2 /cam/points" -- "$bin" info "$tmp/two.bag" --topic /cam/points
 check bench-read 0 "read: [0-9.]+ frames/s" -- "$bin" bench read "$tmp/one.bag" --passes 1
 check bench-segment-bag 0 "ROI pipeline on 1 frames" -- "$bin" bench segment "$tmp/one.bag" --repeats 1 --no-peer
+# The viewer reads the bag too (under a virtual display, where xvfb-run exists).
+if [ -n "$viewer" ] && command -v xvfb-run >/dev/null; then
+  check viewer-bag 0 "wrote .*view.png \(640x480\): ROS bag .*one.bag, PointCloud2 /camera/depth_registered/points" -- \
+    xvfb-run -a "$viewer" "$tmp/one.bag" --screenshot "$tmp/view.png"
+else
+  echo "note: viewer-bag not run (no viewer binary given or no xvfb-run)"
+fi
 # Errors name the file and the topic; a failed record leaves no bag behind.
 check no-such-topic 1 "one.bag: topic /nope: no such topic; the bag has .*/camera/depth_registered/points" -- \
   "$bin" info "$tmp/one.bag" --topic /nope

@@ -9,8 +9,14 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/version.h"
 #include "vsgrasp/viewer/scene_viewer.h"
+#if VSGRASP_WITH_ROSBAG
+#include "vsgrasp/rosbag/bag_frame_source.h"
+#endif
 
 int main(int argc, char** argv) {
+#if VSGRASP_WITH_ROSBAG
+  vsgrasp::registerBagFrameSource();  // dataset sources may be *.bag, as in vsgrasp
+#endif
   CLI::App app{"vsgrasp-viewer: organised clouds with ROIs, metric boxes, object estimate, finger spaces E1/E2,\n"
                "gripper estimate and camera frustum. Keys: h lists them."};
   app.set_version_flag("--version", std::string("vsgrasp-viewer ") + VSGRASP_VERSION);
