@@ -56,6 +56,17 @@ endif()
 
 include(scripts/cmake/VsgraspInstall.cmake)  # CMake helpers live in scripts/: the top level is fixed
 
+# A program whose frame sources may be ROS bags: links the reader when it is built
+# and tells main() (VSGRASP_WITH_ROSBAG 0/1) whether to register it.
+function(vsgrasp_reads_bags target)
+  if(VSGRASP_WITH_ROSBAG)
+    target_link_libraries(${target} PRIVATE vsgrasp_rosbag)
+    target_compile_definitions(${target} PRIVATE VSGRASP_WITH_ROSBAG=1)
+  else()
+    target_compile_definitions(${target} PRIVATE VSGRASP_WITH_ROSBAG=0)
+  endif()
+endfunction()
+
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/vsgrasp/version.h @ONLY)
 

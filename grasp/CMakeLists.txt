@@ -55,9 +55,4 @@ add_dependencies(vsgrasp vsgrasp_pcl_peer)
 
 # `bench read` times any frame source; ROS bags (drivers/rosbag) only with VSGRASP_WITH_ROSBAG.
 target_sources(vsgrasp PRIVATE cli/cmd_bench_read.cpp)
-if(VSGRASP_WITH_ROSBAG)
-  target_link_libraries(vsgrasp PRIVATE vsgrasp_rosbag)
-  target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_ROSBAG=1)
-else()
-  target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_ROSBAG=0)
-endif()
+vsgrasp_reads_bags(vsgrasp)
