@@ -32,6 +32,7 @@ add_executable(vsgrasp
   cli/cmd_record.cpp
   cli/cmd_trials.cpp
   cli/cmd_bench_dynamixel.cpp
+  cli/cmd_pan_tilt.cpp
 )
 if(VSGRASP_WITH_SIM)
   target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp cli/cmd_bench_kinematics.cpp)
@@ -42,7 +43,7 @@ else()
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=0)
 endif()
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_link_libraries(vsgrasp PRIVATE vsgrasp_dynamixel)  # bench dynamixel
+target_link_libraries(vsgrasp PRIVATE vsgrasp_dynamixel)  # pan-tilt, bench dynamixel
 vsgrasp_install_program(vsgrasp)
 
 # `bench segment`'s PCL peers: pcl_features and pcl_segmentation load only

@@ -58,6 +58,10 @@ add_test(NAME bench.dynamixel
          COMMAND bash -c "set -o pipefail; \"$0\" bench dynamixel --seconds 1 | tee /dev/stderr | grep -E '^rate: [0-9.]+ Hz$' >/dev/null"
                  $<TARGET_FILE:vsgrasp>)
 set_tests_properties(bench.dynamixel PROPERTIES TIMEOUT 60)
+# `vsgrasp pan-tilt` (the mount's bring-up) on the simulated bus, a missing port, bad config values.
+add_test(NAME cli.pan_tilt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_pan_tilt_cli.sh $<TARGET_FILE:vsgrasp>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.pan_tilt PROPERTIES TIMEOUT 60)
 
 vsgrasp_test(test_grasp
   grasp/test_grasp.cpp)

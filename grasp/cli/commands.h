@@ -23,6 +23,7 @@ void addGraspCommand(CLI::App& app);
 void addBenchPerceptionCommand(CLI::App& bench);
 void addBenchKinematicsCommand(CLI::App& bench);
 void addBenchDynamixelCommand(CLI::App& bench);
+void addPanTiltCommand(CLI::App& app);
 void addTrialsCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 // Built without the simulation: the simulation's commands say so instead.

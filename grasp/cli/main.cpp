@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
     vsgrasp::cli::addFeaturesCommand(app);
     vsgrasp::cli::addBenchDbCommand(*bench);
     vsgrasp::cli::addBenchDynamixelCommand(*bench);
+    vsgrasp::cli::addPanTiltCommand(app);
     vsgrasp::cli::addDbCommand(app);
     vsgrasp::cli::addDetectCommand(app);
     vsgrasp::cli::addRecordCommand(app);
