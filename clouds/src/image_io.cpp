@@ -92,6 +92,11 @@ cv::Mat readDepthPng(const std::string& path, double units_per_m, cv::Size expec
                 "-bit)");
   if (!expected.empty() && raw.size() != expected)
     throw Error(path + ": depth image is " + sizeText(raw.size()) + ", expected " + sizeText(expected));
+  return depthFromRaw16(raw, units_per_m);
+}
+
+cv::Mat depthFromRaw16(const cv::Mat& raw, double units_per_m) {
+  CV_Assert(raw.type() == CV_16UC1);
   cv::Mat depth(raw.size(), CV_32FC1);
   const float scale = float(1.0 / units_per_m);
   for (int v = 0; v < raw.rows; ++v) {

@@ -6,6 +6,8 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -14,6 +16,7 @@
 #include <sstream>
 
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/intrinsics_fit.h"
 
 namespace fs = std::filesystem;
@@ -180,16 +183,11 @@ cv::Mat colourImage(const sensor_msgs::Image& m, const std::string& what) {
     throw Error(what + ": colour encoding '" + m.encoding + "' is not supported (rgb8 or bgr8)");
   checkImage(m, 3, what);
   const cv::Mat in(int(m.height), int(m.width), CV_8UC3, const_cast<std::uint8_t*>(m.data.data()), m.step);
-  cv::Mat out(in.size(), CV_8UC3);
-  if (m.encoding == "bgr8") {
+  cv::Mat out;
+  if (m.encoding == "bgr8")
     in.copyTo(out);
-  } else {
-    for (int v = 0; v < in.rows; ++v) {
-      const std::uint8_t* s = in.ptr<std::uint8_t>(v);
-      std::uint8_t* d = out.ptr<std::uint8_t>(v);
-      for (int u = 0; u < in.cols; ++u, s += 3, d += 3) d[0] = s[2], d[1] = s[1], d[2] = s[0];
-    }
-  }
+  else
+    cv::cvtColor(in, out, cv::COLOR_RGB2BGR);
   return out;
 }
 
@@ -200,23 +198,17 @@ cv::Mat depthImage(const sensor_msgs::Image& m, const std::string& what) {
   if (!mm && m.encoding != "32FC1")
     throw Error(what + ": depth encoding '" + m.encoding + "' is not supported (16UC1 in mm or 32FC1 in m)");
   checkImage(m, mm ? 2 : 4, what);
-  cv::Mat out(int(m.height), int(m.width), CV_32FC1);
-  for (int v = 0; v < out.rows; ++v) {
-    const std::uint8_t* s = m.data.data() + std::size_t(v) * m.step;
-    float* d = out.ptr<float>(v);
-    for (int u = 0; u < out.cols; ++u) {
-      if (mm) {
-        std::uint16_t raw;
-        std::memcpy(&raw, s + 2 * u, 2);
-        d[u] = raw ? float(raw) * 0.001f : NAN;
-      } else {
-        float z;
-        std::memcpy(&z, s + 4 * u, 4);
-        d[u] = std::isfinite(z) && z > 0.f ? z : NAN;
-      }
-    }
+  // Rows copied out of the message: its step need not keep 16- or 32-bit values aligned.
+  cv::Mat raw(int(m.height), int(m.width), mm ? CV_16UC1 : CV_32FC1);
+  for (int v = 0; v < raw.rows; ++v)
+    std::memcpy(raw.ptr(v), m.data.data() + std::size_t(v) * m.step, raw.cols * raw.elemSize());
+  if (mm) return depthFromRaw16(raw, 1000.0);
+  for (int v = 0; v < raw.rows; ++v) {
+    float* d = raw.ptr<float>(v);
+    for (int u = 0; u < raw.cols; ++u)
+      if (!(std::isfinite(d[u]) && d[u] > 0.f)) d[u] = NAN;
   }
-  return out;
+  return raw;
 }
 
 struct StampedInfo {
@@ -391,19 +383,11 @@ struct BagFrameSource::Impl {
       const bool fit = info_topic.empty() && !fitted;
       cloudToImages(*m, what, f, fit ? &xyz : nullptr);
       if (fit) fitted = estimateIntrinsics(xyz, what).intrinsics;
-      if (!info_topic.empty()) {
-        f.intrinsics = nearestInfo(infos, m->header.stamp).k;
-        if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
-          throw Error(what + ": mismatched sizes: cloud " + std::to_string(f.depth.cols) + " x " +
-                      std::to_string(f.depth.rows) + ", " + info_topic + " " + std::to_string(f.intrinsics.width) +
-                      " x " + std::to_string(f.intrinsics.height));
-      } else {
-        f.intrinsics = *fitted;
-        if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
-          throw Error(what + ": mismatched sizes: cloud " + std::to_string(f.depth.cols) + " x " +
-                      std::to_string(f.depth.rows) + ", the first cloud " + std::to_string(f.intrinsics.width) +
-                      " x " + std::to_string(f.intrinsics.height));
-      }
+      f.intrinsics = info_topic.empty() ? *fitted : nearestInfo(infos, m->header.stamp).k;
+      if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
+        throw Error(what + ": mismatched sizes: cloud " + std::to_string(f.depth.cols) + " x " +
+                    std::to_string(f.depth.rows) + ", " + (info_topic.empty() ? "the first cloud" : info_topic) + " " +
+                    std::to_string(f.intrinsics.width) + " x " + std::to_string(f.intrinsics.height));
       f.stamp_s = m->header.stamp.toSec();
       if (!m->header.frame_id.empty()) f.frame_id = m->header.frame_id;
       ++it;
@@ -573,10 +557,9 @@ void BagCloudWriter::add(const RgbdFrame& frame) {
     std::uint8_t* out = m.data.data() + std::size_t(v) * m.row_step;
     for (int u = 0; u < width; ++u, out += 16) {
       const float z = d[u];
-      const bool valid = std::isfinite(z) && z > 0.f;
-      const float p[3] = {valid ? float((u - k.cx) * z / k.fx) : NAN, valid ? float((v - k.cy) * z / k.fy) : NAN,
-                          valid ? z : NAN};
-      std::memcpy(out, p, 12);
+      const Eigen::Vector3f p = std::isfinite(z) && z > 0.f ? Eigen::Vector3f(k.backproject(u, v, z).cast<float>())
+                                                            : Eigen::Vector3f::Constant(NAN);
+      std::memcpy(out, p.data(), 12);
       const std::uint8_t rgb[4] = {bgr[3 * u], bgr[3 * u + 1], bgr[3 * u + 2], 0};  // 0x00RRGGBB, little-endian
       std::memcpy(out + 12, rgb, 4);
     }

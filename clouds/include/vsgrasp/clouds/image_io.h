@@ -22,6 +22,9 @@ cv::Mat readImageFile(const std::string& path);
 // expected is non-empty).
 cv::Mat readDepthPng(const std::string& path, double units_per_m,
                      cv::Size expected = {});
+// CV_16UC1 raw depth in 1/units_per_m metres -> CV_32FC1 metres (0 -> NaN): the
+// conversion of every 16-bit depth source (PNG files, ROS 16UC1 images).
+cv::Mat depthFromRaw16(const cv::Mat& raw, double units_per_m);
 // Writes CV_32FC1 metres as 16-bit PNG (NaN/out-of-range -> 0), atomically.
 void writeDepthPng(const std::string& path, const cv::Mat& depth_m, double units_per_m);
 
