@@ -27,13 +27,14 @@ DynamixelAxisConfig readAxis(const ConfigNode& n) {
   a.max_rad = n.number("max_rad", -M_PI, M_PI);
   if (!(a.min_rad < a.max_rad)) n.fail("max_rad", "must be greater than min_rad");
   // Position control mode covers one turn, ticks 0..4095: both limits must map inside it.
-  for (const char* key : {"min_rad", "max_rad"}) {
-    const double rad = std::string(key) == "min_rad" ? a.min_rad : a.max_rad;
+  const auto inOneTurn = [&](const char* key, double rad) {
     const std::int32_t t = radToTick(a, rad);
     if (t < 0 || t >= x::kTicksPerRevolution)
       n.fail(key, "maps to tick " + std::to_string(t) + ", outside 0.." + std::to_string(x::kTicksPerRevolution - 1) +
                       " (zero_tick " + std::to_string(a.zero_tick) + ", direction " + std::to_string(a.direction) + ")");
-  }
+  };
+  inOneTurn("min_rad", a.min_rad);
+  inOneTurn("max_rad", a.max_rad);
   n.rejectUnknownKeys();
   return a;
 }
@@ -169,6 +170,14 @@ void DynamixelPanTilt::configure() {
   state_.fault.clear();
 }
 
+void DynamixelPanTilt::writeGoals(const Eigen::Vector2d& pan_tilt_rad) {
+  bus_->syncWrite(x::kGoalPosition,
+                  {{static_cast<std::uint8_t>(config_.pan.id),
+                    static_cast<std::uint32_t>(radToTick(config_.pan, pan_tilt_rad.x()))},
+                   {static_cast<std::uint8_t>(config_.tilt.id),
+                    static_cast<std::uint32_t>(radToTick(config_.tilt, pan_tilt_rad.y()))}});
+}
+
 void DynamixelPanTilt::readPresent() const {
   const std::vector<std::uint8_t> ids{static_cast<std::uint8_t>(config_.pan.id),
                                       static_cast<std::uint8_t>(config_.tilt.id)};
@@ -243,10 +252,7 @@ void DynamixelPanTilt::command(double pan_rad, double tilt_rad) {
   const Eigen::Vector2d q(std::clamp(pan_rad, config_.pan.min_rad, config_.pan.max_rad),
                           std::clamp(tilt_rad, config_.tilt.min_rad, config_.tilt.max_rad));
   try {
-    bus_->syncWrite(x::kGoalPosition,
-                    {{static_cast<std::uint8_t>(config_.pan.id), static_cast<std::uint32_t>(radToTick(config_.pan, q.x()))},
-                     {static_cast<std::uint8_t>(config_.tilt.id),
-                      static_cast<std::uint32_t>(radToTick(config_.tilt, q.y()))}});
+    writeGoals(q);
   } catch (const BusError& e) {
     state_.fault = faultOf(e);
     throw Error(state_.fault);
@@ -259,10 +265,7 @@ void DynamixelPanTilt::stop() {
   if (lifecycle_ != Lifecycle::kActive || !state_.fault.empty()) return;
   try {
     readPresent();
-    bus_->syncWrite(x::kGoalPosition, {{static_cast<std::uint8_t>(config_.pan.id),
-                                        static_cast<std::uint32_t>(radToTick(config_.pan, state_.measured.x()))},
-                                       {static_cast<std::uint8_t>(config_.tilt.id),
-                                        static_cast<std::uint32_t>(radToTick(config_.tilt, state_.measured.y()))}});
+    writeGoals(state_.measured);
     state_.commanded = state_.measured;
   } catch (const BusError& e) {
     state_.fault = faultOf(e);

@@ -103,6 +103,7 @@ class DynamixelPanTilt : public PanTilt {
   std::string faultOf(const BusError& e) const;
   void checkAlert(std::uint8_t id, bool alert) const;
   void readPresent() const;
+  void writeGoals(const Eigen::Vector2d& pan_tilt_rad);  // one Sync Write of both goal positions (rad)
 
   DynamixelPanTiltConfig config_;
   mutable std::mutex mutex_;
