@@ -12,6 +12,7 @@
 #include <memory>
 #include <vector>
 
+#include "bench_stats.h"
 #include "commands.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/dynamixel/dynamixel_pan_tilt.h"
@@ -26,12 +27,6 @@ constexpr double kTargetHz = 100;
 struct Options {
   double seconds = 3;
 };
-
-double percentile(std::vector<double> v, double p) {
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::lround(p * (v.size() - 1)));
-  return v[i];
-}
 
 void run(const Options& o) {
   dynamixel::ServoBusSimulatorOptions bus;
@@ -67,7 +62,7 @@ void run(const Options& o) {
               sim.port().c_str(), bus.baud_bps);
   std::printf("round trips (Sync Write + Sync Read): %zu in %.2f s\n", rtt_ms.size(), elapsed_s);
   std::printf("rate: %.1f Hz\n", rate_hz);
-  std::printf("round trip: median %.3f ms, p99 %.3f ms\n", percentile(rtt_ms, 0.5), percentile(rtt_ms, 0.99));
+  std::printf("round trip: median %.3f ms, p99 %.3f ms\n", nearestRankQuantile(rtt_ms, 0.5), nearestRankQuantile(rtt_ms, 0.99));
   std::printf("retries: %zu, failed transactions: %zu\n", st.retries, st.failures);
   std::printf("target >= %.0f Hz: %s\n", kTargetHz, rate_hz >= kTargetHz ? "met" : "NOT met");
 }

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "bench_stats.h"
 #include "commands.h"
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
@@ -35,12 +36,6 @@ struct Options {
   double target_ms = 16;
   bool json = false;
 };
-
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5))];
-}
 
 struct Stage {
   const char* name;
@@ -142,7 +137,7 @@ void benchPlacement(const Options& o, const Setup& u, int s, Figures& fig) {
 }
 
 void printJson(const Options& o, const Figures& fig) {
-  const double median = quantile(fig.total.ms, 0.5);
+  const double median = nearestRankQuantile(fig.total.ms, 0.5);
   nlohmann::json j;
   j["object"] = o.object;
   j["frames"] = int(fig.total.ms.size());
@@ -150,13 +145,14 @@ void printJson(const Options& o, const Figures& fig) {
   j["threads"] = 1;
   j["warmup_frames_per_placement"] = o.warmup;
   for (const Stage* st : {&fig.cloud, &fig.detect, &fig.gripper, &fig.total})
-    j["stages"][st->name] = {{"median_ms", quantile(st->ms, 0.5)}, {"p90_ms", quantile(st->ms, 0.9)},
-                             {"max_ms", quantile(st->ms, 1.0)}};
+    j["stages"][st->name] = {{"median_ms", nearestRankQuantile(st->ms, 0.5)},
+                             {"p90_ms", nearestRankQuantile(st->ms, 0.9)},
+                             {"max_ms", nearestRankQuantile(st->ms, 1.0)}};
   j["median_ms"] = median;
   j["target_ms"] = o.target_ms;
   j["median_over_target"] = median / o.target_ms;
   j["frame_period_ms"] = 1000.0 / 30;
-  j["rois_median"] = quantile(fig.rois_per_frame, 0.5);
+  j["rois_median"] = nearestRankQuantile(fig.rois_per_frame, 0.5);
   j["frames_with_object_detection"] = fig.frames_with_detection;
   j["frames_with_gripper"] = fig.frames_with_gripper;
   j["meets_target"] = median <= o.target_ms;
@@ -165,15 +161,15 @@ void printJson(const Options& o, const Figures& fig) {
 
 void printText(const Options& o, const Figures& fig) {
   const int n = int(fig.total.ms.size());
-  const double median = quantile(fig.total.ms, 0.5);
+  const double median = nearestRankQuantile(fig.total.ms, 0.5);
   std::printf("perception per frame, one thread: %d frames (%d placements of %s, open gripper at the first approach stop)\n",
               n, o.placements, o.object.c_str());
   std::printf("  %-48s %8s %8s %8s\n", "stage", "median", "p90", "max");
   for (const Stage* st : {&fig.cloud, &fig.detect, &fig.gripper, &fig.total})
-    std::printf("  %-48s %6.2f ms %6.2f ms %6.2f ms\n", st->name, quantile(st->ms, 0.5), quantile(st->ms, 0.9),
-                quantile(st->ms, 1.0));
+    std::printf("  %-48s %6.2f ms %6.2f ms %6.2f ms\n", st->name, nearestRankQuantile(st->ms, 0.5),
+                nearestRankQuantile(st->ms, 0.9), nearestRankQuantile(st->ms, 1.0));
   std::printf("  ROIs per frame (median): %.0f; frames with an object detection: %d/%d; with the gripper found: %d/%d\n",
-              quantile(fig.rois_per_frame, 0.5), fig.frames_with_detection, n, fig.frames_with_gripper, n);
+              nearestRankQuantile(fig.rois_per_frame, 0.5), fig.frames_with_detection, n, fig.frames_with_gripper, n);
   std::printf("  median / target: %.2f ms / %.1f ms = %.2f (%s); 30 Hz frame period 33.3 ms\n", median, o.target_ms,
               median / o.target_ms, median <= o.target_ms ? "meets the target" : "MISSES the target");
 }
