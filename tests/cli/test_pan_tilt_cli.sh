@@ -20,6 +20,7 @@ sed 's#^baud_bps: 1000000 #baud_bps: 1234 #' "$cfg" > "$tmp/badbaud.yaml"
 check bad-baud 1 "badbaud.yaml.*baud_bps" -- "$bin" pan-tilt --config "$tmp/badbaud.yaml" --simulated-bus
 check no-config 1 "nowhere.yaml" -- "$bin" pan-tilt --config "$tmp/nowhere.yaml"
 check goto-one-value 114 "goto" -- "$bin" pan-tilt --config "$cfg" --simulated-bus --goto 0.5
+check bad-tolerance 105 "tolerance: Value 5 not in range" -- "$bin" pan-tilt --config "$cfg" --simulated-bus --tolerance 5
 
 echo "cli.pan_tilt: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

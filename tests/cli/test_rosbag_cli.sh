@@ -18,6 +18,9 @@ check demo 0 "demo" -- "$bin" demo --out "$tmp/demo" --no-sim
 check record-to-bag 0 "recorded 1 frames .* into .*one.bag \(ROS bag, PointCloud2 /camera/depth_registered/points\)" -- \
   "$bin" record --source "$tmp/demo/frame" --frames 5 --to-bag "$tmp/one.bag"
 check record-no-temporary 1 "" -- bash -c "ls -A '$tmp' | grep -q '^\.tmp-'"
+check bad-bag-topic 1 "bad.bag: topic '/' is not a usable point cloud topic name" -- \
+  "$bin" record --source "$tmp/demo/frame" --frames 1 --to-bag "$tmp/bad.bag" --bag-topic /
+check bad-bag-topic-nothing-written 1 "" -- bash -c "ls -A '$tmp' | grep -q 'bad\.bag'"
 check info-bag 0 "ROS bag .*one.bag, PointCloud2 /camera/depth_registered/points, intrinsics from /camera/depth_registered/camera_info" -- \
   "$bin" info "$tmp/one.bag"
 check info-bag-json 0 '"width": 640' -- "$bin" info "$tmp/one.bag" --json
