@@ -1,7 +1,23 @@
 include(GoogleTest)
 
-# Real data recorded by others lives beside the repository; tests skip when it is absent.
-set(VSGRASP_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of third-party test data")
+# The third-party datasets (README "Datasets"); tests that need them skip when they are
+# absent. VSGRASP_DATA: the environment's at configure time, else this cache entry,
+# whose default is ../shared/data beside the repository when it exists, else where
+# scripts/fetch_datasets.sh puts them.
+if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/data")
+  get_filename_component(_vsgrasp_data "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+elseif(NOT "$ENV{XDG_DATA_HOME}" STREQUAL "")
+  set(_vsgrasp_data "$ENV{XDG_DATA_HOME}/vsgrasp/data")
+else()
+  set(_vsgrasp_data "$ENV{HOME}/.local/share/vsgrasp/data")
+endif()
+set(VSGRASP_DATA "${_vsgrasp_data}" CACHE PATH "Folder of the third-party datasets (README: Datasets)")
+if(NOT "$ENV{VSGRASP_DATA}" STREQUAL "")
+  set(VSGRASP_DATA "$ENV{VSGRASP_DATA}" CACHE PATH "Folder of the third-party datasets (README: Datasets)" FORCE)
+endif()
+unset(VSGRASP_SHARED_DATA CACHE)  # the entry's former name
+set(VSGRASP_SHARED_DATA "${VSGRASP_DATA}")
+message(STATUS "vsgrasp datasets (VSGRASP_DATA): ${VSGRASP_DATA}")
 
 function(vsgrasp_test name)
   add_executable(${name} ${ARGN})
@@ -137,3 +153,12 @@ if(VSGRASP_WITH_ROSBAG)
 endif()
 add_test(NAME cli.rosbag COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_rosbag_cli.sh $<TARGET_FILE:vsgrasp> $<TARGET_FILE:vsgrasp-viewer>)
 set_tests_properties(cli.rosbag PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# scripts/fetch_datasets.sh: --verify on the datasets and on a damaged copy of pcl/
+# (skip, 77, without them), the fetch from local git repositories made by the test.
+foreach(mode verify damaged fetch)
+  add_test(NAME cli.datasets.${mode}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_datasets.sh ${mode}
+                   ${PROJECT_SOURCE_DIR}/scripts/fetch_datasets.sh ${VSGRASP_DATA})
+  set_tests_properties(cli.datasets.${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endforeach()
