@@ -33,8 +33,10 @@ vsgrasp_test(test_clouds
   clouds/test_io.cpp
   clouds/test_config.cpp
   clouds/test_organise.cpp
-  clouds/test_runtime.cpp)
-target_link_libraries(test_clouds PRIVATE vsgrasp_clouds opencv_imgcodecs)
+  clouds/test_runtime.cpp
+  clouds/test_pcd_reader.cpp)
+# pcl_io: PCL's own PCD writer and reader, to check ours against (test_pcd_reader.cpp).
+target_link_libraries(test_clouds PRIVATE vsgrasp_clouds opencv_imgcodecs ${PCL_IO_LIBRARIES})
 
 # The command-line tool, run as a user would: exit codes and messages.
 add_test(NAME cli.version COMMAND vsgrasp --version)

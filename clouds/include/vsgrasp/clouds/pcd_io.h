@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "vsgrasp/clouds/organise.h"
@@ -20,9 +21,15 @@ struct PcdContents {
   std::optional<OrganiseStats> organised;
 };
 
-// Reads a PCD file (any PCL encoding). Throws vsgrasp::Error naming the file
-// when it is missing, truncated, corrupt, or lacks x, y, z.
+// Reads a PCD file (ascii, binary or binary_compressed, as PCL writes them).
+// Throws vsgrasp::Error naming the file, and the header field or data line at
+// fault, when it is missing, truncated or corrupt, when its header numbers
+// (WIDTH, HEIGHT, POINTS, SIZE, TYPE, COUNT) disagree with each other or with
+// the data, or when x, y, z (float32), rgb/rgba or label have an unusable type.
+// The header is checked before any allocation sized by it.
 PcdContents readPcd(const std::string& path);
+// As readPcd, from the bytes of a PCD file; `name` stands for the file in errors.
+PcdContents parsePcd(std::string_view bytes, const std::string& name);
 
 // As readPcd, and requires an organised cloud. An unorganised file (the valid
 // points of a pinhole frame, W x 1) is re-projected with `organise` when given
