@@ -191,39 +191,45 @@ ReferenceDatabase simulatedDatabaseOfAllObjects(const SimDatabaseOptions& o, int
   return all;
 }
 
-SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step,
-                           const std::function<void(const std::string&, const cv::Mat&)>& on_image,
-                           const std::function<void(const Snapshot&)>& on_snapshot) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
+GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::string& profile_name,
+                                    const std::string& object, GraspMethod method, std::uint64_t seed) {
+  const std::string cfg_dir = config_dir.empty() ? defaultConfigDir() : config_dir;
   const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
   GraspTaskInputs in;
-  in.object = objects.find(o.object);
+  in.object = objects.find(object);
   in.config = loadGraspConfig(cfg_dir + "/grasp.yaml");
   in.robot = loadRobotModel(cfg_dir + "/robot.yaml");
-  const MethodProfile profile = loadMethodProfile(o.profile, cfg_dir);
-  applyMethodProfile(profile, in.config, in.robot);
+  applyMethodProfile(loadMethodProfile(profile_name, cfg_dir), in.config, in.robot);
   in.detector = loadDetectorParams(cfg_dir + "/perception.yaml");
   in.position_filter = loadPositionFilterParams(cfg_dir + "/perception.yaml");
   in.gripper = loadGripperTrackerParams(cfg_dir + "/perception.yaml");
-  in.method = o.method;
-  in.seed = o.seed;
-  std::mt19937_64 rng(o.seed * 7919 + 17);
-  in.model_error_m = o.model_error_m > 0 ? randomModelError(o.model_error_m, rng) : Eigen::Vector3d::Zero();
+  in.method = method;
+  in.seed = seed;
+  return in;
+}
+
+ReferenceDatabase simulatedTrialDatabase(const SimTrialOptions& o) {
+  const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
   SimDatabaseOptions dbo;
   dbo.config_dir = cfg_dir;
   dbo.cache_dir = o.cache_dir;
   dbo.profile = o.profile;
-  SimConfig sim = loadSimConfig(cfg_dir, o.world);
   // sim.yaml database_all_objects: the paper's five-object database, else the target's references only.
-  ReferenceDatabase db = sim.database_all_objects ? simulatedDatabaseOfAllObjects(dbo)
-                                                  : simulatedReferenceDatabase(o.object, dbo);
+  return loadSimConfig(cfg_dir, o.world).database_all_objects ? simulatedDatabaseOfAllObjects(dbo)
+                                                             : simulatedReferenceDatabase(o.object, dbo);
+}
 
-  applyMethodProfile(profile, sim, in.robot);
+SimTrialRig::SimTrialRig(const SimTrialOptions& o) {
+  const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
+  const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
+  inputs = loadGraspTaskInputs(cfg_dir, o.profile, o.object, o.method, o.seed);
+  std::mt19937_64 rng(o.seed * 7919 + 17);
+  inputs.model_error_m = o.model_error_m > 0 ? randomModelError(o.model_error_m, rng) : Eigen::Vector3d::Zero();
+  sim = loadSimConfig(cfg_dir, o.world);
+  applyMethodProfile(loadMethodProfile(o.profile, cfg_dir), sim, inputs.robot);
   sim.arm_error.seed += o.seed;
-  SimCell cell(sim, objects, o.seed);
-  SimTrialResult out;
-  out.object_truth = cell.placeObject(o.object);
+  cell = std::make_unique<SimCell>(sim, objects, o.seed);
+  object_truth = cell->placeObject(o.object);
   checkDistractors(o.distractors, objects);
   if (o.distractors > 0) {
     std::vector<std::string> others;
@@ -232,40 +238,57 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
     std::mt19937_64 pick(o.seed * 104729 + 3);  // which ones: the trial's seed, apart from the placement's draws
     std::shuffle(others.begin(), others.end(), pick);
     others.resize(std::size_t(o.distractors));
-    const std::vector<Eigen::Vector3d> at = cell.placeDistractors(others, out.object_truth);
-    for (std::size_t i = 0; i < others.size(); ++i) out.distractors.push_back({others[i], at[i]});
+    const std::vector<Eigen::Vector3d> at = cell->placeDistractors(others, object_truth);
+    for (std::size_t i = 0; i < others.size(); ++i) distractors.push_back({others[i], at[i]});
   }
-  out.model_error_m = in.model_error_m;
-  cell.world().step(50);  // settle on the table
-  SimArm arm(cell.world(), sim.arm_error, sim.arm_motion);
-  arm.reset(sim.arm_home_rad);
-  SimPanTilt pan_tilt(cell.world(), sim.pan_tilt_max_speed_rad_s);
-  SimCamera camera(cell);
-  SimDrivers drivers{&camera, &arm, &pan_tilt};
-  if (o.decorate_drivers) drivers = o.decorate_drivers(drivers, cell);
-  SimReferee referee(cell, o.object);
-  GraspTask task(in, std::move(db));
+  cell->world().step(50);  // settle on the table
+  arm = std::make_unique<SimArm>(cell->world(), sim.arm_error, sim.arm_motion);
+  arm->reset(sim.arm_home_rad);
+  pan_tilt = std::make_unique<SimPanTilt>(cell->world(), sim.pan_tilt_max_speed_rad_s);
+  camera = std::make_unique<SimCamera>(*cell);
+  referee = std::make_unique<SimReferee>(*cell, o.object);
+}
+
+SimTrialRig::~SimTrialRig() = default;
+
+double SimTrialRig::graspCentreError_m() const {
+  // How far the real grasp centre is from where the plan puts it for the real
+  // object (horizontal), for the report: the plan holds the axis (radius + palm
+  // clearance) along the fingers, not at the grasp centre, by design.
+  const Eigen::Vector3d centre_G = graspCentreInGripper(inputs.robot.gripper);
+  const Eigen::Vector3d axis = referee->objectPosition();
+  const Eigen::Vector3d wanted =
+      graspPose(axis, axis.z(), inputs.object.diameter_m / 2, inputs.config, inputs.robot.gripper) * centre_G;
+  return (arm->truePose() * centre_G - wanted).head<2>().norm();
+}
+
+SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step,
+                           const std::function<void(const std::string&, const cv::Mat&)>& on_image,
+                           const std::function<void(const Snapshot&)>& on_snapshot) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  ReferenceDatabase db = simulatedTrialDatabase(o);
+  SimTrialRig rig(o);
+  SimTrialResult out;
+  out.object_truth = rig.object_truth;
+  out.distractors = rig.distractors;
+  out.model_error_m = rig.inputs.model_error_m;
+  SimDrivers drivers{rig.camera.get(), rig.arm.get(), rig.pan_tilt.get()};
+  if (o.decorate_drivers) drivers = o.decorate_drivers(drivers, *rig.cell);
+  GraspTask task(rig.inputs, std::move(db));
   std::vector<double> perception_ms;
-  const Eigen::Vector3d centre_G = graspCentreInGripper(in.robot.gripper);
+  const Eigen::Vector3d centre_G = graspCentreInGripper(rig.inputs.robot.gripper);
   task.on_step = [&](const StepRecord& step) {
     StepRecord s = step;
-    s.true_gripper = arm.truePose() * centre_G;
-    s.true_object = referee.objectPosition();
+    s.true_gripper = rig.arm->truePose() * centre_G;
+    s.true_object = rig.referee->objectPosition();
     if (s.perception_ms > 0) perception_ms.push_back(s.perception_ms);
-    if (s.phase == Phase::Approach) {
-      // How far the real grasp centre is from where the plan puts it for the real
-      // object (horizontal), for the report: the plan holds the axis (radius + palm
-      // clearance) along the fingers, not at the grasp centre, by design.
-      const Eigen::Vector3d axis = referee.objectPosition();
-      const Eigen::Vector3d wanted = graspPose(axis, axis.z(), in.object.diameter_m / 2, in.config, in.robot.gripper) * centre_G;
-      out.true_final_error_m = (*s.true_gripper - wanted).head<2>().norm();
-    }
+    if (s.phase == Phase::Approach) out.true_final_error_m = rig.graspCentreError_m();
     if (on_step) on_step(s);
   };
   task.on_image = on_image;
   task.on_snapshot = on_snapshot;
-  out.result = task.run(*drivers.camera, *drivers.arm, *drivers.pan_tilt, referee);
-  out.first_touch = referee.firstTouch();
+  out.result = task.run(*drivers.camera, *drivers.arm, *drivers.pan_tilt, *rig.referee);
+  out.first_touch = rig.referee->firstTouch();
   if (!perception_ms.empty()) {
     std::nth_element(perception_ms.begin(), perception_ms.begin() + perception_ms.size() / 2, perception_ms.end());
     out.perception_ms_median = perception_ms[perception_ms.size() / 2];

@@ -3,6 +3,7 @@
 // simulated object (built from ~50 simulated frames and cached), the cell with
 // a fresh placement, the simulated drivers, the referee, the task.
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "vsgrasp/grasp/grasp_judge.h"
@@ -86,6 +87,35 @@ struct SimTrialOptions {
 // pointing at the placement centre on the table) and the elbow preference (off: gain 0).
 // `robot` is the nominal model with the profile applied.
 void applyMethodProfile(const MethodProfile& p, SimConfig& sim, const RobotModel& robot);
+
+// The task's inputs as a trial loads them (configs/grasp.yaml, robot.yaml, perception.yaml,
+// objects.yaml, the method profile applied), with no model error; real robots too.
+GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::string& profile,
+                                    const std::string& object, GraspMethod method, std::uint64_t seed);
+// The database a trial of `o` uses (the world's database_all_objects: all five objects, else the target's).
+ReferenceDatabase simulatedTrialDatabase(const SimTrialOptions& o);
+
+class SimArm;
+class SimPanTilt;
+class SimCamera;
+// Everything of one simulated trial but the task, set up as runSimTrial does from the
+// same options (the same seed gives the same placement, arm error and model error):
+// the simulated robot behind `vsgrasp ros-sim` as behind runSimTrial.
+struct SimTrialRig {
+  explicit SimTrialRig(const SimTrialOptions& o);
+  ~SimTrialRig();
+  GraspTaskInputs inputs;  // what the task gets, the drawn model error included
+  SimConfig sim;
+  std::unique_ptr<SimCell> cell;
+  std::unique_ptr<SimArm> arm;
+  std::unique_ptr<SimPanTilt> pan_tilt;
+  std::unique_ptr<SimCamera> camera;
+  std::unique_ptr<SimReferee> referee;
+  Eigen::Vector3d object_truth = Eigen::Vector3d::Zero();
+  std::vector<std::pair<std::string, Eigen::Vector3d>> distractors;
+  // |true grasp centre - where the plan puts it for the true object|, horizontal (m).
+  double graspCentreError_m() const;
+};
 
 struct SimTrialResult {
   GraspResult result;
