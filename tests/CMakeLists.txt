@@ -110,7 +110,8 @@ target_link_libraries(test_run_record PRIVATE vsgrasp_grasp)
 target_compile_definitions(test_run_record PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 vsgrasp_test(test_campaign
-  grasp/test_campaign.cpp)
+  grasp/test_campaign.cpp
+  grasp/test_campaign_bad_input.cpp)
 target_link_libraries(test_campaign PRIVATE vsgrasp_grasp opencv_imgcodecs)
 target_compile_definitions(test_campaign PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 

@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 #include <tuple>
 
@@ -28,6 +30,39 @@ T field(const nlohmann::json& j, const char* key, const std::string& where) {
     throw Error(where + ": field '" + std::string(key) + "' has the wrong type");
   }
 }
+
+// An integer field in [lo, hi]: nlohmann's get<int>() would cut 4294967346 to 50
+// and get<uint64_t>() turn -1 into 2^64 - 1 without a word.
+std::int64_t integerField(const nlohmann::json& j, const char* key, const std::string& where, std::int64_t lo,
+                          std::int64_t hi) {
+  if (!j.is_object() || !j.contains(key)) throw Error(where + ": missing field '" + key + "'");
+  const nlohmann::json& v = j.at(key);
+  const bool in_range = v.is_number_unsigned() ? v.get<std::uint64_t>() <= std::uint64_t(hi)
+                        : v.is_number_integer() ? v.get<std::int64_t>() >= lo && v.get<std::int64_t>() <= hi
+                                                : false;
+  if (!v.is_number_integer()) throw Error(where + ": field '" + std::string(key) + "' must be a whole number");
+  if (!in_range)
+    throw Error(where + ": " + std::string(key) + " " + v.dump() + " outside " + std::to_string(lo) + ".." +
+                std::to_string(hi));
+  return v.get<std::int64_t>();
+}
+
+std::uint64_t seedField(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) throw Error(where + ": missing field '" + key + "'");
+  if (!j.at(key).is_number_unsigned() && !(j.at(key).is_number_integer() && j.at(key).get<std::int64_t>() >= 0))
+    throw Error(where + ": field '" + std::string(key) + "' must be a whole number >= 0");
+  return j.at(key).get<std::uint64_t>();
+}
+
+template <typename T>
+void requireUnique(const std::vector<T>& v, const std::string& where, const char* key) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (std::find(v.begin(), v.begin() + std::ptrdiff_t(i), v[i]) != v.begin() + std::ptrdiff_t(i))
+      throw Error(where + ": field '" + key + "' names an entry twice");
+}
+
+using TrialKey = std::tuple<std::string, int, int>;  // (object, method, index)
+TrialKey keyOf(const TrialSpec& s) { return {s.object, int(s.method), s.index}; }
 
 bool sameSpec(const CampaignSpec& a, const CampaignSpec& b) {
   return a.objects == b.objects && a.distractors == b.distractors && a.world == b.world && a.profile == b.profile &&
@@ -158,31 +193,80 @@ nlohmann::json toJson(const CampaignResults& r) {
   return j;
 }
 
-CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& source) {
-  if (!j.is_object() || j.value("format", "") != "vsgrasp-campaign-1")
-    throw Error(source + ": not a vsgrasp campaign results file (format vsgrasp-campaign-1)");
-  CampaignResults r;
+namespace {
+
+TrialRecord trialFromJson(const nlohmann::json& x, const std::string& where, const CampaignSpec& spec) {
+  TrialRecord t;
+  t.spec.index = int(integerField(x, "index", where, 0, spec.trials - 1));
+  t.spec.seed = seedField(x, "seed", where);
+  try {
+    t.spec.method = parseGraspMethod(field<std::string>(x, "method", where));
+  } catch (const Error& e) {
+    throw Error(where + ": " + e.what());
+  }
+  t.spec.object = x.contains("object") ? field<std::string>(x, "object", where) : spec.objects.front();
+  if (std::find(spec.objects.begin(), spec.objects.end(), t.spec.object) == spec.objects.end())
+    throw Error(where + ": object '" + t.spec.object + "' is not one of the campaign's");
+  if (std::find(spec.methods.begin(), spec.methods.end(), t.spec.method) == spec.methods.end())
+    throw Error(where + ": method " + toString(t.spec.method) + " is not one of the campaign's");
+  try {
+    t.outcome = parseOutcome(field<std::string>(x, "outcome", where));
+  } catch (const Error& e) {
+    throw Error(where + ": " + e.what());
+  }
+  t.time_s = field<double>(x, "time_s", where);
+  t.detect_time_s = field<double>(x, "detect_time_s", where);
+  t.final_error_mm = field<double>(x, "final_error_mm", where);
+  t.true_final_error_mm = field<double>(x, "true_final_error_mm", where);
+  t.corrections = int(integerField(x, "corrections", where, 0, std::numeric_limits<int>::max()));
+  t.waits = int(integerField(x, "waits", where, 0, std::numeric_limits<int>::max()));
+  t.wall_s = field<double>(x, "wall_s", where);
+  t.error = x.value("error", "");
+  return t;
+}
+
+// The spec's fields (all but the trials).
+CampaignSpec campaignSpecFromJson(const nlohmann::json& j, const std::string& source) {
+  CampaignSpec c;
   // Files from before per-object campaigns name one object.
-  r.spec.objects = j.contains("objects") ? field<std::vector<std::string>>(j, "objects", source)
-                                         : std::vector<std::string>{field<std::string>(j, "object", source)};
-  if (r.spec.objects.empty()) throw Error(source + ": field 'objects' is empty");
-  r.spec.distractors = j.contains("distractors") ? field<int>(j, "distractors", source) : 0;
+  c.objects = j.contains("objects") ? field<std::vector<std::string>>(j, "objects", source)
+                                    : std::vector<std::string>{field<std::string>(j, "object", source)};
+  if (c.objects.empty()) throw Error(source + ": field 'objects' is empty");
+  requireUnique(c.objects, source, "objects");
+  c.distractors = j.contains("distractors") ? int(integerField(j, "distractors", source, 0, 1000)) : 0;
   // Results written before worlds existed were all measured in today's harsh world.
-  r.spec.world = j.contains("world") ? field<std::string>(j, "world", source) : "harsh";
+  c.world = j.contains("world") ? field<std::string>(j, "world", source) : "harsh";
   // Results from before method profiles were all of our method.
-  r.spec.profile = j.contains("profile") ? field<std::string>(j, "profile", source) : std::string("vsgrasp");
-  r.spec.methods.clear();
+  c.profile = j.contains("profile") ? field<std::string>(j, "profile", source) : std::string("vsgrasp");
+  c.methods.clear();
   for (const auto& m : field<std::vector<std::string>>(j, "methods", source)) {
     try {
-      r.spec.methods.push_back(parseGraspMethod(m));
+      c.methods.push_back(parseGraspMethod(m));
     } catch (const Error& e) {
       throw Error(source + ": methods: " + e.what());
     }
   }
-  r.spec.model_error_mm = field<double>(j, "model_error_mm", source);
-  r.spec.trials = field<int>(j, "trials_per_method", source);
-  r.spec.seed = field<std::uint64_t>(j, "seed", source);
-  if (r.spec.trials < 1 || r.spec.methods.empty()) throw Error(source + ": empty campaign (trials_per_method, methods)");
+  requireUnique(c.methods, source, "methods");
+  c.model_error_mm = field<double>(j, "model_error_mm", source);
+  if (c.methods.empty()) throw Error(source + ": empty campaign (no methods)");
+  // As `vsgrasp trials --trials` allows: a count from the file sizes the plan
+  // (planTrials, missingTrials), so it is bounded.
+  c.trials = int(integerField(j, "trials_per_method", source, 1, kMaxTrialsPerMethod));
+  if (std::uint64_t(c.trials) * c.methods.size() * c.objects.size() > kMaxCampaignTrials)
+    throw Error(source + ": trials_per_method x methods x objects = " + std::to_string(c.trials) + " x " +
+                std::to_string(c.methods.size()) + " x " + std::to_string(c.objects.size()) + " is over " +
+                std::to_string(kMaxCampaignTrials) + " trials");
+  c.seed = seedField(j, "seed", source);
+  return c;
+}
+
+}  // namespace
+
+CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& source) {
+  if (!j.is_object() || j.value("format", "") != "vsgrasp-campaign-1")
+    throw Error(source + ": not a vsgrasp campaign results file (format vsgrasp-campaign-1)");
+  CampaignResults r;
+  r.spec = campaignSpecFromJson(j, source);
   r.shard = field<std::string>(j, "shard", source);
   r.wall_s = field<double>(j, "wall_s", source);
   r.machine = j.value("machine", "");
@@ -190,38 +274,14 @@ CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& sou
   r.version = j.value("version", "");
   const auto& trials = j.contains("trials") ? j["trials"] : nlohmann::json();
   if (!trials.is_array()) throw Error(source + ": missing field 'trials' (an array)");
+  std::set<TrialKey> seen;
   for (std::size_t i = 0; i < trials.size(); ++i) {
-    const nlohmann::json& x = trials[i];
     const std::string where = source + ": trials[" + std::to_string(i) + "]";
-    TrialRecord t;
-    t.spec.index = field<int>(x, "index", where);
-    t.spec.seed = field<std::uint64_t>(x, "seed", where);
-    try {
-      t.spec.method = parseGraspMethod(field<std::string>(x, "method", where));
-    } catch (const Error& e) {
-      throw Error(where + ": " + e.what());
-    }
-    if (t.spec.index < 0 || t.spec.index >= r.spec.trials)
-      throw Error(where + ": index " + std::to_string(t.spec.index) + " outside 0.." + std::to_string(r.spec.trials - 1));
-    t.spec.object = x.contains("object") ? field<std::string>(x, "object", where) : r.spec.objects.front();
-    if (std::find(r.spec.objects.begin(), r.spec.objects.end(), t.spec.object) == r.spec.objects.end())
-      throw Error(where + ": object '" + t.spec.object + "' is not one of the campaign's");
-    if (std::find(r.spec.methods.begin(), r.spec.methods.end(), t.spec.method) == r.spec.methods.end())
-      throw Error(where + ": method " + toString(t.spec.method) + " is not one of the campaign's");
-    try {
-      t.outcome = parseOutcome(field<std::string>(x, "outcome", where));
-    } catch (const Error& e) {
-      throw Error(where + ": " + e.what());
-    }
-    t.time_s = field<double>(x, "time_s", where);
-    t.detect_time_s = field<double>(x, "detect_time_s", where);
-    t.final_error_mm = field<double>(x, "final_error_mm", where);
-    t.true_final_error_mm = field<double>(x, "true_final_error_mm", where);
-    t.corrections = field<int>(x, "corrections", where);
-    t.waits = field<int>(x, "waits", where);
-    t.wall_s = field<double>(x, "wall_s", where);
-    t.error = x.value("error", "");
-    r.trials.push_back(t);
+    TrialRecord t = trialFromJson(trials[i], where, r.spec);
+    if (!seen.insert(keyOf(t.spec)).second)
+      throw Error(where + ": trial " + std::to_string(t.spec.index) + " (" + t.spec.object + ", " +
+                  toString(t.spec.method) + ") appears twice");
+    r.trials.push_back(std::move(t));
   }
   return r;
 }
@@ -269,14 +329,23 @@ CampaignResults mergeCampaignResults(const std::vector<CampaignResults>& parts) 
 }
 
 std::vector<TrialSpec> missingTrials(const CampaignResults& r) {
+  std::set<TrialKey> have;
+  for (const TrialRecord& t : r.trials) have.insert(keyOf(t.spec));
   std::vector<TrialSpec> out;
-  for (const TrialSpec& s : planTrials(r.spec)) {
-    const bool have = std::any_of(r.trials.begin(), r.trials.end(), [&](const TrialRecord& t) {
-      return t.spec.method == s.method && t.spec.index == s.index && t.spec.object == s.object;
-    });
-    if (!have) out.push_back(s);
-  }
+  for (const TrialSpec& s : planTrials(r.spec))
+    if (!have.count(keyOf(s))) out.push_back(s);
   return out;
+}
+
+std::size_t missingTrialCount(const CampaignResults& r) {
+  std::set<TrialKey> have;  // of the plan: other trials are not counted
+  for (const TrialRecord& t : r.trials)
+    if (t.spec.index >= 0 && t.spec.index < r.spec.trials &&
+        std::find(r.spec.objects.begin(), r.spec.objects.end(), t.spec.object) != r.spec.objects.end() &&
+        std::find(r.spec.methods.begin(), r.spec.methods.end(), t.spec.method) != r.spec.methods.end())
+      have.insert(keyOf(t.spec));
+  const std::size_t planned = std::size_t(std::max(r.spec.trials, 0)) * r.spec.methods.size() * r.spec.objects.size();
+  return planned - have.size();
 }
 
 MethodSummary summarize(const CampaignResults& r, GraspMethod m, const std::string& object) {
@@ -405,10 +474,10 @@ std::string markdownReport(const CampaignResults& r) {
   }
   s << "\n";
   if (r.spec.objects.size() > 1) s << byObjectTable(r);
-  const auto missing = missingTrials(r);
-  if (!missing.empty()) {
-    s << "\n**Incomplete**: " << missing.size() << " of "
-      << r.spec.trials * int(r.spec.methods.size()) * int(r.spec.objects.size())
+  const std::size_t missing = missingTrialCount(r);
+  if (missing > 0) {
+    s << "\n**Incomplete**: " << missing << " of "
+      << std::size_t(r.spec.trials) * r.spec.methods.size() * r.spec.objects.size()
       << " trials missing (shard " << r.shard << "; merge the other shards with `vsgrasp trials merge`).\n";
   }
   return s.str();
@@ -464,13 +533,13 @@ void writeCampaignPlots(const CampaignResults& r, const std::string& dir) {
   {  // Histogram of convergence time, 1 s bins, as the paper's figure.
     double t_max = 0;
     for (const TrialRecord& t : r.trials) t_max = std::max(t_max, t.detect_time_s);
-    const int bins = std::clamp(int(std::ceil(t_max)), 5, 31);
+    const int bins = int(std::clamp(std::ceil(t_max), 5.0, 31.0));  // clamped as a double: t_max may be 1e300
     std::vector<std::vector<int>> count(nm, std::vector<int>(bins, 0));
     int y_max = 1;
     for (const TrialRecord& t : r.trials) {
       if (t.detect_time_s < 0) continue;
       const int mi = int(std::find(r.spec.methods.begin(), r.spec.methods.end(), t.spec.method) - r.spec.methods.begin());
-      const int b = std::min(bins - 1, int(t.detect_time_s));
+      const int b = int(std::min(double(bins - 1), t.detect_time_s));
       y_max = std::max(y_max, ++count[mi][b]);
     }
     cv::Mat img(420, 760, CV_8UC3, cv::Scalar(255, 255, 255));

@@ -64,8 +64,16 @@ struct CampaignResults {
   std::string machine, date, version;  // where and when it was measured
 };
 
+// The most a results file may plan: trials_per_method as `vsgrasp trials --trials`
+// allows, and trials_per_method x methods x objects.
+inline constexpr int kMaxTrialsPerMethod = 100000;
+inline constexpr std::uint64_t kMaxCampaignTrials = 1000000;
+
 nlohmann::json toJson(const CampaignResults& r);
-// Throws vsgrasp::Error naming `source` and the offending field.
+// Throws vsgrasp::Error naming `source` and the offending field: missing or of
+// the wrong type, integers out of range (trials_per_method 1..kMaxTrialsPerMethod,
+// index 0..trials_per_method-1, seeds >= 0), a method or object named twice, a plan
+// over kMaxCampaignTrials, a trial that appears twice.
 CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& source);
 CampaignResults loadCampaignResults(const std::string& path);  // throws naming the file
 void saveCampaignResults(const std::string& path, const CampaignResults& r);  // atomically
@@ -75,6 +83,7 @@ void saveCampaignResults(const std::string& path, const CampaignResults& r);  //
 // allowed (a partial campaign) and listed by missingTrials().
 CampaignResults mergeCampaignResults(const std::vector<CampaignResults>& parts);
 std::vector<TrialSpec> missingTrials(const CampaignResults& r);
+std::size_t missingTrialCount(const CampaignResults& r);  // missingTrials().size(), without listing them
 
 struct MethodSummary {
   int trials = 0;
