@@ -21,6 +21,9 @@ option(VSGRASP_WITH_SIM "Build the MuJoCo simulation (vsgrasp_sim) and the comma
 # ON: ROS 1 bags as frame sources and `record --to-bag` (drivers/rosbag), when
 # Debian's librosbag-storage-dev and libsensor-msgs-dev are found; else OFF.
 option(VSGRASP_WITH_ROSBAG "Read and write ROS 1 bags (drivers/rosbag) when Debian's ROS packages are found" ON)
+# ON: the ROS 1 bridge (drivers/ros, `vsgrasp ros`, `vsgrasp ros-sim`) when Debian's
+# roscpp, tf2 and message packages are found (and bags are on); else OFF.
+option(VSGRASP_WITH_ROS "Build the ROS 1 bridge (drivers/ros) when Debian's roscpp and tf2 are found" ON)
 
 if(VSGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -53,6 +56,15 @@ if(VSGRASP_WITH_ROSBAG)
     set(VSGRASP_WITH_ROSBAG OFF)
   endif()
 endif()
+if(VSGRASP_WITH_ROS AND VSGRASP_WITH_ROSBAG)
+  find_package(Ros1)  # scripts/cmake/FindRos1.cmake: no catkin
+  if(NOT Ros1_FOUND)
+    message(STATUS "ROS 1 bridge OFF: libroscpp-dev / libtf2-ros-dev / the message packages not found")
+    set(VSGRASP_WITH_ROS OFF)
+  endif()
+else()
+  set(VSGRASP_WITH_ROS OFF)
+endif()
 
 include(scripts/cmake/VsgraspInstall.cmake)  # CMake helpers live in scripts/: the top level is fixed
 
@@ -75,6 +87,9 @@ add_subdirectory(perception)
 add_subdirectory(drivers)
 if(VSGRASP_WITH_ROSBAG)
   add_subdirectory(drivers/rosbag)
+endif()
+if(VSGRASP_WITH_ROS)
+  add_subdirectory(drivers/ros)
 endif()
 add_subdirectory(grasp)
 if(VSGRASP_WITH_SIM)

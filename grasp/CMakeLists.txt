@@ -57,3 +57,16 @@ add_dependencies(vsgrasp vsgrasp_pcl_peer)
 # `bench read` times any frame source; ROS bags (drivers/rosbag) only with VSGRASP_WITH_ROSBAG.
 target_sources(vsgrasp PRIVATE cli/cmd_bench_read.cpp)
 vsgrasp_reads_bags(vsgrasp)
+
+# `vsgrasp ros` (the task as a ROS 1 node) and `ros-sim` (the simulated robot as one)
+# only with VSGRASP_WITH_ROS (drivers/ros).
+if(VSGRASP_WITH_ROS)
+  target_sources(vsgrasp PRIVATE cli/cmd_ros.cpp)
+  if(VSGRASP_WITH_SIM)
+    target_sources(vsgrasp PRIVATE cli/cmd_ros_sim.cpp)
+  endif()
+  target_link_libraries(vsgrasp PRIVATE vsgrasp_ros)
+  target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_ROS=1)
+else()
+  target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_ROS=0)
+endif()

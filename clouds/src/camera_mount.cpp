@@ -49,4 +49,10 @@ Eigen::Vector3d randomModelError(double length_m, std::mt19937_64& rng) {
   return length_m * v.normalized();
 }
 
+Eigen::Vector3d trialModelError(double length_m, std::uint64_t seed) {
+  if (!(length_m > 0)) return Eigen::Vector3d::Zero();
+  std::mt19937_64 rng(seed * 7919 + 17);
+  return randomModelError(length_m, rng);
+}
+
 }  // namespace vsgrasp

@@ -26,6 +26,8 @@ void addBenchDynamixelCommand(CLI::App& bench);
 void addPanTiltCommand(CLI::App& app);
 void addTrialsCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
+void addRosCommand(CLI::App& app);     // VSGRASP_WITH_ROS only
+void addRosSimCommand(CLI::App& app);  // VSGRASP_WITH_ROS and VSGRASP_WITH_SIM only
 // Built without the simulation: the simulation's commands say so instead.
 void addWithoutSimCommands(CLI::App& app, CLI::App& bench);
 

@@ -44,6 +44,12 @@ int main(int argc, char** argv) {
 #else
     vsgrasp::cli::addWithoutSimCommands(app, *bench);
 #endif
+#if VSGRASP_WITH_ROS
+    vsgrasp::cli::addRosCommand(app);
+#if VSGRASP_WITH_SIM
+    vsgrasp::cli::addRosSimCommand(app);
+#endif
+#endif
     vsgrasp::cli::addTrialsCommand(app);
     vsgrasp::cli::addReportCommand(app);
     app.parse(argc, argv);

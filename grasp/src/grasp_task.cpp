@@ -15,6 +15,8 @@
 #include "vsgrasp/grasp/blocks/gripper_track.h"
 #include "vsgrasp/grasp/blocks/object_localiser.h"
 #include "vsgrasp/grasp/blocks/visual_servo.h"
+#include "vsgrasp/clouds/config.h"
+#include "vsgrasp/grasp/method_profile.h"
 
 namespace vsgrasp {
 
@@ -159,8 +161,12 @@ bool GraspTask::Impl::step() {
     mount_history.add(s);
     return mount_history.at(f.stamp_s);
   });
-  f.T_base_camera = cameraPoseInBase(mount_model, pt.x(), pt.y());
-  f.pose_known = true;
+  if (!in.camera_pose_from_frame) {
+    f.T_base_camera = cameraPoseInBase(mount_model, pt.x(), pt.y());
+    f.pose_known = true;
+  } else if (!f.pose_known) {
+    throw TaskFault(withSource(camera_src, "frame at " + std::to_string(f.stamp_s) + " s has no camera pose"));
+  }
   referee->onFrame();
   const ArmState as = from(arm_src, [&] { return arm->state(); });
   if (!as.fault.empty()) throw TaskFault(withSource(arm_src, as.fault));
@@ -370,6 +376,23 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
     m.fault("task: unknown exception");
   }
   return m.r;
+}
+
+GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::string& profile_name,
+                                    const std::string& object, GraspMethod method, std::uint64_t seed) {
+  const std::string cfg_dir = config_dir.empty() ? defaultConfigDir() : config_dir;
+  const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
+  GraspTaskInputs in;
+  in.object = objects.find(object);
+  in.config = loadGraspConfig(cfg_dir + "/grasp.yaml");
+  in.robot = loadRobotModel(cfg_dir + "/robot.yaml");
+  applyMethodProfile(loadMethodProfile(profile_name, cfg_dir), in.config, in.robot);
+  in.detector = loadDetectorParams(cfg_dir + "/perception.yaml");
+  in.position_filter = loadPositionFilterParams(cfg_dir + "/perception.yaml");
+  in.gripper = loadGripperTrackerParams(cfg_dir + "/perception.yaml");
+  in.method = method;
+  in.seed = seed;
+  return in;
 }
 
 }  // namespace vsgrasp

@@ -191,23 +191,6 @@ ReferenceDatabase simulatedDatabaseOfAllObjects(const SimDatabaseOptions& o, int
   return all;
 }
 
-GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::string& profile_name,
-                                    const std::string& object, GraspMethod method, std::uint64_t seed) {
-  const std::string cfg_dir = config_dir.empty() ? defaultConfigDir() : config_dir;
-  const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
-  GraspTaskInputs in;
-  in.object = objects.find(object);
-  in.config = loadGraspConfig(cfg_dir + "/grasp.yaml");
-  in.robot = loadRobotModel(cfg_dir + "/robot.yaml");
-  applyMethodProfile(loadMethodProfile(profile_name, cfg_dir), in.config, in.robot);
-  in.detector = loadDetectorParams(cfg_dir + "/perception.yaml");
-  in.position_filter = loadPositionFilterParams(cfg_dir + "/perception.yaml");
-  in.gripper = loadGripperTrackerParams(cfg_dir + "/perception.yaml");
-  in.method = method;
-  in.seed = seed;
-  return in;
-}
-
 ReferenceDatabase simulatedTrialDatabase(const SimTrialOptions& o) {
   const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
   SimDatabaseOptions dbo;
@@ -223,8 +206,7 @@ SimTrialRig::SimTrialRig(const SimTrialOptions& o) {
   const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
   const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
   inputs = loadGraspTaskInputs(cfg_dir, o.profile, o.object, o.method, o.seed);
-  std::mt19937_64 rng(o.seed * 7919 + 17);
-  inputs.model_error_m = o.model_error_m > 0 ? randomModelError(o.model_error_m, rng) : Eigen::Vector3d::Zero();
+  inputs.model_error_m = trialModelError(o.model_error_m, o.seed);
   sim = loadSimConfig(cfg_dir, o.world);
   applyMethodProfile(loadMethodProfile(o.profile, cfg_dir), sim, inputs.robot);
   sim.arm_error.seed += o.seed;

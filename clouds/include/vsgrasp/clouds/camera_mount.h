@@ -23,5 +23,7 @@ Eigen::Vector2d panTiltLookingAt(const PanTiltGeometry& g, const Eigen::Vector3d
 
 // A vector of the given length in a uniformly random direction.
 Eigen::Vector3d randomModelError(double length_m, std::mt19937_64& rng);
+// The model error of trial `seed` (the simulated trials' draw; zero for length 0).
+Eigen::Vector3d trialModelError(double length_m, std::uint64_t seed);
 
 }  // namespace vsgrasp

@@ -78,6 +78,10 @@ struct GraspTaskInputs {
   GripperTrackerParams gripper;
   GraspMethod method = GraspMethod::VGG;
   Eigen::Vector3d model_error_m = Eigen::Vector3d::Zero();  // added to the camera-arm transform of the model
+  // False: T_base_camera from the robot model's mount and the pan-tilt's stamped state (the
+  // simulation, a Dynamixel mount). True: the frame's own (a ROS camera's, from tf at its stamp);
+  // a frame without a pose is then a fault.
+  bool camera_pose_from_frame = false;
   std::uint64_t seed = 1;
 };
 
@@ -91,6 +95,10 @@ struct Snapshot {
   double opening_m = 0;                             // the commanded opening then
 };
 
+// The task's inputs as a trial loads them (configs/grasp.yaml, robot.yaml, perception.yaml,
+// objects.yaml, the method profile applied), with no model error; real robots too.
+GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::string& profile,
+                                    const std::string& object, GraspMethod method, std::uint64_t seed);
 class GraspTask {
  public:
   // Loads nothing itself: the database comes in built (its weights are reset).

@@ -88,10 +88,6 @@ struct SimTrialOptions {
 // `robot` is the nominal model with the profile applied.
 void applyMethodProfile(const MethodProfile& p, SimConfig& sim, const RobotModel& robot);
 
-// The task's inputs as a trial loads them (configs/grasp.yaml, robot.yaml, perception.yaml,
-// objects.yaml, the method profile applied), with no model error; real robots too.
-GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::string& profile,
-                                    const std::string& object, GraspMethod method, std::uint64_t seed);
 // The database a trial of `o` uses (the world's database_all_objects: all five objects, else the target's).
 ReferenceDatabase simulatedTrialDatabase(const SimTrialOptions& o);
 
