@@ -156,6 +156,9 @@ if(VSGRASP_WITH_ROSBAG)
 endif()
 add_test(NAME cli.rosbag COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_rosbag_cli.sh $<TARGET_FILE:vsgrasp> $<TARGET_FILE:vsgrasp-viewer>)
 set_tests_properties(cli.rosbag PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# The ROS 1 bridge against a real rosmaster, ros-sim and vsgrasp ros (skipped without them).
+add_test(NAME cli.ros COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ros_cli.sh $<TARGET_FILE:vsgrasp>)
+set_tests_properties(cli.ros PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # scripts/fetch_datasets.sh: --verify on the datasets and on a damaged copy of pcl/
 # (skip, 77, without them), the fetch from local git repositories made by the test.

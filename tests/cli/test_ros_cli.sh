@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# The ROS 1 bridge against real ROS processes: a rosmaster of its own on a free
+# port, `vsgrasp ros-sim` (the simulated robot as a ROS node: rendered frames,
+# tf, joint states, the referee; obeys pose, gripper, stop and pan-tilt
+# commands with the simulated arm's error) and `vsgrasp ros` (the task as a
+# node). A grasp completes with its outcome on /vsgrasp/outcome, the same as
+# the direct run of the seed, from images and from an organised PointCloud2;
+# a camera that dies stops the arm within 0.5 s; no master and bad configs are
+# errors that name them.
+# Usage: test_ros_cli.sh VSGRASP_BINARY. Exit 77 (skipped) without rosmaster or
+# without the bridge (VSGRASP_WITH_ROS=OFF).
+set -u
+bin="$1"
+. "$(dirname "${BASH_SOURCE[0]}")/check.sh"
+
+if ! "$bin" ros --help >/dev/null 2>&1; then
+  echo "skipped: this vsgrasp was built without the ROS 1 bridge (VSGRASP_WITH_ROS=OFF)"; exit 77
+fi
+if ! "$bin" ros-sim --help >/dev/null 2>&1; then
+  echo "skipped: this vsgrasp has no ros-sim (built without the simulation, VSGRASP_WITH_SIM=OFF)"; exit 77
+fi
+if ! command -v rosmaster >/dev/null; then
+  echo "skipped: rosmaster is not installed (Debian's python3-rosmaster; scripts/setup.sh installs it)"; exit 77
+fi
+free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
+port=$(free_port)
+export ROS_MASTER_URI="http://127.0.0.1:$port" ROS_HOME="$tmp/ros_home" ROS_LOG_DIR="$tmp/ros_log"
+rosmaster --core -p "$port" >"$tmp/master.log" 2>&1 &
+master=$!
+trap 'kill $master 2>/dev/null; rm -rf "$tmp"' EXIT
+up=0
+for _ in $(seq 100); do
+  python3 -c "import xmlrpc.client as x; x.ServerProxy('$ROS_MASTER_URI').getPid('/t')" >/dev/null 2>&1 && { up=1; break; }
+  sleep 0.1
+done
+if [ "$up" != 1 ]; then echo "skipped: rosmaster did not start on port $port:"; cat "$tmp/master.log"; exit 77; fi
+
+# A grasp over ROS: ros-sim and the bridge run side by side; ros-sim prints the outcome it read on the topic.
+ros_pair() {  # ros_pair NAME ROS_CONFIG SIM_OPTIONS... ; leaves $tmp/NAME.sim and $tmp/NAME.ros
+  local name="$1" cfg="$2"; shift 2
+  "$bin" ros-sim --ros-config "$cfg" --seed 2 --model-error 40 --quiet "$@" >"$tmp/$name.sim" 2>&1 &
+  local sim=$!
+  "$bin" ros --ros-config "$cfg" --sim-database --seed 2 --model-error 40 --quiet >"$tmp/$name.ros" 2>&1
+  echo "bridge exit $?" >>"$tmp/$name.ros"
+  wait $sim; echo "ros-sim exit $?" >>"$tmp/$name.sim"
+}
+direct=$("$bin" grasp --seed 2 --model-error 40 --quiet --no-clouds --out "$tmp/direct" --json |
+         python3 -c 'import json,sys; print(json.load(sys.stdin)["outcome"])')
+check direct-run 0 "^(object|gripper|grasping|lifting)" -- echo "$direct"
+cfg="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)/configs/ros.yaml"
+ros_pair images "$cfg"
+check images-outcome-on-topic 0 "ros-sim: outcome on /vsgrasp/outcome: $direct\$" -- cat "$tmp/images.sim"
+check images-lockstep 0 "ros-sim: [0-9]+ frames in lockstep" -- cat "$tmp/images.sim"
+check images-bridge-exit 0 "outcome: $direct after .*|bridge exit (0|4)" -- cat "$tmp/images.ros"
+
+sed 's/^  input: images /  input: cloud  /' "$cfg" >"$tmp/ros_cloud.yaml"
+check cloud-config 0 "input: cloud" -- grep "input: cloud" "$tmp/ros_cloud.yaml"
+ros_pair cloud "$tmp/ros_cloud.yaml"
+check cloud-outcome-on-topic 0 "ros-sim: outcome on /vsgrasp/outcome: $direct\$" -- cat "$tmp/cloud.sim"
+
+# The camera dies mid-approach: the bridge's watchdog (camera.timeout_s 0.3 s) stops the arm.
+ros_pair dead "$cfg" --camera-dies-at 2.0
+stop_s=$(sed -n 's/^ros-sim: arm stop command \([0-9.]*\) s after the camera.s last frame/\1/p' "$tmp/dead.sim")
+check dead-camera-stop-reported 0 "arm stop command [0-9.]+ s after" -- cat "$tmp/dead.sim"
+check dead-camera-stop-within-0.5s 0 "" -- python3 -c "import sys; sys.exit(0 if 0 <= float('${stop_s:-9}') < 0.5 else 1)"
+check dead-camera-error-names-topics 0 "camera 'ros /camera/color/image_raw': no frame for 0.3.* s on /camera/color/image_raw" -- cat "$tmp/dead.ros"
+check dead-camera-bridge-exit 0 "bridge exit 1" -- cat "$tmp/dead.ros"
+check dead-camera-outcome 0 "outcome on /vsgrasp/outcome: error: camera" -- cat "$tmp/dead.sim"
+
+# Errors that name what is wrong.
+dead_port=$(free_port)
+check no-master 1 "no ROS master answers at ROS_MASTER_URI=http://127.0.0.1:$dead_port" -- \
+  env ROS_MASTER_URI="http://127.0.0.1:$dead_port" "$bin" ros --sim-database --master-timeout 0.3 --quiet
+sed -i 's/^  input: cloud  /  input: depth  /' "$tmp/ros_cloud.yaml"
+check bad-input 1 "ros_cloud.yaml.*camera.input" -- "$bin" ros --ros-config "$tmp/ros_cloud.yaml" --sim-database
+sed 's/^  timeout_s: 0.3 /  timeout_s: -1  /' "$cfg" >"$tmp/ros_bad_timeout.yaml"
+check bad-timeout 1 "ros_bad_timeout.yaml.*camera.timeout_s" -- "$bin" ros --ros-config "$tmp/ros_bad_timeout.yaml" --sim-database
+check no-database 1 "give one of --database FILE .* or --sim-database" -- "$bin" ros
+check no-config 1 "nope.yaml" -- "$bin" ros --ros-config "$tmp/nope.yaml" --sim-database
+check sim-no-bridge 1 "no .vsgrasp ros. connected within 0.5" -- "$bin" ros-sim --connect-timeout 0.5 --quiet
+
+echo "cli.ros: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
