@@ -7,6 +7,7 @@
 #   VSGRASP_SANITIZE=ON ...     AddressSanitizer + UBSan build
 #   VSGRASP_WITH_SIM=OFF ...    without the MuJoCo simulation (find_package(mujoco) disabled too)
 #   ROS 1 bags (VSGRASP_WITH_ROSBAG): on when librosbag-storage-dev and libsensor-msgs-dev are found
+#   ROS 1 bridge (VSGRASP_WITH_ROS): on when libroscpp-dev, libtf2-ros-dev and the message packages are found
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
@@ -24,7 +25,10 @@ packages=(
   libopenni2-dev
   liborocos-kdl-dev liburdfdom-dev
   librosbag-storage-dev libsensor-msgs-dev
+  libroscpp-dev libtf2-ros-dev libvisualization-msgs-dev libdiagnostic-msgs-dev libactionlib-msgs-dev  # drivers/ros
+  libgeometry-msgs-dev libstd-msgs-dev python3-rosmaster  # rosmaster: the bridge's tests
   xvfb xauth gnuplot-nox python3
+  clang-14 libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer, ASan and UBSan runtimes
   slurm-wlm munge
 )
 
