@@ -168,3 +168,9 @@ foreach(mode verify damaged fetch)
                    ${PROJECT_SOURCE_DIR}/scripts/fetch_datasets.sh ${VSGRASP_DATA})
   set_tests_properties(cli.datasets.${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()
+
+# Fuzz targets of every reader of outside data (tests/fuzz, issue 18): replayed on
+# their seed corpora and past findings in every build (fuzz.replay.*); the
+# libFuzzer binaries with VSGRASP_FUZZ=ON, which scripts/fuzz.sh configures (clang).
+option(VSGRASP_FUZZ "Build the libFuzzer targets tests/fuzz/fuzz_* (clang; see scripts/fuzz.sh)" OFF)
+add_subdirectory(fuzz)

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# Fuzzes every reader of outside data (tests/fuzz/fuzz_*.cpp, issue 18) with
+# libFuzzer under AddressSanitizer + UndefinedBehaviorSanitizer.
+#
+#   scripts/fuzz.sh [SECONDS] [TARGET...]   SECONDS per target (default 60); all targets when none named
+#
+# Configures and builds build-fuzz/ (VSGRASP_FUZZ_BUILD_DIR) with Debian's clang
+# (scripts/setup.sh installs clang-14 and libclang-rt-14-dev), only the fuzz
+# targets and the libraries they need. Each target runs from its seed corpus
+# (tests/fuzz/corpus/NAME, copied into build-fuzz/corpus/NAME so that what the
+# fuzzer adds stays out of the tree) with -timeout=1 (a hang is an input over
+# 1 s) and -rss_limit_mb=2048. Findings land in build-fuzz/findings/NAME/
+# (crash-*, timeout-*, oom-*, leak-*); the script prints executions per target
+# and exits 1 when any target found something. Keep a fixed finding's input in
+# tests/fuzz/regressions/NAME/: ctest fuzz.replay.NAME replays it in every build.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${VSGRASP_FUZZ_BUILD_DIR:-$here/build-fuzz}"
+secs="${1:-60}"
+shift || true
+case "$secs" in '' | *[!0-9]*) echo "fuzz.sh: SECONDS must be a whole number, got '$secs'" >&2; exit 2 ;; esac
+
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+  for f in "$here"/tests/fuzz/fuzz_*.cpp; do
+    n="$(basename "$f" .cpp)"
+    targets+=("${n#fuzz_}")
+  done
+fi
+
+cxx=""
+for c in clang++-16 clang++-15 clang++-14 clang++; do
+  if command -v "$c" >/dev/null; then cxx="$c"; break; fi
+done
+if [ -z "$cxx" ]; then echo "fuzz.sh: no clang++ (scripts/setup.sh installs clang-14)" >&2; exit 2; fi
+cc="${cxx/clang++/clang}"
+
+san="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  # No simulation and no ROS bags: no fuzz target needs MuJoCo or the ROS libraries.
+  # Modules (dlopen'ed .so) leave the sanitizer runtime to the executable: no -z defs.
+  nice -n 10 cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
+    -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+    -DCMAKE_MODULE_LINKER_FLAGS="-Wl,-z,undefs" \
+    -DVSGRASP_FUZZ=ON -DVSGRASP_WITH_SIM=OFF -DCMAKE_DISABLE_FIND_PACKAGE_mujoco=TRUE -DVSGRASP_WITH_ROSBAG=OFF >/dev/null
+fi
+start=$(date +%s)
+nice -n 10 cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/fuzz_}"
+echo "fuzz.sh: build took $(( $(date +%s) - start )) s"
+
+tmp="${TMPDIR:-/tmp}"
+[ -d /dev/shm ] && [ -w /dev/shm ] && tmp=/dev/shm
+found=0
+summary=()
+for t in "${targets[@]}"; do
+  seeds="$here/tests/fuzz/corpus/$t"
+  work="$build/corpus/$t"
+  findings="$build/findings/$t"
+  mkdir -p "$work" "$findings"
+  log="$findings/fuzz.log"
+  rm -f "$findings"/crash-* "$findings"/timeout-* "$findings"/oom-* "$findings"/leak-* "$findings"/slow-unit-*
+  echo "fuzz.sh: $t for $secs s (log: $log)"
+  rc=0
+  ( cd "$findings" && TMPDIR="$tmp" nice -n 10 "$build/bin/fuzz_$t" -max_total_time="$secs" -timeout=1 \
+      -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$findings/" "$work" "$seeds" ) >"$log" 2>&1 || rc=$?
+  execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)"
+  ls "$findings"/crash-* "$findings"/timeout-* "$findings"/oom-* "$findings"/leak-* >/dev/null 2>&1 && rc=${rc/#0/1}
+  status="ok"
+  if [ "$rc" != 0 ]; then
+    status="FINDING (exit $rc): $(ls "$findings" | grep -E '^(crash|timeout|oom|leak)-' | tr '\n' ' ')"
+    found=1
+    grep -E "^==[0-9]+==ERROR|SUMMARY|fuzz: |ALARM|out-of-memory" "$log" | head -5 >&2 || true
+  fi
+  summary+=("$(printf '%-10s %10s executions in %s s  %s' "$t" "${execs:-?}" "$secs" "$status")")
+done
+echo "fuzz.sh: executions per target"
+printf '  %s\n' "${summary[@]}"
+exit "$found"

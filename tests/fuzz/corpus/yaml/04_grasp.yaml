@@ -1,0 +1,45 @@
+# The grasp task (paper sections VI and VII). Every field is required; the values here are the defaults
+# (the one place they are written: the C++ structs hold none).
+detection_timeout_s: 30.0             # s, no reliable object estimate by then -> "object not detected", [0.1, 3600]
+arrival_timeout_s: 30.0               # s, gripper not at the grasp pose by then -> "gripper lost", [0.1, 3600]
+approach:
+  pre_grasp_distance_m: 0.12          # m, first stop: this far back from the grasp pose along the approach, [0, 0.5]
+  pre_grasp_height_m: 0.08            # m, the arm first comes this far above the pre-grasp stop, then down, [0, 0.5] (0: straight in, no stop above)
+  over_top_clearance_m: 0.0           # m, [0, 0.5], 0 = off: else that first stop's grasp centre is at least this far above the object's top (the arm goes there in a straight line; 0.07 = the hand's 30 mm below its grasp centre + epsilon). Off: measured 2026-12-17, 0.07 lost the gripper in 9 of 50 harsh VGG 40 mm trials (from the higher stop the arm dropped) and did not help the paper profile's NVGG
+  palm_clearance_m: 0.012             # m, object surface to palm: the axis is (radius + this) along the fingers, [0, 0.1]
+  grasp_height_fraction: 0.40         # grasp centre height / object height (below the centre of mass), [0.05, 0.95]
+  stop_spacing_m: 0.04                # m, stops at most this far apart from the pre-grasp stop in: short moves keep the arm's error nearly the same, [0.005, 0.5]
+servo:                                # proportional visual correction
+  gain: 0.8                           # fraction of (target - visual gripper) added to the request per correction (stop_and_look; while_moving: moving_time_constant_s), [0.01, 1]
+  tolerance_m: 0.008                  # m, arrived at the grasp pose when |target - gripper| is below this, [0.0005, 0.1]
+  waypoint_tolerance_m: 0.02          # m, same for the stops before it, [0.0005, 0.2]
+  max_uncertainty_m: 0.015            # m, Kalman position std above this: the arm stops and waits, [0.001, 1]
+  settle_frames: 4                    # frames, after the arm comes to rest, before the next correction (VGG), [0, 100]
+  max_correction_m: 0.06              # m, a single correction is clipped to this length, [0.001, 0.5]
+  max_corrections: 12                 # corrections per stop before giving up on better ("gripper lost" at the timeout), [1, 1000]
+  reach_attempts: 3                   # tries of a correction the arm refuses as out of reach, each half the last; then given up at this stop, [1, 20]
+  # s, correcting while moving (profile servo.mode while_moving): the correction follows the seen offset of the
+  # controller's estimate (estimate - track) as a first-order filter of this time constant, [0.01, 10]. Longer than
+  # the loop's delay (the Kalman track's response, sqrt(measurement std / acceleration std) = 0.11 s with
+  # perception.yaml's values, plus about 0.1 s for the arm to answer a cm-sized request), so the request does not
+  # chase the track's lag behind a fast move; 3 time constants (1.5 s) are well within an approach.
+  moving_time_constant_s: 0.5
+  # m/s, correcting while moving: the request leads the arm from the pre-grasp stop to the grasp at this speed, advancing
+  # only on confident frames, so the correction acts along that move instead of after it, [0, 1]; 0 = the grasp pose is
+  # requested at once and the arm covers the 0.12 m in about 0.3 s, faster than the correction can follow. 0.08 m/s takes
+  # the pre-grasp distance (approach.pre_grasp_distance_m) in 3 time constants (moving_time_constant_s).
+  moving_approach_speed_m_s: 0.08
+  resend_threshold_m: 0.001           # m, correcting while moving (profile servo.mode while_moving): a new request goes to the arm only when it differs from the last by more than this, [0, 0.05]
+track:                                # the gripper track (VGG)
+  unseen_before_search_s: 0.5         # s, fingers unseen this long: search with a margin growing from epsilon (perception.yaml gripper.search_*), [0, 10]
+close:
+  margin_m: 0.010                     # m, the gripper closes to (diameter - margin), [0, 0.05]
+  time_s: 1.0                         # s, closing time before the lift, [0.05, 30]
+lift:
+  height_m: 0.15                      # m, lift height (paper: 15 cm), [0.01, 0.5]
+  success_height_m: 0.10              # m, the object must have risen at least this, [0, height_m]
+  hold_s: 1.0                         # s, held up this long before the outcome is judged, [0, 30]
+  motion_timeout_s: 20.0              # s, the lift is judged after this even if the arm has not come to rest, [0.1, 600]
+camera:
+  focus: true                         # bool, the pan-tilt keeps the estimated gripper centred
+  deadband_rad: 0.05                  # rad, the pan-tilt moves only when the gripper is this far off the optical axis, [0, 1]

@@ -1,0 +1,14 @@
+# Method profile "vsgrasp": our method, every extension on (the default of `vsgrasp grasp` and `vsgrasp trials`).
+# A profile holds only the switches between the paper's method as written (paper.yaml) and ours; everything
+# else comes from the other configs. Every field is required (loader: grasp/src/method_profile.cpp).
+name: vsgrasp                         # text, recorded in the run and in results.json / report.md
+track:                                # the gripper track (VGG), paper section VI
+  finger_spaces: shifted_by_offset    # at_estimate (paper: E1/E2 at the controller's gripper estimate, margin epsilon = robot.yaml gripper.max_error_m) | shifted_by_offset (ours: ... moved by the last tracked offset, track minus estimate)
+  search_margin: growing              # constant (paper: epsilon) | growing (ours: fingers unseen longer than grasp.yaml track.unseen_before_search_s, the margin grows by perception.yaml gripper.search_growth_m_s up to max_search_margin_m)
+servo:                                # the approach's correction law, paper section VI
+  mode: stop_and_look                 # while_moving (paper: every frame the track is confident, a proportional correction of the requested position, servo.gain of the seen error, as the arm moves; one move from the pre-grasp stop to the grasp) | stop_and_look (ours: corrections only at rest, after servo.settle_frames, at stops approach.stop_spacing_m apart). Both stop and wait while the track's std exceeds servo.max_uncertainty_m
+camera:                               # where the pan-tilt stands (paper section I: "above the basis of the arm")
+  pan_axis_in_base_m: [-0.10, 0.55, 0.65]  # m, each in [-5, 5], the pan joint in the arm's base frame: replaces robot.yaml pan_tilt.pan_axis_in_base_m, and the simulated cell moves its pan body and mast here (ours: 55 cm to the left of the arm, so the forearm does not hide the fingers)
+  home: sim_yaml                      # sim_yaml (sim.yaml pan_tilt_home_rad) | facing_placement (computed: the pan and tilt that point the camera at sim.yaml placement.centre_m on the table, from this mount)
+arm:                                  # the simulated arm
+  elbow_preference: true              # bool, true (ours): the IK moves the elbow along sim.yaml arm.elbow_away (gain arm.elbow_preference_gain) | false (paper: plain damped least squares)
