@@ -18,6 +18,7 @@
 #include "vsgrasp/perception/finger_space_filter.h"
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/ros/ros_bridge.h"
+#include "vsgrasp/ros/ros_robot_side.h"  // steadyNow_s
 #if VSGRASP_WITH_SIM
 #include "sim_options.h"
 #include "vsgrasp/sim/sim_trial.h"
@@ -174,6 +175,7 @@ int runRos(const RosOptions& o) {
     st.stamp_s = bridge.lastFrameStamp_s();
     st.phase = phase;
     st.commands = bridge.commandsPublished();
+    st.step_ms = 1000 * (steadyNow_s() - bridge.lastGrabWall_s());
     bridge.publishState(st);
     if (!o.out.empty()) record.addStep(s);
     if (!o.quiet)

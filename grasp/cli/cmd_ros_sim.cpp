@@ -86,18 +86,19 @@ int runRosSim(const RosSimOptions& o) {
   side.on_pan_tilt = [&](double p, double q) { rig.pan_tilt->command(p, q); };
   // Wait for `vsgrasp ros` to subscribe: frames sent before are lost.
   const double c0 = steadyNow_s();
-  while (!side.bridgeConnected()) {
+  while (o.connect_timeout_s > 0 && !side.bridgeConnected()) {
     if (steadyNow_s() - c0 > o.connect_timeout_s) throw Error("ros-sim: no `vsgrasp ros` connected within " + std::to_string(o.connect_timeout_s) + " s");
     side.spin(0.05);
   }
   if (!o.quiet)
-    std::printf("ros-sim: %s in the %s world, seed %llu, model error %.0f mm; bridge connected\n", o.object.c_str(),
+    std::printf("ros-sim: %s in the %s world, seed %llu, model error %.0f mm; publishing\n", o.object.c_str(),
                 o.world.c_str(), (unsigned long long)o.seed, o.model_error_mm);
   std::fflush(stdout);
   Phase phase = Phase::Detect;
   bool lockstep = !o.free_running;
   double last_frame_wall = -1, camera_died_wall = -1;
   std::vector<double> answer_ms;  // lockstep: frame published -> the bridge's state for it (wall)
+  std::vector<double> added_ms;   // ... minus the task's own time on the step: the bridge's (transport, conversion, tf)
   const double period_s = 1.0 / rig.sim.rate_hz;
   for (;;) {
     const double step_wall0 = steadyNow_s();
@@ -148,6 +149,7 @@ int runRosSim(const RosSimOptions& o) {
                       std::to_string(o.answer_timeout_s) + " s");
       }
       answer_ms.push_back(1000 * (steadyNow_s() - last_frame_wall));
+      if (const auto st = side.lastState(); st && !side.outcome()) added_ms.push_back(answer_ms.back() - st->step_ms);
     } else {
       side.spin(std::max(0.0, period_s - (steadyNow_s() - step_wall0)));  // real time
     }
@@ -165,9 +167,14 @@ int runRosSim(const RosSimOptions& o) {
     side.spin(0.3);
   }
   std::sort(answer_ms.begin(), answer_ms.end());
+  std::sort(added_ms.begin(), added_ms.end());
   if (!answer_ms.empty())
     std::printf("ros-sim: %zu frames in lockstep; frame -> the bridge's answer median %.2f ms, p90 %.2f ms\n",
                 answer_ms.size(), answer_ms[answer_ms.size() / 2], answer_ms[answer_ms.size() * 9 / 10]);
+  if (!added_ms.empty())
+    std::printf("ros-sim: added latency (frame published -> its commands and state received, minus the task's step) "
+                "median %.2f ms, p90 %.2f ms, max %.2f ms over %zu frames\n",
+                added_ms[added_ms.size() / 2], added_ms[added_ms.size() * 9 / 10], added_ms.back(), added_ms.size());
   std::printf("ros-sim: outcome on %s: %s\n", rc.outcome_topic.c_str(), side.outcome() ? side.outcome()->c_str() : "(none)");
   return side.outcome() ? 0 : 1;
 }
@@ -193,7 +200,7 @@ void addRosSimCommand(CLI::App& app) {
   cmd->add_option("--answer-timeout", o->answer_timeout_s, "s (wall), lockstep: wait for the bridge's answer to a frame")
       ->check(CLI::Range(0.01, 600.0))
       ->capture_default_str();
-  cmd->add_option("--connect-timeout", o->connect_timeout_s, "s (wall), wait for `vsgrasp ros` to connect")
+  cmd->add_option("--connect-timeout", o->connect_timeout_s, "s (wall), wait for `vsgrasp ros` to connect (0: do not wait, e.g. for `vsgrasp segment ros:TOPIC`)")
       ->check(CLI::Range(0.0, 600.0))
       ->capture_default_str();
   cmd->add_option("--max-time", o->max_time_s, "simulated s without an outcome: an error")->check(CLI::Range(1.0, 3600.0))->capture_default_str();

@@ -8,11 +8,17 @@
 #if VSGRASP_WITH_ROSBAG
 #include "vsgrasp/rosbag/bag_frame_source.h"
 #endif
+#if VSGRASP_WITH_ROS
+#include "vsgrasp/ros/ros_bridge.h"
+#endif
 
 int main(int argc, char** argv) {
   vsgrasp::tuneHeapForLargeBuffers();  // first frames as fast as later ones
 #if VSGRASP_WITH_ROSBAG
   vsgrasp::registerBagFrameSource();  // openFrameSource() reads *.bag from here on
+#endif
+#if VSGRASP_WITH_ROS
+  vsgrasp::registerRosFrameSource();  // ... and "ros:TOPIC" live topics
 #endif
   CLI::App app{"vsgrasp: depth-based visual servoing and grasping with a low-accuracy arm"};
   app.set_version_flag("--version", std::string("vsgrasp ") + VSGRASP_VERSION);

@@ -67,6 +67,14 @@ check dead-camera-error-names-topics 0 "camera 'ros /camera/color/image_raw': no
 check dead-camera-bridge-exit 0 "bridge exit 1" -- cat "$tmp/dead.ros"
 check dead-camera-outcome 0 "outcome on /vsgrasp/outcome: error: camera" -- cat "$tmp/dead.sim"
 
+# Live topics as frame sources: segment and info on ros-sim's images, free-running (real time).
+"$bin" ros-sim --free-running --connect-timeout 0 --max-time 6 --quiet >"$tmp/live.sim" 2>&1 &
+live=$!
+check segment-live-topic 0 '"rois"' -- \
+  "$bin" segment "ros:/camera/color/image_raw,/camera/aligned_depth_to_color/image_raw" --object water_bottle --json
+check info-live-cloud-topic-absent 1 "ros:/no/points: .*no frame for 10" -- timeout 30 "$bin" info "ros:/no/points"
+kill $live 2>/dev/null; wait $live 2>/dev/null
+
 # Errors that name what is wrong.
 dead_port=$(free_port)
 check no-master 1 "no ROS master answers at ROS_MASTER_URI=http://127.0.0.1:$dead_port" -- \

@@ -22,6 +22,7 @@
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/rosbag/frame_messages.h"
 
 namespace vsgrasp {
@@ -163,6 +164,7 @@ struct RosBridge::Impl {
   std::optional<RgbdFrame> frame;  // complete, not yet grabbed
   double last_frame_wall = -1, last_frame_stamp = -1;
   double grabbed_stamp = -1e300;  // stamp of the last frame grab() returned
+  double grab_wall = -1;          // ... and when it returned it (steady clock)
   std::string camera_error;  // a message that could not be made a frame
 
   StampedJoints arm_joints;
@@ -318,6 +320,10 @@ struct RosBridge::Impl {
     RgbdFrame f = std::move(*frame);
     frame.reset();
     grabbed_stamp = f.stamp_s;
+    if (c.camera_only) {
+      grab_wall = wallNow();
+      return f;  // pose unknown
+    }
     // The other inputs of this step at the frame's exposure: wait (bounded) for states stamped at or after it.
     const double sync0 = wallNow();
     auto fresh = [&] {
@@ -345,6 +351,7 @@ struct RosBridge::Impl {
                        .toRotationMatrix();
       f.T_base_camera = P;
       f.pose_known = true;
+      grab_wall = wallNow();
     } catch (const std::exception& e) {
       throw Error("no transform " + c.base_frame + " -> " + f.frame_id + " at the frame's stamp " + stampText(f.stamp_s) +
                   " (tf: " + e.what() + ")");
@@ -503,7 +510,7 @@ RosBridge::RosBridge(const RosBridgeConfig& c, double master_timeout_s) : impl_(
   b.nh->setCallbackQueue(&b.queue);
   b.tf = std::make_unique<tf2_ros::Buffer>(ros::Duration(30));
   // The listener spins its own thread and queue: tf is thread-safe, the rest is not touched by it.
-  b.tf_listener = std::make_unique<tf2_ros::TransformListener>(*b.tf);
+  if (!c.camera_only) b.tf_listener = std::make_unique<tf2_ros::TransformListener>(*b.tf);
   ros::NodeHandle& nh = *b.nh;
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   if (c.camera.input == "cloud") {
@@ -513,6 +520,7 @@ RosBridge::RosBridge(const RosBridgeConfig& c, double master_timeout_s) : impl_(
     b.subs.push_back(nh.subscribe(c.camera.depth_topic, 4, &Impl::onDepth, &b, hints));
   }
   b.subs.push_back(nh.subscribe(c.camera.info_topic, 2, &Impl::onInfo, &b, hints));
+  if (c.camera_only) return;
   b.subs.push_back(nh.subscribe(c.arm.joint_states_topic, 10, &Impl::onArmJoints, &b, hints));
   b.subs.push_back(nh.subscribe(c.arm.pose_topic, 10, &Impl::onArmPose, &b, hints));
   b.subs.push_back(nh.subscribe(c.arm.status_topic, 10, &Impl::onStatus, &b, hints));
@@ -543,6 +551,7 @@ RosRefereeState RosBridge::referee() const { return impl_->referee; }
 long RosBridge::commandsPublished() const { return impl_->commands; }
 double RosBridge::lastFrameWall_s() const { return impl_->last_frame_wall; }
 double RosBridge::lastFrameStamp_s() const { return impl_->last_frame_stamp; }
+double RosBridge::lastGrabWall_s() const { return impl_->grab_wall; }
 void RosBridge::spinFor(double seconds) {
   const double t0 = wallNow();
   do impl_->spin(std::min(0.01, std::max(0.0, seconds - (wallNow() - t0))));
@@ -566,6 +575,9 @@ void RosBridge::publishState(const RosTaskState& s) {
   kv("phase", s.phase);
   kv("outcome", s.outcome);
   kv("commands", std::to_string(s.commands));
+  char ms[32];
+  std::snprintf(ms, sizeof ms, "%.3f", s.step_ms);
+  kv("step_ms", ms);
   if (!s.message.empty()) kv("message", s.message);
   a.status.push_back(st);
   impl_->state.publish(a);
@@ -616,6 +628,73 @@ void RosBridge::publishImage(const std::string& name, const cv::Mat& img, double
   m.data.resize(std::size_t(m.step) * m.height);
   for (int v = 0; v < img.rows; ++v) std::memcpy(m.data.data() + std::size_t(v) * m.step, img.ptr(v), m.step);
   it->second.publish(m);
+}
+
+// ---------------------------------------------------------------------------
+
+namespace {
+
+class RosTopicFrameSource : public FrameSource {
+ public:
+  RosTopicFrameSource(const std::string& path, const FrameSourceOptions&) : spec_(path.substr(4)) {
+    RosBridgeConfig c;
+    c.camera_only = true;
+    c.node_name = "vsgrasp_frames";
+    std::vector<std::string> t;
+    std::string cur;
+    for (char ch : spec_ + ",") {
+      if (ch == ',') {
+        if (!cur.empty()) t.push_back(cur);
+        cur.clear();
+      } else {
+        cur += ch;
+      }
+    }
+    auto sibling = [](const std::string& topic) {
+      const auto slash = topic.rfind('/');
+      return (slash == std::string::npos ? std::string() : topic.substr(0, slash)) + "/camera_info";
+    };
+    if (t.size() == 1) {
+      c.camera.input = "cloud";
+      c.camera.cloud_topic = t[0];
+      c.camera.info_topic = sibling(t[0]);
+    } else if (t.size() == 2 || t.size() == 3) {
+      c.camera.input = "images";
+      c.camera.color_topic = t[0];
+      c.camera.depth_topic = t[1];
+      c.camera.info_topic = t.size() == 3 ? t[2] : sibling(t[0]);
+    } else {
+      throw Error(path + ": expected ros:CLOUD_TOPIC or ros:COLOR_TOPIC,DEPTH_TOPIC[,CAMERA_INFO_TOPIC]");
+    }
+    c.camera.timeout_s = 2.0;
+    c.camera.first_frame_timeout_s = 10.0;
+    describe_ = "ROS topic" + std::string(t.size() == 1 ? " " + t[0] : "s " + spec_) + ", intrinsics from " + c.camera.info_topic;
+    bridge_ = std::make_unique<RosBridge>(c);
+  }
+  std::optional<RgbdFrame> next() override {
+    try {
+      RgbdFrame f = bridge_->camera().grab();
+      ++frames_;
+      return f;
+    } catch (const Error& e) {
+      if (frames_ > 0 && std::string(e.what()).rfind("no frame for", 0) == 0) return std::nullopt;  // the stream ended
+      throw Error("ros:" + spec_ + ": " + e.what());
+    }
+  }
+  std::string describe() const override { return describe_; }
+
+ private:
+  std::string spec_, describe_;
+  std::unique_ptr<RosBridge> bridge_;
+  long frames_ = 0;
+};
+
+}  // namespace
+
+void registerRosFrameSource() {
+  registerFrameSourceFactory("ros:", [](const std::string& path, const FrameSourceOptions& o) {
+    return std::make_unique<RosTopicFrameSource>(path, o);
+  });
 }
 
 }  // namespace vsgrasp

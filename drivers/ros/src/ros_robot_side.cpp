@@ -95,6 +95,7 @@ struct RosRobotSide::Impl {
         if (kv.key == "outcome") s.outcome = kv.value;
         if (kv.key == "commands") s.commands = std::atol(kv.value.c_str());
         if (kv.key == "message") s.message = kv.value;
+        if (kv.key == "step_ms") s.step_ms = std::atof(kv.value.c_str());
       }
       state = s;
     }

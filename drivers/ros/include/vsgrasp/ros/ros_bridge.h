@@ -59,6 +59,9 @@ struct RosPanTiltTopics {
 
 struct RosBridgeConfig {
   std::string node_name = "vsgrasp";
+  // Only the camera's topics, frames without a pose (no tf, no state sync): a live topic as a
+  // frame source (registerRosFrameSource). Not a config file field.
+  bool camera_only = false;
   std::string base_frame = "base";
   std::string camera_frame = "camera_color_optical_frame";  // tf frame of the camera's optical frame
   RosCameraTopics camera;
@@ -96,6 +99,7 @@ struct RosTaskState {
   std::string outcome;   // empty until the end
   std::string message;   // e.g. the error
   long commands = 0;     // commands published since the start (a lockstep peer waits for them)
+  double step_ms = 0;    // the task's own time on the step (grab() returned -> this state): the rest is the bridge's
 };
 
 // The referee topic's status "grasp_referee": its values touched_before_closing,
@@ -133,11 +137,19 @@ class RosBridge {
   // Wall time (steady clock, s) when the last complete frame was received, and its stamp.
   double lastFrameWall_s() const;
   double lastFrameStamp_s() const;
+  double lastGrabWall_s() const;  // steady clock (s) when grab() last returned a frame
 
   struct Impl;
 
  private:
   std::unique_ptr<Impl> impl_;
 };
+
+// Makes openFrameSource() open "ros:TOPIC" live topics: an organised PointCloud2 topic
+// (camera_info beside it, <namespace>/camera_info) or COLOR_TOPIC,DEPTH_TOPIC[,INFO_TOPIC]
+// (info default: the colour topic's <namespace>/camera_info). The master is
+// ROS_MASTER_URI's; the stream ends when no frame came for 2 s after the first (before
+// it, 10 s is an error naming the topics). Call once at start-up.
+void registerRosFrameSource();
 
 }  // namespace vsgrasp
