@@ -47,6 +47,11 @@ std::int64_t integerField(const nlohmann::json& j, const char* key, const std::s
   return v.get<std::int64_t>();
 }
 
+// j.value(key, "") throws nlohmann's type_error when the field is not a string.
+std::string optionalText(const nlohmann::json& j, const char* key, const std::string& where) {
+  return j.contains(key) ? field<std::string>(j, key, where) : std::string();
+}
+
 std::uint64_t seedField(const nlohmann::json& j, const char* key, const std::string& where) {
   if (!j.is_object() || !j.contains(key)) throw Error(where + ": missing field '" + key + "'");
   if (!j.at(key).is_number_unsigned() && !(j.at(key).is_number_integer() && j.at(key).get<std::int64_t>() >= 0))
@@ -221,7 +226,7 @@ TrialRecord trialFromJson(const nlohmann::json& x, const std::string& where, con
   t.corrections = int(integerField(x, "corrections", where, 0, std::numeric_limits<int>::max()));
   t.waits = int(integerField(x, "waits", where, 0, std::numeric_limits<int>::max()));
   t.wall_s = field<double>(x, "wall_s", where);
-  t.error = x.value("error", "");
+  t.error = optionalText(x, "error", where);
   return t;
 }
 
@@ -263,15 +268,15 @@ CampaignSpec campaignSpecFromJson(const nlohmann::json& j, const std::string& so
 }  // namespace
 
 CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& source) {
-  if (!j.is_object() || j.value("format", "") != "vsgrasp-campaign-1")
+  if (!j.is_object() || !j.contains("format") || j["format"] != "vsgrasp-campaign-1")
     throw Error(source + ": not a vsgrasp campaign results file (format vsgrasp-campaign-1)");
   CampaignResults r;
   r.spec = campaignSpecFromJson(j, source);
   r.shard = field<std::string>(j, "shard", source);
   r.wall_s = field<double>(j, "wall_s", source);
-  r.machine = j.value("machine", "");
-  r.date = j.value("date", "");
-  r.version = j.value("version", "");
+  r.machine = optionalText(j, "machine", source);
+  r.date = optionalText(j, "date", source);
+  r.version = optionalText(j, "version", source);
   const auto& trials = j.contains("trials") ? j["trials"] : nlohmann::json();
   if (!trials.is_array()) throw Error(source + ": missing field 'trials' (an array)");
   std::set<TrialKey> seen;
@@ -291,7 +296,7 @@ CampaignResults loadCampaignResults(const std::string& path) {
   if (!in) throw Error(path + ": cannot open campaign results");
   nlohmann::json j;
   try {
-    in >> j;
+    j = nlohmann::json::parse(in);  // to the end of the file: `in >> j` left trailing bytes unread
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }

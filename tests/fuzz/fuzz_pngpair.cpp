@@ -7,6 +7,14 @@
 #include "fuzz_util.h"
 #include "vsgrasp/clouds/image_io.h"
 
+// The image codecs module (OpenCV's imgcodecs, ~120 libraries) is dlopen'ed at
+// the first image read: over 1 s, which libFuzzer would call a hang. Load it first.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  const std::string p = vsgrasp::fuzz::writeScratch("preload.png", "not a png");
+  vsgrasp::fuzz::expectOnlyVsgraspErrors([&] { vsgrasp::readImageFile(p); });
+  return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto parts = vsgrasp::fuzz::splitParts(vsgrasp::fuzz::bytesOf(data, size), "\n--vsgrasp-part--\n", 3);
   vsgrasp::fuzz::writeScratch("pair/camera_info.yaml", parts[0]);

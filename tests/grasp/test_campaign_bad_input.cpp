@@ -124,3 +124,34 @@ TEST(CampaignBadInput, HugeTimesPlotWithoutOverflow) {
   EXPECT_TRUE(fs::exists(dir / "convergence_time.png"));
   fs::remove_all(dir);
 }
+
+// Found by fuzzing (tests/fuzz/regressions/campaign/): j.value("format", "") threw
+// nlohmann's type_error (exit 3, "internal error") for a format that is a number;
+// the optional strings (machine, date, version, a trial's error) likewise.
+TEST(CampaignBadInput, OptionalStringsOfAnotherTypeAreNamed) {
+  nlohmann::json j = fixture();
+  j["format"] = 0;
+  expectRefused(j, {"not a vsgrasp campaign results file"});
+  for (const char* key : {"machine", "date", "version"}) {
+    j = fixture();
+    j[key] = 7;
+    expectRefused(j, {std::string("'") + key + "' has the wrong type"});
+  }
+  j = fixture();
+  j["trials"][3]["error"] = {1, 2};
+  expectRefused(j, {"trials[3]", "'error' has the wrong type"});
+}
+
+// Bytes after the JSON value were ignored (`in >> j` reads one value).
+TEST(CampaignBadInput, TrailingBytesAreNotValidJson) {
+  const fs::path dir = fs::temp_directory_path() / ("vsgrasp-campaign-trailing-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "results.json") << fixture().dump() << "]}";
+  try {
+    loadCampaignResults((dir / "results.json").string());
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not valid JSON"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
