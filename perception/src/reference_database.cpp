@@ -73,6 +73,7 @@ class Reader {
     at_ += n;
   }
   bool done() const { return at_ == d_.size(); }
+  std::size_t left() const { return d_.size() - at_; }
 
  private:
   void need(std::size_t n) const {
@@ -183,6 +184,11 @@ ReferenceDatabase ReferenceDatabase::load(const std::string& path) {
   db.feature_params.extended = r.pod<std::uint8_t>();
   db.feature_params.upright = r.pod<std::uint8_t>();
   db.feature_params.max_features = r.pod<std::int32_t>();
+  try {  // a detector made from them would assert inside OpenCV
+    db.feature_params.validate();
+  } catch (const Error& e) {
+    throw Error(path + ": feature parameters: " + e.what());
+  }
   const auto n = r.pod<std::uint32_t>();
   for (std::uint32_t i = 0; i < n; ++i) {
     Reference ref;
@@ -211,6 +217,10 @@ ReferenceDatabase ReferenceDatabase::load(const std::string& path) {
     const int type = r.pod<std::int32_t>(), rows = r.pod<std::int32_t>(), cols = r.pod<std::int32_t>();
     if (rows < 0 || cols < 0 || rows != int(nk) || (type != CV_32F && type != CV_8U && rows > 0))
       throw Error(path + ": reference " + std::to_string(i) + " has inconsistent descriptors");
+    // rows x cols from the file size the matrix: check the file holds it before allocating.
+    if (rows > 0 && (cols < 1 || std::uint64_t(rows) * std::uint64_t(cols) * (type == CV_32F ? 4u : 1u) > r.left()))
+      throw Error(path + ": reference " + std::to_string(i) + " has " + std::to_string(rows) + " x " +
+                  std::to_string(cols) + " descriptors that the file does not hold (truncated or corrupt)");
     if (rows > 0) {
       ref.features.descriptors.create(rows, cols, type);
       r.bytes(ref.features.descriptors.data, ref.features.descriptors.total() * ref.features.descriptors.elemSize());

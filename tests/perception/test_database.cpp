@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <random>
 
@@ -164,6 +165,48 @@ TEST(Database, TruncatedCorruptAndOtherVersionFilesAreErrors) {
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("v3.vsgdb", v3)), "version 3", "versions 1 to 2");
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("junk.vsgdb", "hello")), "bad magic");
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(dir / "none.vsgdb"), "none.vsgdb");
+}
+
+// Seen while writing tests/fuzz/fuzz_refdb.cpp (issue 18): a descriptor matrix of
+// rows x 2^31 columns was allocated before its bytes were looked for (std::bad_alloc,
+// exit 3), and feature parameters out of range went on to assert inside OpenCV.
+TEST(Database, DescriptorSizesAndFeatureParametersFromTheFileAreChecked) {
+  TempDir dir;
+  ReferenceDatabase db;
+  db.object = "mug";
+  Reference ref;
+  ref.features.keypoints.emplace_back(cv::Point2f(1, 2), 8.f);
+  ref.features.descriptors = cv::Mat(1, 64, CV_32F, cv::Scalar(0.5));
+  db.references.push_back(ref);
+  db.save(dir / "good.vsgdb");
+  std::ifstream in(dir / "good.vsgdb", std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(in)), {});
+  // Rewrites a payload field at `at` (from the end of the payload) and fixes the checksum.
+  auto patched = [&](const std::string& name, std::size_t from_end, std::int32_t value) {
+    std::string b = good;
+    std::memcpy(&b[b.size() - 8 - from_end], &value, 4);
+    std::uint64_t h = 1469598103934665603ull;
+    for (std::size_t i = 12; i < b.size() - 8; ++i) h = (h ^ static_cast<unsigned char>(b[i])) * 1099511628211ull;
+    std::memcpy(&b[b.size() - 8], &h, 8);
+    std::ofstream(dir / name, std::ios::binary) << b;
+    return dir / name;
+  };
+  // The last reference ends type, rows, cols, then 64 floats.
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(patched("cols.vsgdb", 256 + 4, 2000000000)), "cols.vsgdb",
+                        "reference 0", "1 x 2000000000 descriptors", "does not hold");
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(patched("cols0.vsgdb", 256 + 4, 0)), "1 x 0 descriptors");
+  EXPECT_NO_THROW(ReferenceDatabase::load(patched("same.vsgdb", 256 + 4, 64)));
+  // octaves: after object and detector strings and the hessian threshold.
+  std::string b = good;
+  const std::size_t octaves_at = 12 + 4 + db.object.size() + 4 + db.feature_params.detector.size() + 8;
+  std::int32_t octaves = 1000;
+  std::memcpy(&b[octaves_at], &octaves, 4);
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 12; i < b.size() - 8; ++i) h = (h ^ static_cast<unsigned char>(b[i])) * 1099511628211ull;
+  std::memcpy(&b[b.size() - 8], &h, 8);
+  std::ofstream(dir / "octaves.vsgdb", std::ios::binary) << b;
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(dir / "octaves.vsgdb"), "octaves.vsgdb", "feature parameters",
+                        "octaves must be in [1, 8], got 1000");
 }
 
 // ---- position filter (§V) ----
