@@ -168,8 +168,8 @@ TEST(Database, TruncatedCorruptAndOtherVersionFilesAreErrors) {
 }
 
 // Seen while writing tests/fuzz/fuzz_refdb.cpp (issue 18): a descriptor matrix of
-// rows x 2^31 columns was allocated before its bytes were looked for (std::bad_alloc,
-// exit 3), and feature parameters out of range went on to assert inside OpenCV.
+// rows x 2^31 columns (8 GB) was allocated before its bytes were looked for, and
+// feature parameters out of range were taken as they came.
 TEST(Database, DescriptorSizesAndFeatureParametersFromTheFileAreChecked) {
   TempDir dir;
   ReferenceDatabase db;
