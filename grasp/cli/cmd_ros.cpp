@@ -102,6 +102,20 @@ std::vector<RosMarker> stepMarkers(const StepRecord& s, const ObjectSpec& object
     out.push_back(sphere("gripper_estimate", *s.gripper, std::max(0.01, 4 * sigma), {0.1f, 0.4f, 1, 0.6f}));
   }
   out.push_back(sphere("gripper_nominal", s.estimated, 0.01, {0.6f, 0.6f, 0.6f, 0.8f}));
+  // This frame's ROIs (Detect): cylinders along their axis estimate, short-lived (a frame's worth).
+  for (std::size_t i = 0; i < s.rois.size(); ++i) {
+    const RoiInBase& r = s.rois[i];
+    RosMarker m;
+    m.ns = "rois";
+    m.id = int(i);
+    m.shape = RosMarker::Shape::Cylinder;
+    m.pose.translation() = r.centroid;
+    m.pose.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), r.axis).toRotationMatrix();
+    m.scale = Eigen::Vector3d(r.width_m, r.width_m, r.height_m);
+    m.rgba = r.matched ? Eigen::Vector4f(0.2f, 0.9f, 0.9f, 0.5f) : Eigen::Vector4f(0.9f, 0.9f, 0.9f, 0.3f);
+    m.lifetime_s = 0.2;
+    out.push_back(m);
+  }
   return out;
 }
 

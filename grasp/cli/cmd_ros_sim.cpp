@@ -103,6 +103,7 @@ int runRosSim(const RosSimOptions& o) {
   for (;;) {
     const double step_wall0 = steadyNow_s();
     const RgbdFrame f = rig.camera->grab();  // advances the simulation by one frame period
+    side.publishClock(f.stamp_s);
     rig.referee->onFrame();
     const ArmState as = rig.arm->state();
     const PanTiltState ps = rig.pan_tilt->state();

@@ -195,6 +195,7 @@ bool GraspTask::Impl::step() {
 bool GraspTask::Impl::detect(const RgbdFrame& f, double t, StepRecord& rec) {
   const LocaliserOutput lo = from("perception", [&] { return localiser.step(f, t); });
   rec.detections = lo.detections;
+  rec.rois = lo.rois;
   if (lo.estimate) rec.object = lo.estimate->position, rec.object_q = lo.estimate->q, rec.object_reliable = lo.reliable();
   if (!lo.reliable()) {
     if (const auto o = seq.timedOut(t)) return finish(*o, t);

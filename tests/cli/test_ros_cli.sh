@@ -34,6 +34,9 @@ for _ in $(seq 100); do
   sleep 0.1
 done
 if [ "$up" != 1 ]; then echo "skipped: rosmaster did not start on port $port:"; cat "$tmp/master.log"; exit 77; fi
+# The simulated robot's clock is ROS time (/clock): the bridge's timeouts then run on
+# simulated time, which stands still while the lockstep waits (as in a launch file).
+python3 -c "import xmlrpc.client as x; x.ServerProxy('$ROS_MASTER_URI').setParam('/setup', '/use_sim_time', True)"
 
 # A grasp over ROS: ros-sim and the bridge run side by side; ros-sim prints the outcome it read on the topic.
 ros_pair() {  # ros_pair NAME ROS_CONFIG SIM_OPTIONS... ; leaves $tmp/NAME.sim and $tmp/NAME.ros

@@ -33,6 +33,23 @@ double wallNow() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// The robot's clock, for timeouts: ROS time, which under /use_sim_time is /clock's (a
+// simulated robot in lockstep: no robot time passes while it waits for us), else the
+// steady clock.
+double robotNow() { return ros::Time::isSimTime() ? ros::Time::now().toSec() : wallNow(); }
+
+// A wait of `timeout_s` on the robot's clock, with a wall-clock backstop: a simulator that
+// died stops its clock, and no wait may last for ever.
+struct Deadline {
+  explicit Deadline(double timeout_s) : timeout(timeout_s), robot0(robotNow()), wall0(wallNow()) {}
+  bool passed() const {
+    return robotNow() - robot0 > timeout || wallNow() - wall0 > std::max(timeout, kWallBackstopS);
+  }
+  double left() const { return std::max(0.0, timeout - (robotNow() - robot0)); }
+  static constexpr double kWallBackstopS = 5.0;
+  double timeout, robot0, wall0;
+};
+
 std::string stampText(double s) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6f s", s);
@@ -140,7 +157,7 @@ RosBridgeConfig loadRosBridgeConfig(const std::string& path) { return readRosBri
 namespace {
 
 struct StampedJoints {
-  double stamp_s = -1, wall_s = -1;
+  double stamp_s = -1, wall_s = -1;  // wall_s: when received, on the robot's clock (robotNow)
   std::vector<double> q, v;
 };
 
@@ -301,7 +318,11 @@ struct RosBridge::Impl {
   }
 
   RgbdFrame grab() {
+    const bool first = grabbed_stamp < -1e299;
+    // Before the first frame a wall-clock wait: a simulated robot's clock has not started.
+    const double timeout = first ? c.camera.first_frame_timeout_s : c.camera.timeout_s;
     const double t0 = wallNow();
+    const Deadline deadline(timeout);
     while (!frame) {
       if (!camera_error.empty()) {
         const std::string e = camera_error;
@@ -309,13 +330,11 @@ struct RosBridge::Impl {
         throw Error(e);
       }
       if (!ros::ok()) throw Error("ROS is shutting down");
-      const double waited = wallNow() - t0;
-      const double timeout = grabbed_stamp < -1e299 ? c.camera.first_frame_timeout_s : c.camera.timeout_s;
-      if (waited > timeout)
+      if (first ? wallNow() - t0 > timeout : deadline.passed())
         throw Error("no frame for " + std::to_string(timeout) + " s on " +
                     (c.camera.input == "cloud" ? c.camera.cloud_topic
                                                : c.camera.color_topic + " + " + c.camera.depth_topic + " + " + c.camera.info_topic));
-      spin(std::min(0.005, std::max(0.0, timeout - waited)));
+      spin(0.002);
     }
     RgbdFrame f = std::move(*frame);
     frame.reset();
@@ -325,20 +344,19 @@ struct RosBridge::Impl {
       return f;  // pose unknown
     }
     // The other inputs of this step at the frame's exposure: wait (bounded) for states stamped at or after it.
-    const double sync0 = wallNow();
+    const Deadline sync(c.state_sync_s);
     auto fresh = [&] {
       return arm_joints.stamp_s >= f.stamp_s && pan_tilt.stamp_s >= f.stamp_s &&
              (!arm_pose || arm_pose->first >= f.stamp_s) && (status_stamp < 0 || status_stamp >= f.stamp_s) &&
              (!referee.received || referee.stamp_s >= f.stamp_s);
     };
-    while (c.state_sync_s > 0 && !fresh() && wallNow() - sync0 < c.state_sync_s) spin(0.001);
+    while (c.state_sync_s > 0 && !fresh() && !sync.passed()) spin(0.001);
     // The camera's pose at the frame's stamp.
     const ros::Time at(f.stamp_s);
     std::string tf_error;
     if (!tf->canTransform(c.base_frame, f.frame_id, at, ros::Duration(0), &tf_error)) {
-      const double w0 = wallNow();
-      while (!tf->canTransform(c.base_frame, f.frame_id, at, ros::Duration(0), &tf_error) &&
-             wallNow() - w0 < c.camera.tf_timeout_s)
+      const Deadline tf_wait(c.camera.tf_timeout_s);
+      while (!tf->canTransform(c.base_frame, f.frame_id, at, ros::Duration(0), &tf_error) && !tf_wait.passed())
         spin(0.001);
     }
     try {
@@ -364,7 +382,7 @@ struct RosBridge::Impl {
                          const std::string& topic) {
     StampedJoints j;
     j.stamp_s = m.header.stamp.toSec();
-    j.wall_s = wallNow();
+    j.wall_s = robotNow();
     for (const std::string& n : names) {
       std::size_t i = 0;
       while (i < m.name.size() && m.name[i] != n) ++i;
@@ -402,9 +420,9 @@ struct RosBridge::Impl {
     pose_cmd.publish(m);
     ++commands;
     if (!c.arm.ack_topic.empty()) {
-      const double t0 = wallNow();
+      const Deadline ack_wait(c.arm.ack_timeout_s);
       while (acks.empty()) {
-        if (wallNow() - t0 > c.arm.ack_timeout_s)
+        if (ack_wait.passed())
           throw Error("no answer on " + c.arm.ack_topic + " within " + std::to_string(c.arm.ack_timeout_s) +
                       " s to the pose command on " + c.arm.pose_command_topic);
         spin(0.001);
@@ -423,7 +441,7 @@ struct RosBridge::Impl {
       s.fault = "no joint state on " + c.arm.joint_states_topic;
       return s;
     }
-    if (wallNow() - arm_joints.wall_s > c.arm.state_timeout_s) {
+    if (robotNow() - arm_joints.wall_s > c.arm.state_timeout_s) {
       s.fault = "no joint state on " + c.arm.joint_states_topic + " for " + std::to_string(c.arm.state_timeout_s) + " s";
       return s;
     }
@@ -463,7 +481,7 @@ struct RosBridge::Impl {
                 c.pan_tilt.joint_states_topic;
       return s;
     }
-    if (wallNow() - pan_tilt.wall_s > c.pan_tilt.state_timeout_s) {
+    if (robotNow() - pan_tilt.wall_s > c.pan_tilt.state_timeout_s) {
       s.fault = "no joint state on " + c.pan_tilt.joint_states_topic + " for " +
                 std::to_string(c.pan_tilt.state_timeout_s) + " s";
       return s;
@@ -606,6 +624,7 @@ void RosBridge::publishMarkers(const std::vector<RosMarker>& markers) {
       case RosMarker::Shape::Arrow: m.type = visualization_msgs::Marker::ARROW; break;
     }
     m.pose = toPose(r.pose);
+    m.lifetime = ros::Duration(r.lifetime_s);
     m.scale.x = r.scale.x(), m.scale.y = r.scale.y(), m.scale.z = r.scale.z();
     m.color.r = r.rgba[0], m.color.g = r.rgba[1], m.color.b = r.rgba[2], m.color.a = r.rgba[3];
     a.markers.push_back(m);

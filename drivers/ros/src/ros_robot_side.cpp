@@ -6,6 +6,7 @@
 #include <geometry_msgs/TransformStamped.h>
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/Empty.h>
 #include <std_msgs/Float64.h>
@@ -38,7 +39,7 @@ struct RosRobotSide::Impl {
   RosBridgeConfig c;
   ros::CallbackQueue queue;
   std::unique_ptr<ros::NodeHandle> nh;
-  ros::Publisher colour, depth, info, cloud, tf, arm_joints, arm_pose, arm_status, pan_tilt, referee, ack;
+  ros::Publisher clock, colour, depth, info, cloud, tf, arm_joints, arm_pose, arm_status, pan_tilt, referee, ack;
   std::vector<ros::Subscriber> subs;
   long commands = 0;
   std::optional<RosTaskState> state;
@@ -123,6 +124,7 @@ RosRobotSide::RosRobotSide(const RosBridgeConfig& c, const std::string& node_nam
   b.nh = std::make_unique<ros::NodeHandle>();
   b.nh->setCallbackQueue(&b.queue);
   ros::NodeHandle& nh = *b.nh;
+  b.clock = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
   if (c.camera.input == "cloud") {
     b.cloud = nh.advertise<sensor_msgs::PointCloud2>(c.camera.cloud_topic, 2);
   } else {
@@ -150,6 +152,12 @@ RosRobotSide::RosRobotSide(const RosBridgeConfig& c, const std::string& node_nam
 RosRobotSide::~RosRobotSide() {
   impl_->subs.clear();
   impl_->nh.reset();
+}
+
+void RosRobotSide::publishClock(double t_s) {
+  rosgraph_msgs::Clock m;
+  m.clock = ros::Time(t_s);
+  impl_->clock.publish(m);
 }
 
 void RosRobotSide::publishFrame(const RgbdFrame& f, const Eigen::Isometry3d& T_base_camera) {

@@ -17,6 +17,7 @@
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
 #include "vsgrasp/grasp/blocks/approach_plan.h"
+#include "vsgrasp/grasp/blocks/object_localiser.h"
 #include "vsgrasp/grasp/grasp_config.h"
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/object_detector.h"
@@ -47,6 +48,7 @@ struct StepRecord {
   double object_q = 0;
   bool object_reliable = false;
   int detections = 0;
+  std::vector<RoiInBase> rois;             // Detect: this frame's ROIs of the object's size (base frame)
   std::optional<Eigen::Vector3d> gripper;  // Kalman (VGG) or controller (NVGG) grasp centre
   Eigen::Matrix3d gripper_cov = Eigen::Matrix3d::Zero();
   int fingers_seen = 0;

@@ -90,6 +90,7 @@ struct RosMarker {
   Eigen::Vector3d scale = Eigen::Vector3d::Constant(0.01);  // m (full sizes)
   Eigen::Vector4f rgba{1, 1, 1, 1};
   bool remove = false;  // delete the marker ns/id
+  double lifetime_s = 0;  // RViz drops it after this long (0: kept until replaced)
 };
 
 // What the task tells the world each step (also the lockstep of `vsgrasp ros-sim`).

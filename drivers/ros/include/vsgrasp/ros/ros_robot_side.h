@@ -37,6 +37,8 @@ class RosRobotSide {
   std::function<void()> on_stop;
   std::function<void(double pan_rad, double tilt_rad)> on_pan_tilt;  // once both axes' commands arrived
 
+  // The simulated time on /clock (for nodes with /use_sim_time true).
+  void publishClock(double t_s);
   // tf base -> camera at the frame's stamp, then the frame (images + camera_info, or a cloud).
   void publishFrame(const RgbdFrame& f, const Eigen::Isometry3d& T_base_camera);
   void publishArm(const RosArmReport& a);

@@ -14,8 +14,17 @@
 
 namespace vsgrasp {
 
+// A region of interest of the object's size, in the base frame (for display: RViz markers).
+struct RoiInBase {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // m
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();     // unit: the cylinder axis estimate
+  double width_m = 0, height_m = 0;
+  bool matched = false;  // a detection came from it
+};
+
 struct LocaliserOutput {
   int detections = 0;                        // this frame's
+  std::vector<RoiInBase> rois;               // this frame's ROIs of the object's size (step() only)
   std::optional<PositionEstimate> estimate;  // empty while the filter holds nothing
   bool reliable() const { return estimate && estimate->reliable; }
 };
