@@ -150,8 +150,16 @@ std::vector<ConfigNode> ConfigNode::list(const std::string& key) const {
 }
 
 void ConfigNode::rejectUnknownKeys() const {
+  if (!node_->IsMap()) return;
   for (auto it = node_->begin(); it != node_->end(); ++it) {
-    const std::string key = it->first.as<std::string>();
+    // A key may be a list, a map or null ("? [a, b]: 1"): as<std::string>() throws YAML::BadConversion.
+    if (!it->first.IsScalar()) {
+      const YAML::Mark mark = it->first.Mark();
+      throw Error(file_ + (mark.line >= 0 ? ":" + std::to_string(mark.line + 1) : std::string()) + ": " +
+                  (prefix_.empty() ? std::string("a key") : "a key of '" + prefix_ + "'") +
+                  " is not a name (a list, a map or empty)");
+    }
+    const std::string key = it->first.Scalar();
     if (!used_->count(key)) fail(key, "is not a known field (misspelt?)");
   }
 }

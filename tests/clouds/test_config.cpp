@@ -111,3 +111,16 @@ TEST(Config, DuplicateObjectIsRejected) {
 TEST(Config, MissingFileIsAnError) {
   EXPECT_ERROR_MENTIONS(loadCameraConfig("/nonexistent/camera.yaml"), "/nonexistent/camera.yaml");
 }
+
+// Found by fuzzing (issue 18, tests/fuzz/regressions/yaml/): a complex key ("? ...")
+// made rejectUnknownKeys() throw YAML::BadConversion, an internal error (exit 3).
+TEST(Config, KeysThatAreNotNamesAreNamedErrors) {
+  for (const char* text : {"a: 1\n? [x, y]\n: 2\n", "a: 1\n? {k: v}\n: 2\n", "a: 1\n?\n: 2\n"}) {
+    const ConfigNode n = ConfigNode::parse(text, "keys.yaml");
+    EXPECT_EQ(n.integer("a", 0, 9), 1);
+    EXPECT_ERROR_MENTIONS(n.rejectUnknownKeys(), "keys.yaml", "is not a name");
+  }
+  const ConfigNode sub = ConfigNode::parse("s:\n  ? [1]\n  : 2\n", "sub.yaml");
+  EXPECT_ERROR_MENTIONS(sub.child("s").rejectUnknownKeys(), "sub.yaml:2", "a key of 's'", "is not a name");
+}
+
