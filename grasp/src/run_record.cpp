@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <type_traits>
 #include <set>
 #include <sstream>
 
@@ -248,12 +249,30 @@ double getDouble(const json& j, const std::string& where) {
 double dbl(const json& j, const char* key, const std::string& where) {
   return getDouble(field(j, key, where), fieldPath(where, key));
 }
+// A whole number that fits T: get<T>() casts whatever is there (a float of 1e62
+// into an integer is undefined, 2^32 + 5 into an int is cut to 5).
+template <class T>
+T wholeNumber(const json& v, const std::string& where) {
+  if (!v.is_number_integer()) throw Error(where + ": must be a whole number, got " + v.dump().substr(0, 40));
+  const bool fits = v.is_number_unsigned()
+                        ? v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<T>::max())
+                        : std::is_signed_v<T> && v.get<std::int64_t>() >= std::int64_t(std::numeric_limits<T>::min()) &&
+                              (v.get<std::int64_t>() < 0 ||
+                               std::uint64_t(v.get<std::int64_t>()) <= std::uint64_t(std::numeric_limits<T>::max()));
+  if (!fits) throw Error(where + ": " + v.dump() + " is out of range");
+  return v.is_number_unsigned() ? T(v.get<std::uint64_t>()) : T(v.get<std::int64_t>());
+}
 template <class T>
 T value(const json& j, const char* key, const std::string& where) {
-  try {
-    return field(j, key, where).get<T>();
-  } catch (const json::exception& e) {
-    throw Error(fieldPath(where, key) + ": " + e.what());
+  const json& v = field(j, key, where);
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    return wholeNumber<T>(v, fieldPath(where, key));
+  } else {
+    try {
+      return v.get<T>();
+    } catch (const json::exception& e) {
+      throw Error(fieldPath(where, key) + ": " + e.what());
+    }
   }
 }
 Eigen::MatrixXd numbers(const json& j, int rows, int cols, const std::string& where) {

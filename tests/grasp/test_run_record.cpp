@@ -483,3 +483,30 @@ TEST_F(RunRecordTest, FrozenVersion1FolderStillReads) {
   expected.metadata.world = "harsh", expected.metadata.profile = "vsgrasp", expected.metadata.distractors.clear();
   expectSameRecord(expected, loadRunRecord(kFixture.string()), false);
 }
+
+// Found by fuzzing (issue 18, tests/fuzz/regressions/run/): a "seed" of 1.23e62 went
+// through nlohmann's get<uint64_t>(), a float-to-integer conversion out of range
+// (undefined behaviour); integers of the wrong size were cut without a word.
+TEST_F(RunRecordTest, IntegersOutOfRangeOrNotWholeAreNamed) {
+  saveRunRecord(handMadeRecord(), run.string());
+  const fs::path manifest = run / "run.json";
+  std::ifstream in(manifest);
+  const nlohmann::json good = nlohmann::json::parse(in);
+  in.close();
+  auto refusal = [&](const char* key, const nlohmann::json& v) {
+    nlohmann::json m = good;
+    m[key] = v;
+    std::ofstream(manifest) << m.dump();
+    return errorOf([&] { loadRunRecord(run.string()); });
+  };
+  std::string e = refusal("seed", 1.23456e62);
+  EXPECT_NE(e.find("field 'seed': must be a whole number"), std::string::npos) << e;
+  EXPECT_NE(e.find(manifest.string()), std::string::npos) << e;
+  e = refusal("seed", -1);
+  EXPECT_NE(e.find("field 'seed': -1 is out of range"), std::string::npos) << e;
+  e = refusal("run_log_steps", 4294967296.5);
+  EXPECT_NE(e.find("field 'run_log_steps': must be a whole number"), std::string::npos) << e;
+  std::ofstream(manifest) << good.dump();
+  EXPECT_NO_THROW(loadRunRecord(run.string()));
+}
+
