@@ -35,7 +35,8 @@ add_executable(vsgrasp
   cli/cmd_pan_tilt.cpp
 )
 if(VSGRASP_WITH_SIM)
-  target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp cli/cmd_bench_kinematics.cpp)
+  target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp cli/cmd_bench_kinematics.cpp
+                 cli/cmd_bench_soak.cpp)
   target_link_libraries(vsgrasp PRIVATE vsgrasp_sim mujoco::mujoco)  # mujoco: bench kinematics' peer
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=1)
 else()

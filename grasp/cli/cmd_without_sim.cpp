@@ -20,6 +20,7 @@ void addWithoutSimCommands(CLI::App& app, CLI::App& bench) {
   unavailable(app, "grasp", "One grasp trial on the simulated work cell");
   unavailable(bench, "sim", "Simulation speed");
   unavailable(bench, "perception", "Perception loop on simulated frames");
+  unavailable(bench, "soak", "The perception loop for many simulated frames in one process");
 }
 
 }  // namespace vsgrasp::cli

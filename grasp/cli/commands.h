@@ -21,6 +21,7 @@ void addRecordCommand(CLI::App& app);
 void addBenchSimCommand(CLI::App& bench);
 void addGraspCommand(CLI::App& app);
 void addBenchPerceptionCommand(CLI::App& bench);
+void addBenchSoakCommand(CLI::App& bench);
 void addBenchKinematicsCommand(CLI::App& bench);
 void addBenchDynamixelCommand(CLI::App& bench);
 void addPanTiltCommand(CLI::App& app);

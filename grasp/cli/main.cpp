@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
     vsgrasp::cli::addBenchSimCommand(*bench);
     vsgrasp::cli::addGraspCommand(app);
     vsgrasp::cli::addBenchPerceptionCommand(*bench);
+    vsgrasp::cli::addBenchSoakCommand(*bench);
     vsgrasp::cli::addBenchKinematicsCommand(*bench);
 #else
     vsgrasp::cli::addWithoutSimCommands(app, *bench);

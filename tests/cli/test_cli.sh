@@ -215,6 +215,31 @@ assert abs(j["median_over_target"] - j["median_ms"] / j["target_ms"]) < 1e-9, j
 assert j["frames_with_gripper"] >= 1, j
 PY
 then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL bench-perception: $out" | head -5; fi
+# bench soak: the fields of a short soak (its targets are the benchmark's to judge, not a test's); bad counts named.
+out="$("$bin" bench soak --frames 300 --pool 20 --placements 2 --sample-every 100 --json 2>&1)"
+if python3 - "$out" <<'PY'
+import json, sys
+j = json.loads(sys.argv[1][sys.argv[1].index("{"):])
+assert j["frames"] == 300 and j["pool_frames"] == 20 and j["placements"] == 2 and j["threads"] == 1, j
+assert j["tasks"] == 1 and j["baseline_frame"] == 150 and j["frames_per_s"] > 0, j
+for k in ("start", "baseline", "end"):
+    assert j["rss_mib"][k] > 0 and j["heap_in_use_mib"][k] > 0, (k, j["rss_mib"], j["heap_in_use_mib"])
+assert abs(j["rss_growth_mib"] - (j["rss_mib"]["end"] - j["rss_mib"]["baseline"])) < 1e-9, j
+assert abs(j["rss_growth_pct"] - 100 * j["rss_growth_mib"] / j["rss_mib"]["baseline"]) < 1e-9, j
+assert [s["frame"] for s in j["memory_samples"]] == [0, 100, 150, 200, 300], j["memory_samples"]
+for k in ("frame_ms", "cpu_ms"):
+    assert 0 < j[k]["p50"] <= j[k]["p99"] <= j[k]["max"], (k, j[k])
+assert abs(j["p99_over_p50"] - j["frame_ms"]["p99"] / j["frame_ms"]["p50"]) < 1e-9, j
+assert 0 < j["approach_frames"] < 300 and j["approach_frames_with_gripper"] >= 1, j
+assert j["frames_with_detections"] >= 1, j
+assert j["pass"] == (j["meets_rss_target"] and j["meets_p99_target"]), j
+assert j["targets"] == {"rss_growth_pct_max": 2.0, "p99_over_p50_max": 2.0}, j["targets"]
+PY
+then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL bench-soak: $out" | head -20; fi
+check bench-soak-text 0 "RSS: start .* MiB, after 10 frames .* MiB, end .*p99 / p50: .* <= 2.0: (PASS|FAIL)" -- \
+  bash -c "\"$bin\" bench soak --frames 20 --pool 4 --placements 1 2>/dev/null | tr '\n' ' '"
+check bench-soak-no-frames 1 "--frames: must be at least 1 \(got 0\)" -- "$bin" bench soak --frames 0
+check bench-soak-no-pool 1 "--pool: must be at least 1 \(got 0\)" -- "$bin" bench soak --pool 0
 check record-sim 0 "recorded 3 frames" -- "$bin" record --source sim --frames 3 --out "$tmp/rec"
 check record-tum 0 '"frames": 3' -- "$bin" info "$tmp/rec" --json
 check record-openni2 1 "no OpenNI2 device" -- "$bin" record --source openni2 --frames 1 --out "$tmp/oni"
