@@ -35,7 +35,11 @@ arm:
   stop_topic: /arm/stop             # std_msgs/Empty out: stop where you are (the task's faults and watchdog)
   state_timeout_s: 0.5              # s, [0.01, 10]: no joint state (wall clock) for this long is a fault
 pan_tilt:
-  name: ros pan-tilt                # text, names the mount in errors
+  driver: topics                    # topics | dynamixel: the mount's position controllers on the topics below, or
+                                    #   the Dynamixel X-series mount driven directly by vsgrasp (DynamixelPanTilt;
+                                    #   its states re-stamped onto the frames' clock, ROS time)
+  dynamixel_config: pan_tilt_dynamixel.yaml  # file, driver: dynamixel only; relative to this file's folder
+  name: ros pan-tilt                # text, names the mount in errors (driver: topics)
   pan_command_topic: /pan_tilt/pan_position_controller/command    # std_msgs/Float64 out, rad
   tilt_command_topic: /pan_tilt/tilt_position_controller/command  # std_msgs/Float64 out, rad (positive looks down)
   joint_states_topic: /pan_tilt/joint_states  # sensor_msgs/JointState in

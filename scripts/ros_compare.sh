@@ -30,7 +30,7 @@ agree=0
 printf "%-5s %-22s %-22s %s\n" seed direct ros "the bridge's added latency per frame (ros-sim)"
 for seed in $(seq "$first" $((first + trials - 1))); do
   direct=$("$vsgrasp" grasp --seed "$seed" "${extra[@]}" --quiet --no-clouds --out "$work/g$seed" --json 2>/dev/null |
-           python3 -c 'import json,sys; print(json.load(sys.stdin)["outcome"])' || echo "(failed)")
+           python3 -c 'import json,sys; print(json.load(sys.stdin)["outcome"])' 2>/dev/null || echo "(failed)")
   "$vsgrasp" ros-sim --seed "$seed" "${extra[@]}" --quiet >"$work/sim$seed.log" 2>&1 &
   sim=$!
   "$vsgrasp" ros --sim-database --seed "$seed" $(printf '%s\n' "${extra[@]}" | grep -A1 -- '--model-error' | tr '\n' ' ') --quiet \

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "commands.h"
@@ -12,6 +13,8 @@
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/dynamixel/dynamixel_pan_tilt.h"
+#include "vsgrasp/dynamixel/servo_bus_simulator.h"
 #include "vsgrasp/grasp/grasp_task.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
@@ -43,6 +46,27 @@ struct RosOptions {
   double master_timeout_s = 2.0;
   std::string out;  // run record folder; empty: none
   bool quiet = false;
+  bool simulated_bus = false;  // pan_tilt.driver dynamixel: a simulated servo bus on a pseudo-terminal
+};
+
+// The Dynamixel mount's states on the frames' clock: the driver stamps a reply on the
+// steady clock when it arrives, frames carry ROS time. Both clocks are read together at
+// each state(), so the offset follows steps of the wall clock.
+class FrameClockPanTilt : public PanTilt {
+ public:
+  FrameClockPanTilt(PanTilt& inner, const RosBridge& b) : inner_(inner), b_(b) {}
+  std::string name() const override { return inner_.name(); }
+  void command(double pan, double tilt) override { inner_.command(pan, tilt); }
+  void stop() override { inner_.stop(); }
+  PanTiltState state() const override {
+    PanTiltState s = inner_.state();
+    s.stamp_s += b_.rosNow_s() - steadyNow_s();
+    return s;
+  }
+
+ private:
+  PanTilt& inner_;
+  const RosBridge& b_;
 };
 
 // The referee's answers from the referee topic; none received by the verdict is an error.
@@ -140,50 +164,49 @@ std::vector<RosMarker> fingerSpaceMarkers(const Snapshot& s, const GripperGeomet
   return out;
 }
 
-int runRos(const RosOptions& o) {
-  const std::string ros_config = o.ros_config.empty() ? o.config_dir + "/ros.yaml" : o.ros_config;
-  const RosBridgeConfig rc = loadRosBridgeConfig(ros_config);
-  const GraspMethod method = parseGraspMethod(o.method);
-  loadMethodProfile(o.profile, o.config_dir);  // an unknown profile fails before any work
-  loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);
-  if (o.database.empty() == !o.sim_database)
-    throw Error("vsgrasp ros: give one of --database FILE (vsgrasp db build) or --sim-database");
-  if (!o.out.empty()) checkRunFolderWritable(o.out);
-  GraspTaskInputs in = loadGraspTaskInputs(o.config_dir, o.profile, o.object, method, o.seed);
-  ReferenceDatabase db;
+ReferenceDatabase loadDatabase(const RosOptions& o) {
 #if VSGRASP_WITH_SIM
   if (o.sim_database) {
     SimTrialOptions t;
     t.object = o.object, t.world = o.world, t.config_dir = o.config_dir, t.profile = o.profile;
     worldFile(o.config_dir, o.world);
-    db = simulatedTrialDatabase(t);
-  } else {
-    db = ReferenceDatabase::load(o.database);
+    return simulatedTrialDatabase(t);
   }
 #else
   if (o.sim_database) throw Error("vsgrasp ros: --sim-database needs the simulation (built with VSGRASP_WITH_SIM=OFF)");
-  db = ReferenceDatabase::load(o.database);
 #endif
-  in.camera_pose_from_frame = true;  // tf's base -> camera at each frame's stamp
-  // The robot's model of its mount (its pointing): a simulated trial's miscalibration, as ros-sim's tf has it.
-  in.model_error_m = trialModelError(o.model_error_mm / 1000, o.seed);
-  RosBridge bridge(rc, o.master_timeout_s);
-  TopicReferee referee(bridge, rc.referee_topic);
-  RunMetadata meta;
-  meta.object = o.object;
-  meta.method = method;
-  meta.seed = o.seed;
-  meta.profile = o.profile;
-  meta.world = "ros";
-  meta.config_dir = fs::absolute(o.config_dir).string();
-  RunRecordWriter record(meta);
-  GraspTask task(in, std::move(db));
-  double last_stamp = 0;
-  std::string phase = "detect";
-  const double margin_m = in.robot.gripper.max_error_m;
-  task.on_step = [&](const StepRecord& s) {
-    last_stamp = s.time_s;
-    phase = lower(toString(referee.phase()));  // after the step (s.phase is the step's at its start)
+  return ReferenceDatabase::load(o.database);
+}
+
+// pan_tilt.driver dynamixel: the mount on its serial bus (or a simulated one), configured and
+// activated (a dead bus fails here, naming the port and the servo).
+struct DynamixelMount {
+  std::optional<dynamixel::ServoBusSimulator> bus;
+  std::unique_ptr<dynamixel::DynamixelPanTilt> driver;
+};
+void openMount(const RosBridgeConfig& rc, const RosOptions& o, const std::string& ros_config, DynamixelMount& m) {
+  if (o.simulated_bus && rc.pan_tilt.driver != "dynamixel")
+    throw Error("vsgrasp ros: --simulated-bus is for pan_tilt.driver: dynamixel (" + ros_config + " has " +
+                rc.pan_tilt.driver + ")");
+  if (rc.pan_tilt.driver != "dynamixel") return;
+  dynamixel::DynamixelPanTiltConfig dc = dynamixel::loadDynamixelPanTiltConfig(rc.pan_tilt.dynamixel_config);
+  if (o.simulated_bus) {
+    dynamixel::ServoBusSimulatorOptions bo;
+    bo.baud_bps = dc.baud_bps;
+    m.bus.emplace(std::vector<dynamixel::SimulatedServo>{{std::uint8_t(dc.pan.id)}, {std::uint8_t(dc.tilt.id)}}, bo);
+    dc.port = m.bus->port();
+  }
+  m.driver = std::make_unique<dynamixel::DynamixelPanTilt>(dc);
+  m.driver->configure();
+  m.driver->activate();
+}
+
+// The task's callbacks: each step's markers, state (the lockstep's answer) and progress line;
+// debug images; E1/E2 at the key frames.
+void connectOutputs(GraspTask& task, RosBridge& bridge, const TopicReferee& referee, const GraspTaskInputs& in,
+                    const RosOptions& o, RunRecordWriter& record) {
+  task.on_step = [&bridge, &referee, &in, &o, &record](const StepRecord& s) {
+    const std::string phase = lower(toString(referee.phase()));  // after the step (s.phase: at its start)
     bridge.publishMarkers(stepMarkers(s, in.object));
     RosTaskState st;
     st.stamp_s = bridge.lastFrameStamp_s();
@@ -196,18 +219,17 @@ int runRos(const RosOptions& o) {
       std::printf("[%7.2f s] %-8s%s%s\n", s.time_s, phase.c_str(), s.object_reliable ? " object reliable" : "",
                   s.gripper ? (" gripper seen by " + std::to_string(s.fingers_seen) + " finger(s)").c_str() : "");
   };
-  task.on_image = [&](const std::string& name, const cv::Mat& img) {
+  task.on_image = [&bridge, &o, &record](const std::string& name, const cv::Mat& img) {
     bridge.publishImage(name, img, bridge.lastFrameStamp_s());
     if (!o.out.empty()) record.addImage(name, img);
   };
-  task.on_snapshot = [&](const Snapshot& s) {
-    bridge.publishMarkers(fingerSpaceMarkers(s, in.robot.gripper, margin_m));
+  task.on_snapshot = [&bridge, &in](const Snapshot& s) {
+    bridge.publishMarkers(fingerSpaceMarkers(s, in.robot.gripper, in.robot.gripper.max_error_m));
   };
-  if (!o.quiet)
-    std::printf("ros: %s, %s, profile %s, camera %s, arm %s, pan-tilt %s\n", o.object.c_str(), toString(method),
-                o.profile.c_str(), bridge.camera().name().c_str(), bridge.arm().name().c_str(),
-                bridge.panTilt().name().c_str());
-  const GraspResult r = task.run(bridge.camera(), bridge.arm(), bridge.panTilt(), referee);
+}
+
+// The end: the last state and the latched outcome on their topics, the run record.
+int finishRos(const GraspResult& r, RosBridge& bridge, const RosOptions& o, RunRecordWriter& record) {
   const std::string outcome = r.outcome == Outcome::Error ? "error: " + r.error : toString(r.outcome);
   RosTaskState st;
   st.stamp_s = bridge.lastFrameStamp_s();
@@ -236,6 +258,45 @@ int runRos(const RosOptions& o) {
     return 1;
   }
   return isSuccess(r.outcome) ? 0 : 4;
+}
+
+int runRos(const RosOptions& o) {
+  const std::string ros_config = o.ros_config.empty() ? o.config_dir + "/ros.yaml" : o.ros_config;
+  const RosBridgeConfig rc = loadRosBridgeConfig(ros_config);
+  const GraspMethod method = parseGraspMethod(o.method);
+  loadMethodProfile(o.profile, o.config_dir);  // an unknown profile fails before any work
+  loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);
+  if (o.database.empty() == !o.sim_database)
+    throw Error("vsgrasp ros: give one of --database FILE (vsgrasp db build) or --sim-database");
+  if (!o.out.empty()) checkRunFolderWritable(o.out);
+  GraspTaskInputs in = loadGraspTaskInputs(o.config_dir, o.profile, o.object, method, o.seed);
+  ReferenceDatabase db = loadDatabase(o);
+  in.camera_pose_from_frame = true;  // tf's base -> camera at each frame's stamp
+  // The robot's model of its mount (its pointing): a simulated trial's miscalibration, as ros-sim's tf has it.
+  in.model_error_m = trialModelError(o.model_error_mm / 1000, o.seed);
+  DynamixelMount mount;
+  openMount(rc, o, ros_config, mount);
+  RosBridge bridge(rc, o.master_timeout_s);
+  std::optional<FrameClockPanTilt> mount_on_frame_clock;
+  if (mount.driver) mount_on_frame_clock.emplace(*mount.driver, bridge);
+  PanTilt& pan_tilt = mount.driver ? static_cast<PanTilt&>(*mount_on_frame_clock) : bridge.panTilt();
+  TopicReferee referee(bridge, rc.referee_topic);
+  RunMetadata meta;
+  meta.object = o.object;
+  meta.method = method;
+  meta.seed = o.seed;
+  meta.profile = o.profile;
+  meta.world = "ros";
+  meta.config_dir = fs::absolute(o.config_dir).string();
+  RunRecordWriter record(meta);
+  GraspTask task(in, std::move(db));
+  connectOutputs(task, bridge, referee, in, o, record);
+  std::printf("ros: %s, %s, profile %s, camera %s, arm %s, pan-tilt %s\n", o.object.c_str(), toString(method),
+              o.profile.c_str(), bridge.camera().name().c_str(), bridge.arm().name().c_str(), pan_tilt.name().c_str());
+  std::fflush(stdout);
+  const GraspResult r = task.run(bridge.camera(), bridge.arm(), pan_tilt, referee);
+  if (mount.driver) mount.driver->deactivate();  // torque off
+  return finishRos(r, bridge, o, record);
 }
 
 }  // namespace
@@ -268,6 +329,8 @@ void addRosCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "write the run record here (run.json, result.json, run_log.jsonl, debug images)");
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--quiet", o->quiet, "no progress lines");
+  cmd->add_flag("--simulated-bus", o->simulated_bus,
+                "pan_tilt.driver dynamixel: drive a simulated servo bus on a pseudo-terminal instead of the port");
   cmd->callback([o] {
     const int rc = runRos(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);

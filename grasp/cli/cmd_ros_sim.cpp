@@ -59,19 +59,9 @@ Phase phaseNamed(const std::string& s) {
   throw Error("ros-sim: the bridge's state names an unknown phase '" + s + "'");
 }
 
-int runRosSim(const RosSimOptions& o) {
-  const RosBridgeConfig rc = loadRosBridgeConfig(o.ros_config.empty() ? o.config_dir + "/ros.yaml" : o.ros_config);
-  worldFile(o.config_dir, o.world);
-  SimTrialOptions t;
-  t.object = o.object, t.world = o.world, t.profile = o.profile, t.config_dir = o.config_dir;
-  t.model_error_m = o.model_error_mm / 1000, t.seed = o.seed, t.distractors = o.distractors;
-  SimTrialRig rig(t);
-  if (int(rc.arm.joint_names.size()) != rig.arm->joints())
-    throw Error("ros-sim: " + std::to_string(rc.arm.joint_names.size()) + " arm.joint_names in the ROS config, the simulated arm has " +
-                std::to_string(rig.arm->joints()));
-  const PanTiltGeometry mount = withModelError(rig.inputs.robot.pan_tilt, rig.inputs.model_error_m);
-  RosRobotSide side(rc, rc.node_name + "_sim_robot", o.master_timeout_s);
-  side.on_pose = [&](const Eigen::Isometry3d& T) -> std::string {
+// The simulated drivers obey the bridge's commands (inside side.spin()).
+void obeyCommands(RosRobotSide& side, SimTrialRig& rig) {
+  side.on_pose = [&rig](const Eigen::Isometry3d& T) -> std::string {
     try {
       rig.arm->commandPose(T);
       return "ok";
@@ -81,13 +71,78 @@ int runRosSim(const RosSimOptions& o) {
       return std::string("error: ") + e.what();
     }
   };
-  side.on_gripper = [&](double w) { rig.arm->commandGripper(w); };
-  side.on_stop = [&] { rig.arm->stop(); };
-  side.on_pan_tilt = [&](double p, double q) { rig.pan_tilt->command(p, q); };
-  // Wait for `vsgrasp ros` to subscribe: frames sent before are lost.
-  const double c0 = steadyNow_s();
+  side.on_gripper = [&rig](double w) { rig.arm->commandGripper(w); };
+  side.on_stop = [&rig] { rig.arm->stop(); };
+  side.on_pan_tilt = [&rig](double p, double q) { rig.pan_tilt->command(p, q); };
+}
+
+// Everything stamped at the frame's exposure but the frame: clock, arm, mount, referee.
+PanTiltState publishStates(RosRobotSide& side, SimTrialRig& rig, double stamp_s) {
+  side.publishClock(stamp_s);
+  rig.referee->onFrame();
+  const ArmState as = rig.arm->state();
+  const PanTiltState ps = rig.pan_tilt->state();
+  RosArmReport a;
+  a.stamp_s = stamp_s;
+  a.joints = as.measured;
+  a.joint_velocities.assign(as.measured.size(), 0.0);
+  a.estimated_pose = as.estimated_pose;
+  a.moving = as.moving;
+  side.publishArm(a);
+  side.publishPanTilt(stamp_s, ps.measured.x(), ps.measured.y());
+  RosRefereeState r;
+  r.received = true;
+  r.stamp_s = stamp_s;
+  r.touched_before_closing = rig.referee->touchedBeforeClosing();
+  r.knocked_over = rig.referee->objectKnockedOver();
+  r.held_by_both_fingers = rig.referee->heldByBothFingers();
+  r.object_rise_m = rig.referee->objectRise_m();
+  side.publishReferee(r);
+  return ps;
+}
+
+// Lockstep: wait for the bridge's state of this frame and every command it counted,
+// resending a frame lost on the way (a connection still being made; the bridge ignores
+// a stamp it has already handled).
+void awaitAnswer(RosRobotSide& side, const RgbdFrame& f, const Eigen::Isometry3d& T_cam, double sent_wall,
+                 double timeout_s) {
+  double resent_wall = sent_wall;
+  for (;;) {
+    side.spin(0.0005);
+    const auto st = side.lastState();
+    if (st && st->stamp_s >= f.stamp_s - 1e-9 && side.commandsReceived() >= st->commands) return;
+    if (side.outcome()) return;
+    if (steadyNow_s() - resent_wall > 0.5) side.publishFrame(f, T_cam), resent_wall = steadyNow_s();
+    if (steadyNow_s() - sent_wall > timeout_s)
+      throw Error("ros-sim: `vsgrasp ros` did not answer the frame at " + std::to_string(f.stamp_s) + " s within " +
+                  std::to_string(timeout_s) + " s");
+  }
+}
+
+void printTimes(const char* what, std::vector<double> ms) {
+  if (ms.empty()) return;
+  std::sort(ms.begin(), ms.end());
+  std::printf("ros-sim: %s median %.2f ms, p90 %.2f ms, max %.2f ms over %zu frames\n", what, ms[ms.size() / 2],
+              ms[ms.size() * 9 / 10], ms.back(), ms.size());
+}
+
+int runRosSim(const RosSimOptions& o) {
+  const RosBridgeConfig rc = loadRosBridgeConfig(o.ros_config.empty() ? o.config_dir + "/ros.yaml" : o.ros_config);
+  worldFile(o.config_dir, o.world);
+  SimTrialOptions t;
+  t.object = o.object, t.world = o.world, t.profile = o.profile, t.config_dir = o.config_dir;
+  t.model_error_m = o.model_error_mm / 1000, t.seed = o.seed, t.distractors = o.distractors;
+  SimTrialRig rig(t);
+  if (int(rc.arm.joint_names.size()) != rig.arm->joints())
+    throw Error("ros-sim: " + std::to_string(rc.arm.joint_names.size()) +
+                " arm.joint_names in the ROS config, the simulated arm has " + std::to_string(rig.arm->joints()));
+  const PanTiltGeometry mount = withModelError(rig.inputs.robot.pan_tilt, rig.inputs.model_error_m);
+  RosRobotSide side(rc, rc.node_name + "_sim_robot", o.master_timeout_s);
+  obeyCommands(side, rig);
+  const double c0 = steadyNow_s();  // wait for `vsgrasp ros` to subscribe: frames sent before are lost
   while (o.connect_timeout_s > 0 && !side.bridgeConnected()) {
-    if (steadyNow_s() - c0 > o.connect_timeout_s) throw Error("ros-sim: no `vsgrasp ros` connected within " + std::to_string(o.connect_timeout_s) + " s");
+    if (steadyNow_s() - c0 > o.connect_timeout_s)
+      throw Error("ros-sim: no `vsgrasp ros` connected within " + std::to_string(o.connect_timeout_s) + " s");
     side.spin(0.05);
   }
   if (!o.quiet)
@@ -99,30 +154,10 @@ int runRosSim(const RosSimOptions& o) {
   double last_frame_wall = -1, camera_died_wall = -1;
   std::vector<double> answer_ms;  // lockstep: frame published -> the bridge's state for it (wall)
   std::vector<double> added_ms;   // ... minus the task's own time on the step: the bridge's (transport, conversion, tf)
-  const double period_s = 1.0 / rig.sim.rate_hz;
   for (;;) {
     const double step_wall0 = steadyNow_s();
     const RgbdFrame f = rig.camera->grab();  // advances the simulation by one frame period
-    side.publishClock(f.stamp_s);
-    rig.referee->onFrame();
-    const ArmState as = rig.arm->state();
-    const PanTiltState ps = rig.pan_tilt->state();
-    RosArmReport a;
-    a.stamp_s = f.stamp_s;
-    a.joints = as.measured;
-    a.joint_velocities.assign(as.measured.size(), 0.0);
-    a.estimated_pose = as.estimated_pose;
-    a.moving = as.moving;
-    side.publishArm(a);
-    side.publishPanTilt(f.stamp_s, ps.measured.x(), ps.measured.y());
-    RosRefereeState r;
-    r.received = true;
-    r.stamp_s = f.stamp_s;
-    r.touched_before_closing = rig.referee->touchedBeforeClosing();
-    r.knocked_over = rig.referee->objectKnockedOver();
-    r.held_by_both_fingers = rig.referee->heldByBothFingers();
-    r.object_rise_m = rig.referee->objectRise_m();
-    side.publishReferee(r);
+    const PanTiltState ps = publishStates(side, rig, f.stamp_s);
     const bool camera_dead = o.camera_dies_at_s >= 0 && f.stamp_s >= o.camera_dies_at_s;
     if (camera_dead && camera_died_wall < 0) {
       side.stopCamera();
@@ -131,51 +166,28 @@ int runRosSim(const RosSimOptions& o) {
       if (!o.quiet) std::printf("ros-sim: camera stopped at %.3f s (simulated)\n", f.stamp_s);
     }
     const Eigen::Isometry3d T_cam = cameraPoseInBase(mount, ps.measured.x(), ps.measured.y());
-    if (!camera_dead) {
-      side.publishFrame(f, T_cam);
-      last_frame_wall = steadyNow_s();
-    }
-    double resent_wall = last_frame_wall;
+    if (!camera_dead) side.publishFrame(f, T_cam), last_frame_wall = steadyNow_s();
     if (lockstep) {
-      for (;;) {
-        side.spin(0.0005);
-        const auto st = side.lastState();
-        if (st && st->stamp_s >= f.stamp_s - 1e-9 && side.commandsReceived() >= st->commands) break;
-        if (side.outcome()) break;
-        // A frame lost on the way (a connection still being made): send it again; the
-        // bridge ignores a stamp it has already handled.
-        if (steadyNow_s() - resent_wall > 0.5) side.publishFrame(f, T_cam), resent_wall = steadyNow_s();
-        if (steadyNow_s() - last_frame_wall > o.answer_timeout_s)
-          throw Error("ros-sim: `vsgrasp ros` did not answer the frame at " + std::to_string(f.stamp_s) + " s within " +
-                      std::to_string(o.answer_timeout_s) + " s");
-      }
+      awaitAnswer(side, f, T_cam, last_frame_wall, o.answer_timeout_s);
       answer_ms.push_back(1000 * (steadyNow_s() - last_frame_wall));
       if (const auto st = side.lastState(); st && !side.outcome()) added_ms.push_back(answer_ms.back() - st->step_ms);
     } else {
-      side.spin(std::max(0.0, period_s - (steadyNow_s() - step_wall0)));  // real time
+      side.spin(std::max(0.0, 1.0 / rig.sim.rate_hz - (steadyNow_s() - step_wall0)));  // real time
     }
     if (const auto st = side.lastState()) {
       const Phase p = phaseNamed(st->phase);
       if (p != phase) rig.referee->onPhase(p), phase = p;
     }
-    if (side.outcome()) break;
-    if (camera_died_wall >= 0 && side.lastStopWall_s() >= camera_died_wall) break;
+    if (side.outcome() || (camera_died_wall >= 0 && side.lastStopWall_s() >= camera_died_wall)) break;
     if (f.stamp_s > o.max_time_s) throw Error("ros-sim: no outcome after " + std::to_string(o.max_time_s) + " s simulated");
   }
   if (camera_died_wall >= 0) {
-    const double stop_after = side.lastStopWall_s() - last_frame_wall;
-    std::printf("ros-sim: arm stop command %.3f s after the camera's last frame\n", stop_after);
+    std::printf("ros-sim: arm stop command %.3f s after the camera's last frame\n", side.lastStopWall_s() - last_frame_wall);
     side.spin(0.3);
   }
-  std::sort(answer_ms.begin(), answer_ms.end());
-  std::sort(added_ms.begin(), added_ms.end());
-  if (!answer_ms.empty())
-    std::printf("ros-sim: %zu frames in lockstep; frame -> the bridge's answer median %.2f ms, p90 %.2f ms\n",
-                answer_ms.size(), answer_ms[answer_ms.size() / 2], answer_ms[answer_ms.size() * 9 / 10]);
-  if (!added_ms.empty())
-    std::printf("ros-sim: added latency (frame published -> its commands and state received, minus the task's step) "
-                "median %.2f ms, p90 %.2f ms, max %.2f ms over %zu frames\n",
-                added_ms[added_ms.size() / 2], added_ms[added_ms.size() * 9 / 10], added_ms.back(), added_ms.size());
+  if (!answer_ms.empty()) std::printf("ros-sim: %zu frames in lockstep\n", answer_ms.size());
+  printTimes("frame -> the bridge's answer", answer_ms);
+  printTimes("added latency (frame published -> its commands and state received, minus the task's step)", added_ms);
   std::printf("ros-sim: outcome on %s: %s\n", rc.outcome_topic.c_str(), side.outcome() ? side.outcome()->c_str() : "(none)");
   return side.outcome() ? 0 : 1;
 }

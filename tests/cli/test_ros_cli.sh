@@ -70,6 +70,18 @@ check dead-camera-error-names-topics 0 "camera 'ros /camera/color/image_raw': no
 check dead-camera-bridge-exit 0 "bridge exit 1" -- cat "$tmp/dead.ros"
 check dead-camera-outcome 0 "outcome on /vsgrasp/outcome: error: camera" -- cat "$tmp/dead.sim"
 
+# The paper's mount driven directly (pan_tilt.driver: dynamixel) on a simulated servo bus, the rest over ROS:
+# the bridge configures and activates it, and the camera's death stops arm and mount.
+sed -e 's/^  driver: topics /  driver: dynamixel /' -e "s|^  dynamixel_config: pan_tilt_dynamixel.yaml|  dynamixel_config: $(dirname "$cfg")/pan_tilt_dynamixel.yaml|" "$cfg" >"$tmp/ros_dxl.yaml"
+"$bin" ros-sim --ros-config "$tmp/ros_dxl.yaml" --seed 2 --quiet --camera-dies-at 1.0 >"$tmp/dxl.sim" 2>&1 &
+dxl=$!
+check dynamixel-mount 1 "pan-tilt pan-tilt /dev/pts/[0-9]+.*|no frame for 0.3" -- \
+  "$bin" ros --ros-config "$tmp/ros_dxl.yaml" --simulated-bus --sim-database --seed 2
+wait $dxl
+check dynamixel-mount-arm-stopped 0 "arm stop command [0-9.]+ s after" -- cat "$tmp/dxl.sim"
+check simulated-bus-needs-dynamixel 1 "--simulated-bus is for pan_tilt.driver: dynamixel" -- \
+  "$bin" ros --simulated-bus --sim-database
+
 # Live topics as frame sources: segment and info on ros-sim's images, free-running (real time).
 "$bin" ros-sim --free-running --connect-timeout 0 --max-time 6 --quiet >"$tmp/live.sim" 2>&1 &
 live=$!

@@ -126,6 +126,13 @@ RosBridgeConfig readRosBridgeConfig(const ConfigNode& root) {
   c.arm.state_timeout_s = arm.number("state_timeout_s", 0.01, 10);
   arm.rejectUnknownKeys();
   const ConfigNode pt = root.child("pan_tilt");
+  c.pan_tilt.driver = pt.choice("driver", {"topics", "dynamixel"});
+  c.pan_tilt.dynamixel_config = pt.text("dynamixel_config");
+  if (c.pan_tilt.dynamixel_config.empty()) pt.fail("dynamixel_config", "must name a file");
+  if (c.pan_tilt.dynamixel_config[0] != '/') {
+    const auto slash = root.file().rfind('/');
+    if (slash != std::string::npos) c.pan_tilt.dynamixel_config = root.file().substr(0, slash + 1) + c.pan_tilt.dynamixel_config;
+  }
   c.pan_tilt.name = pt.text("name");
   c.pan_tilt.pan_command_topic = topicName(pt, "pan_command_topic");
   c.pan_tilt.tilt_command_topic = topicName(pt, "tilt_command_topic");
@@ -570,6 +577,7 @@ long RosBridge::commandsPublished() const { return impl_->commands; }
 double RosBridge::lastFrameWall_s() const { return impl_->last_frame_wall; }
 double RosBridge::lastFrameStamp_s() const { return impl_->last_frame_stamp; }
 double RosBridge::lastGrabWall_s() const { return impl_->grab_wall; }
+double RosBridge::rosNow_s() const { return ros::Time::now().toSec(); }
 void RosBridge::spinFor(double seconds) {
   const double t0 = wallNow();
   do impl_->spin(std::min(0.01, std::max(0.0, seconds - (wallNow() - t0))));

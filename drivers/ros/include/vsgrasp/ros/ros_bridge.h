@@ -48,6 +48,10 @@ struct RosArmTopics {
 };
 
 struct RosPanTiltTopics {
+  // topics: the mount's position controllers on ROS topics (below); dynamixel: the
+  // Dynamixel X-series mount driven directly (DynamixelPanTilt, `dynamixel_config`).
+  std::string driver = "topics";
+  std::string dynamixel_config = "pan_tilt_dynamixel.yaml";  // relative: to the ROS config's folder
   std::string name = "ros pan-tilt";
   std::string pan_command_topic = "/pan_tilt/pan_position_controller/command";    // std_msgs/Float64, rad
   std::string tilt_command_topic = "/pan_tilt/tilt_position_controller/command";  // std_msgs/Float64, rad
@@ -139,6 +143,7 @@ class RosBridge {
   double lastFrameWall_s() const;
   double lastFrameStamp_s() const;
   double lastGrabWall_s() const;  // steady clock (s) when grab() last returned a frame
+  double rosNow_s() const;        // ROS time now: the frames' clock (/clock under /use_sim_time)
 
   struct Impl;
 
