@@ -24,14 +24,14 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/rosbag/frame_messages.h"
+#include "vsgrasp/ros/ros_robot_side.h"  // steadyNow_s
+#include "pose_messages.h"
 
 namespace vsgrasp {
 
 namespace {
 
-double wallNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double wallNow() { return steadyNow_s(); }
 
 // The robot's clock, for timeouts: ROS time, which under /use_sim_time is /clock's (a
 // simulated robot in lockstep: no robot time passes while it waits for us), else the
@@ -54,23 +54,6 @@ std::string stampText(double s) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6f s", s);
   return buf;
-}
-
-Eigen::Isometry3d toIsometry(const geometry_msgs::Pose& p) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
-  const Eigen::Quaterniond q(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
-  if (!(q.norm() > 0.5)) throw Error("pose with a zero quaternion");
-  T.linear() = q.normalized().toRotationMatrix();
-  return T;
-}
-
-geometry_msgs::Pose toPose(const Eigen::Isometry3d& T) {
-  geometry_msgs::Pose p;
-  p.position.x = T.translation().x(), p.position.y = T.translation().y(), p.position.z = T.translation().z();
-  const Eigen::Quaterniond q(T.rotation());
-  p.orientation.w = q.w(), p.orientation.x = q.x(), p.orientation.y = q.y(), p.orientation.z = q.z();
-  return p;
 }
 
 std::string topicName(const ConfigNode& n, const std::string& key, bool optional = false) {

@@ -18,6 +18,7 @@
 
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/rosbag/frame_messages.h"
+#include "pose_messages.h"
 
 namespace vsgrasp {
 
@@ -25,15 +26,6 @@ double steadyNow_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-namespace {
-geometry_msgs::Pose toPose(const Eigen::Isometry3d& T) {
-  geometry_msgs::Pose p;
-  p.position.x = T.translation().x(), p.position.y = T.translation().y(), p.position.z = T.translation().z();
-  const Eigen::Quaterniond q(T.rotation());
-  p.orientation.w = q.w(), p.orientation.x = q.x(), p.orientation.y = q.y(), p.orientation.z = q.z();
-  return p;
-}
-}  // namespace
 
 struct RosRobotSide::Impl {
   RosBridgeConfig c;
@@ -53,14 +45,13 @@ struct RosRobotSide::Impl {
 
   void onPose(const geometry_msgs::PoseStampedConstPtr& m) {
     ++commands;
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.translation() = Eigen::Vector3d(m->pose.position.x, m->pose.position.y, m->pose.position.z);
-    T.linear() = Eigen::Quaterniond(m->pose.orientation.w, m->pose.orientation.x, m->pose.orientation.y,
-                                    m->pose.orientation.z)
-                     .normalized()
-                     .toRotationMatrix();
     std_msgs::String a;
-    a.data = self->on_pose ? self->on_pose(T) : "ok";
+    try {
+      const Eigen::Isometry3d T = toIsometry(m->pose);
+      a.data = self->on_pose ? self->on_pose(T) : "ok";
+    } catch (const Error& e) {
+      a.data = std::string("error: ") + e.what();
+    }
     if (!c.arm.ack_topic.empty()) ack.publish(a);
   }
   void onGripper(const std_msgs::Float64ConstPtr& m) {
