@@ -2,6 +2,12 @@
 # (the one place they are written: the C++ structs hold none).
 detection_timeout_s: 30.0             # s, no reliable object estimate by then -> "object not detected", [0.1, 3600]
 arrival_timeout_s: 30.0               # s, gripper not at the grasp pose by then -> "gripper lost", [0.1, 3600]
+watchdog_s: 0.5                       # s, no valid frame this long (dropped, frozen, late or without depth): the arm and the pan-tilt are stopped in that control step and the task ends "stopped by watchdog", [0.05, 60]; 0.5 s = 15 frames at 30 Hz (30 % dropped frames miss 15 in a row once in 7e7 frames)
+frame_max_age_s: 0.25                 # s, a frame whose stamp is older than the pan-tilt state read after it by more than this is late and not used (as one older than the last valid frame, or with its stamp), [0, 10]
+faults: ""                            # fault injection of the simulated trials, through the driver interfaces (grasp/include/vsgrasp/grasp/fault_injection.h: e.g. "drop=0.3,freeze=0.01:1"); "" = none; `vsgrasp grasp/trials --faults SPEC` overrides it
+workspace:                            # every pose commanded to the arm must have its grasp centre in this box (base frame), else the command is refused before it reaches the arm, as one out of reach, and counted (result.json workspace_violations)
+  min_m: [0.10, -0.60, -0.04]         # m, lower corner x, y, z, each in [-10, 10]; z: 1 cm above the table top (sim.yaml table_height_m -0.05)
+  max_m: [1.00, 0.60, 0.70]           # m, upper corner, above min_m on every axis; the arm reaches 0.90 m
 approach:
   pre_grasp_distance_m: 0.12          # m, first stop: this far back from the grasp pose along the approach, [0, 0.5]
   pre_grasp_height_m: 0.08            # m, the arm first comes this far above the pre-grasp stop, then down, [0, 0.5] (0: straight in, no stop above)

@@ -14,6 +14,7 @@ add_library(vsgrasp_grasp
   src/blocks/grasp_sequencer.cpp
   src/campaign.cpp
   src/run_record.cpp
+  src/fault_injection.cpp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)
@@ -36,7 +37,7 @@ add_executable(vsgrasp
 )
 if(VSGRASP_WITH_SIM)
   target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp cli/cmd_bench_kinematics.cpp
-                 cli/cmd_bench_soak.cpp)
+                 cli/cmd_bench_soak.cpp cli/cmd_bench_faults.cpp)
   target_link_libraries(vsgrasp PRIVATE vsgrasp_sim mujoco::mujoco)  # mujoco: bench kinematics' peer
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=1)
 else()

@@ -100,6 +100,7 @@ endif()
 vsgrasp_test(test_blocks
   grasp/test_blocks.cpp
   grasp/test_task_faults.cpp
+  grasp/test_fault_injection.cpp
   grasp/test_judge.cpp)
 target_link_libraries(test_blocks PRIVATE vsgrasp_grasp)
 

@@ -4,12 +4,15 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <optional>
 
 #include "commands.h"
 #include "sim_options.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/sim/sim_trial.h"
@@ -26,8 +29,26 @@ struct GraspOptions {
   double model_error_mm = 0;
   std::uint64_t seed = 1;
   int distractors = 0;
+  std::optional<std::string> faults;  // unset: grasp.yaml's
   bool json = false, quiet = false, no_clouds = false;
 };
+
+// The named counts of what the fault wrappers did (result.json faults_injected).
+std::map<std::string, int> countsByName(const FaultCounts& c) {
+  return {{"frames", c.frames},
+          {"dropped", c.dropped},
+          {"frozen", c.frozen},
+          {"late", c.late},
+          {"no_depth", c.no_depth},
+          {"patched", c.patched},
+          {"mount_commands", c.mount_commands},
+          {"mount_stalls", c.mount_stalls},
+          {"mount_commands_held", c.mount_commands_held},
+          {"arm_commands", c.arm_commands},
+          {"arm_short", c.arm_short},
+          {"arm_late", c.arm_late},
+          {"arm_late_refused", c.arm_late_refused}};
+}
 
 // One line per phase change and at most one a second.
 class ProgressPrinter {
@@ -68,6 +89,11 @@ RunSummary summaryOf(const SimTrialResult& r) {
   s.first_touch = r.first_touch;
   s.wall_s = r.wall_s;
   s.perception_ms_median = r.perception_ms_median;
+  s.workspace_violations = r.result.workspace_violations;
+  s.invalid_frames = r.result.invalid_frames;
+  s.last_valid_frame_s = r.result.last_valid_frame_s;
+  s.watchdog_stop_s = r.result.watchdog_stop_s;
+  if (!r.faults.empty()) s.faults_injected = countsByName(r.faults_injected);
   return s;
 }
 
@@ -80,6 +106,7 @@ void printResult(const GraspOptions& o, const SimTrialResult& r, const RunRecord
     j["time_s"] = s.time_s;
     j["detect_time_s"] = s.detect_time_s;
     j["final_error_mm"] = s.final_error_mm;
+    j["workspace_violations"] = s.workspace_violations;
     if (!s.error.empty()) j["error"] = s.error;
     std::printf("%s\n", j.dump().c_str());
     return;
@@ -89,6 +116,12 @@ void printResult(const GraspOptions& o, const SimTrialResult& r, const RunRecord
               toString(s.outcome), isSuccess(s.outcome) ? "success" : "failure", s.time_s, s.wall_s, s.detect_time_s,
               1000 * r.result.final_error_m, 1000 * r.true_final_error_m, s.corrections, s.waits);
   if (!s.error.empty()) std::printf("error: %s\n", s.error.c_str());
+  if (!record.metadata.faults.empty() || s.workspace_violations > 0) {
+    std::printf("faults %s: %d of %zu control steps without a usable frame; %d pose command(s) refused as outside "
+                "the workspace\n",
+                record.metadata.faults.empty() ? "none" : record.metadata.faults.c_str(), s.invalid_frames,
+                record.steps.size(), s.workspace_violations);
+  }
   std::printf("wrote %s/{run.json, result.json, run_log.jsonl}, %zu debug images and %zu key frames\n", o.out.c_str(),
               record.images.size(), record.snapshots.size());
 }
@@ -108,6 +141,9 @@ int runGrasp(const GraspOptions& o) {
   const ObjectCatalog catalog = loadObjectCatalog(o.config_dir + "/objects.yaml");
   catalog.find(o.object);  // ... and unknown objects
   checkDistractors(o.distractors, catalog);
+  const GraspConfig config = loadGraspConfig(o.config_dir + "/grasp.yaml");
+  const std::string faults = toString(parseFaultSpec(o.faults ? *o.faults : config.faults));  // ... and bad faults
+  t.faults = faults;
   checkRunFolderWritable(o.out);  // ... and so does an output folder the record cannot go to
   RunMetadata meta;
   meta.object = o.object;
@@ -116,6 +152,7 @@ int runGrasp(const GraspOptions& o) {
   meta.model_error_mm = o.model_error_mm;
   meta.world = o.world;
   meta.profile = profile;
+  meta.faults = faults;
   meta.config_dir = fs::absolute(o.config_dir).string();
   RunRecordWriter record(meta);  // saved at the end, into place at once: no half-written run folder
   ProgressPrinter progress;
@@ -129,13 +166,16 @@ int runGrasp(const GraspOptions& o) {
     if (!o.no_clouds) record.addSnapshot(s);
   };
   if (show)
-    std::printf("grasp: %s, %s, profile %s, %s world, model error %.0f mm, seed %llu\n", o.object.c_str(),
-                toString(t.method), profile.c_str(), o.world.c_str(), o.model_error_mm, (unsigned long long)o.seed);
+    std::printf("grasp: %s, %s, profile %s, %s world, model error %.0f mm, seed %llu%s%s\n", o.object.c_str(),
+                toString(t.method), profile.c_str(), o.world.c_str(), o.model_error_mm, (unsigned long long)o.seed,
+                faults.empty() ? "" : ", faults ", faults.c_str());
   const SimTrialResult r = runSimTrial(t, on_step, on_image, on_snapshot);
   RunMetadata with = meta;
   for (const auto& [name, at] : r.distractors) with.distractors.push_back(name);
   record.setMetadata(with);
-  record.setSummary(summaryOf(r));
+  RunSummary summary = summaryOf(r);
+  summary.watchdog_s = config.watchdog_s;
+  record.setSummary(summary);
   record.save(o.out);
   printResult(o, r, record.record());
   if (r.result.outcome == Outcome::Error) {
@@ -163,6 +203,7 @@ void addGraspCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
   cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+  cmd->add_option("--faults", o->faults, kFaultsHelp);
   cmd->add_option("--out", o->out, "output folder: the run record (run.json, result.json, run_log.jsonl, debug images, key frames)")->capture_default_str();
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--json", o->json, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm");

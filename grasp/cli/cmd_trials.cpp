@@ -20,6 +20,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -29,6 +30,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
 #if VSGRASP_WITH_SIM
@@ -54,6 +56,7 @@ struct TrialsOptions {
   double model_error_mm = 0, trial_timeout_s = 900;
   int trials = 50, jobs = 1, distractors = 0;
   std::uint64_t seed = 1;
+  std::optional<std::string> faults;  // unset: grasp.yaml's
   bool json = false;
 };
 
@@ -134,6 +137,7 @@ TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code,
     t.corrections = s.corrections;
     t.waits = s.waits;
     t.error = s.error;
+    t.workspace_violations = s.workspace_violations;
   } catch (const Error& e) {  // names the file: unreadable, foreign or other version
     t.outcome = Outcome::Error;
     t.error = std::string("unreadable trial record: ") + e.what();
@@ -148,7 +152,8 @@ struct Running {
   bool killed = false;
 };
 
-pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const TrialSpec& t, const fs::path& dir) {
+pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const CampaignSpec& c, const TrialSpec& t,
+                 const fs::path& dir) {
   fs::create_directories(dir);
   fs::remove(dir / "run.json");  // a stale record must not pass for this run's
   fs::remove(dir / "result.json");
@@ -170,6 +175,8 @@ pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const TrialSpec
                                    std::to_string(t.seed),
                                    "--profile",
                                    o.profile,
+                                   "--faults",
+                                   c.faults.empty() ? "none" : c.faults,
                                    "--out",
                                    dir.string(),
                                    "--config-dir",
@@ -233,8 +240,8 @@ void printOutcome(const CampaignResults& r, const fs::path& dir, bool json) {
 
 // Runs the plan's trials as child processes, --jobs at a time, into `done`;
 // false when interrupted (the children are killed).
-bool runPlan(const std::string& exe, const TrialsOptions& o, const std::vector<TrialSpec>& plan, const fs::path& out,
-             std::vector<TrialRecord>& done) {
+bool runPlan(const std::string& exe, const TrialsOptions& o, const CampaignSpec& c, const std::vector<TrialSpec>& plan,
+             const fs::path& out, std::vector<TrialRecord>& done) {
   struct sigaction sa {};
   sa.sa_handler = onSignal;
   sigaction(SIGINT, &sa, nullptr);
@@ -252,7 +259,7 @@ bool runPlan(const std::string& exe, const TrialsOptions& o, const std::vector<T
       const TrialSpec t = pending.front();
       pending.pop_front();
       const fs::path dir = out / "trials" / trialDirName(t);
-      const pid_t pid = spawnTrial(exe, o, t, dir);
+      const pid_t pid = spawnTrial(exe, o, c, t, dir);
       running[pid] = {t, dir, Clock::now()};
     }
     int status = 0;
@@ -294,6 +301,8 @@ CampaignSpec campaignSpecOf(const TrialsOptions& o, const ObjectCatalog& catalog
   spec.trials = o.trials;
   spec.seed = o.seed;
   spec.profile = loadMethodProfile(o.profile, o.config_dir).name;  // unknown profiles fail before any work
+  // ... and bad faults; the canonical SPEC is recorded and given to every trial.
+  spec.faults = toString(parseFaultSpec(o.faults ? *o.faults : loadGraspConfig(o.config_dir + "/grasp.yaml").faults));
   if (o.method == "both")
     spec.methods = {GraspMethod::NVGG, GraspMethod::VGG};
   else
@@ -334,12 +343,13 @@ int runTrials(const TrialsOptions& o) {
   const std::string cache_file;
   const bool cached = false;
 #endif
-  std::fprintf(stderr, "trials: %zu (%d per method and object%s), profile %s, %s world, %d distractor(s), model error %g mm, %d job(s); reference database %s (%s)\n",
-               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", spec.profile.c_str(), o.world.c_str(), o.distractors, o.model_error_mm, o.jobs,
+  std::fprintf(stderr, "trials: %zu (%d per method and object%s), profile %s, %s world, %d distractor(s), model error %g mm, %s%s%d job(s); reference database %s (%s)\n",
+               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", spec.profile.c_str(), o.world.c_str(), o.distractors, o.model_error_mm,
+               spec.faults.empty() ? "" : ("faults " + spec.faults).c_str(), spec.faults.empty() ? "" : ", ", o.jobs,
                cache_file.c_str(), cached ? "cached" : "built");
 
   std::vector<TrialRecord> done;
-  if (!runPlan(exe, o, plan, out, done)) {
+  if (!runPlan(exe, o, spec, plan, out, done)) {
     std::fprintf(stderr, "\ntrials: interrupted after %zu of %zu trials; nothing written to %s/results.json\n",
                  done.size(), plan.size(), o.out.c_str());
     return 130;
@@ -394,6 +404,7 @@ void addTrialsCommand(CLI::App& app) {
                   "simulated conditions: paper | harsh (configs/worlds/NAME.yaml: arm error model, judge), or a world file")
       ->capture_default_str();
   cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+  cmd->add_option("--faults", o->faults, kFaultsHelp);
   cmd->add_option("--out", o->out, "output folder (results.json, report.md, plots, trials/)")->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--shard", o->shard, "run slice i of n (trial indices k with k mod n = i-1)")->capture_default_str();

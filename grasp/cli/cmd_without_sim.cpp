@@ -21,6 +21,7 @@ void addWithoutSimCommands(CLI::App& app, CLI::App& bench) {
   unavailable(bench, "sim", "Simulation speed");
   unavailable(bench, "perception", "Perception loop on simulated frames");
   unavailable(bench, "soak", "The perception loop for many simulated frames in one process");
+  unavailable(bench, "faults", "Each injected fault over N simulated trials");
 }
 
 }  // namespace vsgrasp::cli

@@ -23,6 +23,7 @@ void addGraspCommand(CLI::App& app);
 void addBenchPerceptionCommand(CLI::App& bench);
 void addBenchSoakCommand(CLI::App& bench);
 void addBenchKinematicsCommand(CLI::App& bench);
+void addBenchFaultsCommand(CLI::App& bench);
 void addBenchDynamixelCommand(CLI::App& bench);
 void addPanTiltCommand(CLI::App& app);
 void addTrialsCommand(CLI::App& app);
@@ -31,6 +32,11 @@ void addRosCommand(CLI::App& app);     // VSGRASP_WITH_ROS only
 void addRosSimCommand(CLI::App& app);  // VSGRASP_WITH_ROS and VSGRASP_WITH_SIM only
 // Built without the simulation: the simulation's commands say so instead.
 void addWithoutSimCommands(CLI::App& app, CLI::App& bench);
+
+constexpr const char* kFaultsHelp =
+    "fault injection SPEC through the driver interfaces, e.g. drop=0.3,freeze=0.01:1 (grasp/include/vsgrasp/grasp/"
+    "fault_injection.h: drop, freeze, late, nan, nan_patch, pan_tilt_stall, arm_short, arm_late, camera_dies, "
+    "arm_fails); none: no faults; default grasp.yaml's faults";
 
 constexpr const char* kProfileHelp =
     "method profile: vsgrasp (ours, every extension) | paper (the paper's method as written) | a path to a profile "

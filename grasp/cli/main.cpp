@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
     vsgrasp::cli::addBenchPerceptionCommand(*bench);
     vsgrasp::cli::addBenchSoakCommand(*bench);
     vsgrasp::cli::addBenchKinematicsCommand(*bench);
+    vsgrasp::cli::addBenchFaultsCommand(*bench);
 #else
     vsgrasp::cli::addWithoutSimCommands(app, *bench);
 #endif

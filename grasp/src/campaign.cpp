@@ -71,13 +71,15 @@ TrialKey keyOf(const TrialSpec& s) { return {s.object, int(s.method), s.index}; 
 
 bool sameSpec(const CampaignSpec& a, const CampaignSpec& b) {
   return a.objects == b.objects && a.distractors == b.distractors && a.world == b.world && a.profile == b.profile &&
-         a.methods == b.methods && a.model_error_mm == b.model_error_mm && a.trials == b.trials && a.seed == b.seed;
+         a.faults == b.faults && a.methods == b.methods && a.model_error_mm == b.model_error_mm && a.trials == b.trials && a.seed == b.seed;
 }
 
 std::string describe(const CampaignSpec& c) {
   std::ostringstream s;
   for (const std::string& o : c.objects) s << o << ", ";
-  s << "profile " << c.profile << ", world " << c.world << ", " << c.distractors << " distractors, model error "
+  s << "profile " << c.profile << ", world " << c.world << ", " << c.distractors << " distractors, ";
+  if (!c.faults.empty()) s << "faults " << c.faults << ", ";
+  s << "model error "
     << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed
     << ", methods";
   for (GraspMethod m : c.methods) s << " " << toString(m);
@@ -113,15 +115,27 @@ std::string percent(int count, int total) {
 
 namespace {
 
+bool anyOutcome(const CampaignResults& r, Outcome o) {
+  return std::any_of(r.trials.begin(), r.trials.end(), [o](const TrialRecord& t) { return t.outcome == o; });
+}
+
+// The failures, in the tables' order; the watchdog's stops only when there are any (a
+// campaign without faults has none, and its tables stay as they were).
+std::vector<Outcome> failureOutcomes(const CampaignResults& r) {
+  std::vector<Outcome> f = {Outcome::ObjectNotDetected, Outcome::GripperLost, Outcome::GraspingFailed,
+                            Outcome::LiftingFailed, Outcome::Error};
+  if (anyOutcome(r, Outcome::WatchdogStop)) f.push_back(Outcome::WatchdogStop);
+  return f;
+}
+
 // A row per object and method: trials, success and each failure.
 std::string byObjectTable(const CampaignResults& r) {
   std::ostringstream s;
-  const Outcome failures[] = {Outcome::ObjectNotDetected, Outcome::GripperLost, Outcome::GraspingFailed,
-                              Outcome::LiftingFailed, Outcome::Error};
+  const std::vector<Outcome> failures = failureOutcomes(r);
   s << "\nBy object:\n\n| object | method | trials | success |";
   for (Outcome o : failures) s << " " << toString(o) << " |";
   s << "\n|---|---|---|---|";
-  for (std::size_t i = 0; i < std::size(failures); ++i) s << "---|";
+  for (std::size_t i = 0; i < failures.size(); ++i) s << "---|";
   s << "\n";
   for (const std::string& o : r.spec.objects)
     for (GraspMethod m : r.spec.methods) {
@@ -165,6 +179,7 @@ nlohmann::json toJson(const CampaignResults& r) {
   j["profile"] = r.spec.profile;
   j["world"] = r.spec.world;
   j["distractors"] = r.spec.distractors;
+  if (!r.spec.faults.empty()) j["faults"] = r.spec.faults;
   j["methods"] = nlohmann::json::array();
   for (GraspMethod m : r.spec.methods) j["methods"].push_back(toString(m));
   j["model_error_mm"] = r.spec.model_error_mm;
@@ -193,6 +208,7 @@ nlohmann::json toJson(const CampaignResults& r) {
     x["waits"] = t.waits;
     x["wall_s"] = t.wall_s;
     if (!t.error.empty()) x["error"] = t.error;
+    if (t.workspace_violations > 0 || !r.spec.faults.empty()) x["workspace_violations"] = t.workspace_violations;
     j["trials"].push_back(x);
   }
   return j;
@@ -227,6 +243,11 @@ TrialRecord trialFromJson(const nlohmann::json& x, const std::string& where, con
   t.waits = int(integerField(x, "waits", where, 0, std::numeric_limits<int>::max()));
   t.wall_s = field<double>(x, "wall_s", where);
   t.error = optionalText(x, "error", where);
+  // Added with fault injection: absent in older files (none refused).
+  t.workspace_violations =
+      x.contains("workspace_violations")
+          ? int(integerField(x, "workspace_violations", where, 0, std::numeric_limits<int>::max()))
+          : 0;
   return t;
 }
 
@@ -243,6 +264,8 @@ CampaignSpec campaignSpecFromJson(const nlohmann::json& j, const std::string& so
   c.world = j.contains("world") ? field<std::string>(j, "world", source) : "harsh";
   // Results from before method profiles were all of our method.
   c.profile = j.contains("profile") ? field<std::string>(j, "profile", source) : std::string("vsgrasp");
+  // ... and before fault injection, without faults.
+  c.faults = optionalText(j, "faults", source);
   c.methods.clear();
   for (const auto& m : field<std::vector<std::string>>(j, "methods", source)) {
     try {
@@ -425,6 +448,7 @@ std::string markdownReport(const CampaignResults& r) {
   for (std::size_t i = 0; i < r.spec.objects.size(); ++i) s << (i ? ", " : "") << r.spec.objects[i];
   s << "; method profile " << r.spec.profile << "; world: " << r.spec.world;
   if (r.spec.distractors > 0) s << "; " << r.spec.distractors << " distractor(s) on the table";
+  if (!r.spec.faults.empty()) s << "; faults injected: `" << r.spec.faults << "`";
   s << "; " << r.spec.trials << " trials per method" << (r.spec.objects.size() > 1 ? " and object" : "") << ", seeds "
     << r.spec.seed << "–" << r.spec.seed + std::uint64_t(r.spec.trials) - 1
     << " (the same placements for every method)";
@@ -434,8 +458,7 @@ std::string markdownReport(const CampaignResults& r) {
   for (GraspMethod m : r.spec.methods) sums.push_back(summarize(r, m));
   s << "| | Result | Count | Frequency |\n|---|---|---|---|\n";
   const Outcome successes[] = {Outcome::ObjectNotTouched, Outcome::ObjectTouched};
-  const Outcome failures[] = {Outcome::ObjectNotDetected, Outcome::GripperLost, Outcome::GraspingFailed,
-                              Outcome::LiftingFailed, Outcome::Error};
+  const std::vector<Outcome> failures = failureOutcomes(r);
   for (std::size_t mi = 0; mi < sums.size(); ++mi) {
     const GraspMethod m = r.spec.methods[mi];
     const MethodSummary& x = sums[mi];
@@ -478,6 +501,12 @@ std::string markdownReport(const CampaignResults& r) {
     s << b;
   }
   s << "\n";
+  int refused = 0, refusing = 0, stops = 0;
+  for (const TrialRecord& t : r.trials)
+    refused += t.workspace_violations, refusing += t.workspace_violations > 0, stops += t.outcome == Outcome::WatchdogStop;
+  if (!r.spec.faults.empty() || refused > 0)
+    s << "\nSafety: " << refused << " pose command(s) refused as outside the workspace (in " << refusing
+      << " trial(s)), none sent to the arm; " << stops << " trial(s) stopped by the watchdog (no valid frame).\n";
   if (r.spec.objects.size() > 1) s << byObjectTable(r);
   const std::size_t missing = missingTrialCount(r);
   if (missing > 0) {
@@ -570,11 +599,11 @@ void writeCampaignPlots(const CampaignResults& r, const std::string& dir) {
   {  // Outcome frequencies per method.
     const Outcome order[] = {Outcome::ObjectNotTouched, Outcome::ObjectTouched,  Outcome::ObjectNotDetected,
                              Outcome::GripperLost,      Outcome::GraspingFailed, Outcome::LiftingFailed,
-                             Outcome::Error};
+                             Outcome::Error,            Outcome::WatchdogStop};
     const char* label[] = {"not touched", "touched", "not detected", "gripper lost", "grasp failed", "lift failed",
-                           "error"};
-    const int groups = 7;
-    cv::Mat img(420, 860, CV_8UC3, cv::Scalar(255, 255, 255));
+                           "error", "watchdog"};
+    const int groups = anyOutcome(r, Outcome::WatchdogStop) ? 8 : 7;  // the watchdog's group only when it stopped any
+    cv::Mat img(420, groups == 7 ? 860 : 960, CV_8UC3, cv::Scalar(255, 255, 255));
     const cv::Rect plot = axes(img, "Grasp outcomes by method", "frequency [%]", 100, 5, r.spec);
     std::vector<MethodSummary> sums;
     for (GraspMethod m : r.spec.methods) sums.push_back(summarize(r, m));

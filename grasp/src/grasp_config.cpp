@@ -2,6 +2,7 @@
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/grasp/fault_injection.h"
 
 namespace vsgrasp {
 
@@ -61,6 +62,20 @@ GraspConfig loadGraspConfig(const std::string& path) {
   c.camera_focus = cam.flag("focus");
   c.camera_deadband_rad = cam.number("deadband_rad", 0.0, 1.0);
   cam.rejectUnknownKeys();
+  const ConfigNode ws = root.child("workspace");
+  const std::vector<double> lo = ws.numbers("min_m", 3, 3, -10, 10), hi = ws.numbers("max_m", 3, 3, -10, 10);
+  c.workspace.min_m = Eigen::Vector3d(lo[0], lo[1], lo[2]);
+  c.workspace.max_m = Eigen::Vector3d(hi[0], hi[1], hi[2]);
+  if (!(c.workspace.min_m.array() < c.workspace.max_m.array()).all()) ws.fail("max_m", "must be above min_m on every axis");
+  ws.rejectUnknownKeys();
+  c.watchdog_s = root.number("watchdog_s", 0.05, 60);
+  c.frame_max_age_s = root.number("frame_max_age_s", 0.0, 10);
+  c.faults = root.text("faults");
+  try {
+    parseFaultSpec(c.faults);
+  } catch (const Error& e) {
+    root.fail("faults", e.what());
+  }
   root.rejectUnknownKeys();
   return c;
 }
@@ -81,6 +96,7 @@ const char* toString(Outcome o) {
     case Outcome::ObjectTouched: return "object touched";
     case Outcome::ObjectNotTouched: return "object not touched";
     case Outcome::Error: return "error";
+    case Outcome::WatchdogStop: return "stopped by watchdog";
   }
   return "?";
 }

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <map>
 #include <stdexcept>
 
 #include "vsgrasp/clouds/camera_mount.h"
@@ -16,6 +18,7 @@
 #include "vsgrasp/grasp/blocks/object_localiser.h"
 #include "vsgrasp/grasp/blocks/visual_servo.h"
 #include "vsgrasp/clouds/config.h"
+#include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
 
 namespace vsgrasp {
@@ -98,8 +101,13 @@ struct GraspTask::Impl {
   const GraspTask* task = nullptr;
   std::string camera_src, arm_src, pan_tilt_src;  // "camera 'NAME'", ...: what faults are called
   PanTiltHistory mount_history;                   // the mount's pose at each frame's exposure
+  std::unique_ptr<WorkspaceGuard> guard;          // `arm` is this: every pose checked on its way
   GraspResult r;
   std::optional<double> t0;
+  // The watchdog: the last valid frame (stamp, task time), the newest stamp seen (frames and
+  // the mount's state), the frames not used since the last valid one, by kind.
+  double last_valid_stamp = -1e300, last_valid_t = 0, now_stamp = -1e300;
+  std::map<std::string, int> invalid_since;
 
   Impl(GraspTaskInputs i, ReferenceDatabase db)
       : in(std::move(i)),
@@ -122,6 +130,8 @@ struct GraspTask::Impl {
   // an unreachable stop is skipped (ApproachPlan::skip) until one is reached, or rethrows.
   void commandStop(const Eigen::Vector3d* correction);
   bool closeAndLift(const ArmState& as, double t);
+  bool skipFrame(const std::string& why, const ArmState& as, double t, StepRecord& rec);
+  bool watchdogStop(const std::string& why, double t, StepRecord& rec);
   bool finish(Outcome o, double t);
   void fault(const std::string& what);
   void showObject(const RgbdFrame& f, double t);
@@ -133,9 +143,12 @@ GraspTask::GraspTask(GraspTaskInputs inputs, ReferenceDatabase db)
 GraspTask::~GraspTask() = default;
 
 void GraspTask::Impl::begin(RgbdCamera& c, Arm& a, PanTilt& p, GraspReferee& ref, const GraspTask& t) {
-  camera = &c, arm = &a, pan_tilt = &p, referee = &ref, task = &t;
+  guard = std::make_unique<WorkspaceGuard>(a, in.config.workspace, centre_G);
+  camera = &c, arm = guard.get(), pan_tilt = &p, referee = &ref, task = &t;
   camera_src = sourceName("camera", c), arm_src = sourceName("arm", a), pan_tilt_src = sourceName("pan-tilt", p);
   mount_history.clear();
+  last_valid_stamp = -1e300, last_valid_t = 0, now_stamp = -1e300;
+  invalid_since.clear();
   localiser.reset();  // every reference equally likely: a new task
   track.reset();
   servo.reset();
@@ -151,21 +164,34 @@ bool GraspTask::Impl::step() {
   } catch (...) {
     rethrowFrom(camera_src);
   }
-  if (!t0) t0 = f.stamp_s;
-  const double t = f.stamp_s - *t0;
-  r.time_s = t;
-  // The mount where it was when the frame was exposed (the frame's stamp), not now.
-  const Eigen::Vector2d pt = from(pan_tilt_src, [&] {
+  const PanTiltState mount = from(pan_tilt_src, [&] {
     const PanTiltState s = pan_tilt->state();
     if (!s.fault.empty()) throw Error(s.fault);
     mount_history.add(s);
-    return mount_history.at(f.stamp_s);
+    return s;
   });
-  if (!in.camera_pose_from_frame) {
-    f.T_base_camera = cameraPoseInBase(mount_model, pt.x(), pt.y());
-    f.pose_known = true;
-  } else if (!f.pose_known) {
-    throw TaskFault(withSource(camera_src, "frame at " + std::to_string(f.stamp_s) + " s has no camera pose"));
+  // A frame the task cannot use (dropped, frozen, late, no depth) is timed by the clock that goes on.
+  const std::string frame_fault = frameFault(f, last_valid_stamp, mount.stamp_s, in.config.frame_max_age_s);
+  now_stamp = std::max({now_stamp, mount.stamp_s, f.stamp_s});
+  const double stamp = frame_fault.empty() ? f.stamp_s : now_stamp;
+  if (!t0) t0 = stamp;
+  const double t = stamp - *t0;
+  r.time_s = t;
+  Eigen::Vector2d pt = mount.measured;
+  if (frame_fault.empty()) {
+    // The mount where it was when the frame was exposed (the frame's stamp), not now.
+    pt = from(pan_tilt_src, [&] { return mount_history.at(f.stamp_s); });
+    if (!in.camera_pose_from_frame) {
+      f.T_base_camera = cameraPoseInBase(mount_model, pt.x(), pt.y());
+      f.pose_known = true;
+    } else if (!f.pose_known) {
+      throw TaskFault(withSource(camera_src, "frame at " + std::to_string(f.stamp_s) + " s has no camera pose"));
+    }
+    last_valid_stamp = f.stamp_s, last_valid_t = t;
+    invalid_since.clear();
+  } else {
+    ++r.invalid_frames;
+    ++invalid_since[frame_fault];
   }
   referee->onFrame();
   const ArmState as = from(arm_src, [&] { return arm->state(); });
@@ -177,6 +203,10 @@ bool GraspTask::Impl::step() {
   rec.commanded = as.commanded_pose * centre_G;
   rec.estimated = as.estimated_pose * centre_G;
   if (localiser.object()) rec.object = *localiser.object(), rec.object_reliable = true;
+  rec.frame_fault = frame_fault;
+  rec.last_valid_frame_s = last_valid_t;
+  if (!frame_fault.empty()) return skipFrame(frame_fault, as, t, rec);
+  const int refused0 = guard->refused();
   const auto perception0 = std::chrono::steady_clock::now();
   bool ended = false;
   switch (seq.phase()) {
@@ -188,8 +218,45 @@ bool GraspTask::Impl::step() {
   }
   if (ended) return true;
   if (seq.phase() == Phase::Detect) rec.perception_ms = msSince(perception0);
+  rec.workspace_refusals = guard->refused() - refused0;
   if (task->on_step) task->on_step(rec);
   return false;
+}
+
+// A step without a usable frame: no perception and no new command (the arm goes on with
+// the last one), the phases' clocks still run; no valid frame for watchdog_s stops the arm.
+bool GraspTask::Impl::skipFrame(const std::string& why, const ArmState& as, double t, StepRecord& rec) {
+  if (t - last_valid_t >= in.config.watchdog_s - 1e-9) return watchdogStop(why, t, rec);
+  const int refused0 = guard->refused();
+  switch (seq.phase()) {
+    case Phase::Detect:
+    case Phase::Approach:
+      if (const auto o = seq.timedOut(t)) return finish(*o, t);
+      break;
+    case Phase::Close:
+    case Phase::Lift:  // the referee and the arm's state decide: no frame needed
+      if (closeAndLift(as, t)) return true;
+      break;
+    case Phase::Done: return true;
+  }
+  rec.workspace_refusals = guard->refused() - refused0;
+  if (task->on_step) task->on_step(rec);
+  return false;
+}
+
+bool GraspTask::Impl::watchdogStop(const std::string& why, double t, StepRecord& rec) {
+  from(arm_src, [&] { arm->stop(); });  // first: nothing below may delay it
+  from(pan_tilt_src, [&] { pan_tilt->stop(); });
+  std::string frames;
+  for (const auto& [kind, n] : invalid_since) frames += (frames.empty() ? "" : ", ") + std::to_string(n) + " " + kind;
+  char b[256];
+  std::snprintf(b, sizeof b, "watchdog: no valid frame for %.3f s (the last at %.3f s; since then %s, this one %s); arm and pan-tilt stopped at %.3f s",
+                t - last_valid_t, last_valid_t, frames.c_str(), why.c_str(), t);
+  r.error = b;
+  r.last_valid_frame_s = last_valid_t, r.watchdog_stop_s = t;
+  rec.watchdog_stop = true;
+  if (task->on_step) task->on_step(rec);  // the run log has the stop
+  return finish(Outcome::WatchdogStop, t);
 }
 
 bool GraspTask::Impl::detect(const RgbdFrame& f, double t, StepRecord& rec) {
@@ -309,6 +376,7 @@ bool GraspTask::Impl::finish(Outcome o, double t) {
   r.outcome = o;
   r.time_s = t;
   r.corrections = servo.corrections(), r.waits = servo.waits(), r.unreachable = servo.unreachable();
+  if (guard) r.workspace_violations = guard->refused();
   seq.enter(Phase::Done, t);
   referee->onPhase(Phase::Done);
   return true;
@@ -369,6 +437,8 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
     }
   } catch (const TaskFault& e) {
     m.fault(e.what());
+  } catch (const OutsideWorkspace& e) {  // no other pose to try: the last stop, or the lift
+    m.fault(std::string("workspace: ") + e.what());
   } catch (const OutOfReach& e) {  // the last stop out of reach, or the lift
     m.fault(withSource(m.arm_src, e.what()));
   } catch (const std::exception& e) {  // planning, the referee, a callback

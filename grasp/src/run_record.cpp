@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <type_traits>
 #include <set>
 #include <sstream>
@@ -65,6 +66,10 @@ json stepJson(const StepRecord& s) {
   if (s.target) j["target"] = vec(*s.target);
   j["waiting"] = s.waiting;
   j["perception_ms"] = num(s.perception_ms);
+  if (!s.frame_fault.empty()) j["frame"] = s.frame_fault;
+  if (!s.frame_fault.empty() || s.watchdog_stop) j["last_valid_t"] = num(s.last_valid_frame_s);
+  if (s.watchdog_stop) j["watchdog_stop"] = true;
+  if (s.workspace_refusals > 0) j["workspace_refusals"] = s.workspace_refusals;
   return j;
 }
 
@@ -92,6 +97,13 @@ json summaryJson(const RunRecord& r) {
   j["wall_s"] = num(s.wall_s);
   j["perception_ms_median"] = num(s.perception_ms_median);
   if (!s.error.empty()) j["error"] = s.error;
+  j["faults"] = r.metadata.faults;
+  j["workspace_violations"] = s.workspace_violations;
+  j["invalid_frames"] = s.invalid_frames;
+  j["watchdog_s"] = num(s.watchdog_s);
+  if (s.outcome == Outcome::WatchdogStop)
+    j["watchdog"] = {{"last_valid_frame_s", num(s.last_valid_frame_s)}, {"stop_s", num(s.watchdog_stop_s)}};
+  if (!s.faults_injected.empty()) j["faults_injected"] = s.faults_injected;
   return j;
 }
 
@@ -130,6 +142,7 @@ json manifestJson(const RunRecord& r) {
   j["world"] = m.world;
   j["profile"] = m.profile;
   j["distractors"] = m.distractors;
+  j["faults"] = m.faults;
   j["config_dir"] = m.config_dir;
   j["result"] = kResult;
   j["run_log"] = kRunLog;
@@ -363,6 +376,8 @@ RunMetadata metadataFrom(const json& m, const std::string& where) {
   if (m.is_object() && m.contains("profile")) r.profile = value<std::string>(m, "profile", where);
   if (m.is_object() && m.contains("distractors"))
     r.distractors = value<std::vector<std::string>>(m, "distractors", where);
+  // ... and before fault injection, without faults.
+  if (m.is_object() && m.contains("faults")) r.faults = value<std::string>(m, "faults", where);
   r.config_dir = value<std::string>(m, "config_dir", where);
   return r;
 }
@@ -383,6 +398,21 @@ RunSummary summaryFrom(const json& j, const std::string& where) {
   s.first_touch = j.contains("first_touch") ? value<std::string>(j, "first_touch", where) : "";
   s.wall_s = dbl(j, "wall_s", where);
   s.perception_ms_median = dbl(j, "perception_ms_median", where);
+  // Added within version 1 (fault injection): absent in older records, read as none.
+  if (j.contains("workspace_violations")) s.workspace_violations = value<int>(j, "workspace_violations", where);
+  if (j.contains("invalid_frames")) s.invalid_frames = value<int>(j, "invalid_frames", where);
+  if (j.contains("watchdog_s")) s.watchdog_s = dbl(j, "watchdog_s", where);
+  if (j.contains("watchdog")) {
+    const std::string w = fieldPath(where, "watchdog");
+    s.last_valid_frame_s = dbl(j["watchdog"], "last_valid_frame_s", w);
+    s.watchdog_stop_s = dbl(j["watchdog"], "stop_s", w);
+  }
+  if (j.contains("faults_injected")) {
+    const json& f = j["faults_injected"];
+    const std::string w = fieldPath(where, "faults_injected");
+    if (!f.is_object()) throw Error(w + ": expected an object of counts");
+    for (const auto& [name, n] : f.items()) s.faults_injected[name] = wholeNumber<int>(n, fieldPath(w, name.c_str()));
+  }
   return s;
 }
 
@@ -408,6 +438,11 @@ StepRecord stepFrom(const json& j, const std::string& where) {
   if (j.contains("target")) s.target = vec3(j, "target", where);
   s.waiting = value<bool>(j, "waiting", where);
   s.perception_ms = dbl(j, "perception_ms", where);
+  // Added within version 1 (fault injection): absent means a valid frame, no stop, no refusal.
+  if (j.contains("frame")) s.frame_fault = value<std::string>(j, "frame", where);
+  s.last_valid_frame_s = j.contains("last_valid_t") ? dbl(j, "last_valid_t", where) : s.time_s;
+  if (j.contains("watchdog_stop")) s.watchdog_stop = value<bool>(j, "watchdog_stop", where);
+  if (j.contains("workspace_refusals")) s.workspace_refusals = value<int>(j, "workspace_refusals", where);
   return s;
 }
 

@@ -1,16 +1,21 @@
 // The task loop on fake drivers (no simulator): whatever a driver or perception
 // throws ends the task as Outcome::Error naming its source, with the arm and the
-// pan-tilt stopped.
+// pan-tilt stopped; frames it cannot use for watchdog_s stop the arm within one
+// control period (Outcome::WatchdogStop).
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
 
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <new>
+#include <optional>
 #include <vector>
 #include <system_error>
 
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/grasp_task.h"
 
 using namespace vsgrasp;
@@ -56,7 +61,9 @@ PinholeIntrinsics smallCamera() {
   return k;
 }
 
-// Empty frames at 30 Hz; at call `corrupt_at` a frame whose depth does not match its colour.
+// Black frames at 30 Hz with depth only in a small square (a frame with no depth at all
+// is not used: the watchdog's business); at call `corrupt_at` a frame whose depth does
+// not match its colour.
 class FakeCamera : public RgbdCamera {
  public:
   Trap trap;
@@ -64,6 +71,7 @@ class FakeCamera : public RgbdCamera {
   RgbdFrame grab() override {
     trap.tick();
     RgbdFrame f = makeEmptyFrame(smallCamera());
+    f.depth(cv::Rect(70, 50, 8, 8)).setTo(1.0);
     f.stamp_s = 100 + trap.calls / 30.0;
     if (trap.calls == corrupt_at) f.depth = cv::Mat(7, 5, CV_64FC3, cv::Scalar::all(1));
     return f;
@@ -246,4 +254,150 @@ TEST(GraspTaskMount, EachFrameGetsTheMountPoseAtItsExposureStamp) {
   // Reading the mount after grab() instead would be 66 mrad off at 2 rad/s.
   EXPECT_GT(std::abs(LateMovingPanTilt::panAt(100 + 2 / 30.0 + LateMovingPanTilt::kReadDelay) -
                      LateMovingPanTilt::panAt(100 + 2 / 30.0)), 0.06);
+}
+
+// ---- The watchdog on hand-made frame sequences ------------------------------
+
+namespace {
+
+enum class Bad { Dropped, Frozen, Late, NanDepth, ZeroDepth };
+const Bad kBad[] = {Bad::Dropped, Bad::Frozen, Bad::Late, Bad::NanDepth, Bad::ZeroDepth};
+const char* why(Bad b) {
+  switch (b) {
+    case Bad::Dropped: return "dropped";
+    case Bad::Frozen: return "frozen";
+    case Bad::Late: return "late";
+    default: return "no depth";
+  }
+}
+
+// Frame k (k = 1, 2, ...) is due at 100 + k / 30 s, as the fake mount's state; `bad(k)`
+// says whether it comes as it should or broken in one way.
+class ScriptedCamera : public RgbdCamera {
+ public:
+  std::function<std::optional<Bad>(int)> bad;
+  int calls = 0;
+  RgbdFrame grab() override {
+    ++calls;
+    const double due = 100 + calls / 30.0;
+    RgbdFrame f = makeEmptyFrame(smallCamera());
+    f.depth(cv::Rect(70, 50, 8, 8)).setTo(1.0);
+    f.stamp_s = due;
+    const std::optional<Bad> b = bad ? bad(calls) : std::nullopt;
+    if (!b) return last_ = f;
+    switch (*b) {
+      case Bad::Dropped: {
+        RgbdFrame none;  // no images, stamped when it was due
+        none.stamp_s = due;
+        return none;
+      }
+      case Bad::Frozen: return last_;  // the last frame again, image and stamp
+      case Bad::Late: f.stamp_s = due - 0.4; return f;
+      case Bad::NanDepth: f.depth.setTo(std::numeric_limits<double>::quiet_NaN()); return f;
+      case Bad::ZeroDepth: f.depth.setTo(0.0); return f;
+    }
+    return f;
+  }
+  std::string name() const override { return "scripted"; }
+
+ private:
+  RgbdFrame last_;
+};
+
+constexpr double kPeriod = 1 / 30.0;
+
+}  // namespace
+
+TEST(GraspTaskWatchdog, NoValidFrameForWatchdogSecondsStopsTheArmWithinOneControlPeriod) {
+  GraspTask task = makeTask();  // nothing detected: the task stays in Detect, the watchdog ends it
+  const double watchdog_s = loadGraspConfig(kConfigs + "/grasp.yaml").watchdog_s;
+  for (Bad b : kBad) {
+    SCOPED_TRACE(why(b));
+    Drivers d;
+    ScriptedCamera camera;
+    camera.bad = [b](int k) { return k > 30 ? std::optional(b) : std::nullopt; };  // 1 s good, then bad for ever
+    std::vector<StepRecord> steps;
+    int stops_when_logged = -1;
+    task.on_step = [&](const StepRecord& s) {
+      steps.push_back(s);
+      if (s.watchdog_stop) stops_when_logged = d.arm.stops;
+    };
+    const GraspResult r = task.run(camera, d.arm, d.pan_tilt, d.referee);
+    EXPECT_EQ(r.outcome, Outcome::WatchdogStop);
+    EXPECT_STREQ(toString(r.outcome), "stopped by watchdog");
+    EXPECT_NE(r.error.find("watchdog: no valid frame"), std::string::npos) << r.error;
+    EXPECT_NE(r.error.find(why(b)), std::string::npos) << r.error;
+    ASSERT_FALSE(steps.empty());
+    const StepRecord& last = steps.back();
+    EXPECT_TRUE(last.watchdog_stop) << "the run log's last step is the stop";
+    EXPECT_EQ(stops_when_logged, 1) << "the arm was stopped in that step, before it was logged";
+    EXPECT_GE(d.pan_tilt.stops, 1);
+    const double last_valid = 29 * kPeriod;  // frame 30, the first one being t = 0
+    EXPECT_NEAR(last.last_valid_frame_s, last_valid, 1e-9);
+    EXPECT_NEAR(r.last_valid_frame_s, last_valid, 1e-9);
+    EXPECT_NEAR(r.watchdog_stop_s, last.time_s, 1e-12);
+    const double latency = last.time_s - (last_valid + watchdog_s);
+    EXPECT_GE(latency, -1e-9) << "not before the watchdog's time";
+    EXPECT_LT(latency, kPeriod) << "within one control period";
+    EXPECT_EQ(last.frame_fault, why(b));
+    // Every step without a valid frame was logged as such, timed by the clock that goes on.
+    int invalid = 0;
+    for (std::size_t k = 0; k < steps.size(); ++k) {
+      EXPECT_NEAR(steps[k].time_s, k * kPeriod, 1e-9) << "step " << k;
+      invalid += !steps[k].frame_fault.empty();
+      if (k < 30) {
+        EXPECT_TRUE(steps[k].frame_fault.empty()) << "step " << k;
+      }
+    }
+    EXPECT_EQ(invalid, r.invalid_frames);
+    EXPECT_EQ(r.invalid_frames, int(steps.size()) - 30);
+    const auto w = watchdogStopOf(steps, watchdog_s);
+    ASSERT_TRUE(w);
+    EXPECT_NEAR(w->period_s, kPeriod, 1e-9);
+    EXPECT_LT(w->latency_periods, 1.0);
+    EXPECT_GE(w->latency_periods, -1e-6);
+  }
+}
+
+TEST(GraspTaskWatchdog, GapsShorterThanTheWatchdogDoNotStopTheArm) {
+  GraspTask task = makeTask(2.0);  // the detection timeout ends it
+  for (Bad b : kBad) {
+    SCOPED_TRACE(why(b));
+    Drivers d;
+    ScriptedCamera camera;
+    // Bad runs of 14 frames (0.47 s) with one good frame between: never 0.5 s without one.
+    camera.bad = [b](int k) { return k % 15 != 0 ? std::optional(b) : std::nullopt; };
+    const GraspResult r = task.run(camera, d.arm, d.pan_tilt, d.referee);
+    EXPECT_EQ(r.outcome, Outcome::ObjectNotDetected) << r.error;
+    EXPECT_EQ(d.arm.stops, 0);
+    EXPECT_GT(r.invalid_frames, 50);
+    EXPECT_GT(r.time_s, 2.0);
+  }
+}
+
+TEST(GraspTaskWatchdog, NoValidFrameFromTheStartStopsAtTheWatchdogsTimeAndItIsConfigurable) {
+  for (double watchdog_s : {0.2, 1.0}) {
+    GraspTask task = [&] {
+      GraspTaskInputs i;
+      i.config = loadGraspConfig(kConfigs + "/grasp.yaml");
+      i.config.watchdog_s = watchdog_s;
+      i.robot = loadRobotModel(kConfigs + "/robot.yaml");
+      i.object = loadObjectCatalog(kConfigs + "/objects.yaml").find("water_bottle");
+      i.detector = loadDetectorParams(kConfigs + "/perception.yaml");
+      ReferenceDatabase db;
+      db.object = i.object.name;
+      db.feature_params = i.detector.features;
+      db.references.emplace_back();
+      return GraspTask(i, std::move(db));
+    }();
+    Drivers d;
+    ScriptedCamera camera;
+    camera.bad = [](int) { return std::optional(Bad::Dropped); };
+    const GraspResult r = task.run(camera, d.arm, d.pan_tilt, d.referee);
+    EXPECT_EQ(r.outcome, Outcome::WatchdogStop);
+    EXPECT_EQ(r.last_valid_frame_s, 0) << "none: the start";
+    EXPECT_GE(r.watchdog_stop_s, watchdog_s - 1e-9);
+    EXPECT_LT(r.watchdog_stop_s, watchdog_s + kPeriod);
+    EXPECT_EQ(d.arm.stops, 1);
+  }
 }

@@ -4,6 +4,7 @@
 // so production trials carry no test code.
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/drivers/arm.h"
@@ -49,6 +50,24 @@ class FailingArm : public Arm {
   Arm& inner_;
   double fail_after_s_;
   bool stopped_ = false;
+};
+
+// Passes everything on and records the poses that reached the arm, and stop().
+class RecordingArm : public Arm {
+ public:
+  explicit RecordingArm(Arm& inner) : inner_(inner) {}
+  std::string name() const override { return inner_.name(); }
+  int joints() const override { return inner_.joints(); }
+  void commandJoints(const JointVector& q) override { inner_.commandJoints(q); }
+  void commandPose(const Eigen::Isometry3d& T) override { inner_.commandPose(T), poses.push_back(T); }
+  void commandGripper(double w) override { inner_.commandGripper(w); }
+  void stop() override { inner_.stop(), ++stops; }
+  ArmState state() const override { return inner_.state(); }
+  std::vector<Eigen::Isometry3d> poses;  // accepted by the arm
+  int stops = 0;
+
+ private:
+  Arm& inner_;
 };
 
 // Records stop() of a pan-tilt.

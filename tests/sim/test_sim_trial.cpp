@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <memory>
+#include <regex>
+#include <sstream>
 
 #include "../test_util.h"
 #include "fault_drivers.h"
@@ -14,6 +17,8 @@
 using namespace vsgrasp;
 using vsgrasp::test::DyingCamera;
 using vsgrasp::test::FailingArm;
+using vsgrasp::test::RecordingArm;
+using vsgrasp::test::TempDir;
 using vsgrasp::test::WatchedPanTilt;
 
 namespace {
@@ -81,4 +86,82 @@ TEST(GraspTask, AFailingArmCommandEndsInAnError) {
   EXPECT_NE(r.result.error.find("controller fault"), std::string::npos) << r.result.error;
   EXPECT_TRUE(f.arm->stopped());
   EXPECT_TRUE(f.pan_tilt->stopped());
+}
+
+// Faults of a SPEC (fault_injection.h) through runSimTrial: seeded from the trial's seed
+// (the same run twice), the watchdog stopping the arm within one control period of its
+// time when the camera delivers no depth for 1 s, and the run log saying so.
+TEST(GraspTaskFaultInjection, ASpecIsReproducibleAndTheWatchdogStopsTheArmInTime) {
+  SimTrialOptions o = trial(3, GraspMethod::VGG);
+  o.faults = "nan=0.01:1";
+  std::vector<SimTrialResult> results;
+  for (int run = 0; run < 2; ++run) {
+    RecordingArm* recorder = nullptr;
+    std::unique_ptr<RecordingArm> arm;
+    o.decorate_drivers = [&](const SimDrivers& d, SimCell&) {
+      arm = std::make_unique<RecordingArm>(*d.arm);
+      recorder = arm.get();
+      return SimDrivers{d.camera, arm.get(), d.pan_tilt};
+    };
+    std::vector<StepRecord> steps;
+    int stops_at_the_stop = -1;
+    results.push_back(runSimTrial(o, [&](const StepRecord& s) {
+      steps.push_back(s);
+      if (s.watchdog_stop) stops_at_the_stop = recorder->stops;
+    }));
+    const SimTrialResult& r = results.back();
+    EXPECT_EQ(r.faults, "nan=0.01:1");
+    EXPECT_GT(r.faults_injected.no_depth, 0);
+    ASSERT_EQ(r.result.outcome, Outcome::WatchdogStop) << toString(r.result.outcome) << " " << r.result.error;
+    EXPECT_EQ(stops_at_the_stop, 1) << "the arm was stopped in the step that logged the stop";
+    const double watchdog_s = loadGraspConfig(kConfigs + "/grasp.yaml").watchdog_s;
+    const auto w = watchdogStopOf(steps, watchdog_s);
+    ASSERT_TRUE(w);
+    EXPECT_NEAR(w->period_s, 1 / 30.0, 1e-3);
+    EXPECT_GE(w->latency_periods, -1e-6);
+    EXPECT_LT(w->latency_periods, 1.0) << "within one control period";
+    EXPECT_EQ(steps.back().frame_fault, "no depth");
+  }
+  EXPECT_EQ(results[0].result.time_s, results[1].result.time_s) << "the same seed, the same faults";
+  EXPECT_EQ(results[0].faults_injected.no_depth, results[1].faults_injected.no_depth);
+  EXPECT_EQ(results[0].result.invalid_frames, results[1].result.invalid_frames);
+}
+
+// A workspace that excludes the lift: the lift is refused before it reaches the arm and
+// ends the trial as a fault naming the workspace; nothing outside the box was sent.
+TEST(GraspTaskFaultInjection, APoseOutsideTheWorkspaceNeverReachesTheArm) {
+  TempDir dir;
+  std::filesystem::copy(kConfigs, dir.path(), std::filesystem::copy_options::recursive);
+  std::string yaml;
+  {
+    std::ifstream in(dir / "grasp.yaml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    yaml = ss.str();
+  }
+  const std::string was = yaml;
+  yaml = std::regex_replace(yaml, std::regex("max_m: \\[1.00, 0.60, 0.70\\]"), "max_m: [1.00, 0.60, 0.15]");
+  ASSERT_NE(yaml, was) << "grasp.yaml's workspace line changed: update this test";
+  std::ofstream(dir / "grasp.yaml") << yaml;
+  SimTrialOptions o = trial(1, GraspMethod::VGG);
+  o.config_dir = dir.path().string();
+  std::unique_ptr<RecordingArm> arm;
+  o.decorate_drivers = [&](const SimDrivers& d, SimCell&) {
+    arm = std::make_unique<RecordingArm>(*d.arm);
+    return SimDrivers{d.camera, arm.get(), d.pan_tilt};
+  };
+  std::vector<StepRecord> steps;
+  const SimTrialResult r = runSimTrial(o, [&](const StepRecord& s) { steps.push_back(s); });
+  EXPECT_EQ(r.result.outcome, Outcome::Error);
+  EXPECT_EQ(r.result.error.rfind("workspace: pose refused", 0), 0u) << r.result.error;
+  EXPECT_GE(r.result.workspace_violations, 1);
+  int refusals = 0;
+  for (const StepRecord& s : steps) refusals += s.workspace_refusals;
+  EXPECT_LE(refusals, r.result.workspace_violations) << "the last refusal ends the task before its step is logged";
+  const GraspConfig c = loadGraspConfig(dir / "grasp.yaml");
+  const Eigen::Vector3d centre = graspCentreInGripper(loadRobotModel(kConfigs + "/robot.yaml").gripper);
+  ASSERT_FALSE(arm->poses.empty());
+  for (const Eigen::Isometry3d& T : arm->poses)
+    EXPECT_TRUE(c.workspace.contains(T * centre)) << "sent outside: " << (T * centre).transpose();
+  EXPECT_GE(arm->stops, 1);
 }

@@ -255,10 +255,21 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   out.distractors = rig.distractors;
   out.model_error_m = rig.inputs.model_error_m;
   SimDrivers drivers{rig.camera.get(), rig.arm.get(), rig.pan_tilt.get()};
+  const Eigen::Vector3d centre_G = graspCentreInGripper(rig.inputs.robot.gripper);
+  const FaultSpec faults = parseFaultSpec(o.faults ? *o.faults : rig.inputs.config.faults);
+  out.faults = toString(faults);
+  std::unique_ptr<FaultInjector> injector;
+  if (!faults.empty()) {
+    SimArm& arm = *rig.arm;
+    injector = std::make_unique<FaultInjector>(faults, o.seed, *rig.camera, *rig.arm, *rig.pan_tilt,
+                                               [&arm, centre_G]() -> std::optional<Eigen::Vector3d> {
+                                                 return arm.truePose() * centre_G;
+                                               });
+    drivers = {&injector->camera(), &injector->arm(), &injector->panTilt()};
+  }
   if (o.decorate_drivers) drivers = o.decorate_drivers(drivers, *rig.cell);
   GraspTask task(rig.inputs, std::move(db));
   std::vector<double> perception_ms;
-  const Eigen::Vector3d centre_G = graspCentreInGripper(rig.inputs.robot.gripper);
   task.on_step = [&](const StepRecord& step) {
     StepRecord s = step;
     s.true_gripper = rig.arm->truePose() * centre_G;
@@ -270,6 +281,7 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   task.on_image = on_image;
   task.on_snapshot = on_snapshot;
   out.result = task.run(*drivers.camera, *drivers.arm, *drivers.pan_tilt, *rig.referee);
+  if (injector) out.faults_injected = injector->counts();
   out.first_touch = rig.referee->firstTouch();
   if (!perception_ms.empty()) {
     std::nth_element(perception_ms.begin(), perception_ms.begin() + perception_ms.size() / 2, perception_ms.end());

@@ -14,7 +14,9 @@ class RgbdCamera {
   virtual ~RgbdCamera() = default;
   // The next registered frame (stamp, intrinsics, camera pose if known).
   // Throws vsgrasp::Error naming the device when none arrives in time or the
-  // device fails; never blocks forever.
+  // device fails; never blocks forever. A frame without images (color and depth
+  // empty), stamped when it was due, is a period that passed without one (a lost
+  // frame, not a fault: the controller's watchdog decides; see grasp/fault_injection.h).
   virtual RgbdFrame grab() = 0;
   virtual std::string name() const = 0;
 };

@@ -26,6 +26,7 @@ struct CampaignSpec {
   int trials = 50;         // per method and object (the paper: 50)
   std::uint64_t seed = 1;  // trial k uses seed + k, for every method: same placements
   std::string profile = "vsgrasp";  // the method profile's name (configs/profiles/)
+  std::string faults;               // fault injection SPEC, canonical (fault_injection.h); "" none
 };
 
 // --distractors N: 0 to the number of other objects in the catalogue; throws
@@ -53,7 +54,8 @@ struct TrialRecord {
   double true_final_error_mm = -1;  // true horizontal grasp-centre offset from the axis at closing
   int corrections = 0, waits = 0;
   double wall_s = 0;
-  std::string error;  // faults: what failed
+  std::string error;  // faults: what failed (Outcome::Error, WatchdogStop)
+  int workspace_violations = 0;  // pose commands the task refused as outside its workspace
 };
 
 struct CampaignResults {

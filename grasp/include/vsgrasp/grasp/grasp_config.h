@@ -1,9 +1,18 @@
 #pragma once
 // The grasp task's vocabulary: its configuration (configs/grasp.yaml), the
 // methods, phases and outcomes. Shared by the task and its blocks.
+#include <Eigen/Core>
 #include <string>
 
 namespace vsgrasp {
+
+// An axis-aligned box in the base frame (m); its faces are inside.
+struct WorkspaceBox {
+  Eigen::Vector3d min_m = Eigen::Vector3d::Zero(), max_m = Eigen::Vector3d::Zero();
+  bool contains(const Eigen::Vector3d& p) const {  // false for NaN
+    return (p.array() >= min_m.array()).all() && (p.array() <= max_m.array()).all();
+  }
+};
 
 // configs/grasp.yaml is the one place of the defaults (with units and ranges):
 // the fields here are value-initialised and the loader requires every one.
@@ -24,6 +33,12 @@ struct GraspConfig {
   double lift_height_m{}, lift_success_height_m{}, lift_hold_s{}, lift_motion_timeout_s{};
   bool camera_focus{};
   double camera_deadband_rad{};
+  // Safety (issue 18): every commanded pose's grasp centre inside `workspace`, else refused
+  // before it reaches the arm; no valid frame for watchdog_s: the arm is stopped; a frame
+  // older than the mount's state by more than frame_max_age_s is late (not used).
+  WorkspaceBox workspace;
+  double watchdog_s{}, frame_max_age_s{};
+  std::string faults;  // fault injection of simulated trials (grasp/fault_injection.h SPEC; "" none)
   // The method's switches: from a method profile (configs/profiles/, applyMethodProfile), not
   // grasp.yaml. Value-initialised they are our method (the vsgrasp profile); set, the paper's.
   bool finger_spaces_at_estimate{};  // E1/E2 at the controller's estimate, not shifted by the tracked offset
@@ -36,12 +51,22 @@ enum class GraspMethod { NVGG, VGG };
 const char* toString(GraspMethod m);
 GraspMethod parseGraspMethod(const std::string& s);  // "vgg" | "nvgg"
 
-// The paper's six outcomes, plus "error" (a fault: dead camera, failed arm command).
-enum class Outcome { ObjectNotDetected, GripperLost, GraspingFailed, LiftingFailed, ObjectTouched, ObjectNotTouched, Error };
+// The paper's six outcomes, plus "error" (a fault: dead camera, failed arm command) and
+// "stopped by watchdog" (no valid frame for watchdog_s: the arm was stopped).
+enum class Outcome {
+  ObjectNotDetected,
+  GripperLost,
+  GraspingFailed,
+  LiftingFailed,
+  ObjectTouched,
+  ObjectNotTouched,
+  Error,
+  WatchdogStop
+};
 const char* toString(Outcome o);  // "object not detected", ...
 Outcome parseOutcome(const std::string& s);  // inverse of toString; throws vsgrasp::Error on an unknown name
 bool isSuccess(Outcome o);        // the object was lifted
-constexpr int kOutcomes = 7;
+constexpr int kOutcomes = 8;
 
 enum class Phase { Detect, Approach, Close, Lift, Done };
 const char* toString(Phase p);

@@ -60,15 +60,29 @@ struct StepRecord {
   std::optional<Eigen::Vector3d> target;                // where the grasp centre should go
   bool waiting = false;                                 // stopped on uncertainty
   double perception_ms = 0;
+  // Faults (issue 18). Why this step's frame was not used, "" when it was ("dropped", "frozen",
+  // "late", "no depth": frameFault in fault_injection.h; time_s is then the mount's clock);
+  // the task time of the last valid frame (0, the start, before the first); whether the
+  // watchdog stopped the arm in this step (the log's last step then); the pose commands
+  // refused in this step as outside the workspace (GraspConfig::workspace).
+  std::string frame_fault;
+  double last_valid_frame_s = 0;
+  bool watchdog_stop = false;
+  int workspace_refusals = 0;
 };
 
 struct GraspResult {
   Outcome outcome = Outcome::Error;
-  std::string error;  // for Outcome::Error
+  std::string error;  // for Outcome::Error and WatchdogStop: what failed
   double time_s = 0, detect_time_s = -1;
   double final_error_m = -1;  // |target - visual (or nominal) gripper| at closing
   int corrections = 0, waits = 0;
   int unreachable = 0;  // correction requests the arm refused as out of reach
+  int workspace_violations = 0;  // pose commands refused before the arm as outside config.workspace
+  int invalid_frames = 0;        // frames not used (StepRecord::frame_fault)
+  // Outcome::WatchdogStop: the task time of the last valid frame (0: none, the start) and
+  // of the control step that stopped the arm; -1 otherwise.
+  double last_valid_frame_s = -1, watchdog_stop_s = -1;
 };
 
 struct GraspTaskInputs {
@@ -111,7 +125,13 @@ class GraspTask {
   std::function<void(const Snapshot&)> on_snapshot;                     // key frames
   // Never throws: any exception (a driver's, perception's, a callback's) ends the task as
   // Outcome::Error with the arm and the pan-tilt stopped; the error names its source
-  // ("camera 'NAME': ...", "arm 'NAME': ...", "pan-tilt 'NAME': ...", "perception: ...", "task: ...").
+  // ("camera 'NAME': ...", "arm 'NAME': ...", "pan-tilt 'NAME': ...", "perception: ...", "task: ...",
+  // "workspace: ..." for a pose the task itself refused when no other could be tried).
+  // Every pose command is checked against config.workspace first (WorkspaceGuard: refused
+  // ones count in GraspResult::workspace_violations). A frame the task cannot use
+  // (frameFault: dropped, frozen, late, no depth) is skipped: no perception, no new
+  // command, the arm goes on; none valid for config.watchdog_s and the arm and the
+  // pan-tilt are stopped in that control step, which ends the task as Outcome::WatchdogStop.
   GraspResult run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, GraspReferee& referee);
 
  private:

@@ -8,8 +8,9 @@
 //   run.json       the manifest, written last (a folder without it is not a run):
 //                    "format": "vsgrasp-run", "format_version": 1,
 //                    "vsgrasp_version": the writer's, "object", "method" ("vgg"|"nvgg"),
-//                    "seed", "model_error_mm", "config_dir", "world", "profile" and
-//                    "distractors" (added within version 1: absent means harsh, vsgrasp, none),
+//                    "seed", "model_error_mm", "config_dir", "world", "profile",
+//                    "distractors" and "faults" (the fault injection SPEC, fault_injection.h)
+//                    (added within version 1: absent means harsh, vsgrasp, none, none),
 //                    "result": "result.json", "run_log": "run_log.jsonl", "run_log_steps": its lines,
 //                    "images": [{"name", "file"}]            key debug images (PNG),
 //                    "snapshots": [{"name", "pcd", "time_s", "stamp_s", "pose_known", "frame_id",
@@ -18,8 +19,12 @@
 //                                                  "distortion_model", "distortion"},
 //                                   "opening_m", "T_base_gripper" (only when the finger spaces were placed)}]
 //   result.json    the summary (RunSummary, same key names; plus "success" and the
-//                  metadata object/method/model_error_mm/seed for scripts; run.json is
-//                  what the reader trusts for those)
+//                  metadata object/method/model_error_mm/seed/faults for scripts; run.json is
+//                  what the reader trusts for those). Added within version 1 (absent: none):
+//                  "workspace_violations" (pose commands refused as outside the workspace),
+//                  "invalid_frames" (frames not used), "watchdog_s" (the config's), "watchdog":
+//                  {"last_valid_frame_s", "stop_s"} (only for "stopped by watchdog"),
+//                  "faults_injected" (what the fault wrappers did: FaultCounts' names)
 //   run_log.jsonl  one JSON object per control step (StepRecord): "t" (s), "phase",
 //                  "object" (base frame, m; absent when none), "object_q", "object_reliable",
 //                  "detections", "gripper" (m; absent when none), "gripper_std_m" (for readers:
@@ -28,7 +33,11 @@
 //                  "commanded" (m), "estimated" (m, the controller's estimate of the grasp
 //                  centre), "true_gripper" (m, simulation only; absent otherwise), "true_object"
 //                  (m, the object's base, simulation only; absent otherwise), "target"
-//                  (m; absent when none), "waiting", "perception_ms"
+//                  (m; absent when none), "waiting", "perception_ms"; added within version 1
+//                  (absent: a valid frame, no stop, no refusal): "frame" (why the frame was
+//                  not used: dropped | frozen | late | no depth), "last_valid_t" (s, the last
+//                  valid frame, with "frame" or "watchdog_stop"), "watchdog_stop" (true in
+//                  the step that stopped the arm), "workspace_refusals" (when > 0)
 //   NAME.png       each key image; NAME.pcd each key frame as an organised cloud in the
 //                  camera frame (binary_compressed PCD)
 // Numbers that are not finite are written as null and read back as NaN.
@@ -43,6 +52,7 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -63,6 +73,7 @@ struct RunMetadata {
   std::string world = "harsh";  // simulated conditions (configs/worlds/NAME.yaml; optional in format 1: harsh)
   std::string profile = "vsgrasp";  // method profile's name (configs/profiles/NAME.yaml; optional in format 1: vsgrasp)
   std::vector<std::string> distractors;  // other objects on the table (optional in format 1: none)
+  std::string faults;                    // fault injection SPEC (fault_injection.h; optional in format 1: none)
   std::string config_dir;     // absolute when written by `vsgrasp grasp`
   std::string vsgrasp_version;  // of the writer; empty: save() writes this build's
 };
@@ -79,6 +90,10 @@ struct RunSummary {
   int corrections = 0, waits = 0, unreachable_corrections = 0;
   std::string first_touch;  // "body at t s", empty if none
   double wall_s = 0, perception_ms_median = 0;
+  int workspace_violations = 0, invalid_frames = 0;  // GraspResult's
+  double watchdog_s = -1;                            // the config's (-1: not recorded)
+  double last_valid_frame_s = -1, watchdog_stop_s = -1;  // Outcome::WatchdogStop only
+  std::map<std::string, int> faults_injected;        // FaultCounts by name (empty: no faults)
 };
 
 struct RunRecord {

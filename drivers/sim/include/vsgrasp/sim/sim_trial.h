@@ -4,8 +4,10 @@
 // a fresh placement, the simulated drivers, the referee, the task.
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/grasp_judge.h"
 #include "vsgrasp/grasp/grasp_task.h"
 #include "vsgrasp/grasp/method_profile.h"
@@ -61,7 +63,9 @@ ReferenceDatabase simulatedDatabaseOfAllObjects(const SimDatabaseOptions& o, int
 
 // The drivers a simulated trial hands to the task. A decorator may put
 // wrappers of its own in their place (tests inject faults this way:
-// tests/grasp/fault_drivers.h); the wrappers must outlive the trial.
+// tests/sim/fault_drivers.h); the wrappers must outlive the trial. Faults of a
+// SPEC (SimTrialOptions::faults) wrap the simulated drivers first; the decorator
+// gets those.
 struct SimDrivers {
   RgbdCamera* camera = nullptr;
   Arm* arm = nullptr;
@@ -80,6 +84,9 @@ struct SimTrialOptions {
   std::string cache_dir;
   SimDriverDecorator decorate_drivers;  // empty: the simulated drivers as they are
   std::string profile = kDefaultProfile;  // method profile: a name (configs/profiles/NAME.yaml) or a path
+  // Fault injection SPEC (vsgrasp/grasp/fault_injection.h), seeded from `seed`; unset: grasp.yaml's
+  // `faults`. The nan_patch faults blank the depth around the true grasp centre.
+  std::optional<std::string> faults;
 };
 
 // A method profile's simulation parts: the mount (sim.pan_axis_m), the pan-tilt home
@@ -122,6 +129,8 @@ struct SimTrialResult {
   double perception_ms_median = 0;
   std::string first_touch;  // which arm body touched the object first, and when (before closing)
   std::vector<std::pair<std::string, Eigen::Vector3d>> distractors;  // name, base on the table
+  std::string faults;          // the SPEC applied (canonical, "" none)
+  FaultCounts faults_injected;  // what its wrappers did
 };
 
 SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step = {},
