@@ -24,6 +24,8 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/ros/ros_robot_side.h"
+#include <mujoco/mujoco.h>
+
 #include "vsgrasp/sim/mujoco_world.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
@@ -154,9 +156,20 @@ int runRosSim(const RosSimOptions& o) {
   double last_frame_wall = -1, camera_died_wall = -1;
   std::vector<double> answer_ms;  // lockstep: frame published -> the bridge's state for it (wall)
   std::vector<double> added_ms;   // ... minus the task's own time on the step: the bridge's (transport, conversion, tf)
+  const int physics_steps =
+      std::max(1, int(std::lround(1.0 / (rig.sim.rate_hz * rig.cell->world().model()->opt.timestep))));
+  double last_frame_stamp = 0, stop_stamp = -1;
   for (;;) {
     const double step_wall0 = steadyNow_s();
-    const RgbdFrame f = rig.camera->grab();  // advances the simulation by one frame period
+    // Advance the simulation by one frame period; once the camera is dead, without rendering
+    // (the physics alone keeps up with real time on a loaded machine).
+    RgbdFrame f;
+    if (camera_died_wall < 0) {
+      f = rig.camera->grab();
+    } else {
+      rig.cell->world().step(physics_steps);
+      f.stamp_s = rig.cell->world().time();
+    }
     const PanTiltState ps = publishStates(side, rig, f.stamp_s);
     const bool camera_dead = o.camera_dies_at_s >= 0 && f.stamp_s >= o.camera_dies_at_s;
     if (camera_dead && camera_died_wall < 0) {
@@ -166,7 +179,7 @@ int runRosSim(const RosSimOptions& o) {
       if (!o.quiet) std::printf("ros-sim: camera stopped at %.3f s (simulated)\n", f.stamp_s);
     }
     const Eigen::Isometry3d T_cam = cameraPoseInBase(mount, ps.measured.x(), ps.measured.y());
-    if (!camera_dead) side.publishFrame(f, T_cam), last_frame_wall = steadyNow_s();
+    if (!camera_dead) side.publishFrame(f, T_cam), last_frame_wall = steadyNow_s(), last_frame_stamp = f.stamp_s;
     if (lockstep) {
       awaitAnswer(side, f, T_cam, last_frame_wall, o.answer_timeout_s);
       answer_ms.push_back(1000 * (steadyNow_s() - last_frame_wall));
@@ -178,11 +191,16 @@ int runRosSim(const RosSimOptions& o) {
       const Phase p = phaseNamed(st->phase);
       if (p != phase) rig.referee->onPhase(p), phase = p;
     }
-    if (side.outcome() || (camera_died_wall >= 0 && side.lastStopWall_s() >= camera_died_wall)) break;
+    if (camera_died_wall >= 0 && side.lastStopWall_s() >= camera_died_wall) {
+      stop_stamp = f.stamp_s;  // the stop arrived during this frame period (simulated time)
+      break;
+    }
+    if (side.outcome()) break;
     if (f.stamp_s > o.max_time_s) throw Error("ros-sim: no outcome after " + std::to_string(o.max_time_s) + " s simulated");
   }
   if (camera_died_wall >= 0) {
-    std::printf("ros-sim: arm stop command %.3f s after the camera's last frame\n", side.lastStopWall_s() - last_frame_wall);
+    std::printf("ros-sim: arm stop command %.3f s (simulated) after the camera's last frame; %.3f s wall\n",
+                stop_stamp >= 0 ? stop_stamp - last_frame_stamp : -1.0, side.lastStopWall_s() - last_frame_wall);
     side.spin(0.3);
   }
   if (!answer_ms.empty()) std::printf("ros-sim: %zu frames in lockstep\n", answer_ms.size());

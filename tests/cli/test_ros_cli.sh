@@ -63,8 +63,9 @@ check cloud-outcome-on-topic 0 "ros-sim: outcome on /vsgrasp/outcome: $direct\$"
 
 # The camera dies mid-approach: the bridge's watchdog (camera.timeout_s 0.3 s) stops the arm.
 ros_pair dead "$cfg" --camera-dies-at 2.0
-stop_s=$(sed -n 's/^ros-sim: arm stop command \([0-9.]*\) s after the camera.s last frame/\1/p' "$tmp/dead.sim")
-check dead-camera-stop-reported 0 "arm stop command [0-9.]+ s after" -- cat "$tmp/dead.sim"
+# Robot time (the simulation's clock, /clock): on a loaded machine the simulator runs slower than the wall.
+stop_s=$(sed -n 's/^ros-sim: arm stop command \([0-9.]*\) s (simulated) after the camera.s last frame.*/\1/p' "$tmp/dead.sim")
+check dead-camera-stop-reported 0 "arm stop command [0-9.]+ s \(simulated\) after" -- cat "$tmp/dead.sim"
 check dead-camera-stop-within-0.5s 0 "" -- python3 -c "import sys; sys.exit(0 if 0 <= float('${stop_s:-9}') < 0.5 else 1)"
 check dead-camera-error-names-topics 0 "camera 'ros /camera/color/image_raw': no frame for 0.3.* s on /camera/color/image_raw" -- cat "$tmp/dead.ros"
 check dead-camera-bridge-exit 0 "bridge exit 1" -- cat "$tmp/dead.ros"
@@ -78,7 +79,7 @@ dxl=$!
 check dynamixel-mount 1 "pan-tilt pan-tilt /dev/pts/[0-9]+.*|no frame for 0.3" -- \
   "$bin" ros --ros-config "$tmp/ros_dxl.yaml" --simulated-bus --sim-database --seed 2
 wait $dxl
-check dynamixel-mount-arm-stopped 0 "arm stop command [0-9.]+ s after" -- cat "$tmp/dxl.sim"
+check dynamixel-mount-arm-stopped 0 "arm stop command [0-9.]+ s \(simulated\) after" -- cat "$tmp/dxl.sim"
 check simulated-bus-needs-dynamixel 1 "--simulated-bus is for pan_tilt.driver: dynamixel" -- \
   "$bin" ros --simulated-bus --sim-database
 
