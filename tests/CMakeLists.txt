@@ -44,6 +44,10 @@ set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "vsgrasp [0-
 if(VSGRASP_WITH_SIM)
   add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:vsgrasp>
            ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
+  # Fault injection from the command line: --faults, grasp.yaml faults, the watchdog's record, bench faults.
+  add_test(NAME cli.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults_cli.sh $<TARGET_FILE:vsgrasp>
+           ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.faults PROPERTIES TIMEOUT 600)
   # scripts/slurm_trials.sh on a private one-node Slurm (skips without root, slurm-wlm or munge).
   add_test(NAME slurm.campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
