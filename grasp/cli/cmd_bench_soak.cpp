@@ -298,67 +298,90 @@ Quantiles quantiles(const std::vector<double>& v) {
   return {nearestRankQuantile(v, 0.5), nearestRankQuantile(v, 0.99), nearestRankQuantile(v, 1.0)};
 }
 
-void print(const Options& o, const Pool& pool, const Figures& fig) {
-  const Quantiles w = quantiles(fig.frame_ms), c = quantiles(fig.cpu_ms);
-  const double growth_mib = fig.end.rss_mib - fig.baseline.rss_mib;
-  const double growth_pct = 100 * growth_mib / fig.baseline.rss_mib;
-  const double ratio = w.p99 / w.p50, cpu_ratio = c.p99 / c.p50;
-  const bool rss_ok = growth_pct <= o.max_growth_pct, time_ok = ratio <= o.max_p99_ratio;
-  const long n = long(fig.frame_ms.size());
-  if (o.json) {
-    nlohmann::json j;
-    j["object"] = o.object;
-    j["world"] = o.world;
-    j["profile"] = o.profile;
-    j["threads"] = 1;
-    j["frames"] = n;
-    j["pool_frames"] = int(pool.frames.size());
-    j["placements"] = int(pool.tasks.size());
-    j["pool_mib"] = pool.mib;
-    j["render_s"] = pool.render_s;
-    j["task_frames"] = o.task_frames;
-    j["tasks"] = fig.tasks;
-    j["wall_s"] = fig.wall_s;
-    j["frames_per_s"] = double(n) / fig.wall_s;
-    j["baseline_frame"] = fig.baseline_frame;
-    j["rss_mib"] = {{"start", fig.start.rss_mib}, {"baseline", fig.baseline.rss_mib}, {"end", fig.end.rss_mib}};
-    j["heap_in_use_mib"] = {{"start", fig.start.heap_mib}, {"baseline", fig.baseline.heap_mib}, {"end", fig.end.heap_mib}};
-    j["heap_free_mib"] = {{"start", fig.start.heap_free_mib}, {"baseline", fig.baseline.heap_free_mib}, {"end", fig.end.heap_free_mib}};
-    j["rss_growth_mib"] = growth_mib;
-    j["rss_growth_pct"] = growth_pct;
-    j["rss_growth_pct_without_pool"] = 100 * growth_mib / (fig.baseline.rss_mib - pool.mib);
-    // Each sample with the frame times of the frames since the one before (drift over the run).
-    for (std::size_t i = 0; i < fig.memory.size(); ++i) {
-      const MemorySample& s = fig.memory[i];
-      nlohmann::json e = {{"frame", s.frame}, {"rss_mib", s.rss_mib}, {"heap_in_use_mib", s.heap_mib}, {"heap_free_mib", s.heap_free_mib}};
-      if (i > 0 && s.frame > fig.memory[i - 1].frame) {
-        const auto from = fig.frame_ms.begin() + fig.memory[i - 1].frame, to = fig.frame_ms.begin() + s.frame;
-        const auto cfrom = fig.cpu_ms.begin() + fig.memory[i - 1].frame, cto = fig.cpu_ms.begin() + s.frame;
-        const Quantiles wq = quantiles({from, to}), cq = quantiles({cfrom, cto});
-        e["window_frame_ms"] = {{"p50", wq.p50}, {"p99", wq.p99}, {"max", wq.max}};
-        e["window_cpu_ms"] = {{"p50", cq.p50}, {"p99", cq.p99}, {"max", cq.max}};
-      }
-      j["memory_samples"].push_back(e);
+// The figures the targets are judged on.
+struct Verdict {
+  Quantiles w, c;
+  double growth_mib, growth_pct, ratio, cpu_ratio;
+  bool rss_ok, time_ok;
+  long n;
+};
+Verdict verdictOf(const Options& o, const Figures& fig) {
+  Verdict v;
+  v.w = quantiles(fig.frame_ms), v.c = quantiles(fig.cpu_ms);
+  v.growth_mib = fig.end.rss_mib - fig.baseline.rss_mib;
+  v.growth_pct = 100 * v.growth_mib / fig.baseline.rss_mib;
+  v.ratio = v.w.p99 / v.w.p50, v.cpu_ratio = v.c.p99 / v.c.p50;
+  v.rss_ok = v.growth_pct <= o.max_growth_pct, v.time_ok = v.ratio <= o.max_p99_ratio;
+  v.n = long(fig.frame_ms.size());
+  return v;
+}
+
+void printJson(const Options& o, const Pool& pool, const Figures& fig) {
+  const Verdict v = verdictOf(o, fig);
+  const Quantiles &w = v.w, &c = v.c;
+  const double growth_mib = v.growth_mib, growth_pct = v.growth_pct, ratio = v.ratio, cpu_ratio = v.cpu_ratio;
+  const bool rss_ok = v.rss_ok, time_ok = v.time_ok;
+  const long n = v.n;
+  nlohmann::json j;
+  j["object"] = o.object;
+  j["world"] = o.world;
+  j["profile"] = o.profile;
+  j["threads"] = 1;
+  j["frames"] = n;
+  j["pool_frames"] = int(pool.frames.size());
+  j["placements"] = int(pool.tasks.size());
+  j["pool_mib"] = pool.mib;
+  j["render_s"] = pool.render_s;
+  j["task_frames"] = o.task_frames;
+  j["tasks"] = fig.tasks;
+  j["wall_s"] = fig.wall_s;
+  j["frames_per_s"] = double(n) / fig.wall_s;
+  j["baseline_frame"] = fig.baseline_frame;
+  j["rss_mib"] = {{"start", fig.start.rss_mib}, {"baseline", fig.baseline.rss_mib}, {"end", fig.end.rss_mib}};
+  j["heap_in_use_mib"] = {{"start", fig.start.heap_mib}, {"baseline", fig.baseline.heap_mib}, {"end", fig.end.heap_mib}};
+  j["heap_free_mib"] = {{"start", fig.start.heap_free_mib}, {"baseline", fig.baseline.heap_free_mib}, {"end", fig.end.heap_free_mib}};
+  j["rss_growth_mib"] = growth_mib;
+  j["rss_growth_pct"] = growth_pct;
+  j["rss_growth_pct_without_pool"] = 100 * growth_mib / (fig.baseline.rss_mib - pool.mib);
+  // Each sample with the frame times of the frames since the one before (drift over the run).
+  for (std::size_t i = 0; i < fig.memory.size(); ++i) {
+    const MemorySample& s = fig.memory[i];
+    nlohmann::json e = {{"frame", s.frame}, {"rss_mib", s.rss_mib}, {"heap_in_use_mib", s.heap_mib}, {"heap_free_mib", s.heap_free_mib}};
+    if (i > 0 && s.frame > fig.memory[i - 1].frame) {
+      const auto from = fig.frame_ms.begin() + fig.memory[i - 1].frame, to = fig.frame_ms.begin() + s.frame;
+      const auto cfrom = fig.cpu_ms.begin() + fig.memory[i - 1].frame, cto = fig.cpu_ms.begin() + s.frame;
+      const Quantiles wq = quantiles({from, to}), cq = quantiles({cfrom, cto});
+      e["window_frame_ms"] = {{"p50", wq.p50}, {"p99", wq.p99}, {"max", wq.max}};
+      e["window_cpu_ms"] = {{"p50", cq.p50}, {"p99", cq.p99}, {"max", cq.max}};
     }
-    j["frame_ms"] = {{"p50", w.p50}, {"p99", w.p99}, {"max", w.max}};
-    j["p99_over_p50"] = ratio;
-    j["cpu_ms"] = {{"p50", c.p50}, {"p99", c.p99}, {"max", c.max}};
-    j["cpu_p99_over_p50"] = cpu_ratio;
-    j["load_average"] = {{"start", {fig.load_start[0], fig.load_start[1], fig.load_start[2]}},
-                         {"end", {fig.load_end[0], fig.load_end[1], fig.load_end[2]}}};
-    j["cpus"] = sysconf(_SC_NPROCESSORS_ONLN);
-    j["involuntary_context_switches"] = fig.involuntary_switches;
-    j["frames_with_detections"] = fig.frames_with_detections;
-    j["frames_reliable"] = fig.frames_reliable;
-    j["approach_frames"] = fig.approach_frames;
-    j["approach_frames_with_gripper"] = fig.approach_frames_gripper;
-    j["targets"] = {{"rss_growth_pct_max", o.max_growth_pct}, {"p99_over_p50_max", o.max_p99_ratio}};
-    j["meets_rss_target"] = rss_ok;
-    j["meets_p99_target"] = time_ok;
-    j["pass"] = rss_ok && time_ok;
-    std::cout << j.dump(2) << "\n";
-    return;
+    j["memory_samples"].push_back(e);
   }
+  j["frame_ms"] = {{"p50", w.p50}, {"p99", w.p99}, {"max", w.max}};
+  j["p99_over_p50"] = ratio;
+  j["cpu_ms"] = {{"p50", c.p50}, {"p99", c.p99}, {"max", c.max}};
+  j["cpu_p99_over_p50"] = cpu_ratio;
+  j["load_average"] = {{"start", {fig.load_start[0], fig.load_start[1], fig.load_start[2]}},
+                       {"end", {fig.load_end[0], fig.load_end[1], fig.load_end[2]}}};
+  j["cpus"] = sysconf(_SC_NPROCESSORS_ONLN);
+  j["involuntary_context_switches"] = fig.involuntary_switches;
+  j["frames_with_detections"] = fig.frames_with_detections;
+  j["frames_reliable"] = fig.frames_reliable;
+  j["approach_frames"] = fig.approach_frames;
+  j["approach_frames_with_gripper"] = fig.approach_frames_gripper;
+  j["targets"] = {{"rss_growth_pct_max", o.max_growth_pct}, {"p99_over_p50_max", o.max_p99_ratio}};
+  j["meets_rss_target"] = rss_ok;
+  j["meets_p99_target"] = time_ok;
+  j["pass"] = rss_ok && time_ok;
+  std::cout << j.dump(2) << "\n";
+}
+
+void print(const Options& o, const Pool& pool, const Figures& fig) {
+  if (o.json) return printJson(o, pool, fig);
+  const Verdict v = verdictOf(o, fig);
+  const Quantiles &w = v.w, &c = v.c;
+  const double growth_mib = v.growth_mib, growth_pct = v.growth_pct, ratio = v.ratio, cpu_ratio = v.cpu_ratio;
+  const bool rss_ok = v.rss_ok, time_ok = v.time_ok;
+  const long n = v.n;
   std::printf("soak: %ld frames of perception (localiser step + gripper tracker update), one thread, in %.1f s: %.1f frames/s\n",
               n, fig.wall_s, double(n) / fig.wall_s);
   std::printf("  pool: %zu simulated frames of %s (%zu placements, %s world), %.0f MiB, rendered in %.1f s; "

@@ -121,6 +121,16 @@ void awaitAnswer(RosRobotSide& side, const RgbdFrame& f, const Eigen::Isometry3d
   }
 }
 
+// Wait for `vsgrasp ros` to subscribe (frames sent before are lost); 0: do not wait.
+void awaitBridge(RosRobotSide& side, double timeout_s) {
+  const double c0 = steadyNow_s();
+  while (timeout_s > 0 && !side.bridgeConnected()) {
+    if (steadyNow_s() - c0 > timeout_s)
+      throw Error("ros-sim: no `vsgrasp ros` connected within " + std::to_string(timeout_s) + " s");
+    side.spin(0.05);
+  }
+}
+
 void printTimes(const char* what, std::vector<double> ms) {
   if (ms.empty()) return;
   std::sort(ms.begin(), ms.end());
@@ -141,12 +151,7 @@ int runRosSim(const RosSimOptions& o) {
   const PanTiltGeometry mount = withModelError(rig.inputs.robot.pan_tilt, rig.inputs.model_error_m);
   RosRobotSide side(rc, rc.node_name + "_sim_robot", o.master_timeout_s);
   obeyCommands(side, rig);
-  const double c0 = steadyNow_s();  // wait for `vsgrasp ros` to subscribe: frames sent before are lost
-  while (o.connect_timeout_s > 0 && !side.bridgeConnected()) {
-    if (steadyNow_s() - c0 > o.connect_timeout_s)
-      throw Error("ros-sim: no `vsgrasp ros` connected within " + std::to_string(o.connect_timeout_s) + " s");
-    side.spin(0.05);
-  }
+  awaitBridge(side, o.connect_timeout_s);
   if (!o.quiet)
     std::printf("ros-sim: %s in the %s world, seed %llu, model error %.0f mm; publishing\n", o.object.c_str(),
                 o.world.c_str(), (unsigned long long)o.seed, o.model_error_mm);
