@@ -40,6 +40,8 @@ sed -i 's/^faults: "" /faults: "drop=1" /' "$tmp/cfg/grasp.yaml"
 grep -q '^faults: "drop=1"' "$tmp/cfg/grasp.yaml" && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL config-edit: grasp.yaml's faults line changed"; }
 check config-faults 4 "stopped by watchdog" -- "$bin" grasp --config-dir "$tmp/cfg" --seed 1 --no-clouds --quiet --out "$tmp/g2"
 check config-faults-json 0 '"faults": "drop=1:0"' -- cat "$tmp/g2/result.json"
+check config-faults-none 0 '"faults": ""' -- bash -c "\"$bin\" grasp --config-dir \"$tmp/cfg\" --faults none --seed 1 --no-clouds --quiet --out \"$tmp/g3\" >/dev/null; cat \"$tmp/g3/result.json\""
+check config-faults-none-outcome 0 '"outcome": "object not touched"' -- cat "$tmp/g3/result.json"
 sed -i 's/^faults: "drop=1" /faults: "drop=3" /' "$tmp/cfg/grasp.yaml"
 check config-bad-faults 1 "grasp.yaml.*faults.*probability 3" -- "$bin" grasp --config-dir "$tmp/cfg" --out "$tmp/bad"
 

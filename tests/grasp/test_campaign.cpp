@@ -332,3 +332,50 @@ TEST(Campaign, OlderResultsReadAsOneObjectInTheHarshWorld) {
   j["trials"][0]["object"] = "teapot";
   EXPECT_THROW(campaignFromJson(j, "x.json"), Error);
 }
+
+// Fault injection: the SPEC and the refused commands survive results.json, a campaign of
+// other faults does not merge, the report names the SPEC, the watchdog's stops and the
+// refusals; a campaign without faults keeps its file, table and plot as they were.
+TEST(Campaign, FaultsAndTheWatchdogsStopsAreRecordedAndReported) {
+  CampaignSpec c;
+  c.trials = 6;
+  c.methods = {GraspMethod::VGG};
+  const CampaignResults plain = mergeCampaignResults({run(c, 0, 1)});
+  const nlohmann::json plain_json = toJson(plain);
+  EXPECT_FALSE(plain_json.contains("faults"));
+  for (const auto& t : plain_json["trials"]) EXPECT_FALSE(t.contains("workspace_violations"));
+  EXPECT_EQ(markdownReport(plain).find("Safety"), std::string::npos);
+  EXPECT_EQ(markdownReport(plain).find("faults"), std::string::npos);
+
+  CampaignSpec f = c;
+  f.faults = "drop=0.3:0";
+  CampaignResults r = mergeCampaignResults({run(f, 0, 1)});
+  r.trials[0].outcome = Outcome::WatchdogStop, r.trials[0].error = "watchdog: no valid frame for 0.51 s";
+  r.trials[1].outcome = Outcome::WatchdogStop;
+  r.trials[2].workspace_violations = 3;
+  const std::string dir = tmpDir("faults");
+  saveCampaignResults(dir + "/results.json", r);
+  const CampaignResults back = loadCampaignResults(dir + "/results.json");
+  EXPECT_EQ(back.spec.faults, "drop=0.3:0");
+  EXPECT_EQ(back.trials[2].workspace_violations, 3);
+  EXPECT_EQ(back.trials[0].outcome, Outcome::WatchdogStop);
+  EXPECT_EQ(toJson(back), toJson(r));
+  EXPECT_THROW(mergeCampaignResults({run(c, 0, 2), run(f, 1, 2)}), Error) << "other faults: another campaign";
+
+  const MethodSummary s = summarize(r, GraspMethod::VGG);
+  EXPECT_EQ(s.counts[int(Outcome::WatchdogStop)], 2);
+  EXPECT_EQ(summaryJson(r)["methods"]["vgg"]["outcomes"]["stopped by watchdog"], 2);
+  const std::string md = markdownReport(r);
+  EXPECT_NE(md.find("faults injected: `drop=0.3:0`"), std::string::npos) << md;
+  EXPECT_NE(md.find("| | *Stopped by watchdog* | 2 | 33 % |"), std::string::npos) << md;
+  EXPECT_NE(md.find("Safety: 3 pose command(s) refused as outside the workspace (in 1 trial(s))"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("2 trial(s) stopped by the watchdog"), std::string::npos) << md;
+
+  // The outcome plot gets the watchdog's group only when there is one: a plain campaign's stays 860 px wide.
+  writeCampaignPlots(plain, dir);
+  EXPECT_EQ(cv::imread(dir + "/outcomes.png").cols, 860);
+  writeCampaignPlots(r, dir);
+  EXPECT_EQ(cv::imread(dir + "/outcomes.png").cols, 960);
+  fs::remove_all(dir);
+}

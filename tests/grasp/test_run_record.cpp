@@ -510,3 +510,61 @@ TEST_F(RunRecordTest, IntegersOutOfRangeOrNotWholeAreNamed) {
   EXPECT_NO_THROW(loadRunRecord(run.string()));
 }
 
+
+// Fault injection's fields (added within version 1): they survive save and load; a folder
+// from before them reads as a run without faults, its steps' frames all valid.
+TEST_F(RunRecordTest, FaultFieldsSurviveSaveAndLoadAndOlderRecordsReadAsNone) {
+  RunRecord r = handMadeRecord();
+  r.metadata.faults = "drop=0.3:0,arm_late=0.2:0.5";
+  RunSummary& s = r.summary;
+  s.outcome = Outcome::WatchdogStop;
+  s.error = "watchdog: no valid frame for 0.5 s";
+  s.workspace_violations = 2, s.invalid_frames = 17, s.watchdog_s = 0.5;
+  s.last_valid_frame_s = 1.2, s.watchdog_stop_s = 1.734;
+  s.faults_injected = {{"frames", 60}, {"dropped", 17}, {"arm_late", 1}};
+  r.steps[1].workspace_refusals = 1;
+  r.steps[2].frame_fault = "dropped", r.steps[2].last_valid_frame_s = 1.9, r.steps[2].watchdog_stop = true;
+  saveRunRecord(r, run.string());
+  const RunRecord back = loadRunRecord(run.string());
+  expectSameRecord(r, back);
+  EXPECT_EQ(back.metadata.faults, r.metadata.faults);
+  EXPECT_EQ(back.summary.outcome, Outcome::WatchdogStop);
+  EXPECT_EQ(back.summary.workspace_violations, 2);
+  EXPECT_EQ(back.summary.invalid_frames, 17);
+  EXPECT_EQ(back.summary.watchdog_s, 0.5);
+  EXPECT_EQ(back.summary.last_valid_frame_s, 1.2);
+  EXPECT_EQ(back.summary.watchdog_stop_s, 1.734);
+  EXPECT_EQ(back.summary.faults_injected, s.faults_injected);
+  EXPECT_EQ(back.steps[0].last_valid_frame_s, back.steps[0].time_s) << "a valid frame's step: its own time";
+  EXPECT_EQ(back.steps[1].workspace_refusals, 1);
+  EXPECT_TRUE(back.steps[1].frame_fault.empty());
+  EXPECT_FALSE(back.steps[1].watchdog_stop);
+  EXPECT_EQ(back.steps[2].frame_fault, "dropped");
+  EXPECT_EQ(back.steps[2].last_valid_frame_s, 1.9);
+  EXPECT_TRUE(back.steps[2].watchdog_stop);
+  const nlohmann::json result = readJson(run / "result.json");
+  EXPECT_EQ(result["outcome"], "stopped by watchdog");
+  EXPECT_EQ(result["faults"], r.metadata.faults);
+  EXPECT_EQ(result["watchdog"]["stop_s"], 1.734);
+
+  // A count that is not a whole number, or counts that are not an object, are named.
+  nlohmann::json bad = result;
+  bad["faults_injected"]["dropped"] = 1.5;
+  writeJson(run / "result.json", bad);
+  EXPECT_NE(errorOf([&] { loadRunRecord(run.string()); }).find("faults_injected"), std::string::npos);
+  bad["faults_injected"] = "many";
+  writeJson(run / "result.json", bad);
+  EXPECT_NE(errorOf([&] { loadRunRecord(run.string()); }).find("faults_injected"), std::string::npos);
+
+  const RunRecord old = loadRunRecord(kFixture.string());
+  EXPECT_EQ(old.metadata.faults, "");
+  EXPECT_EQ(old.summary.workspace_violations, 0);
+  EXPECT_EQ(old.summary.invalid_frames, 0);
+  EXPECT_EQ(old.summary.watchdog_s, -1);
+  EXPECT_TRUE(old.summary.faults_injected.empty());
+  for (const StepRecord& st : old.steps) {
+    EXPECT_TRUE(st.frame_fault.empty());
+    EXPECT_EQ(st.last_valid_frame_s, st.time_s);
+    EXPECT_FALSE(st.watchdog_stop);
+  }
+}
