@@ -128,6 +128,18 @@ std::vector<Outcome> failureOutcomes(const CampaignResults& r) {
   return f;
 }
 
+// With faults (or refused commands): the workspace's refusals and the watchdog's stops.
+std::string safetyLine(const CampaignResults& r) {
+  int refused = 0, refusing = 0, stops = 0;
+  for (const TrialRecord& t : r.trials)
+    refused += t.workspace_violations, refusing += t.workspace_violations > 0, stops += t.outcome == Outcome::WatchdogStop;
+  if (r.spec.faults.empty() && refused == 0) return "";
+  std::ostringstream s;
+  s << "\nSafety: " << refused << " pose command(s) refused as outside the workspace (in " << refusing
+    << " trial(s)), none sent to the arm; " << stops << " trial(s) stopped by the watchdog (no valid frame).\n";
+  return s.str();
+}
+
 // A row per object and method: trials, success and each failure.
 std::string byObjectTable(const CampaignResults& r) {
   std::ostringstream s;
@@ -501,12 +513,7 @@ std::string markdownReport(const CampaignResults& r) {
     s << b;
   }
   s << "\n";
-  int refused = 0, refusing = 0, stops = 0;
-  for (const TrialRecord& t : r.trials)
-    refused += t.workspace_violations, refusing += t.workspace_violations > 0, stops += t.outcome == Outcome::WatchdogStop;
-  if (!r.spec.faults.empty() || refused > 0)
-    s << "\nSafety: " << refused << " pose command(s) refused as outside the workspace (in " << refusing
-      << " trial(s)), none sent to the arm; " << stops << " trial(s) stopped by the watchdog (no valid frame).\n";
+  s << safetyLine(r);
   if (r.spec.objects.size() > 1) s << byObjectTable(r);
   const std::size_t missing = missingTrialCount(r);
   if (missing > 0) {
