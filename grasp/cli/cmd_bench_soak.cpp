@@ -300,7 +300,7 @@ Quantiles quantiles(const std::vector<double>& v) {
 
 // The figures the targets are judged on.
 struct Verdict {
-  Quantiles w, c;
+  Quantiles w, c, off;  // wall, thread CPU, and the difference: time the thread was ready but not running
   double growth_mib, growth_pct, ratio, cpu_ratio;
   bool rss_ok, time_ok;
   long n;
@@ -308,6 +308,9 @@ struct Verdict {
 Verdict verdictOf(const Options& o, const Figures& fig) {
   Verdict v;
   v.w = quantiles(fig.frame_ms), v.c = quantiles(fig.cpu_ms);
+  std::vector<double> off(fig.frame_ms.size());
+  for (std::size_t i = 0; i < off.size(); ++i) off[i] = std::max(0.0, fig.frame_ms[i] - fig.cpu_ms[i]);
+  v.off = quantiles(off);
   v.growth_mib = fig.end.rss_mib - fig.baseline.rss_mib;
   v.growth_pct = 100 * v.growth_mib / fig.baseline.rss_mib;
   v.ratio = v.w.p99 / v.w.p50, v.cpu_ratio = v.c.p99 / v.c.p50;
@@ -360,6 +363,7 @@ void printJson(const Options& o, const Pool& pool, const Figures& fig) {
   j["p99_over_p50"] = ratio;
   j["cpu_ms"] = {{"p50", c.p50}, {"p99", c.p99}, {"max", c.max}};
   j["cpu_p99_over_p50"] = cpu_ratio;
+  j["off_cpu_ms"] = {{"p50", v.off.p50}, {"p99", v.off.p99}, {"max", v.off.max}};
   j["load_average"] = {{"start", {fig.load_start[0], fig.load_start[1], fig.load_start[2]}},
                        {"end", {fig.load_end[0], fig.load_end[1], fig.load_end[2]}}};
   j["cpus"] = sysconf(_SC_NPROCESSORS_ONLN);
@@ -400,6 +404,8 @@ void print(const Options& o, const Pool& pool, const Figures& fig) {
               fig.baseline.heap_free_mib, fig.end.heap_free_mib);
   std::printf("  frame time: p50 %.2f ms, p99 %.2f ms, max %.2f ms; p99/p50 %.3f\n", w.p50, w.p99, w.max, ratio);
   std::printf("  thread CPU time: p50 %.2f ms, p99 %.2f ms, max %.2f ms; p99/p50 %.3f\n", c.p50, c.p99, c.max, cpu_ratio);
+  std::printf("  off-CPU time (wall - thread CPU, other processes running): p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
+              v.off.p50, v.off.p99, v.off.max);
   std::printf("  load average: %.2f at the start, %.2f at the end (%ld CPUs); involuntary context switches: %ld\n",
               fig.load_start[0], fig.load_end[0], sysconf(_SC_NPROCESSORS_ONLN), fig.involuntary_switches);
   if (fig.memory.size() > 2) {

@@ -229,6 +229,7 @@ assert abs(j["rss_growth_pct"] - 100 * j["rss_growth_mib"] / j["rss_mib"]["basel
 assert [s["frame"] for s in j["memory_samples"]] == [0, 100, 150, 200, 300], j["memory_samples"]
 for k in ("frame_ms", "cpu_ms"):
     assert 0 < j[k]["p50"] <= j[k]["p99"] <= j[k]["max"], (k, j[k])
+assert 0 <= j["off_cpu_ms"]["p50"] <= j["off_cpu_ms"]["p99"] <= j["off_cpu_ms"]["max"], j["off_cpu_ms"]
 assert abs(j["p99_over_p50"] - j["frame_ms"]["p99"] / j["frame_ms"]["p50"]) < 1e-9, j
 assert 0 < j["approach_frames"] < 300 and j["approach_frames_with_gripper"] >= 1, j
 assert j["frames_with_detections"] >= 1, j
