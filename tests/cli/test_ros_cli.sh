@@ -13,10 +13,13 @@ set -u
 bin="$1"
 . "$(dirname "${BASH_SOURCE[0]}")/check.sh"
 
-if ! "$bin" ros --help >/dev/null 2>&1; then
+# `vsgrasp NAME --help` exits 0 even for a subcommand that does not exist (CLI11
+# prints the top-level help), so look for NAME in the list of subcommands.
+has_subcommand() { "$bin" --help 2>/dev/null | grep -qE "^  $1( |\$)"; }
+if ! has_subcommand ros; then
   echo "skipped: this vsgrasp was built without the ROS 1 bridge (VSGRASP_WITH_ROS=OFF)"; exit 77
 fi
-if ! "$bin" ros-sim --help >/dev/null 2>&1; then
+if ! has_subcommand ros-sim; then
   echo "skipped: this vsgrasp has no ros-sim (built without the simulation, VSGRASP_WITH_SIM=OFF)"; exit 77
 fi
 if ! command -v rosmaster >/dev/null; then
