@@ -2,7 +2,10 @@
 # Fuzzes every reader of outside data (tests/fuzz/fuzz_*.cpp, issue 18) with
 # libFuzzer under AddressSanitizer + UndefinedBehaviorSanitizer.
 #
-#   scripts/fuzz.sh [SECONDS] [TARGET...]   SECONDS per target (default 60); all targets when none named
+#   scripts/fuzz.sh [SECONDS] [--runs N] [TARGET...]
+#     SECONDS per target at most (default 60); --runs N: stop a target after N
+#     executions (issue 18's target: 1000000, or 30 min: `fuzz.sh 1800 --runs 1000000`);
+#     all targets when none named
 #
 # Configures and builds build-fuzz/ (VSGRASP_FUZZ_BUILD_DIR) with Debian's clang
 # (scripts/setup.sh installs clang-14 and libclang-rt-14-dev), only the fuzz
@@ -20,6 +23,12 @@ secs="${1:-60}"
 shift || true
 case "$secs" in '' | *[!0-9]*) echo "fuzz.sh: SECONDS must be a whole number, got '$secs'" >&2; exit 2 ;; esac
 
+runs=""
+if [ "${1:-}" = --runs ]; then
+  runs="${2:-}"
+  case "$runs" in '' | *[!0-9]*) echo "fuzz.sh: --runs needs a whole number, got '$runs'" >&2; exit 2 ;; esac
+  shift 2
+fi
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   for f in "$here"/tests/fuzz/fuzz_*.cpp; do
@@ -37,7 +46,8 @@ cc="${cxx/clang++/clang}"
 
 san="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 if [ ! -f "$build/CMakeCache.txt" ]; then
-  # No simulation and no ROS bags: no fuzz target needs MuJoCo or the ROS libraries.
+  # No simulation: no fuzz target needs MuJoCo. ROS bags on when Debian's rosbag_storage
+  # is found (fuzz_bag), as in the normal build.
   # Modules (dlopen'ed .so) leave the sanitizer runtime to the executable: no -z defs.
   nice -n 10 cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
@@ -45,7 +55,7 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
     -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
     -DCMAKE_MODULE_LINKER_FLAGS="-Wl,-z,undefs" \
-    -DVSGRASP_FUZZ=ON -DVSGRASP_WITH_SIM=OFF -DCMAKE_DISABLE_FIND_PACKAGE_mujoco=TRUE -DVSGRASP_WITH_ROSBAG=OFF >/dev/null
+    -DVSGRASP_FUZZ=ON -DVSGRASP_WITH_SIM=OFF -DCMAKE_DISABLE_FIND_PACKAGE_mujoco=TRUE -DVSGRASP_WITH_ROS=OFF >/dev/null
 fi
 start=$(date +%s)
 nice -n 10 cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/fuzz_}"
@@ -62,9 +72,10 @@ for t in "${targets[@]}"; do
   mkdir -p "$work" "$findings"
   log="$findings/fuzz.log"
   rm -f "$findings"/crash-* "$findings"/timeout-* "$findings"/oom-* "$findings"/leak-* "$findings"/slow-unit-*
-  echo "fuzz.sh: $t for $secs s (log: $log)"
+  echo "fuzz.sh: $t for $secs s${runs:+ or $runs executions} (log: $log)"
   rc=0
-  ( cd "$findings" && TMPDIR="$tmp" nice -n 10 "$build/bin/fuzz_$t" -max_total_time="$secs" -timeout=1 \
+  t0=$(date +%s)
+  ( cd "$findings" && TMPDIR="$tmp" nice -n 10 "$build/bin/fuzz_$t" -max_total_time="$secs" ${runs:+-runs=$runs} -timeout=1 \
       -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$findings/" "$work" "$seeds" ) >"$log" 2>&1 || rc=$?
   execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)"
   ls "$findings"/crash-* "$findings"/timeout-* "$findings"/oom-* "$findings"/leak-* >/dev/null 2>&1 && rc=${rc/#0/1}
@@ -74,7 +85,7 @@ for t in "${targets[@]}"; do
     found=1
     grep -E "^==[0-9]+==ERROR|SUMMARY|fuzz: |ALARM|out-of-memory" "$log" | head -5 >&2 || true
   fi
-  summary+=("$(printf '%-10s %10s executions in %s s  %s' "$t" "${execs:-?}" "$secs" "$status")")
+  summary+=("$(printf '%-10s %10s executions in %s s  %s' "$t" "${execs:-?}" "$(( $(date +%s) - t0 ))" "$status")")
 done
 echo "fuzz.sh: executions per target"
 printf '  %s\n' "${summary[@]}"

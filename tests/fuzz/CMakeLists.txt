@@ -32,8 +32,15 @@ vsgrasp_fuzz_target(refdb vsgrasp_perception)
 vsgrasp_fuzz_target(tum vsgrasp_clouds)
 vsgrasp_fuzz_target(pngpair vsgrasp_clouds)
 vsgrasp_fuzz_target(run vsgrasp_grasp)
+if(VSGRASP_WITH_ROSBAG)
+  vsgrasp_fuzz_target(bag vsgrasp_rosbag vsgrasp_clouds)
+endif()
 
 # Writes the generated seeds (PCDs in PCL's three encodings, reference databases,
 # a camera_info.yaml, PNG pairs) into a corpus folder: make_fuzz_seeds tests/fuzz/corpus.
 add_executable(make_fuzz_seeds make_seeds.cpp)
 target_link_libraries(make_fuzz_seeds PRIVATE vsgrasp_perception vsgrasp_clouds ${PCL_IO_LIBRARIES})
+if(VSGRASP_WITH_ROSBAG)  # bag seeds (fuzz_bag) need the ROS message types
+  target_link_libraries(make_fuzz_seeds PRIVATE vsgrasp_rosbag Ros1Bag::Ros1Bag)
+  target_compile_definitions(make_fuzz_seeds PRIVATE VSGRASP_WITH_ROSBAG)
+endif()

@@ -16,6 +16,13 @@
 #include "vsgrasp/clouds/pcd_io.h"
 #include "vsgrasp/perception/reference_database.h"
 
+#ifdef VSGRASP_WITH_ROSBAG
+#include <rosbag/bag.h>
+
+#include "vsgrasp/rosbag/bag_frame_source.h"
+#include "vsgrasp/rosbag/frame_messages.h"
+#endif
+
 namespace fs = std::filesystem;
 using namespace vsgrasp;
 
@@ -111,6 +118,57 @@ void pngPairSeeds(const fs::path& dir) {
   fs::remove_all(tmp);
 }
 
+#ifdef VSGRASP_WITH_ROSBAG
+RgbdFrame smallFrame(double stamp) {
+  PinholeIntrinsics k;
+  k.width = 4, k.height = 3, k.fx = k.fy = 5, k.cx = 1.5, k.cy = 1;
+  RgbdFrame f = makeEmptyFrame(k);
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) {
+      if ((u + v) % 4) f.depth.at<float>(v, u) = 0.6f + 0.01f * float(u + v);
+      f.color.at<cv::Vec3b>(v, u) = cv::Vec3b(std::uint8_t(40 * u), std::uint8_t(60 * v), 90);
+    }
+  f.stamp_s = stamp;
+  return f;
+}
+
+// fuzz_bag: a selector byte (topic argument, see fuzz_bag.cpp), then the bag.
+void writeBagSeed(const fs::path& bag, char selector, const fs::path& seed) {
+  std::ofstream(seed, std::ios::binary) << selector << slurp(bag);
+  fs::remove(bag);
+}
+
+void bagSeeds(const fs::path& dir) {
+  fs::create_directories(dir);
+  const fs::path tmp = dir / ".seed.bag";
+  {  // two organised PointCloud2 frames + CameraInfo, by the project's writer
+    BagCloudWriter w(tmp.string());
+    w.add(smallFrame(1.0));
+    w.add(smallFrame(1.1));
+    w.close();
+  }
+  writeBagSeed(tmp, 0, dir / "cloud_2_frames.bin");
+  // Colour + depth Image pairs + CameraInfo, uncompressed and in LZ4 chunks.
+  for (const auto& [compression, name] : {std::pair{rosbag::compression::Uncompressed, "images_2_frames.bin"},
+                                          std::pair{rosbag::compression::LZ4, "images_lz4.bin"}}) {
+    rosbag::Bag bag;
+    bag.setCompression(compression);
+    bag.open(tmp.string(), rosbag::bagmode::Write);
+    for (double t : {1.0, 1.1}) {
+      const RgbdFrame f = smallFrame(t);
+      sensor_msgs::Image colour, depth;
+      frameToImages(f, "camera_color_optical_frame", colour, depth);
+      const sensor_msgs::CameraInfo info = cameraInfoOf(f.intrinsics, colour.header);
+      bag.write("/camera/color/image_raw", colour.header.stamp, colour);
+      bag.write("/camera/aligned_depth_to_color/image_raw", depth.header.stamp, depth);
+      bag.write("/camera/color/camera_info", info.header.stamp, info);
+    }
+    bag.close();
+    writeBagSeed(tmp, 1, dir / name);
+  }
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -123,6 +181,9 @@ int main(int argc, char** argv) {
   refdbSeeds(root / "refdb");
   cameraInfoSeed(root / "yaml");
   pngPairSeeds(root / "pngpair");
+#ifdef VSGRASP_WITH_ROSBAG
+  bagSeeds(root / "bag");
+#endif
   std::printf("wrote seeds under %s\n", root.string().c_str());
   return 0;
 }
