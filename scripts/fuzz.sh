@@ -75,7 +75,9 @@ for t in "${targets[@]}"; do
   echo "fuzz.sh: $t for $secs s${runs:+ or $runs executions} (log: $log)"
   rc=0
   t0=$(date +%s)
-  ( cd "$findings" && TMPDIR="$tmp" nice -n 10 "$build/bin/fuzz_$t" -max_total_time="$secs" ${runs:+-runs=$runs} -timeout=1 \
+  # Not nice'd: on a busy machine a niced fuzzer is starved past -timeout=1 and
+  # reports hangs that are not there (seen: a 7 ms TUM input "timed out").
+  ( cd "$findings" && TMPDIR="$tmp" "$build/bin/fuzz_$t" -max_total_time="$secs" ${runs:+-runs=$runs} -timeout=1 \
       -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$findings/" "$work" "$seeds" ) >"$log" 2>&1 || rc=$?
   execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)"
   ls "$findings"/crash-* "$findings"/timeout-* "$findings"/oom-* "$findings"/leak-* >/dev/null 2>&1 && rc=${rc/#0/1}
