@@ -28,6 +28,15 @@ option(VSGRASP_WITH_ROS "Build the ROS 1 bridge (drivers/ros) when Debian's rosc
 if(VSGRASP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen (Core/util/Memory.h, line 35) takes glibc's malloc as 16-byte aligned
+  # except under __SANITIZE_ADDRESS__, where its inline aligned_malloc/aligned_free
+  # switch to the handmade pair (pointer stored 8 bytes before the block). The
+  # precompiled PCL and OpenCV keep the plain pair, so a block PCL allocated and our
+  # code freed (or the reverse) read 8 bytes outside it: the heap-buffer-overflow
+  # in Eigen::internal::aligned_malloc from libpcl_io, and the report in PCL's
+  # OrganizedMultiPlaneSegmentation (issue 18). Keep every translation unit on
+  # the plain pair, as the libraries are; ASan's malloc is 16-byte aligned on x86-64.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # EIGEN_HAS_CXX17_OVERALIGN=0 is a PUBLIC definition of vsgrasp_clouds
