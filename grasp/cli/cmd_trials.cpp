@@ -393,7 +393,7 @@ void addTrialsCommand(CLI::App& app) {
   cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
       ->check(CLI::Range(0.0, 500.0))
       ->capture_default_str();
-  cmd->add_option("--trials", o->trials, "trials per method")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--trials", o->trials, "trials per method")->check(CLI::Range(1, kMaxTrialsPerMethod))->capture_default_str();
   cmd->add_option("--seed", o->seed, "trial k uses seed + k (placement, arm error, model error)")->capture_default_str();
   cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml), or all: each object in its own trials")
       ->capture_default_str();
