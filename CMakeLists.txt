@@ -26,7 +26,9 @@ option(VSGRASP_WITH_ROSBAG "Read and write ROS 1 bags (drivers/rosbag) when Debi
 option(VSGRASP_WITH_ROS "Build the ROS 1 bridge (drivers/ros) when Debian's roscpp and tf2 are found" ON)
 
 if(VSGRASP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1 (after the build type's -O3, so it wins): CI builds the whole tree a second
+  # time for this stage, and -O1 compiles much faster; ASan's own advice for speed.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1)
   add_link_options(-fsanitize=address,undefined)
   # Eigen (Core/util/Memory.h, line 35) takes glibc's malloc as 16-byte aligned
   # except under __SANITIZE_ADDRESS__, where its inline aligned_malloc/aligned_free

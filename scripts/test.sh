@@ -1,14 +1,32 @@
 #!/usr/bin/env bash
 # Sets up (idempotent: installs missing packages, builds) and runs every test.
 # Extra arguments go to ctest, e.g. scripts/test.sh -R Pcd
+# Stages, each in its own build folder (VSGRASP_SKIP_<STAGE>=1 skips one):
+#   1. build/        the normal build (Release, simulation, ROS): every test
+#   2. build-nosim/  without the simulation (MuJoCo unfindable)          NOSIM
+#   3. build-asan/   AddressSanitizer + UBSan, LeakSanitizer at exit      SANITIZE
+#   4. build-fuzz/   each fuzz target briefly on its corpus (clang;       FUZZ
+#                    not run when ctest arguments pick tests)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
+stage() { echo "test.sh: stage $1 ($(date -u +%H:%M:%S) UTC)"; }
+stage "1: the normal build"
 "$here/scripts/setup.sh"
 ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" "$@"
-# Second stage: the same sources without the simulation (VSGRASP_WITH_SIM=OFF,
-# MuJoCo unfindable); its own build folder. VSGRASP_SKIP_NOSIM=1 skips it.
 if [ "${VSGRASP_SKIP_NOSIM:-0}" != 1 ]; then
+  stage "2: without the simulation"
   VSGRASP_SKIP_APT=1 VSGRASP_WITH_SIM=OFF VSGRASP_BUILD_DIR="${build_dir}-nosim" "$here/scripts/setup.sh"
   ctest --test-dir "${build_dir}-nosim" --output-on-failure -j "$(nproc)" "$@"
 fi
+if [ "${VSGRASP_SKIP_SANITIZE:-0}" != 1 ]; then
+  stage "3: AddressSanitizer + UndefinedBehaviorSanitizer + LeakSanitizer"
+  VSGRASP_SKIP_APT=1 VSGRASP_SANITIZE=ON VSGRASP_BUILD_DIR="${build_dir}-asan" "$here/scripts/setup.sh"
+  # Runtime options and the justified suppressions: scripts/sanitizers/.
+  ( . "$here/scripts/sanitizers/env.sh" && ctest --test-dir "${build_dir}-asan" --output-on-failure -j "$(nproc)" "$@" )
+fi
+if [ "${VSGRASP_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
+  stage "4: fuzz targets, ${VSGRASP_FUZZ_SECONDS:-20} s each"
+  VSGRASP_FUZZ_BUILD_DIR="${build_dir}-fuzz" "$here/scripts/fuzz.sh" "${VSGRASP_FUZZ_SECONDS:-20}"
+fi
+stage "done"

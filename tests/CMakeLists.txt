@@ -142,7 +142,7 @@ add_dependencies(test_viewer vsgrasp-viewer)
 add_test(NAME install.consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-test ${CMAKE_INSTALL_LIBDIR}
-                 "${CMAKE_CXX_COMPILER_LAUNCHER}")
+                 "${CMAKE_CXX_COMPILER_LAUNCHER}" "$<IF:$<BOOL:${VSGRASP_SANITIZE}>,ON,OFF>")
 set_tests_properties(install.consumer PROPERTIES TIMEOUT 900)
 
 # Issue 15's readability target: no function in grasp/ longer than 80 lines.

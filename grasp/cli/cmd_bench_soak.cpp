@@ -17,6 +17,21 @@
 // task does. Targets: RSS growth <= 2 % after the first 1,000 frames; p99 frame
 // time <= 2x the median.
 #include <malloc.h>
+
+#include <cstddef>
+#if defined(__SANITIZE_ADDRESS__)
+#define VSGRASP_ASAN_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VSGRASP_ASAN_ALLOCATOR 1
+#endif
+#endif
+#ifdef VSGRASP_ASAN_ALLOCATOR
+// The sanitizer runtime's allocator interface (clang's <sanitizer/allocator_interface.h>,
+// which gcc 12 does not ship; libasan exports both).
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
+extern "C" std::size_t __sanitizer_get_free_bytes();
+#endif
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -103,12 +118,18 @@ struct MemorySample {
 };
 
 MemorySample sampleMemory(long frame) {
-  const struct mallinfo2 m = mallinfo2();
   MemorySample s;
   s.frame = frame;
   s.rss_mib = rssMiB();
+#ifdef VSGRASP_ASAN_ALLOCATOR
+  // AddressSanitizer replaces malloc (mallinfo2() reads zero): its allocator's figures.
+  s.heap_mib = double(__sanitizer_get_current_allocated_bytes()) / (1024.0 * 1024.0);
+  s.heap_free_mib = double(__sanitizer_get_free_bytes()) / (1024.0 * 1024.0);
+#else
+  const struct mallinfo2 m = mallinfo2();
   s.heap_mib = double(m.uordblks + m.hblkhd) / (1024.0 * 1024.0);
   s.heap_free_mib = double(m.fordblks) / (1024.0 * 1024.0);
+#endif
   return s;
 }
 

@@ -25,6 +25,12 @@ fi
 if ! command -v rosmaster >/dev/null; then
   echo "skipped: rosmaster is not installed (Debian's python3-rosmaster; scripts/setup.sh installs it)"; exit 77
 fi
+# In a sanitizer build (scripts/sanitizers/env.sh) the ROS processes run without
+# LeakSanitizer: its stop-the-world tracer crashed at a ros-sim exit ("Tracer caught
+# signal 11", 1 of ~20 processes), with roscpp's threads still running. ASan and
+# UBSan stay on; leaks of the bridge are therefore not checked (no other test runs
+# it). No effect on a normal build.
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 port=$(free_port)
 export ROS_MASTER_URI="http://127.0.0.1:$port" ROS_HOME="$tmp/ros_home" ROS_LOG_DIR="$tmp/ros_log"

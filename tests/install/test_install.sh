@@ -2,9 +2,9 @@
 # Installs the current build into a fresh prefix, builds tests/install/consumer
 # against it, runs the consumer and the installed tools (no env vars, then from
 # a moved prefix) and checks that no source or build path is in the binaries.
-# Usage: test_install.sh CMAKE BUILD_DIR SOURCE_DIR WORK_DIR LIBDIR [LAUNCHER]
+# Usage: test_install.sh CMAKE BUILD_DIR SOURCE_DIR WORK_DIR LIBDIR [LAUNCHER [SANITIZE]]
 set -u
-cmake="$1"; build="$2"; src="$3"; work="$4"; libdir="$5"; launcher="${6:-}"
+cmake="$1"; build="$2"; src="$3"; work="$4"; libdir="$5"; launcher="${6:-}"; sanitize="${7:-OFF}"
 pass=0; fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL $*"; }
@@ -30,10 +30,17 @@ for l in clouds perception drivers grasp viewer; do
 done
 # The binaries hold no path of the source or build tree (configs and modules
 # are found relative to the executable).
-for b in bin/vsgrasp bin/vsgrasp-viewer; do
-  n=$(strings "$prefix/$b" | grep -cF -e "$src" -e "$build")
-  if [ "$n" -eq 0 ]; then ok; else bad "$b holds $n strings with $src or $build"; fi
-done
+# Not in a sanitizer build: gcc 12 writes UBSan's and ASan's source locations with
+# the full path of each header, which -ffile-prefix-map does not reach (such a
+# build is for testing, never installed for use).
+if [ "$sanitize" = ON ]; then
+  echo "skipped the source-path check: a sanitizer build (VSGRASP_SANITIZE=ON) holds its headers' paths in the sanitizers' source locations"
+else
+  for b in bin/vsgrasp bin/vsgrasp-viewer; do
+    n=$(strings "$prefix/$b" | grep -cF -e "$src" -e "$build")
+    if [ "$n" -eq 0 ]; then ok; else bad "$b holds $n strings with $src or $build"; fi
+  done
+fi
 
 # The consumer project: find_package(vsgrasp), a frame -> ROIs.
 t0=$(date +%s)

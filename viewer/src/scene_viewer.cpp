@@ -213,7 +213,15 @@ SceneViewer::SceneViewer(const std::string& title) : impl_(std::make_unique<Impl
   impl_->release();
 }
 
-SceneViewer::~SceneViewer() = default;
+SceneViewer::~SceneViewer() {
+  // Shapes first: PCLVisualizer's destructor leaves its shape actors, the cloud
+  // actors and the render window alive when shapes are still added (PCL 1.13;
+  // LeakSanitizer: 33 MB from a window with lines or a cylinder, none without).
+  if (impl_ && impl_->vis) {
+    impl_->vis->removeAllShapes();
+    impl_->vis->removeAllPointClouds();
+  }
+}
 
 void SceneViewer::show(const ViewFrame& f, const Overlays& o) {
   impl_->current = f;
