@@ -44,6 +44,8 @@ set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "vsgrasp [0-
 if(VSGRASP_WITH_SIM)
   add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:vsgrasp>
            ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
+  # Under ASan on a loaded machine it took 1060 s, near ctest's default limit of 1500 s.
+  set_tests_properties(cli.suite PROPERTIES TIMEOUT 2700)
   # Fault injection from the command line: --faults, grasp.yaml faults, the watchdog's record, bench faults.
   add_test(NAME cli.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults_cli.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
