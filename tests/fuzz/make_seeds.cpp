@@ -98,17 +98,33 @@ std::string slurp(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), {});
 }
 
-// fuzz_pngpair: camera_info.yaml, depth.png, color.png of an 8 x 6 frame in one input.
-void pngPairSeeds(const fs::path& dir) {
-  fs::create_directories(dir);
+// A small frame: depth z0 + 1 cm per pixel of u + v, missing where (u + v) % hole_every
+// is 0; colour (du * u, dv * v, blue) in BGR.
+struct Pattern {
+  int width, height;
+  double focal_px;
+  int hole_every;
+  float z0_m;
+  int du, dv;
+  std::uint8_t blue;
+};
+RgbdFrame patternFrame(const Pattern& p) {
   PinholeIntrinsics k;
-  k.width = 8, k.height = 6, k.fx = k.fy = 10, k.cx = 3.5, k.cy = 2.5;
+  k.width = p.width, k.height = p.height, k.fx = k.fy = p.focal_px;
+  k.cx = (p.width - 1) / 2.0, k.cy = (p.height - 1) / 2.0;
   RgbdFrame f = makeEmptyFrame(k);
   for (int v = 0; v < k.height; ++v)
     for (int u = 0; u < k.width; ++u) {
-      if ((u + v) % 5) f.depth.at<float>(v, u) = 0.5f + 0.01f * float(u + v);
-      f.color.at<cv::Vec3b>(v, u) = cv::Vec3b(std::uint8_t(20 * u), std::uint8_t(30 * v), 200);
+      if ((u + v) % p.hole_every) f.depth.at<float>(v, u) = p.z0_m + 0.01f * float(u + v);
+      f.color.at<cv::Vec3b>(v, u) = cv::Vec3b(std::uint8_t(p.du * u), std::uint8_t(p.dv * v), p.blue);
     }
+  return f;
+}
+
+// fuzz_pngpair: camera_info.yaml, depth.png, color.png of an 8 x 6 frame in one input.
+void pngPairSeeds(const fs::path& dir) {
+  fs::create_directories(dir);
+  const RgbdFrame f = patternFrame({8, 6, 10, 5, 0.5f, 20, 30, 200});
   const fs::path tmp = dir / ".pair.tmp";
   writePngPair(tmp.string(), f);
   const std::string sep = "\n--vsgrasp-part--\n";
@@ -120,14 +136,7 @@ void pngPairSeeds(const fs::path& dir) {
 
 #ifdef VSGRASP_WITH_ROSBAG
 RgbdFrame smallFrame(double stamp) {
-  PinholeIntrinsics k;
-  k.width = 4, k.height = 3, k.fx = k.fy = 5, k.cx = 1.5, k.cy = 1;
-  RgbdFrame f = makeEmptyFrame(k);
-  for (int v = 0; v < k.height; ++v)
-    for (int u = 0; u < k.width; ++u) {
-      if ((u + v) % 4) f.depth.at<float>(v, u) = 0.6f + 0.01f * float(u + v);
-      f.color.at<cv::Vec3b>(v, u) = cv::Vec3b(std::uint8_t(40 * u), std::uint8_t(60 * v), 90);
-    }
+  RgbdFrame f = patternFrame({4, 3, 5, 4, 0.6f, 40, 60, 90});
   f.stamp_s = stamp;
   return f;
 }
