@@ -5,8 +5,9 @@
 #   1. build/        the normal build (Release, simulation, ROS): every test
 #   2. build-nosim/  without the simulation (MuJoCo unfindable)          NOSIM
 #   3. build-asan/   AddressSanitizer + UBSan, LeakSanitizer at exit      SANITIZE
-#   4. build-fuzz/   the fuzz targets briefly on their corpora (clang;    FUZZ
-#                    not run when ctest arguments pick tests)
+#   4. build-fuzz/   the fuzz targets briefly on their corpora (clang), only with
+#                    VSGRASP_RUN_FUZZ=1 and no ctest arguments: stages 1-3 already
+#                    take ~70 min on 2 cores, near CI's 90 min limit
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
@@ -25,7 +26,7 @@ if [ "${VSGRASP_SKIP_SANITIZE:-0}" != 1 ]; then
   # Runtime options and the justified suppressions: scripts/sanitizers/.
   ( . "$here/scripts/sanitizers/env.sh" && ctest --test-dir "${build_dir}-asan" --output-on-failure -j "$(nproc)" "$@" )
 fi
-if [ "${VSGRASP_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
+if [ "${VSGRASP_RUN_FUZZ:-0}" = 1 ] && [ $# -eq 0 ]; then
   stage "4: fuzz targets, ${VSGRASP_FUZZ_SECONDS:-20} s each"
   # Every target but bag: its first finding (a bag header length that makes
   # rosbag_storage allocate gigabytes, a hang under ASan) is not fixed yet (issue 18).
