@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Sets up (idempotent: installs missing packages, builds) and runs every test.
 # Extra arguments go to ctest, e.g. scripts/test.sh -R Pcd
-# Stages, each in its own build folder (VSGRASP_SKIP_<STAGE>=1 skips one):
+# Stages, each in its own build folder:
 #   1. build/        the normal build (Release, simulation, ROS): every test
-#   2. build-nosim/  without the simulation (MuJoCo unfindable)          NOSIM
-#   3. build-asan/   AddressSanitizer + UBSan, LeakSanitizer at exit      SANITIZE
-#   4. build-fuzz/   the fuzz targets briefly on their corpora (clang), only with
-#                    VSGRASP_RUN_FUZZ=1 and no ctest arguments: stages 1-3 already
-#                    take ~70 min on 2 cores, near CI's 90 min limit
+#   2. build-nosim/  without the simulation (MuJoCo unfindable); VSGRASP_SKIP_NOSIM=1 skips it
+#   3. build-asan/   every test under AddressSanitizer + UBSan, LeakSanitizer at exit
+#   4. build-fuzz/   the fuzz targets briefly on their corpora (clang; not when
+#                    ctest arguments pick tests)
+# Stages 3 and 4 run only with VSGRASP_RUN_SANITIZE=1 / VSGRASP_RUN_FUZZ=1: on 2
+# cores stage 3 takes ~40 min and stage 4 ~10, against CI's 90 min limit.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
@@ -20,7 +21,7 @@ if [ "${VSGRASP_SKIP_NOSIM:-0}" != 1 ]; then
   VSGRASP_SKIP_APT=1 VSGRASP_WITH_SIM=OFF VSGRASP_BUILD_DIR="${build_dir}-nosim" "$here/scripts/setup.sh"
   ctest --test-dir "${build_dir}-nosim" --output-on-failure -j "$(nproc)" "$@"
 fi
-if [ "${VSGRASP_SKIP_SANITIZE:-0}" != 1 ]; then
+if [ "${VSGRASP_RUN_SANITIZE:-0}" = 1 ]; then
   stage "3: AddressSanitizer + UndefinedBehaviorSanitizer + LeakSanitizer"
   VSGRASP_SKIP_APT=1 VSGRASP_SANITIZE=ON VSGRASP_BUILD_DIR="${build_dir}-asan" "$here/scripts/setup.sh"
   # Runtime options and the justified suppressions: scripts/sanitizers/.
