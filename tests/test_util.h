@@ -8,19 +8,6 @@
 #include <random>
 #include <string>
 
-// True in a build with AddressSanitizer (VSGRASP_SANITIZE, scripts/fuzz.sh): ASan
-// replaces malloc, so tests of glibc's heap behaviour do not apply there.
-#if defined(__SANITIZE_ADDRESS__)
-#define VSGRASP_TEST_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define VSGRASP_TEST_ASAN 1
-#endif
-#endif
-#ifndef VSGRASP_TEST_ASAN
-#define VSGRASP_TEST_ASAN 0
-#endif
-
 namespace vsgrasp::test {
 
 // The gripper basis of a side grasp approaching along the horizontal direction

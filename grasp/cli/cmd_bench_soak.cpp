@@ -19,14 +19,9 @@
 #include <malloc.h>
 
 #include <cstddef>
-#if defined(__SANITIZE_ADDRESS__)
-#define VSGRASP_ASAN_ALLOCATOR 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define VSGRASP_ASAN_ALLOCATOR 1
-#endif
-#endif
-#ifdef VSGRASP_ASAN_ALLOCATOR
+
+#include "vsgrasp/clouds/heap_tuning.h"
+#if VSGRASP_MALLOC_IS_ASAN
 // The sanitizer runtime's allocator interface (clang's <sanitizer/allocator_interface.h>,
 // which gcc 12 does not ship; libasan exports both).
 extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
@@ -121,7 +116,7 @@ MemorySample sampleMemory(long frame) {
   MemorySample s;
   s.frame = frame;
   s.rss_mib = rssMiB();
-#ifdef VSGRASP_ASAN_ALLOCATOR
+#if VSGRASP_MALLOC_IS_ASAN
   // AddressSanitizer replaces malloc (mallinfo2() reads zero): its allocator's figures.
   s.heap_mib = double(__sanitizer_get_current_allocated_bytes()) / (1024.0 * 1024.0);
   s.heap_free_mib = double(__sanitizer_get_free_bytes()) / (1024.0 * 1024.0);

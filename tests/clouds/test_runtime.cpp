@@ -18,7 +18,6 @@
 #include "vsgrasp/clouds/heap_tuning.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/module_loader.h"
-#include "../test_util.h"
 
 namespace fs = std::filesystem;
 using namespace vsgrasp;
@@ -147,7 +146,7 @@ Mapping mappingOf(std::uintptr_t addr) {
 }
 
 TEST(HeapTuning, VgaBuffersComeFromAHugePageHeap) {
-  if (VSGRASP_TEST_ASAN) GTEST_SKIP() << "AddressSanitizer replaces malloc: glibc's mallopt() tuning does not apply";
+  if (VSGRASP_MALLOC_IS_ASAN) GTEST_SKIP() << "AddressSanitizer replaces malloc: glibc's mallopt() tuning does not apply";
   tuneHeapForLargeBuffers();
   // A 640x480 float image (1.2 MB) is no separate mmap any more: it lies in the brk heap.
   void* p = std::malloc(640 * 480 * sizeof(float));

@@ -14,6 +14,19 @@
 // mallopt() part takes effect.
 #include <cstddef>
 
+// 1 when AddressSanitizer replaces malloc (gcc's __SANITIZE_ADDRESS__, clang's
+// __has_feature): mallopt() and mallinfo2() then do not describe the heap.
+#if defined(__SANITIZE_ADDRESS__)
+#define VSGRASP_MALLOC_IS_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VSGRASP_MALLOC_IS_ASAN 1
+#endif
+#endif
+#ifndef VSGRASP_MALLOC_IS_ASAN
+#define VSGRASP_MALLOC_IS_ASAN 0
+#endif
+
 namespace vsgrasp {
 
 // Call once, early in main(), before the large buffers are allocated.
