@@ -3,15 +3,20 @@
 # `trials` and `sim arm-error`. Every field is required; values are the defaults.
 #
 # How the numbers were derived (paper sections I, V, VII):
-# - "an accuracy of about 3 cm": read as the error most moves stay within, i.e.
-#   the 90th percentile of the error length. For a 3-D Gaussian of per-axis std
-#   sigma, |e| has a chi(3) distribution whose p90 is 2.50 sigma; 30 mm / 2.50
-#   = 12 mm, minus the drift's share (below), gives sigma = 11.6 mm. Mean |e| is
-#   then 1.596 sigma = 18.5 mm (measured with drift: `vsgrasp sim arm-error
-#   --world paper`).
+# - "an accuracy of about 3 cm" (section V) and epsilon, "the maximal error" (section VI):
+#   read as the bound nearly every move stays within, the way a robot's positional
+#   figure is stated (ISO 9283: mean distance + 3 standard deviations of the attained
+#   positions). For a 3-D Gaussian of per-axis std sigma, |e| is chi(3) with mean
+#   1.596 sigma and std 0.673 sigma, so mean + 3 std = 3.616 sigma; 30 mm gives
+#   8.3 mm, and with the drift below sigma = 7.7 mm measures 29.9 mm
+#   (`vsgrasp sim arm-error --world paper --moves 2000 --seed 7`: mean 13.1 mm,
+#   p90 20.3, max 36.3). Until 2026-12-17 the figure was read as the p90 of |e|
+#   (sigma 11.6 mm, mean 19.1 mm, mean + 3 std 43.5 mm): 10 % of moves beyond
+#   3 cm is not "about 3 cm", and its NVGG at 0 mm failed 5 of 50 where the paper's
+#   arm failed none. The harsh world keeps the mean reading (mean |e| = 30 mm).
 # - epsilon = 4 cm is "the maximal error" of the arm (the margin of the finger
 #   spaces E1/E2): the error is clipped to that length, so no move misses by more
-#   (p99.7 of the unclipped Gaussian is 3.4 sigma = 40 mm: the clip rarely acts).
+#   (with sigma = 7.7 mm that is 5.2 sigma: the clip almost never acts).
 # - "not repeatable": the fresh error renews over moves as in the harsh world;
 #   a small drift (1 mm steps, bounded at 5 mm) models the slow part.
 # - outcomes (section VII): an object lifted is a success, whatever happened to
@@ -22,7 +27,7 @@
 # - the gripper: the same simulated gripper as the harsh world (110 mm opening,
 #   20 mm slack per side on the 70 mm bottle); the paper gives no other figure.
 arm_error:                            # the low-accuracy arm
-  sigma_m: 0.0116                     # m, [0, 0.2], per-axis std of the fresh error at every move
+  sigma_m: 0.0077                     # m, [0, 0.2], per-axis std of the fresh error at every move
   drift_step_m: 0.001                 # m, [0, 0.1], per-move step of the slow drift (bounded random walk)
   drift_max_m: 0.005                  # m, [0, 0.2], bound of the drift
   correlation_length_m: 0.15          # m, [0.001, 10], move length over which the error renews (rho = exp(-(d/L)^2))

@@ -1,4 +1,5 @@
 // `vsgrasp sim make-assets|snapshot|arm-error` and `vsgrasp bench sim` (built with VSGRASP_WITH_SIM).
+#include <cmath>
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -109,15 +110,20 @@ void runArmError(const ArmErrorOptions& o) {
   std::sort(s.begin(), s.end());
   double mean = 0;
   for (double e : s) mean += e / double(s.size());
+  double var = 0;
+  for (double e : s) var += (e - mean) * (e - mean) / double(std::max<std::size_t>(1, s.size() - 1));
+  // ISO 9283's figure for a spread of attained positions: mean distance + 3 standard deviations.
+  const double rp = mean + 3 * std::sqrt(var);
   auto q = [&](double f) { return s[std::min(s.size() - 1, std::size_t(f * double(s.size() - 1) + 0.5))]; };
   const double cpu_s = double(std::clock()) / CLOCKS_PER_SEC - wall0;
   if (o.json) {
-    std::printf("{\"world\": \"%s\", \"moves\": %zu, \"unreachable\": %d, \"mean_mm\": %.2f, \"p50_mm\": %.2f, \"p90_mm\": %.2f, \"max_mm\": %.2f, \"cpu_s\": %.2f}\n",
-                o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
+    std::printf("{\"world\": \"%s\", \"moves\": %zu, \"unreachable\": %d, \"mean_mm\": %.2f, \"p50_mm\": %.2f, \"p90_mm\": %.2f, \"max_mm\": %.2f, \"mean_plus_3std_mm\": %.2f, \"cpu_s\": %.2f}\n",
+                o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), rp, cpu_s);
     return;
   }
-  std::printf("%s world: end-effector error over %zu moves (%d unreachable): mean %.1f mm, p50 %.1f, p90 %.1f, max %.1f mm (%.1f s CPU)\n",
-              o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), cpu_s);
+  std::printf("%s world: end-effector error over %zu moves (%d unreachable): mean %.1f mm, p50 %.1f, p90 %.1f, max %.1f mm, "
+              "mean + 3 std %.1f mm (ISO 9283 style) (%.1f s CPU)\n",
+              o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), rp, cpu_s);
 }
 
 void runBenchSim(double seconds, bool json, const std::string& config_dir, const std::string& sensor) {

@@ -197,7 +197,7 @@ TEST(SimWorld, WorldsAreLoadedFieldByField) {
   EXPECT_DOUBLE_EQ(h.judge.max_push_m, 0.06);
   const SimConfig p = loadSimConfig(kConfigs, "paper");
   EXPECT_EQ(p.world, "paper");
-  EXPECT_DOUBLE_EQ(p.arm_error.sigma_m, 0.0116);
+  EXPECT_DOUBLE_EQ(p.arm_error.sigma_m, 0.0077);
   EXPECT_DOUBLE_EQ(p.arm_error.drift_step_m, 0.001);
   EXPECT_DOUBLE_EQ(p.arm_error.drift_max_m, 0.005);
   EXPECT_DOUBLE_EQ(p.arm_error.max_error_m, 0.040);
@@ -214,7 +214,7 @@ TEST(SimWorld, BadWorldsAreNamed) {
   std::ifstream in(kConfigs + "/worlds/paper.yaml");
   const std::string yaml((std::istreambuf_iterator<char>(in)), {});
   const std::pair<const char*, const char*> cases[] = {
-      {"sigma_m: 0.0116", "sigma_m: -0.01"},          {"drift_step_m: 0.001", "drift_step_m: 0.5"},
+      {"sigma_m: 0.0077", "sigma_m: -0.01"},          {"drift_step_m: 0.001", "drift_step_m: 0.5"},
       {"drift_max_m: 0.005", "drift_max_m: 0.3"},     {"correlation_length_m: 0.15", "correlation_length_m: 0"},
       {"max_error_m: 0.040", "max_error_m: 2"},       {"seed: 1", "seed: -1"},
       {"touched_by: gripper", "touched_by: elbow"},   {"knock_over_fails: false", "knock_over_fails: maybe"},
