@@ -15,10 +15,19 @@ approach:
   palm_clearance_m: 0.012             # m, object surface to palm: the axis is (radius + this) along the fingers, [0, 0.1]
   grasp_height_fraction: 0.40         # grasp centre height / object height (below the centre of mass), [0.05, 0.95]
   stop_spacing_m: 0.04                # m, stops at most this far apart from the pre-grasp stop in: short moves keep the arm's error nearly the same, [0.005, 0.5]
+  # x the object's slack s = (opening - diameter) / 2, [0, 100], 0 = off (stop_spacing_m all the way): in the enclosing
+  # stretch (the last f_l - depth + radius of the approach, where the fingertips are past the object's near side) stops
+  # are at most this x s apart (and never more than stop_spacing_m). Why: a move of length d renews the arm's error by
+  # about sigma * sqrt(2) * d / L per axis (sigma ~ 19 mm for a 3 cm arm, L ~ 0.15 m the move length over which it
+  # renews, configs/worlds/harsh.yaml); for that to stay within s at 2 std, d <= s * L / (2 sqrt(2) sigma) = 2.8 s.
+  # Only the 100 mm coffee can (s 5 mm: 14 mm stops), the 90 mm detergent bottle (28 mm) and the 82 mm mug (39 mm)
+  # get stops closer than stop_spacing_m. Stop-and-look servo only (servo.mode while_moving has no stops).
+  enclosing_spacing_per_slack: 2.8
 servo:                                # proportional visual correction
   gain: 0.8                           # fraction of (target - visual gripper) added to the request per correction (stop_and_look; while_moving: moving_time_constant_s), [0.01, 1]
   tolerance_m: 0.008                  # m, arrived at the grasp pose when |target - gripper| is below this, [0.0005, 0.1]
   waypoint_tolerance_m: 0.02          # m, same for the stops before it, [0.0005, 0.2]
+  across_slack_fraction: 0.5          # x the object's slack, [0.05, 1]: at the stops of the enclosing stretch (approach.enclosing_spacing_per_slack > 0) the seen error across the opening must also be within this x slack (coffee can: 2.5 mm) before the arm goes on or closes
   max_uncertainty_m: 0.015            # m, Kalman position std above this: the arm stops and waits, [0.001, 1]
   settle_frames: 4                    # frames, after the arm comes to rest, before the next correction (VGG), [0, 100]
   max_correction_m: 0.06              # m, a single correction is clipped to this length, [0.001, 0.5]

@@ -15,6 +15,7 @@ void loadApproach(const ConfigNode& a, GraspConfig& c) {
   c.palm_clearance_m = a.number("palm_clearance_m", 0.0, 0.1);
   c.grasp_height_fraction = a.number("grasp_height_fraction", 0.05, 0.95);
   c.stop_spacing_m = a.number("stop_spacing_m", 0.005, 0.5);
+  c.enclosing_spacing_per_slack = a.number("enclosing_spacing_per_slack", 0.0, 100.0);
   a.rejectUnknownKeys();
 }
 
@@ -22,6 +23,7 @@ void loadServo(const ConfigNode& s, GraspConfig& c) {
   c.gain = s.number("gain", 0.01, 1.0);
   c.tolerance_m = s.number("tolerance_m", 0.0005, 0.1);
   c.waypoint_tolerance_m = s.number("waypoint_tolerance_m", 0.0005, 0.2);
+  c.across_slack_fraction = s.number("across_slack_fraction", 0.05, 1.0);
   c.max_uncertainty_m = s.number("max_uncertainty_m", 0.001, 1.0);
   c.settle_frames = s.integer("settle_frames", 0, 100);
   c.max_correction_m = s.number("max_correction_m", 0.001, 0.5);

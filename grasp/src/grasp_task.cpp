@@ -297,6 +297,7 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
   }
   rec.gripper = si.gripper;
   si.target = plan.target(), si.last_stop = plan.last(), si.stop_pose = plan.current(), si.previous_stop_pose = plan.previous();
+  si.across_axis = plan.acrossAxis(), si.across_tolerance_m = plan.acrossTolerance_m();
   rec.target = si.target;
   if (const auto pt = focus.step(look_at, f.T_base_camera)) from(pan_tilt_src, [&] { pan_tilt->command(pt->x(), pt->y()); });
   if (const auto o = seq.timedOut(t)) return finish(*o, t);

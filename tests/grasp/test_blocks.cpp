@@ -54,6 +54,8 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
   EXPECT_DOUBLE_EQ(c.over_top_clearance_m, 0.0);
   EXPECT_DOUBLE_EQ(c.moving_time_constant_s, 0.5);
   EXPECT_DOUBLE_EQ(c.moving_approach_speed_m_s, 0.08);
+  EXPECT_DOUBLE_EQ(c.enclosing_spacing_per_slack, 2.8);
+  EXPECT_DOUBLE_EQ(c.across_slack_fraction, 0.5);
   struct Case { const char* from; const char* to; const char* field; };
   for (const Case& k : {Case{"stop_spacing_m: 0.04", "stop_spacing_m: 0", "approach.stop_spacing_m"},
                         Case{"unseen_before_search_s: 0.5", "unseen_before_search_s: -1", "track.unseen_before_search_s"},
@@ -64,7 +66,9 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
                         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: -0.1", "approach.over_top_clearance_m"},
                         Case{"moving_time_constant_s: 0.5", "moving_time_constant_s: 0", "servo.moving_time_constant_s"},
                         Case{"moving_approach_speed_m_s: 0.08", "moving_approach_speed_m_s: -1", "servo.moving_approach_speed_m_s"},
-                        Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"}}) {
+                        Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"},
+                        Case{"enclosing_spacing_per_slack: 2.8", "enclosing_spacing_per_slack: -1", "approach.enclosing_spacing_per_slack"},
+                        Case{"across_slack_fraction: 0.5", "across_slack_fraction: 0", "servo.across_slack_fraction"}}) {
     vsgrasp::test::TempDir dir;
     std::ifstream in(kConfigs + "/grasp.yaml");
     std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -84,6 +88,7 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
 
 TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
   GraspConfig c = config();
+  c.enclosing_spacing_per_slack = 0;  // uniform spacing (the enclosing stretch: the test below)
   const RobotModel rm = robot();
   const ObjectSpec o = bottle();
   const Eigen::Vector3d object(0.6, 0.1, 0.1);
@@ -123,6 +128,86 @@ TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
   EXPECT_EQ(skipped, plan.waypoints().size() - 1);
   EXPECT_TRUE(plan.last());
   EXPECT_TRUE(plan.target().isApprox(plan.waypoints().back() * graspCentreInGripper(rm.gripper)));
+}
+
+TEST(ApproachPlan, WhereTheFingersPassANarrowSlackObjectStopsAreAtMostSpacingTimesTheSlackApart) {
+  GraspConfig c = config();
+  const RobotModel rm = robot();
+  const ObjectCatalog cat = loadObjectCatalog(kConfigs + "/objects.yaml");
+  const Eigen::Vector3d object(0.6, 0.1, 0.1);
+  const GripperGeometry& g = rm.gripper;
+  ASSERT_GT(c.enclosing_spacing_per_slack, 0);
+  for (const char* name : {"coffee_can", "detergent_bottle", "water_bottle"}) {
+    const ObjectSpec o = cat.find(name);
+    const double slack = (g.width_m - g.finger_width_m - o.diameter_m) / 2;
+    const double fine = c.enclosing_spacing_per_slack * slack;
+    const double r = o.diameter_m / 2;
+    const double enclosing = g.finger_length_m - std::min(r + c.palm_clearance_m, g.finger_length_m - 0.01) + r;
+    ApproachPlan plan(c, g);
+    plan.plan(object, o);
+    const auto& w = plan.waypoints();
+    const Eigen::Vector3d grasp = w.back().translation();
+    EXPECT_NEAR((w[1].translation() - grasp).norm(), c.pre_grasp_distance_m, 1e-12) << name;
+    int in_stretch = 0;
+    for (std::size_t k = 1; k < w.size(); ++k) {
+      while (plan.stop() < k) plan.advance();
+      const double back = (w[k].translation() - grasp).norm();
+      const bool inside = fine < c.stop_spacing_m && back <= enclosing + 1e-9;
+      EXPECT_NEAR(plan.acrossTolerance_m(), inside ? c.across_slack_fraction * slack : 0.0, 1e-12) << name << " " << k;
+      if (k < 2) continue;
+      const double step = (w[k].translation() - w[k - 1].translation()).norm();
+      const double prev_back = (w[k - 1].translation() - grasp).norm();
+      EXPECT_LE(step, c.stop_spacing_m + 1e-12) << name << " " << k;
+      if (fine < c.stop_spacing_m && prev_back <= enclosing + 1e-9) {
+        EXPECT_LE(step, fine + 1e-12) << name << " " << k;
+        ++in_stretch;
+      }
+    }
+    if (std::string(name) == "water_bottle") {  // 20 mm of slack: 2.8 x 20 mm > 4 cm, the plan of old
+      EXPECT_EQ(in_stretch, 0);
+      EXPECT_EQ(w.size(), std::size_t(std::ceil(c.pre_grasp_distance_m / c.stop_spacing_m) + 2));
+    } else {
+      EXPECT_GE(in_stretch, int(std::ceil(enclosing / fine - 1e-9))) << name;
+    }
+    EXPECT_TRUE(plan.acrossAxis().isApprox(w.back().linear().col(0))) << name;
+  }
+  // Off (0): the coffee can gets the stops of old.
+  c.enclosing_spacing_per_slack = 0;
+  ApproachPlan off(c, g);
+  off.plan(object, cat.find("coffee_can"));
+  EXPECT_EQ(off.waypoints().size(), std::size_t(std::ceil(c.pre_grasp_distance_m / c.stop_spacing_m) + 2));
+  for (std::size_t k = 0; k < off.waypoints().size(); ++k, off.advance()) EXPECT_EQ(off.acrossTolerance_m(), 0.0);
+}
+
+TEST(VisualServo, InTheEnclosingStretchAnErrorAcrossTheOpeningBeyondItsToleranceIsCorrected) {
+  const GraspConfig c = config();
+  const Eigen::Vector3d target(0.6, 0, 0.1), across(0, 1, 0);
+  const double tol = 0.0025;
+  auto with = [&](const Eigen::Vector3d& error, bool last) {
+    ServoInput in = at(target + error, target, last);
+    in.across_axis = across, in.across_tolerance_m = tol;
+    return in;
+  };
+  for (const bool last : {false, true}) {
+    // 4 mm across: within the last stop's 8 mm, beyond the 2.5 mm across: a correction.
+    VisualServo s(c, true);
+    const ServoCommand cmd = firstAction(s, with(Eigen::Vector3d(0, 0.004, 0), last));
+    ASSERT_EQ(cmd.action, ServoAction::MoveTo) << last;
+    EXPECT_NEAR(cmd.pose.translation().y(), -c.gain * 0.004, 1e-12);
+    // The same 4 mm along the approach or up: no test across, on or close.
+    VisualServo t(c, true);
+    EXPECT_EQ(firstAction(t, with(Eigen::Vector3d(0.004, 0, 0), last)).action, last ? ServoAction::Close : ServoAction::NextStop);
+    VisualServo u(c, true);
+    EXPECT_EQ(firstAction(u, with(Eigen::Vector3d(0, 0.002, 0.004), last)).action, last ? ServoAction::Close : ServoAction::NextStop);
+    // Corrections spent at this stop: the test across is waived.
+    VisualServo v(c, true);
+    ServoInput in = with(Eigen::Vector3d(0, 0.004, 0), last);
+    for (int k = 0; k < c.max_corrections; ++k) {
+      ASSERT_EQ(firstAction(v, in).action, ServoAction::MoveTo) << k;
+      v.accepted();
+    }
+    EXPECT_EQ(firstAction(v, in).action, last ? ServoAction::Close : ServoAction::NextStop);
+  }
 }
 
 TEST(ApproachPlan, AnUnreachablePreGraspStopOfTheOneMoveApproachComesCloserInSpacingSteps) {

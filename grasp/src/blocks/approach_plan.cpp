@@ -35,8 +35,27 @@ void ApproachPlan::plan(const Eigen::Vector3d& object, const ObjectSpec& spec) {
   const Eigen::Vector3d back = grasp.linear().col(2);  // towards the wrist
   // Short moves between stops keep the arm's error nearly the same. Corrected while moving
   // (the paper), the arm goes from the pre-grasp stop to the grasp pose in one move.
-  const int stops = c_.servo_while_moving ? 1 : std::max(1, int(std::ceil(c_.pre_grasp_distance_m / c_.stop_spacing_m)));
+  // Distances back from the grasp along the approach, from the pre-grasp stop to 0.
+  std::vector<double> backs;
+  double enclosing_m = -1;  // where the enclosing stretch begins (-1: no closer stops)
+  const double pre = c_.pre_grasp_distance_m;
+  const double radius = spec.diameter_m / 2;
+  const double slack = (g_.width_m - g_.finger_width_m - spec.diameter_m) / 2;  // per side, fully open
+  const double fine = c_.enclosing_spacing_per_slack * slack;
+  if (!c_.servo_while_moving && c_.enclosing_spacing_per_slack > 0 && slack > 0 && fine < c_.stop_spacing_m) {
+    // The fingertips pass the object's near side f_l - depth + r before the grasp.
+    const double depth = std::min(radius + c_.palm_clearance_m, g_.finger_length_m - 0.01);
+    enclosing_m = std::min(pre, g_.finger_length_m - depth + radius);
+    const int coarse = pre > enclosing_m + 1e-9 ? int(std::ceil((pre - enclosing_m) / c_.stop_spacing_m - 1e-9)) : 0;
+    for (int k = 0; k < coarse; ++k) backs.push_back(pre - (pre - enclosing_m) * k / coarse);
+    const int close = std::max(1, int(std::ceil(enclosing_m / fine - 1e-9)));
+    for (int k = 0; k <= close; ++k) backs.push_back(enclosing_m * (close - k) / close);
+  } else {
+    const int stops = c_.servo_while_moving ? 1 : std::max(1, int(std::ceil(pre / c_.stop_spacing_m)));
+    for (int k = stops; k >= 0; --k) backs.push_back(pre * k / stops);
+  }
   waypoints_.clear();
+  across_tolerance_m_.clear();
   if (c_.pre_grasp_height_m > 0) {  // come from above: nothing is swept at table height
     // The arm moves in straight lines: from its start to this stop the hand must pass
     // over the object's top, not through a tall object's upper part.
@@ -47,11 +66,13 @@ void ApproachPlan::plan(const Eigen::Vector3d& object, const ObjectSpec& spec) {
     Eigen::Isometry3d w = grasp;
     w.translation() += back * c_.pre_grasp_distance_m + Eigen::Vector3d(0, 0, above);
     waypoints_.push_back(w);
+    across_tolerance_m_.push_back(0);
   }
-  for (int k = stops; k >= 0; --k) {
+  for (const double b : backs) {
     Eigen::Isometry3d w = grasp;
-    w.translation() += back * (c_.pre_grasp_distance_m * k / stops);
+    w.translation() += back * b;
     waypoints_.push_back(w);
+    across_tolerance_m_.push_back(enclosing_m >= 0 && b <= enclosing_m + 1e-9 ? c_.across_slack_fraction * slack : 0);
   }
   stop_ = 0;
 }

@@ -42,7 +42,9 @@ ServoCommand VisualServo::step(const ServoInput& in) {
   settle_ = 0;
   const Eigen::Vector3d e = in.target - in.gripper;
   const double tolerance = in.last_stop ? c_.tolerance_m : c_.waypoint_tolerance_m;
-  if (e.norm() <= tolerance || (!in.last_stop && corrections_here_ >= c_.max_corrections)) {
+  const bool spent = corrections_here_ >= c_.max_corrections;
+  const bool across = in.across_tolerance_m <= 0 || spent || std::abs(e.dot(in.across_axis)) <= in.across_tolerance_m;
+  if ((e.norm() <= tolerance && across) || (!in.last_stop && spent)) {
     cmd.error_m = e.norm();
     if (in.last_stop) {
       cmd.action = ServoAction::Close;
@@ -53,7 +55,7 @@ ServoCommand VisualServo::step(const ServoInput& in) {
     }
     return cmd;
   }
-  if (corrections_here_ < c_.max_corrections) return correct(in, e);
+  if (!spent) return correct(in, e);
   return cmd;  // given up on better at the last stop: the arrival timeout decides
 }
 

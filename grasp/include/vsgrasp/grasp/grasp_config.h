@@ -20,6 +20,10 @@ struct GraspConfig {
   double detection_timeout_s{}, arrival_timeout_s{};
   double pre_grasp_distance_m{}, pre_grasp_height_m{}, over_top_clearance_m{}, palm_clearance_m{}, grasp_height_fraction{};
   double stop_spacing_m{};
+  // Where the fingers pass the object (the enclosing stretch), stops at most this many times
+  // the object's slack across the opening apart (0: off), and each stop there corrects until
+  // the seen error across the opening is within across_slack_fraction of that slack.
+  double enclosing_spacing_per_slack{}, across_slack_fraction{};
   double gain{}, tolerance_m{}, waypoint_tolerance_m{}, max_uncertainty_m{};
   int settle_frames{};
   double max_correction_m{};

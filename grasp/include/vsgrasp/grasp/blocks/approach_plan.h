@@ -6,8 +6,10 @@
 //          pre_grasp_height_m > 0; with over_top_clearance_m > 0 at least that far above the
 //          object's top), then stops at most stop_spacing_m apart along the
 //          approach (servo_while_moving: none between the pre-grasp stop and the grasp),
-//          ending at the grasp pose; the current stop and its grasp centre
-//   state: the waypoints and the index of the current stop
+//          closer in the enclosing stretch (enclosing_spacing_per_slack x the object's
+//          slack across the opening), ending at the grasp pose; the current stop, its grasp
+//          centre, and for a stop in the enclosing stretch the tolerance across the opening
+//   state: the waypoints, their across tolerances and the index of the current stop
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <vector>
@@ -34,6 +36,11 @@ class ApproachPlan {
   const Eigen::Isometry3d& previous() const { return waypoints_.at(stop_ > 0 ? stop_ - 1 : 0); }  // the first: itself
   Eigen::Vector3d target() const { return current() * centre_; }  // the current stop's grasp centre
   bool last() const { return stop_ + 1 == waypoints_.size(); }
+  // x_G of the grasp: across the opening (base frame).
+  Eigen::Vector3d acrossAxis() const { return waypoints_.back().linear().col(0); }
+  // The current stop's tolerance of the seen error across the opening (m); 0 = none (outside
+  // the enclosing stretch, or enclosing_spacing_per_slack 0).
+  double acrossTolerance_m() const { return across_tolerance_m_.at(stop_); }
   void advance();  // on to the next stop (not past the last)
   // The current stop is out of reach (near the base the farthest stops may be): the stop
   // above the pre-grasp stop is dropped; a stop farther than stop_spacing_m from the next
@@ -47,6 +54,7 @@ class ApproachPlan {
   GripperGeometry g_;
   Eigen::Vector3d centre_;
   std::vector<Eigen::Isometry3d> waypoints_;
+  std::vector<double> across_tolerance_m_;  // per waypoint
   std::size_t stop_ = 0;
 };
 

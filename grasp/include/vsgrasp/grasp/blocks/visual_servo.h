@@ -31,6 +31,11 @@ struct ServoInput {
   Eigen::Vector3d gripper = Eigen::Vector3d::Zero();  // base frame
   Eigen::Vector3d nominal = Eigen::Vector3d::Zero();  // the controller's estimate of the same point
   Eigen::Vector3d target = Eigen::Vector3d::Zero();   // the current stop's grasp centre
+  // Stop and look, in the enclosing stretch: the seen error along `across_axis` (x_G) must
+  // also be within across_tolerance_m before the arm goes on or closes (0 = no such test;
+  // waived once max_corrections are spent at the stop).
+  Eigen::Vector3d across_axis = Eigen::Vector3d::UnitX();
+  double across_tolerance_m = 0;
   bool last_stop = false;
   bool confident = true;  // the track's uncertainty is within max_uncertainty_m
   bool seen = true;       // the fingers have been seen at least once (NVGG: always)
