@@ -6,6 +6,7 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -149,6 +150,27 @@ std::string writeImageBag(const TempDir& dir, const std::string& depth_encoding 
   bag.close();
   return path;
 }
+
+// A bag's bytes, and patching them (the format: http://wiki.ros.org/Bags/Format/2.0).
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+void writeBytes(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+}
+std::uint32_t u32At(const std::string& b, std::size_t at) {
+  std::uint32_t v;
+  std::memcpy(&v, b.data() + at, 4);  // little-endian, as on every machine we build for
+  return v;
+}
+void setU32(std::string& b, std::size_t at, std::uint32_t v) { std::memcpy(&b[at], &v, 4); }
+// The record at `at` (<header_len><header><data_len><data>) ends where the next one starts.
+std::size_t recordEnd(const std::string& b, std::size_t at) {
+  const std::uint32_t header_len = u32At(b, at);
+  return at + 8 + header_len + u32At(b, at + 4 + header_len);
+}
+constexpr std::size_t kBagHeader = 13;  // after "#ROSBAG V2.0\n"
 
 constexpr const char* kPairTopics = "/camera/color/image_raw,/camera/aligned_depth_to_color/image_raw";
 
@@ -367,6 +389,96 @@ TEST_F(RosBag, BadContentIsAnErrorNamingFileTopicAndWhat) {
   EXPECT_ERROR_MENTIONS(first("/good_rgb/image_raw,/d8/image_raw"), "bad.bag", "/d8/image_raw", "'8UC1'", "16UC1");
   EXPECT_ERROR_MENTIONS(first("/good_rgb/image_raw,/depth/image_raw,/small/camera_info"), "bad.bag",
                         "/depth/image_raw", "mismatched sizes", "/small/camera_info 16 x 12");
+}
+
+// rosbag trusts every length and offset in the file (a fuzzed header_len made
+// Bag::open allocate gigabytes: tests/fuzz/regressions/bag): BagFrameSource
+// checks the structure first, and says where it is broken.
+TEST_F(RosBag, CorruptLengthsAndIndexPosAreQuickErrorsNamingFileByteAndField) {
+  const std::string good = fileBytes(writeCloudBag(dir));
+  const std::size_t chunk = recordEnd(good, kBagHeader);  // the one chunk record
+  const std::size_t index = recordEnd(good, chunk);       // its first index data record
+  const std::size_t index_pos_value = good.find("index_pos=") + 10;
+  const std::string bad = dir / "bad.bag";
+  auto corrupt = [&](auto patch) {
+    std::string b = good;
+    patch(b);
+    writeBytes(bad, b);
+    return std::chrono::steady_clock::now();
+  };
+  auto seconds = [](auto t0) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  const std::string at_chunk = "chunk or index data record at byte " + std::to_string(chunk);
+  const std::string at_index = "chunk or index data record at byte " + std::to_string(index);
+
+  auto t0 = corrupt([&](std::string& b) { setU32(b, chunk, 0x7fffffff); });
+  EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_chunk, "header_len 2147483647",
+                        "runs past the end of the file (" + std::to_string(good.size()) + " bytes)");
+  EXPECT_LT(seconds(t0), 1.0);
+  t0 = corrupt([&](std::string& b) { setU32(b, chunk, std::uint32_t(-16)); });
+  EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_chunk, "header_len -16 is negative");
+  EXPECT_LT(seconds(t0), 1.0);
+  t0 = corrupt([&](std::string& b) { setU32(b, index, 1377858145); });  // the fuzz finding's value and record
+  EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_index, "header_len 1377858145", "past the end of the file");
+  EXPECT_LT(seconds(t0), 1.0);
+  t0 = corrupt([&](std::string& b) { setU32(b, chunk + 4 + u32At(b, chunk), 0x40000000); });  // the chunk's data_len
+  EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", "chunk record at byte " + std::to_string(chunk),
+                        "data_len 1073741824", "runs past the end of the file");
+  EXPECT_LT(seconds(t0), 1.0);
+
+  t0 = corrupt([&](std::string& b) { setU32(b, index_pos_value, std::uint32_t(good.size() + 1000)); });
+  EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", "bag header record at byte 13",
+                        "index_pos " + std::to_string(good.size() + 1000), "outside the file");
+  EXPECT_LT(seconds(t0), 1.0);
+  t0 = corrupt([&](std::string& b) { setU32(b, index_pos_value, 0); });
+  EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", "index_pos is 0", "rosbag reindex");
+  EXPECT_LT(seconds(t0), 1.0);
+  t0 = corrupt([&](std::string& b) { setU32(b, index_pos_value, std::uint32_t(index + 20)); });  // inside a record
+  EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_index, "runs past index_pos");
+  EXPECT_LT(seconds(t0), 1.0);
+  // An index entry's offset into the chunk, which rosbag reads at unchecked.
+  // (Its data: entries of time u64, offset u32.)
+  t0 = corrupt([&](std::string& b) { setU32(b, index + 8 + u32At(b, index) + 8, 3); });
+  EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", "index data record at byte " + std::to_string(index),
+                        "offset 3 is not a message data record");
+  EXPECT_LT(seconds(t0), 1.0);
+}
+
+TEST_F(RosBag, CompressedChunksReadAndAClaimedHugeChunkSizeIsAnError) {
+  for (const auto compression : {rosbag::compression::LZ4, rosbag::compression::BZ2}) {
+    SCOPED_TRACE(int(compression));
+    const std::string path = dir / "packed.bag";
+    {
+      rosbag::Bag bag(path, rosbag::bagmode::Write);
+      bag.setCompression(compression);
+      for (int i = 0; i < 3; ++i) put(bag, "/points", cloudMsg(i));
+    }
+    auto src = openFrameSource(path);
+    int frames = 0;
+    while (src->next()) ++frames;
+    EXPECT_EQ(frames, 3);
+    const std::string good = fileBytes(path);
+    const std::size_t chunk = recordEnd(good, kBagHeader);
+    const std::size_t size_value = good.find("size=", chunk) + 5;  // the uncompressed size rosbag allocates
+    ASSERT_LT(size_value, chunk + 4 + u32At(good, chunk));
+    std::string b = good;
+    setU32(b, size_value, 0xF0000000u);
+    writeBytes(dir / "huge.bag", b);
+    EXPECT_ERROR_MENTIONS(openFrameSource(dir / "huge.bag"), "huge.bag", "chunk record at byte " + std::to_string(chunk),
+                          "size 4026531840 (uncompressed) is over 1 GiB");
+    setU32(b, size_value, 900u << 20);
+    writeBytes(dir / "huge.bag", b);
+    EXPECT_ERROR_MENTIONS(openFrameSource(dir / "huge.bag"), "huge.bag", "size 943718400 (uncompressed) is over 1000 times");
+  }
+}
+
+TEST_F(RosBag, EmptyBagPassesTheStructureCheckAndOtherVersionsAreNamed) {
+  const std::string path = dir / "nothing.bag";
+  rosbag::Bag(path, rosbag::bagmode::Write).close();
+  EXPECT_ERROR_MENTIONS(openFrameSource(path), "nothing.bag", "no PointCloud2 topic", "the bag holds no messages");
+  {
+    std::ofstream(dir / "old.bag") << "#ROSBAG V1.2\n";
+  }
+  EXPECT_ERROR_MENTIONS(openFrameSource(dir / "old.bag"), "old.bag", "not a readable ROS bag", "version 1.2");
 }
 
 }  // namespace

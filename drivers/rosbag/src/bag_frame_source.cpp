@@ -1,6 +1,8 @@
 #include "vsgrasp/rosbag/bag_frame_source.h"
 #include "vsgrasp/rosbag/frame_messages.h"
 
+#include "bag_structure.h"
+
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -308,6 +310,9 @@ BagFrameSource::BagFrameSource(const std::string& path, const std::string& topic
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(path + ": no such file");
   if (!fs::is_regular_file(path, ec)) throw Error(path + ": not a ROS bag file (a folder?)");
+  // rosbag trusts the file's lengths and offsets (a corrupt one makes it
+  // allocate gigabytes or read outside its buffers): ours are checked first.
+  checkBagStructure(path);
   try {
     b.bag.open(path, rosbag::bagmode::Read);
     rosbag::View all(b.bag);

@@ -26,8 +26,10 @@ class BagFrameSource : public FrameSource {
  public:
   // `topic`: CLOUD_TOPIC, or COLOR_TOPIC,DEPTH_TOPIC[,CAMERA_INFO_TOPIC];
   // empty: the bag's only PointCloud2 topic. Throws vsgrasp::Error naming the
-  // file and the topic: no such file, not a bag or a truncated one, no such
-  // topic (the error lists the bag's topics), a topic of another type.
+  // file and the topic: no such file, not a bag or a truncated one, a corrupt
+  // one (a length or offset outside the file: the error names the byte and
+  // the field, checked before rosbag reads it), no such topic (the error lists
+  // the bag's topics), a topic of another type.
   BagFrameSource(const std::string& path, const std::string& topic = "");
   ~BagFrameSource() override;
   // Throws vsgrasp::Error naming the file, topic and stamp for an unorganised
