@@ -471,6 +471,80 @@ TEST_F(RosBag, CompressedChunksReadAndAClaimedHugeChunkSizeIsAnError) {
   }
 }
 
+// bz2 / lz4 chunks are decompressed by the structure check, as rosbag will,
+// and their index entries checked against the records inside (fuzz finding
+// crash-lz4-index-entry-offset-7, tests/fuzz/regressions/bag: an offset 7
+// bytes into a record passed, and rosbag read past its buffer).
+TEST_F(RosBag, CompressedChunkIndexOffsetsInsideARecordAndBadChunkDataAreQuickErrors) {
+  auto seconds = [](auto t0) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  for (const auto& [compression, name] :
+       {std::pair{rosbag::compression::LZ4, "lz4"}, std::pair{rosbag::compression::BZ2, "bz2"}}) {
+    SCOPED_TRACE(name);
+    const std::string path = dir / (std::string(name) + ".bag");
+    {
+      rosbag::Bag bag(path, rosbag::bagmode::Write);
+      bag.setCompression(compression);
+      for (int i = 0; i < 3; ++i) put(bag, "/points", cloudMsg(i));
+    }
+    const std::string good = fileBytes(path);
+    const std::size_t chunk = recordEnd(good, kBagHeader);   // the one chunk record
+    const std::size_t data = chunk + 8 + u32At(good, chunk);  // its compressed data
+    const std::size_t size_value = good.find("size=", chunk) + 5;
+    ASSERT_LT(size_value, data);
+    const std::uint32_t size = u32At(good, size_value);  // uncompressed
+    const std::size_t index = recordEnd(good, chunk);    // its index data record
+    const std::size_t offset_at = index + 8 + u32At(good, index) + 8;  // first entry: time u64, offset u32
+    const std::uint32_t offset = u32At(good, offset_at);  // the first message, after the connection record at 0
+    ASSERT_GT(offset, 0u);
+    ASSERT_LT(offset, size);
+
+    const std::string bad = dir / "bad.bag";
+    auto corrupt = [&](auto patch) {
+      std::string b = good;
+      patch(b);
+      writeBytes(bad, b);
+      return std::chrono::steady_clock::now();
+    };
+    const std::string at_index = "index data record at byte " + std::to_string(index);
+    const std::string in_chunk = "in the " + std::string(name) + " chunk record at byte " + std::to_string(chunk);
+    const std::string at_chunk = "chunk record at byte " + std::to_string(chunk);
+
+    auto t0 = corrupt([&](std::string& b) { setU32(b, offset_at, offset + 7); });  // inside the message's header
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_index,
+                          "offset " + std::to_string(offset + 7) + " is not a message data record " + in_chunk,
+                          "no record starts there (it is inside the record at offset " + std::to_string(offset) + ")");
+    EXPECT_LT(seconds(t0), 1.0);
+    t0 = corrupt([&](std::string& b) { setU32(b, offset_at, 0); });
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_index, "offset 0 is not a message data record " + in_chunk,
+                          "a connection record starts there");
+    EXPECT_LT(seconds(t0), 1.0);
+    t0 = corrupt([&](std::string& b) { setU32(b, offset_at, size); });
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_index, "offset " + std::to_string(size), in_chunk,
+                          "past the chunk's " + std::to_string(size) + " bytes (uncompressed)");
+    EXPECT_LT(seconds(t0), 1.0);
+
+    // The chunk's data must decompress, to exactly its size field.
+    t0 = corrupt([&](std::string& b) { b[data] = char(~b[data]); });
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_chunk, std::string(name) + " data");
+    EXPECT_LT(seconds(t0), 1.0);
+    t0 = corrupt([&](std::string& b) { setU32(b, size_value, size - 1); });
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_chunk,
+                          "decompress to more than its size " + std::to_string(size - 1));
+    EXPECT_LT(seconds(t0), 1.0);
+    t0 = corrupt([&](std::string& b) { setU32(b, size_value, size + 100); });
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_chunk,
+                          "size " + std::to_string(size + 100) + " (uncompressed), but",
+                          "decompress to " + std::to_string(size) + " bytes");
+    EXPECT_LT(seconds(t0), 1.0);
+
+    // And the bag as written reads through.
+    auto src = openFrameSource(path);
+    int frames = 0;
+    while (src->next()) ++frames;
+    EXPECT_EQ(frames, 3);
+  }
+}
+
 TEST_F(RosBag, EmptyBagPassesTheStructureCheckAndOtherVersionsAreNamed) {
   const std::string path = dir / "nothing.bag";
   rosbag::Bag(path, rosbag::bagmode::Write).close();

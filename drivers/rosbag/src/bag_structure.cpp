@@ -1,5 +1,8 @@
 #include "bag_structure.h"
 
+#include <bzlib.h>
+#include <roslz4/lz4s.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstdint>
@@ -64,6 +67,7 @@ std::uint64_t littleEndian(const char* p, std::size_t bytes) {
 
 struct Record {
   std::uint64_t pos = 0;  // of its header_len
+  std::string at;         // its position as errors name it: "byte 9682", "byte 37 of the decompressed chunk"
   std::string what;       // "chunk record", "connection record 2 of 3", ...
   std::map<std::string, std::string> fields;
   int op = -1;
@@ -79,36 +83,102 @@ struct Limit {
 };
 
 struct Chunk {
+  std::uint64_t pos = 0;  // of its chunk record
   std::string compression;
-  std::uint64_t buffer_bytes = 0;  // what rosbag decompresses it into
+  std::uint64_t buffer_bytes = 0;  // what rosbag decompresses it into (uncompressed: its data_len)
   int index_records = 0;           // the index data records after it
-  bool walked = false;             // uncompressed and plain: its records are known
-  std::map<std::uint32_t, int> records;  // walked: offset in the data -> op
+  bool walked = false;             // its records are known (not encrypted)
+  // Walked: (offset in its uncompressed data, op) of each record inside, in
+  // order; only while its index data records are read.
+  std::vector<std::pair<std::uint32_t, int>> records;
+  std::string name() const {
+    return (compression == "none" ? std::string("uncompressed") : compression) + " chunk record at byte " + num(pos);
+  }
 };
 
-class Walker {
+// Where records are read from: the bag file, or one chunk's decompressed data.
+class Bytes {
  public:
-  explicit Walker(std::string path) : path_(std::move(path)) {}
+  virtual ~Bytes() = default;
+  virtual std::uint64_t size() const = 0;
+  // Bytes [pos, pos + n), which the walk has checked are inside.
+  virtual void read(std::uint64_t pos, char* out, std::size_t n) = 0;
+  virtual std::string byte(std::uint64_t pos) const = 0;  // "byte 9682", "byte 37 of the decompressed chunk"
+  virtual const std::string& end() const = 0;             // "the end of the file (18194 bytes)"
+  std::uint32_t u32(std::uint64_t pos) {
+    char b[4];
+    read(pos, b, 4);
+    return std::uint32_t(littleEndian(b, 4));
+  }
+};
 
-  void run() {
+class FileBytes final : public Bytes {
+ public:
+  explicit FileBytes(const std::string& path) : path_(path) {
     file_.reset(std::fopen(path_.c_str(), "rb"));
     if (!file_) throw Error(path_ + ": cannot read (" + std::strerror(errno) + ")");
     if (fseeko(file_.get(), 0, SEEK_END) != 0) throw Error(path_ + ": cannot read (" + std::strerror(errno) + ")");
     size_ = std::uint64_t(ftello(file_.get()));
     at_ = size_;
-    checkMagic();
-    const Limit file_end{size_, "the end of the file (" + bytesText(size_) + ")"};
+    end_ = "the end of the file (" + bytesText(size_) + ")";
+  }
+  std::uint64_t size() const override { return size_; }
+  void read(std::uint64_t pos, char* out, std::size_t n) override {
+    if (pos != at_ && fseeko(file_.get(), off_t(pos), SEEK_SET) != 0)
+      throw Error(path_ + ": cannot read byte " + num(pos) + " (" + std::strerror(errno) + ")");
+    at_ = pos;
+    if (std::fread(out, 1, n, file_.get()) != n)
+      throw Error(path_ + ": cannot read " + bytesText(n) + " at byte " + num(pos) + " (the file changed?)");
+    at_ = pos + n;
+  }
+  std::string byte(std::uint64_t pos) const override { return "byte " + num(pos); }
+  const std::string& end() const override { return end_; }
 
-    const Record h = readRecord(kMagic.size(), "bag header record", file_end, {kOpBagHeader});
+ private:
+  std::string path_, end_;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_{nullptr, &std::fclose};
+  std::uint64_t size_ = 0, at_ = 0;  // the file's size, the stream's position
+};
+
+class MemoryBytes final : public Bytes {
+ public:
+  MemoryBytes(const std::string& path, const char* data, std::uint64_t size)
+      : path_(path), data_(data), size_(size), end_("the end of the decompressed chunk (" + bytesText(size) + ")") {}
+  std::uint64_t size() const override { return size_; }
+  void read(std::uint64_t pos, char* out, std::size_t n) override {
+    if (pos > size_ || n > size_ - pos)  // the walk checks lengths first: not reached
+      throw Error(path_ + ": reading " + bytesText(n) + " at " + byte(pos) + ", past " + end_);
+    std::memcpy(out, data_ + pos, n);
+  }
+  std::string byte(std::uint64_t pos) const override { return "byte " + num(pos) + " of the decompressed chunk"; }
+  const std::string& end() const override { return end_; }
+
+ private:
+  std::string path_;
+  const char* data_;
+  std::uint64_t size_;
+  std::string end_;
+};
+
+class Walker {
+ public:
+  explicit Walker(std::string path) : path_(std::move(path)), file_(path_) {}
+
+  void run() {
+    const std::uint64_t size = file_.size();
+    checkMagic();
+    const Limit file_end{size, file_.end()};
+
+    const Record h = readRecord(file_, kMagic.size(), "bag header record", file_end, {kOpBagHeader});
     const std::uint64_t index_pos = uintField(h, "index_pos", 8);
     const std::uint64_t conn_count = uintField(h, "conn_count", 4);
     const std::uint64_t chunk_count = uintField(h, "chunk_count", 4);
     if (const auto e = h.fields.find("encryptor"); e != h.fields.end() && !e->second.empty()) encrypted_ = true;
     if (index_pos == 0)
       fail(h, "index_pos is 0: the bag was not closed when recorded (no index); `rosbag reindex` rebuilds it");
-    if (index_pos < h.end() || index_pos > size_)
+    if (index_pos < h.end() || index_pos > size)
       fail(h, "index_pos " + num(index_pos) + " is outside the file's records (bytes " + num(h.end()) + " to " +
-                  num(size_) + ")");
+                  num(size) + ")");
 
     // Chunks, each followed by its index data records, up to index_pos.
     const Limit index_start{index_pos, "index_pos (byte " + num(index_pos) + ", where the bag header says the index starts)"};
@@ -116,8 +186,9 @@ class Walker {
     Chunk* chunk = nullptr;
     std::map<std::uint32_t, std::uint64_t> index_conns;  // conn -> the first index data record naming it
     for (std::uint64_t pos = h.end(); pos < index_pos;) {
-      const Record r = readRecord(pos, "chunk or index data record", index_start, {kOpChunk, kOpIndexData});
+      const Record r = readRecord(file_, pos, "chunk or index data record", index_start, {kOpChunk, kOpIndexData});
       if (r.op == kOpChunk) {
+        if (chunk) std::vector<std::pair<std::uint32_t, int>>().swap(chunk->records);  // its index is read
         chunk = &chunks[r.pos];
         checkChunk(r, *chunk);
       } else {
@@ -134,7 +205,7 @@ class Walker {
     for (std::uint64_t i = 0; i < conn_count; ++i) {
       // Encrypted bags (rosbag's AesCbcEncryptor) encrypt both headers of a
       // connection record: only their lengths can be checked.
-      const Record r = readRecord(pos, "connection record " + num(i + 1) + " of " + num(conn_count), file_end,
+      const Record r = readRecord(file_, pos, "connection record " + num(i + 1) + " of " + num(conn_count), file_end,
                                   {kOpConnection}, !encrypted_);
       if (!encrypted_) {
         conns.insert(std::uint32_t(uintField(r, "conn", 4)));
@@ -142,16 +213,16 @@ class Walker {
         if (r.data_len > kMaxHeaderBytes)
           fail(r, "data_len " + num(r.data_len) + " is over 16 MiB, far more than any connection header");
         std::string data(r.data_len, '\0');
-        readAt(r.data_pos, data.data(), data.size());
+        file_.read(r.data_pos, data.data(), data.size());
         Record header;  // the connection header's fields (type, md5sum, ...), errors naming the record
-        header.pos = r.pos, header.what = r.what;
-        parseFields(data, r.data_pos, header, "connection header");
+        header.pos = r.pos, header.at = r.at, header.what = r.what;
+        parseFields(file_, data, r.data_pos, header, "connection header");
       }
       pos = r.end();
     }
     for (std::uint64_t i = 0; i < chunk_count; ++i) {
-      const Record r =
-          readRecord(pos, "chunk info record " + num(i + 1) + " of " + num(chunk_count), file_end, {kOpChunkInfo});
+      const Record r = readRecord(file_, pos, "chunk info record " + num(i + 1) + " of " + num(chunk_count), file_end,
+                                  {kOpChunkInfo});
       if (const std::uint64_t ver = uintField(r, "ver", 4); ver != 1) fail(r, "ver " + num(ver) + ", only 1 is known");
       const std::uint64_t chunk_pos = uintField(r, "chunk_pos", 8);
       uintField(r, "start_time", 8);
@@ -176,33 +247,21 @@ class Walker {
 
  private:
   std::string path_;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_{nullptr, &std::fclose};
-  std::uint64_t size_ = 0, at_ = 0;  // the file's size, the stream's position
+  FileBytes file_;
   bool encrypted_ = false;
+  // One chunk's bz2 / lz4 data and what it decompresses to, reused chunk
+  // after chunk: the walk holds at most the largest chunk in memory.
+  std::vector<char> packed_, unpacked_;
 
-  [[noreturn]] void fail(const std::string& what, std::uint64_t pos, const std::string& problem) const {
-    throw Error(path_ + ": corrupt or truncated ROS bag: " + what + " at byte " + num(pos) + ": " + problem);
-  }
-  [[noreturn]] void fail(const Record& r, const std::string& problem) const { fail(r.what, r.pos, problem); }
-
-  void readAt(std::uint64_t pos, char* out, std::size_t n) {
-    if (pos != at_ && fseeko(file_.get(), off_t(pos), SEEK_SET) != 0)
-      throw Error(path_ + ": cannot read byte " + num(pos) + " (" + std::strerror(errno) + ")");
-    at_ = pos;
-    if (std::fread(out, 1, n, file_.get()) != n)
-      throw Error(path_ + ": cannot read " + bytesText(n) + " at byte " + num(pos) + " (the file changed?)");
-    at_ = pos + n;
-  }
-  std::uint32_t u32At(std::uint64_t pos) {
-    char b[4];
-    readAt(pos, b, 4);
-    return std::uint32_t(littleEndian(b, 4));
+  [[noreturn]] void fail(const Record& r, const std::string& problem) const {
+    throw Error(path_ + ": corrupt or truncated ROS bag: " + r.what + " at " + r.at + ": " + problem);
   }
 
   void checkMagic() {
-    if (size_ == 0) throw Error(path_ + ": not a readable ROS bag (the file is empty)");
-    std::string head(std::size_t(std::min<std::uint64_t>(size_, kMagic.size())), '\0');
-    readAt(0, head.data(), head.size());
+    const std::uint64_t size = file_.size();
+    if (size == 0) throw Error(path_ + ": not a readable ROS bag (the file is empty)");
+    std::string head(std::size_t(std::min<std::uint64_t>(size, kMagic.size())), '\0');
+    file_.read(0, head.data(), head.size());
     if (head == kMagic) return;
     if (head.rfind("#ROSBAG V", 0) == 0) {
       std::string version = head.substr(9);
@@ -215,27 +274,26 @@ class Walker {
   }
 
   // `len` bytes from `from`, then `tail` more, must end within `limit`.
-  void checkLength(const std::string& what, std::uint64_t rec, const char* name, std::uint32_t len, std::uint64_t from,
+  void checkLength(const Bytes& src, const Record& r, const char* name, std::uint32_t len, std::uint64_t from,
                    std::uint64_t tail, const Limit& limit) const {
     const std::uint64_t end = from + len + tail;
     if (end <= limit.end) return;
-    if (std::int32_t(len) < 0) fail(what, rec, std::string(name) + " " + std::to_string(std::int32_t(len)) + " is negative");
-    if (end > size_)
-      fail(what, rec, std::string(name) + " " + num(len) + " runs past the end of the file (" + bytesText(size_) + ")");
-    fail(what, rec, std::string(name) + " " + num(len) + " runs past " + limit.name);
+    if (std::int32_t(len) < 0) fail(r, std::string(name) + " " + std::to_string(std::int32_t(len)) + " is negative");
+    if (end > src.size()) fail(r, std::string(name) + " " + num(len) + " runs past " + src.end());
+    fail(r, std::string(name) + " " + num(len) + " runs past " + limit.name);
   }
 
-  // <len u32><name>=<value>... filling `r.fields` (`at`: the file offset of `bytes`).
-  void parseFields(const std::string& bytes, std::uint64_t at, Record& r, const char* part) const {
+  // <len u32><name>=<value>... filling `r.fields` (`at`: where `bytes` start in `src`).
+  void parseFields(const Bytes& src, const std::string& bytes, std::uint64_t at, Record& r, const char* part) const {
     std::size_t q = 0;
     while (q < bytes.size()) {
-      const std::string field_at = std::string(part) + " field at byte " + num(at + q);
+      const std::string field_at = std::string(part) + " field at " + src.byte(at + q);
       if (bytes.size() - q < 4)
         fail(r, field_at + ": " + bytesText(bytes.size() - q) + " left in the " + part + ", too few for a length");
       const std::uint64_t len = littleEndian(bytes.data() + q, 4);
       if (len > bytes.size() - q - 4)
-        fail(r, field_at + ": length " + num(len) + " runs past the " + part + "'s end (byte " +
-                    num(at + bytes.size()) + ")");
+        fail(r, field_at + ": length " + num(len) + " runs past the " + part + "'s end (" +
+                    src.byte(at + bytes.size()) + ")");
       const std::string_view f(bytes.data() + q + 4, std::size_t(len));
       const auto eq = f.find('=');
       if (eq == std::string_view::npos) fail(r, field_at + ": no '=' between name and value");
@@ -244,32 +302,33 @@ class Walker {
     }
   }
 
-  // The record at `pos`: its lengths within `limit`, and (parse) its header's
-  // fields and op, one of `ops` unless none are given.
-  Record readRecord(std::uint64_t pos, const std::string& what, const Limit& limit, std::initializer_list<int> ops = {},
-                    bool parse = true) {
+  // The record at `pos` of `src`: its lengths within `limit`, and (parse) its
+  // header's fields and op, one of `ops` unless none are given.
+  Record readRecord(Bytes& src, std::uint64_t pos, const std::string& what, const Limit& limit,
+                    std::initializer_list<int> ops = {}, bool parse = true) {
     Record r;
     r.pos = pos;
+    r.at = src.byte(pos);
     r.what = what;
     if (limit.end - pos < 8)
       fail(r, bytesText(limit.end - pos) + " left before " + limit.name + ", too few for a record (8 bytes at least)");
-    const std::uint32_t header_len = u32At(pos);
-    checkLength(what, pos, "header_len", header_len, pos + 4, 4, limit);
+    const std::uint32_t header_len = src.u32(pos);
+    checkLength(src, r, "header_len", header_len, pos + 4, 4, limit);
     if (parse) {
       if (header_len > kMaxHeaderBytes)
         fail(r, "header_len " + num(header_len) + " is over 16 MiB, far more than any record header");
       std::string header(header_len, '\0');
-      readAt(pos + 4, header.data(), header.size());
-      parseFields(header, pos + 4, r, "header");
+      src.read(pos + 4, header.data(), header.size());
+      parseFields(src, header, pos + 4, r, "header");
       const auto op = r.fields.find("op");
       if (op == r.fields.end()) fail(r, "its header has no op field");
       if (op->second.size() != 1) fail(r, "op field is " + bytesText(op->second.size()) + ", expected 1");
       r.op = std::uint8_t(op->second[0]);
       if (ops.size()) expectOp(r, ops);
     }
-    r.data_len = u32At(pos + 4 + header_len);
+    r.data_len = src.u32(pos + 4 + header_len);
     r.data_pos = pos + 8 + header_len;
-    checkLength(r.what, pos, "data_len", r.data_len, r.data_pos, 0, limit);
+    checkLength(src, r, "data_len", r.data_len, r.data_pos, 0, limit);
     return r;
   }
 
@@ -302,6 +361,7 @@ class Walker {
   }
 
   void checkChunk(const Record& r, Chunk& chunk) {
+    chunk.pos = r.pos;
     chunk.compression = stringField(r, "compression");
     const std::uint64_t size = uintField(r, "size", 4);
     if (chunk.compression != "none" && chunk.compression != "bz2" && chunk.compression != "lz4")
@@ -315,17 +375,70 @@ class Walker {
                     bytesText(r.data_len) + " of " + chunk.compression + " data");
       chunk.buffer_bytes = size;
     }
-    if (chunk.compression != "none" || encrypted_) return;
-    // Uncompressed: the records inside (connection and message data records),
-    // which rosbag reads at the index entries' offsets.
+    if (encrypted_) return;  // the chunk data is encrypted: index offsets are only bounded (checkIndex)
+    // The records inside (connection and message data records), which rosbag
+    // reads at the index entries' offsets: read in place when uncompressed,
+    // else in the chunk's data decompressed as rosbag will.
+    const std::string inside = chunk.name() + ": record";
+    if (chunk.compression == "none") {
+      walkChunk(file_, r.data_pos,
+                {r.end(), "the end of the chunk record at byte " + num(r.pos) + " (byte " + num(r.end()) + ")"}, inside,
+                chunk);
+    } else {
+      decompress(r, chunk);
+      MemoryBytes data(path_, unpacked_.data(), unpacked_.size());
+      walkChunk(data, 0, {data.size(), data.end()}, inside, chunk);
+    }
+  }
+
+  // The records in bytes [begin, limit.end) of `src`, a chunk's data: each
+  // within it; their offsets from `begin` and ops go to chunk.records.
+  void walkChunk(Bytes& src, std::uint64_t begin, const Limit& limit, const std::string& what, Chunk& chunk) {
     chunk.walked = true;
-    const Limit chunk_end{r.end(), "the end of the chunk record at byte " + num(r.pos) + " (byte " + num(r.end()) + ")"};
-    const std::string in_chunk = "chunk record at byte " + num(r.pos) + ": record";
-    for (std::uint64_t pos = r.data_pos; pos < r.end();) {
-      const Record m = readRecord(pos, in_chunk, chunk_end);
-      chunk.records[std::uint32_t(pos - r.data_pos)] = m.op;
+    chunk.records.clear();
+    for (std::uint64_t pos = begin; pos < limit.end;) {
+      const Record m = readRecord(src, pos, what, limit);
+      chunk.records.emplace_back(std::uint32_t(pos - begin), m.op);
       pos = m.end();
     }
+  }
+
+  // The chunk's bz2 / lz4 data into unpacked_, which must come out at
+  // exactly its size field (rosbag's buffer; bounded by checkChunk).
+  void decompress(const Record& r, const Chunk& chunk) {
+    packed_.resize(r.data_len);
+    file_.read(r.data_pos, packed_.data(), packed_.size());
+    unpacked_.resize(std::size_t(chunk.buffer_bytes));
+    char none = 0;  // no data (a 0-byte buffer may have no address, which neither library takes)
+    char* in = packed_.empty() ? &none : packed_.data();
+    char* out = unpacked_.empty() ? &none : unpacked_.data();
+    unsigned int out_bytes = unsigned(unpacked_.size());
+    const std::string data = "its " + bytesText(r.data_len) + " of " + chunk.compression + " data";
+    const std::string more = data + " decompress to more than its size " + num(chunk.buffer_bytes);
+    std::string problem;
+    if (chunk.compression == "bz2") {
+      switch (BZ2_bzBuffToBuffDecompress(out, &out_bytes, in, r.data_len, 0, 0)) {
+        case BZ_OK: break;
+        case BZ_OUTBUFF_FULL: problem = more; break;
+        case BZ_DATA_ERROR_MAGIC: problem = data + " do not start as bz2 data does (\"BZh\")"; break;
+        case BZ_DATA_ERROR: problem = data + " are corrupt (bz2 data error)"; break;
+        case BZ_UNEXPECTED_EOF: problem = data + " end before the bz2 stream does"; break;
+        case BZ_MEM_ERROR: problem = "out of memory decompressing " + data; break;
+        default: problem = data + " do not decompress (bz2 error)"; break;
+      }
+    } else {
+      switch (const int rc = roslz4_buffToBuffDecompress(in, r.data_len, out, &out_bytes)) {
+        case ROSLZ4_OK: break;
+        case ROSLZ4_OUTPUT_SMALL: problem = more; break;
+        case ROSLZ4_DATA_ERROR: problem = data + " are corrupt (roslz4 data error)"; break;
+        case ROSLZ4_MEMORY_ERROR: problem = "out of memory decompressing " + data; break;
+        default: problem = data + " do not decompress (roslz4 error " + std::to_string(rc) + ")"; break;
+      }
+    }
+    if (!problem.empty()) fail(r, problem);
+    if (out_bytes != unpacked_.size())
+      fail(r, "size " + num(chunk.buffer_bytes) + " (uncompressed), but " + data + " decompress to " +
+                  bytesText(out_bytes));
   }
 
   void checkIndex(const Record& r, Chunk& chunk) {
@@ -343,17 +456,25 @@ class Walker {
     std::vector<char> block(std::size_t(std::min(count, kBlock) * 12));
     for (std::uint64_t first = 0; first < count; first += kBlock) {
       const std::uint64_t n = std::min(kBlock, count - first);
-      readAt(r.data_pos + first * 12, block.data(), std::size_t(n * 12));
+      file_.read(r.data_pos + first * 12, block.data(), std::size_t(n * 12));
       for (std::uint64_t i = 0; i < n; ++i) {
-        const std::uint64_t offset = littleEndian(block.data() + i * 12 + 8, 4);
+        const std::uint32_t offset = std::uint32_t(littleEndian(block.data() + i * 12 + 8, 4));
         const auto bad = [&](const std::string& problem) {
           fail(r, "entry " + num(first + i + 1) + " of " + num(count) + " (byte " + num(r.data_pos + (first + i) * 12) +
                       "): offset " + num(offset) + " " + problem);
         };
         if (chunk.walked) {
-          const auto m = chunk.records.find(std::uint32_t(offset));
-          if (m == chunk.records.end() || m->second != kOpMsgData) bad("is not a message data record in its chunk");
-        } else if (offset + 8 >= chunk.buffer_bytes) {
+          const auto m = std::lower_bound(chunk.records.begin(), chunk.records.end(), offset,
+                                          [](const auto& rec, std::uint32_t o) { return rec.first < o; });
+          if (m != chunk.records.end() && m->first == offset && m->second == kOpMsgData) continue;
+          const std::string problem = "is not a message data record in the " + chunk.name() + ": ";
+          if (m != chunk.records.end() && m->first == offset)
+            bad(problem + "a " + std::string(recordName(m->second)) + " starts there");
+          if (offset >= chunk.buffer_bytes || m == chunk.records.begin())
+            bad(problem + "it is past the chunk's " + bytesText(chunk.buffer_bytes) +
+                (chunk.compression == "none" ? "" : " (uncompressed)"));
+          bad(problem + "no record starts there (it is inside the record at offset " + num(std::prev(m)->first) + ")");
+        } else if (std::uint64_t(offset) + 8 >= chunk.buffer_bytes) {
           bad("is past its chunk's uncompressed size " + num(chunk.buffer_bytes));
         }
       }

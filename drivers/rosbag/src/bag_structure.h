@@ -4,9 +4,14 @@
 // corrupt header_len or chunk size makes it allocate gigabytes (fuzz finding
 // tests/fuzz/regressions/bag/), a bad offset makes it read outside its
 // buffers. This walk reads record headers only (data is skipped by seeking,
-// except the small index entries and connection headers) and refuses what
-// rosbag would mis-read, with a vsgrasp::Error naming the file, the byte
-// offset, the record and the field.
+// except the small index entries and connection headers, and bz2 / lz4 chunks,
+// each decompressed as rosbag will, one at a time, to walk the records inside)
+// and refuses what rosbag would mis-read, with a vsgrasp::Error naming the
+// file, the byte offset, the record and the field. Every index entry must
+// point at a message data record of its chunk (uncompressed, or decompressed:
+// then only its size field was checked before, fuzz finding
+// crash-lz4-index-entry-offset-7 in tests/fuzz/regressions/bag/). Encrypted
+// bags' chunks are not walked: entries are only bounded by the chunk's size.
 //
 // Format: http://wiki.ros.org/Bags/Format/2.0. "#ROSBAG V2.0\n", then records
 // <header_len u32><header: fields <len u32><name>=<value>><data_len u32><data>:
