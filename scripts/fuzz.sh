@@ -14,7 +14,9 @@
 # fuzzer adds stays out of the tree) with -timeout=1 (a hang is an input over
 # 1 s) and -rss_limit_mb=2048. Findings land in build-fuzz/findings/NAME/
 # (crash-*, timeout-*, oom-*, leak-*); the script prints executions per target
-# and exits 1 when any target found something. Keep a fixed finding's input in
+# and exits 1 when any target found something. VSGRASP_FUZZ_SEED=N fixes
+# libFuzzer's random seed (CI: the same mutations on every machine, only how
+# many of them fit in SECONDS differs). Keep a fixed finding's input in
 # tests/fuzz/regressions/NAME/: ctest fuzz.replay.NAME replays it in every build.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -77,7 +79,7 @@ for t in "${targets[@]}"; do
   t0=$(date +%s)
   # Not nice'd: on a busy machine a niced fuzzer is starved past -timeout=1 and
   # reports hangs that are not there (seen: a 7 ms TUM input "timed out").
-  ( cd "$findings" && TMPDIR="$tmp" "$build/bin/fuzz_$t" -max_total_time="$secs" ${runs:+-runs=$runs} -timeout=1 \
+  ( cd "$findings" && TMPDIR="$tmp" "$build/bin/fuzz_$t" -max_total_time="$secs" ${runs:+-runs=$runs} ${VSGRASP_FUZZ_SEED:+-seed=$VSGRASP_FUZZ_SEED} -timeout=1 \
       -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$findings/" "$work" "$seeds" ) >"$log" 2>&1 || rc=$?
   execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)"
   ls "$findings"/crash-* "$findings"/timeout-* "$findings"/oom-* "$findings"/leak-* >/dev/null 2>&1 && rc=${rc/#0/1}

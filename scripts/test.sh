@@ -5,10 +5,10 @@
 #   1. build/        the normal build (Release, simulation, ROS): every test
 #   2. build-nosim/  without the simulation (MuJoCo unfindable); VSGRASP_SKIP_NOSIM=1 skips it
 #   3. build-asan/   every test under AddressSanitizer + UBSan, LeakSanitizer at exit
-#   4. build-fuzz/   the fuzz targets briefly on their corpora (clang; not when
+#   4. build-fuzz/   each fuzz target briefly on its corpus (clang; not when
 #                    ctest arguments pick tests)
-# Stages 3 and 4 run only with VSGRASP_RUN_SANITIZE=1 / VSGRASP_RUN_FUZZ=1: on 2
-# cores stage 3 takes ~40 min and stage 4 ~10, against CI's 90 min limit.
+# VSGRASP_SKIP_SANITIZE=1 / VSGRASP_SKIP_FUZZ=1 skip stages 3 / 4 (on 2 cores
+# stage 3 takes ~35 min and stage 4 ~10: all four ~75 min, against CI's 90 min).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
@@ -21,18 +21,17 @@ if [ "${VSGRASP_SKIP_NOSIM:-0}" != 1 ]; then
   VSGRASP_SKIP_APT=1 VSGRASP_WITH_SIM=OFF VSGRASP_BUILD_DIR="${build_dir}-nosim" "$here/scripts/setup.sh"
   ctest --test-dir "${build_dir}-nosim" --output-on-failure -j "$(nproc)" "$@"
 fi
-if [ "${VSGRASP_RUN_SANITIZE:-0}" = 1 ]; then
+if [ "${VSGRASP_SKIP_SANITIZE:-0}" != 1 ]; then
   stage "3: AddressSanitizer + UndefinedBehaviorSanitizer + LeakSanitizer"
   VSGRASP_SKIP_APT=1 VSGRASP_SANITIZE=ON VSGRASP_BUILD_DIR="${build_dir}-asan" "$here/scripts/setup.sh"
   # Runtime options and the justified suppressions: scripts/sanitizers/.
   ( . "$here/scripts/sanitizers/env.sh" && ctest --test-dir "${build_dir}-asan" --output-on-failure -j "$(nproc)" "$@" )
 fi
-if [ "${VSGRASP_RUN_FUZZ:-0}" = 1 ] && [ $# -eq 0 ]; then
+if [ "${VSGRASP_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
   stage "4: fuzz targets, ${VSGRASP_FUZZ_SECONDS:-20} s each"
-  # Every target but bag: its first finding (a bag header length that makes
-  # rosbag_storage allocate gigabytes, a hang under ASan) is not fixed yet (issue 18).
   # shellcheck disable=SC2086
-  VSGRASP_FUZZ_BUILD_DIR="${build_dir}-fuzz" "$here/scripts/fuzz.sh" "${VSGRASP_FUZZ_SECONDS:-20}" \
-    ${VSGRASP_FUZZ_TARGETS:-pcd campaign yaml refdb tum pngpair run}
+  VSGRASP_FUZZ_BUILD_DIR="${build_dir}-fuzz" VSGRASP_FUZZ_SEED="${VSGRASP_FUZZ_SEED:-1}" \
+    "$here/scripts/fuzz.sh" "${VSGRASP_FUZZ_SECONDS:-20}" \
+    ${VSGRASP_FUZZ_TARGETS:-}
 fi
 stage "done"
