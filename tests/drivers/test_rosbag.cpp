@@ -545,6 +545,54 @@ TEST_F(RosBag, CompressedChunkIndexOffsetsInsideARecordAndBadChunkDataAreQuickEr
   }
 }
 
+// ros::serialization resizes a vector to the length a message claims before
+// checking the message holds it (fuzz finding timeout-d3eb9197,
+// tests/fuzz/regressions/bag: a CameraInfo's D claiming 1.6e9 doubles
+// allocated 13 GB): the claims are checked against the message's size first.
+TEST_F(RosBag, MessageArrayLengthsPastTheMessageAreQuickErrorsNamingTopicAndField) {
+  auto seconds = [](auto t0) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  // Each serialised message of the kind `prefix` (a length-prefixed string
+  // field) is in: the u32 `skip` bytes after it set to `v`.
+  auto patchAll = [](std::string& b, const std::string& prefix, std::size_t skip, std::uint32_t v) {
+    int n = 0;
+    for (std::size_t at = b.find(prefix); at != std::string::npos; at = b.find(prefix, at + 1), ++n)
+      setU32(b, at + prefix.size() + skip, v);
+    return n;
+  };
+  const std::string bad = dir / "bad.bag";
+  {
+    std::string b = fileBytes(writeImageBag(dir));
+    ASSERT_GT(patchAll(b, std::string("\x09\0\0\0plumb_bob", 13), 0, 0x62000000u), 0);  // CameraInfo D
+    writeBytes(bad, b);
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad, topic(kPairTopics)), "bad.bag", "/camera/aligned_depth_to_color/camera_info",
+                          "sensor_msgs/CameraInfo message of", "D claims 1644167168 float64 values (13153337344 bytes)");
+    EXPECT_LT(seconds(t0), 1.0);
+  }
+  {
+    std::string b = fileBytes(writeImageBag(dir));
+    ASSERT_GT(patchAll(b, std::string("\x04\0\0\0rgb8", 8), 1 + 4, 0xF0000000u), 0);  // after is_bigendian, step: data
+    writeBytes(bad, b);
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad, topic(kPairTopics))->next(), "bad.bag", "/camera/color/image_raw",
+                          "sensor_msgs/Image message of", "data claims 4026531840 bytes");
+    EXPECT_LT(seconds(t0), 1.0);
+  }
+  {
+    std::string b = fileBytes(writeCloudBag(dir));
+    // The first PointField ("x", offset 0): the u32 before it is the fields count.
+    const std::string x = std::string("\x01\0\0\0x\0\0\0\0", 9);
+    int n = 0;
+    for (std::size_t at = b.find(x); at != std::string::npos; at = b.find(x, at + 1), ++n) setU32(b, at - 4, 0x40000000u);
+    ASSERT_GT(n, 0);
+    writeBytes(bad, b);
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad)->next(), "bad.bag", "/camera/depth_registered/points",
+                          "sensor_msgs/PointCloud2 message of", "fields claims 1073741824 PointFields");
+    EXPECT_LT(seconds(t0), 1.0);
+  }
+}
+
 TEST_F(RosBag, EmptyBagPassesTheStructureCheckAndOtherVersionsAreNamed) {
   const std::string path = dir / "nothing.bag";
   rosbag::Bag(path, rosbag::bagmode::Write).close();

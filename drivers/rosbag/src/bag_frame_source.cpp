@@ -13,10 +13,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
@@ -31,11 +34,113 @@ namespace {
 struct StampOnly {
   ros::Time stamp;
 };
+
+// A message M read through instantiate<Checked<M>>(): its serialised bytes'
+// array lengths are checked before ros::serialization reads them, since it
+// resizes a vector to the length a message claims before checking the message
+// holds that much (fuzz finding timeout-d3eb9197, tests/fuzz/regressions/bag:
+// a CameraInfo whose D claimed 1.6e9 doubles allocated 13 GB).
+template <typename M>
+struct Checked : M {};
+
+// Walks a serialised message's fields without allocating; throws (as
+// std::runtime_error: guarded() names the file and topic) when one runs past
+// the message's end.
+class Layout {
+ public:
+  Layout(const char* type, const std::uint8_t* p, std::uint32_t n) : type_(type), p_(p), n_(n), left_(n) {}
+  void skip(std::uint64_t bytes, const char* field) {
+    if (bytes > left_)
+      fail(std::string("it ends inside ") + field + " (" + std::to_string(bytes) + " bytes, " + std::to_string(left_) +
+           " left)");
+    p_ += bytes, left_ -= bytes;
+  }
+  std::uint32_t u32(const char* field) {
+    const std::uint8_t* at = p_;
+    skip(4, field);
+    std::uint32_t v;
+    std::memcpy(&v, at, 4);  // little-endian, as the format and every machine we build for
+    return v;
+  }
+  void string(const char* field) { skip(u32(field), field); }
+  // A variable-length array's length, each element `bytes` (at least, unless `exact`).
+  std::uint32_t count(const char* field, std::uint32_t bytes, const char* of, bool exact = false) {
+    const std::uint32_t n = u32(field);
+    if (std::uint64_t(n) * bytes > left_)
+      fail(std::string(field) + " claims " + std::to_string(n) + " " + of + " (" +
+           std::to_string(std::uint64_t(n) * bytes) + " bytes" + (exact ? "" : " at least") + "), " +
+           std::to_string(left_) + " bytes are left");
+    return n;
+  }
+  // An array of fixed-size elements.
+  void array(const char* field, std::uint32_t bytes, const char* of) {
+    skip(std::uint64_t(count(field, bytes, of, true)) * bytes, field);
+  }
+  void header() {
+    skip(4, "header.seq");
+    skip(8, "header.stamp");
+    string("header.frame_id");
+  }
+
+ private:
+  const char* type_;
+  const std::uint8_t* p_;
+  std::uint32_t n_, left_;
+  [[noreturn]] void fail(const std::string& problem) const {
+    throw std::runtime_error(std::string(type_) + " message of " + std::to_string(n_) + " bytes: " + problem);
+  }
+};
+
+void checkLayout(const sensor_msgs::CameraInfo*, const std::uint8_t* p, std::uint32_t n) {
+  Layout l("sensor_msgs/CameraInfo", p, n);
+  l.header();
+  l.skip(8, "height, width");
+  l.string("distortion_model");
+  l.array("D", 8, "float64 values");
+  l.skip(8 * (9 + 9 + 12), "K, R, P");
+  l.skip(4 + 4 + 4 * 4 + 1, "binning_x, binning_y, roi");
+}
+void checkLayout(const sensor_msgs::Image*, const std::uint8_t* p, std::uint32_t n) {
+  Layout l("sensor_msgs/Image", p, n);
+  l.header();
+  l.skip(8, "height, width");
+  l.string("encoding");
+  l.skip(1 + 4, "is_bigendian, step");
+  l.array("data", 1, "bytes");
+}
+void checkLayout(const sensor_msgs::PointCloud2*, const std::uint8_t* p, std::uint32_t n) {
+  Layout l("sensor_msgs/PointCloud2", p, n);
+  l.header();
+  l.skip(8, "height, width");
+  for (std::uint32_t i = 0, fields = l.count("fields", 4 + 4 + 1 + 4, "PointFields"); i < fields; ++i) {
+    l.string("fields[].name");
+    l.skip(4 + 1 + 4, "fields[].offset, datatype, count");
+  }
+  l.skip(1 + 4 + 4, "is_bigendian, point_step, row_step");
+  l.array("data", 1, "bytes");
+  l.skip(1, "is_dense");
+}
 }  // namespace
 }  // namespace vsgrasp
 
 namespace ros {
 namespace message_traits {
+// Checked<M>: M's own.
+template <typename M>
+struct MD5Sum<vsgrasp::Checked<M>> {
+  static const char* value() { return MD5Sum<M>::value(); }
+  static const char* value(const vsgrasp::Checked<M>&) { return MD5Sum<M>::value(); }
+};
+template <typename M>
+struct DataType<vsgrasp::Checked<M>> {
+  static const char* value() { return DataType<M>::value(); }
+  static const char* value(const vsgrasp::Checked<M>&) { return DataType<M>::value(); }
+};
+template <typename M>
+struct Definition<vsgrasp::Checked<M>> {
+  static const char* value() { return Definition<M>::value(); }
+  static const char* value(const vsgrasp::Checked<M>&) { return Definition<M>::value(); }
+};
 // "*": instantiate<StampOnly>() accepts any message type; the callers check
 // the type from the connection first. Every type read this way starts with a
 // std_msgs/Header (seq, stamp, frame_id).
@@ -56,6 +161,14 @@ struct Definition<vsgrasp::StampOnly> {
 };
 }  // namespace message_traits
 namespace serialization {
+template <typename M>
+struct Serializer<vsgrasp::Checked<M>> {
+  template <typename Stream>
+  inline static void read(Stream& stream, vsgrasp::Checked<M>& m) {
+    vsgrasp::checkLayout(static_cast<const M*>(nullptr), stream.getData(), stream.getLength());
+    ros::serialization::deserialize(stream, static_cast<M&>(m));
+  }
+};
 template <>
 struct Serializer<vsgrasp::StampOnly> {
   template <typename Stream>
@@ -159,7 +272,7 @@ struct BagFrameSource::Impl {
     guarded(at(topic), [&] {
       rosbag::View v(bag, rosbag::TopicQuery(topic));
       for (const rosbag::MessageInstance& mi : v) {
-        const auto m = mi.instantiate<sensor_msgs::CameraInfo>();
+        const auto m = mi.instantiate<Checked<sensor_msgs::CameraInfo>>();
         if (!m) throw Error(at(topic) + ": CameraInfo of another message version (md5sum " + mi.getMD5Sum() + ")");
         infos.push_back({m->header.stamp, toIntrinsics(*m, at(topic) + " at " + stampText(m->header.stamp))});
       }
@@ -254,7 +367,7 @@ struct BagFrameSource::Impl {
     const std::string what_topic = at(cloud_topic);
     return guarded(what_topic, [&]() -> std::optional<RgbdFrame> {
       if (it == view->end()) return std::nullopt;
-      const auto m = it->instantiate<sensor_msgs::PointCloud2>();
+      const auto m = it->instantiate<Checked<sensor_msgs::PointCloud2>>();
       if (!m) throw Error(what_topic + ": PointCloud2 of another message version (md5sum " + it->getMD5Sum() + ")");
       const std::string what = what_topic + " at " + stampText(m->header.stamp);
       RgbdFrame f;
@@ -278,8 +391,8 @@ struct BagFrameSource::Impl {
     if (next >= pairs.size()) return std::nullopt;
     const rosbag::MessageInstance& cm = color_msgs[pairs[next].first];
     const rosbag::MessageInstance& dm = depth_msgs[pairs[next].second];
-    const auto d = guarded(at(depth_topic), [&] { return dm.instantiate<sensor_msgs::Image>(); });
-    const auto c = guarded(at(color_topic), [&] { return cm.instantiate<sensor_msgs::Image>(); });
+    const auto d = guarded(at(depth_topic), [&] { return dm.instantiate<Checked<sensor_msgs::Image>>(); });
+    const auto c = guarded(at(color_topic), [&] { return cm.instantiate<Checked<sensor_msgs::Image>>(); });
     if (!d) throw Error(at(depth_topic) + ": Image of another message version (md5sum " + dm.getMD5Sum() + ")");
     if (!c) throw Error(at(color_topic) + ": Image of another message version (md5sum " + cm.getMD5Sum() + ")");
     const std::string dwhat = at(depth_topic) + " at " + stampText(d->header.stamp);
