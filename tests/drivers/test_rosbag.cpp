@@ -159,6 +159,14 @@ std::string fileBytes(const std::string& path) {
 void writeBytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
 }
+// Writes `good` patched by `patch` to `path`; returns the time, from which an open is timed.
+template <class Patch>
+std::chrono::steady_clock::time_point writePatched(const std::string& path, const std::string& good, Patch patch) {
+  std::string b = good;
+  patch(b);
+  writeBytes(path, b);
+  return std::chrono::steady_clock::now();
+}
 std::uint32_t u32At(const std::string& b, std::size_t at) {
   std::uint32_t v;
   std::memcpy(&v, b.data() + at, 4);  // little-endian, as on every machine we build for
@@ -400,12 +408,7 @@ TEST_F(RosBag, CorruptLengthsAndIndexPosAreQuickErrorsNamingFileByteAndField) {
   const std::size_t index = recordEnd(good, chunk);       // its first index data record
   const std::size_t index_pos_value = good.find("index_pos=") + 10;
   const std::string bad = dir / "bad.bag";
-  auto corrupt = [&](auto patch) {
-    std::string b = good;
-    patch(b);
-    writeBytes(bad, b);
-    return std::chrono::steady_clock::now();
-  };
+  auto corrupt = [&](auto patch) { return writePatched(bad, good, patch); };
   auto seconds = [](auto t0) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   const std::string at_chunk = "chunk or index data record at byte " + std::to_string(chunk);
   const std::string at_index = "chunk or index data record at byte " + std::to_string(index);
@@ -499,12 +502,7 @@ TEST_F(RosBag, CompressedChunkIndexOffsetsInsideARecordAndBadChunkDataAreQuickEr
     ASSERT_LT(offset, size);
 
     const std::string bad = dir / "bad.bag";
-    auto corrupt = [&](auto patch) {
-      std::string b = good;
-      patch(b);
-      writeBytes(bad, b);
-      return std::chrono::steady_clock::now();
-    };
+    auto corrupt = [&](auto patch) { return writePatched(bad, good, patch); };
     const std::string at_index = "index data record at byte " + std::to_string(index);
     const std::string in_chunk = "in the " + std::string(name) + " chunk record at byte " + std::to_string(chunk);
     const std::string at_chunk = "chunk record at byte " + std::to_string(chunk);

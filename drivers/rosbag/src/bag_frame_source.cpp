@@ -417,15 +417,21 @@ struct BagFrameSource::Impl {
   }
 };
 
-BagFrameSource::BagFrameSource(const std::string& path, const std::string& topic_spec) : impl_(std::make_unique<Impl>()) {
-  Impl& b = *impl_;
-  b.path = path;
+BagFrameSource::BagFrameSource(const std::string& path, const std::string& topic_spec) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(path + ": no such file");
   if (!fs::is_regular_file(path, ec)) throw Error(path + ": not a ROS bag file (a folder?)");
   // rosbag trusts the file's lengths and offsets (a corrupt one makes it
   // allocate gigabytes or read outside its buffers): ours are checked first.
   checkBagStructure(path);
+  // A rosbag::Bag loads its encryption plugin (pluginlib: librosbag_default_encryption_plugins,
+  // gpgme) when constructed and unloads it when destroyed, ~80 ms a bag: one Bag kept for the
+  // process keeps the library loaded, and none is made for a file that failed the check.
+  static const rosbag::Bag* const keeps_the_plugin_loaded = new rosbag::Bag;
+  (void)keeps_the_plugin_loaded;
+  impl_ = std::make_unique<Impl>();
+  Impl& b = *impl_;
+  b.path = path;
   try {
     b.bag.open(path, rosbag::bagmode::Read);
     rosbag::View all(b.bag);
