@@ -203,6 +203,13 @@ std::string siblingInfoTopic(const std::string& topic) {
 
 std::string normalisedTopic(const std::string& t) { return !t.empty() && t[0] != '/' ? "/" + t : t; }
 
+// a - b in seconds. ros::Time's own subtraction throws std::runtime_error when the
+// difference leaves a 32-bit Duration (stamps from a file can be anything); the
+// stamps' nanoseconds fit an int64.
+double secondsBetween(const ros::Time& a, const ros::Time& b) {
+  return double(std::int64_t(a.toNSec()) - std::int64_t(b.toNSec())) * 1e-9;
+}
+
 struct StampedInfo {
   ros::Time stamp;
   PinholeIntrinsics k;
@@ -214,7 +221,7 @@ const StampedInfo& nearestInfo(const std::vector<StampedInfo>& infos, const ros:
   auto it = std::lower_bound(infos.begin(), infos.end(), t,
                              [](const StampedInfo& i, const ros::Time& s) { return i.stamp < s; });
   if (it == infos.end()) return infos.back();
-  if (it != infos.begin() && (t - std::prev(it)->stamp) < (it->stamp - t)) return *std::prev(it);
+  if (it != infos.begin() && secondsBetween(t, std::prev(it)->stamp) < secondsBetween(it->stamp, t)) return *std::prev(it);
   return *it;
 }
 
@@ -339,7 +346,7 @@ struct BagFrameSource::Impl {
     };
     const std::vector<Stamped> c = stamps(color, color_msgs), d = stamps(depth, depth_msgs);
     std::vector<double> steps;
-    for (std::size_t i = 1; i < d.size(); ++i) steps.push_back((d[i].first - d[i - 1].first).toSec());
+    for (std::size_t i = 1; i < d.size(); ++i) steps.push_back(secondsBetween(d[i].first, d[i - 1].first));
     double period = 1.0 / 30.0;
     if (!steps.empty()) {
       std::nth_element(steps.begin(), steps.begin() + long(steps.size() / 2), steps.end());
@@ -353,7 +360,7 @@ struct BagFrameSource::Impl {
       double best_dt = tolerance_s;
       for (auto cand : {it, it == c.begin() ? c.end() : std::prev(it)}) {
         if (cand == c.end()) continue;
-        const double dt = std::abs((cand->first - depth_msg.first).toSec());
+        const double dt = std::abs(secondsBetween(cand->first, depth_msg.first));
         if (dt <= best_dt) best = &*cand, best_dt = dt;
       }
       if (best)
