@@ -432,10 +432,8 @@ BagFrameSource::BagFrameSource(const std::string& path, const std::string& topic
   // allocate gigabytes or read outside its buffers): ours are checked first.
   checkBagStructure(path);
   // A rosbag::Bag loads its encryption plugin (pluginlib: librosbag_default_encryption_plugins,
-  // gpgme) when constructed and unloads it when destroyed, ~80 ms a bag: one Bag kept for the
-  // process keeps the library loaded, and none is made for a file that failed the check.
-  static const rosbag::Bag* const keeps_the_plugin_loaded = new rosbag::Bag;
-  (void)keeps_the_plugin_loaded;
+  // gpgme) when constructed and unloads it when destroyed, ~80 ms a bag: none is made for a
+  // file that failed the check.
   impl_ = std::make_unique<Impl>();
   Impl& b = *impl_;
   b.path = path;
