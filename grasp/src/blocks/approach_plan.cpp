@@ -8,6 +8,13 @@
 
 namespace vsgrasp {
 
+namespace {
+// How far along the fingers the object's axis lies from the palm.
+double graspDepth(double radius_m, const GraspConfig& c, const GripperGeometry& g) {
+  return std::min(radius_m + c.palm_clearance_m, g.finger_length_m - 0.01);
+}
+}  // namespace
+
 Eigen::Isometry3d graspPose(const Eigen::Vector3d& axis_point, double centre_z, double radius_m, const GraspConfig& c,
                             const GripperGeometry& g) {
   Eigen::Vector3d a(axis_point.x(), axis_point.y(), 0);  // approach: from the base towards the object
@@ -19,7 +26,7 @@ Eigen::Isometry3d graspPose(const Eigen::Vector3d& axis_point, double centre_z, 
   T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
   // The object's axis lies grasp_depth along the fingers, at the grasp-centre height.
   const Eigen::Vector3d axis_at_height(axis_point.x(), axis_point.y(), centre_z);
-  const double depth = std::min(radius_m + c.palm_clearance_m, g.finger_length_m - 0.01);
+  const double depth = graspDepth(radius_m, c, g);
   T.translation() = axis_at_height - a * depth;
   return T;
 }
@@ -44,8 +51,7 @@ void ApproachPlan::plan(const Eigen::Vector3d& object, const ObjectSpec& spec) {
   const double fine = c_.enclosing_spacing_per_slack * slack;
   if (!c_.servo_while_moving && c_.enclosing_spacing_per_slack > 0 && slack > 0 && fine < c_.stop_spacing_m) {
     // The fingertips pass the object's near side f_l - depth + r before the grasp.
-    const double depth = std::min(radius + c_.palm_clearance_m, g_.finger_length_m - 0.01);
-    enclosing_m = std::min(pre, g_.finger_length_m - depth + radius);
+    enclosing_m = std::min(pre, g_.finger_length_m - graspDepth(radius, c_, g_) + radius);
     const int coarse = pre > enclosing_m + 1e-9 ? int(std::ceil((pre - enclosing_m) / c_.stop_spacing_m - 1e-9)) : 0;
     for (int k = 0; k < coarse; ++k) backs.push_back(pre - (pre - enclosing_m) * k / coarse);
     const int close = std::max(1, int(std::ceil(enclosing_m / fine - 1e-9)));
