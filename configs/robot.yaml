@@ -11,7 +11,7 @@ gripper:                            # paper Eq. (FingerPosWithMargin)
   finger_thickness_m: 0.015         # m, f_t
   finger_length_m: 0.060            # m, f_l
   max_opening_m: 0.110              # m, inner opening fully open
-  max_error_m: 0.040                # m, epsilon: margin of the finger spaces E1/E2
+  max_error_m: 0.040                # m, [0, 0.3], epsilon: margin of the finger spaces E1/E2 where no method profile applies (vsgrasp view); grasp, trials and ros use the profile's track.epsilon_m
 pan_tilt:
   pan_axis_in_base_m: [-0.10, 0.55, 0.65] # m, the pan joint on its (vertical) axis, 55 cm left of the arm
   tilt_height_m: 0.05               # m, tilt axis above the pan joint, [0, 1]

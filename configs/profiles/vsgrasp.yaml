@@ -3,8 +3,10 @@
 # else comes from the other configs. Every field is required (loader: grasp/src/method_profile.cpp).
 name: vsgrasp                         # text, recorded in the run and in results.json / report.md
 track:                                # the gripper track (VGG), paper section VI
-  finger_spaces: shifted_by_offset    # at_estimate (paper: E1/E2 at the controller's gripper estimate, margin epsilon = robot.yaml gripper.max_error_m) | shifted_by_offset (ours: ... moved by the last tracked offset, track minus estimate)
+  finger_spaces: shifted_by_offset    # at_estimate (paper: E1/E2 at the controller's gripper estimate, margin epsilon = track.epsilon_m) | shifted_by_offset (ours: ... moved by the last tracked offset, track minus estimate)
   search_margin: growing              # constant (paper: epsilon) | growing (ours: fingers unseen longer than grasp.yaml track.unseen_before_search_s, the margin grows by perception.yaml gripper.search_growth_m_s up to max_search_margin_m)
+  finger_position: seen_faces         # pixel_mean (paper: the average of the finger's remaining pixels) | seen_faces (ours: that mean less the offset of the faces the camera sees, and placed f_l/2 behind the seen tip: only the near faces and the tips are seen, so the plain mean sits ~4-5 mm towards the camera and towards the tips)
+  epsilon_m: 0.040                    # m, [0, 0.3], epsilon, the finger spaces' margin: replaces robot.yaml gripper.max_error_m (ours: 4 cm, the largest model error the campaigns inject; paper: the arm's 3 cm)
 servo:                                # the approach's correction law, paper section VI
   mode: stop_and_look                 # while_moving (paper: every frame the track is confident, a proportional correction of the requested position, servo.gain of the seen error, as the arm moves; one move from the pre-grasp stop to the grasp) | stop_and_look (ours: corrections only at rest, after servo.settle_frames, at stops approach.stop_spacing_m apart). Both stop and wait while the track's std exceeds servo.max_uncertainty_m
 camera:                               # where the pan-tilt stands (paper section I: "above the basis of the arm")

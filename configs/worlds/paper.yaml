@@ -14,9 +14,13 @@
 #   (sigma 11.6 mm, mean 19.1 mm, mean + 3 std 43.5 mm): 10 % of moves beyond
 #   3 cm is not "about 3 cm", and its NVGG at 0 mm failed 5 of 50 where the paper's
 #   arm failed none. The harsh world keeps the mean reading (mean |e| = 30 mm).
-# - epsilon = 4 cm is "the maximal error" of the arm (the margin of the finger
-#   spaces E1/E2): the error is clipped to that length, so no move misses by more
-#   (with sigma = 7.7 mm that is 5.2 sigma: the clip almost never acts).
+# - epsilon, "the maximal error" of the arm (section VI), is the same 3 cm: the error
+#   is clipped to that length, so no move misses by more (with sigma = 7.7 mm that is
+#   3.9 sigma: the clip acts on about 0.4 % of moves). The paper profile's finger-space
+#   margin is this epsilon (profiles/paper.yaml track.epsilon_m). Until 2026-12-18 both
+#   were 4 cm, the length of the injected model error, which the paper never gives as
+#   epsilon; with E1/E2 4 cm wide of the estimate, a 4 cm model error never took the
+#   fingers out of them and the paper's 14 % "gripper lost" at 40 mm never happened.
 # - "not repeatable": the fresh error renews over moves as in the harsh world;
 #   a small drift (1 mm steps, bounded at 5 mm) models the slow part.
 # - outcomes (section VII): an object lifted is a success, whatever happened to
@@ -31,7 +35,7 @@ arm_error:                            # the low-accuracy arm
   drift_step_m: 0.001                 # m, [0, 0.1], per-move step of the slow drift (bounded random walk)
   drift_max_m: 0.005                  # m, [0, 0.2], bound of the drift
   correlation_length_m: 0.15          # m, [0.001, 10], move length over which the error renews (rho = exp(-(d/L)^2))
-  max_error_m: 0.040                  # m, [0, 1], the error vector is clipped to this length (epsilon; 0 = unbounded)
+  max_error_m: 0.030                  # m, [0, 1], the error vector is clipped to this length (epsilon; 0 = unbounded)
   seed: 1                             # [0, 2^31), error generator seed (a trial's seed is added)
 judge:                                # how a trial's outcome is judged (the paper's definitions)
   touched_by: gripper                 # gripper | arm: what counts as touching the object before closing

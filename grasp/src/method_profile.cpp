@@ -13,6 +13,8 @@ MethodProfile parseMethodProfile(const ConfigNode& root) {
   const ConfigNode tr = root.child("track");
   p.finger_spaces_at_estimate = tr.choice("finger_spaces", {"at_estimate", "shifted_by_offset"}) == "at_estimate";
   p.constant_search_margin = tr.choice("search_margin", {"constant", "growing"}) == "constant";
+  p.finger_position_pixel_mean = tr.choice("finger_position", {"pixel_mean", "seen_faces"}) == "pixel_mean";
+  p.epsilon_m = tr.number("epsilon_m", 0.0, 0.3);  // the range robot.yaml's gripper.max_error_m takes
   tr.rejectUnknownKeys();
   const ConfigNode sv = root.child("servo");
   p.servo_while_moving = sv.choice("mode", {"while_moving", "stop_and_look"}) == "while_moving";
@@ -37,7 +39,9 @@ void applyMethodProfile(const MethodProfile& p, GraspConfig& c, RobotModel& robo
   c.finger_spaces_at_estimate = p.finger_spaces_at_estimate;
   c.constant_search_margin = p.constant_search_margin;
   c.servo_while_moving = p.servo_while_moving;
+  c.finger_position_pixel_mean = p.finger_position_pixel_mean;
   robot.pan_tilt.pan_axis_in_base = p.pan_axis_in_base_m;
+  robot.gripper.max_error_m = p.epsilon_m;
 }
 
 }  // namespace vsgrasp

@@ -137,6 +137,8 @@ FingerDetection GripperDetector::finger(const pcl::PointCloud<pcl::PointXYZRGBA>
     along.push_back(p.dot(z_G));
   }
   f.position_in_camera = sum / best_area;
+  f.detected = true;
+  if (!p_.correct_seen_faces) return f;  // the paper: the average of the remaining pixels
   // Only the faces towards the camera are seen, so the mean sits up to half the
   // finger's width or thickness towards the camera (~5 mm from the sim's mount).
   const Eigen::Vector3d half(g_.finger_width_m / 2, g_.finger_thickness_m / 2, g_.finger_length_m / 2);
@@ -152,7 +154,6 @@ FingerDetection GripperDetector::finger(const pcl::PointCloud<pcl::PointXYZRGBA>
   const double q5 = along[k], tip = q5 - (q95 - q5) * 0.05 / 0.90;
   const double centre_along = tip + g_.finger_length_m / 2;
   f.position_in_camera += z_G * (centre_along - f.position_in_camera.dot(z_G));
-  f.detected = true;
   return f;
 }
 

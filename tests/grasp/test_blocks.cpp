@@ -518,9 +518,10 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   EXPECT_EQ(paper.name, "paper");
   EXPECT_EQ(ours.name, "vsgrasp");
   EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin && paper.servo_while_moving &&
-              paper.home_facing_placement && paper.elbow_preference);  // the arm's redundancy: see paper.yaml
+              paper.finger_position_pixel_mean && paper.home_facing_placement &&
+              paper.elbow_preference);  // the arm's redundancy: see paper.yaml
   EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin || ours.servo_while_moving ||
-               ours.home_facing_placement || !ours.elbow_preference);
+               ours.finger_position_pixel_mean || ours.home_facing_placement || !ours.elbow_preference);
   // Ours keeps robot.yaml's mount (the scene's); the paper's camera stands above the arm's base.
   EXPECT_TRUE(ours.pan_axis_in_base_m.isApprox(robot().pan_tilt.pan_axis_in_base, 0));
   EXPECT_NEAR(paper.pan_axis_in_base_m.y(), 0.0, 1e-12);
@@ -528,32 +529,46 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   GraspConfig c = config();
   RobotModel rm = robot();
   applyMethodProfile(ours, c, rm);
-  EXPECT_FALSE(c.finger_spaces_at_estimate || c.constant_search_margin || c.servo_while_moving);
+  EXPECT_FALSE(c.finger_spaces_at_estimate || c.constant_search_margin || c.servo_while_moving ||
+               c.finger_position_pixel_mean);
+  EXPECT_TRUE(GripperTrack::withFingerPosition({}, c).correct_seen_faces);
   applyMethodProfile(paper, c, rm);
-  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.servo_while_moving);
+  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.servo_while_moving &&
+              c.finger_position_pixel_mean);
+  EXPECT_FALSE(GripperTrack::withFingerPosition({}, c).correct_seen_faces);
   EXPECT_TRUE(rm.pan_tilt.pan_axis_in_base.isApprox(paper.pan_axis_in_base_m, 0));
+  // Epsilon, the finger spaces' margin, is the profile's: the paper's arm accuracy (3 cm), ours 4 cm.
+  EXPECT_DOUBLE_EQ(rm.gripper.max_error_m, paper.epsilon_m);
+  EXPECT_LT(paper.epsilon_m, ours.epsilon_m);
+  applyMethodProfile(ours, c, rm);
+  EXPECT_DOUBLE_EQ(rm.gripper.max_error_m, ours.epsilon_m);
   // A path works as well as a name (ablation profiles written by scripts).
   EXPECT_EQ(loadMethodProfile(kConfigs + "/profiles/paper.yaml", "/nowhere").name, "paper");
 }
 
 TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
   const std::string yaml = slurp(kConfigs + "/profiles/paper.yaml");
-  for (const char* field : {"name", "finger_spaces", "search_margin", "mode", "pan_axis_in_base_m", "home",
-                            "elbow_preference"}) {
+  for (const char* field : {"name", "finger_spaces", "search_margin", "finger_position", "epsilon_m", "mode",
+                            "pan_axis_in_base_m", "home", "elbow_preference"}) {
     vsgrasp::test::TempDir dir;
     std::string cut = yaml;
     const std::size_t at = cut.find(std::string(field) + ":");
     ASSERT_NE(at, std::string::npos) << field;
-    cut.erase(at, cut.find('\n', at) - at + 1);
+    const std::size_t line = cut.rfind('\n', at) + 1;  // the whole line, indentation too
+    cut.erase(line, cut.find('\n', at) - line + 1);
     std::ofstream(dir / "p.yaml") << cut;
-    // arm's only field gone leaves `arm:` empty: then the map itself is missing.
-    EXPECT_ERROR_MENTIONS(loadMethodProfile(dir / "p.yaml", kConfigs), std::strcmp(field, "elbow_preference") ? field : "'arm'");
+    // The only field of servo or arm gone leaves the map empty: then the map itself is missing.
+    const char* named = !std::strcmp(field, "elbow_preference") ? "'arm'" : !std::strcmp(field, "mode") ? "'servo'" : field;
+    EXPECT_ERROR_MENTIONS(loadMethodProfile(dir / "p.yaml", kConfigs), named);
   }
   struct Bad {
     const char *from, *to, *field;
   };
   for (const Bad& b : {Bad{"mode: while_moving", "mode: sometimes", "servo.mode"},
                        Bad{"finger_spaces: at_estimate", "finger_spaces: near", "track.finger_spaces"},
+                       Bad{"epsilon_m: 0.030", "epsilon_m: 0.5", "track.epsilon_m"},
+                       Bad{"finger_position: pixel_mean", "finger_position: median", "track.finger_position"},
+                       Bad{"epsilon_m: 0.030", "epsilon_m: -0.01", "track.epsilon_m"},
                        Bad{"[-0.10, 0.0, 0.65]", "[-0.10, 9.0, 0.65]", "camera.pan_axis_in_base_m"},
                        Bad{"elbow_preference: true", "elbow_preference: perhaps", "arm.elbow_preference"},
                        Bad{"home: facing_placement", "home: facing_placement\n  extra: 1", "camera.extra"}}) {

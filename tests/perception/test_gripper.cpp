@@ -138,6 +138,20 @@ TEST(GripperDetector, EachFingerCentreIsFoundAcrossTheFingerFromWhereverTheCamer
                                                          << ": off by " << 1000 * (found - want).transpose() << " mm";
       EXPECT_LT(std::abs(found.z() - want.z()), 0.002) << "finger " << i + 1 << ", camera at " << eye.transpose() << ": along by " << 1000 * (found.z() - want.z()) << " mm";
     }
+    // The paper's finger position (the plain mean of the seen points, the paper profile's
+    // track.finger_position: pixel_mean) sits across the finger towards the camera.
+    GripperTrackerParams plain = params();
+    plain.correct_seen_faces = false;
+    const GripperObservation m = GripperDetector(plain, g).detect(s.cloud(k), k, T_cg, 0.11);
+    for (int i = 0; i < 2; ++i) {
+      ASSERT_TRUE(m.fingers[i].detected);
+      const Eigen::Vector3d corrected = truth.inverse() * (s.T_base_camera * o.fingers[i].position_in_camera);
+      const Eigen::Vector3d mean = truth.inverse() * (s.T_base_camera * m.fingers[i].position_in_camera);
+      const Eigen::Vector3d to_eye = truth.inverse() * eye - mean;
+      const Eigen::Vector2d shift = (mean - corrected).head<2>();
+      EXPECT_GT(shift.norm(), 0.002) << "finger " << i + 1 << ", camera at " << eye.transpose();
+      EXPECT_GT(shift.dot(to_eye.head<2>().normalized()), 0.0) << "finger " << i + 1 << ", camera at " << eye.transpose();
+    }
   }
 }
 

@@ -200,7 +200,7 @@ TEST(SimWorld, WorldsAreLoadedFieldByField) {
   EXPECT_DOUBLE_EQ(p.arm_error.sigma_m, 0.0077);
   EXPECT_DOUBLE_EQ(p.arm_error.drift_step_m, 0.001);
   EXPECT_DOUBLE_EQ(p.arm_error.drift_max_m, 0.005);
-  EXPECT_DOUBLE_EQ(p.arm_error.max_error_m, 0.040);
+  EXPECT_DOUBLE_EQ(p.arm_error.max_error_m, 0.030);
   EXPECT_EQ(p.judge.touched_by, JudgeParams::Toucher::Gripper);
   EXPECT_FALSE(p.judge.knock_over_fails);
   // The world changes nothing else of the cell.
@@ -216,7 +216,7 @@ TEST(SimWorld, BadWorldsAreNamed) {
   const std::pair<const char*, const char*> cases[] = {
       {"sigma_m: 0.0077", "sigma_m: -0.01"},          {"drift_step_m: 0.001", "drift_step_m: 0.5"},
       {"drift_max_m: 0.005", "drift_max_m: 0.3"},     {"correlation_length_m: 0.15", "correlation_length_m: 0"},
-      {"max_error_m: 0.040", "max_error_m: 2"},       {"seed: 1", "seed: -1"},
+      {"max_error_m: 0.030", "max_error_m: 2"},       {"seed: 1", "seed: -1"},
       {"touched_by: gripper", "touched_by: elbow"},   {"knock_over_fails: false", "knock_over_fails: maybe"},
       {"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},    {"max_push_m: 0.06", "max_push_m: 0"}};
   for (const auto& [from, to] : cases) {

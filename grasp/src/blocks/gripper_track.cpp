@@ -5,7 +5,12 @@
 namespace vsgrasp {
 
 GripperTrack::GripperTrack(const GripperTrackerParams& p, const GripperGeometry& g, const GraspConfig& c)
-    : detector_(p, g), kalman_(p), c_(c), centre_(graspCentreInGripper(g)) {}
+    : detector_(withFingerPosition(p, c), g), kalman_(p), c_(c), centre_(graspCentreInGripper(g)) {}
+
+GripperTrackerParams GripperTrack::withFingerPosition(GripperTrackerParams p, const GraspConfig& c) {
+  p.correct_seen_faces = !c.finger_position_pixel_mean;
+  return p;
+}
 
 void GripperTrack::reset() {
   offset_.setZero();

@@ -48,6 +48,7 @@ struct GraspConfig {
   bool finger_spaces_at_estimate{};  // E1/E2 at the controller's estimate, not shifted by the tracked offset
   bool constant_search_margin{};     // the finger spaces' margin stays epsilon however long the fingers are unseen
   bool servo_while_moving{};         // a proportional correction every confident frame as the arm moves, no stops between
+  bool finger_position_pixel_mean{}; // a finger at the mean of its superpixel's points, without the seen-faces correction
 };
 GraspConfig loadGraspConfig(const std::string& grasp_yaml);  // throws naming file and field
 

@@ -3,7 +3,7 @@
 // method as written ("paper") and ours with its extensions ("vsgrasp", the
 // default). Data, not code: an ablation is a profile file a script writes.
 // The grasp-task switches go into GraspConfig (the blocks read them from there);
-// the mount goes into the robot model; the simulation takes the mount, the
+// the mount and epsilon go into the robot model; the simulation takes the mount, the
 // pan-tilt home and the elbow preference (runSimTrial).
 #include <Eigen/Core>
 #include <string>
@@ -18,6 +18,8 @@ struct MethodProfile {
   std::string source;  // the file it came from
   bool finger_spaces_at_estimate{};  // track.finger_spaces: at_estimate (paper) | shifted_by_offset
   bool constant_search_margin{};     // track.search_margin: constant (paper) | growing
+  bool finger_position_pixel_mean{}; // track.finger_position: pixel_mean (paper) | seen_faces
+  double epsilon_m{};                // track.epsilon_m: the finger spaces' margin, replaces robot.yaml gripper.max_error_m
   bool servo_while_moving{};         // servo.mode: while_moving (paper) | stop_and_look
   Eigen::Vector3d pan_axis_in_base_m = Eigen::Vector3d::Zero();  // camera.pan_axis_in_base_m
   bool home_facing_placement{};      // camera.home: facing_placement (computed) | sim_yaml
@@ -32,7 +34,7 @@ constexpr const char* kDefaultProfile = "vsgrasp";
 MethodProfile loadMethodProfile(const std::string& name_or_path, const std::string& config_dir);
 MethodProfile parseMethodProfile(const ConfigNode& root);
 
-// The profile's task switches into the config, its mount into the robot model.
+// The profile's task switches into the config, its mount and epsilon into the robot model.
 void applyMethodProfile(const MethodProfile& p, GraspConfig& c, RobotModel& robot);
 
 }  // namespace vsgrasp

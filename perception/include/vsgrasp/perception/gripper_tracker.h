@@ -32,6 +32,10 @@ struct GripperTrackerParams {
   // only both fingers at the expected distance count while it is wider than epsilon.
   double search_growth_m_s = 0.03;
   double max_search_margin_m = 0.08;
+  // Our extension: correct a finger's mean for the faces the camera sees and place it
+  // f_l / 2 behind its seen tip (FingerDetection). false: the paper's "average of the
+  // remaining pixels". Set by the method profile (track.finger_position), not perception.yaml.
+  bool correct_seen_faces = true;
   void validate() const;
 };
 GripperTrackerParams parseGripperTrackerParams(const ConfigNode& section);
@@ -41,7 +45,8 @@ struct FingerDetection {
   bool detected = false;
   // Centre of the finger: across it, the superpixel's mean less the offset of a
   // box's visible faces towards the camera (visibleBoxCentroidOffset); along it,
-  // f_l / 2 behind its tip (5th percentile along z_G).
+  // f_l / 2 behind its tip (5th percentile along z_G). Without correct_seen_faces:
+  // the superpixel's mean.
   Eigen::Vector3d position_in_camera = Eigen::Vector3d::Zero();
   int pixels = 0;            // of the largest superpixel
   int candidate_pixels = 0;  // points that passed the finger-space filter

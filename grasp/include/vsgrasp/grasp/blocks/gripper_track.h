@@ -54,6 +54,8 @@ struct TrackOutput {
 class GripperTrack {
  public:
   GripperTrack(const GripperTrackerParams& p, const GripperGeometry& g, const GraspConfig& c);
+  // The detector's parameters with the profile's finger position (GraspConfig::finger_position_pixel_mean).
+  static GripperTrackerParams withFingerPosition(GripperTrackerParams p, const GraspConfig& c);
   void reset();  // a new task: nothing tracked, no offset, no debug events given
   // Starts the Kalman filter at the controller's grasp centre (the approach begins).
   void start(const Eigen::Vector3d& grasp_centre, double stamp_s, double t_s);
