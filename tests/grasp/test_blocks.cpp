@@ -647,6 +647,47 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   EXPECT_EQ(s.step(there).action, ServoAction::Close);
 }
 
+TEST(VisualServo, PaperGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest) {
+  // The paper's servo at a stop before the last; the track sees the gripper 4 cm off the
+  // estimate. The arm takes the first request, then refuses the next one reach_attempts times
+  // (out of reach). Without giving up here it would stand at this stop until the timeout.
+  const GraspConfig c = paperConfig();
+  VisualServo s(c, true);
+  s.reset();
+  const Eigen::Vector3d offset(-0.04, 0, 0);
+  ServoInput in = at({0.40, 0.0, 0.15}, {0.60, 0, 0.1});
+  in.nominal = in.gripper + offset;
+  in.stop_pose.translation() = in.target;
+  in.commanded_pose = in.stop_pose;
+  const double dt = 1.0 / 30;
+  in.t_s = 1.0;
+  ASSERT_EQ(s.step(in).action, ServoAction::None);
+  in.t_s += dt;
+  ServoCommand cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo);
+  const Eigen::Vector3d taken = cmd.pose.translation() - in.stop_pose.translation();
+  ASSERT_GT(taken.norm(), 0.0);
+  s.accepted();
+  in.commanded_pose = cmd.pose;
+  in.t_s += dt;
+  ASSERT_EQ(s.step(in).action, ServoAction::MoveTo);
+  for (int k = 1; k < c.reach_attempts; ++k) ASSERT_EQ(s.refused().action, ServoAction::MoveTo) << "attempt " << k;
+  ASSERT_EQ(s.refused().action, ServoAction::None) << "after reach_attempts tries";
+  in.t_s += dt;
+  cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::NextStop) << "the error is far beyond the stop's tolerance, yet on to the next";
+  EXPECT_TRUE(cmd.correction.isApprox(taken, 1e-12)) << cmd.correction.transpose() << " vs " << taken.transpose();
+  // The next stop starts afresh: its first refused request does not skip it.
+  in.t_s += dt;
+  ASSERT_EQ(s.step(in).action, ServoAction::MoveTo);
+  // At the last stop there is nothing to go on to: the next frame tries again.
+  in.last_stop = true;
+  in.previous_stop_pose = in.stop_pose;
+  for (int k = 0; k < c.reach_attempts; ++k) s.refused();
+  in.t_s += dt;
+  EXPECT_EQ(s.step(in).action, ServoAction::MoveTo);
+}
+
 TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
   // A lagging arm: every frame its estimate covers only 10 % of the way to the request,
   // and the real gripper is 3 cm off that estimate. A law that adds gain * (target - seen)

@@ -12,7 +12,7 @@ void VisualServo::reset() {
   sent_.setZero();
   last_t_s_ = -1;
   lead_m_ = 0;
-  stopped_ = false;
+  stopped_ = out_of_reach_here_ = false;
 }
 
 ServoCommand VisualServo::step(const ServoInput& in) {
@@ -97,12 +97,22 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in, double dt) {
   // request still leading there would grasp that much short along the fingers.
   const Eigen::Vector3d e = in.target - in.gripper;
   const double tolerance = in.last_stop ? c_.tolerance_m : c_.waypoint_tolerance_m;
+  if (out_of_reach_here_ && !in.last_stop) {
+    // The correction cannot be taken here: on with the part the arm took. The filter keeps
+    // the whole seen offset, so the rest is tried again from the next stop's requests.
+    out_of_reach_here_ = false;
+    cmd.error_m = e.norm();
+    cmd.action = ServoAction::NextStop;
+    cmd.correction = sent_;
+    stopped_ = false;
+    return cmd;
+  }
   if (e.norm() <= tolerance && led_there) {
     cmd.error_m = e.norm();
     cmd.action = in.last_stop ? ServoAction::Close : ServoAction::NextStop;
     cmd.correction = correction_;
     sent_ = correction_;  // the next stop goes out with it
-    stopped_ = false;
+    stopped_ = out_of_reach_here_ = false;
     return cmd;
   }
   step_ = correction_ - sent_;
@@ -125,6 +135,7 @@ ServoCommand VisualServo::refused() {
   ServoCommand cmd;
   if (++attempt_ >= c_.reach_attempts) {
     corrections_here_ = c_.max_corrections;  // no more at this stop
+    out_of_reach_here_ = c_.servo_while_moving;
     return cmd;
   }
   step_ *= 0.5;

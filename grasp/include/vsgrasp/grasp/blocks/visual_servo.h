@@ -20,7 +20,9 @@
 // not requested at once: the request leads the arm there from the previous stop at that
 // speed, advancing only on confident frames (it waits with the arm), so the correction
 // acts along the move (leadsTheLastStop: the task does not command that stop itself). On to the next stop within its tolerance (keeping the correction),
-// close within tolerance_m at the last one. No settle frames, no max_corrections.
+// close within tolerance_m at the last one. No settle frames, no max_corrections. A correction the arm
+// refuses reach_attempts times at a stop before the last: on to the next stop with the part the arm took
+// (as at rest; otherwise the arm would stand at that stop, requests refused, until the timeout).
 #include <Eigen/Geometry>
 
 #include "vsgrasp/grasp/grasp_config.h"
@@ -89,6 +91,7 @@ class VisualServo {
   double last_t_s_ = -1;
   double lead_m_ = 0;  // how far the request has led from the previous stop towards the last one
   bool stopped_ = false;  // servo_while_moving: the arm was stopped on uncertainty, the request must go out again
+  bool out_of_reach_here_ = false;  // servo_while_moving: reach_attempts used up at this stop
   int corrections_ = 0, waits_ = 0, unreachable_ = 0;
 };
 
