@@ -673,6 +673,12 @@ TEST(VisualServo, PaperGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest
   ASSERT_EQ(s.step(in).action, ServoAction::MoveTo);
   for (int k = 1; k < c.reach_attempts; ++k) ASSERT_EQ(s.refused().action, ServoAction::MoveTo) << "attempt " << k;
   ASSERT_EQ(s.refused().action, ServoAction::None) << "after reach_attempts tries";
+  in.arm_moving = true;  // still on its way to this stop: no new request, and no corner cut to the next
+  for (int k = 0; k < 3; ++k) {
+    in.t_s += dt;
+    ASSERT_EQ(s.step(in).action, ServoAction::None);
+  }
+  in.arm_moving = false;  // there, as far as it could go
   in.t_s += dt;
   cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::NextStop) << "the error is far beyond the stop's tolerance, yet on to the next";

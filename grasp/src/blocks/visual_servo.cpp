@@ -98,8 +98,11 @@ ServoCommand VisualServo::whileMoving(const ServoInput& in, double dt) {
   const Eigen::Vector3d e = in.target - in.gripper;
   const double tolerance = in.last_stop ? c_.tolerance_m : c_.waypoint_tolerance_m;
   if (out_of_reach_here_ && !in.last_stop) {
-    // The correction cannot be taken here: on with the part the arm took. The filter keeps
-    // the whole seen offset, so the rest is tried again from the next stop's requests.
+    // The correction cannot be taken here: no more requests at this stop; once the arm is
+    // there (at rest), on with the part it took. Going on at once would cut the corner
+    // from wherever the arm is to the next stop. The filter keeps the whole seen offset,
+    // so the rest is tried again from the next stop's requests.
+    if (in.arm_moving) return cmd;
     out_of_reach_here_ = false;
     cmd.error_m = e.norm();
     cmd.action = ServoAction::NextStop;

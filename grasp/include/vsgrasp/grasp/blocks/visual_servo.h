@@ -21,8 +21,9 @@
 // speed, advancing only on confident frames (it waits with the arm), so the correction
 // acts along the move (leadsTheLastStop: the task does not command that stop itself). On to the next stop within its tolerance (keeping the correction),
 // close within tolerance_m at the last one. No settle frames, no max_corrections. A correction the arm
-// refuses reach_attempts times at a stop before the last: on to the next stop with the part the arm took
-// (as at rest; otherwise the arm would stand at that stop, requests refused, until the timeout).
+// refuses reach_attempts times at a stop before the last: no more requests there, and once the arm is at
+// rest, on to the next stop with the part it took (as the stop-and-look servo gives up at a stop; otherwise
+// the arm would stand at that stop, every request refused, until the timeout).
 #include <Eigen/Geometry>
 
 #include "vsgrasp/grasp/grasp_config.h"
