@@ -8,9 +8,10 @@
 #   figure is stated (ISO 9283: mean distance + 3 standard deviations of the attained
 #   positions). For a 3-D Gaussian of per-axis std sigma, |e| is chi(3) with mean
 #   1.596 sigma and std 0.673 sigma, so mean + 3 std = 3.616 sigma; 30 mm gives
-#   8.3 mm, and with the drift below sigma = 7.7 mm measures 29.9 mm
+#   8.3 mm, and with the drift below sigma = 7.7 mm measures 29.8 mm
 #   (`vsgrasp sim arm-error --world paper --moves 2000 --seed 7`: mean 13.1 mm,
-#   p90 20.3, max 30.4 with the clip below; max 36.3 with the 4 cm clip). Until 2026-12-17 the figure was read as the p90 of |e|
+#   p90 20.3, max 30.4 with the clip below; 29.9 and max 36.3 with the earlier
+#   4 cm clip). Until 2026-12-17 the figure was read as the p90 of |e|
 #   (sigma 11.6 mm, mean 19.1 mm, mean + 3 std 43.5 mm): 10 % of moves beyond
 #   3 cm is not "about 3 cm", and its NVGG at 0 mm failed 5 of 50 where the paper's
 #   arm failed none. The harsh world keeps the mean reading (mean |e| = 30 mm).
