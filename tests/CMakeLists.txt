@@ -34,7 +34,10 @@ vsgrasp_test(test_clouds
   clouds/test_config.cpp
   clouds/test_organise.cpp
   clouds/test_runtime.cpp
-  clouds/test_pcd_reader.cpp)
+  clouds/test_pcd_reader.cpp
+  clouds/test_crash_handler.cpp)
+# -rdynamic: the crash handler's tests look for an exported function's name in a backtrace.
+set_target_properties(test_clouds PROPERTIES ENABLE_EXPORTS ON)
 # pcl_io: PCL's own PCD writer and reader, to check ours against (test_pcd_reader.cpp).
 target_link_libraries(test_clouds PRIVATE vsgrasp_clouds opencv_imgcodecs ${PCL_IO_LIBRARIES})
 
@@ -50,6 +53,9 @@ if(VSGRASP_WITH_SIM)
   add_test(NAME cli.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults_cli.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.faults PROPERTIES TIMEOUT 600)
+  # A crash leaves a trace: SIGSEGV sent to a running grasp and to a campaign's trial.
+  add_test(NAME cli.crash COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_crash_cli.sh $<TARGET_FILE:vsgrasp>)
+  set_tests_properties(cli.crash PROPERTIES TIMEOUT 300)
   # scripts/slurm_trials.sh on a private one-node Slurm (skips without root, slurm-wlm or munge).
   add_test(NAME slurm.campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})

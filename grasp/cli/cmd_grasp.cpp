@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "sim_options.h"
 #include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/crash_handler.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/campaign.h"
 #include "vsgrasp/grasp/fault_injection.h"
@@ -145,6 +146,11 @@ int runGrasp(const GraspOptions& o) {
   const std::string faults = toString(parseFaultSpec(o.faults ? *o.faults : config.faults));  // ... and bad faults
   t.faults = faults;
   checkRunFolderWritable(o.out);  // ... and so does an output folder the record cannot go to
+  // A crash of this trial leaves its backtrace in the run folder; an earlier run's report is not this one's.
+  const fs::path crash_report = fs::absolute(o.out) / "crash.txt";
+  std::error_code ec;
+  fs::remove(crash_report, ec);
+  setCrashReportFile(crash_report.string());
   RunMetadata meta;
   meta.object = o.object;
   meta.method = t.method;

@@ -13,6 +13,7 @@
 // timing how long after the last frame the arm's stop command arrives.
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,6 +46,8 @@ struct RosSimOptions {
   int distractors = 0;
   bool free_running = false;    // no lockstep: the simulation in real time
   double camera_dies_at_s = -1;  // simulated s; < 0: never
+  double camera_info_delay_s = 0;  // simulated s after the first frame before camera_info is published
+  bool no_camera_info = false;
   double answer_timeout_s = 10;  // lockstep: wait this long (wall) for the bridge's answer to a frame
   double connect_timeout_s = 10;
   double max_time_s = 60;        // simulated
@@ -150,6 +153,7 @@ int runRosSim(const RosSimOptions& o) {
                 " arm.joint_names in the ROS config, the simulated arm has " + std::to_string(rig.arm->joints()));
   const PanTiltGeometry mount = withModelError(rig.inputs.robot.pan_tilt, rig.inputs.model_error_m);
   RosRobotSide side(rc, rc.node_name + "_sim_robot", o.master_timeout_s);
+  side.setCameraInfoDelay(o.no_camera_info ? std::numeric_limits<double>::infinity() : o.camera_info_delay_s);
   obeyCommands(side, rig);
   awaitBridge(side, o.connect_timeout_s);
   if (!o.quiet)
@@ -233,6 +237,11 @@ void addRosSimCommand(CLI::App& app) {
   cmd->add_flag("--free-running", o->free_running, "no lockstep: the simulation runs in real time");
   cmd->add_option("--camera-dies-at", o->camera_dies_at_s, "simulated s: shut the camera's publishers down then")
       ->check(CLI::Range(0.0, 600.0));
+  cmd->add_option("--camera-info-delay", o->camera_info_delay_s,
+                  "simulated s after the first frame before camera_info is published (a driver whose CameraInfo is late)")
+      ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
+  cmd->add_flag("--no-camera-info", o->no_camera_info, "publish no camera_info at all (a cloud topic without one)");
   cmd->add_option("--answer-timeout", o->answer_timeout_s, "s (wall), lockstep: wait for the bridge's answer to a frame")
       ->check(CLI::Range(0.01, 600.0))
       ->capture_default_str();

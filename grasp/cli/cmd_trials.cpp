@@ -27,6 +27,7 @@
 #include "commands.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
+#include "vsgrasp/clouds/crash_handler.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/grasp/campaign.h"
@@ -109,6 +110,24 @@ std::string lastLine(const fs::path& file) {
   return last;
 }
 
+// Why a trial process that died of signal `sig` ended, pointing at its crash report;
+// the report gets its symbolised frames here, outside the dead process.
+std::string crashedTrialReason(int sig, const fs::path& dir) {
+  std::string why = "trial process died of signal " + std::to_string(sig) + " (" + strsignal(sig) + ")";
+  const fs::path crash = dir / "crash.txt";
+  std::ifstream in(crash);
+  if (!in) return why + ", no crash report: " + lastLine(dir / "output.txt");
+  std::ostringstream text;
+  text << in.rdbuf();
+  in.close();
+  try {
+    writeFileAtomically(crash.string(), symbolizeCrashReport(text.str()));
+  } catch (const std::exception&) {
+    // the raw report stays as it is
+  }
+  return why + "; backtrace in " + crash.string();
+}
+
 std::string trialDirName(const TrialSpec& t) {
   char b[160];
   std::snprintf(b, sizeof b, "%s_%s_%03d_seed%llu", t.object.c_str(), toString(t.method), t.index,
@@ -157,6 +176,7 @@ pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const CampaignS
   fs::create_directories(dir);
   fs::remove(dir / "run.json");  // a stale record must not pass for this run's
   fs::remove(dir / "result.json");
+  fs::remove(dir / "crash.txt");
   std::vector<std::string> args = {exe,
                                    "grasp",
                                    "--quiet",
@@ -272,7 +292,7 @@ bool runPlan(const std::string& exe, const TrialsOptions& o, const CampaignSpec&
       if (r.killed)
         why = "trial took longer than --trial-timeout " + std::to_string(int(o.trial_timeout_s)) + " s (wall); killed";
       else if (WIFSIGNALED(status))
-        why = "trial process died of signal " + std::to_string(WTERMSIG(status)) + ": " + lastLine(r.dir / "output.txt");
+        why = crashedTrialReason(WTERMSIG(status), r.dir);
       const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
       done.push_back(readTrial(r.spec, r.dir, code, wall, why));
       progress.finished(done.back(), int(done.size()));
@@ -372,6 +392,9 @@ int runTrials(const TrialsOptions& o) {
   int crashed = 0;
   for (const TrialRecord& t : results.trials) crashed += t.outcome == Outcome::Error;
   if (crashed > 0) {
+    for (const TrialRecord& t : results.trials)
+      if (t.outcome == Outcome::Error)
+        std::fprintf(stderr, "trials: %s: %s\n", trialDirName(t.spec).c_str(), t.error.c_str());
     std::fprintf(stderr, "trials: %d trial(s) ended in an error (see their output.txt under %s/trials)\n", crashed,
                  o.out.c_str());
     return 1;

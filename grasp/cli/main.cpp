@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "vsgrasp/clouds/crash_handler.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/heap_tuning.h"
 #include "vsgrasp/version.h"
@@ -13,6 +14,7 @@
 #endif
 
 int main(int argc, char** argv) {
+  vsgrasp::installCrashHandler("vsgrasp");  // a fatal signal leaves a backtrace
   vsgrasp::tuneHeapForLargeBuffers();  // first frames as fast as later ones
 #if VSGRASP_WITH_ROSBAG
   vsgrasp::registerBagFrameSource();  // openFrameSource() reads *.bag from here on

@@ -25,12 +25,9 @@ fi
 if ! command -v rosmaster >/dev/null; then
   echo "skipped: rosmaster is not installed (Debian's python3-rosmaster; scripts/setup.sh installs it)"; exit 77
 fi
-# In a sanitizer build (scripts/sanitizers/env.sh) the ROS processes run without
-# LeakSanitizer: its stop-the-world tracer crashed at a ros-sim exit ("Tracer caught
-# signal 11", 1 of ~20 processes), with roscpp's threads still running. ASan and
-# UBSan stay on; leaks of the bridge are therefore not checked (no other test runs
-# it). No effect on a normal build.
-export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
+# In a sanitizer build (scripts/sanitizers/env.sh) the ROS processes run under
+# LeakSanitizer as every other: the bridge and ros-sim call ros::shutdown() when
+# their node ends, so roscpp's threads have stopped when the leak check runs.
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 port=$(free_port)
 export ROS_MASTER_URI="http://127.0.0.1:$port" ROS_HOME="$tmp/ros_home" ROS_LOG_DIR="$tmp/ros_log"
@@ -67,7 +64,10 @@ check images-bridge-exit 0 "outcome: $direct after .*|bridge exit (0|4)" -- cat 
 
 sed 's/^  input: images /  input: cloud  /' "$cfg" >"$tmp/ros_cloud.yaml"
 check cloud-config 0 "input: cloud" -- grep "input: cloud" "$tmp/ros_cloud.yaml"
-ros_pair cloud "$tmp/ros_cloud.yaml"
+# The CameraInfo comes 0.5 s (simulated) after the first cloud, as a driver's may: the first
+# clouds wait for it up to camera.timeout_s, then get intrinsics fitted to their XYZ grid.
+ros_pair cloud "$tmp/ros_cloud.yaml" --camera-info-delay 0.5
+check cloud-late-camera-info-fitted 0 "no camera_info on /camera/color/camera_info within 0.30 s of the first cloud: intrinsics fitted" -- cat "$tmp/cloud.ros"
 check cloud-outcome-on-topic 0 "ros-sim: outcome on /vsgrasp/outcome: $direct\$" -- cat "$tmp/cloud.sim"
 
 # The camera dies mid-approach: the bridge's watchdog (camera.timeout_s 0.3 s) stops the arm.
@@ -99,6 +99,16 @@ check segment-live-topic 0 '"rois"' -- \
   "$bin" segment "ros:/camera/color/image_raw,/camera/aligned_depth_to_color/image_raw" --object water_bottle --json
 check info-live-cloud-topic-absent 1 "ros:/no/points: .*no frame for 10" -- timeout 30 "$bin" info "ros:/no/points"
 kill $live 2>/dev/null; wait $live 2>/dev/null
+# A PointCloud2 topic with no CameraInfo at all (as in many recorded bags): intrinsics from the XYZ grid.
+"$bin" ros-sim --ros-config "$tmp/ros_cloud.yaml" --no-camera-info --free-running --connect-timeout 0 --max-time 8 \
+  --quiet >"$tmp/live_cloud.sim" 2>&1 &
+live=$!
+"$bin" segment "ros:/camera/depth_registered/points" --object water_bottle --json >"$tmp/seg_cloud.out" 2>&1
+echo "segment exit $?" >>"$tmp/seg_cloud.out"
+kill $live 2>/dev/null; wait $live 2>/dev/null
+check segment-cloud-without-camera-info 0 '"rois"' -- cat "$tmp/seg_cloud.out"
+check segment-cloud-intrinsics-fitted 0 "no camera_info on /camera/depth_registered/camera_info within 2.00 s of the first cloud: intrinsics fitted" -- cat "$tmp/seg_cloud.out"
+check segment-cloud-exit 0 "segment exit 0" -- cat "$tmp/seg_cloud.out"
 
 # Errors that name what is wrong.
 dead_port=$(free_port)

@@ -15,6 +15,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <deque>
 #include <map>
@@ -23,6 +24,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
+#include "vsgrasp/clouds/intrinsics_fit.h"
 #include "vsgrasp/rosbag/frame_messages.h"
 #include "vsgrasp/ros/ros_robot_side.h"  // steadyNow_s
 #include "pose_messages.h"
@@ -167,7 +169,9 @@ struct RosBridge::Impl {
   // Camera: colour and depth paired by exact stamp; the latest camera_info.
   std::deque<sensor_msgs::ImageConstPtr> colours, depths;
   sensor_msgs::CameraInfoConstPtr info;
-  sensor_msgs::PointCloud2ConstPtr cloud;
+  sensor_msgs::PointCloud2ConstPtr pending_cloud;  // arrived before any camera_info
+  double pending_since_wall = -1;
+  std::optional<PinholeIntrinsics> fitted;  // from the XYZ grid, while no camera_info has come
   std::optional<RgbdFrame> frame;  // complete, not yet grabbed
   double last_frame_wall = -1, last_frame_stamp = -1;
   double grabbed_stamp = -1e300;  // stamp of the last frame grab() returned
@@ -242,6 +246,8 @@ struct RosBridge::Impl {
   ArmDriver arm{*this};
   PanTiltDriver pan_tilt_driver{*this};
 
+  bool owns_ros = false;  // this bridge called ros::init, so it calls ros::shutdown
+
   explicit Impl(const RosBridgeConfig& cfg) : c(cfg) {}
 
   void spin(double wait_s) { queue.callAvailable(ros::WallDuration(std::max(0.0, wait_s))); }
@@ -257,16 +263,52 @@ struct RosBridge::Impl {
   }
   void onInfo(const sensor_msgs::CameraInfoConstPtr& m) {
     info = m;
+    if (pending_cloud) {
+      const sensor_msgs::PointCloud2ConstPtr p = pending_cloud;
+      pending_cloud.reset();
+      cloudFrame(*p);
+    }
     pair();
   }
+  // A cloud before any camera_info waits for one (its publisher may connect later than
+  // the cloud's), up to the camera timeout; a topic with none at all gets intrinsics
+  // fitted to its XYZ grid, as the bag reader does.
   void onCloud(const sensor_msgs::PointCloud2ConstPtr& m) {
+    if (info || fitted) return cloudFrame(*m);
+    if (!pending_cloud) pending_since_wall = wallNow();
+    pending_cloud = m;  // the newest; the wait runs from the first
+  }
+  void promotePendingCloud() {
+    if (pending_cloud && wallNow() - pending_since_wall > c.camera.timeout_s) {
+      const sensor_msgs::PointCloud2ConstPtr p = pending_cloud;
+      pending_cloud.reset();
+      cloudFrame(*p);
+    }
+  }
+  void cloudFrame(const sensor_msgs::PointCloud2& m) {
     try {
       RgbdFrame f;
-      const std::string what = "topic " + c.camera.cloud_topic + " at " + stampText(m->header.stamp.toSec());
-      cloudToImages(*m, what, f, nullptr);
-      if (!info) throw Error(what + ": no camera_info yet on " + c.camera.info_topic);
-      f.intrinsics = toIntrinsics(*info, "topic " + c.camera.info_topic);
-      finishFrame(std::move(f), m->header.stamp.toSec(), m->header.frame_id);
+      const std::string what = "topic " + c.camera.cloud_topic + " at " + stampText(m.header.stamp.toSec());
+      cv::Mat xyz;
+      const bool fit = !info && !fitted;
+      cloudToImages(m, what, f, fit ? &xyz : nullptr);
+      if (fit) {
+        const IntrinsicsEstimate e = estimateIntrinsics(xyz, what);
+        fitted = e.intrinsics;
+        std::fprintf(stderr,
+                     "vsgrasp: no camera_info on %s within %.2f s of the first cloud: intrinsics fitted to the cloud's "
+                     "XYZ grid (fx %.2f, fy %.2f, cx %.2f, cy %.2f px; rms %.3f px)\n",
+                     c.camera.info_topic.c_str(), c.camera.timeout_s, e.intrinsics.fx, e.intrinsics.fy, e.intrinsics.cx,
+                     e.intrinsics.cy, std::max(e.rms_u_px, e.rms_v_px));
+      }
+      f.intrinsics = info ? toIntrinsics(*info, "topic " + c.camera.info_topic) : *fitted;
+      if (f.intrinsics.width == 0 && f.intrinsics.height == 0)  // some drivers leave the size out
+        f.intrinsics.width = f.depth.cols, f.intrinsics.height = f.depth.rows;
+      if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
+        throw Error(what + ": mismatched sizes: cloud " + std::to_string(f.depth.cols) + " x " +
+                    std::to_string(f.depth.rows) + ", " + (info ? c.camera.info_topic : "the first cloud") + " " +
+                    std::to_string(f.intrinsics.width) + " x " + std::to_string(f.intrinsics.height));
+      finishFrame(std::move(f), m.header.stamp.toSec(), m.header.frame_id);
     } catch (const Error& e) {
       camera_error = e.what();
     }
@@ -320,6 +362,8 @@ struct RosBridge::Impl {
         throw Error(e);
       }
       if (!ros::ok()) throw Error("ROS is shutting down");
+      promotePendingCloud();
+      if (frame) break;
       if (first ? wallNow() - t0 > timeout : deadline.passed())
         throw Error("no frame for " + std::to_string(timeout) + " s on " +
                     (c.camera.input == "cloud" ? c.camera.cloud_topic
@@ -504,6 +548,7 @@ RosBridge::RosBridge(const RosBridgeConfig& c, double master_timeout_s) : impl_(
   if (!ros::isInitialized()) {
     ros::M_string remappings;
     ros::init(remappings, c.node_name, ros::init_options::NoSigintHandler | ros::init_options::NoRosout);
+    impl_->owns_ros = true;
   }
   const char* uri = std::getenv("ROS_MASTER_URI");
   const std::string where = std::string("ROS_MASTER_URI=") + (uri ? uri : "(unset: http://localhost:11311)");
@@ -547,9 +592,13 @@ RosBridge::RosBridge(const RosBridgeConfig& c, double master_timeout_s) : impl_(
 
 RosBridge::~RosBridge() {
   if (!impl_) return;
+  const bool owns_ros = impl_->owns_ros;
   impl_->subs.clear();
   impl_->tf_listener.reset();
   impl_->nh.reset();
+  impl_.reset();
+  // The node ends with the bridge: roscpp's threads stop and its connections close.
+  if (owns_ros) ros::shutdown();
 }
 
 RgbdCamera& RosBridge::camera() { return impl_->camera; }
@@ -678,7 +727,8 @@ class RosTopicFrameSource : public FrameSource {
     }
     c.camera.timeout_s = 2.0;
     c.camera.first_frame_timeout_s = 10.0;
-    describe_ = "ROS topic" + std::string(t.size() == 1 ? " " + t[0] : "s " + spec_) + ", intrinsics from " + c.camera.info_topic;
+    describe_ = "ROS topic" + std::string(t.size() == 1 ? " " + t[0] : "s " + spec_) + ", intrinsics from " + c.camera.info_topic +
+                (t.size() == 1 ? " (fitted to the cloud when none comes)" : "");
     bridge_ = std::make_unique<RosBridge>(c);
   }
   std::optional<RgbdFrame> next() override {

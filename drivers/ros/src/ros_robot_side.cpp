@@ -39,6 +39,8 @@ struct RosRobotSide::Impl {
   std::optional<double> pan, tilt;
   double last_stop = -1;
   bool camera_alive = true;
+  bool owns_ros = false;  // this node called ros::init, so it calls ros::shutdown
+  double info_delay_s = 0, first_frame_stamp = -1;
   sensor_msgs::Image colour_msg, depth_msg;
   sensor_msgs::PointCloud2 cloud_msg;
   RosRobotSide* self = nullptr;
@@ -103,6 +105,7 @@ RosRobotSide::RosRobotSide(const RosBridgeConfig& c, const std::string& node_nam
   if (!ros::isInitialized()) {
     ros::M_string remappings;
     ros::init(remappings, node_name, ros::init_options::NoSigintHandler | ros::init_options::NoRosout);
+    b.owns_ros = true;
   }
   const char* uri = std::getenv("ROS_MASTER_URI");
   const double t0 = steadyNow_s();
@@ -141,8 +144,10 @@ RosRobotSide::RosRobotSide(const RosBridgeConfig& c, const std::string& node_nam
 }
 
 RosRobotSide::~RosRobotSide() {
-  impl_->subs.clear();
-  impl_->nh.reset();
+  const bool owns_ros = impl_->owns_ros;
+  impl_.reset();  // publishers and subscribers first, while roscpp still runs
+  // The node ends with this object: roscpp's threads stop and its connections close.
+  if (owns_ros) ros::shutdown();
 }
 
 void RosRobotSide::publishClock(double t_s) {
@@ -170,7 +175,8 @@ void RosRobotSide::publishFrame(const RgbdFrame& f, const Eigen::Isometry3d& T_b
   std_msgs::Header h;
   h.stamp = t;
   h.frame_id = b.c.camera_frame;
-  b.info.publish(cameraInfoOf(f.intrinsics, h));
+  if (b.first_frame_stamp < 0) b.first_frame_stamp = f.stamp_s;
+  if (f.stamp_s - b.first_frame_stamp >= b.info_delay_s) b.info.publish(cameraInfoOf(f.intrinsics, h));
   if (b.c.camera.input == "cloud") {
     frameToCloud(f, b.c.camera_frame, b.cloud_msg);
     b.cloud.publish(b.cloud_msg);
@@ -233,6 +239,8 @@ void RosRobotSide::publishReferee(const RosRefereeState& r) {
   a.status.push_back(st);
   impl_->referee.publish(a);
 }
+
+void RosRobotSide::setCameraInfoDelay(double delay_s) { impl_->info_delay_s = delay_s; }
 
 void RosRobotSide::stopCamera() {
   Impl& b = *impl_;

@@ -46,6 +46,9 @@ class RosRobotSide {
   void publishReferee(const RosRefereeState& r);
   // Shuts the camera's publishers down, as a camera driver that died.
   void stopCamera();
+  // camera_info only with frames stamped `delay_s` or more after the first frame
+  // (a driver whose CameraInfo comes late); infinity: never (a cloud without one).
+  void setCameraInfoDelay(double delay_s);
 
   long commandsReceived() const;          // every command message so far
   std::optional<RosTaskState> lastState() const;  // the bridge's last state message
