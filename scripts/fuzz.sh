@@ -3,6 +3,7 @@
 # libFuzzer under AddressSanitizer + UndefinedBehaviorSanitizer.
 #
 #   scripts/fuzz.sh [SECONDS] [--runs N] [TARGET...]
+#     VSGRASP_FUZZ_JOBS=N: N targets at a time (default 1)
 #     SECONDS per target at most (default 60); --runs N: stop a target after N
 #     executions (issue 18's target: 1000000, or 30 min: `fuzz.sh 1800 --runs 1000000`);
 #     all targets when none named
@@ -46,6 +47,7 @@ done
 if [ -z "$cxx" ]; then echo "fuzz.sh: no clang++ (scripts/setup.sh installs clang-14)" >&2; exit 2; fi
 cc="${cxx/clang++/clang}"
 
+start=$(date +%s)
 san="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 if [ ! -f "$build/CMakeCache.txt" ]; then
   # No simulation: no fuzz target needs MuJoCo. ROS bags on when Debian's rosbag_storage
@@ -59,38 +61,51 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
     -DCMAKE_MODULE_LINKER_FLAGS="-Wl,-z,undefs" \
     -DVSGRASP_FUZZ=ON -DVSGRASP_WITH_SIM=OFF -DCMAKE_DISABLE_FIND_PACKAGE_mujoco=TRUE -DVSGRASP_WITH_ROS=OFF >/dev/null
 fi
-start=$(date +%s)
 nice -n 10 cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/fuzz_}"
 echo "fuzz.sh: build took $(( $(date +%s) - start )) s"
+# For scripts/test.sh's stage table.
+if [ -n "${VSGRASP_FUZZ_TIMES:-}" ]; then echo $(( $(date +%s) - start )) >"$VSGRASP_FUZZ_TIMES"; fi
 
 tmp="${TMPDIR:-/tmp}"
 [ -d /dev/shm ] && [ -w /dev/shm ] && tmp=/dev/shm
-found=0
-summary=()
-for t in "${targets[@]}"; do
-  seeds="$here/tests/fuzz/corpus/$t"
-  work="$build/corpus/$t"
-  findings="$build/findings/$t"
+# One target: its summary line into $build/findings/NAME/summary, exit 1 on a finding.
+run_target() {
+  local t="$1"
+  local seeds="$here/tests/fuzz/corpus/$t" work="$build/corpus/$t" findings="$build/findings/$t"
   mkdir -p "$work" "$findings"
-  log="$findings/fuzz.log"
+  local log="$findings/fuzz.log"
   rm -f "$findings"/crash-* "$findings"/timeout-* "$findings"/oom-* "$findings"/leak-* "$findings"/slow-unit-*
   echo "fuzz.sh: $t for $secs s${runs:+ or $runs executions} (log: $log)"
-  rc=0
+  local rc=0 t0
   t0=$(date +%s)
   # Not nice'd: on a busy machine a niced fuzzer is starved past -timeout=1 and
   # reports hangs that are not there (seen: a 7 ms TUM input "timed out").
   ( cd "$findings" && TMPDIR="$tmp" "$build/bin/fuzz_$t" -max_total_time="$secs" ${runs:+-runs=$runs} ${VSGRASP_FUZZ_SEED:+-seed=$VSGRASP_FUZZ_SEED} -timeout=1 \
       -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$findings/" "$work" "$seeds" ) >"$log" 2>&1 || rc=$?
+  local execs status="ok"
   execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)"
   ls "$findings"/crash-* "$findings"/timeout-* "$findings"/oom-* "$findings"/leak-* >/dev/null 2>&1 && rc=${rc/#0/1}
-  status="ok"
   if [ "$rc" != 0 ]; then
     status="FINDING (exit $rc): $(ls "$findings" | grep -E '^(crash|timeout|oom|leak)-' | tr '\n' ' ')"
-    found=1
     grep -E "^==[0-9]+==ERROR|SUMMARY|fuzz: |ALARM|out-of-memory" "$log" | head -5 >&2 || true
   fi
-  summary+=("$(printf '%-10s %10s executions in %s s  %s' "$t" "${execs:-?}" "$(( $(date +%s) - t0 ))" "$status")")
+  printf '%-10s %10s executions in %s s  %s\n' "$t" "${execs:-?}" "$(( $(date +%s) - t0 ))" "$status" >"$findings/summary"
+  [ "$rc" = 0 ]
+}
+
+# VSGRASP_FUZZ_JOBS targets at a time (default 1; CI: one per core, each fuzzer is one process).
+jobs="${VSGRASP_FUZZ_JOBS:-1}"
+case "$jobs" in '' | *[!0-9]* | 0) echo "fuzz.sh: VSGRASP_FUZZ_JOBS must be a whole number >= 1, got '$jobs'" >&2; exit 2 ;; esac
+found=0
+running=0
+for t in "${targets[@]}"; do
+  if [ "$running" -ge "$jobs" ]; then wait -n || found=1; running=$((running - 1)); fi
+  run_target "$t" &
+  running=$((running + 1))
 done
+while [ "$running" -gt 0 ]; do wait -n || found=1; running=$((running - 1)); done
+summary=()
+for t in "${targets[@]}"; do summary+=("$(cat "$build/findings/$t/summary" 2>/dev/null || echo "$t: no summary")"); done
 echo "fuzz.sh: executions per target"
 printf '  %s\n' "${summary[@]}"
 exit "$found"

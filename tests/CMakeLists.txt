@@ -49,6 +49,11 @@ if(VSGRASP_WITH_SIM)
            ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
   # Under ASan on a loaded machine it took 1060 s, near ctest's default limit of 1500 s.
   set_tests_properties(cli.suite PROPERTIES TIMEOUT 2700)
+  # Campaigns (`trials`, shards, merge, report): label `campaign`, left out of the sanitizer
+  # stage (scripts/test.sh says why).
+  add_test(NAME cli.campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_campaign_cli.sh $<TARGET_FILE:vsgrasp>
+           ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.campaign PROPERTIES TIMEOUT 1800 LABELS campaign)
   # Fault injection from the command line: --faults, grasp.yaml faults, the watchdog's record, bench faults.
   add_test(NAME cli.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults_cli.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
@@ -59,7 +64,7 @@ if(VSGRASP_WITH_SIM)
   # scripts/slurm_trials.sh on a private one-node Slurm (skips without root, slurm-wlm or munge).
   add_test(NAME slurm.campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
-  set_tests_properties(slurm.campaign PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+  set_tests_properties(slurm.campaign PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS campaign)
 else()
   add_test(NAME cli.nosim COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli_nosim.sh $<TARGET_FILE:vsgrasp>
            $<TARGET_FILE:vsgrasp-viewer> ${PROJECT_BINARY_DIR})
@@ -187,3 +192,15 @@ endforeach()
 # libFuzzer binaries with VSGRASP_FUZZ=ON, which scripts/fuzz.sh configures (clang).
 option(VSGRASP_FUZZ "Build the libFuzzer targets tests/fuzz/fuzz_* (clang; see scripts/fuzz.sh)" OFF)
 add_subdirectory(fuzz)
+
+# The longest tests first (seconds in a Release build on 2 cores): on a clean build ctest
+# has no timings of its own yet, and a long test started last makes the whole run wait for it.
+foreach(_t cli.suite:90 cli.campaign:60 cli.ros:35 slurm.campaign:28 viewer.suite:10 cli.faults:7 cli.crash:6
+        install.consumer:6)
+  string(REPLACE ":" ";" _tc "${_t}")
+  list(GET _tc 0 _name)
+  list(GET _tc 1 _cost)
+  if(TEST ${_name})
+    set_tests_properties(${_name} PROPERTIES COST ${_cost})
+  endif()
+endforeach()
