@@ -78,6 +78,7 @@ else()
 endif()
 
 include(scripts/cmake/VsgraspInstall.cmake)  # CMake helpers live in scripts/: the top level is fixed
+include(scripts/cmake/VsgraspUnity.cmake)
 
 # A program whose frame sources may be ROS bags: links the reader when it is built
 # and tells main() (VSGRASP_WITH_ROSBAG 0/1) whether to register it.

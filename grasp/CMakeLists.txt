@@ -46,6 +46,7 @@ else()
 endif()
 target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(vsgrasp PRIVATE vsgrasp_dynamixel)  # pan-tilt, bench dynamixel
+vsgrasp_unity(vsgrasp)
 # -rdynamic: the crash handler's backtrace names our functions (clouds/crash_handler.h).
 set_target_properties(vsgrasp PROPERTIES ENABLE_EXPORTS ON)
 vsgrasp_install_program(vsgrasp)

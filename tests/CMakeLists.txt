@@ -79,6 +79,7 @@ vsgrasp_test(test_perception
   perception/test_filter_contract.cpp)
 target_link_libraries(test_perception PRIVATE vsgrasp_perception opencv_imgcodecs)
 
+
 vsgrasp_test(test_drivers
   drivers/test_arm_kinematics.cpp
   drivers/test_drivers.cpp)
@@ -202,5 +203,12 @@ foreach(_t cli.suite:90 cli.campaign:60 cli.ros:35 slurm.campaign:28 viewer.suit
   list(GET _tc 1 _cost)
   if(TEST ${_name})
     set_tests_properties(${_name} PROPERTIES COST ${_cost})
+  endif()
+endforeach()
+
+foreach(_suite test_clouds test_perception test_drivers test_dynamixel test_grasp test_sim test_blocks test_run_record
+        test_campaign test_viewer test_rosbag)
+  if(TARGET ${_suite})
+    vsgrasp_unity(${_suite})
   endif()
 endforeach()

@@ -8,7 +8,21 @@
 #include <random>
 #include <string>
 
+#include "vsgrasp/clouds/camera.h"
+
+#ifdef VSGRASP_CONFIG_DIR
+// The source tree's configs/ folder.
+inline const std::string kConfigs = VSGRASP_CONFIG_DIR;
+#endif
+
 namespace vsgrasp::test {
+
+// A 160 x 120 pinhole camera for block and fault tests that need no real frame size.
+inline PinholeIntrinsics smallCamera() {
+  PinholeIntrinsics k;
+  k.width = 160, k.height = 120, k.fx = k.fy = 130, k.cx = 79.5, k.cy = 59.5;
+  return k;
+}
 
 // The gripper basis of a side grasp approaching along the horizontal direction
 // `along` (default +x): x_G horizontal across (z x along), z_G back towards the arm

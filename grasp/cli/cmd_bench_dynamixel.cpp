@@ -24,11 +24,11 @@ namespace {
 
 constexpr double kTargetHz = 100;
 
-struct Options {
+struct BenchDynamixelOptions {
   double seconds = 3;
 };
 
-void run(const Options& o) {
+void runBenchDynamixel(const BenchDynamixelOptions& o) {
   dynamixel::ServoBusSimulatorOptions bus;
   bus.baud_bps = 1000000;
   dynamixel::ServoBusSimulator sim({{1}, {2}}, bus);
@@ -70,10 +70,10 @@ void run(const Options& o) {
 }  // namespace
 
 void addBenchDynamixelCommand(CLI::App& bench) {
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<BenchDynamixelOptions>();
   auto* cmd = bench.add_subcommand("dynamixel", "Dynamixel pan-tilt round-trip rate on a simulated servo bus (pty)");
   cmd->add_option("--seconds", o->seconds, "how long to run")->check(CLI::Range(0.1, 600.0))->capture_default_str();
-  cmd->callback([o] { run(*o); });
+  cmd->callback([o] { runBenchDynamixel(*o); });
 }
 
 }  // namespace vsgrasp::cli

@@ -43,7 +43,7 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct Options {
+struct BenchFaultsOptions {
   int seeds = 20, jobs = 1;
   std::uint64_t seed = 1;
   std::string method = "vgg", object = "water_bottle", world = "harsh", profile = kDefaultProfile;
@@ -163,7 +163,7 @@ std::string percent(int n, int d) {
   return b;
 }
 
-std::string table(const std::vector<Row>& rows, const Options& o) {
+std::string table(const std::vector<Row>& rows, const BenchFaultsOptions& o) {
   std::ostringstream s;
   s << "Faults over " << o.seeds << " seeds from " << o.seed << " (" << o.method << ", " << o.object << ", model error "
     << o.model_error_mm << " mm, " << o.world << " world, profile " << o.profile << "):\n\n";
@@ -183,7 +183,7 @@ std::string table(const std::vector<Row>& rows, const Options& o) {
   return s.str();
 }
 
-nlohmann::json toJson(const std::vector<Row>& rows, const Options& o) {
+nlohmann::json toJson(const std::vector<Row>& rows, const BenchFaultsOptions& o) {
   nlohmann::json j;
   j["seeds"] = o.seeds, j["seed"] = o.seed, j["method"] = o.method, j["object"] = o.object;
   j["model_error_mm"] = o.model_error_mm, j["world"] = o.world, j["profile"] = o.profile;
@@ -206,7 +206,7 @@ nlohmann::json toJson(const std::vector<Row>& rows, const Options& o) {
   return j;
 }
 
-int runBench(const Options& o) {
+int runBenchFaultsBench(const BenchFaultsOptions& o) {
   std::vector<std::pair<std::string, std::string>> scenarios;
   if (o.faults.empty()) {
     scenarios = kScenarios;
@@ -271,7 +271,7 @@ int runBench(const Options& o) {
 void addBenchFaultsCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand(
       "faults", "Each injected fault over N seeds: success, commands outside the workspace, watchdog stop latency");
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<BenchFaultsOptions>();
   cmd->add_option("--seeds", o->seeds, "trials per fault (seeds --seed ..)")->check(CLI::Range(1, 10000))->capture_default_str();
   cmd->add_option("--seed", o->seed, "first seed")->capture_default_str();
   cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
@@ -288,7 +288,7 @@ void addBenchFaultsCommand(CLI::App& bench) {
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--json", o->json, "print the figures as JSON");
   cmd->callback([o] {
-    const int rc = runBench(*o);
+    const int rc = runBenchFaultsBench(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
 }

@@ -96,7 +96,7 @@ class MujocoKinematics {
   std::vector<mjtNum> jacp_, jacr_;
 };
 
-struct Options {
+struct BenchKinematicsOptions {
   std::string config_dir = defaultConfigDir();
   int poses = 500;
   bool json = false;
@@ -106,7 +106,7 @@ double angleBetween(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
 }
 
-void runBenchKinematics(const Options& o) {
+void runBenchKinematics(const BenchKinematicsOptions& o) {
   const SimConfig sim = loadSimConfig(o.config_dir);
   MujocoWorld world(sim.scene_path);
   MujocoKinematics mj(world, sim.arm_motion);
@@ -182,7 +182,7 @@ void runBenchKinematics(const Options& o) {
 
 void addBenchKinematicsCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("kinematics", "Nominal arm FK/IK per call: KDL on the URDF vs the MuJoCo path");
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<BenchKinematicsOptions>();
   cmd->add_option("--poses", o->poses, "random reachable poses")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--json", o->json, "print the figures as JSON");

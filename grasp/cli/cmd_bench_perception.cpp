@@ -30,7 +30,7 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct Options {
+struct BenchPerceptionOptions {
   std::string object = "water_bottle", config_dir = defaultConfigDir();
   int placements = 5, frames = 20, warmup = 3;
   double target_ms = 16;
@@ -84,7 +84,7 @@ Eigen::Isometry3d placeGripper(const Setup& u, const Eigen::Vector3d& truth, Sim
   return pose;
 }
 
-void benchPlacement(const Options& o, const Setup& u, int s, Figures& fig) {
+void benchPlacement(const BenchPerceptionOptions& o, const Setup& u, int s, Figures& fig) {
   SimConfig sim = loadSimConfig(o.config_dir);
   SimCell cell(sim, u.objects, std::uint64_t(s));
   const Eigen::Vector3d truth = cell.placeObject(o.object);
@@ -136,7 +136,7 @@ void benchPlacement(const Options& o, const Setup& u, int s, Figures& fig) {
   }
 }
 
-void printJson(const Options& o, const Figures& fig) {
+void printJson(const BenchPerceptionOptions& o, const Figures& fig) {
   const double median = nearestRankQuantile(fig.total.ms, 0.5);
   nlohmann::json j;
   j["object"] = o.object;
@@ -159,7 +159,7 @@ void printJson(const Options& o, const Figures& fig) {
   std::cout << j.dump(2) << "\n";
 }
 
-void printText(const Options& o, const Figures& fig) {
+void printText(const BenchPerceptionOptions& o, const Figures& fig) {
   const int n = int(fig.total.ms.size());
   const double median = nearestRankQuantile(fig.total.ms, 0.5);
   std::printf("perception per frame, one thread: %d frames (%d placements of %s, open gripper at the first approach stop)\n",
@@ -174,7 +174,7 @@ void printText(const Options& o, const Figures& fig) {
               median / o.target_ms, median <= o.target_ms ? "meets the target" : "MISSES the target");
 }
 
-void runBenchPerception(const Options& o) {
+void runBenchPerception(const BenchPerceptionOptions& o) {
   cv::setNumThreads(1);  // one thread, as the target says
   const std::string& cfg = o.config_dir;
   Setup u;
@@ -202,7 +202,7 @@ void runBenchPerception(const Options& o) {
 void addBenchPerceptionCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand(
       "perception", "Per-frame perception of the grasp loop (cloud, ROIs + SURF + database, gripper tracking), one thread");
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<BenchPerceptionOptions>();
   cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
   cmd->add_option("--placements", o->placements, "object placements (seeds 1..N)")
       ->check(CLI::Range(1, 1000))

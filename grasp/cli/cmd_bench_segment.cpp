@@ -37,7 +37,7 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct Options {
+struct BenchSegmentOptions {
   std::vector<std::string> paths;
   std::string config_dir = defaultConfigDir(), organise, topic;
   int repeats = 3;
@@ -170,7 +170,7 @@ bool isBag(const std::string& path) { return fs::path(path).extension() == ".bag
 
 class FrameLoader {
  public:
-  FrameLoader(const Options& o, const std::optional<PinholeIntrinsics>& organise) : o_(o), organise_(organise) {}
+  FrameLoader(const BenchSegmentOptions& o, const std::optional<PinholeIntrinsics>& organise) : o_(o), organise_(organise) {}
   PcdContents load(const std::string& name) {
     const auto hash = name.rfind('#');
     if (hash == std::string::npos || !isBag(name.substr(0, hash))) return readOrganizedPcd(name, organise_);
@@ -189,14 +189,14 @@ class FrameLoader {
   }
 
  private:
-  const Options& o_;
+  const BenchSegmentOptions& o_;
   std::optional<PinholeIntrinsics> organise_;
   std::string bag_;
   std::unique_ptr<FrameSource> source_;
   long next_ = 0;
 };
 
-std::vector<std::string> framesOf(const Options& o, const std::string& path) {
+std::vector<std::string> framesOf(const BenchSegmentOptions& o, const std::string& path) {
   if (!isBag(path)) return PcdFolderSource(path).files();
   std::vector<std::string> names;
   const long n = openFrameSource(path, frameSourceOptions("", o.topic))->size();
@@ -205,7 +205,7 @@ std::vector<std::string> framesOf(const Options& o, const std::string& path) {
   return names;
 }
 
-std::vector<FrameSet> frameSets(const Options& o) {
+std::vector<FrameSet> frameSets(const BenchSegmentOptions& o) {
   std::vector<FrameSet> by_path;
   std::vector<std::string> all;
   for (const auto& p : o.paths) {
@@ -309,7 +309,7 @@ struct Peer {
   Tallies t;
 };
 
-std::vector<Peer> choosePeers(const Options& o) {
+std::vector<Peer> choosePeers(const BenchSegmentOptions& o) {
   std::vector<Peer> peers;
   if (o.no_peer) return peers;
   std::set<std::string> seen;
@@ -362,7 +362,7 @@ struct Bench {
   }
 };
 
-void timeVariants(const Options& o, const std::string& file, std::size_t set, const PcdContents& pcd,
+void timeVariants(const BenchSegmentOptions& o, const std::string& file, std::size_t set, const PcdContents& pcd,
                   const std::optional<GroundTruth>& gt, std::vector<Variant>& variants) {
   for (Variant& var : variants) {
     RoiExtractor& ex = var.extractor;
@@ -386,7 +386,7 @@ void timeVariants(const Options& o, const std::string& file, std::size_t set, co
   }
 }
 
-void timePeers(const Options& o, const std::string& file, std::size_t set, const PcdContents& pcd,
+void timePeers(const BenchSegmentOptions& o, const std::string& file, std::size_t set, const PcdContents& pcd,
                const std::optional<GroundTruth>& gt, const RoiExtractor& ex, std::vector<Peer>& peers) {
   for (Peer& peer : peers) {
     RoiResult peer_result;  // clusters, verdicts and ROIs of the last repeat, for explain()
@@ -417,7 +417,7 @@ void timePeers(const Options& o, const std::string& file, std::size_t set, const
   }
 }
 
-nlohmann::json summaryJson(const Options& o, const Bench& b) {
+nlohmann::json summaryJson(const BenchSegmentOptions& o, const Bench& b) {
   const std::vector<FrameSet>& sets = b.sets;
   const std::vector<Peer>& peers = b.peers;
   const Variant& main = b.variants[0];
@@ -470,7 +470,7 @@ nlohmann::json summaryJson(const Options& o, const Bench& b) {
   return j;
 }
 
-void printSummary(const Options& o, const Bench& b) {
+void printSummary(const BenchSegmentOptions& o, const Bench& b) {
   const std::vector<FrameSet>& sets = b.sets;
   const std::vector<Peer>& peers = b.peers;
   const Variant& main = b.variants[0];
@@ -514,7 +514,7 @@ void printSummary(const Options& o, const Bench& b) {
                 main.t.all.score.objects_total);
 }
 
-void run(const Options& o) {
+void runBenchSegment(const BenchSegmentOptions& o) {
   cv::setNumThreads(1);  // one thread, as the targets say
   // Keep freed memory in the heap: otherwise glibc returns large blocks to the
   // kernel and every frame pays fresh page faults at random (the peer's
@@ -558,7 +558,7 @@ void run(const Options& o) {
 
 void addBenchSegmentCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("segment", "ROI pipeline time per stage; recall/precision on labelled PCD per set; PCL peers");
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<BenchSegmentOptions>();
   cmd->add_option("PATH", o->paths, "PCD files or folders, or ROS bags (see --topic)")->required();
   cmd->add_option("--repeats", o->repeats, "runs per frame")->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
@@ -576,7 +576,7 @@ void addBenchSegmentCommand(CLI::App& bench) {
       ->excludes(split);
   cmd->add_flag("--verbose", o->verbose, "per object: best superpixel and ROI IoU");
   cmd->add_flag("--json", o->json, "print one JSON object");
-  cmd->callback([o] { run(*o); });
+  cmd->callback([o] { runBenchSegment(*o); });
 }
 
 }  // namespace vsgrasp::cli

@@ -61,7 +61,7 @@ namespace {
 
 constexpr double kFrameRateHz = 30;
 
-struct Options {
+struct BenchSoakOptions {
   std::string object = "water_bottle", world = "harsh", profile = kDefaultProfile, config_dir = defaultConfigDir();
   long frames = 100000;
   int pool = 200, placements = 5, task_frames = 300;
@@ -142,7 +142,7 @@ void commandStop(SimArm& arm, ApproachPlan& plan) {
 
 // Renders `n` frames of placement `seed`: about a quarter with the arm at home, the rest
 // of the approach from the first stop on (the transit from home is not kept).
-PoolTask renderPlacement(const Options& o, std::uint64_t seed, int n, Pool& pool) {
+PoolTask renderPlacement(const BenchSoakOptions& o, std::uint64_t seed, int n, Pool& pool) {
   SimTrialOptions so;
   so.object = o.object, so.world = o.world, so.profile = o.profile, so.config_dir = o.config_dir, so.seed = seed;
   SimTrialRig rig(so);
@@ -199,7 +199,7 @@ PoolTask renderPlacement(const Options& o, std::uint64_t seed, int n, Pool& pool
   return t;
 }
 
-Pool renderPool(const Options& o) {
+Pool renderPool(const BenchSoakOptions& o) {
   const auto t0 = Clock::now();
   Pool pool;
   pool.frames.reserve(std::size_t(o.pool));
@@ -242,7 +242,7 @@ long involuntarySwitches() {
   return u.ru_nivcsw;
 }
 
-Figures soak(const Options& o, const Pool& pool, const ReferenceDatabase& db) {
+Figures soak(const BenchSoakOptions& o, const Pool& pool, const ReferenceDatabase& db) {
   // Every buffer the soak itself fills is allocated before the first frame, so its growth is the loop's.
   Figures fig;
   fig.frame_ms.reserve(std::size_t(o.frames));
@@ -321,7 +321,7 @@ struct Verdict {
   bool rss_ok, time_ok;
   long n;
 };
-Verdict verdictOf(const Options& o, const Figures& fig) {
+Verdict verdictOf(const BenchSoakOptions& o, const Figures& fig) {
   Verdict v;
   v.w = quantiles(fig.frame_ms), v.c = quantiles(fig.cpu_ms);
   std::vector<double> off(fig.frame_ms.size());
@@ -335,7 +335,7 @@ Verdict verdictOf(const Options& o, const Figures& fig) {
   return v;
 }
 
-void printJson(const Options& o, const Pool& pool, const Figures& fig) {
+void printJson(const BenchSoakOptions& o, const Pool& pool, const Figures& fig) {
   const Verdict v = verdictOf(o, fig);
   const Quantiles &w = v.w, &c = v.c;
   const double growth_mib = v.growth_mib, growth_pct = v.growth_pct, ratio = v.ratio, cpu_ratio = v.cpu_ratio;
@@ -395,7 +395,7 @@ void printJson(const Options& o, const Pool& pool, const Figures& fig) {
   std::cout << j.dump(2) << "\n";
 }
 
-void print(const Options& o, const Pool& pool, const Figures& fig) {
+void print(const BenchSoakOptions& o, const Pool& pool, const Figures& fig) {
   if (o.json) return printJson(o, pool, fig);
   const Verdict v = verdictOf(o, fig);
   const Quantiles &w = v.w, &c = v.c;
@@ -439,7 +439,7 @@ void print(const Options& o, const Pool& pool, const Figures& fig) {
   std::printf("  p99 / p50: %.3f <= %.1f: %s\n", ratio, o.max_p99_ratio, time_ok ? "PASS" : "FAIL");
 }
 
-void checkOptions(const Options& o) {
+void checkOptions(const BenchSoakOptions& o) {
   auto atLeast = [](const char* name, long v, long min) {
     if (v < min) throw Error(std::string(name) + ": must be at least " + std::to_string(min) + " (got " + std::to_string(v) + ")");
   };
@@ -454,7 +454,7 @@ void checkOptions(const Options& o) {
   if (o.placements > 1000) throw Error("--placements: at most 1000 (got " + std::to_string(o.placements) + ")");
 }
 
-void runBenchSoak(const Options& o) {
+void runBenchSoak(const BenchSoakOptions& o) {
   checkOptions(o);
   cv::setNumThreads(1);  // one thread, as bench perception: the loop's own time, not the pool's
   SimTrialOptions so;
@@ -473,7 +473,7 @@ void runBenchSoak(const Options& o) {
 void addBenchSoakCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand(
       "soak", "The perception loop for many frames in one process: RSS at start/after 1000 frames/end, p50/p99/max frame time");
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<BenchSoakOptions>();
   cmd->add_option("--frames", o->frames, "frames to run")->capture_default_str();
   cmd->add_option("--pool", o->pool, "simulated frames rendered once and replayed")->capture_default_str();
   cmd->add_option("--placements", o->placements, "object placements in the pool (seeds 1..N)")->capture_default_str();

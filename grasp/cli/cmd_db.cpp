@@ -130,7 +130,7 @@ void runInfo(const std::string& path, bool json) {
 
 // ---- bench db: matching time per frame against database size ----
 
-struct BenchOptions {
+struct DbBenchOptions {
   std::string frame, out = "bench_db", config_dir = defaultConfigDir();
   std::vector<int> sizes = {10, 20, 50, 100, 200, 500, 1000};
   int frames = 10;
@@ -138,7 +138,7 @@ struct BenchOptions {
 };
 
 // Query ROIs' frame: a real one when given, else the generated demo scene.
-RgbdFrame benchFrame(const BenchOptions& o, std::string& frame_name) {
+RgbdFrame benchFrame(const DbBenchOptions& o, std::string& frame_name) {
   frame_name = "generated table scene";
   if (!o.frame.empty()) {
     auto src = openFrameSource(o.frame);
@@ -170,7 +170,7 @@ std::vector<IndexedFeatures> labelReferences(int n, cv::Feature2D& detector, con
 }
 
 // Median matching time per frame against the first n references (all, or the probabilistic subset).
-double medianMatchingMs(const BenchOptions& o, const DetectorParams& p, const std::vector<FeatureSet>& queries,
+double medianMatchingMs(const DbBenchOptions& o, const DetectorParams& p, const std::vector<FeatureSet>& queries,
                         const std::vector<IndexedFeatures>& refs, int n, bool probabilistic) {
   ReferenceWeights w(std::size_t(n), p.database);
   std::mt19937_64 rng(1);
@@ -206,7 +206,7 @@ std::string plotMatchingTime(const std::string& out, const fs::path& csv) {
   return "";
 }
 
-void runBench(const BenchOptions& o) {
+void runDbBench(const DbBenchOptions& o) {
   cv::setNumThreads(1);
   DetectorParams p = loadDetectorParams(o.config_dir + "/perception.yaml");
   std::string frame_name;
@@ -285,7 +285,7 @@ void addDbCommand(CLI::App& app) {
 
 void addBenchDbCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("db", "Matching time per frame against database size: all references vs probabilistic");
-  auto o = std::make_shared<BenchOptions>();
+  auto o = std::make_shared<DbBenchOptions>();
   cmd->add_option("--frame", o->frame, "query frame (default: a generated table scene)");
   cmd->add_option("--frames", o->frames, "frames timed per size")->check(CLI::Range(1, 10000))->capture_default_str();
   cmd->add_option("--sizes", o->sizes, "database sizes (ascending)");
@@ -295,7 +295,7 @@ void addBenchDbCommand(CLI::App& bench) {
   cmd->callback([o] {
     if (o->sizes.empty() || !std::is_sorted(o->sizes.begin(), o->sizes.end()) || o->sizes.front() < 1)
       throw Error("bench db: --sizes must be positive and ascending");
-    runBench(*o);
+    runDbBench(*o);
   });
 }
 

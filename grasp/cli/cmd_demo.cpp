@@ -77,7 +77,7 @@ void runSimulated(const std::string&, int, std::uint64_t) {
 }
 #endif
 
-void run(const std::string& out, bool sim, int references, std::uint64_t seed) {
+void runDemo(const std::string& out, bool sim, int references, std::uint64_t seed) {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) throw Error(out + ": cannot create output folder: " + ec.message());
@@ -117,7 +117,7 @@ void addDemoCommand(CLI::App& app) {
   cmd->add_flag("--no-sim", *no_sim, "only the generated frame, no MuJoCo");
   cmd->add_option("--references", *refs, "simulated frames for the reference database")->check(CLI::Range(1, 500))->capture_default_str();
   cmd->add_option("--seed", *seed, "simulation seed")->capture_default_str();
-  cmd->callback([out, no_sim, refs, seed] { run(*out, !*no_sim, *refs, *seed); });
+  cmd->callback([out, no_sim, refs, seed] { runDemo(*out, !*no_sim, *refs, *seed); });
 }
 
 }  // namespace vsgrasp::cli

@@ -28,7 +28,7 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct Options {
+struct DetectOptions {
   std::vector<std::string> frames;
   std::string db, object, out, organise, config_dir = defaultConfigDir();
   std::uint64_t seed = 1;
@@ -161,7 +161,7 @@ struct SequenceRun {
   std::optional<PositionEstimate> estimate;
 };
 
-SequenceRun runSequence(const Options& o, ObjectDetector& detector, PositionFilter& filter) {
+SequenceRun runSequence(const DetectOptions& o, ObjectDetector& detector, PositionFilter& filter) {
   const FrameSourceOptions source_options = frameSourceOptions(o.organise);
   SequenceRun s;
   double last_stamp = -INFINITY;
@@ -197,7 +197,7 @@ SequenceRun runSequence(const Options& o, ObjectDetector& detector, PositionFilt
   return s;
 }
 
-void run(const Options& o) {
+void runDetect(const DetectOptions& o) {
   const std::string cfg = o.config_dir + "/perception.yaml";
   ReferenceDatabase db = ReferenceDatabase::load(o.db);
   const std::string name = o.object.empty() ? db.object : o.object;
@@ -248,7 +248,7 @@ void run(const Options& o) {
 
 void addDetectCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("detect", "Object detection and the position filter on recorded frames (paper IV-V)");
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<DetectOptions>();
   cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders: one sequence, in this order")
       ->required();
   cmd->add_option("--db", o->db, "reference database (vsgrasp db build)")->required();
@@ -259,7 +259,7 @@ void addDetectCommand(CLI::App& app) {
   addOrganiseOption(cmd, o->organise);
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--json", o->json, "print detections.json's contents");
-  cmd->callback([o] { run(*o); });
+  cmd->callback([o] { runDetect(*o); });
 }
 
 }  // namespace vsgrasp::cli

@@ -34,13 +34,13 @@ double timeDetect(cv::Feature2D& f, const cv::Mat& img, const cv::Mat& mask, int
   return best;
 }
 
-struct DetectOptions {
+struct FeaturesDetectOptions {
   std::string image, mask, out, detector = "surf";
   double hessian = -1;
   bool json = false;
 };
 
-void runDetect(const DetectOptions& o) {
+void runFeaturesDetect(const FeaturesDetectOptions& o) {
   cv::setNumThreads(1);
   FeatureParams p = parseFeatureParams(ConfigNode::loadFile(defaultConfigDir() + "/perception.yaml").child("features"));
   p.detector = o.detector;
@@ -171,14 +171,14 @@ double median(std::vector<double> v) {
   return v.empty() ? NAN : v[v.size() / 2];
 }
 
-struct BenchOptions {
+struct FeaturesBenchOptions {
   std::vector<std::string> dirs;
   std::vector<std::string> detectors = {"surf", "sift", "orb", "akaze"};
   int runs = 5;
   bool json = false;
 };
 
-void runBench(const BenchOptions& o) {
+void runFeaturesBench(const FeaturesBenchOptions& o) {
   cv::setNumThreads(1);
   const FeatureParams base =
       parseFeatureParams(ConfigNode::loadFile(defaultConfigDir() + "/perception.yaml").child("features"));
@@ -249,24 +249,24 @@ void addFeaturesCommand(CLI::App& app) {
   auto* features = app.add_subcommand("features", "Local features (SURF by default)");
   features->require_subcommand(1);
   auto* cmd = features->add_subcommand("detect", "Detect and describe keypoints, write them with cv::FileStorage");
-  auto o = std::make_shared<DetectOptions>();
+  auto o = std::make_shared<FeaturesDetectOptions>();
   cmd->add_option("IMAGE", o->image, "8-bit image")->required();
   cmd->add_option("--detector", o->detector, "surf | sift | orb | akaze")->capture_default_str();
   cmd->add_option("--hessian", o->hessian, "SURF Hessian threshold (default: configs/perception.yaml)");
   cmd->add_option("--mask", o->mask, "8-bit mask image: keypoints only where non-zero");
   cmd->add_option("--out", o->out, "output .yml (nodes keypoints, descriptors)")->required();
   cmd->add_flag("--json", o->json, "print {\"keypoints\": N, \"ms\": T}");
-  cmd->callback([o] { runDetect(*o); });
+  cmd->callback([o] { runFeaturesDetect(*o); });
 }
 
 void addBenchFeaturesCommand(CLI::App& bench) {
   auto* cmd = bench.add_subcommand("features", "Repeatability, matching score and speed on Oxford-style sequences");
-  auto o = std::make_shared<BenchOptions>();
+  auto o = std::make_shared<FeaturesBenchOptions>();
   cmd->add_option("SEQ_DIR", o->dirs, "folders with img1..img6 and H1to2p..H1to6p")->required();
   cmd->add_option("--detectors", o->detectors, "subset of surf sift orb akaze");
   cmd->add_option("--runs", o->runs, "timing runs")->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_flag("--json", o->json, "print the figures as JSON");
-  cmd->callback([o] { runBench(*o); });
+  cmd->callback([o] { runFeaturesBench(*o); });
 }
 
 }  // namespace vsgrasp::cli

@@ -106,7 +106,7 @@ Info infoOfSource(const std::string& path, const std::string& organise, const st
   return info;
 }
 
-void run(const std::string& path, const std::string& organise, const std::string& topic, bool json) {
+void runInfo(const std::string& path, const std::string& organise, const std::string& topic, bool json) {
   const std::optional<PinholeIntrinsics> k = organiseIntrinsics(organise);  // bad spec: fail first
   std::error_code ec;
   const bool pcd_file = fs::is_regular_file(path, ec) && fs::path(path).extension() == ".pcd";
@@ -176,7 +176,7 @@ void addInfoCommand(CLI::App& app) {
   addOrganiseOption(cmd, *organise);
   addTopicOption(cmd, *topic);
   cmd->add_flag("--json", *json, "print one JSON object");
-  cmd->callback([path, organise, topic, json] { run(*path, *organise, *topic, *json); });
+  cmd->callback([path, organise, topic, json] { runInfo(*path, *organise, *topic, *json); });
 }
 
 }  // namespace vsgrasp::cli

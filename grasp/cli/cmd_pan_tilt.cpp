@@ -22,7 +22,7 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct Options {
+struct PanTiltOptions {
   std::string config;
   std::vector<double> goto_rad;
   double tolerance_rad = 0.01;
@@ -35,7 +35,7 @@ void printState(const char* what, const PanTiltState& s, double t0_s) {
               s.stamp_s - t0_s, s.measured.x(), s.measured.y(), s.commanded.x(), s.commanded.y());
 }
 
-void run(const Options& o) {
+void runPanTilt(const PanTiltOptions& o) {
   dynamixel::DynamixelPanTiltConfig c = dynamixel::loadDynamixelPanTiltConfig(o.config);
   std::optional<dynamixel::ServoBusSimulator> sim;
   if (o.simulated_bus) {
@@ -83,7 +83,7 @@ void run(const Options& o) {
 }  // namespace
 
 void addPanTiltCommand(CLI::App& app) {
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<PanTiltOptions>();
   auto* cmd = app.add_subcommand("pan-tilt", "Bring up the Dynamixel pan-tilt mount: ping, torque on, one move, torque off");
   o->config = defaultConfigDir() + "/pan_tilt_dynamixel.yaml";
   cmd->add_option("--config", o->config, "the mount's config (port, baud, IDs, zero ticks, limits)")
@@ -99,7 +99,7 @@ void addPanTiltCommand(CLI::App& app) {
   cmd->callback([o] {
     for (const double v : o->goto_rad)
       if (!std::isfinite(v)) throw Error("--goto: not a finite angle");
-    run(*o);
+    runPanTilt(*o);
   });
 }
 

@@ -22,7 +22,7 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct Options {
+struct SegmentOptions {
   std::string frame, object, out, organise, camera_profile, config_dir = defaultConfigDir();
   int column = -1;
   bool json = false;
@@ -38,7 +38,7 @@ nlohmann::json roiJson(const Roi& r, std::size_t i) {
           {"height_m", r.height_m}};
 }
 
-void run(const Options& o) {
+void runSegment(const SegmentOptions& o) {
   const RoiParams params = loadRoiParams(o.config_dir + "/perception.yaml", o.camera_profile);
   RoiExtractor extractor(params);
   if (!o.object.empty()) extractor.setObject(loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object));
@@ -96,7 +96,7 @@ void run(const Options& o) {
 
 void addSegmentCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("segment", "Regions of interest from depth edges (paper section III)");
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<SegmentOptions>();
   cmd->add_option("FRAME", o->frame, "PCD file, PNG-pair or TUM folder (first frame)")->required();
   cmd->add_option("--object", o->object, "expected object (configs/objects.yaml); default: any graspable size");
   cmd->add_option("--out", o->out, "write the figure's six images, rois.json, roi_labels.png here");
@@ -106,7 +106,7 @@ void addSegmentCommand(CLI::App& app) {
   addOrganiseOption(cmd, o->organise);
   cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
   cmd->add_flag("--json", o->json, "print the ROIs as JSON");
-  cmd->callback([o] { run(*o); });
+  cmd->callback([o] { runSegment(*o); });
 }
 
 }  // namespace vsgrasp::cli

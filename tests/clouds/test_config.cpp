@@ -9,7 +9,6 @@ using namespace vsgrasp;
 using vsgrasp::test::TempDir;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
 std::string readAll(const std::string& path) {
   std::ifstream in(path);

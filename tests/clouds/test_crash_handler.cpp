@@ -17,7 +17,7 @@ using namespace vsgrasp;
 
 namespace {
 
-std::string readAll(const std::string& path) {
+std::string readReport(const std::string& path) {
   std::ifstream in(path);
   std::ostringstream s;
   s << in.rdbuf();
@@ -51,7 +51,7 @@ TEST(CrashHandler, SegvWritesSignalThreadAndBacktraceToStderrAndTheReportFileThe
         vsgrasp_test_crash_frame(SIGSEGV);
       },
       testing::KilledBySignal(SIGSEGV), "test-crash: fatal signal 11 SIGSEGV.*\nthread [0-9]+ '.*' \\(the main thread\\)");
-  const std::string text = readAll(report);
+  const std::string text = readReport(report);
   EXPECT_NE(text.find("test-crash: fatal signal 11 SIGSEGV (segmentation fault), sent by process"), std::string::npos)
       << text;
   EXPECT_NE(text.find("backtrace, innermost frame first:"), std::string::npos) << text;
@@ -88,7 +88,7 @@ TEST(CrashHandler, SymbolizeNamesFramesAndKeepsTheReport) {
         vsgrasp_test_crash_frame(SIGBUS);
       },
       testing::KilledBySignal(SIGBUS), "SIGBUS");
-  const std::string raw = readAll(report);
+  const std::string raw = readReport(report);
   const std::string sym = symbolizeCrashReport(raw);
   const auto at = sym.find("symbolised backtrace, innermost frame first:\n");
   ASSERT_NE(at, std::string::npos) << sym;

@@ -14,7 +14,7 @@ using vsgrasp::test::TempDir;
 
 namespace {
 
-RgbdFrame demoFrame() { return demoTableScene().render(defaultSyntheticIntrinsics(), demoCameraPose()); }
+RgbdFrame demoTableFrame() { return demoTableScene().render(defaultSyntheticIntrinsics(), demoCameraPose()); }
 
 // The finite points of an organised cloud as a W x 1 list, in a shuffled
 // order (an unorganised file promises no order).
@@ -38,7 +38,7 @@ PointT point(float x, float y, float z, std::uint8_t r = 0) {
 }  // namespace
 
 TEST(Organise, RoundTripGivesTheSameGrid) {
-  RgbdFrame frame = demoFrame();
+  RgbdFrame frame = demoTableFrame();
   // Holes, as a depth camera leaves them: random pixels and a block.
   std::mt19937 rng(5);
   for (int v = 0; v < frame.height(); ++v)
@@ -131,7 +131,7 @@ TEST(Organise, SpecParsing) {
 // the frame source gives the original frame back.
 TEST(Organise, FrameSourceReprojectsUnorganisedFiles) {
   TempDir dir;
-  const RgbdFrame frame = demoFrame();
+  const RgbdFrame frame = demoTableFrame();
   writePcd(dir / "list.pcd", finitePointList(*frameToCloud(frame), 3));
   EXPECT_ERROR_MENTIONS(readOrganizedPcd(dir / "list.pcd"), "list.pcd", "unorganised", "--organise kinect");
   EXPECT_ERROR_MENTIONS(openFrameSource(dir / "list.pcd")->next(), "--organise kinect");

@@ -22,7 +22,6 @@
 using namespace vsgrasp;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 GraspConfig config() { return loadGraspConfig(kConfigs + "/grasp.yaml"); }
 RobotModel robot() { return loadRobotModel(kConfigs + "/robot.yaml"); }
 ObjectSpec bottle() { return loadObjectCatalog(kConfigs + "/objects.yaml").find("water_bottle"); }
@@ -403,11 +402,7 @@ TEST(GraspSequencer, LiftAtRestIsJudgedAfterTheHold) {
 }
 
 namespace {
-PinholeIntrinsics smallCamera() {
-  PinholeIntrinsics k;
-  k.width = 160, k.height = 120, k.fx = k.fy = 130, k.cx = 79.5, k.cy = 59.5;
-  return k;
-}
+using vsgrasp::test::smallCamera;
 }  // namespace
 
 TEST(GripperTrack, GrowsItsSearchMarginOnlyAfterTheUnseenTime) {

@@ -17,10 +17,10 @@ using namespace vsgrasp;
 
 namespace {
 
-const std::string kFixture = std::string(VSGRASP_TEST_SOURCE_DIR) + "/grasp/data/table2_results.json";
+const std::string kTable2Results = std::string(VSGRASP_TEST_SOURCE_DIR) + "/grasp/data/table2_results.json";
 
 nlohmann::json fixture() {
-  std::ifstream in(kFixture);
+  std::ifstream in(kTable2Results);
   return nlohmann::json::parse(in);
 }
 

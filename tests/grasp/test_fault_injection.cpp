@@ -11,6 +11,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/grasp_task.h"
+#include "../test_util.h"
 
 using namespace vsgrasp;
 
@@ -18,11 +19,7 @@ namespace {
 
 constexpr double kPeriod = 1.0 / 30;
 
-PinholeIntrinsics smallCamera() {
-  PinholeIntrinsics k;
-  k.width = 160, k.height = 120, k.fx = k.fy = 130, k.cx = 79.5, k.cy = 59.5;
-  return k;
-}
+using vsgrasp::test::smallCamera;
 
 // Frame k (k = 1, 2, ...) at 100 + k / 30 s: colour k everywhere, depth 1 m everywhere,
 // the camera at the base's origin looking along +z.

@@ -11,7 +11,6 @@ using namespace vsgrasp;
 using vsgrasp::test::TempDir;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 }  // namespace
 
 TEST(GraspPose, ApproachesPerpendicularToTheAxisFromTheBase) {

@@ -17,11 +17,11 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/grasp_task.h"
+#include "../test_util.h"
 
 using namespace vsgrasp;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
 enum class Kind { VsgraspError, CvException, SystemError, BadAlloc, NotAnException };
 const Kind kKinds[] = {Kind::VsgraspError, Kind::CvException, Kind::SystemError, Kind::BadAlloc, Kind::NotAnException};
@@ -55,11 +55,7 @@ struct Trap {
   }
 };
 
-PinholeIntrinsics smallCamera() {
-  PinholeIntrinsics k;
-  k.width = 160, k.height = 120, k.fx = k.fy = 130, k.cx = 79.5, k.cy = 59.5;
-  return k;
-}
+using vsgrasp::test::smallCamera;
 
 // Black frames at 30 Hz with depth only in a small square (a frame with no depth at all
 // is not used: the watchdog's business); at call `corrupt_at` a frame whose depth does
@@ -304,7 +300,7 @@ class ScriptedCamera : public RgbdCamera {
   RgbdFrame last_;
 };
 
-constexpr double kPeriod = 1 / 30.0;
+constexpr double kFramePeriod_s = 1 / 30.0;
 
 }  // namespace
 
@@ -332,18 +328,18 @@ TEST(GraspTaskWatchdog, NoValidFrameForWatchdogSecondsStopsTheArmWithinOneContro
     EXPECT_TRUE(last.watchdog_stop) << "the run log's last step is the stop";
     EXPECT_EQ(stops_when_logged, 1) << "the arm was stopped in that step, before it was logged";
     EXPECT_GE(d.pan_tilt.stops, 1);
-    const double last_valid = 29 * kPeriod;  // frame 30, the first one being t = 0
+    const double last_valid = 29 * kFramePeriod_s;  // frame 30, the first one being t = 0
     EXPECT_NEAR(last.last_valid_frame_s, last_valid, 1e-9);
     EXPECT_NEAR(r.last_valid_frame_s, last_valid, 1e-9);
     EXPECT_NEAR(r.watchdog_stop_s, last.time_s, 1e-12);
     const double latency = last.time_s - (last_valid + watchdog_s);
     EXPECT_GE(latency, -1e-9) << "not before the watchdog's time";
-    EXPECT_LT(latency, kPeriod) << "within one control period";
+    EXPECT_LT(latency, kFramePeriod_s) << "within one control period";
     EXPECT_EQ(last.frame_fault, why(b));
     // Every step without a valid frame was logged as such, timed by the clock that goes on.
     int invalid = 0;
     for (std::size_t k = 0; k < steps.size(); ++k) {
-      EXPECT_NEAR(steps[k].time_s, k * kPeriod, 1e-9) << "step " << k;
+      EXPECT_NEAR(steps[k].time_s, k * kFramePeriod_s, 1e-9) << "step " << k;
       invalid += !steps[k].frame_fault.empty();
       if (k < 30) {
         EXPECT_TRUE(steps[k].frame_fault.empty()) << "step " << k;
@@ -353,7 +349,7 @@ TEST(GraspTaskWatchdog, NoValidFrameForWatchdogSecondsStopsTheArmWithinOneContro
     EXPECT_EQ(r.invalid_frames, int(steps.size()) - 30);
     const auto w = watchdogStopOf(steps, watchdog_s);
     ASSERT_TRUE(w);
-    EXPECT_NEAR(w->period_s, kPeriod, 1e-9);
+    EXPECT_NEAR(w->period_s, kFramePeriod_s, 1e-9);
     EXPECT_LT(w->latency_periods, 1.0);
     EXPECT_GE(w->latency_periods, -1e-6);
   }
@@ -397,7 +393,7 @@ TEST(GraspTaskWatchdog, NoValidFrameFromTheStartStopsAtTheWatchdogsTimeAndItIsCo
     EXPECT_EQ(r.outcome, Outcome::WatchdogStop);
     EXPECT_EQ(r.last_valid_frame_s, 0) << "none: the start";
     EXPECT_GE(r.watchdog_stop_s, watchdog_s - 1e-9);
-    EXPECT_LT(r.watchdog_stop_s, watchdog_s + kPeriod);
+    EXPECT_LT(r.watchdog_stop_s, watchdog_s + kFramePeriod_s);
     EXPECT_EQ(d.arm.stops, 1);
   }
 }

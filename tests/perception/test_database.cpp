@@ -19,7 +19,6 @@ using namespace vsgrasp;
 using vsgrasp::test::TempDir;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
 ObjectDetection det(double x, double y, double z, double q, double t) {
   ObjectDetection d;

@@ -13,7 +13,7 @@ using namespace vsgrasp;
 
 namespace {
 
-cv::Mat texture(int w, int h, unsigned seed) { return vsgrasp::test::texture(w, h, seed, 300, 20); }
+cv::Mat sceneTexture(int w, int h, unsigned seed) { return vsgrasp::test::texture(w, h, seed, 300, 20); }
 
 FeatureSet features(cv::Feature2D& f, const cv::Mat& img) {
   FeatureSet s;
@@ -35,7 +35,7 @@ double cornerError(const cv::Matx33d& A, const cv::Matx33d& B, cv::Size size) {
 }  // namespace
 
 TEST(Matching, RecoversAKnownHomography) {
-  const cv::Mat ref = texture(320, 240, 11);
+  const cv::Mat ref = sceneTexture(320, 240, 11);
   // A rotation of 20 degrees, scale 1.2 and a little perspective.
   const cv::Matx33d H(1.12, -0.41, 60, 0.41, 1.12, 10, 0.0002, 0.0001, 1);
   cv::Mat scene;
@@ -55,14 +55,14 @@ TEST(Matching, RecoversAKnownHomography) {
 TEST(Matching, UnrelatedImagesGiveNoDetection) {
   auto surf = Surf::create(300);
   MatchParams p;
-  const IndexedFeatures reference(features(*surf, texture(320, 240, 1)), p);
-  const HomographyMatch m = matchFeatures(features(*surf, texture(320, 240, 2)), reference, p);
+  const IndexedFeatures reference(features(*surf, sceneTexture(320, 240, 1)), p);
+  const HomographyMatch m = matchFeatures(features(*surf, sceneTexture(320, 240, 2)), reference, p);
   EXPECT_FALSE(m.valid(p)) << m.inlier_count << " inliers";
 }
 
 TEST(Matching, LaplacianSignCheckAndRatioTest) {
   auto surf = Surf::create(300);
-  const cv::Mat img = texture(320, 240, 5);
+  const cv::Mat img = sceneTexture(320, 240, 5);
   FeatureSet q = features(*surf, img);
   MatchParams p;
   const IndexedFeatures reference(q, p);
@@ -77,7 +77,7 @@ TEST(Matching, LaplacianSignCheckAndRatioTest) {
   // A stricter ratio keeps fewer matches.
   MatchParams strict = off;
   strict.ratio = 0.3;
-  const cv::Mat other = texture(320, 240, 6);
+  const cv::Mat other = sceneTexture(320, 240, 6);
   const IndexedFeatures a(features(*surf, other), off), b(features(*surf, other), strict);
   EXPECT_LE(b.ratioMatches(q).size(), a.ratioMatches(q).size());
 }
@@ -95,7 +95,7 @@ TEST(Matching, BinaryDescriptorsUseLsh) {
   FeatureParams fp;
   fp.detector = "orb";
   auto orb = makeFeatureDetector(fp);
-  const cv::Mat ref = texture(320, 240, 8);
+  const cv::Mat ref = sceneTexture(320, 240, 8);
   cv::Mat scene;
   const cv::Matx33d H(0.95, -0.17, 40, 0.17, 0.95, 20, 0, 0, 1);
   cv::warpPerspective(ref, scene, cv::Mat(H), cv::Size(420, 340));
@@ -111,7 +111,7 @@ TEST(Matching, BinaryDescriptorsUseLsh) {
 }
 
 TEST(Matching, RoiFeaturesStayInsideTheRoiAndUseImageCoordinates) {
-  const cv::Mat img = texture(400, 300, 9);
+  const cv::Mat img = sceneTexture(400, 300, 9);
   Roi roi;
   roi.bbox = cv::Rect(120, 80, 150, 120);
   roi.mask = cv::Mat(roi.bbox.size(), CV_8UC1, cv::Scalar(0));

@@ -18,7 +18,6 @@ using namespace vsgrasp;
 
 namespace {
 
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
 RoiParams shippedParams() { return loadRoiParams(kConfigs + "/perception.yaml"); }
 

@@ -18,7 +18,6 @@ using namespace vsgrasp;
 using vsgrasp::test::TempDir;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
 struct Stats {
   double mean = 0, sd = 0;

@@ -16,9 +16,8 @@ using namespace vsgrasp;
 using vsgrasp::test::sideGrasp;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
-SimCell makeCell(std::uint64_t seed) {
+SimCell motionCell(std::uint64_t seed) {
   return SimCell(loadSimConfig(kConfigs), loadObjectCatalog(kConfigs + "/objects.yaml"), seed);
 }
 
@@ -35,7 +34,7 @@ Eigen::Vector3d bodyPos(SimCell& cell, const std::string& name) {
 }  // namespace
 
 TEST(CameraMount, NominalModelMatchesTheSimulatedMount) {
-  SimCell cell = makeCell(1);
+  SimCell cell = motionCell(1);
   const RobotModel robot = loadRobotModel(kConfigs + "/robot.yaml");
   const int cam = cell.world().cameraId("rgbd");
   for (const auto& [pan, tilt] : std::vector<std::pair<double, double>>{{0, 0}, {0.3, 0.85}, {-0.7, 1.1}, {1.2, -0.3}}) {
@@ -71,7 +70,7 @@ TEST(CameraMount, ModelErrorHasTheRequestedLengthAndMovesOnlyTheModel) {
 }
 
 TEST(SimArm, GravityCompensationRemovesTheSagAndJointsRespectTheSpeedLimit) {
-  SimCell cell = makeCell(2);
+  SimCell cell = motionCell(2);
   cell.placeObject("water_bottle");
   SimConfig cfg = loadSimConfig(kConfigs);
   SimArm arm(cell.world(), exact(), cfg.arm_motion);
@@ -90,7 +89,7 @@ TEST(SimArm, GravityCompensationRemovesTheSagAndJointsRespectTheSpeedLimit) {
   // Without compensation the links sag under gravity: the compensation is what removes it.
   ArmMotionParams no_comp = cfg.arm_motion;
   no_comp.gravity_compensation = false;
-  SimCell cell2 = makeCell(2);
+  SimCell cell2 = motionCell(2);
   SimArm sagging(cell2.world(), exact(), no_comp);
   sagging.reset(cfg.arm_home_rad);
   sagging.commandPose(T);
@@ -102,7 +101,7 @@ namespace {
 // The gripper's path (one point per camera frame at 30 Hz) on a move from the home pose to
 // `T`, with (resend) or without the same goal re-sent, 2 mm apart, every other frame early on.
 std::vector<Eigen::Vector3d> pathTo(const Eigen::Isometry3d& T, bool resend) {
-  SimCell cell = makeCell(2);
+  SimCell cell = motionCell(2);
   SimConfig cfg = loadSimConfig(kConfigs);
   SimArm arm(cell.world(), exact(), cfg.arm_motion);
   arm.reset(cfg.arm_home_rad);
@@ -139,7 +138,7 @@ TEST(SimArm, RequestsMidMoveKeepTheGripperOnItsPath) {
 }
 
 TEST(SimPanTilt, MovesAtItsSpeedLimitAndStaysInItsRange) {
-  SimCell cell = makeCell(1);
+  SimCell cell = motionCell(1);
   SimPanTilt pt(cell.world(), 1.0);
   const Eigen::Vector2d start = pt.measured();
   pt.command(start.x() + 0.8, start.y());
@@ -155,7 +154,7 @@ TEST(SimPanTilt, MovesAtItsSpeedLimitAndStaysInItsRange) {
 TEST(SimPhysics, OffCentreClosingPushesTheObject) {
   // The gripper closes 3 cm beside the axis: the first finger to touch pushes
   // the bottle sideways (it slides or tilts) instead of it staying put.
-  SimCell cell = makeCell(5);
+  SimCell cell = motionCell(5);
   const Eigen::Vector3d base = cell.placeObject("water_bottle");
   SimConfig cfg = loadSimConfig(kConfigs);
   SimArm arm(cell.world(), exact(), cfg.arm_motion);
@@ -205,7 +204,7 @@ TEST(SimArm, RequestsStreamedFromHomeReachTheGoalAcrossABranchChange) {
   SimConfig cfg = loadSimConfig(kConfigs);
   const Eigen::Isometry3d T = sideGrasp({0.49, 0.054, 0.157}, {0.62, 0.07, 0});
   for (const bool blend : {true, false}) {
-    SimCell cell = makeCell(2);
+    SimCell cell = motionCell(2);
     SimConfig c = cfg;
     if (!blend) c.arm_motion.blend_distance_m = 0;
     SimArm arm(cell.world(), exact(), c.arm_motion);
@@ -224,7 +223,7 @@ namespace {
 double worstSweep(const SimConfig& cfg, const ArmJoints& home) {
   double worst_m = 0;
   for (int k = 0; k < 8; ++k) {
-    SimCell cell = makeCell(2);
+    SimCell cell = motionCell(2);
     SimArm arm(cell.world(), exact(), cfg.arm_motion);
     arm.reset(home);
     const double angle = k * M_PI / 4;

@@ -22,7 +22,6 @@ using vsgrasp::test::TempDir;
 using vsgrasp::test::WatchedPanTilt;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
 SimTrialOptions trial(std::uint64_t seed, GraspMethod m) {
   SimTrialOptions o;

@@ -25,7 +25,6 @@ using namespace vsgrasp;
 using vsgrasp::test::TempDir;
 
 namespace {
-const std::string kConfigs = VSGRASP_CONFIG_DIR;
 
 double stddev(const cv::Mat& depth, double mean_of) {
   double s = 0;

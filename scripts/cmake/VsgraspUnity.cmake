@@ -1,0 +1,18 @@
+# Unity builds for the targets with many translation units that each compile the
+# same heavy headers again: the command-line tool (28 files, each with CLI11 --
+# 2.8 s of gcc -O3 for `#include <CLI/CLI.hpp>` alone --, nlohmann/json, Eigen,
+# OpenCV and PCL's point types) and the test suites (gtest on top). A precompiled
+# header saved only ~20 % of such a file (cmd_bench_faults.cpp: 9.2 -> 7.5 CPU s,
+# and a 423 MB .gch), because most of the cost is code generation for the headers'
+# inline functions, which a unity build does once per batch. Batches of
+# VSGRASP_UNITY_BATCH files keep both cores busy. VSGRASP_UNITY=OFF compiles file
+# by file (each file includes what it uses and keeps its helpers in its own
+# namespace, so both ways build).
+option(VSGRASP_UNITY "Unity builds of the CLI and the test suites" ON)
+set(VSGRASP_UNITY_BATCH 8 CACHE STRING "Files per unity translation unit (VSGRASP_UNITY)")
+
+function(vsgrasp_unity target)
+  if(VSGRASP_UNITY)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${VSGRASP_UNITY_BATCH})
+  endif()
+endfunction()
