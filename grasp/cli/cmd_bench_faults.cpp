@@ -67,13 +67,6 @@ const std::vector<std::pair<std::string, std::string>> kScenarios = {
     {"arm_late", "arm_late=0.3:0.5"},
 };
 
-std::string selfExecutable() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw Error("cannot find this executable (/proc/self/exe): " + ec.message());
-  return p.string();
-}
-
 // Runs `args` with stdout and stderr into `log`; its exit code (128 + signal when killed).
 int runChild(const std::vector<std::string>& args, const fs::path& log) {
   std::vector<std::string> a = args;

@@ -43,7 +43,7 @@ struct Stage {
 };
 
 // The stages' times and counts over all placements.
-struct Figures {
+struct PerceptionFigures {
   Stage cloud{"organised cloud", {}}, detect{"object detection (ROIs + SURF + database)", {}},
       gripper{"gripper tracking (E1/E2 + flood fill + Kalman)", {}}, total{"total", {}};
   std::vector<double> rois_per_frame;
@@ -84,7 +84,7 @@ Eigen::Isometry3d placeGripper(const Setup& u, const Eigen::Vector3d& truth, Sim
   return pose;
 }
 
-void benchPlacement(const BenchPerceptionOptions& o, const Setup& u, int s, Figures& fig) {
+void benchPlacement(const BenchPerceptionOptions& o, const Setup& u, int s, PerceptionFigures& fig) {
   SimConfig sim = loadSimConfig(o.config_dir);
   SimCell cell(sim, u.objects, std::uint64_t(s));
   const Eigen::Vector3d truth = cell.placeObject(o.object);
@@ -136,7 +136,7 @@ void benchPlacement(const BenchPerceptionOptions& o, const Setup& u, int s, Figu
   }
 }
 
-void printJson(const BenchPerceptionOptions& o, const Figures& fig) {
+void printJson(const BenchPerceptionOptions& o, const PerceptionFigures& fig) {
   const double median = nearestRankQuantile(fig.total.ms, 0.5);
   nlohmann::json j;
   j["object"] = o.object;
@@ -159,7 +159,7 @@ void printJson(const BenchPerceptionOptions& o, const Figures& fig) {
   std::cout << j.dump(2) << "\n";
 }
 
-void printText(const BenchPerceptionOptions& o, const Figures& fig) {
+void printText(const BenchPerceptionOptions& o, const PerceptionFigures& fig) {
   const int n = int(fig.total.ms.size());
   const double median = nearestRankQuantile(fig.total.ms, 0.5);
   std::printf("perception per frame, one thread: %d frames (%d placements of %s, open gripper at the first approach stop)\n",
@@ -189,7 +189,7 @@ void runBenchPerception(const BenchPerceptionOptions& o) {
   dbo.quiet = o.json;
   u.db = simulatedReferenceDatabase(o.object, dbo);
   u.centre_G = graspCentreInGripper(u.robot.gripper);
-  Figures fig;
+  PerceptionFigures fig;
   for (int s = 1; s <= o.placements; ++s) benchPlacement(o, u, s, fig);
   if (o.json)
     printJson(o, fig);

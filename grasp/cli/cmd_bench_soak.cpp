@@ -225,7 +225,7 @@ int taskFrame(const PoolTask& t, long k) {
   return t.approach + int(m < approach ? m : period - m);
 }
 
-struct Figures {
+struct SoakFigures {
   std::vector<double> frame_ms, cpu_ms;
   std::vector<MemorySample> memory;
   MemorySample start, baseline, end;
@@ -242,9 +242,9 @@ long involuntarySwitches() {
   return u.ru_nivcsw;
 }
 
-Figures soak(const BenchSoakOptions& o, const Pool& pool, const ReferenceDatabase& db) {
+SoakFigures soak(const BenchSoakOptions& o, const Pool& pool, const ReferenceDatabase& db) {
   // Every buffer the soak itself fills is allocated before the first frame, so its growth is the loop's.
-  Figures fig;
+  SoakFigures fig;
   fig.frame_ms.reserve(std::size_t(o.frames));
   fig.cpu_ms.reserve(std::size_t(o.frames));
   fig.memory.reserve(std::size_t(o.frames / o.sample_every + 4));
@@ -321,7 +321,7 @@ struct Verdict {
   bool rss_ok, time_ok;
   long n;
 };
-Verdict verdictOf(const BenchSoakOptions& o, const Figures& fig) {
+Verdict verdictOf(const BenchSoakOptions& o, const SoakFigures& fig) {
   Verdict v;
   v.w = quantiles(fig.frame_ms), v.c = quantiles(fig.cpu_ms);
   std::vector<double> off(fig.frame_ms.size());
@@ -335,7 +335,7 @@ Verdict verdictOf(const BenchSoakOptions& o, const Figures& fig) {
   return v;
 }
 
-void printJson(const BenchSoakOptions& o, const Pool& pool, const Figures& fig) {
+void printJson(const BenchSoakOptions& o, const Pool& pool, const SoakFigures& fig) {
   const Verdict v = verdictOf(o, fig);
   const Quantiles &w = v.w, &c = v.c;
   const double growth_mib = v.growth_mib, growth_pct = v.growth_pct, ratio = v.ratio, cpu_ratio = v.cpu_ratio;
@@ -395,7 +395,7 @@ void printJson(const BenchSoakOptions& o, const Pool& pool, const Figures& fig) 
   std::cout << j.dump(2) << "\n";
 }
 
-void print(const BenchSoakOptions& o, const Pool& pool, const Figures& fig) {
+void print(const BenchSoakOptions& o, const Pool& pool, const SoakFigures& fig) {
   if (o.json) return printJson(o, pool, fig);
   const Verdict v = verdictOf(o, fig);
   const Quantiles &w = v.w, &c = v.c;
@@ -464,7 +464,7 @@ void runBenchSoak(const BenchSoakOptions& o) {
   if (!o.json)
     std::fprintf(stderr, "bench soak: %zu frames rendered in %.1f s; running %ld frames\n", pool.frames.size(), pool.render_s,
                  o.frames);
-  const Figures fig = soak(o, pool, db);
+  const SoakFigures fig = soak(o, pool, db);
   print(o, pool, fig);
 }
 

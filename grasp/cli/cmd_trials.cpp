@@ -45,6 +45,14 @@ namespace fs = std::filesystem;
 
 namespace vsgrasp::cli {
 
+std::string selfExecutable() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw Error("cannot find this executable (/proc/self/exe): " + ec.message());
+  return p.string();
+}
+
+
 namespace {
 
 std::atomic<bool> g_interrupted{false};
@@ -67,13 +75,6 @@ std::pair<int, int> parseShard(const std::string& s) {
   if (std::sscanf(s.c_str(), "%d/%d%c", &i, &n, &extra) != 2 || n < 1 || i < 1 || i > n)
     throw Error("--shard '" + s + "': expected i/n with 1 <= i <= n (e.g. 2/4)");
   return {i - 1, n};
-}
-
-std::string selfExecutable() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw Error("cannot find this executable (/proc/self/exe): " + ec.message());
-  return p.string();
 }
 
 std::string machineDescription() {

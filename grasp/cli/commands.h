@@ -33,6 +33,10 @@ void addRosSimCommand(CLI::App& app);  // VSGRASP_WITH_ROS and VSGRASP_WITH_SIM 
 // Built without the simulation: the simulation's commands say so instead.
 void addWithoutSimCommands(CLI::App& app, CLI::App& bench);
 
+// This program's path (/proc/self/exe), for commands that run it as child processes
+// (trials, bench faults). Throws vsgrasp::Error when it cannot be read.
+std::string selfExecutable();
+
 constexpr const char* kFaultsHelp =
     "fault injection SPEC through the driver interfaces, e.g. drop=0.3,freeze=0.01:1 (grasp/include/vsgrasp/grasp/"
     "fault_injection.h: drop, freeze, late, nan, nan_patch, pan_tilt_stall, arm_short, arm_late, camera_dies, "
