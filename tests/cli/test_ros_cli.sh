@@ -52,6 +52,9 @@ ros_pair() {  # ros_pair NAME ROS_CONFIG SIM_OPTIONS... ; leaves $tmp/NAME.sim a
   "$bin" ros --ros-config "$cfg" --sim-database --seed 2 --model-error 40 --quiet >"$tmp/$name.ros" 2>&1
   echo "bridge exit $?" >>"$tmp/$name.ros"
   wait $sim; echo "ros-sim exit $?" >>"$tmp/$name.sim"
+  # In the sanitizer build: no report from either node (LeakSanitizer runs at their exit).
+  check "$name-no-sanitizer-report" 1 "" -- grep -E "ERROR: (Leak|Address)Sanitizer|runtime error:" "$tmp/$name.ros" "$tmp/$name.sim"
+  check "$name-ros-sim-exit" 0 "ros-sim exit 0" -- cat "$tmp/$name.sim"
 }
 direct=$("$bin" grasp --seed 2 --model-error 40 --quiet --no-clouds --out "$tmp/direct" --json |
          python3 -c 'import json,sys; print(json.load(sys.stdin)["outcome"])')
