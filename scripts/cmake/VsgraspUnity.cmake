@@ -14,5 +14,8 @@ set(VSGRASP_UNITY_BATCH 8 CACHE STRING "Files per unity translation unit (VSGRAS
 function(vsgrasp_unity target)
   if(VSGRASP_UNITY)
     set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${VSGRASP_UNITY_BATCH})
+    # Inside a unity file each source is an included file, and gcc then warns about a
+    # test fixture in an anonymous namespace that a TEST_F derives from.
+    target_compile_options(${target} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
   endif()
 endfunction()
