@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-# C is enabled because PCL's VTK dependency links MPI::MPI_C (see docs/platform notes).
+# C is enabled because PCL's VTK dependency links MPI::MPI_C (see docs/install.md).
 project(vsgrasp VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
