@@ -1,6 +1,6 @@
 include(GoogleTest)
 
-# The third-party datasets (README "Datasets"); tests that need them skip when they are
+# The third-party datasets (docs/datasets.md); tests that need them skip when they are
 # absent. VSGRASP_DATA: the environment's at configure time, else this cache entry,
 # whose default is ../shared/data beside the repository when it exists, else where
 # scripts/fetch_datasets.sh puts them.
@@ -11,9 +11,9 @@ elseif(NOT "$ENV{XDG_DATA_HOME}" STREQUAL "")
 else()
   set(_vsgrasp_data "$ENV{HOME}/.local/share/vsgrasp/data")
 endif()
-set(VSGRASP_DATA "${_vsgrasp_data}" CACHE PATH "Folder of the third-party datasets (README: Datasets)")
+set(VSGRASP_DATA "${_vsgrasp_data}" CACHE PATH "Folder of the third-party datasets (docs/datasets.md)")
 if(NOT "$ENV{VSGRASP_DATA}" STREQUAL "")
-  set(VSGRASP_DATA "$ENV{VSGRASP_DATA}" CACHE PATH "Folder of the third-party datasets (README: Datasets)" FORCE)
+  set(VSGRASP_DATA "$ENV{VSGRASP_DATA}" CACHE PATH "Folder of the third-party datasets (docs/datasets.md)" FORCE)
 endif()
 unset(VSGRASP_SHARED_DATA CACHE)  # the entry's former name
 set(VSGRASP_SHARED_DATA "${VSGRASP_DATA}")

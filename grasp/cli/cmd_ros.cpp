@@ -20,6 +20,7 @@
 #include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/perception/finger_space_filter.h"
 #include "vsgrasp/perception/gripper_tracker.h"
+#include "vsgrasp/drivers/clock_mapped_pan_tilt.h"
 #include "vsgrasp/ros/ros_bridge.h"
 #include "vsgrasp/ros/ros_robot_side.h"  // steadyNow_s
 #if VSGRASP_WITH_SIM
@@ -47,26 +48,6 @@ struct RosOptions {
   std::string out;  // run record folder; empty: none
   bool quiet = false;
   bool simulated_bus = false;  // pan_tilt.driver dynamixel: a simulated servo bus on a pseudo-terminal
-};
-
-// The Dynamixel mount's states on the frames' clock: the driver stamps a reply on the
-// steady clock when it arrives, frames carry ROS time. Both clocks are read together at
-// each state(), so the offset follows steps of the wall clock.
-class FrameClockPanTilt : public PanTilt {
- public:
-  FrameClockPanTilt(PanTilt& inner, const RosBridge& b) : inner_(inner), b_(b) {}
-  std::string name() const override { return inner_.name(); }
-  void command(double pan, double tilt) override { inner_.command(pan, tilt); }
-  void stop() override { inner_.stop(); }
-  PanTiltState state() const override {
-    PanTiltState s = inner_.state();
-    s.stamp_s += b_.rosNow_s() - steadyNow_s();
-    return s;
-  }
-
- private:
-  PanTilt& inner_;
-  const RosBridge& b_;
 };
 
 // The referee's answers from the referee topic; none received by the verdict is an error.
@@ -277,8 +258,10 @@ int runRos(const RosOptions& o) {
   DynamixelMount mount;
   openMount(rc, o, ros_config, mount);
   RosBridge bridge(rc, o.master_timeout_s);
-  std::optional<FrameClockPanTilt> mount_on_frame_clock;
-  if (mount.driver) mount_on_frame_clock.emplace(*mount.driver, bridge);
+  // The Dynamixel driver stamps replies on the steady clock; frames carry ROS time.
+  std::optional<ClockMappedPanTilt> mount_on_frame_clock;
+  if (mount.driver)
+    mount_on_frame_clock.emplace(*mount.driver, [&bridge] { return bridge.rosNow_s() - steadyNow_s(); });
   PanTilt& pan_tilt = mount.driver ? static_cast<PanTilt&>(*mount_on_frame_clock) : bridge.panTilt();
   TopicReferee referee(bridge, rc.referee_topic);
   RunMetadata meta;

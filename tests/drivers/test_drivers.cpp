@@ -7,6 +7,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/drivers/clock_mapped_pan_tilt.h"
 #include "vsgrasp/drivers/pan_tilt_history.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
 
@@ -80,4 +81,52 @@ TEST(PanTiltHistory, ForgetsWhatIsOlderThanItsSpanAndRefusesTimeTravel) {
   h.add(sample(last, 7, 0));  // the same stamp again replaces the sample
   EXPECT_NEAR(h.at(last).x(), 7, 1e-12);
   EXPECT_ERROR_MENTIONS(PanTiltHistory(0.0), "span");
+}
+
+namespace {
+
+// A mount whose state is whatever the test sets: the stamp of the driver's last reply.
+class ScriptedPanTilt : public PanTilt {
+ public:
+  std::string name() const override { return "scripted"; }
+  void command(double, double) override {}
+  void stop() override {}
+  PanTiltState state() const override { return s; }
+  PanTiltState s;
+};
+
+}  // namespace
+
+TEST(ClockMappedPanTilt, TheSameReplyKeepsItsStampWhileTheFramesClockStandsStill) {
+  ScriptedPanTilt mount;
+  double offset = 100;  // frames' clock minus the steady clock
+  ClockMappedPanTilt mapped(mount, [&] { return offset; });
+  PanTiltHistory history;
+  mount.s.stamp_s = 5.0;
+  EXPECT_DOUBLE_EQ(mapped.state().stamp_s, 105.0);
+  history.add(mapped.state());
+  // A simulated clock stands still while the steady clock runs on: the offset shrinks.
+  offset = 99.9;
+  EXPECT_DOUBLE_EQ(mapped.state().stamp_s, 105.0) << "the same reply, read again, keeps its stamp";
+  EXPECT_NO_THROW(history.add(mapped.state()));
+  // A newer reply while the offset is still shrinking: never older than the one before it.
+  mount.s.stamp_s = 5.05;
+  offset = 99.8;
+  EXPECT_DOUBLE_EQ(mapped.state().stamp_s, 105.0);
+  EXPECT_NO_THROW(history.add(mapped.state()));
+  // The clocks run together again: the reply's own time on the frames' clock.
+  mount.s.stamp_s = 6.0;
+  EXPECT_DOUBLE_EQ(mapped.state().stamp_s, 105.8);
+  EXPECT_NO_THROW(history.add(mapped.state()));
+}
+
+TEST(ClockMappedPanTilt, AFaultPassesThroughUnstamped) {
+  ScriptedPanTilt mount;
+  ClockMappedPanTilt mapped(mount, [] { return 1.0; });
+  mount.s.fault = "no reply from servo 1";
+  mount.s.stamp_s = -1;
+  const PanTiltState s = mapped.state();
+  EXPECT_EQ(s.fault, "no reply from servo 1");
+  EXPECT_EQ(s.stamp_s, -1);
+  EXPECT_EQ(mapped.name(), "scripted");
 }
