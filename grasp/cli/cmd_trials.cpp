@@ -52,7 +52,6 @@ std::string selfExecutable() {
   return p.string();
 }
 
-
 namespace {
 
 std::atomic<bool> g_interrupted{false};

@@ -28,6 +28,7 @@
 #include "vsgrasp/rosbag/frame_messages.h"
 #include "vsgrasp/ros/ros_robot_side.h"  // steadyNow_s
 #include "pose_messages.h"
+#include "ros_node.h"
 
 namespace vsgrasp {
 
@@ -263,11 +264,7 @@ struct RosBridge::Impl {
   }
   void onInfo(const sensor_msgs::CameraInfoConstPtr& m) {
     info = m;
-    if (pending_cloud) {
-      const sensor_msgs::PointCloud2ConstPtr p = pending_cloud;
-      pending_cloud.reset();
-      cloudFrame(*p);
-    }
+    if (pending_cloud) takePendingCloud();
     pair();
   }
   // A cloud before any camera_info waits for one (its publisher may connect later than
@@ -278,12 +275,13 @@ struct RosBridge::Impl {
     if (!pending_cloud) pending_since_wall = wallNow();
     pending_cloud = m;  // the newest; the wait runs from the first
   }
+  void takePendingCloud() {
+    const sensor_msgs::PointCloud2ConstPtr p = std::move(pending_cloud);
+    pending_cloud.reset();
+    cloudFrame(*p);
+  }
   void promotePendingCloud() {
-    if (pending_cloud && wallNow() - pending_since_wall > c.camera.timeout_s) {
-      const sensor_msgs::PointCloud2ConstPtr p = pending_cloud;
-      pending_cloud.reset();
-      cloudFrame(*p);
-    }
+    if (pending_cloud && wallNow() - pending_since_wall > c.camera.timeout_s) takePendingCloud();
   }
   void cloudFrame(const sensor_msgs::PointCloud2& m) {
     try {
@@ -304,10 +302,7 @@ struct RosBridge::Impl {
       f.intrinsics = info ? toIntrinsics(*info, "topic " + c.camera.info_topic) : *fitted;
       if (f.intrinsics.width == 0 && f.intrinsics.height == 0)  // some drivers leave the size out
         f.intrinsics.width = f.depth.cols, f.intrinsics.height = f.depth.rows;
-      if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
-        throw Error(what + ": mismatched sizes: cloud " + std::to_string(f.depth.cols) + " x " +
-                    std::to_string(f.depth.rows) + ", " + (info ? c.camera.info_topic : "the first cloud") + " " +
-                    std::to_string(f.intrinsics.width) + " x " + std::to_string(f.intrinsics.height));
+      checkIntrinsicsSize(f.intrinsics, f.depth, what, "cloud", info ? c.camera.info_topic : "the first cloud");
       finishFrame(std::move(f), m.header.stamp.toSec(), m.header.frame_id);
     } catch (const Error& e) {
       camera_error = e.what();
@@ -545,19 +540,7 @@ struct RosBridge::Impl {
 };
 
 RosBridge::RosBridge(const RosBridgeConfig& c, double master_timeout_s) : impl_(std::make_unique<Impl>(c)) {
-  if (!ros::isInitialized()) {
-    ros::M_string remappings;
-    ros::init(remappings, c.node_name, ros::init_options::NoSigintHandler | ros::init_options::NoRosout);
-    impl_->owns_ros = true;
-  }
-  const char* uri = std::getenv("ROS_MASTER_URI");
-  const std::string where = std::string("ROS_MASTER_URI=") + (uri ? uri : "(unset: http://localhost:11311)");
-  const double t0 = wallNow();
-  while (!ros::master::check()) {
-    if (wallNow() - t0 > master_timeout_s)
-      throw Error("no ROS master answers at " + where + " (start roscore, or set ROS_MASTER_URI)");
-    ros::WallDuration(0.1).sleep();
-  }
+  impl_->owns_ros = startRosNode(c.node_name, master_timeout_s);
   Impl& b = *impl_;
   b.nh = std::make_unique<ros::NodeHandle>();
   b.nh->setCallbackQueue(&b.queue);

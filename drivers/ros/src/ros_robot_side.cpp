@@ -19,6 +19,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/rosbag/frame_messages.h"
 #include "pose_messages.h"
+#include "ros_node.h"
 
 namespace vsgrasp {
 
@@ -102,19 +103,7 @@ RosRobotSide::RosRobotSide(const RosBridgeConfig& c, const std::string& node_nam
   Impl& b = *impl_;
   b.c = c;
   b.self = this;
-  if (!ros::isInitialized()) {
-    ros::M_string remappings;
-    ros::init(remappings, node_name, ros::init_options::NoSigintHandler | ros::init_options::NoRosout);
-    b.owns_ros = true;
-  }
-  const char* uri = std::getenv("ROS_MASTER_URI");
-  const double t0 = steadyNow_s();
-  while (!ros::master::check()) {
-    if (steadyNow_s() - t0 > master_timeout_s)
-      throw Error(std::string("no ROS master answers at ROS_MASTER_URI=") + (uri ? uri : "(unset: http://localhost:11311)") +
-                  " (start roscore, or set ROS_MASTER_URI)");
-    ros::WallDuration(0.1).sleep();
-  }
+  b.owns_ros = startRosNode(node_name, master_timeout_s);
   b.nh = std::make_unique<ros::NodeHandle>();
   b.nh->setCallbackQueue(&b.queue);
   ros::NodeHandle& nh = *b.nh;

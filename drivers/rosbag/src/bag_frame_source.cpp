@@ -383,10 +383,7 @@ struct BagFrameSource::Impl {
       cloudToImages(*m, what, f, fit ? &xyz : nullptr);
       if (fit) fitted = estimateIntrinsics(xyz, what).intrinsics;
       f.intrinsics = info_topic.empty() ? *fitted : nearestInfo(infos, m->header.stamp).k;
-      if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
-        throw Error(what + ": mismatched sizes: cloud " + std::to_string(f.depth.cols) + " x " +
-                    std::to_string(f.depth.rows) + ", " + (info_topic.empty() ? "the first cloud" : info_topic) + " " +
-                    std::to_string(f.intrinsics.width) + " x " + std::to_string(f.intrinsics.height));
+      checkIntrinsicsSize(f.intrinsics, f.depth, what, "cloud", info_topic.empty() ? "the first cloud" : info_topic);
       f.stamp_s = m->header.stamp.toSec();
       if (!m->header.frame_id.empty()) f.frame_id = m->header.frame_id;
       ++it;
@@ -413,10 +410,7 @@ struct BagFrameSource::Impl {
     f.intrinsics = nearestInfo(infos, d->header.stamp).k;
     if (f.intrinsics.width == 0 && f.intrinsics.height == 0)  // some drivers leave the size out
       f.intrinsics.width = f.depth.cols, f.intrinsics.height = f.depth.rows;
-    if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
-      throw Error(dwhat + ": mismatched sizes: depth " + std::to_string(f.depth.cols) + " x " +
-                  std::to_string(f.depth.rows) + ", " + info_topic + " " + std::to_string(f.intrinsics.width) + " x " +
-                  std::to_string(f.intrinsics.height));
+    checkIntrinsicsSize(f.intrinsics, f.depth, dwhat, "depth", info_topic);
     f.stamp_s = d->header.stamp.toSec();
     if (!d->header.frame_id.empty()) f.frame_id = d->header.frame_id;
     ++next;

@@ -68,6 +68,14 @@ PinholeIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& m, const std::stri
 // Organised PointCloud2 -> depth (z, NaN where a coordinate is missing) and
 // BGR colour (packed rgb's low three bytes are B, G, R on little-endian
 // data); `xyz` (CV_32FC3) too when given, for fitting intrinsics.
+void checkIntrinsicsSize(const PinholeIntrinsics& k, const cv::Mat& image, const std::string& what,
+                         const std::string& image_kind, const std::string& source) {
+  if (k.width != image.cols || k.height != image.rows)
+    throw Error(what + ": mismatched sizes: " + image_kind + " " + std::to_string(image.cols) + " x " +
+                std::to_string(image.rows) + ", " + source + " " + std::to_string(k.width) + " x " +
+                std::to_string(k.height));
+}
+
 void cloudToImages(const sensor_msgs::PointCloud2& m, const std::string& what, RgbdFrame& f, cv::Mat* xyz) {
   if (m.height <= 1)
     throw Error(what + ": unorganised cloud (" + std::to_string(m.width) + " x " + std::to_string(m.height) +

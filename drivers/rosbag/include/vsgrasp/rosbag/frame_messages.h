@@ -14,6 +14,10 @@ namespace vsgrasp {
 
 // K's focal lengths and centre; throws for an uncalibrated camera (K zero).
 PinholeIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& m, const std::string& what);
+// Throws "WHAT: mismatched sizes: IMAGE_KIND W x H, SOURCE w x h" unless the
+// intrinsics are for an image of `image`'s size (SOURCE: where they came from).
+void checkIntrinsicsSize(const PinholeIntrinsics& k, const cv::Mat& image, const std::string& what,
+                         const std::string& image_kind, const std::string& source);
 // K, R = I, P = [K | 0], with `header`.
 sensor_msgs::CameraInfo cameraInfoOf(const PinholeIntrinsics& k, const std_msgs::Header& header);
 
