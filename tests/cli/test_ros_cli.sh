@@ -123,6 +123,7 @@ sed 's/^  timeout_s: 0.3 /  timeout_s: -1  /' "$cfg" >"$tmp/ros_bad_timeout.yaml
 check bad-timeout 1 "ros_bad_timeout.yaml.*camera.timeout_s" -- "$bin" ros --ros-config "$tmp/ros_bad_timeout.yaml" --sim-database
 check no-database 1 "give one of --database FILE .* or --sim-database" -- "$bin" ros
 check no-config 1 "nope.yaml" -- "$bin" ros --ros-config "$tmp/nope.yaml" --sim-database
+check sim-bad-camera-info-delay 105 "--camera-info-delay.*-1" -- "$bin" ros-sim --camera-info-delay -1 --connect-timeout 0.5 --quiet
 check sim-no-bridge 1 "no .vsgrasp ros. connected within 0.5" -- "$bin" ros-sim --connect-timeout 0.5 --quiet
 
 echo "cli.ros: $pass passed, $fail failed"
