@@ -1,6 +1,6 @@
 # vsgrasp_grasp: the grasp task (visual servoing, outcomes) on the driver
 # interfaces as a loop over explicit blocks (src/blocks/), and campaign bookkeeping.
-# Depends on perception and drivers; no simulator (the simulated trial is vsgrasp_sim, drivers/sim/).
+# Depends on perception and drivers; no simulator (simulated trials are experiments/).
 add_library(vsgrasp_grasp
   src/grasp_config.cpp
   src/grasp_judge.cpp
@@ -12,7 +12,6 @@ add_library(vsgrasp_grasp
   src/blocks/camera_focus.cpp
   src/blocks/visual_servo.cpp
   src/blocks/grasp_sequencer.cpp
-  src/campaign.cpp
   src/run_record.cpp
   src/fault_injection.cpp
 )
@@ -20,9 +19,15 @@ target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURREN
 target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)
 vsgrasp_install_library(vsgrasp_grasp)
 
+# vsgrasp_experiments (experiments/): campaigns, and with the simulation the
+# simulated trial, its referee and reference databases: above both the grasp
+# task and the simulated drivers.
+add_subdirectory(experiments)
+
 # The `vsgrasp` command-line tool; the simulation's commands only with VSGRASP_WITH_SIM.
 add_executable(vsgrasp
   cli/main.cpp
+  cli/command_registry.cpp
   cli/cmd_info.cpp
   cli/cmd_demo.cpp
   cli/cmd_segment.cpp
@@ -38,13 +43,13 @@ add_executable(vsgrasp
 if(VSGRASP_WITH_SIM)
   target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp cli/cmd_bench_kinematics.cpp
                  cli/cmd_bench_soak.cpp cli/cmd_bench_faults.cpp)
-  target_link_libraries(vsgrasp PRIVATE vsgrasp_sim mujoco::mujoco)  # mujoco: bench kinematics' peer
+  target_link_libraries(vsgrasp PRIVATE vsgrasp_sim)
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=1)
 else()
   target_sources(vsgrasp PRIVATE cli/cmd_without_sim.cpp)
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=0)
 endif()
-target_link_libraries(vsgrasp PRIVATE vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vsgrasp PRIVATE vsgrasp_experiments vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(vsgrasp PRIVATE vsgrasp_dynamixel)  # pan-tilt, bench dynamixel
 vsgrasp_unity(vsgrasp)
 # -rdynamic: the crash handler's backtrace names our functions (clouds/crash_handler.h).

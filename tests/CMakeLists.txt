@@ -103,14 +103,15 @@ vsgrasp_test(test_grasp
   grasp/test_grasp.cpp)
 target_link_libraries(test_grasp PRIVATE vsgrasp_grasp)
 
-# The simulation: world, sensor models, simulated drivers, whole trials.
+# The simulation (drivers/sim: world, sensor models, simulated drivers) and whole
+# simulated trials (grasp/experiments), in one binary: each links MuJoCo and PCL.
 if(VSGRASP_WITH_SIM)
   vsgrasp_test(test_sim
-    sim/test_sim_world.cpp
-    sim/test_motion.cpp
-    sim/test_active_stereo.cpp
-    sim/test_sim_trial.cpp)
-  target_link_libraries(test_sim PRIVATE vsgrasp_sim mujoco::mujoco)
+    drivers/sim/test_sim_world.cpp
+    drivers/sim/test_motion.cpp
+    drivers/sim/test_active_stereo.cpp
+    grasp/experiments/test_sim_trial.cpp)
+  target_link_libraries(test_sim PRIVATE vsgrasp_experiments vsgrasp_sim mujoco::mujoco)
   target_compile_definitions(test_sim PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")
 endif()
 
@@ -129,9 +130,10 @@ target_link_libraries(test_run_record PRIVATE vsgrasp_grasp)
 target_compile_definitions(test_run_record PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 vsgrasp_test(test_campaign
-  grasp/test_campaign.cpp
-  grasp/test_campaign_bad_input.cpp)
-target_link_libraries(test_campaign PRIVATE vsgrasp_grasp opencv_imgcodecs)
+  grasp/experiments/test_campaign.cpp
+  grasp/experiments/test_campaign_bad_input.cpp
+  grasp/experiments/test_process_pool.cpp)
+target_link_libraries(test_campaign PRIVATE vsgrasp_experiments opencv_imgcodecs)
 target_compile_definitions(test_campaign PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # One virtual X server for the whole viewer suite (xvfb-run per command races on

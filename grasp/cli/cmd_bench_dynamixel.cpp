@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "bench_stats.h"
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/dynamixel/dynamixel_pan_tilt.h"
 #include "vsgrasp/dynamixel/servo_bus_simulator.h"
@@ -69,11 +69,14 @@ void runBenchDynamixel(const BenchDynamixelOptions& o) {
 
 }  // namespace
 
-void addBenchDynamixelCommand(CLI::App& bench) {
-  auto o = std::make_shared<BenchDynamixelOptions>();
-  auto* cmd = bench.add_subcommand("dynamixel", "Dynamixel pan-tilt round-trip rate on a simulated servo bus (pty)");
-  cmd->add_option("--seconds", o->seconds, "how long to run")->check(CLI::Range(0.1, 600.0))->capture_default_str();
-  cmd->callback([o] { runBenchDynamixel(*o); });
-}
+const CommandRegistration kBenchDynamixelCommand{
+    {"bench dynamixel", "Dynamixel pan-tilt round-trip rate on a simulated servo bus (pty)", 0},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<BenchDynamixelOptions>();
+    cmd->add_option("--seconds", o->seconds, "how long to run")->check(CLI::Range(0.1, 600.0))->capture_default_str();
+    cmd->callback([o] { runBenchDynamixel(*o); });
+      return nullptr;
+    }};
 
 }  // namespace vsgrasp::cli

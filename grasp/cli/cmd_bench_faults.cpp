@@ -1,17 +1,12 @@
 // `vsgrasp bench faults`: each fault of the simulated loop (grasp/fault_injection.h)
-// over N seeds, as `vsgrasp trials --faults SPEC` campaigns (child processes, --jobs
-// at a time), then per fault, counted from the trials' run records (result.json and
+// over N seeds, as `vsgrasp trials --faults SPEC` campaigns run in this process
+// (runTrials, trials.h: its `grasp` children --jobs at a time), then per fault, counted from the trials' run records (result.json and
 // run_log.jsonl): the success rate, the pose commands refused as outside the
 // workspace, the commands that reached the arm outside it (the logged commanded
 // grasp centre, as the arm reports it, against grasp.yaml's box), and the watchdog's
 // stops with their latency past the watchdog's time (last valid frame + watchdog_s),
 // in control periods (the run log's median step interval). Targets (issue 18): no
 // command outside the workspace, every watchdog stop within one control period.
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -25,17 +20,16 @@
 #include <sstream>
 #include <vector>
 
-#include "commands.h"
+#include "command_registry.h"
+#include "trials.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
-#include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/experiments/campaign.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
-
-extern char** environ;
 
 namespace fs = std::filesystem;
 
@@ -43,14 +37,13 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct BenchFaultsOptions {
+struct BenchFaultsOptions : CommonOptions {
   int seeds = 20, jobs = 1;
   std::uint64_t seed = 1;
   std::string method = "vgg", object = "water_bottle", world = "harsh", profile = kDefaultProfile;
   double model_error_mm = 40;
   std::vector<std::string> faults;  // empty: the default scenarios
-  std::string out = "vsgrasp_bench_faults", config_dir = defaultConfigDir();
-  bool json = false;
+  std::string out = "vsgrasp_bench_faults";
 };
 
 // One fault each; the camera's as outages longer than the watchdog (0.5 s) so that it acts,
@@ -66,28 +59,6 @@ const std::vector<std::pair<std::string, std::string>> kScenarios = {
     {"arm_short", "arm_short=0.3:0.5"},
     {"arm_late", "arm_late=0.3:0.5"},
 };
-
-// Runs `args` with stdout and stderr into `log`; its exit code (128 + signal when killed).
-int runChild(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> a = args;
-  std::vector<char*> argv;
-  for (auto& s : a) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  const std::string log_s = log.string();
-  posix_spawn_file_actions_addopen(&fa, 1, log_s.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  posix_spawn_file_actions_addclose(&fa, 0);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw Error("cannot start " + args[0] + ": " + std::strerror(rc));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
 
 std::string label(const std::string& spec) {
   for (const auto& [name, s] : kScenarios)
@@ -211,7 +182,6 @@ int runBenchFaultsBench(const BenchFaultsOptions& o) {
   }
   for (auto& [name, spec] : scenarios) parseFaultSpec(spec);
   const GraspConfig config = loadGraspConfig(o.config_dir + "/grasp.yaml");
-  const std::string exe = selfExecutable();
   const fs::path out(o.out);
   std::error_code ec;
   fs::create_directories(out, ec);
@@ -224,19 +194,16 @@ int runBenchFaultsBench(const BenchFaultsOptions& o) {
     std::fprintf(stderr, "bench faults: %zu/%zu %s (%s): %d trials, %d job(s) ...\n", i + 1, scenarios.size(),
                  name.c_str(), spec.c_str(), o.seeds, o.jobs);
     const auto t0 = Clock::now();
-    const int rc = runChild({exe, "trials", "--method", o.method, "--object", o.object, "--world", o.world, "--profile",
-                             o.profile, "--model-error", std::to_string(o.model_error_mm), "--trials",
-                             std::to_string(o.seeds), "--seed", std::to_string(o.seed), "--jobs",
-                             std::to_string(o.jobs), "--faults", spec, "--config-dir", o.config_dir, "--out",
-                             dir.string(), "--json"},
-                            out / (name + ".log"));
-    // `trials` exits 1 when a trial ended in an error (a fault may cause one): its results still count.
-    if (rc != 0 && rc != 1)
-      throw Error("bench faults: vsgrasp trials for " + name + " exited with " + std::to_string(rc) + " (see " +
-                  (out / (name + ".log")).string() + ")");
+    TrialsOptions t;  // the campaign `vsgrasp trials` would run, in this process
+    t.method = o.method, t.object = o.object, t.world = o.world, t.profile = o.profile;
+    t.model_error_mm = o.model_error_mm, t.trials = o.seeds, t.seed = o.seed, t.jobs = o.jobs;
+    t.faults = spec, t.config_dir = o.config_dir, t.out = dir.string();
+    t.print_summary = false;
+    // 1: a trial ended in an error (a fault may cause one): its results still count.
+    const int rc = runTrials(t);
+    if (rc == 130) throw Error("bench faults: interrupted during " + name);
     if (!fs::exists(dir / "results.json"))
-      throw Error("bench faults: " + (dir / "results.json").string() + " was not written (see " +
-                  (out / (name + ".log")).string() + ")");
+      throw Error("bench faults: " + (dir / "results.json").string() + " was not written");
     rows.push_back(measure(name, spec, dir, config.workspace, config.watchdog_s));
     const Row& r = rows.back();
     std::fprintf(stderr, "bench faults: %s: %d/%d succeeded, %d refused, %d sent outside, %d watchdog stop(s), %.1f s wall\n",
@@ -246,7 +213,7 @@ int runBenchFaultsBench(const BenchFaultsOptions& o) {
   writeFileAtomically((out / "bench_faults.md").string(), md);
   writeFileAtomically((out / "bench_faults.json").string(), toJson(rows, o).dump(2) + "\n");
   if (o.json)
-    std::printf("%s\n", toJson(rows, o).dump().c_str());
+    printJson(toJson(rows, o));
   else
     std::printf("%s\nwrote %s/{bench_faults.md, bench_faults.json} and a campaign folder per fault (%.0f s wall)\n",
                 md.c_str(), o.out.c_str(), msSince(wall0) / 1000);
@@ -261,29 +228,29 @@ int runBenchFaultsBench(const BenchFaultsOptions& o) {
 
 }  // namespace
 
-void addBenchFaultsCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand(
-      "faults", "Each injected fault over N seeds: success, commands outside the workspace, watchdog stop latency");
-  auto o = std::make_shared<BenchFaultsOptions>();
-  cmd->add_option("--seeds", o->seeds, "trials per fault (seeds --seed ..)")->check(CLI::Range(1, 10000))->capture_default_str();
-  cmd->add_option("--seed", o->seed, "first seed")->capture_default_str();
-  cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
-  cmd->add_option("--faults", o->faults,
-                  "a fault SPEC to run instead of the default set (repeatable; fault_injection.h syntax)");
-  cmd->add_option("--method", o->method, "vgg or nvgg")->check(CLI::IsMember({"vgg", "nvgg"}))->capture_default_str();
-  cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
-      ->check(CLI::Range(0.0, 500.0))
-      ->capture_default_str();
-  cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
-  cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml)")->capture_default_str();
-  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-  cmd->add_option("--out", o->out, "output folder: a campaign folder per fault, bench_faults.{md,json}")->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print the figures as JSON");
-  cmd->callback([o] {
-    const int rc = runBenchFaultsBench(*o);
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
-}
+const CommandRegistration kBenchFaultsCommand{
+    {"bench faults", "Each injected fault over N seeds: success, commands outside the workspace, watchdog stop latency", kConfigDir | kJson, "print the figures as JSON"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<BenchFaultsOptions>();
+    cmd->add_option("--seeds", o->seeds, "trials per fault (seeds --seed ..)")->check(CLI::Range(1, 10000))->capture_default_str();
+    cmd->add_option("--seed", o->seed, "first seed")->capture_default_str();
+    cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
+    cmd->add_option("--faults", o->faults,
+                    "a fault SPEC to run instead of the default set (repeatable; fault_injection.h syntax)");
+    cmd->add_option("--method", o->method, "vgg or nvgg")->check(CLI::IsMember({"vgg", "nvgg"}))->capture_default_str();
+    cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
+        ->check(CLI::Range(0.0, 500.0))
+        ->capture_default_str();
+    cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
+    cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml)")->capture_default_str();
+    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+    cmd->add_option("--out", o->out, "output folder: a campaign folder per fault, bench_faults.{md,json}")->capture_default_str();
+    cmd->callback([o] {
+      const int rc = runBenchFaultsBench(*o);
+      if (rc != 0) throw CLI::RuntimeError(rc);
+    });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

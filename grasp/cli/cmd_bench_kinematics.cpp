@@ -3,7 +3,6 @@
 // against the MuJoCo path SimArm used before (mj_kinematics / mj_jacSite on a
 // scratch mjData of the MJCF), and how far the two IK answers are apart. The
 // MuJoCo path here is the peer, as PCL is in `bench segment`.
-#include <mujoco/mujoco.h>
 #include <nlohmann/json.hpp>
 
 #include <Eigen/Cholesky>
@@ -12,10 +11,11 @@
 #include <iostream>
 #include <random>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/drivers/arm_kinematics.h"
+#include "vsgrasp/sim/mujoco_kinematics.h"
 #include "vsgrasp/sim/mujoco_world.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_config.h"
@@ -24,82 +24,8 @@ namespace vsgrasp::cli {
 
 namespace {
 
-// The nominal kinematics SimArm computed with MuJoCo until the URDF model replaced it.
-class MujocoKinematics {
- public:
-  MujocoKinematics(MujocoWorld& w, const ArmMotionParams& motion)
-      : m_(w.model()), d_(mj_makeData(w.model())), motion_(motion), site_(w.siteId("gripper_basis")),
-        elbow_(w.bodyId("forearm")), jacp_(3 * m_->nv), jacr_(3 * m_->nv) {
-    for (int i = 0; i < kArmJoints; ++i) {
-      const int j = w.jointId(kArmJointNames[i]);
-      qadr_[i] = m_->jnt_qposadr[j], dof_[i] = m_->jnt_dofadr[j];
-      lo_[i] = m_->jnt_range[2 * j], hi_[i] = m_->jnt_range[2 * j + 1];
-    }
-  }
-  ~MujocoKinematics() { mj_deleteData(d_); }
-  MujocoKinematics(const MujocoKinematics&) = delete;
-  MujocoKinematics& operator=(const MujocoKinematics&) = delete;
-
-  Eigen::Isometry3d forward(const Eigen::VectorXd& q) {
-    for (int i = 0; i < kArmJoints; ++i) d_->qpos[qadr_[i]] = q[i];
-    mj_kinematics(m_, d_);
-    return site();
-  }
-
-  Eigen::VectorXd inverse(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed) {
-    Eigen::VectorXd q = seed;
-    for (int it = 0; it < 200; ++it) {
-      for (int i = 0; i < kArmJoints; ++i) d_->qpos[qadr_[i]] = q[i];
-      mj_kinematics(m_, d_);
-      mj_comPos(m_, d_);
-      const Eigen::Isometry3d T = site();
-      const Eigen::Vector3d ep = target.translation() - T.translation();
-      const Eigen::AngleAxisd aa(target.linear() * T.linear().transpose());
-      const Eigen::Vector3d er = aa.angle() * aa.axis();
-      if (ep.norm() < 2e-4 && er.norm() < 2e-3) break;
-      mj_jacSite(m_, d_, jacp_.data(), jacr_.data(), site_);
-      Eigen::Matrix<double, 6, kArmJoints> J;
-      for (int i = 0; i < kArmJoints; ++i)
-        for (int r = 0; r < 3; ++r) J(r, i) = jacp_[r * m_->nv + dof_[i]], J(r + 3, i) = jacr_[r * m_->nv + dof_[i]];
-      Eigen::Matrix<double, 6, 1> e;
-      e << ep, 0.5 * er;
-      const Eigen::Matrix<double, 6, 6> JJt = J * J.transpose() + 0.05 * 0.05 * Eigen::Matrix<double, 6, 6>::Identity();
-      Eigen::Matrix<double, kArmJoints, 1> dq = J.transpose() * JJt.ldlt().solve(e);
-      if (motion_.elbow_preference_gain > 0) {
-        mj_jacBody(m_, d_, jacp_.data(), nullptr, elbow_);
-        const Eigen::Vector3d away = motion_.elbow_away.normalized();
-        Eigen::Matrix<double, kArmJoints, 1> grad;
-        for (int i = 0; i < kArmJoints; ++i)
-          grad(i) = away.x() * jacp_[dof_[i]] + away.y() * jacp_[m_->nv + dof_[i]] + away.z() * jacp_[2 * m_->nv + dof_[i]];
-        const Eigen::Matrix<double, kArmJoints, kArmJoints> N =
-            Eigen::Matrix<double, kArmJoints, kArmJoints>::Identity() - J.transpose() * JJt.ldlt().solve(J);
-        dq += N * (motion_.elbow_preference_gain * grad);
-      }
-      for (int i = 0; i < kArmJoints; ++i) q[i] = std::clamp(q[i] + std::clamp(dq(i), -0.2, 0.2), lo_[i], hi_[i]);
-    }
-    return q;
-  }
-
- private:
-  Eigen::Isometry3d site() const {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) T.linear()(r, c) = d_->site_xmat[9 * site_ + 3 * r + c];
-    T.translation() = Eigen::Map<const Eigen::Vector3d>(d_->site_xpos + 3 * site_);
-    return T;
-  }
-  const mjModel* m_;
-  mjData* d_;
-  ArmMotionParams motion_;
-  int site_, elbow_, qadr_[kArmJoints], dof_[kArmJoints];
-  double lo_[kArmJoints], hi_[kArmJoints];
-  std::vector<mjtNum> jacp_, jacr_;
-};
-
-struct BenchKinematicsOptions {
-  std::string config_dir = defaultConfigDir();
+struct BenchKinematicsOptions : CommonOptions {
   int poses = 500;
-  bool json = false;
 };
 
 double angleBetween(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
@@ -166,7 +92,7 @@ void runBenchKinematics(const BenchKinematicsOptions& o) {
                         {"ik_kdl_us", ik_kdl_us},     {"ik_mujoco_us", ik_mj_us}, {"fk_max_diff_m", fk_m},
                         {"fk_max_diff_rad", fk_rad},  {"ik_max_joint_diff_rad", dq_max},
                         {"ik_max_pose_diff_m", ik_m}, {"ik_max_pose_diff_rad", ik_rad}, {"ik_kdl_reached", reached}};
-    std::cout << j.dump() << "\n";
+    printJson(j);
   } else {
     std::printf("nominal arm kinematics, %d random reachable poses, one thread (sink %.3g)\n", o.poses, sink);
     std::printf("  forward:  KDL (URDF) %7.2f us/call   MuJoCo (MJCF scratch data) %7.2f us/call\n", fk_kdl_us, fk_mj_us);
@@ -180,13 +106,14 @@ void runBenchKinematics(const BenchKinematicsOptions& o) {
 
 }  // namespace
 
-void addBenchKinematicsCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("kinematics", "Nominal arm FK/IK per call: KDL on the URDF vs the MuJoCo path");
-  auto o = std::make_shared<BenchKinematicsOptions>();
-  cmd->add_option("--poses", o->poses, "random reachable poses")->check(CLI::Range(1, 100000))->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print the figures as JSON");
-  cmd->callback([o] { runBenchKinematics(*o); });
-}
+const CommandRegistration kBenchKinematicsCommand{
+    {"bench kinematics", "Nominal arm FK/IK per call: KDL on the URDF vs the MuJoCo path", kConfigDir | kJson, "print the figures as JSON"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<BenchKinematicsOptions>();
+    cmd->add_option("--poses", o->poses, "random reachable poses")->check(CLI::Range(1, 100000))->capture_default_str();
+    cmd->callback([o] { runBenchKinematics(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

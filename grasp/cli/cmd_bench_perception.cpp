@@ -12,7 +12,7 @@
 #include <iostream>
 
 #include "bench_stats.h"
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
@@ -22,7 +22,7 @@
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/sim/sim_cell.h"
 #include "vsgrasp/sim/sim_config.h"
-#include "vsgrasp/sim/sim_trial.h"
+#include "vsgrasp/experiments/sim_trial.h"
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/object_detector.h"
 
@@ -30,11 +30,10 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct BenchPerceptionOptions {
-  std::string object = "water_bottle", config_dir = defaultConfigDir();
+struct BenchPerceptionOptions : CommonOptions {
+  std::string object = "water_bottle";
   int placements = 5, frames = 20, warmup = 3;
   double target_ms = 16;
-  bool json = false;
 };
 
 struct Stage {
@@ -136,7 +135,7 @@ void benchPlacement(const BenchPerceptionOptions& o, const Setup& u, int s, Perc
   }
 }
 
-void printJson(const BenchPerceptionOptions& o, const PerceptionFigures& fig) {
+void printPerceptionJson(const BenchPerceptionOptions& o, const PerceptionFigures& fig) {
   const double median = nearestRankQuantile(fig.total.ms, 0.5);
   nlohmann::json j;
   j["object"] = o.object;
@@ -156,7 +155,7 @@ void printJson(const BenchPerceptionOptions& o, const PerceptionFigures& fig) {
   j["frames_with_object_detection"] = fig.frames_with_detection;
   j["frames_with_gripper"] = fig.frames_with_gripper;
   j["meets_target"] = median <= o.target_ms;
-  std::cout << j.dump(2) << "\n";
+  printJson(j);
 }
 
 void printText(const BenchPerceptionOptions& o, const PerceptionFigures& fig) {
@@ -192,29 +191,29 @@ void runBenchPerception(const BenchPerceptionOptions& o) {
   PerceptionFigures fig;
   for (int s = 1; s <= o.placements; ++s) benchPlacement(o, u, s, fig);
   if (o.json)
-    printJson(o, fig);
+    printPerceptionJson(o, fig);
   else
     printText(o, fig);
 }
 
 }  // namespace
 
-void addBenchPerceptionCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand(
-      "perception", "Per-frame perception of the grasp loop (cloud, ROIs + SURF + database, gripper tracking), one thread");
-  auto o = std::make_shared<BenchPerceptionOptions>();
-  cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
-  cmd->add_option("--placements", o->placements, "object placements (seeds 1..N)")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
-  cmd->add_option("--frames", o->frames, "timed frames per placement")->check(CLI::Range(1, 10000))->capture_default_str();
-  cmd->add_option("--warmup", o->warmup, "untimed frames per placement first")
-      ->check(CLI::Range(0, 1000))
-      ->capture_default_str();
-  cmd->add_option("--target-ms", o->target_ms, "median target")->check(CLI::Range(0.1, 1000.0))->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print the figures as JSON");
-  cmd->callback([o] { runBenchPerception(*o); });
-}
+const CommandRegistration kBenchPerceptionCommand{
+    {"bench perception", "Per-frame perception of the grasp loop (cloud, ROIs + SURF + database, gripper tracking), one thread", kConfigDir | kJson, "print the figures as JSON"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<BenchPerceptionOptions>();
+    cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
+    cmd->add_option("--placements", o->placements, "object placements (seeds 1..N)")
+        ->check(CLI::Range(1, 1000))
+        ->capture_default_str();
+    cmd->add_option("--frames", o->frames, "timed frames per placement")->check(CLI::Range(1, 10000))->capture_default_str();
+    cmd->add_option("--warmup", o->warmup, "untimed frames per placement first")
+        ->check(CLI::Range(0, 1000))
+        ->capture_default_str();
+    cmd->add_option("--target-ms", o->target_ms, "median target")->check(CLI::Range(0.1, 1000.0))->capture_default_str();
+    cmd->callback([o] { runBenchPerception(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "frame_options.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
@@ -16,8 +16,8 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct ReadOptions {
-  std::string source, topic, organise;
+struct ReadOptions : CommonOptions {
+  std::string source;
   int passes = 3;
 };
 
@@ -27,7 +27,7 @@ void runRead(const ReadOptions& o) {
   std::string what;
   for (int pass = 0; pass < o.passes; ++pass) {  // pass 1 warms the page cache; the best pass is reported
     const auto t0 = std::chrono::steady_clock::now();
-    auto source = openFrameSource(o.source, frameSourceOptions(o.organise, o.topic));
+    auto source = openFrameSource(o.source, o.frameSource());
     long n = 0;
     std::size_t pixels = 0;
     while (auto f = source->next()) ++n, pixels += std::size_t(f->width()) * std::size_t(f->height());
@@ -43,14 +43,15 @@ void runRead(const ReadOptions& o) {
 
 }  // namespace
 
-void addBenchReadCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("read", "Frame source read speed (frames/s): PCD, TUM, PNG pair or ROS bag");
-  auto o = std::make_shared<ReadOptions>();
-  cmd->add_option("SOURCE", o->source, "file or folder")->required();
-  addTopicOption(cmd, o->topic);
-  addOrganiseOption(cmd, o->organise);
-  cmd->add_option("--passes", o->passes, "reads of the whole source")->check(CLI::Range(1, 100))->capture_default_str();
-  cmd->callback([o] { runRead(*o); });
-}
+const CommandRegistration kBenchReadCommand{
+    {"bench read", "Frame source read speed (frames/s): PCD, TUM, PNG pair or ROS bag", kFrameSource},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<ReadOptions>();
+    cmd->add_option("SOURCE", o->source, "file or folder")->required();
+    cmd->add_option("--passes", o->passes, "reads of the whole source")->check(CLI::Range(1, 100))->capture_default_str();
+    cmd->callback([o] { runRead(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

@@ -20,7 +20,7 @@
 #include <set>
 #include <sstream>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "frame_options.h"
 #include "pcl_peer.h"
 #include "vsgrasp/clouds/config.h"
@@ -37,11 +37,10 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct BenchSegmentOptions {
+struct BenchSegmentOptions : CommonOptions {
   std::vector<std::string> paths;
-  std::string config_dir = defaultConfigDir(), organise, topic;
   int repeats = 3;
-  bool json = false, no_peer = false, verbose = false;
+  bool no_peer = false, verbose = false;
   std::vector<std::string> sets, peers{"organised", "lccp"};
   bool split_mosd = false;
 };
@@ -548,7 +547,7 @@ void runBenchSegment(const BenchSegmentOptions& o) {
     timePeers(o, file, set, pcd, gt, b.variants[0].extractor, b.peers);
   }
   if (o.json) {
-    std::cout << summaryJson(o, b).dump(2) << "\n";
+    printJson(summaryJson(o, b));
     return;
   }
   printSummary(o, b);
@@ -556,27 +555,26 @@ void runBenchSegment(const BenchSegmentOptions& o) {
 
 }  // namespace
 
-void addBenchSegmentCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("segment", "ROI pipeline time per stage; recall/precision on labelled PCD per set; PCL peers");
-  auto o = std::make_shared<BenchSegmentOptions>();
-  cmd->add_option("PATH", o->paths, "PCD files or folders, or ROS bags (see --topic)")->required();
-  cmd->add_option("--repeats", o->repeats, "runs per frame")->check(CLI::Range(1, 100))->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  addOrganiseOption(cmd, o->organise);
-  addTopicOption(cmd, o->topic);
-  auto* no_peer = cmd->add_flag("--no-peer", o->no_peer, "skip PCL's segmentations (= --peers none)");
-  cmd->add_option("--peers", o->peers, "PCL peers to run: organised, lccp, lccp_ec_sc, or none")
-      ->delimiter(',')
-      ->excludes(no_peer)
-      ->capture_default_str();
-  auto* split = cmd->add_flag("--split-mosd", o->split_mosd,
-                              "sets = mOSD categories by file number (boxes, stacked_boxes, occluded_objects, cylindric_objects)");
-  cmd->add_option("--sets", o->sets, "sets NAME=GLOB[+GLOB...] over the file names of all PATHs (default: each PATH)")
-      ->delimiter(',')
-      ->excludes(split);
-  cmd->add_flag("--verbose", o->verbose, "per object: best superpixel and ROI IoU");
-  cmd->add_flag("--json", o->json, "print one JSON object");
-  cmd->callback([o] { runBenchSegment(*o); });
-}
+const CommandRegistration kBenchSegmentCommand{
+    {"bench segment", "ROI pipeline time per stage; recall/precision on labelled PCD per set; PCL peers", kConfigDir | kFrameSource | kJson, "print one JSON object"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<BenchSegmentOptions>();
+    cmd->add_option("PATH", o->paths, "PCD files or folders, or ROS bags (see --topic)")->required();
+    cmd->add_option("--repeats", o->repeats, "runs per frame")->check(CLI::Range(1, 100))->capture_default_str();
+    auto* no_peer = cmd->add_flag("--no-peer", o->no_peer, "skip PCL's segmentations (= --peers none)");
+    cmd->add_option("--peers", o->peers, "PCL peers to run: organised, lccp, lccp_ec_sc, or none")
+        ->delimiter(',')
+        ->excludes(no_peer)
+        ->capture_default_str();
+    auto* split = cmd->add_flag("--split-mosd", o->split_mosd,
+                                "sets = mOSD categories by file number (boxes, stacked_boxes, occluded_objects, cylindric_objects)");
+    cmd->add_option("--sets", o->sets, "sets NAME=GLOB[+GLOB...] over the file names of all PATHs (default: each PATH)")
+        ->delimiter(',')
+        ->excludes(split);
+    cmd->add_flag("--verbose", o->verbose, "per object: best superpixel and ROI IoU");
+    cmd->callback([o] { runBenchSegment(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

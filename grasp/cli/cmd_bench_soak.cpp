@@ -40,7 +40,7 @@ extern "C" std::size_t __sanitizer_get_free_bytes();
 #include <vector>
 
 #include "bench_stats.h"
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
@@ -53,7 +53,7 @@ extern "C" std::size_t __sanitizer_get_free_bytes();
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
-#include "vsgrasp/sim/sim_trial.h"
+#include "vsgrasp/experiments/sim_trial.h"
 
 namespace vsgrasp::cli {
 
@@ -61,13 +61,12 @@ namespace {
 
 constexpr double kFrameRateHz = 30;
 
-struct BenchSoakOptions {
-  std::string object = "water_bottle", world = "harsh", profile = kDefaultProfile, config_dir = defaultConfigDir();
+struct BenchSoakOptions : CommonOptions {
+  std::string object = "water_bottle", world = "harsh", profile = kDefaultProfile;
   long frames = 100000;
   int pool = 200, placements = 5, task_frames = 300;
   long baseline = 1000, sample_every = 10000;
   double max_growth_pct = 2, max_p99_ratio = 2;
-  bool json = false;
 };
 
 // One rendered frame and what the controller knew when it was taken.
@@ -335,7 +334,7 @@ Verdict verdictOf(const BenchSoakOptions& o, const SoakFigures& fig) {
   return v;
 }
 
-void printJson(const BenchSoakOptions& o, const Pool& pool, const SoakFigures& fig) {
+void printSoakJson(const BenchSoakOptions& o, const Pool& pool, const SoakFigures& fig) {
   const Verdict v = verdictOf(o, fig);
   const Quantiles &w = v.w, &c = v.c;
   const double growth_mib = v.growth_mib, growth_pct = v.growth_pct, ratio = v.ratio, cpu_ratio = v.cpu_ratio;
@@ -392,11 +391,11 @@ void printJson(const BenchSoakOptions& o, const Pool& pool, const SoakFigures& f
   j["meets_rss_target"] = rss_ok;
   j["meets_p99_target"] = time_ok;
   j["pass"] = rss_ok && time_ok;
-  std::cout << j.dump(2) << "\n";
+  printJson(j);
 }
 
 void print(const BenchSoakOptions& o, const Pool& pool, const SoakFigures& fig) {
-  if (o.json) return printJson(o, pool, fig);
+  if (o.json) return printSoakJson(o, pool, fig);
   const Verdict v = verdictOf(o, fig);
   const Quantiles &w = v.w, &c = v.c;
   const double growth_mib = v.growth_mib, growth_pct = v.growth_pct, ratio = v.ratio, cpu_ratio = v.cpu_ratio;
@@ -470,25 +469,25 @@ void runBenchSoak(const BenchSoakOptions& o) {
 
 }  // namespace
 
-void addBenchSoakCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand(
-      "soak", "The perception loop for many frames in one process: RSS at start/after 1000 frames/end, p50/p99/max frame time");
-  auto o = std::make_shared<BenchSoakOptions>();
-  cmd->add_option("--frames", o->frames, "frames to run")->capture_default_str();
-  cmd->add_option("--pool", o->pool, "simulated frames rendered once and replayed")->capture_default_str();
-  cmd->add_option("--placements", o->placements, "object placements in the pool (seeds 1..N)")->capture_default_str();
-  cmd->add_option("--task-frames", o->task_frames, "frames per task: the localiser and tracker are reset at each")
-      ->capture_default_str();
-  cmd->add_option("--baseline", o->baseline, "frames before the RSS the growth is measured from")->capture_default_str();
-  cmd->add_option("--sample-every", o->sample_every, "frames between memory samples")->capture_default_str();
-  cmd->add_option("--max-growth", o->max_growth_pct, "target: RSS growth after the baseline, %")->capture_default_str();
-  cmd->add_option("--max-p99-ratio", o->max_p99_ratio, "target: p99 / median frame time")->capture_default_str();
-  cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
-  cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml), as trials")->capture_default_str();
-  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print the figures as JSON");
-  cmd->callback([o] { runBenchSoak(*o); });
-}
+const CommandRegistration kBenchSoakCommand{
+    {"bench soak", "The perception loop for many frames in one process: RSS at start/after 1000 frames/end, p50/p99/max frame time", kConfigDir | kJson, "print the figures as JSON"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<BenchSoakOptions>();
+    cmd->add_option("--frames", o->frames, "frames to run")->capture_default_str();
+    cmd->add_option("--pool", o->pool, "simulated frames rendered once and replayed")->capture_default_str();
+    cmd->add_option("--placements", o->placements, "object placements in the pool (seeds 1..N)")->capture_default_str();
+    cmd->add_option("--task-frames", o->task_frames, "frames per task: the localiser and tracker are reset at each")
+        ->capture_default_str();
+    cmd->add_option("--baseline", o->baseline, "frames before the RSS the growth is measured from")->capture_default_str();
+    cmd->add_option("--sample-every", o->sample_every, "frames between memory samples")->capture_default_str();
+    cmd->add_option("--max-growth", o->max_growth_pct, "target: RSS growth after the baseline, %")->capture_default_str();
+    cmd->add_option("--max-p99-ratio", o->max_p99_ratio, "target: p99 / median frame time")->capture_default_str();
+    cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
+    cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml), as trials")->capture_default_str();
+    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+    cmd->callback([o] { runBenchSoak(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

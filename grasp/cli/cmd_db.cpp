@@ -9,7 +9,7 @@
 #include <sstream>
 #include <iostream>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "frame_options.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
@@ -28,8 +28,8 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct BuildOptions {
-  std::string object, out, organise, config_dir = defaultConfigDir();
+struct BuildOptions : CommonOptions {
+  std::string object, out;
   std::vector<std::string> frames;
   std::vector<int> labels;  // one for all frames, or one per FRAMES path
 };
@@ -42,7 +42,7 @@ void runBuild(const BuildOptions& o) {
   ReferenceDatabase db;
   db.object = object.name;
   db.feature_params = p.features;
-  const FrameSourceOptions source_options = frameSourceOptions(o.organise);
+  const FrameSourceOptions source_options = o.frameSource();
   int frames = 0, skipped = 0;
   if (!o.labels.empty() && o.labels.size() != 1 && o.labels.size() != o.frames.size())
     throw Error("db build: --label takes one label for all FRAMES or one per FRAMES path (" +
@@ -105,7 +105,7 @@ void runInfo(const std::string& path, bool json) {
   }
   const double mean = db.references.empty() ? 0 : double(kps) / db.references.size();
   if (json) {
-    std::cout << nlohmann::json{{"path", path},
+    printJson(nlohmann::json{{"path", path},
                                 {"version", ReferenceDatabase::kVersion},
                                 {"object", db.object},
                                 {"detector", db.feature_params.detector},
@@ -115,9 +115,7 @@ void runInfo(const std::string& path, bool json) {
                                 {"references", db.references.size()},
                                 {"keypoints_mean", mean},
                                 {"keypoints_min", db.references.empty() ? 0 : kmin},
-                                {"keypoints_max", kmax}}
-                     .dump(2)
-              << "\n";
+                                {"keypoints_max", kmax}});
     return;
   }
   std::printf("%s: version %u, object %s, %zu references\n", path.c_str(), ReferenceDatabase::kVersion,
@@ -130,11 +128,10 @@ void runInfo(const std::string& path, bool json) {
 
 // ---- bench db: matching time per frame against database size ----
 
-struct DbBenchOptions {
-  std::string frame, out = "bench_db", config_dir = defaultConfigDir();
+struct DbBenchOptions : CommonOptions {
+  std::string frame, out = "bench_db";
   std::vector<int> sizes = {10, 20, 50, 100, 200, 500, 1000};
   int frames = 10;
-  bool json = false;
 };
 
 // Query ROIs' frame: a real one when given, else the generated demo scene.
@@ -234,7 +231,7 @@ void runDbBench(const DbBenchOptions& o) {
   const std::string plot = plotMatchingTime(o.out, csv);
   const double ratio = prob.back() / prob.front();
   if (o.json) {
-    std::cout << nlohmann::json{{"sizes", o.sizes},
+    printJson(nlohmann::json{{"sizes", o.sizes},
                                 {"all_ms", all},
                                 {"probabilistic_ms", prob},
                                 {"probabilistic_ratio_largest_to_smallest", ratio},
@@ -242,9 +239,7 @@ void runDbBench(const DbBenchOptions& o) {
                                 {"rois", queries.size()},
                                 {"frame", frame_name},
                                 {"csv", csv.string()},
-                                {"plot", plot}}
-                     .dump(2)
-              << "\n";
+                                {"plot", plot}});
     return;
   }
   std::printf("matching time per frame (median of %d frames, one thread), %zu ROIs of %s, K = %d\n", o.frames,
@@ -257,46 +252,56 @@ void runDbBench(const DbBenchOptions& o) {
 
 }  // namespace
 
-void addDbCommand(CLI::App& app) {
-  auto* db = app.add_subcommand("db", "Reference databases (paper section IV)");
-  db->require_subcommand(1);
-  auto* build = db->add_subcommand("build", "Build a database from RGB-D frames of one object");
-  auto b = std::make_shared<BuildOptions>();
-  build->add_option("--object", b->object, "object name (configs/objects.yaml)")->required();
-  build->add_option("--out", b->out, "database file to write")->required();
-  build->add_option("FRAMES", b->frames, "PCD files/folders, TUM or PNG-pair folders")->required();
-  build->add_option("--label", b->labels,
+const CommandRegistration kDbGroup{{"db", "Reference databases (paper section IV)"}};
+
+const CommandRegistration kDbBuildCommand{
+    {"db build", "Build a database from RGB-D frames of one object", kFrameSource | kConfigDir},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<BuildOptions>();
+    cmd->add_option("--object", o->object, "object name (configs/objects.yaml)")->required();
+    cmd->add_option("--out", o->out, "database file to write")->required();
+    cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders")->required();
+    cmd->add_option("--label", o->labels,
                     "labelled PCD (mOSD): the reference ROI is the points of this label (a multiple of 10: all parts "
                     "of its object, e.g. 30 = labels 30..39); one for all FRAMES or one per FRAMES path: 50,30 or --label "
                     "50 --label 30")
-      ->delimiter(',')
-      ->allow_extra_args(false)
-      ->check(CLI::Range(1, 1 << 30));
-  addOrganiseOption(build, b->organise);
-  build->add_option("--config-dir", b->config_dir, "folder of the YAML configs")->capture_default_str();
-  build->callback([b] { runBuild(*b); });
-  auto* info = db->add_subcommand("info", "Describe a database file");
-  auto path = std::make_shared<std::string>();
-  auto json = std::make_shared<bool>(false);
-  info->add_option("FILE", *path, "database file")->required();
-  info->add_flag("--json", *json, "print one JSON object");
-  info->callback([path, json] { runInfo(*path, *json); });
-}
+        ->delimiter(',')
+        ->allow_extra_args(false)
+        ->check(CLI::Range(1, 1 << 30));
+    cmd->callback([o] { runBuild(*o); });
+      return o.get();
+    }};
 
-void addBenchDbCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("db", "Matching time per frame against database size: all references vs probabilistic");
-  auto o = std::make_shared<DbBenchOptions>();
-  cmd->add_option("--frame", o->frame, "query frame (default: a generated table scene)");
-  cmd->add_option("--frames", o->frames, "frames timed per size")->check(CLI::Range(1, 10000))->capture_default_str();
-  cmd->add_option("--sizes", o->sizes, "database sizes (ascending)");
-  cmd->add_option("--out", o->out, "folder for matching_time.csv and .png")->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print {\"sizes\", \"all_ms\", \"probabilistic_ms\"}");
-  cmd->callback([o] {
-    if (o->sizes.empty() || !std::is_sorted(o->sizes.begin(), o->sizes.end()) || o->sizes.front() < 1)
-      throw Error("bench db: --sizes must be positive and ascending");
-    runDbBench(*o);
-  });
-}
+struct DbInfoOptions : CommonOptions {
+  std::string path;
+};
+
+const CommandRegistration kDbInfoCommand{
+    {"db info", "Describe a database file", kJson, "print one JSON object"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<DbInfoOptions>();
+    cmd->add_option("FILE", o->path, "database file")->required();
+    cmd->callback([o] { runInfo(o->path, o->json); });
+      return o.get();
+    }};
+
+const CommandRegistration kBenchDbCommand{
+    {"bench db", "Matching time per frame against database size: all references vs probabilistic", kConfigDir | kJson, "print {\"sizes\", \"all_ms\", \"probabilistic_ms\"}"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<DbBenchOptions>();
+    cmd->add_option("--frame", o->frame, "query frame (default: a generated table scene)");
+    cmd->add_option("--frames", o->frames, "frames timed per size")->check(CLI::Range(1, 10000))->capture_default_str();
+    cmd->add_option("--sizes", o->sizes, "database sizes (ascending)");
+    cmd->add_option("--out", o->out, "folder for matching_time.csv and .png")->capture_default_str();
+    cmd->callback([o] {
+      if (o->sizes.empty() || !std::is_sorted(o->sizes.begin(), o->sizes.end()) || o->sizes.front() < 1)
+        throw Error("bench db: --sizes must be positive and ascending");
+      runDbBench(*o);
+    });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

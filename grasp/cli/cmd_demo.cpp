@@ -3,7 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/pcd_io.h"
@@ -107,17 +107,20 @@ void runDemo(const std::string& out, bool sim, int references, std::uint64_t see
 }
 }  // namespace
 
-void addDemoCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("demo", "The pipeline so far: ROIs on a generated frame; detection and position filter in the simulation");
-  auto out = std::make_shared<std::string>("vsgrasp_demo");
-  auto no_sim = std::make_shared<bool>(false);
-  auto refs = std::make_shared<int>(50);  // the paper: 50 RGB-D images per object
-  auto seed = std::make_shared<std::uint64_t>(1);
-  cmd->add_option("--out", *out, "output folder")->capture_default_str();
-  cmd->add_flag("--no-sim", *no_sim, "only the generated frame, no MuJoCo");
-  cmd->add_option("--references", *refs, "simulated frames for the reference database")->check(CLI::Range(1, 500))->capture_default_str();
-  cmd->add_option("--seed", *seed, "simulation seed")->capture_default_str();
-  cmd->callback([out, no_sim, refs, seed] { runDemo(*out, !*no_sim, *refs, *seed); });
-}
+const CommandRegistration kDemoCommand{
+    {"demo", "The pipeline so far: ROIs on a generated frame; detection and position filter in the simulation", 0},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto out = std::make_shared<std::string>("vsgrasp_demo");
+    auto no_sim = std::make_shared<bool>(false);
+    auto refs = std::make_shared<int>(50);  // the paper: 50 RGB-D images per object
+    auto seed = std::make_shared<std::uint64_t>(1);
+    cmd->add_option("--out", *out, "output folder")->capture_default_str();
+    cmd->add_flag("--no-sim", *no_sim, "only the generated frame, no MuJoCo");
+    cmd->add_option("--references", *refs, "simulated frames for the reference database")->check(CLI::Range(1, 500))->capture_default_str();
+    cmd->add_option("--seed", *seed, "simulation seed")->capture_default_str();
+    cmd->callback([out, no_sim, refs, seed] { runDemo(*out, !*no_sim, *refs, *seed); });
+      return nullptr;
+    }};
 
 }  // namespace vsgrasp::cli

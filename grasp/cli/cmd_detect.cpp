@@ -14,7 +14,7 @@
 #include <iostream>
 #include <map>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "frame_options.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
@@ -28,11 +28,11 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct DetectOptions {
+struct DetectOptions : CommonOptions {
   std::vector<std::string> frames;
-  std::string db, object, out, organise, config_dir = defaultConfigDir();
+  std::string db, object, out;
   std::uint64_t seed = 1;
-  bool all_references = false, json = false;
+  bool all_references = false;
 };
 
 // The labelled object (label / 10 * 10, a multiple of 10 >= 20) an ROI lies on
@@ -162,7 +162,7 @@ struct SequenceRun {
 };
 
 SequenceRun runSequence(const DetectOptions& o, ObjectDetector& detector, PositionFilter& filter) {
-  const FrameSourceOptions source_options = frameSourceOptions(o.organise);
+  const FrameSourceOptions source_options = o.frameSource();
   SequenceRun s;
   double last_stamp = -INFINITY;
   for (const std::string& path : o.frames) {
@@ -236,7 +236,7 @@ void runDetect(const DetectOptions& o) {
     writeFileAtomically((fs::path(o.out) / "detections.json").string(), doc.dump(2) + "\n");
   }
   if (o.json) {
-    std::cout << doc.dump(2) << "\n";
+    printJson(doc);
     return;
   }
   std::printf("%d frames, %d with a detection; positions in the %s\n", s.frames, s.with_detection, positions.c_str());
@@ -246,20 +246,20 @@ void runDetect(const DetectOptions& o) {
 
 }  // namespace
 
-void addDetectCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("detect", "Object detection and the position filter on recorded frames (paper IV-V)");
-  auto o = std::make_shared<DetectOptions>();
-  cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders: one sequence, in this order")
-      ->required();
-  cmd->add_option("--db", o->db, "reference database (vsgrasp db build)")->required();
-  cmd->add_option("--object", o->object, "object (configs/objects.yaml); default: the database's");
-  cmd->add_option("--out", o->out, "write detections.json here");
-  cmd->add_flag("--all-references", o->all_references, "match every reference each frame (database.mode all)");
-  cmd->add_option("--seed", o->seed, "seed of the probabilistic database's draws")->capture_default_str();
-  addOrganiseOption(cmd, o->organise);
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print detections.json's contents");
-  cmd->callback([o] { runDetect(*o); });
-}
+const CommandRegistration kDetectCommand{
+    {"detect", "Object detection and the position filter on recorded frames (paper IV-V)", kFrameSource | kConfigDir | kJson, "print detections.json's contents"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<DetectOptions>();
+    cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders: one sequence, in this order")
+        ->required();
+    cmd->add_option("--db", o->db, "reference database (vsgrasp db build)")->required();
+    cmd->add_option("--object", o->object, "object (configs/objects.yaml); default: the database's");
+    cmd->add_option("--out", o->out, "write detections.json here");
+    cmd->add_flag("--all-references", o->all_references, "match every reference each frame (database.mode all)");
+    cmd->add_option("--seed", o->seed, "seed of the probabilistic database's draws")->capture_default_str();
+    cmd->callback([o] { runDetect(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

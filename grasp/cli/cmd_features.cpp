@@ -8,7 +8,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
@@ -34,10 +34,9 @@ double timeDetect(cv::Feature2D& f, const cv::Mat& img, const cv::Mat& mask, int
   return best;
 }
 
-struct FeaturesDetectOptions {
+struct FeaturesDetectOptions : CommonOptions {
   std::string image, mask, out, detector = "surf";
   double hessian = -1;
-  bool json = false;
 };
 
 void runFeaturesDetect(const FeaturesDetectOptions& o) {
@@ -68,7 +67,7 @@ void runFeaturesDetect(const FeaturesDetectOptions& o) {
     return true;
   });
   if (o.json)
-    std::cout << nlohmann::json{{"keypoints", kps.size()}, {"ms", ms}}.dump() << "\n";
+    printJson(nlohmann::json{{"keypoints", kps.size()}, {"ms", ms}});
   else
     std::printf("%s: %zu keypoints (%s) in %.2f ms (best of 5, one thread) -> %s\n", o.image.c_str(), kps.size(),
                 p.detector.c_str(), ms, o.out.c_str());
@@ -171,11 +170,10 @@ double median(std::vector<double> v) {
   return v.empty() ? NAN : v[v.size() / 2];
 }
 
-struct FeaturesBenchOptions {
+struct FeaturesBenchOptions : CommonOptions {
   std::vector<std::string> dirs;
   std::vector<std::string> detectors = {"surf", "sift", "orb", "akaze"};
   int runs = 5;
-  bool json = false;
 };
 
 void runFeaturesBench(const FeaturesBenchOptions& o) {
@@ -240,33 +238,37 @@ void runFeaturesBench(const FeaturesBenchOptions& o) {
     std::printf("%-6s %9zu %9.2f %12.2f %12.2f\n", dn.c_str(), kps.size(), full, quarter, sixteenth);
     out["vga"][dn] = {{"keypoints", kps.size()}, {"ms", full}, {"ms_quarter_area", quarter}, {"ms_sixteenth_area", sixteenth}};
   }
-  if (o.json) std::cout << out.dump(2) << "\n";
+  if (o.json) printJson(out);
 }
 
 }  // namespace
 
-void addFeaturesCommand(CLI::App& app) {
-  auto* features = app.add_subcommand("features", "Local features (SURF by default)");
-  features->require_subcommand(1);
-  auto* cmd = features->add_subcommand("detect", "Detect and describe keypoints, write them with cv::FileStorage");
-  auto o = std::make_shared<FeaturesDetectOptions>();
-  cmd->add_option("IMAGE", o->image, "8-bit image")->required();
-  cmd->add_option("--detector", o->detector, "surf | sift | orb | akaze")->capture_default_str();
-  cmd->add_option("--hessian", o->hessian, "SURF Hessian threshold (default: configs/perception.yaml)");
-  cmd->add_option("--mask", o->mask, "8-bit mask image: keypoints only where non-zero");
-  cmd->add_option("--out", o->out, "output .yml (nodes keypoints, descriptors)")->required();
-  cmd->add_flag("--json", o->json, "print {\"keypoints\": N, \"ms\": T}");
-  cmd->callback([o] { runFeaturesDetect(*o); });
-}
+const CommandRegistration kFeaturesGroup{{"features", "Local features (SURF by default)"}};
 
-void addBenchFeaturesCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("features", "Repeatability, matching score and speed on Oxford-style sequences");
-  auto o = std::make_shared<FeaturesBenchOptions>();
-  cmd->add_option("SEQ_DIR", o->dirs, "folders with img1..img6 and H1to2p..H1to6p")->required();
-  cmd->add_option("--detectors", o->detectors, "subset of surf sift orb akaze");
-  cmd->add_option("--runs", o->runs, "timing runs")->check(CLI::Range(1, 100))->capture_default_str();
-  cmd->add_flag("--json", o->json, "print the figures as JSON");
-  cmd->callback([o] { runFeaturesBench(*o); });
-}
+const CommandRegistration kFeaturesDetectCommand{
+    {"features detect", "Detect and describe keypoints, write them with cv::FileStorage", kJson, "print {\"keypoints\": N, \"ms\": T}"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<FeaturesDetectOptions>();
+    cmd->add_option("IMAGE", o->image, "8-bit image")->required();
+    cmd->add_option("--detector", o->detector, "surf | sift | orb | akaze")->capture_default_str();
+    cmd->add_option("--hessian", o->hessian, "SURF Hessian threshold (default: configs/perception.yaml)");
+    cmd->add_option("--mask", o->mask, "8-bit mask image: keypoints only where non-zero");
+    cmd->add_option("--out", o->out, "output .yml (nodes keypoints, descriptors)")->required();
+    cmd->callback([o] { runFeaturesDetect(*o); });
+      return o.get();
+    }};
+
+const CommandRegistration kBenchFeaturesCommand{
+    {"bench features", "Repeatability, matching score and speed on Oxford-style sequences", kJson, "print the figures as JSON"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<FeaturesBenchOptions>();
+    cmd->add_option("SEQ_DIR", o->dirs, "folders with img1..img6 and H1to2p..H1to6p")->required();
+    cmd->add_option("--detectors", o->detectors, "subset of surf sift orb akaze");
+    cmd->add_option("--runs", o->runs, "timing runs")->check(CLI::Range(1, 100))->capture_default_str();
+    cmd->callback([o] { runFeaturesBench(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

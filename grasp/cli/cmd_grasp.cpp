@@ -7,16 +7,16 @@
 #include <map>
 #include <optional>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "sim_options.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/crash_handler.h"
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/experiments/campaign.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
-#include "vsgrasp/sim/sim_trial.h"
+#include "vsgrasp/experiments/sim_trial.h"
 
 namespace fs = std::filesystem;
 
@@ -24,14 +24,14 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct GraspOptions {
-  std::string object = "water_bottle", world = "harsh", method = "vgg", out = "vsgrasp_grasp", config_dir = defaultConfigDir();
+struct GraspOptions : CommonOptions {
+  std::string object = "water_bottle", world = "harsh", method = "vgg", out = "vsgrasp_grasp";
   std::string profile = kDefaultProfile;
   double model_error_mm = 0;
   std::uint64_t seed = 1;
   int distractors = 0;
   std::optional<std::string> faults;  // unset: grasp.yaml's
-  bool json = false, quiet = false, no_clouds = false;
+  bool quiet = false, no_clouds = false;
 };
 
 // The named counts of what the fault wrappers did (result.json faults_injected).
@@ -109,7 +109,7 @@ void printResult(const GraspOptions& o, const SimTrialResult& r, const RunRecord
     j["final_error_mm"] = s.final_error_mm;
     j["workspace_violations"] = s.workspace_violations;
     if (!s.error.empty()) j["error"] = s.error;
-    std::printf("%s\n", j.dump().c_str());
+    printJson(j);
     return;
   }
   std::printf("outcome: %s (%s) after %.2f s simulated, %.1f s wall; object reliable after %.2f s; "
@@ -193,32 +193,33 @@ int runGrasp(const GraspOptions& o) {
 
 }  // namespace
 
-void addGraspCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("grasp", "One grasp trial on the simulated work cell (the main job)");
-  auto o = std::make_shared<GraspOptions>();
-  cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
-  cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
-  cmd->add_option("--distractors", o->distractors,
-                  "other objects of the set on the table (beyond the paper; sim.yaml distractors)")
-      ->capture_default_str();
-  cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
-      ->check(CLI::IsMember({"vgg", "nvgg"}))
-      ->capture_default_str();
-  cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
-      ->check(CLI::Range(0.0, 500.0))
-      ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
-  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-  cmd->add_option("--faults", o->faults, kFaultsHelp);
-  cmd->add_option("--out", o->out, "output folder: the run record (run.json, result.json, run_log.jsonl, debug images, key frames)")->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm");
-  cmd->add_flag("--quiet", o->quiet, "no progress lines");
-  cmd->add_flag("--no-clouds", o->no_clouds, "do not write the key frames (their PCD files)");
-  cmd->callback([o] {
-    const int rc = runGrasp(*o);
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
-}
+const CommandRegistration kGraspCommand{
+    {"grasp", "One grasp trial on the simulated work cell (the main job)", kConfigDir | kJson, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<GraspOptions>();
+    cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
+    cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
+    cmd->add_option("--distractors", o->distractors,
+                    "other objects of the set on the table (beyond the paper; sim.yaml distractors)")
+        ->capture_default_str();
+    cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
+        ->check(CLI::IsMember({"vgg", "nvgg"}))
+        ->capture_default_str();
+    cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
+        ->check(CLI::Range(0.0, 500.0))
+        ->capture_default_str();
+    cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
+    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+    cmd->add_option("--faults", o->faults, kFaultsHelp);
+    cmd->add_option("--out", o->out, "output folder: the run record (run.json, result.json, run_log.jsonl, debug images, key frames)")->capture_default_str();
+    cmd->add_flag("--quiet", o->quiet, "no progress lines");
+    cmd->add_flag("--no-clouds", o->no_clouds, "do not write the key frames (their PCD files)");
+    cmd->callback([o] {
+      const int rc = runGrasp(*o);
+      if (rc != 0) throw CLI::RuntimeError(rc);
+    });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <iostream>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "frame_options.h"
 #include "threshold_report.h"
 #include "vsgrasp/clouds/config.h"
@@ -141,7 +141,7 @@ void runInfo(const std::string& path, const std::string& organise, const std::st
                        {"dropped", info.organised->dropped_invalid + info.organised->dropped_outside}};
     if (!info.hint.empty()) j["hint"] = info.hint;
     if (info.noise) j["depth_noise"] = thresholdReportJson(*info.noise, info.noise_params);
-    std::cout << j.dump(2) << "\n";
+    printJson(j);
     return;
   }
   std::printf("%s\n", info.source.c_str());
@@ -165,18 +165,19 @@ void runInfo(const std::string& path, const std::string& organise, const std::st
   if (info.noise) std::printf("  %s\n", describe(*info.noise, DepthEdgeParams::Mode::NoiseScaled).c_str());
 }
 
-}  // namespace
+struct InfoOptions : CommonOptions {
+  std::string path;
+};
 
-void addInfoCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("info", "Describe a PCD file, a PCD or TUM RGB-D folder, a PNG-pair folder or a ROS bag");
-  auto path = std::make_shared<std::string>();
-  auto json = std::make_shared<bool>(false);
-  auto organise = std::make_shared<std::string>(), topic = std::make_shared<std::string>();
-  cmd->add_option("PATH", *path, "file or folder")->required();
-  addOrganiseOption(cmd, *organise);
-  addTopicOption(cmd, *topic);
-  cmd->add_flag("--json", *json, "print one JSON object");
-  cmd->callback([path, organise, topic, json] { runInfo(*path, *organise, *topic, *json); });
-}
+const CommandRegistration kInfoCommand{
+    {"info", "Describe a PCD file, a PCD or TUM RGB-D folder, a PNG-pair folder or a ROS bag", kJson | kFrameSource},
+    [](CLI::App& cmd) -> CommonOptions* {
+      auto o = std::make_shared<InfoOptions>();
+      cmd.add_option("PATH", o->path, "file or folder")->required();
+      cmd.callback([o] { runInfo(o->path, o->organise, o->topic, o->json); });
+      return o.get();
+    }};
+
+}  // namespace
 
 }  // namespace vsgrasp::cli

@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/dynamixel/dynamixel_pan_tilt.h"
@@ -82,25 +82,28 @@ void runPanTilt(const PanTiltOptions& o) {
 
 }  // namespace
 
-void addPanTiltCommand(CLI::App& app) {
-  auto o = std::make_shared<PanTiltOptions>();
-  auto* cmd = app.add_subcommand("pan-tilt", "Bring up the Dynamixel pan-tilt mount: ping, torque on, one move, torque off");
-  o->config = defaultConfigDir() + "/pan_tilt_dynamixel.yaml";
-  cmd->add_option("--config", o->config, "the mount's config (port, baud, IDs, zero ticks, limits)")
-      ->capture_default_str();
-  cmd->add_option("--goto", o->goto_rad, "move to PAN,TILT (rad; clipped to the config's limits)")
-      ->delimiter(',')
-      ->expected(2);
-  cmd->add_option("--tolerance", o->tolerance_rad, "rad, arrived when both axes are this close")
-      ->check(CLI::Range(0.001, 0.5))
-      ->capture_default_str();
-  cmd->add_flag("--simulated-bus", o->simulated_bus,
-                "drive a simulated bus on a pseudo-terminal instead of the config's port (no hardware)");
-  cmd->callback([o] {
-    for (const double v : o->goto_rad)
-      if (!std::isfinite(v)) throw Error("--goto: not a finite angle");
-    runPanTilt(*o);
-  });
-}
+const CommandRegistration kPanTiltCommand{
+    {"pan-tilt", "Bring up the Dynamixel pan-tilt mount: ping, torque on, one move, torque off", 0},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<PanTiltOptions>();
+    o->config = defaultConfigDir() + "/pan_tilt_dynamixel.yaml";
+    cmd->add_option("--config", o->config, "the mount's config (port, baud, IDs, zero ticks, limits)")
+        ->capture_default_str();
+    cmd->add_option("--goto", o->goto_rad, "move to PAN,TILT (rad; clipped to the config's limits)")
+        ->delimiter(',')
+        ->expected(2);
+    cmd->add_option("--tolerance", o->tolerance_rad, "rad, arrived when both axes are this close")
+        ->check(CLI::Range(0.001, 0.5))
+        ->capture_default_str();
+    cmd->add_flag("--simulated-bus", o->simulated_bus,
+                  "drive a simulated bus on a pseudo-terminal instead of the config's port (no hardware)");
+    cmd->callback([o] {
+      for (const double v : o->goto_rad)
+        if (!std::isfinite(v)) throw Error("--goto: not a finite angle");
+      runPanTilt(*o);
+    });
+      return nullptr;
+    }};
 
 }  // namespace vsgrasp::cli

@@ -3,7 +3,7 @@
 #include <memory>
 #include <optional>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "frame_options.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
@@ -21,9 +21,8 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct RecordOptions {
-  std::string source = "sim", out, object = "water_bottle", config_dir = defaultConfigDir(), scene, sensor;
-  std::string topic;  // of a bag --source
+struct RecordOptions : CommonOptions {
+  std::string source = "sim", out, object = "water_bottle", scene, sensor;
   std::string to_bag, bag_topic = "/camera/depth_registered/points", frame_id = "camera_rgb_optical_frame";
   int frames = 30;
   std::uint64_t seed = 1;
@@ -87,7 +86,7 @@ void runRecord(const RecordOptions& o) {
   } else if (o.source == "openni2") {
     camera = std::make_unique<OpenNI2Camera>();
   } else {
-    camera = std::make_unique<DatasetCamera>(o.source, frameSourceOptions("", o.topic));
+    camera = std::make_unique<DatasetCamera>(o.source, o.frameSource());
   }
   Outputs writer(o);
   int n = 0;
@@ -109,22 +108,23 @@ void runRecord(const RecordOptions& o) {
 
 }  // namespace
 
-void addRecordCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("record", "Record frames from a source into a TUM RGB-D folder and/or a ROS bag");
-  auto o = std::make_shared<RecordOptions>();
-  cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair, ROS bag)")->capture_default_str();
-  addTopicOption(cmd, o->topic);
-  cmd->add_option("--frames", o->frames, "frames to record")->check(CLI::Range(1, 1000000))->capture_default_str();
-  cmd->add_option("--out", o->out, "output folder (TUM RGB-D layout)");
-  cmd->add_option("--to-bag", o->to_bag, "output ROS bag: organised PointCloud2 + CameraInfo, written whole or not at all");
-  cmd->add_option("--bag-topic", o->bag_topic, "--to-bag: PointCloud2 topic (CameraInfo beside it)")->capture_default_str();
-  cmd->add_option("--frame-id", o->frame_id, "--to-bag: header frame_id")->capture_default_str();
-  cmd->add_option("--object", o->object, "sim: object on the table")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "sim: placement and noise seed")->capture_default_str();
-  cmd->add_option("--scene", o->scene, "sim: MJCF scene file instead of sim.yaml's scene");
-  cmd->add_option("--sensor", o->sensor, "sim: depth sensor model instead of sim.yaml's sensor.model: structured_light (xtion) | active_stereo (d4xx)");
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->callback([o] { runRecord(*o); });
-}
+const CommandRegistration kRecordCommand{
+    {"record", "Record frames from a source into a TUM RGB-D folder and/or a ROS bag", kFrameSource | kConfigDir},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<RecordOptions>();
+    cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair, ROS bag)")->capture_default_str();
+    cmd->add_option("--frames", o->frames, "frames to record")->check(CLI::Range(1, 1000000))->capture_default_str();
+    cmd->add_option("--out", o->out, "output folder (TUM RGB-D layout)");
+    cmd->add_option("--to-bag", o->to_bag, "output ROS bag: organised PointCloud2 + CameraInfo, written whole or not at all");
+    cmd->add_option("--bag-topic", o->bag_topic, "--to-bag: PointCloud2 topic (CameraInfo beside it)")->capture_default_str();
+    cmd->add_option("--frame-id", o->frame_id, "--to-bag: header frame_id")->capture_default_str();
+    cmd->add_option("--object", o->object, "sim: object on the table")->capture_default_str();
+    cmd->add_option("--seed", o->seed, "sim: placement and noise seed")->capture_default_str();
+    cmd->add_option("--scene", o->scene, "sim: MJCF scene file instead of sim.yaml's scene");
+    cmd->add_option("--sensor", o->sensor, "sim: depth sensor model instead of sim.yaml's sensor.model: structured_light (xtion) | active_stereo (d4xx)");
+    cmd->callback([o] { runRecord(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

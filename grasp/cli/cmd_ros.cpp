@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
@@ -25,7 +25,7 @@
 #include "vsgrasp/ros/ros_robot_side.h"  // steadyNow_s
 #if VSGRASP_WITH_SIM
 #include "sim_options.h"
-#include "vsgrasp/sim/sim_trial.h"
+#include "vsgrasp/experiments/sim_trial.h"
 #endif
 
 namespace fs = std::filesystem;
@@ -33,8 +33,7 @@ namespace fs = std::filesystem;
 namespace vsgrasp::cli {
 namespace {
 
-struct RosOptions {
-  std::string config_dir = defaultConfigDir();
+struct RosOptions : CommonOptions {
   std::string ros_config;  // empty: config_dir/ros.yaml
   std::string object = "water_bottle";
   std::string method = "vgg";
@@ -284,40 +283,41 @@ int runRos(const RosOptions& o) {
 
 }  // namespace
 
-void addRosCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("ros", "The grasp task as a ROS 1 node: camera, arm, pan-tilt and referee on topics "
-                                        "(configs/ros.yaml); markers, state and outcome published");
-  auto o = std::make_shared<RosOptions>();
-  cmd->add_option("--ros-config", o->ros_config, "the bridge's topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
-  cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
-  cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
-      ->check(CLI::IsMember({"vgg", "nvgg"}))
-      ->capture_default_str();
-  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-  cmd->add_option("--database", o->database, "reference database file (vsgrasp db build)");
-  cmd->add_flag("--sim-database", o->sim_database, "the simulated trials' database (for `vsgrasp ros-sim`)");
-#if VSGRASP_WITH_SIM
-  cmd->add_option("--world", o->world, std::string(kWorldHelp) + " (only which database --sim-database builds)")
-      ->capture_default_str();
-#endif
-  cmd->add_option("--seed", o->seed, "the task's seed (perception's random draws)")->capture_default_str();
-  cmd->add_option("--model-error", o->model_error_mm,
-                  "mm: the mount model's error of simulated trial --seed (what `ros-sim --model-error` puts into tf, "
-                  "so the pan-tilt is pointed with the same wrong model); 0 on a real robot")
-      ->check(CLI::Range(0.0, 500.0))
-      ->capture_default_str();
-  cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")
-      ->check(CLI::Range(0.0, 60.0))
-      ->capture_default_str();
-  cmd->add_option("--out", o->out, "write the run record here (run.json, result.json, run_log.jsonl, debug images)");
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--quiet", o->quiet, "no progress lines");
-  cmd->add_flag("--simulated-bus", o->simulated_bus,
-                "pan_tilt.driver dynamixel: drive a simulated servo bus on a pseudo-terminal instead of the port");
-  cmd->callback([o] {
-    const int rc = runRos(*o);
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
-}
+const CommandRegistration kRosCommand{
+    {"ros", "The grasp task as a ROS 1 node: camera, arm, pan-tilt and referee on topics " "(configs/ros.yaml); markers, state and outcome published", kConfigDir},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<RosOptions>();
+    cmd->add_option("--ros-config", o->ros_config, "the bridge's topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
+    cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
+    cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
+        ->check(CLI::IsMember({"vgg", "nvgg"}))
+        ->capture_default_str();
+    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+    cmd->add_option("--database", o->database, "reference database file (vsgrasp db build)");
+    cmd->add_flag("--sim-database", o->sim_database, "the simulated trials' database (for `vsgrasp ros-sim`)");
+  #if VSGRASP_WITH_SIM
+    cmd->add_option("--world", o->world, std::string(kWorldHelp) + " (only which database --sim-database builds)")
+        ->capture_default_str();
+  #endif
+    cmd->add_option("--seed", o->seed, "the task's seed (perception's random draws)")->capture_default_str();
+    cmd->add_option("--model-error", o->model_error_mm,
+                    "mm: the mount model's error of simulated trial --seed (what `ros-sim --model-error` puts into tf, "
+                    "so the pan-tilt is pointed with the same wrong model); 0 on a real robot")
+        ->check(CLI::Range(0.0, 500.0))
+        ->capture_default_str();
+    cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")
+        ->check(CLI::Range(0.0, 60.0))
+        ->capture_default_str();
+    cmd->add_option("--out", o->out, "write the run record here (run.json, result.json, run_log.jsonl, debug images)");
+    cmd->add_flag("--quiet", o->quiet, "no progress lines");
+    cmd->add_flag("--simulated-bus", o->simulated_bus,
+                  "pan_tilt.driver dynamixel: drive a simulated servo bus on a pseudo-terminal instead of the port");
+    cmd->callback([o] {
+      const int rc = runRos(*o);
+      if (rc != 0) throw CLI::RuntimeError(rc);
+    });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

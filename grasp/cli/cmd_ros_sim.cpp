@@ -18,25 +18,22 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "sim_options.h"
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/ros/ros_robot_side.h"
-#include <mujoco/mujoco.h>
-
 #include "vsgrasp/sim/mujoco_world.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
-#include "vsgrasp/sim/sim_trial.h"
+#include "vsgrasp/experiments/sim_trial.h"
 
 namespace vsgrasp::cli {
 namespace {
 
-struct RosSimOptions {
-  std::string config_dir = defaultConfigDir();
+struct RosSimOptions : CommonOptions {
   std::string ros_config;
   std::string object = "water_bottle";
   std::string world = "harsh";
@@ -166,7 +163,7 @@ int runRosSim(const RosSimOptions& o) {
   std::vector<double> answer_ms;  // lockstep: frame published -> the bridge's state for it (wall)
   std::vector<double> added_ms;   // ... minus the task's own time on the step: the bridge's (transport, conversion, tf)
   const int physics_steps =
-      std::max(1, int(std::lround(1.0 / (rig.sim.rate_hz * rig.cell->world().model()->opt.timestep))));
+      std::max(1, int(std::lround(1.0 / (rig.sim.rate_hz * rig.cell->world().timestep()))));
   double last_frame_stamp = 0, stop_stamp = -1;
   for (;;) {
     const double step_wall0 = steadyNow_s();
@@ -221,41 +218,42 @@ int runRosSim(const RosSimOptions& o) {
 
 }  // namespace
 
-void addRosSimCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("ros-sim", "The simulated robot of a trial as a ROS 1 node on configs/ros.yaml's topics, "
-                                            "for `vsgrasp ros` (lockstep: the same steps as `vsgrasp grasp`)");
-  auto o = std::make_shared<RosSimOptions>();
-  cmd->add_option("--ros-config", o->ros_config, "topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
-  cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
-  cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
-  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-  cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform (into tf)")
-      ->check(CLI::Range(0.0, 500.0))
-      ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
-  cmd->add_option("--distractors", o->distractors, "other objects of the set on the table")->capture_default_str();
-  cmd->add_flag("--free-running", o->free_running, "no lockstep: the simulation runs in real time");
-  cmd->add_option("--camera-dies-at", o->camera_dies_at_s, "simulated s: shut the camera's publishers down then")
-      ->check(CLI::Range(0.0, 600.0));
-  cmd->add_option("--camera-info-delay", o->camera_info_delay_s,
-                  "simulated s after the first frame before camera_info is published (a driver whose CameraInfo is late)")
-      ->check(CLI::Range(0.0, 600.0))
-      ->capture_default_str();
-  cmd->add_flag("--no-camera-info", o->no_camera_info, "publish no camera_info at all (a cloud topic without one)");
-  cmd->add_option("--answer-timeout", o->answer_timeout_s, "s (wall), lockstep: wait for the bridge's answer to a frame")
-      ->check(CLI::Range(0.01, 600.0))
-      ->capture_default_str();
-  cmd->add_option("--connect-timeout", o->connect_timeout_s, "s (wall), wait for `vsgrasp ros` to connect (0: do not wait, e.g. for `vsgrasp segment ros:TOPIC`)")
-      ->check(CLI::Range(0.0, 600.0))
-      ->capture_default_str();
-  cmd->add_option("--max-time", o->max_time_s, "simulated s without an outcome: an error")->check(CLI::Range(1.0, 3600.0))->capture_default_str();
-  cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")->check(CLI::Range(0.0, 60.0))->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--quiet", o->quiet, "no progress lines");
-  cmd->callback([o] {
-    const int rc = runRosSim(*o);
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
-}
+const CommandRegistration kRosSimCommand{
+    {"ros-sim", "The simulated robot of a trial as a ROS 1 node on configs/ros.yaml's topics, " "for `vsgrasp ros` (lockstep: the same steps as `vsgrasp grasp`)", kConfigDir},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<RosSimOptions>();
+    cmd->add_option("--ros-config", o->ros_config, "topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
+    cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
+    cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
+    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+    cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform (into tf)")
+        ->check(CLI::Range(0.0, 500.0))
+        ->capture_default_str();
+    cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
+    cmd->add_option("--distractors", o->distractors, "other objects of the set on the table")->capture_default_str();
+    cmd->add_flag("--free-running", o->free_running, "no lockstep: the simulation runs in real time");
+    cmd->add_option("--camera-dies-at", o->camera_dies_at_s, "simulated s: shut the camera's publishers down then")
+        ->check(CLI::Range(0.0, 600.0));
+    cmd->add_option("--camera-info-delay", o->camera_info_delay_s,
+                    "simulated s after the first frame before camera_info is published (a driver whose CameraInfo is late)")
+        ->check(CLI::Range(0.0, 600.0))
+        ->capture_default_str();
+    cmd->add_flag("--no-camera-info", o->no_camera_info, "publish no camera_info at all (a cloud topic without one)");
+    cmd->add_option("--answer-timeout", o->answer_timeout_s, "s (wall), lockstep: wait for the bridge's answer to a frame")
+        ->check(CLI::Range(0.01, 600.0))
+        ->capture_default_str();
+    cmd->add_option("--connect-timeout", o->connect_timeout_s, "s (wall), wait for `vsgrasp ros` to connect (0: do not wait, e.g. for `vsgrasp segment ros:TOPIC`)")
+        ->check(CLI::Range(0.0, 600.0))
+        ->capture_default_str();
+    cmd->add_option("--max-time", o->max_time_s, "simulated s without an outcome: an error")->check(CLI::Range(1.0, 3600.0))->capture_default_str();
+    cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")->check(CLI::Range(0.0, 60.0))->capture_default_str();
+    cmd->add_flag("--quiet", o->quiet, "no progress lines");
+    cmd->callback([o] {
+      const int rc = runRosSim(*o);
+      if (rc != 0) throw CLI::RuntimeError(rc);
+    });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "frame_options.h"
 #include "threshold_report.h"
 #include "vsgrasp/clouds/atomic_file.h"
@@ -22,10 +22,9 @@ namespace vsgrasp::cli {
 
 namespace {
 
-struct SegmentOptions {
-  std::string frame, object, out, organise, camera_profile, config_dir = defaultConfigDir();
+struct SegmentOptions : CommonOptions {
+  std::string frame, object, out, camera_profile;
   int column = -1;
-  bool json = false;
 };
 
 nlohmann::json roiJson(const Roi& r, std::size_t i) {
@@ -42,7 +41,7 @@ void runSegment(const SegmentOptions& o) {
   const RoiParams params = loadRoiParams(o.config_dir + "/perception.yaml", o.camera_profile);
   RoiExtractor extractor(params);
   if (!o.object.empty()) extractor.setObject(loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object));
-  auto source = openFrameSource(o.frame, frameSourceOptions(o.organise));
+  auto source = openFrameSource(o.frame, o.frameSource());
   const auto frame = source->next();
   if (!frame) throw Error(o.frame + ": holds no frames");
   const RoiResult r = extractor.extract(*frame);
@@ -75,7 +74,7 @@ void runSegment(const SegmentOptions& o) {
     writeFileAtomically((fs::path(o.out) / "rois.json").string(), doc.dump(2) + "\n");
   }
   if (o.json) {
-    std::cout << doc.dump(2) << "\n";
+    printJson(doc);
     return;
   }
   std::printf(
@@ -94,19 +93,19 @@ void runSegment(const SegmentOptions& o) {
 
 }  // namespace
 
-void addSegmentCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("segment", "Regions of interest from depth edges (paper section III)");
-  auto o = std::make_shared<SegmentOptions>();
-  cmd->add_option("FRAME", o->frame, "PCD file, PNG-pair or TUM folder (first frame)")->required();
-  cmd->add_option("--object", o->object, "expected object (configs/objects.yaml); default: any graspable size");
-  cmd->add_option("--out", o->out, "write the figure's six images, rois.json, roi_labels.png here");
-  cmd->add_option("--camera-profile", o->camera_profile,
-                  "camera profile in camera_profiles.yaml (default: perception.yaml's roi.camera_profile)");
-  cmd->add_option("--column", o->column, "image column for column_derivatives.csv (default: the middle)");
-  addOrganiseOption(cmd, o->organise);
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print the ROIs as JSON");
-  cmd->callback([o] { runSegment(*o); });
-}
+const CommandRegistration kSegmentCommand{
+    {"segment", "Regions of interest from depth edges (paper section III)", kFrameSource | kConfigDir | kJson, "print the ROIs as JSON"},
+    [](CLI::App& app_cmd) -> CommonOptions* {
+      auto* cmd = &app_cmd;
+    auto o = std::make_shared<SegmentOptions>();
+    cmd->add_option("FRAME", o->frame, "PCD file, PNG-pair or TUM folder (first frame)")->required();
+    cmd->add_option("--object", o->object, "expected object (configs/objects.yaml); default: any graspable size");
+    cmd->add_option("--out", o->out, "write the figure's six images, rois.json, roi_labels.png here");
+    cmd->add_option("--camera-profile", o->camera_profile,
+                    "camera profile in camera_profiles.yaml (default: perception.yaml's roi.camera_profile)");
+    cmd->add_option("--column", o->column, "image column for column_derivatives.csv (default: the middle)");
+    cmd->callback([o] { runSegment(*o); });
+      return o.get();
+    }};
 
 }  // namespace vsgrasp::cli

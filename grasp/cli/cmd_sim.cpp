@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <iostream>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "sim_options.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
@@ -33,9 +33,9 @@ SimConfig simConfigWith(const std::string& config_dir, const std::string& scene,
 
 namespace {
 
-struct SnapshotOptions {
+struct SnapshotOptions : CommonOptions {
   std::vector<std::string> objects{"water_bottle"};
-  std::string out = "sim_snapshot", config_dir = defaultConfigDir(), scene, sensor;
+  std::string out = "sim_snapshot", scene, sensor;
   std::uint64_t seed = 1;
   bool no_noise = false;
 };
@@ -68,11 +68,10 @@ void runSnapshot(const SnapshotOptions& o) {
   std::printf("wrote %s/{color.png, depth.png, camera_info.yaml, frame.pcd}\n", o.out.c_str());
 }
 
-struct ArmErrorOptions {
+struct ArmErrorOptions : CommonOptions {
   int moves = 200;
   std::uint64_t seed = 1;
-  bool json = false;
-  std::string config_dir = defaultConfigDir(), world = "harsh";
+  std::string world = "harsh";
 };
 
 void runArmError(const ArmErrorOptions& o) {
@@ -117,8 +116,9 @@ void runArmError(const ArmErrorOptions& o) {
   auto q = [&](double f) { return s[std::min(s.size() - 1, std::size_t(f * double(s.size() - 1) + 0.5))]; };
   const double cpu_s = double(std::clock()) / CLOCKS_PER_SEC - wall0;
   if (o.json) {
-    std::printf("{\"world\": \"%s\", \"moves\": %zu, \"unreachable\": %d, \"mean_mm\": %.2f, \"p50_mm\": %.2f, \"p90_mm\": %.2f, \"max_mm\": %.2f, \"mean_plus_3std_mm\": %.2f, \"cpu_s\": %.2f}\n",
-                o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), rp, cpu_s);
+    printJson({{"world", o.world}, {"moves", s.size()}, {"unreachable", unreachable}, {"mean_mm", mean},
+               {"p50_mm", q(0.5)}, {"p90_mm", q(0.9)}, {"max_mm", s.back()}, {"mean_plus_3std_mm", rp},
+               {"cpu_s", cpu_s}});
     return;
   }
   std::printf("%s world: end-effector error over %zu moves (%d unreachable): mean %.1f mm, p50 %.1f, p90 %.1f, max %.1f mm, "
@@ -138,61 +138,77 @@ void runBenchSim(double seconds, bool json, const std::string& config_dir, const
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   const double sim = cell.world().time() - t0, ratio = sim / wall;
   if (json)
-    std::printf("{\"sim_s\": %.3f, \"wall_s\": %.3f, \"frames\": %d, \"realtime_factor\": %.2f, \"sensor\": \"%s\"}\n",
-                sim, wall, frames, ratio, toString(cell.config().sensor_model));
+    printJson({{"sim_s", sim}, {"wall_s", wall}, {"frames", frames}, {"realtime_factor", ratio},
+               {"sensor", toString(cell.config().sensor_model)}});
   else
     std::printf("simulated %.2f s with a 30 Hz RGB-D frame rendered each period (%d frames, %s depth model on) in %.2f s: "
                 "%.2fx real time\n", sim, frames, toString(cell.config().sensor_model), wall, ratio);
 }
 
+struct BenchSimOptions : CommonOptions {
+  double seconds = 5.0;
+  std::string sensor;
+};
+
+struct MakeAssetsOptions : CommonOptions {
+  std::string out;  // empty: CONFIG_DIR/sim/assets
+};
+
+const CommandRegistration kBenchSimCommand{
+    {"bench sim", "Simulated seconds per wall second with the 30 Hz camera rendering every frame", kConfigDir | kJson,
+     "print the figures as JSON"},
+    [](CLI::App& cmd) -> CommonOptions* {
+      auto o = std::make_shared<BenchSimOptions>();
+      cmd.add_option("--seconds", o->seconds, "simulated time")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
+      cmd.add_option("--sensor", o->sensor, kSensorHelp);
+      cmd.callback([o] { runBenchSim(o->seconds, o->json, o->config_dir, o->sensor); });
+      return o.get();
+    }};
+
+const CommandRegistration kSimGroup{{"sim", "The MuJoCo simulation of the robot, camera and objects"}};
+
+const CommandRegistration kSimMakeAssetsCommand{
+    {"sim make-assets", "Write the cylinder mesh and label textures the scene uses", kConfigDir},
+    [](CLI::App& cmd) -> CommonOptions* {
+      auto o = std::make_shared<MakeAssetsOptions>();
+      cmd.add_option("--out", o->out, "assets folder (default: CONFIG_DIR/sim/assets)");
+      cmd.callback([o] {
+        const std::string out = o->out.empty() ? o->config_dir + "/sim/assets" : o->out;
+        writeSimAssets(out, loadObjectCatalog(o->config_dir + "/objects.yaml"));
+        std::printf("wrote cylinder.obj and the label textures to %s\n", out.c_str());
+      });
+      return o.get();
+    }};
+
+const CommandRegistration kSimSnapshotCommand{
+    {"sim snapshot", "One simulated RGB-D frame: colour PNG, 16-bit depth PNG (mm), PCD, camera_info", kConfigDir},
+    [](CLI::App& cmd) -> CommonOptions* {
+      auto o = std::make_shared<SnapshotOptions>();
+      cmd.add_option("--seed", o->seed, "placement and noise seed")->capture_default_str();
+      cmd.add_option("--object", o->objects, "object(s) to place (configs/objects.yaml), comma-separated")
+          ->delimiter(',')
+          ->capture_default_str();
+      cmd.add_option("--scene", o->scene,
+                     "MJCF scene file instead of sim.yaml's scene (e.g. configs/sim/d4xx_table_scene.xml)");
+      cmd.add_option("--sensor", o->sensor, kSensorHelp);
+      cmd.add_option("--out", o->out, "output folder")->capture_default_str();
+      cmd.add_flag("--no-noise", o->no_noise, "perfect depth (no sensor model)");
+      cmd.callback([o] { runSnapshot(*o); });
+      return o.get();
+    }};
+
+const CommandRegistration kSimArmErrorCommand{
+    {"sim arm-error", "End-effector error distribution of the simulated low-accuracy arm", kConfigDir | kJson,
+     "print the statistics as JSON"},
+    [](CLI::App& cmd) -> CommonOptions* {
+      auto o = std::make_shared<ArmErrorOptions>();
+      cmd.add_option("--moves", o->moves, "random commanded poses")->check(CLI::Range(1, 100000))->capture_default_str();
+      cmd.add_option("--seed", o->seed, "seed")->capture_default_str();
+      cmd.add_option("--world", o->world, kWorldHelp)->capture_default_str();
+      cmd.callback([o] { runArmError(*o); });
+      return o.get();
+    }};
+
 }  // namespace
-
-
-void addBenchSimCommand(CLI::App& bench) {
-  auto* cmd = bench.add_subcommand("sim", "Simulated seconds per wall second with the 30 Hz camera rendering every frame");
-  auto seconds = std::make_shared<double>(5.0);
-  auto json = std::make_shared<bool>(false);
-  auto cfg = std::make_shared<std::string>(defaultConfigDir());
-  auto sensor = std::make_shared<std::string>();
-  cmd->add_option("--seconds", *seconds, "simulated time")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
-  cmd->add_option("--config-dir", *cfg, "folder of the YAML configs")->capture_default_str();
-  cmd->add_option("--sensor", *sensor, kSensorHelp);
-  cmd->add_flag("--json", *json, "print the figures as JSON");
-  cmd->callback([seconds, json, cfg, sensor] { runBenchSim(*seconds, *json, *cfg, *sensor); });
-}
-
-void addSimCommand(CLI::App& app) {
-  auto* sim = app.add_subcommand("sim", "The MuJoCo simulation of the robot, camera and objects");
-  sim->require_subcommand(1);
-  auto* assets = sim->add_subcommand("make-assets", "Write the cylinder mesh and label textures the scene uses");
-  auto out = std::make_shared<std::string>(defaultConfigDir() + "/sim/assets");
-  auto cfg = std::make_shared<std::string>(defaultConfigDir());
-  assets->add_option("--out", *out, "assets folder")->capture_default_str();
-  assets->add_option("--config-dir", *cfg, "folder of the YAML configs")->capture_default_str();
-  assets->callback([out, cfg] {
-    writeSimAssets(*out, loadObjectCatalog(*cfg + "/objects.yaml"));
-    std::printf("wrote cylinder.obj and the label textures to %s\n", out->c_str());
-  });
-  auto* snap = sim->add_subcommand("snapshot", "One simulated RGB-D frame: colour PNG, 16-bit depth PNG (mm), PCD, camera_info");
-  auto o = std::make_shared<SnapshotOptions>();
-  snap->add_option("--seed", o->seed, "placement and noise seed")->capture_default_str();
-  snap->add_option("--object", o->objects, "object(s) to place (configs/objects.yaml), comma-separated")
-      ->delimiter(',')
-      ->capture_default_str();
-  snap->add_option("--scene", o->scene, "MJCF scene file instead of sim.yaml's scene (e.g. configs/sim/d4xx_table_scene.xml)");
-  snap->add_option("--sensor", o->sensor, kSensorHelp);
-  snap->add_option("--out", o->out, "output folder")->capture_default_str();
-  snap->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  snap->add_flag("--no-noise", o->no_noise, "perfect depth (no sensor model)");
-  snap->callback([o] { runSnapshot(*o); });
-  auto* ae = sim->add_subcommand("arm-error", "End-effector error distribution of the simulated low-accuracy arm");
-  auto a = std::make_shared<ArmErrorOptions>();
-  ae->add_option("--moves", a->moves, "random commanded poses")->check(CLI::Range(1, 100000))->capture_default_str();
-  ae->add_option("--seed", a->seed, "seed")->capture_default_str();
-  ae->add_option("--world", a->world, kWorldHelp)->capture_default_str();
-  ae->add_option("--config-dir", a->config_dir, "folder of the YAML configs")->capture_default_str();
-  ae->add_flag("--json", a->json, "print the statistics as JSON");
-  ae->callback([a] { runArmError(*a); });
-}
 
 }  // namespace vsgrasp::cli

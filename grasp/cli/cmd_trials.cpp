@@ -3,70 +3,43 @@
 // then results.json, the paper's table (report.md) and plots.
 // `vsgrasp trials merge DIR...` combines shards; `vsgrasp report DIR`
 // regenerates the table and plots from results.json.
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/utsname.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <cstdio>
 #include <ctime>
-#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <optional>
 #include <sstream>
 #include <thread>
 
-#include "commands.h"
+#include "command_registry.h"
+#include "trials.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/crash_handler.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
-#include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/experiments/campaign.h"
+#include "vsgrasp/experiments/process_pool.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
 #if VSGRASP_WITH_SIM
-#include "vsgrasp/sim/sim_trial.h"
+#include "vsgrasp/experiments/sim_trial.h"
 #endif
 #include "vsgrasp/version.h"
-
-extern char** environ;
 
 namespace fs = std::filesystem;
 
 namespace vsgrasp::cli {
 
-std::string selfExecutable() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw Error("cannot find this executable (/proc/self/exe): " + ec.message());
-  return p.string();
-}
 
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-void onSignal(int) { g_interrupted = true; }
-
-struct TrialsOptions {
-  std::string method = "both", object = "water_bottle", world = "harsh", out = "vsgrasp_trials", shard = "1/1";
-  std::string config_dir = defaultConfigDir();
-  std::string profile = kDefaultProfile;
-  double model_error_mm = 0, trial_timeout_s = 900;
-  int trials = 50, jobs = 1, distractors = 0;
-  std::uint64_t seed = 1;
-  std::optional<std::string> faults;  // unset: grasp.yaml's
-  bool json = false;
-};
 
 std::pair<int, int> parseShard(const std::string& s) {
   int i = 0, n = 0;
@@ -164,57 +137,42 @@ TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code,
   return t;
 }
 
-struct Running {
-  TrialSpec spec;
-  fs::path dir;
-  Clock::time_point start;
-  bool killed = false;
-};
-
-pid_t spawnTrial(const std::string& exe, const TrialsOptions& o, const CampaignSpec& c, const TrialSpec& t,
-                 const fs::path& dir) {
-  fs::create_directories(dir);
-  fs::remove(dir / "run.json");  // a stale record must not pass for this run's
-  fs::remove(dir / "result.json");
-  fs::remove(dir / "crash.txt");
-  std::vector<std::string> args = {exe,
-                                   "grasp",
-                                   "--quiet",
-                                   "--no-clouds",
-                                   "--object",
-                                   t.object,
-                                   "--distractors",
-                                   std::to_string(o.distractors),
-                                   "--world",
-                                   o.world,
-                                   "--method",
-                                   toString(t.method),
-                                   "--model-error",
-                                   std::to_string(o.model_error_mm),
-                                   "--seed",
-                                   std::to_string(t.seed),
-                                   "--profile",
-                                   o.profile,
-                                   "--faults",
-                                   c.faults.empty() ? "none" : c.faults,
-                                   "--out",
-                                   dir.string(),
-                                   "--config-dir",
-                                   o.config_dir};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  const std::string log = (dir / "output.txt").string();
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  posix_spawn_file_actions_addclose(&fa, 0);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw Error("cannot start a trial process (" + exe + "): " + std::strerror(rc));
-  return pid;
+// The `vsgrasp grasp` child process of trial `t`, writing into `dir`.
+ChildProcess trialProcess(const std::string& exe, const TrialsOptions& o, const CampaignSpec& c, const TrialSpec& t,
+                          const fs::path& dir) {
+  ChildProcess p;
+  p.argv = {exe,
+            "grasp",
+            "--quiet",
+            "--no-clouds",
+            "--object",
+            t.object,
+            "--distractors",
+            std::to_string(o.distractors),
+            "--world",
+            o.world,
+            "--method",
+            toString(t.method),
+            "--model-error",
+            std::to_string(o.model_error_mm),
+            "--seed",
+            std::to_string(t.seed),
+            "--profile",
+            o.profile,
+            "--faults",
+            c.faults.empty() ? "none" : c.faults,
+            "--out",
+            dir.string(),
+            "--config-dir",
+            o.config_dir};
+  p.log = (dir / "output.txt").string();
+  p.timeout_s = o.trial_timeout_s;
+  p.prepare = [dir] {
+    fs::create_directories(dir);
+    fs::remove(dir / "run.json");  // a stale record must not pass for this run's
+    fs::remove(dir / "result.json");
+  };
+  return p;
 }
 
 class Progress {
@@ -251,58 +209,33 @@ void writeReport(const CampaignResults& r, const fs::path& dir) {
 
 void printOutcome(const CampaignResults& r, const fs::path& dir, bool json) {
   if (json) {
-    std::printf("%s\n", summaryJson(r).dump().c_str());
+    printJson(summaryJson(r));
     return;
   }
   std::printf("%s\nwrote %s/{results.json, report.md, convergence_time.png, outcomes.png}\n", markdownReport(r).c_str(),
               dir.string().c_str());
 }
 
-// Runs the plan's trials as child processes, --jobs at a time, into `done`;
-// false when interrupted (the children are killed).
+// Runs the plan's trials as child processes, --jobs at a time (process_pool.h),
+// into `done`; false when interrupted (the children are killed).
 bool runPlan(const std::string& exe, const TrialsOptions& o, const CampaignSpec& c, const std::vector<TrialSpec>& plan,
              const fs::path& out, std::vector<TrialRecord>& done) {
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  std::deque<TrialSpec> pending(plan.begin(), plan.end());
-  std::map<pid_t, Running> running;
-  Progress progress(int(plan.size()), isatty(STDERR_FILENO) && !o.json);
-  while (!pending.empty() || !running.empty()) {
-    if (g_interrupted) {
-      for (auto& [pid, r] : running) kill(pid, SIGKILL);
-      for (auto& [pid, r] : running) waitpid(pid, nullptr, 0);
-      return false;
-    }
-    while (!pending.empty() && int(running.size()) < o.jobs) {
-      const TrialSpec t = pending.front();
-      pending.pop_front();
-      const fs::path dir = out / "trials" / trialDirName(t);
-      const pid_t pid = spawnTrial(exe, o, c, t, dir);
-      running[pid] = {t, dir, Clock::now()};
-    }
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid > 0 && running.count(pid)) {
-      const Running r = running[pid];
-      running.erase(pid);
-      const double wall = msSince(r.start) / 1000;
-      std::string why;
-      if (r.killed)
-        why = "trial took longer than --trial-timeout " + std::to_string(int(o.trial_timeout_s)) + " s (wall); killed";
-      else if (WIFSIGNALED(status))
-        why = crashedTrialReason(WTERMSIG(status), r.dir);
-      const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      done.push_back(readTrial(r.spec, r.dir, code, wall, why));
-      progress.finished(done.back(), int(done.size()));
-      continue;
-    }
-    for (auto& [p, r] : running)
-      if (!r.killed && msSince(r.start) / 1000 > o.trial_timeout_s) kill(p, SIGKILL), r.killed = true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::vector<ChildProcess> children;
+  std::vector<fs::path> dirs;
+  for (const TrialSpec& t : plan) {
+    dirs.push_back(out / "trials" / trialDirName(t));
+    children.push_back(trialProcess(exe, o, c, t, dirs.back()));
   }
-  return true;
+  Progress progress(int(plan.size()), isatty(STDERR_FILENO) && !o.json);
+  return runChildProcesses(children, o.jobs, [&](std::size_t i, const ChildExit& e) {
+    std::string why;
+    if (e.timed_out)
+      why = "trial took longer than --trial-timeout " + std::to_string(int(o.trial_timeout_s)) + " s (wall); killed";
+    else if (e.signal != 0)
+      why = crashedTrialReason(e.signal, dirs[i]);
+    done.push_back(readTrial(plan[i], dirs[i], e.exit_code, e.wall_s, why));
+    progress.finished(done.back(), int(done.size()));
+  });
 }
 
 // The campaign the options describe; unknown objects and bad distractor counts fail here.
@@ -329,6 +262,13 @@ CampaignSpec campaignSpecOf(const TrialsOptions& o, const ObjectCatalog& catalog
     spec.methods = {parseGraspMethod(o.method)};
   return spec;
 }
+
+fs::path resultsFile(const std::string& arg) {
+  const fs::path p(arg);
+  return fs::is_directory(p) ? p / "results.json" : p;
+}
+
+}  // namespace
 
 int runTrials(const TrialsOptions& o) {
   const ObjectCatalog catalog = loadObjectCatalog(o.config_dir + "/objects.yaml");
@@ -386,7 +326,7 @@ int runTrials(const TrialsOptions& o) {
   results.version = VSGRASP_VERSION;
   saveCampaignResults((out / "results.json").string(), results);
   writeReport(results, out);
-  printOutcome(results, out, o.json);
+  if (o.print_summary) printOutcome(results, out, o.json);
   std::fprintf(stderr, "trials: %zu trials in %s wall (%.1f s per trial with %d job(s))\n", results.trials.size(),
                clock(results.wall_s).c_str(), results.wall_s / double(results.trials.size()), o.jobs);
   int crashed = 0;
@@ -402,80 +342,91 @@ int runTrials(const TrialsOptions& o) {
   return 0;
 }
 
-fs::path resultsFile(const std::string& arg) {
-  const fs::path p(arg);
-  return fs::is_directory(p) ? p / "results.json" : p;
-}
+namespace {
+
+// The summary's --json help of trials, trials merge and report.
+constexpr const char* kSummaryJsonHelp = "print the summary as JSON";
+
+struct MergeOptions : CommonOptions {
+  std::vector<std::string> dirs;
+  std::string out = "vsgrasp_trials";
+};
+
+struct ReportOptions : CommonOptions {
+  std::string dir;
+};
+
+const CommandRegistration kTrialsCommand{
+    {"trials", "The paper's experiments: N grasp trials per method, tables and plots", kConfigDir | kJson,
+     kSummaryJsonHelp},
+    [](CLI::App& cmd) -> CommonOptions* {
+      auto o = std::make_shared<TrialsOptions>();
+      cmd.add_option("--method", o->method, "nvgg, vgg or both")->check(CLI::IsMember({"nvgg", "vgg", "both"}))->capture_default_str();
+      cmd.add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
+          ->check(CLI::Range(0.0, 500.0))
+          ->capture_default_str();
+      cmd.add_option("--trials", o->trials, "trials per method")->check(CLI::Range(1, kMaxTrialsPerMethod))->capture_default_str();
+      cmd.add_option("--seed", o->seed, "trial k uses seed + k (placement, arm error, model error)")->capture_default_str();
+      cmd.add_option("--object", o->object, "object to grasp (configs/objects.yaml), or all: each object in its own trials")
+          ->capture_default_str();
+      cmd.add_option("--distractors", o->distractors,
+                      "other objects of the set on the table in every trial (beyond the paper; sim.yaml distractors)")
+          ->capture_default_str();
+      cmd.add_option("--world", o->world,
+                      "simulated conditions: paper | harsh (configs/worlds/NAME.yaml: arm error model, judge), or a world file")
+          ->capture_default_str();
+      cmd.add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+      cmd.add_option("--faults", o->faults, kFaultsHelp);
+      cmd.add_option("--out", o->out, "output folder (results.json, report.md, plots, trials/)")->capture_default_str();
+      cmd.add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
+      cmd.add_option("--shard", o->shard, "run slice i of n (trial indices k with k mod n = i-1)")->capture_default_str();
+      cmd.add_option("--trial-timeout", o->trial_timeout_s, "s (wall) before a trial process is killed")
+          ->check(CLI::Range(10.0, 86400.0))
+          ->capture_default_str();
+      cmd.callback([&cmd, o] {
+        if (!cmd.get_subcommands().empty()) return;  // `trials merge` ran
+        const int rc = runTrials(*o);
+        if (rc != 0) throw CLI::RuntimeError(rc);
+      });
+      return o.get();
+    }};
+
+const CommandRegistration kTrialsMergeCommand{
+    {"trials merge", "Combine the results of shards into one campaign", kJson, kSummaryJsonHelp},
+    [](CLI::App& cmd) -> CommonOptions* {
+      auto o = std::make_shared<MergeOptions>();
+      cmd.add_option("dirs", o->dirs, "shard output folders (or their results.json)")->required();
+      cmd.add_option("--out", o->out, "folder for the merged results.json, report.md and plots")->capture_default_str();
+      cmd.callback([o] {
+        std::vector<CampaignResults> parts;
+        for (const auto& d : o->dirs) parts.push_back(loadCampaignResults(resultsFile(d).string()));
+        CampaignResults merged = mergeCampaignResults(parts);
+        std::error_code ec;
+        fs::create_directories(o->out, ec);
+        if (ec) throw Error(o->out + ": cannot create output folder: " + ec.message());
+        saveCampaignResults((fs::path(o->out) / "results.json").string(), merged);
+        writeReport(merged, o->out);
+        printOutcome(merged, o->out, o->json);
+        const auto missing = missingTrials(merged);
+        if (!missing.empty()) std::fprintf(stderr, "merge: %zu trial(s) still missing\n", missing.size());
+      });
+      return o.get();
+    }};
+
+const CommandRegistration kReportCommand{
+    {"report", "Regenerate a campaign's table (report.md) and plots from its results.json", kJson, kSummaryJsonHelp},
+    [](CLI::App& cmd) -> CommonOptions* {
+      auto o = std::make_shared<ReportOptions>();
+      cmd.add_option("dir", o->dir, "campaign folder (or its results.json)")->required();
+      cmd.callback([o] {
+        const fs::path file = resultsFile(o->dir);
+        const CampaignResults r = loadCampaignResults(file.string());
+        writeReport(r, file.parent_path().empty() ? fs::path(".") : file.parent_path());
+        printOutcome(r, file.parent_path(), o->json);
+      });
+      return o.get();
+    }};
 
 }  // namespace
-
-void addTrialsCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("trials", "The paper's experiments: N grasp trials per method, tables and plots");
-  auto o = std::make_shared<TrialsOptions>();
-  cmd->add_option("--method", o->method, "nvgg, vgg or both")->check(CLI::IsMember({"nvgg", "vgg", "both"}))->capture_default_str();
-  cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
-      ->check(CLI::Range(0.0, 500.0))
-      ->capture_default_str();
-  cmd->add_option("--trials", o->trials, "trials per method")->check(CLI::Range(1, kMaxTrialsPerMethod))->capture_default_str();
-  cmd->add_option("--seed", o->seed, "trial k uses seed + k (placement, arm error, model error)")->capture_default_str();
-  cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml), or all: each object in its own trials")
-      ->capture_default_str();
-  cmd->add_option("--distractors", o->distractors,
-                  "other objects of the set on the table in every trial (beyond the paper; sim.yaml distractors)")
-      ->capture_default_str();
-  cmd->add_option("--world", o->world,
-                  "simulated conditions: paper | harsh (configs/worlds/NAME.yaml: arm error model, judge), or a world file")
-      ->capture_default_str();
-  cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-  cmd->add_option("--faults", o->faults, kFaultsHelp);
-  cmd->add_option("--out", o->out, "output folder (results.json, report.md, plots, trials/)")->capture_default_str();
-  cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
-  cmd->add_option("--shard", o->shard, "run slice i of n (trial indices k with k mod n = i-1)")->capture_default_str();
-  cmd->add_option("--trial-timeout", o->trial_timeout_s, "s (wall) before a trial process is killed")
-      ->check(CLI::Range(10.0, 86400.0))
-      ->capture_default_str();
-  cmd->add_option("--config-dir", o->config_dir, "folder of the YAML configs")->capture_default_str();
-  cmd->add_flag("--json", o->json, "print the summary as JSON");
-
-  auto* merge = cmd->add_subcommand("merge", "Combine the results of shards into one campaign");
-  auto dirs = std::make_shared<std::vector<std::string>>();
-  auto merge_out = std::make_shared<std::string>("vsgrasp_trials");
-  auto merge_json = std::make_shared<bool>(false);
-  merge->add_option("dirs", *dirs, "shard output folders (or their results.json)")->required();
-  merge->add_option("--out", *merge_out, "folder for the merged results.json, report.md and plots")->capture_default_str();
-  merge->add_flag("--json", *merge_json, "print the summary as JSON");
-  merge->callback([dirs, merge_out, merge_json] {
-    std::vector<CampaignResults> parts;
-    for (const auto& d : *dirs) parts.push_back(loadCampaignResults(resultsFile(d).string()));
-    CampaignResults merged = mergeCampaignResults(parts);
-    std::error_code ec;
-    fs::create_directories(*merge_out, ec);
-    if (ec) throw Error(*merge_out + ": cannot create output folder: " + ec.message());
-    saveCampaignResults((fs::path(*merge_out) / "results.json").string(), merged);
-    writeReport(merged, *merge_out);
-    printOutcome(merged, *merge_out, *merge_json);
-    const auto missing = missingTrials(merged);
-    if (!missing.empty()) std::fprintf(stderr, "merge: %zu trial(s) still missing\n", missing.size());
-  });
-  cmd->callback([merge, o] {
-    if (merge->parsed()) return;
-    const int rc = runTrials(*o);
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
-}
-
-void addReportCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("report", "Regenerate a campaign's table (report.md) and plots from its results.json");
-  auto dir = std::make_shared<std::string>();
-  auto json = std::make_shared<bool>(false);
-  cmd->add_option("dir", *dir, "campaign folder (or its results.json)")->required();
-  cmd->add_flag("--json", *json, "print the summary as JSON");
-  cmd->callback([dir, json] {
-    const fs::path file = resultsFile(*dir);
-    const CampaignResults r = loadCampaignResults(file.string());
-    writeReport(r, file.parent_path().empty() ? fs::path(".") : file.parent_path());
-    printOutcome(r, file.parent_path(), *json);
-  });
-}
 
 }  // namespace vsgrasp::cli

@@ -1,7 +1,7 @@
 // vsgrasp: depth-based visual servoing for low-accuracy arms.
 #include <iostream>
 
-#include "commands.h"
+#include "command_registry.h"
 #include "vsgrasp/clouds/crash_handler.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/heap_tuning.h"
@@ -28,40 +28,7 @@ int main(int argc, char** argv) {
   try {
     // Inside the try: option defaults look up the configs folder (defaultConfigDir()),
     // which throws naming the places searched when there is none.
-    vsgrasp::cli::addInfoCommand(app);
-    vsgrasp::cli::addDemoCommand(app);
-    vsgrasp::cli::addSegmentCommand(app);
-    auto* bench = app.add_subcommand("bench", "Benchmarks: figures and ratios measured in one run");
-    bench->require_subcommand(1);
-    vsgrasp::cli::addBenchSegmentCommand(*bench);
-    vsgrasp::cli::addBenchReadCommand(*bench);
-    vsgrasp::cli::addBenchFeaturesCommand(*bench);
-    vsgrasp::cli::addFeaturesCommand(app);
-    vsgrasp::cli::addBenchDbCommand(*bench);
-    vsgrasp::cli::addBenchDynamixelCommand(*bench);
-    vsgrasp::cli::addPanTiltCommand(app);
-    vsgrasp::cli::addDbCommand(app);
-    vsgrasp::cli::addDetectCommand(app);
-    vsgrasp::cli::addRecordCommand(app);
-#if VSGRASP_WITH_SIM
-    vsgrasp::cli::addSimCommand(app);
-    vsgrasp::cli::addBenchSimCommand(*bench);
-    vsgrasp::cli::addGraspCommand(app);
-    vsgrasp::cli::addBenchPerceptionCommand(*bench);
-    vsgrasp::cli::addBenchSoakCommand(*bench);
-    vsgrasp::cli::addBenchKinematicsCommand(*bench);
-    vsgrasp::cli::addBenchFaultsCommand(*bench);
-#else
-    vsgrasp::cli::addWithoutSimCommands(app, *bench);
-#endif
-#if VSGRASP_WITH_ROS
-    vsgrasp::cli::addRosCommand(app);
-#if VSGRASP_WITH_SIM
-    vsgrasp::cli::addRosSimCommand(app);
-#endif
-#endif
-    vsgrasp::cli::addTrialsCommand(app);
-    vsgrasp::cli::addReportCommand(app);
+    vsgrasp::cli::addRegisteredCommands(app);  // each command registers itself (command_registry.h)
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);

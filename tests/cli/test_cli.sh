@@ -10,7 +10,7 @@ check no-subcommand 106 "subcommand" -- "$bin"
 check demo 0 "demo: [0-9]+ superpixels, 3 ROIs" -- "$bin" demo --out "$tmp/demo" --no-sim
 check grasp-unknown-object 1 "unknown object 'teapot'|teapot" -- "$bin" grasp --object teapot --out "$tmp/grasp_bad"
 check grasp-bad-method 105 "method" -- "$bin" grasp --method fast --out "$tmp/grasp_bad"
-check grasp-json 0 '"outcome":"object (not )?touched","success":true' -- "$bin" grasp --seed 1 --json --out "$tmp/grasp"
+check grasp-json 0 '^object (not )?touched True$' -- bash -c "\"$bin\" grasp --seed 1 --json --out \"$tmp/grasp\" | python3 -c 'import json,sys; j = json.load(sys.stdin); print(j[\"outcome\"], j[\"success\"])'"
 check grasp-run-log 0 '"phase":"approach"' -- grep -m1 approach "$tmp/grasp/run_log.jsonl"
 check grasp-run-record 0 '"format_version": 1' -- grep -A1 '"format": "vsgrasp-run"' "$tmp/grasp/run.json"
 touch "$tmp/plain_file"
@@ -39,7 +39,16 @@ mkdir -p "$tmp/badcfg"; cp "$src"/configs/*.yaml "$tmp/badcfg/"
 sed -i 's/k2_px: 6 /k2_px: -1 /' "$tmp/badcfg/perception.yaml"
 check segment-bad-config 1 "roi.depth_edges.k2_px" -- "$bin" segment "$tmp/demo/frame.pcd" --config-dir "$tmp/badcfg"
 # The nominal kinematics: KDL on the URDF answers as the former MuJoCo path did (IK within 2 mm on every pose).
-check bench-kinematics 0 '"ik_kdl_reached":20,' -- "$bin" bench kinematics --poses 20 --json
+# The command registry: every command that reads frames has the same frame-source options,
+# every command with configs the same --config-dir (grasp/cli/command_registry.h).
+for c in info segment detect "db build" record "bench segment" "bench read"; do
+  check "frame-options-$c" 0 "--organise.*|--topic" -- bash -c "\"$bin\" $c --help | grep -E -- '--organise|--topic' | tr '\n' ' '"
+  check "frame-options-both-$c" 0 "^2$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +(--organise|--topic) '"
+done
+for c in segment detect grasp trials "bench segment" "bench perception" "sim snapshot" "sim arm-error"; do
+  check "config-dir-$c" 0 "^1$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +--config-dir '"
+done
+check bench-kinematics 0 '"ik_kdl_reached": 20,' -- "$bin" bench kinematics --poses 20 --json
 check bench-segment 0 "speed-up vs peer" -- "$bin" bench segment "$tmp/demo/frame.pcd" --repeats 1
 check bench-segment-bad-peer 1 "--peers: unknown peer 'fast'" -- "$bin" bench segment "$tmp/demo/frame.pcd" --peers organised,fast
 check bench-segment-none-and-peer 1 "--peers: 'none' cannot" -- "$bin" bench segment "$tmp/demo/frame.pcd" --peers none,lccp

@@ -26,7 +26,7 @@ function(vsgrasp_fuzz_target name)
 endfunction()
 
 vsgrasp_fuzz_target(pcd vsgrasp_clouds)
-vsgrasp_fuzz_target(campaign vsgrasp_grasp)
+vsgrasp_fuzz_target(campaign vsgrasp_experiments)
 vsgrasp_fuzz_target(yaml vsgrasp_grasp vsgrasp_perception vsgrasp_clouds vsgrasp_dynamixel)
 vsgrasp_fuzz_target(refdb vsgrasp_perception)
 vsgrasp_fuzz_target(tum vsgrasp_clouds)

@@ -137,6 +137,7 @@ MujocoWorld::~MujocoWorld() {
 }
 
 double MujocoWorld::time() const { return d_->time; }
+double MujocoWorld::timestep() const { return m_->opt.timestep; }
 void MujocoWorld::step(int n) {
   for (int i = 0; i < n; ++i) {
     for (auto& [id, hook] : pre_step_) hook();
@@ -170,6 +171,30 @@ int MujocoWorld::siteId(const std::string& n) const { return lookup(m_, mjOBJ_SI
 int MujocoWorld::jointId(const std::string& n) const { return lookup(m_, mjOBJ_JOINT, n, "joint", path_); }
 int MujocoWorld::actuatorId(const std::string& n) const { return lookup(m_, mjOBJ_ACTUATOR, n, "actuator", path_); }
 int MujocoWorld::geomId(const std::string& n) const { return lookup(m_, mjOBJ_GEOM, n, "geom", path_); }
+
+Eigen::Vector3d MujocoWorld::bodyPosition(int b) const {
+  const double* p = d_->xpos + 3 * b;
+  return {p[0], p[1], p[2]};
+}
+Eigen::Quaterniond MujocoWorld::bodyOrientation(int b) const {
+  const double* q = d_->xquat + 4 * b;
+  return {q[0], q[1], q[2], q[3]};
+}
+int MujocoWorld::bodyParent(int b) const { return m_->body_parentid[b]; }
+int MujocoWorld::bodyRoot(int b) const { return m_->body_rootid[b]; }
+std::string MujocoWorld::bodyName(int b) const {
+  const char* n = mj_id2name(m_, mjOBJ_BODY, b);
+  return n ? n : "body " + std::to_string(b);
+}
+std::vector<int> MujocoWorld::bodiesTouching(int body) const {
+  std::vector<int> out;
+  for (int i = 0; i < d_->ncon; ++i) {
+    const int b1 = m_->geom_bodyid[d_->contact[i].geom1], b2 = m_->geom_bodyid[d_->contact[i].geom2];
+    if (b1 == body) out.push_back(b2);
+    else if (b2 == body) out.push_back(b1);
+  }
+  return out;
+}
 
 PinholeIntrinsics MujocoWorld::intrinsics(int cam) const {
   PinholeIntrinsics k;

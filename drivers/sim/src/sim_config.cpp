@@ -49,7 +49,7 @@ SimConfig loadSimConfig(const std::string& dir, const std::string& world) {
   const ConfigNode w = ConfigNode::loadFile(worldFile(dir, world));
   c.world = world;
   c.arm_error = parseArmErrorParams(w.child("arm_error"));
-  c.judge = parseJudgeParams(w.child("judge"));
+  w.allow("judge");  // the referee's rules: loadWorldJudge (grasp/experiments)
   w.rejectUnknownKeys();
   return c;
 }

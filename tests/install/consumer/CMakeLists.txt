@@ -4,7 +4,7 @@ project(vsgrasp_consumer LANGUAGES C CXX)  # C: PCL's VTK dependency links MPI::
 
 find_package(vsgrasp 0.1 CONFIG REQUIRED)
 
-set(libs vsgrasp::clouds vsgrasp::perception vsgrasp::drivers vsgrasp::grasp vsgrasp::viewer)
+set(libs vsgrasp::clouds vsgrasp::perception vsgrasp::drivers vsgrasp::grasp vsgrasp::experiments vsgrasp::viewer)
 if(vsgrasp_WITH_SIM)
   list(APPEND libs vsgrasp::sim)
 endif()

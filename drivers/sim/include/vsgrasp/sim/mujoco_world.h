@@ -28,6 +28,7 @@ class MujocoWorld {
   mjModel_* model() const { return m_; }
   mjData_* data() const { return d_; }
   double time() const;
+  double timestep() const;  // the physics step (s), the MJCF's option timestep
   void step(int n = 1);
   // Called before every physics step (simulated drivers: speed limits, gravity compensation).
   // Returns a handle for removePreStep.
@@ -41,6 +42,16 @@ class MujocoWorld {
   int jointId(const std::string& name) const;
   int actuatorId(const std::string& name) const;
   int geomId(const std::string& name) const;
+
+  // Bodies' state and contacts, for observers that do not include MuJoCo (the
+  // referee, grasp/experiments). Ids from bodyId(); 0 is the world.
+  Eigen::Vector3d bodyPosition(int body) const;  // its frame's origin, world frame
+  Eigen::Quaterniond bodyOrientation(int body) const;
+  int bodyParent(int body) const;
+  int bodyRoot(int body) const;  // the top body of its tree (a child of the world)
+  std::string bodyName(int body) const;
+  // The other body of every active contact of `body`, in MuJoCo's contact order.
+  std::vector<int> bodiesTouching(int body) const;
 
   // Pinhole intrinsics of a camera at the offscreen size (fy from fovy, fx = fy,
   // centre at (W - 1) / 2, (H - 1) / 2 in our pixel-centre convention).

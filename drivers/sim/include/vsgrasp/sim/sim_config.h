@@ -5,7 +5,6 @@
 #include <string>
 #include <vector>
 
-#include "vsgrasp/grasp/grasp_judge.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/depth_sensor_model.h"
 
@@ -29,10 +28,10 @@ struct SimConfig {
   double pan_tilt_max_speed_rad_s = 2.0;
   ArmMotionParams arm_motion;
   ArmJoints arm_home_rad{};
-  // The world (configs/worlds/NAME.yaml): the arm's error and how outcomes are judged.
+  // The world (configs/worlds/NAME.yaml): the arm's error. How its outcomes are
+  // judged (`judge`) is the referee's (grasp/experiments/sim_referee.h).
   std::string world = "harsh";  // its name (a file given by path: the path)
   ArmErrorParams arm_error;
-  JudgeParams judge;
   // Not from sim.yaml: a method profile's mount. The cell moves the scene's pan body (the
   // camera with it) and the mast geom under it here; empty: the scene's own.
   std::optional<Eigen::Vector3d> pan_axis_m;

@@ -1,65 +1,25 @@
 #pragma once
 // One grasp trial on the MuJoCo work cell: the reference database of the
-// simulated object (built from ~50 simulated frames and cached), the cell with
-// a fresh placement, the simulated drivers, the referee, the task.
+// simulated object (sim_database.h), the cell with a fresh placement, the
+// simulated drivers, the referee (sim_referee.h), the task. This layer sits
+// above both the controller (grasp/) and the simulation (drivers/sim).
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "vsgrasp/grasp/fault_injection.h"
-#include "vsgrasp/grasp/grasp_judge.h"
 #include "vsgrasp/grasp/grasp_task.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
+#include "vsgrasp/experiments/sim_database.h"
+#include "vsgrasp/experiments/sim_referee.h"
 #include "vsgrasp/sim/sim_config.h"
 
 namespace vsgrasp {
 
 class SimCell;
-
-// The simulation's side of the judge: each control step it reads the object's
-// pose and its contacts from MuJoCo and hands them to a GraspJudge, whose rules
-// are the world's (configs/worlds/NAME.yaml `judge`). The gripper is the "hand"
-// body and everything below it (palm, fingers); the arm is every other body of
-// the arm's tree.
-class SimReferee : public GraspReferee {
- public:
-  SimReferee(SimCell& cell, const std::string& object);
-  void onPhase(Phase p) override { judge_.onPhase(p); }
-  void onFrame() override;
-  bool touchedBeforeClosing() const override { return judge_.touchedBeforeClosing(); }
-  bool objectKnockedOver() const override { return judge_.objectKnockedOver(); }
-  bool heldByBothFingers() const override { return judge_.heldByBothFingers(); }
-  double objectRise_m() const override { return judge_.objectRise_m(); }
-  Eigen::Vector3d objectPosition() const;  // body origin (the base of its axis), base frame
-  const std::string& firstTouch() const { return judge_.firstTouch(); }  // "body at t s", empty if none
-  const GraspJudge& judge() const { return judge_; }
-
- private:
-  JudgeObservation observe() const;
-  SimCell& cell_;
-  GraspJudge judge_;
-  int body_, left_, right_, hand_, arm_root_;
-};
-
-struct SimDatabaseOptions {
-  std::string config_dir, cache_dir;  // cache_dir empty: defaultCacheDir()
-  int frames = 50;                    // the paper: 50 RGB-D images per object
-  std::uint64_t seed = 1000;          // placements of the database frames (not the trials')
-  bool quiet = false;
-  std::string profile = kDefaultProfile;  // method profile: its mount is the camera's (a moved one goes into the key)
-};
-// $VSGRASP_CACHE_DIR, else $XDG_CACHE_HOME/vsgrasp, else ~/.cache/vsgrasp.
-std::string defaultCacheDir();
-// Loads the cached database of `object` when the scene, assets, configs and
-// parameters are unchanged (a content hash names the file), else builds and caches it.
-ReferenceDatabase simulatedReferenceDatabase(const std::string& object, const SimDatabaseOptions& o,
-                                             std::string* cache_file = nullptr, bool* was_cached = nullptr);
-// The paper's database: the references of every object of configs/objects.yaml (each
-// built and cached as above, object i of the catalogue from seed o.seed + i).
-ReferenceDatabase simulatedDatabaseOfAllObjects(const SimDatabaseOptions& o, int* built = nullptr);
 
 // The drivers a simulated trial hands to the task. A decorator may put
 // wrappers of its own in their place (tests inject faults this way:

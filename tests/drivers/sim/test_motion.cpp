@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "../test_util.h"
+#include "../../test_util.h"
 #include "vsgrasp/clouds/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/drivers/arm.h"

@@ -8,13 +8,14 @@
 #include <random>
 #include <sstream>
 
-#include "../test_util.h"
+#include "../../test_util.h"
 #include "box_scene.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
 #include "vsgrasp/drivers/arm_kinematics.h"
+#include "vsgrasp/experiments/sim_referee.h"
 #include "vsgrasp/sim/depth_sensor_model.h"
 #include "vsgrasp/sim/mujoco_world.h"
 #include "vsgrasp/sim/sim_arm.h"
@@ -190,18 +191,20 @@ TEST(SimWorld, WorldsAreLoadedFieldByField) {
   EXPECT_DOUBLE_EQ(h.arm_error.correlation_length_m, 0.15);
   EXPECT_DOUBLE_EQ(h.arm_error.max_error_m, 0.0);
   EXPECT_EQ(h.arm_error.seed, 1u);
-  EXPECT_EQ(h.judge.touched_by, JudgeParams::Toucher::Arm);
-  EXPECT_TRUE(h.judge.knock_over_fails);
-  EXPECT_DOUBLE_EQ(h.judge.max_tilt_rad, 0.35);
-  EXPECT_DOUBLE_EQ(h.judge.max_push_m, 0.06);
+  const JudgeParams hj = loadWorldJudge(kConfigs, "harsh");  // the referee's part of the world
+  EXPECT_EQ(hj.touched_by, JudgeParams::Toucher::Arm);
+  EXPECT_TRUE(hj.knock_over_fails);
+  EXPECT_DOUBLE_EQ(hj.max_tilt_rad, 0.35);
+  EXPECT_DOUBLE_EQ(hj.max_push_m, 0.06);
   const SimConfig p = loadSimConfig(kConfigs, "paper");
   EXPECT_EQ(p.world, "paper");
   EXPECT_DOUBLE_EQ(p.arm_error.sigma_m, 0.0077);
   EXPECT_DOUBLE_EQ(p.arm_error.drift_step_m, 0.001);
   EXPECT_DOUBLE_EQ(p.arm_error.drift_max_m, 0.005);
   EXPECT_DOUBLE_EQ(p.arm_error.max_error_m, 0.030);
-  EXPECT_EQ(p.judge.touched_by, JudgeParams::Toucher::Gripper);
-  EXPECT_FALSE(p.judge.knock_over_fails);
+  const JudgeParams pj = loadWorldJudge(kConfigs, "paper");
+  EXPECT_EQ(pj.touched_by, JudgeParams::Toucher::Gripper);
+  EXPECT_FALSE(pj.knock_over_fails);
   // The world changes nothing else of the cell.
   EXPECT_EQ(p.scene_path, h.scene_path);
   EXPECT_EQ(p.placement_centre_m, h.placement_centre_m);

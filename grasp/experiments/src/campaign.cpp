@@ -1,4 +1,4 @@
-#include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/experiments/campaign.h"
 
 #include <opencv2/imgproc.hpp>
 

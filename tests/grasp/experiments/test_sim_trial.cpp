@@ -9,10 +9,10 @@
 #include <regex>
 #include <sstream>
 
-#include "../test_util.h"
+#include "../../test_util.h"
 #include "fault_drivers.h"
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/sim/sim_trial.h"
+#include "vsgrasp/experiments/sim_trial.h"
 
 using namespace vsgrasp;
 using vsgrasp::test::DyingCamera;

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <opencv2/imgproc.hpp>
 
-#include "../test_util.h"
+#include "../../test_util.h"
 #include "box_scene.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"

@@ -10,7 +10,7 @@
 #include <unistd.h>
 
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/experiments/campaign.h"
 
 namespace fs = std::filesystem;
 using namespace vsgrasp;

@@ -10,7 +10,7 @@
 #include <tuple>
 
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/grasp/campaign.h"
+#include "vsgrasp/experiments/campaign.h"
 
 namespace fs = std::filesystem;
 using namespace vsgrasp;
