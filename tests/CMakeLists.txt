@@ -169,6 +169,11 @@ if(Python3_Interpreter_FOUND)
                    ${PROJECT_SOURCE_DIR}/grasp/src ${PROJECT_SOURCE_DIR}/grasp/cli ${PROJECT_SOURCE_DIR}/grasp/include)
 endif()
 
+# The layers point one way and MuJoCo stays inside drivers/sim (docs/extending.md).
+if(Python3_Interpreter_FOUND)
+  add_test(NAME style.layers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py ${PROJECT_SOURCE_DIR})
+endif()
+
 # ROS 1 bags (drivers/rosbag): bags the tests write themselves, read back; the
 # CLI script skips (77) when vsgrasp was built without bag support.
 if(VSGRASP_WITH_ROSBAG)
