@@ -89,10 +89,10 @@ target_link_libraries(test_drivers PRIVATE vsgrasp_drivers)
 vsgrasp_test(test_dynamixel
   drivers/test_dynamixel.cpp)
 target_link_libraries(test_dynamixel PRIVATE vsgrasp_dynamixel vsgrasp_clouds)
-# The benchmark runs and reports a rate; no timing is asserted (the machine decides it).
-add_test(NAME bench.dynamixel
-         COMMAND bash -c "set -o pipefail; \"$0\" bench dynamixel --seconds 1 | tee /dev/stderr | grep -E '^rate: [0-9.]+ Hz$' >/dev/null"
-                 $<TARGET_FILE:vsgrasp>)
+# The benchmark's figures against what the simulated bus can give: round trips no shorter
+# than the wire time at its baud rate, none retried, two packets per round trip.
+add_test(NAME bench.dynamixel COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_bench_dynamixel.sh $<TARGET_FILE:vsgrasp>
+         ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench.dynamixel PROPERTIES TIMEOUT 60)
 # `vsgrasp pan-tilt` (the mount's bring-up) on the simulated bus, a missing port, bad config values.
 add_test(NAME cli.pan_tilt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_pan_tilt_cli.sh $<TARGET_FILE:vsgrasp>
@@ -158,6 +158,18 @@ add_test(NAME install.consumer
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-test ${CMAKE_INSTALL_LIBDIR}
                  "${CMAKE_CXX_COMPILER_LAUNCHER}" "$<IF:$<BOOL:${VSGRASP_SANITIZE}>,ON,OFF>")
 set_tests_properties(install.consumer PROPERTIES TIMEOUT 900)
+
+# Every fenced ```sh block of README.md and docs/ runs as written (scripts/doc_commands.py;
+# docs/testing.md, "Commands in the docs"): the normal build only, as the docs describe it.
+if(VSGRASP_WITH_SIM AND NOT VSGRASP_SANITIZE)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME docs.commands
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/doc_commands.py --build ${PROJECT_BINARY_DIR}
+                     --data ${VSGRASP_DATA} --timeout 120)
+    set_tests_properties(docs.commands PROPERTIES TIMEOUT 400 LABELS docs)
+  endif()
+endif()
 
 # Issue 15's readability target: no function in grasp/ longer than 80 lines.
 find_package(Python3 COMPONENTS Interpreter)

@@ -30,7 +30,7 @@ OpenNI2Camera::OpenNI2Camera(const std::string& device_id, double timeout_s) : i
     impl_->grabber = std::make_unique<pcl::io::OpenNI2Grabber>(device_id);
   } catch (const std::exception& e) {
     throw Error("no OpenNI2 device: cannot open " + impl_->id + " (" + e.what() +
-                "); plug in an Asus Xtion PRO LIVE or Kinect and check its USB permissions (see README)");
+                "); plug in an Asus Xtion PRO LIVE or Kinect and check its USB permissions (docs/real-robot.md)");
   }
   std::function<void(const Cloud::ConstPtr&)> cb = [this](const Cloud::ConstPtr& c) {
     std::lock_guard<std::mutex> lock(impl_->mutex);

@@ -2,8 +2,9 @@
 // control-loop rate. A simulated bus of two X-series servos on a
 // pseudo-terminal (ServoBusSimulator, 1 Mbit/s nominal with the wire time of
 // each packet modelled) runs command (Sync Write) -> state (Sync Read) round
-// trips for S seconds; prints the rate, the median and p99 round trip and
-// whether the >= 100 Hz target of the camera-rate servo loop is met.
+// trips for S seconds; prints the rate, the median and p99 round trip, the
+// packets the simulated servos received and whether the >= 100 Hz target of
+// the camera-rate servo loop is met.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -64,6 +65,7 @@ void runBenchDynamixel(const BenchDynamixelOptions& o) {
   std::printf("rate: %.1f Hz\n", rate_hz);
   std::printf("round trip: median %.3f ms, p99 %.3f ms\n", nearestRankQuantile(rtt_ms, 0.5), nearestRankQuantile(rtt_ms, 0.99));
   std::printf("retries: %zu, failed transactions: %zu\n", st.retries, st.failures);
+  std::printf("bus: %zu instruction packets received, %zu rejected\n", sim.instructionsReceived(), sim.rejectedPackets());
   std::printf("target >= %.0f Hz: %s\n", kTargetHz, rate_hz >= kTargetHz ? "met" : "NOT met");
 }
 

@@ -23,12 +23,23 @@ PanTiltState sample(double t, double pan, double tilt) {
 }
 }  // namespace
 
-TEST(Drivers, OpenNI2WithoutADeviceSaysSo) {
+// No device has this URI, so the constructor must fail whatever is plugged in: the
+// message names the device asked for and what to do about it.
+TEST(Drivers, OpenNI2WithoutTheNamedDeviceSaysWhichAndWhatToDo) {
+  EXPECT_ERROR_MENTIONS(OpenNI2Camera("vsgrasp-test-absent-device"), "no OpenNI2 device",
+                        "OpenNI2 device 'vsgrasp-test-absent-device'", "plug in an Asus Xtion PRO LIVE or Kinect",
+                        "USB permissions", "docs/real-robot.md");
+}
+
+// The first device: on a machine with none (CI), the same error naming "the first OpenNI2 device".
+TEST(Drivers, OpenNI2WithoutAnyDeviceSaysSo) {
   try {
     OpenNI2Camera cam;
     GTEST_SKIP() << "an OpenNI2 device is connected: " << cam.name();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("no OpenNI2 device"), std::string::npos) << e.what();
+    const std::string m = e.what();
+    EXPECT_NE(m.find("no OpenNI2 device: cannot open the first OpenNI2 device"), std::string::npos) << m;
+    EXPECT_NE(m.find("plug in"), std::string::npos) << m;
   }
 }
 

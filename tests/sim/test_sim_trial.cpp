@@ -12,6 +12,7 @@
 #include "../test_util.h"
 #include "fault_drivers.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/grasp/grasp_config.h"
 #include "vsgrasp/sim/sim_trial.h"
 
 using namespace vsgrasp;
@@ -42,8 +43,11 @@ TEST(GraspTask, VisuallyGuidedTrialLiftsTheBottle) {
   EXPECT_TRUE(isSuccess(r.result.outcome)) << toString(r.result.outcome) << " " << r.result.error;
   EXPECT_GT(r.result.detect_time_s, 0);
   EXPECT_LT(r.result.detect_time_s, 5);
-  EXPECT_GE(r.result.final_error_m, 0);
-  EXPECT_LT(r.result.final_error_m, 0.01);
+  // The servo closes only once |target - gripper| is within grasp.yaml's servo.tolerance_m
+  // (the profiles leave it); -1 would mean it never closed.
+  const GraspConfig config = loadGraspConfig(kConfigs + "/grasp.yaml");
+  EXPECT_GE(r.result.final_error_m, 0) << "closed";
+  EXPECT_LE(r.result.final_error_m, config.tolerance_m);
   EXPECT_GT(with_fingers, approach_steps / 2) << "the fingers were tracked most of the approach";
   EXPECT_LT(r.true_final_error_m, 0.02) << "the real gripper ended up at the object";
 }
@@ -72,6 +76,7 @@ TEST(GraspTask, ADeadCameraEndsInAnErrorWithTheArmStopped) {
   EXPECT_NE(r.result.error.find("camera"), std::string::npos) << r.result.error;
   EXPECT_NE(r.result.error.find("stopped delivering"), std::string::npos) << r.result.error;
   EXPECT_LT(r.result.time_s, 2.5) << "no hang: it ends at the fault";
+  EXPECT_EQ(r.result.final_error_m, -1) << "it ended before closing";
   EXPECT_TRUE(f.arm->stopped());
   EXPECT_TRUE(f.pan_tilt->stopped());
 }
@@ -83,6 +88,7 @@ TEST(GraspTask, AFailingArmCommandEndsInAnError) {
   const SimTrialResult r = runSimTrial(o);
   EXPECT_EQ(r.result.outcome, Outcome::Error);
   EXPECT_NE(r.result.error.find("controller fault"), std::string::npos) << r.result.error;
+  EXPECT_EQ(r.result.final_error_m, -1) << "it ended before closing";
   EXPECT_TRUE(f.arm->stopped());
   EXPECT_TRUE(f.pan_tilt->stopped());
 }
