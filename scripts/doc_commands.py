@@ -38,6 +38,7 @@ NOT_RUN = re.compile(r"^<!--\s*not run:\s*(.*?)\s*-->\s*$")
 USES_DATA = re.compile(r"\$\{?VSGRASP_DATA\b")
 # "[--json]", "[--only pcl]", a bare "..." argument: syntax for a reader, not for bash.
 PLACEHOLDER = re.compile(r"\[--|(^|\s)\.\.\.(\s|$)")
+BUILT_TOOL = re.compile(r"\bbuild/bin/([A-Za-z0-9_.-]+)")
 OUTPUT_TAIL_LINES = 30
 
 
@@ -171,6 +172,11 @@ def main():
                 continue
             if a.list:
                 print(f"run  {b.where()}")
+                continue
+            missing = sorted({t for t in BUILT_TOOL.findall(b.text) if not (build / "bin" / t).is_file()})
+            if missing:
+                print(f"FAIL {b.where()}: not built", flush=True)
+                failures.append((b, f"build/bin/{missing[0]} is not built: build the whole tree, or pick other pages"))
                 continue
             if b.page not in workdirs:
                 workdirs[b.page] = make_workdir(scratch, root, build, b.page)

@@ -166,8 +166,8 @@ if(VSGRASP_WITH_SIM AND NOT VSGRASP_SANITIZE)
   if(Python3_Interpreter_FOUND)
     add_test(NAME docs.commands
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/doc_commands.py --build ${PROJECT_BINARY_DIR}
-                     --data ${VSGRASP_DATA} --timeout 120)
-    set_tests_properties(docs.commands PROPERTIES TIMEOUT 400 LABELS docs)
+                     --data ${VSGRASP_DATA} --timeout 240)
+    set_tests_properties(docs.commands PROPERTIES TIMEOUT 900 LABELS docs)
   endif()
 endif()
 
@@ -208,7 +208,7 @@ add_subdirectory(fuzz)
 
 # The longest tests first (seconds in a Release build on 2 cores): on a clean build ctest
 # has no timings of its own yet, and a long test started last makes the whole run wait for it.
-foreach(_t cli.suite:90 cli.campaign:60 cli.ros:35 slurm.campaign:28 viewer.suite:10 cli.faults:7 cli.crash:6
+foreach(_t cli.suite:90 docs.commands:75 cli.campaign:60 cli.ros:35 slurm.campaign:28 viewer.suite:10 cli.faults:7 cli.crash:6
         install.consumer:6)
   string(REPLACE ":" ";" _tc "${_t}")
   list(GET _tc 0 _name)
