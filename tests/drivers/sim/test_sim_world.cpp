@@ -229,7 +229,12 @@ TEST(SimWorld, BadWorldsAreNamed) {
     const std::string file = dir / "w.yaml";
     std::ofstream(file) << t;
     const std::string key(to, std::string(to).find(':'));
-    EXPECT_ERROR_MENTIONS(loadSimConfig(kConfigs, file), "w.yaml", key);
+    // The judge's fields are the referee's (loadWorldJudge), the arm's error the simulation's.
+    const bool judge = key == "touched_by" || key == "knock_over_fails" || key == "max_tilt_rad" || key == "max_push_m";
+    if (judge)
+      EXPECT_ERROR_MENTIONS(loadWorldJudge(kConfigs, file), "w.yaml", key);
+    else
+      EXPECT_ERROR_MENTIONS(loadSimConfig(kConfigs, file), "w.yaml", key);
   }
   TempDir dir;
   std::ofstream(dir / "w.yaml") << yaml << "gripper_slack_m: 0.02\n";
