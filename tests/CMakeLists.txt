@@ -76,8 +76,11 @@ vsgrasp_test(test_perception
   perception/test_matching.cpp
   perception/test_database.cpp
   perception/test_gripper.cpp
-  perception/test_filter_contract.cpp)
+  perception/test_filter_contract.cpp
+  perception/test_perception_stages.cpp)
 target_link_libraries(test_perception PRIVATE vsgrasp_perception opencv_imgcodecs)
+# The stages of the ROI pipeline are internal (perception/src/*_stages.h), tested one by one.
+target_include_directories(test_perception PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)
 
 
 vsgrasp_test(test_drivers
@@ -159,12 +162,14 @@ add_test(NAME install.consumer
                  "${CMAKE_CXX_COMPILER_LAUNCHER}" "$<IF:$<BOOL:${VSGRASP_SANITIZE}>,ON,OFF>")
 set_tests_properties(install.consumer PROPERTIES TIMEOUT 900)
 
-# Issue 15's readability target: no function in grasp/ longer than 80 lines.
+# No function in a library or the CLI longer than 80 lines. The top folders are
+# passed whole, so files moved between their subfolders stay covered.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
-  add_test(NAME style.grasp_function_lengths
+  add_test(NAME style.function_lengths
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/function_lengths.py --max 80 --top 3
-                   ${PROJECT_SOURCE_DIR}/grasp/src ${PROJECT_SOURCE_DIR}/grasp/cli ${PROJECT_SOURCE_DIR}/grasp/include)
+                   ${PROJECT_SOURCE_DIR}/clouds ${PROJECT_SOURCE_DIR}/perception ${PROJECT_SOURCE_DIR}/drivers
+                   ${PROJECT_SOURCE_DIR}/grasp ${PROJECT_SOURCE_DIR}/viewer)
 endif()
 
 # ROS 1 bags (drivers/rosbag): bags the tests write themselves, read back; the

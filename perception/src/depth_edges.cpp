@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "depth_edge_stages.h"
 #include "vsgrasp/clouds/error.h"
 
 namespace vsgrasp {
@@ -119,7 +120,152 @@ void DepthEdgeParams::validate() const {
   if (mode == Mode::NoiseScaled) noise.validate();
 }
 
+namespace depth_edge_stages {
+
+namespace {
+
+// One image row of the first stage: the row, the rows k1 above and below it
+// (the row itself where they leave the image) and the outputs.
+struct JumpRow {
+  const float *z, *zu, *zd;
+  float *dh, *dv;
+  uchar *valid, *jh, *jv, *je;
+  float rows_nan;  // NaN on border rows: it taints every vertical derivative there
+};
+
+// The nearer tap scales the threshold: a jump is judged at the noise of its
+// near side. NaN derivatives compare false: missing depth is never an edge.
+inline void jumpPixel(const JumpRow& r, int u, int w, int k1, float s1, JumpThreshold t) {
+  const bool inner = u >= k1 && u + k1 < w;
+  const float zl = r.z[inner ? u - k1 : u], zr = r.z[inner ? u + k1 : u], zt = r.zu[u], zb = r.zd[u];
+  const float a = inner ? (zr - zl) * s1 : kNaN, b = (zb - zt) * s1 + r.rows_nan;
+  const float nh = std::min(zl, zr), nv = std::min(zt, zb);
+  r.dh[u] = a;
+  r.dv[u] = b;
+  r.jh[u] = std::abs(a) > t.scale * nh * nh + t.offset ? 255 : 0;
+  r.jv[u] = std::abs(b) > t.scale * nv * nv + t.offset ? 255 : 0;
+  r.je[u] = r.jh[u] | r.jv[u];
+}
+
+// jumpPixel on 16 pixels u..u+15 whose horizontal taps are all inside.
+inline void jumpBlock16(const JumpRow& r, int u, int k1, float s1, JumpThreshold t) {
+  cv::v_uint32x4 mh[4], mv[4];
+  for (int q = 0; q < 4; ++q) {
+    const int x = u + 4 * q;
+    const cv::v_float32x4 zl = cv::v_load(r.z + x - k1), zr = cv::v_load(r.z + x + k1);
+    const cv::v_float32x4 zt = cv::v_load(r.zu + x), zb = cv::v_load(r.zd + x);
+    const cv::v_float32x4 a = (zr - zl) * cv::v_setall_f32(s1);
+    const cv::v_float32x4 b = (zb - zt) * cv::v_setall_f32(s1) + cv::v_setall_f32(r.rows_nan);
+    cv::v_store(r.dh + x, a);
+    cv::v_store(r.dv + x, b);
+    const cv::v_float32x4 nh = cv::v_min(zl, zr), nv = cv::v_min(zt, zb);
+    const cv::v_float32x4 vts = cv::v_setall_f32(t.scale), vtf = cv::v_setall_f32(t.offset);
+    mh[q] = cv::v_reinterpret_as_u32(cv::v_abs(a) > cv::v_muladd(nh * nh, vts, vtf));
+    mv[q] = cv::v_reinterpret_as_u32(cv::v_abs(b) > cv::v_muladd(nv * nv, vts, vtf));
+  }
+  const cv::v_uint8x16 h = cv::v_pack_b(mh[0], mh[1], mh[2], mh[3]);
+  const cv::v_uint8x16 vv = cv::v_pack_b(mv[0], mv[1], mv[2], mv[3]);
+  cv::v_store(r.jh + u, h);
+  cv::v_store(r.jv + u, vv);
+  cv::v_store(r.je + u, h | vv);
+}
+
+// One image row of the crease stage: depth, D2 and the masks turned into edges.
+struct CreaseRow {
+  const float *z, *dh, *dv;
+  uchar *ch, *cv_;
+};
+
+// Thresholds convex = t2 * s, concave = -t2c * s with s = z^2 (or 1); NaN
+// depth gives NaN thresholds and no edge. Each mask pixel is read, then
+// replaced by the edge.
+inline void creasePixel(const CreaseRow& r, int u, CreaseThresholds t) {
+  const float s = t.depth_scaled ? r.z[u] * r.z[u] : 1.0f;
+  const float convex = t.convex * s, concave = -t.concave * s;
+  r.ch[u] = (!r.ch[u] && (r.dh[u] > convex || r.dh[u] < concave)) ? 255 : 0;
+  r.cv_[u] = (!r.cv_[u] && (r.dv[u] > convex || r.dv[u] < concave)) ? 255 : 0;
+}
+
+inline void creaseBlock16(const CreaseRow& r, int u, CreaseThresholds t) {
+  cv::v_uint32x4 eh[4], ev[4];
+  for (int q = 0; q < 4; ++q) {
+    const int x = u + 4 * q;
+    const cv::v_float32x4 zz = cv::v_load(r.z + x);
+    const cv::v_float32x4 sc = t.depth_scaled ? zz * zz : cv::v_setall_f32(1.0f);
+    const cv::v_float32x4 convex = sc * cv::v_setall_f32(t.convex), concave = sc * cv::v_setall_f32(-t.concave);
+    const cv::v_float32x4 a = cv::v_load(r.dh + x), b = cv::v_load(r.dv + x);
+    eh[q] = cv::v_reinterpret_as_u32((a > convex) | (a < concave));
+    ev[q] = cv::v_reinterpret_as_u32((b > convex) | (b < concave));
+  }
+  const cv::v_uint8x16 mh = cv::v_load(r.ch + u), mv = cv::v_load(r.cv_ + u);
+  cv::v_store(r.ch + u, cv::v_pack_b(eh[0], eh[1], eh[2], eh[3]) & ~mh);
+  cv::v_store(r.cv_ + u, cv::v_pack_b(ev[0], ev[1], ev[2], ev[3]) & ~mv);
+}
+
+}  // namespace
+
+void firstDerivativesAndJumps(const cv::Mat& depth_m, int k1, JumpThreshold jump, DepthEdgeImages& out) {
+  const cv::Size size = depth_m.size();
+  for (cv::Mat* m : {&out.d1_h, &out.d1_v}) m->create(size, CV_32FC1);
+  for (cv::Mat* m : {&out.valid, &out.jump_edges, &out.jump_h, &out.jump_v}) m->create(size, CV_8UC1);
+  const int w = size.width;
+  const float s1 = 1000.0f / float(2 * k1);
+  for (int v = 0; v < size.height; ++v) {
+    const bool rows_ok = v >= k1 && v + k1 < size.height;
+    const JumpRow r{depth_m.ptr<float>(v),        depth_m.ptr<float>(rows_ok ? v - k1 : v),
+                    depth_m.ptr<float>(rows_ok ? v + k1 : v),
+                    out.d1_h.ptr<float>(v),        out.d1_v.ptr<float>(v),
+                    out.valid.ptr<uchar>(v),       out.jump_h.ptr<uchar>(v),
+                    out.jump_v.ptr<uchar>(v),      out.jump_edges.ptr<uchar>(v),
+                    rows_ok ? 0.0f : kNaN};
+    for (int u = 0; u < w; ++u) r.valid[u] = (r.z[u] > 0.0f && r.z[u] < kInf) ? 255 : 0;
+    int u = 0;
+    for (; u < std::min(k1, w); ++u) jumpPixel(r, u, w, k1, s1, jump);
+    for (const int hi = w - k1; u + 16 <= hi; u += 16) jumpBlock16(r, u, k1, s1, jump);
+    for (; u < w; ++u) jumpPixel(r, u, w, k1, s1, jump);
+  }
+}
+
+void secondDerivatives(const cv::Mat& d1_h, const cv::Mat& d1_v, int k2, cv::Mat& d2_h, cv::Mat& d2_v) {
+  diffRows(d1_h, k2, 1.0f / float(2 * k2), d2_h);
+  diffCols(d1_v, k2, 1.0f / float(2 * k2), d2_v);
+}
+
+void jumpMasks(const cv::Mat& jump_h, const cv::Mat& jump_v, int reach, cv::Mat& mask_h, cv::Mat& mask_v) {
+  cv::dilate(jump_h, mask_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
+  cv::dilate(jump_v, mask_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
+}
+
+void maskedCreases(const cv::Mat& depth_m, const cv::Mat& d2_h, const cv::Mat& d2_v, CreaseThresholds t,
+                   cv::Mat& crease_h, cv::Mat& crease_v) {
+  for (int v = 0; v < depth_m.rows; ++v) {
+    const CreaseRow r{depth_m.ptr<float>(v), d2_h.ptr<float>(v), d2_v.ptr<float>(v), crease_h.ptr<uchar>(v),
+                      crease_v.ptr<uchar>(v)};
+    int u = 0;
+    for (; u + 16 <= depth_m.cols; u += 16) creaseBlock16(r, u, t);
+    for (; u < depth_m.cols; ++u) creasePixel(r, u, t);
+  }
+}
+
+void erodeCreases(int size, cv::Mat& crease_h, cv::Mat& crease_v) {
+  if (size <= 1) return;
+  cv::erode(crease_h, crease_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(size, 1)));
+  cv::erode(crease_v, crease_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, size)));
+}
+
+void contoursAndDilation(const cv::Mat& jump_edges, const cv::Mat& crease_edges, int size, cv::Mat& contours,
+                         cv::Mat& dilated_contours) {
+  cv::bitwise_or(jump_edges, crease_edges, contours);
+  if (size > 1)
+    cv::dilate(contours, dilated_contours, square(size));
+  else
+    contours.copyTo(dilated_contours);
+}
+
+}  // namespace depth_edge_stages
+
 void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEdgeImages& out) {
+  using namespace depth_edge_stages;
   p.validate();
   if (p.mode == DepthEdgeParams::Mode::NoiseScaled)
     throw Error("depth edges: noise_scaled thresholds must be resolved for the frame first (resolveThresholds)");
@@ -127,133 +273,23 @@ void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEd
   for (cv::Mat* m : {&out.valid, &out.d1_h, &out.d1_v, &out.d2_h, &out.d2_v, &out.jump_edges, &out.crease_edges,
                      &out.contours, &out.dilated_contours, &out.jump_h, &out.jump_v, &out.crease_h, &out.crease_v})
     own(*m);
-  const cv::Size size = depth_m.size();
   const bool scaled = p.mode == DepthEdgeParams::Mode::DepthScaled;
-
-  // One pass: first derivatives (mm/px), validity and jump edges.
-  for (cv::Mat* m : {&out.d1_h, &out.d1_v}) m->create(size, CV_32FC1);
-  for (cv::Mat* m : {&out.valid, &out.jump_edges, &out.jump_h, &out.jump_v}) m->create(size, CV_8UC1);
-  const float t1 = float(p.jump_threshold_mm_px), t2 = float(p.convex_threshold_mm_px2),
-              t2c = float(p.concave_threshold_mm_px2);
-  const int k1 = p.k1_px, w = size.width;
-  const float s1 = 1000.0f / float(2 * k1);
-  for (int v = 0; v < size.height; ++v) {
-    const float* z = depth_m.ptr<float>(v);
-    const bool rows_ok = v >= k1 && v + k1 < size.height;
-    const float* zu = depth_m.ptr<float>(rows_ok ? v - k1 : v);
-    const float* zd = depth_m.ptr<float>(rows_ok ? v + k1 : v);
-    float* dh = out.d1_h.ptr<float>(v);
-    float* dv = out.d1_v.ptr<float>(v);
-    uchar* valid = out.valid.ptr<uchar>(v);
-    uchar* jh = out.jump_h.ptr<uchar>(v);
-    uchar* jv = out.jump_v.ptr<uchar>(v);
-    uchar* je = out.jump_edges.ptr<uchar>(v);
-    for (int u = 0; u < w; ++u) valid[u] = (z[u] > 0.0f && z[u] < kInf) ? 255 : 0;
-    const float rows_nan = rows_ok ? 0.0f : kNaN;  // NaN taints every vertical derivative of a border row
-    const float ts = scaled ? t1 : 0.0f, tf = scaled ? 0.0f : t1;  // threshold = ts * near^2 + tf
-    // The nearer tap scales the threshold: a jump is judged at the noise of
-    // its near side. NaN derivatives compare false: missing depth is never an edge.
-    auto scalar = [&](int u) {
-      const bool inner = u >= k1 && u + k1 < w;
-      const float zl = z[inner ? u - k1 : u], zr = z[inner ? u + k1 : u], zt = zu[u], zb = zd[u];
-      const float a = inner ? (zr - zl) * s1 : kNaN, b = (zb - zt) * s1 + rows_nan;
-      const float nh = std::min(zl, zr), nv = std::min(zt, zb);
-      dh[u] = a;
-      dv[u] = b;
-      jh[u] = std::abs(a) > ts * nh * nh + tf ? 255 : 0;
-      jv[u] = std::abs(b) > ts * nv * nv + tf ? 255 : 0;
-      je[u] = jh[u] | jv[u];
-    };
-    int u = 0;
-    for (; u < std::min(k1, w); ++u) scalar(u);
-    const int hi = w - k1;
-    for (; u + 16 <= hi; u += 16) {
-      cv::v_uint32x4 mh[4], mv[4];
-      for (int q = 0; q < 4; ++q) {
-        const int x = u + 4 * q;
-        const cv::v_float32x4 zl = cv::v_load(z + x - k1), zr = cv::v_load(z + x + k1);
-        const cv::v_float32x4 zt = cv::v_load(zu + x), zb = cv::v_load(zd + x);
-        const cv::v_float32x4 a = (zr - zl) * cv::v_setall_f32(s1);
-        const cv::v_float32x4 b = (zb - zt) * cv::v_setall_f32(s1) + cv::v_setall_f32(rows_nan);
-        cv::v_store(dh + x, a);
-        cv::v_store(dv + x, b);
-        const cv::v_float32x4 nh = cv::v_min(zl, zr), nv = cv::v_min(zt, zb);
-        const cv::v_float32x4 vts = cv::v_setall_f32(ts), vtf = cv::v_setall_f32(tf);
-        mh[q] = cv::v_reinterpret_as_u32(cv::v_abs(a) > cv::v_muladd(nh * nh, vts, vtf));
-        mv[q] = cv::v_reinterpret_as_u32(cv::v_abs(b) > cv::v_muladd(nv * nv, vts, vtf));
-      }
-      const cv::v_uint8x16 h = cv::v_pack_b(mh[0], mh[1], mh[2], mh[3]);
-      const cv::v_uint8x16 vv = cv::v_pack_b(mv[0], mv[1], mv[2], mv[3]);
-      cv::v_store(jh + u, h);
-      cv::v_store(jv + u, vv);
-      cv::v_store(je + u, h | vv);
-    }
-    for (; u < w; ++u) scalar(u);
-  }
-
+  const float t1 = float(p.jump_threshold_mm_px);
+  firstDerivativesAndJumps(depth_m, p.k1_px, {scaled ? t1 : 0.0f, scaled ? 0.0f : t1}, out);
   if (p.use_creases) {
-    diffRows(out.d1_h, p.k2_px, 1.0f / float(2 * p.k2_px), out.d2_h);
-    diffCols(out.d1_v, p.k2_px, 1.0f / float(2 * p.k2_px), out.d2_v);
-    // The second derivative of row (column) u sees a jump when one of its
-    // first-derivative taps u +- k2 lies on a jump edge of the same direction:
-    // the mask is that dilation, with a line element along the derivative.
-    const int reach = p.k2_px + p.jump_mask_margin_px;
-    cv::Mat& crease_h = out.crease_h;
-    cv::Mat& crease_v = out.crease_v;
-    cv::dilate(out.jump_h, crease_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
-    cv::dilate(out.jump_v, crease_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
-    // Threshold in place: each mask pixel is read, then replaced by the edge.
-    for (int v = 0; v < size.height; ++v) {
-      const float* z = depth_m.ptr<float>(v);
-      const float* dh = out.d2_h.ptr<float>(v);
-      const float* dv = out.d2_v.ptr<float>(v);
-      uchar* ch = crease_h.ptr<uchar>(v);
-      uchar* cv_ = crease_v.ptr<uchar>(v);
-      // Thresholds convex = t2 * s, concave = -t2c * s with s = z^2 (or 1);
-      // NaN depth gives NaN thresholds and no edge.
-      auto scalar = [&](int u) {
-        const float s = scaled ? z[u] * z[u] : 1.0f;
-        const float convex = t2 * s, concave = -t2c * s;
-        ch[u] = (!ch[u] && (dh[u] > convex || dh[u] < concave)) ? 255 : 0;
-        cv_[u] = (!cv_[u] && (dv[u] > convex || dv[u] < concave)) ? 255 : 0;
-      };
-      int u = 0;
-      for (; u + 16 <= size.width; u += 16) {
-        cv::v_uint32x4 eh[4], ev[4];
-        for (int q = 0; q < 4; ++q) {
-          const int x = u + 4 * q;
-          const cv::v_float32x4 zz = cv::v_load(z + x);
-          const cv::v_float32x4 sc = scaled ? zz * zz : cv::v_setall_f32(1.0f);
-          const cv::v_float32x4 convex = sc * cv::v_setall_f32(t2), concave = sc * cv::v_setall_f32(-t2c);
-          const cv::v_float32x4 a = cv::v_load(dh + x), b = cv::v_load(dv + x);
-          eh[q] = cv::v_reinterpret_as_u32((a > convex) | (a < concave));
-          ev[q] = cv::v_reinterpret_as_u32((b > convex) | (b < concave));
-        }
-        const cv::v_uint8x16 mh = cv::v_load(ch + u), mv = cv::v_load(cv_ + u);
-        cv::v_store(ch + u, cv::v_pack_b(eh[0], eh[1], eh[2], eh[3]) & ~mh);
-        cv::v_store(cv_ + u, cv::v_pack_b(ev[0], ev[1], ev[2], ev[3]) & ~mv);
-      }
-      for (; u < size.width; ++u) scalar(u);
-    }
-    // Erosion along the derivative's own direction thins the response band
-    // and removes isolated noise, without cutting the crease line across.
-    if (p.crease_erosion_px > 1) {
-      cv::erode(crease_h, crease_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(p.crease_erosion_px, 1)));
-      cv::erode(crease_v, crease_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, p.crease_erosion_px)));
-    }
-    cv::bitwise_or(crease_h, crease_v, out.crease_edges);
-    cv::bitwise_or(out.jump_edges, out.crease_edges, out.contours);
+    secondDerivatives(out.d1_h, out.d1_v, p.k2_px, out.d2_h, out.d2_v);
+    jumpMasks(out.jump_h, out.jump_v, p.k2_px + p.jump_mask_margin_px, out.crease_h, out.crease_v);
+    const CreaseThresholds t{float(p.convex_threshold_mm_px2), float(p.concave_threshold_mm_px2), scaled};
+    maskedCreases(depth_m, out.d2_h, out.d2_v, t, out.crease_h, out.crease_v);
+    erodeCreases(p.crease_erosion_px, out.crease_h, out.crease_v);
+    cv::bitwise_or(out.crease_h, out.crease_v, out.crease_edges);
   } else {
     out.d2_h.release();
     out.d2_v.release();
-    out.crease_edges.create(size, CV_8UC1);
+    out.crease_edges.create(depth_m.size(), CV_8UC1);
     out.crease_edges.setTo(0);
-    out.jump_edges.copyTo(out.contours);
   }
-  if (p.contour_dilation_px > 1)
-    cv::dilate(out.contours, out.dilated_contours, square(p.contour_dilation_px));
-  else
-    out.contours.copyTo(out.dilated_contours);
+  contoursAndDilation(out.jump_edges, out.crease_edges, p.contour_dilation_px, out.contours, out.dilated_contours);
 }
 
 }  // namespace vsgrasp

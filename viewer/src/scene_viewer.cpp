@@ -109,7 +109,23 @@ struct SceneViewer::Impl {
     shapes = 0;
     const ViewFrame& f = current;
     if (!f.cloud) return;
-    // The RGB cloud, with the ROI points recoloured (one cloud: no z-fighting).
+    drawCloud(f);
+    if (overlays.boxes)
+      for (const OrientedBox& b : f.roi_boxes) box(b, OverlayColours::box);
+    if (overlays.fingers)
+      for (const OrientedBox& b : f.finger_spaces) box(b, OverlayColours::fingers);
+    if (overlays.object && f.object) drawObject(*f.object);
+    if (overlays.gripper) {
+      for (std::size_t i = 5; i < f.gripper_path.size(); i += 5)
+        line(f.gripper_path[i - 5], f.gripper_path[i], OverlayColours::gripper, 1);
+      if (f.gripper) drawGripperEllipsoid(*f.gripper);
+    }
+    if (overlays.frustum && f.intrinsics.valid()) drawFrustum(f.intrinsics);
+    vis->addText(f.name, 10, 10, 12, 0.8, 0.8, 0.8, id("label"));
+  }
+
+  // The RGB cloud, with the ROI points recoloured (one cloud: no z-fighting).
+  void drawCloud(const ViewFrame& f) {
     Cloud::Ptr shown(new Cloud(*f.cloud));
     if (overlays.rois)
       for (std::size_t i = 0; i < f.rois.size(); ++i) {
@@ -133,62 +149,55 @@ struct SceneViewer::Impl {
                          std::make_shared<pcl::visualization::PointCloudColorHandlerGenericField<Blob>>(blob, field),
                          origin, orientation, "cloud");
     vis->setPointCloudRenderingProperties(pcl::visualization::PCL_VISUALIZER_POINT_SIZE, 2, "cloud");
-    if (overlays.boxes)
-      for (const OrientedBox& b : f.roi_boxes) box(b, OverlayColours::box);
-    if (overlays.fingers)
-      for (const OrientedBox& b : f.finger_spaces) box(b, OverlayColours::fingers);
-    if (overlays.object && f.object) {
-      pcl::ModelCoefficients m;
-      m.values = {float(f.object->base.x()), float(f.object->base.y()), float(f.object->base.z()),
-                  float(f.object->axis.x()), float(f.object->axis.y()), float(f.object->axis.z()),
-                  float(f.object->radius_m)};
-      const std::string name = id("object");
-      vis->addCylinder(m, name);
-      double r, g, b;
-      rgb(OverlayColours::object, r, g, b);
-      vis->setShapeRenderingProperties(pcl::visualization::PCL_VISUALIZER_COLOR, r, g, b, name);
-      vis->setShapeRenderingProperties(pcl::visualization::PCL_VISUALIZER_OPACITY, 0.6, name);
+  }
+
+  void drawObject(const CylinderOverlay& object) {
+    pcl::ModelCoefficients m;
+    m.values = {float(object.base.x()), float(object.base.y()), float(object.base.z()),
+                float(object.axis.x()), float(object.axis.y()), float(object.axis.z()),
+                float(object.radius_m)};
+    const std::string name = id("object");
+    vis->addCylinder(m, name);
+    double r, g, b;
+    rgb(OverlayColours::object, r, g, b);
+    vis->setShapeRenderingProperties(pcl::visualization::PCL_VISUALIZER_COLOR, r, g, b, name);
+    vis->setShapeRenderingProperties(pcl::visualization::PCL_VISUALIZER_OPACITY, 0.6, name);
+  }
+
+  // The 2-sigma ellipsoid: a unit sphere scaled along the covariance's eigenvectors.
+  void drawGripperEllipsoid(const GripperOverlay& gripper) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(gripper.covariance);
+    const Eigen::Vector3d sd = es.eigenvalues().cwiseMax(1e-8).cwiseSqrt() * 2;
+    auto sphere = vtkSmartPointer<vtkSphereSource>::New();
+    sphere->SetRadius(1.0);
+    sphere->SetThetaResolution(24);
+    sphere->SetPhiResolution(16);
+    sphere->Update();
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T.topLeftCorner<3, 3>() = es.eigenvectors() * sd.cwiseMax(0.003).asDiagonal();
+    T.topRightCorner<3, 1>() = gripper.position;
+    auto mat = vtkSmartPointer<vtkMatrix4x4>::New();
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) mat->SetElement(r, c, T(r, c));
+    auto tf = vtkSmartPointer<vtkTransform>::New();
+    tf->SetMatrix(mat);
+    const std::string name = id("gripper");
+    vis->addModelFromPolyData(sphere->GetOutput(), tf, name);
+    double r, g, b;
+    rgb(OverlayColours::gripper, r, g, b);
+    vis->setShapeRenderingProperties(pcl::visualization::PCL_VISUALIZER_COLOR, r, g, b, name);
+    vis->setShapeRenderingProperties(pcl::visualization::PCL_VISUALIZER_OPACITY, 0.5, name);
+  }
+
+  void drawFrustum(const PinholeIntrinsics& k) {
+    const double d = 0.3;  // m: how far the frustum is drawn
+    std::array<Eigen::Vector3d, 4> c;
+    const double us[4] = {0, double(k.width), double(k.width), 0}, vs[4] = {0, 0, double(k.height), double(k.height)};
+    for (int i = 0; i < 4; ++i) c[i] = Eigen::Vector3d((us[i] - k.cx) / k.fx * d, (vs[i] - k.cy) / k.fy * d, d);
+    for (int i = 0; i < 4; ++i) {
+      line(Eigen::Vector3d::Zero(), c[i], OverlayColours::frustum, 1);
+      line(c[i], c[(i + 1) % 4], OverlayColours::frustum, 1);
     }
-    if (overlays.gripper) {
-      for (std::size_t i = 5; i < f.gripper_path.size(); i += 5)
-        line(f.gripper_path[i - 5], f.gripper_path[i], OverlayColours::gripper, 1);
-      if (f.gripper) {
-        // The 2-sigma ellipsoid: a unit sphere scaled along the covariance's eigenvectors.
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(f.gripper->covariance);
-        const Eigen::Vector3d sd = es.eigenvalues().cwiseMax(1e-8).cwiseSqrt() * 2;
-        auto sphere = vtkSmartPointer<vtkSphereSource>::New();
-        sphere->SetRadius(1.0);
-        sphere->SetThetaResolution(24);
-        sphere->SetPhiResolution(16);
-        sphere->Update();
-        Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-        T.topLeftCorner<3, 3>() = es.eigenvectors() * sd.cwiseMax(0.003).asDiagonal();
-        T.topRightCorner<3, 1>() = f.gripper->position;
-        auto mat = vtkSmartPointer<vtkMatrix4x4>::New();
-        for (int r = 0; r < 4; ++r)
-          for (int c = 0; c < 4; ++c) mat->SetElement(r, c, T(r, c));
-        auto tf = vtkSmartPointer<vtkTransform>::New();
-        tf->SetMatrix(mat);
-        const std::string name = id("gripper");
-        vis->addModelFromPolyData(sphere->GetOutput(), tf, name);
-        double r, g, b;
-        rgb(OverlayColours::gripper, r, g, b);
-        vis->setShapeRenderingProperties(pcl::visualization::PCL_VISUALIZER_COLOR, r, g, b, name);
-        vis->setShapeRenderingProperties(pcl::visualization::PCL_VISUALIZER_OPACITY, 0.5, name);
-      }
-    }
-    if (overlays.frustum && f.intrinsics.valid()) {
-      const PinholeIntrinsics& k = f.intrinsics;
-      const double d = 0.3;  // m: how far the frustum is drawn
-      std::array<Eigen::Vector3d, 4> c;
-      const double us[4] = {0, double(k.width), double(k.width), 0}, vs[4] = {0, 0, double(k.height), double(k.height)};
-      for (int i = 0; i < 4; ++i) c[i] = Eigen::Vector3d((us[i] - k.cx) / k.fx * d, (vs[i] - k.cy) / k.fy * d, d);
-      for (int i = 0; i < 4; ++i) {
-        line(Eigen::Vector3d::Zero(), c[i], OverlayColours::frustum, 1);
-        line(c[i], c[(i + 1) % 4], OverlayColours::frustum, 1);
-      }
-    }
-    vis->addText(f.name, 10, 10, 12, 0.8, 0.8, 0.8, id("label"));
   }
 
   void showImage(bool say) {

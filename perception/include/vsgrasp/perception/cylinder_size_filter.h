@@ -66,7 +66,17 @@ class CylinderSizeFilter : public pcl::FilterIndices<PointT> {
   void applyFilter(pcl::Indices& indices) override;
 
  private:
+  // The verdict on every cluster; accepted ones become ROIs (rois) or mark
+  // in_accepted_ (rois == nullptr).
   void run(std::vector<Roi>* rois);
+  // Throws when the clusters are not set, the cloud is not organised or a
+  // cluster's index is outside it.
+  void checkInput(const PointCloud& cloud) const;
+  // The verdict on one cluster (its points within setIndices()); shape is
+  // set once the cluster has enough valid points to be measured.
+  RegionVerdict judge(const PointCloud& cloud, const pcl::Indices& idx, RegionShape& shape,
+                      std::vector<Eigen::Vector3f>& points) const;
+  Roi makeRoi(const PointCloud& cloud, int cluster, const pcl::Indices& idx, const RegionShape& shape) const;
   const std::vector<pcl::PointIndices>* clusters_ = nullptr;
   SizeBounds bounds_;
   std::optional<Eigen::Vector3f> up_;

@@ -93,6 +93,16 @@ class FingerSpaceFilter : public pcl::FilterIndices<PointT> {
   void applyFilter(pcl::Indices& indices) override;
 
  private:
+  // 1. The 8 corners projected: their convex hull and its bounding rectangle
+  // clipped to the image (the whole image, no hull, when one is behind the camera).
+  cv::Rect projectSpace(int w, int h, std::vector<cv::Point2f>& hull, bool& behind) const;
+  // 2-4 on the rectangle's pixels: keep_ = 1 where every test passed.
+  void markFingerPixels(const PointCloud& cloud, const cv::Rect& rect, const std::vector<cv::Point2f>& hull,
+                        bool behind, bool restricted);
+  // 3-4 on one pixel (u, v): dark enough and, in G, inside E_i.
+  bool darkAndInSpace(const PointT& pt, const Eigen::Isometry3d& T_gripper_camera, int u, int v) const;
+  // The kept pixels as the filter's answer (negative: the other finite points).
+  void collectIndices(const PointCloud& cloud, const cv::Rect& rect, pcl::Indices& indices);
   Eigen::Isometry3d T_camera_gripper_ = Eigen::Isometry3d::Identity();
   PinholeIntrinsics intrinsics_;
   FingerSpace space_{};

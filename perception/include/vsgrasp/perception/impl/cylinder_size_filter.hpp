@@ -48,16 +48,20 @@ void CylinderSizeFilter<PointT>::applyFilter(pcl::Indices& indices) {
 }
 
 template <typename PointT>
-void CylinderSizeFilter<PointT>::run(std::vector<Roi>* rois) {
+void CylinderSizeFilter<PointT>::checkInput(const PointCloud& cloud) const {
   if (!clusters_) throw Error("CylinderSizeFilter: setClusters() was not called");
-  const PointCloud& cloud = *this->input_;
   if (!cloud.isOrganized()) throw Error("CylinderSizeFilter: input cloud must be organised (height > 1)");
-  const int w = int(cloud.width);
   for (std::size_t c = 0; c < clusters_->size(); ++c)
     for (const auto i : (*clusters_)[c].indices)
       if (i < 0 || std::size_t(i) >= cloud.size())
         throw Error("CylinderSizeFilter: cluster " + std::to_string(c) + " holds index " + std::to_string(i) +
                     ", outside the cloud of " + std::to_string(cloud.size()) + " points");
+}
+
+template <typename PointT>
+void CylinderSizeFilter<PointT>::run(std::vector<Roi>* rois) {
+  const PointCloud& cloud = *this->input_;
+  checkInput(cloud);
   // Points outside setIndices() do not count.
   const bool restricted = !this->fake_indices_;
   if (restricted) requireIndicesInCloud(*this->indices_, cloud.size(), "CylinderSizeFilter");
@@ -79,58 +83,61 @@ void CylinderSizeFilter<PointT>::run(std::vector<Roi>* rois) {
         if (allowed_[i]) own.push_back(i);
       idx = &own;
     }
-    // Cheapest test first: the pixel count.
-    const int n = int(idx->size());
-    if (n < bounds_.min_pixels) continue;
-    if (n > bounds_.max_pixels) {
-      verdicts_[c] = RegionVerdict::TooManyPixels;
-      continue;
-    }
-    // Count every point, measure an even subsample (percentile extents of a
-    // few thousand points are exact to a fraction of a millimetre).
-    points.clear();
-    int valid = 0;
-    const std::size_t stride = std::max<std::size_t>(1, idx->size() / kShapeSamples);
-    for (std::size_t k = 0; k < idx->size(); ++k) {
-      const PointT& p = cloud[(*idx)[k]];
-      if (!std::isfinite(p.z)) continue;
-      ++valid;
-      if (k % stride == 0) points.emplace_back(p.x, p.y, p.z);
-    }
-    if (valid < bounds_.min_pixels) continue;
-    const RegionShape s = measureShape(points, up_);
-    shapes_[c] = s;
-    if (s.width_m < bounds_.min_width_m || s.width_m > bounds_.max_width_m) {
-      verdicts_[c] = RegionVerdict::WrongWidth;
-      continue;
-    }
-    if (s.height_m < bounds_.min_height_m || s.height_m > bounds_.max_height_m) {
-      verdicts_[c] = RegionVerdict::WrongHeight;
-      continue;
-    }
-    verdicts_[c] = RegionVerdict::Accepted;
-    if (!rois) {
+    verdicts_[c] = judge(cloud, *idx, shapes_[c], points);
+    if (verdicts_[c] != RegionVerdict::Accepted) continue;
+    if (rois)
+      rois->push_back(makeRoi(cloud, int(c), *idx, shapes_[c]));
+    else
       for (const auto i : *idx) in_accepted_[i] = 1;
-      continue;
-    }
-    Roi roi;
-    roi.cluster = int(c);
-    roi.indices = *idx;
-    int u0 = w, v0 = int(cloud.height), u1 = -1, v1 = -1;
-    for (const auto i : *idx) {
-      const int u = int(i) % w, v = int(i) / w;
-      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
-    }
-    roi.bbox = cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
-    roi.mask = cv::Mat::zeros(roi.bbox.size(), CV_8UC1);
-    for (const auto i : *idx) roi.mask.at<uchar>(int(i) / w - v0, int(i) % w - u0) = 255;
-    roi.centroid = s.centroid;
-    roi.axis = s.axis;
-    roi.width_m = s.width_m;
-    roi.height_m = s.height_m;
-    roi.pixel_count = n;
-    rois->push_back(std::move(roi));
   }
+}
+
+template <typename PointT>
+RegionVerdict CylinderSizeFilter<PointT>::judge(const PointCloud& cloud, const pcl::Indices& idx, RegionShape& shape,
+                                                std::vector<Eigen::Vector3f>& points) const {
+  // Cheapest test first: the pixel count.
+  const int n = int(idx.size());
+  if (n < bounds_.min_pixels) return RegionVerdict::TooFewPixels;
+  if (n > bounds_.max_pixels) return RegionVerdict::TooManyPixels;
+  // Count every point, measure an even subsample (percentile extents of a
+  // few thousand points are exact to a fraction of a millimetre).
+  points.clear();
+  int valid = 0;
+  const std::size_t stride = std::max<std::size_t>(1, idx.size() / kShapeSamples);
+  for (std::size_t k = 0; k < idx.size(); ++k) {
+    const PointT& p = cloud[idx[k]];
+    if (!std::isfinite(p.z)) continue;
+    ++valid;
+    if (k % stride == 0) points.emplace_back(p.x, p.y, p.z);
+  }
+  if (valid < bounds_.min_pixels) return RegionVerdict::TooFewPixels;
+  shape = measureShape(points, up_);
+  if (shape.width_m < bounds_.min_width_m || shape.width_m > bounds_.max_width_m) return RegionVerdict::WrongWidth;
+  if (shape.height_m < bounds_.min_height_m || shape.height_m > bounds_.max_height_m) return RegionVerdict::WrongHeight;
+  return RegionVerdict::Accepted;
+}
+
+template <typename PointT>
+Roi CylinderSizeFilter<PointT>::makeRoi(const PointCloud& cloud, int cluster, const pcl::Indices& idx,
+                                        const RegionShape& s) const {
+  const int w = int(cloud.width);
+  Roi roi;
+  roi.cluster = cluster;
+  roi.indices = idx;
+  int u0 = w, v0 = int(cloud.height), u1 = -1, v1 = -1;
+  for (const auto i : idx) {
+    const int u = int(i) % w, v = int(i) / w;
+    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+  }
+  roi.bbox = cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
+  roi.mask = cv::Mat::zeros(roi.bbox.size(), CV_8UC1);
+  for (const auto i : idx) roi.mask.at<uchar>(int(i) / w - v0, int(i) % w - u0) = 255;
+  roi.centroid = s.centroid;
+  roi.axis = s.axis;
+  roi.width_m = s.width_m;
+  roi.height_m = s.height_m;
+  roi.pixel_count = int(idx.size());
+  return roi;
 }
 
 }  // namespace vsgrasp
