@@ -5,6 +5,8 @@
 // their depth-continuous components as new superpixels. Internal to
 // vsgrasp_perception; declared here so that the tests can drive each stage.
 #include <Eigen/Core>
+#include <algorithm>
+#include <opencv2/core.hpp>
 #include <vector>
 
 #include "vsgrasp/clouds/organized_cloud.h"
