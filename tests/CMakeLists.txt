@@ -45,28 +45,28 @@ target_link_libraries(test_clouds PRIVATE vsgrasp_clouds opencv_imgcodecs ${PCL_
 add_test(NAME cli.version COMMAND vsgrasp --version)
 set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "vsgrasp [0-9]+\\.[0-9]+")
 if(VSGRASP_WITH_SIM)
-  add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:vsgrasp>
+  add_test(NAME cli.suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_cli.sh $<TARGET_FILE:vsgrasp>
            ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
   # Under ASan on a loaded machine it took 1060 s, near ctest's default limit of 1500 s.
   set_tests_properties(cli.suite PROPERTIES TIMEOUT 2700)
   # Campaigns (`trials`, shards, merge, report): label `campaign`, left out of the sanitizer
   # stage (scripts/test.sh says why).
-  add_test(NAME cli.campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_campaign_cli.sh $<TARGET_FILE:vsgrasp>
+  add_test(NAME cli.campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_campaign_cli.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.campaign PROPERTIES TIMEOUT 1800 LABELS campaign)
   # Fault injection from the command line: --faults, grasp.yaml faults, the watchdog's record, bench faults.
-  add_test(NAME cli.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_faults_cli.sh $<TARGET_FILE:vsgrasp>
+  add_test(NAME cli.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_faults_cli.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.faults PROPERTIES TIMEOUT 600)
   # A crash leaves a trace: SIGSEGV sent to a running grasp and to a campaign's trial.
-  add_test(NAME cli.crash COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_crash_cli.sh $<TARGET_FILE:vsgrasp>)
+  add_test(NAME cli.crash COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_crash_cli.sh $<TARGET_FILE:vsgrasp>)
   set_tests_properties(cli.crash PROPERTIES TIMEOUT 300)
   # scripts/slurm_trials.sh on a private one-node Slurm (skips without root, slurm-wlm or munge).
   add_test(NAME slurm.campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
   set_tests_properties(slurm.campaign PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS campaign)
 else()
-  add_test(NAME cli.nosim COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli_nosim.sh $<TARGET_FILE:vsgrasp>
+  add_test(NAME cli.nosim COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_cli_nosim.sh $<TARGET_FILE:vsgrasp>
            $<TARGET_FILE:vsgrasp-viewer> ${PROJECT_BINARY_DIR})
 endif()
 
@@ -90,15 +90,15 @@ target_link_libraries(test_drivers PRIVATE vsgrasp_drivers)
 
 # The Dynamixel pan-tilt: protocol, serial bus and driver against the simulated bus on a pseudo-terminal.
 vsgrasp_test(test_dynamixel
-  drivers/test_dynamixel.cpp)
+  drivers/dynamixel/test_dynamixel.cpp)
 target_link_libraries(test_dynamixel PRIVATE vsgrasp_dynamixel vsgrasp_clouds)
 # The benchmark's figures against what the simulated bus can give: round trips no shorter
 # than the wire time at its baud rate, none retried, two packets per round trip.
-add_test(NAME bench.dynamixel COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_bench_dynamixel.sh $<TARGET_FILE:vsgrasp>
+add_test(NAME bench.dynamixel COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_bench_dynamixel.sh $<TARGET_FILE:vsgrasp>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench.dynamixel PROPERTIES TIMEOUT 60)
 # `vsgrasp pan-tilt` (the mount's bring-up) on the simulated bus, a missing port, bad config values.
-add_test(NAME cli.pan_tilt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_pan_tilt_cli.sh $<TARGET_FILE:vsgrasp>
+add_test(NAME cli.pan_tilt COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_pan_tilt_cli.sh $<TARGET_FILE:vsgrasp>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.pan_tilt PROPERTIES TIMEOUT 60)
 
@@ -194,20 +194,20 @@ endif()
 # ROS 1 bags (drivers/rosbag): bags the tests write themselves, read back; the
 # CLI script skips (77) when vsgrasp was built without bag support.
 if(VSGRASP_WITH_ROSBAG)
-  vsgrasp_test(test_rosbag drivers/test_rosbag.cpp)
+  vsgrasp_test(test_rosbag drivers/rosbag/test_rosbag.cpp)
   target_link_libraries(test_rosbag PRIVATE vsgrasp_rosbag vsgrasp_clouds Ros1Bag::Ros1Bag)
 endif()
-add_test(NAME cli.rosbag COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_rosbag_cli.sh $<TARGET_FILE:vsgrasp> $<TARGET_FILE:vsgrasp-viewer>)
+add_test(NAME cli.rosbag COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_rosbag_cli.sh $<TARGET_FILE:vsgrasp> $<TARGET_FILE:vsgrasp-viewer>)
 set_tests_properties(cli.rosbag PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The ROS 1 bridge against a real rosmaster, ros-sim and vsgrasp ros (skipped without them).
-add_test(NAME cli.ros COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ros_cli.sh $<TARGET_FILE:vsgrasp>)
+add_test(NAME cli.ros COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_ros_cli.sh $<TARGET_FILE:vsgrasp>)
 set_tests_properties(cli.ros PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # scripts/fetch_datasets.sh: --verify on the datasets and on a damaged copy of pcl/
 # (skip, 77, without them), the fetch from local git repositories made by the test.
 foreach(mode verify damaged fetch)
   add_test(NAME cli.datasets.${mode}
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_datasets.sh ${mode}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_datasets.sh ${mode}
                    ${PROJECT_SOURCE_DIR}/scripts/fetch_datasets.sh ${VSGRASP_DATA})
   set_tests_properties(cli.datasets.${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()

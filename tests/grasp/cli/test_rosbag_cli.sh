@@ -52,7 +52,7 @@ check not-a-bag 1 "text.bag: not a readable ROS bag" -- "$bin" info "$tmp/text.b
 check missing-bag 1 "nowhere.bag: no such file" -- "$bin" info "$tmp/nowhere.bag"
 # A fuzzing finding (tests/fuzz/regressions/bag, less its selector byte): corrupt
 # lengths made rosbag allocate gigabytes; now an error naming the byte and field.
-tail -c +2 "$(dirname "${BASH_SOURCE[0]}")/../fuzz/regressions/bag/index_header_len_1377858145" > "$tmp/fuzzed.bag"
+tail -c +2 "$(dirname "${BASH_SOURCE[0]}")/../../fuzz/regressions/bag/index_header_len_1377858145" > "$tmp/fuzzed.bag"
 check corrupt-bag 1 "fuzzed.bag: corrupt or truncated ROS bag: .* at byte [0-9]+: header_len [0-9]+ runs past the end of the file" -- \
   timeout 10 "$bin" info "$tmp/fuzzed.bag"
 check topic-on-pcd 1 "only ROS bags" -- "$bin" info "$tmp/demo/frame" --topic /x

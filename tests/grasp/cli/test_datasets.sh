@@ -14,7 +14,7 @@
 set -u
 mode="$1"; fetch="$2"; data="$3"
 manifest="$(dirname "$fetch")/datasets.sha256"
-# shellcheck source=tests/cli/check.sh
+# shellcheck source=tests/grasp/cli/check.sh
 . "$(dirname "${BASH_SOURCE[0]}")/check.sh"
 unset VSGRASP_DATA VSGRASP_DATA_MANIFEST VSGRASP_DATA_GIT_BASE
 # The developer's git configuration stays out of it.

@@ -12,7 +12,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "../test_util.h"
+#include "../../test_util.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/synthetic_scene.h"

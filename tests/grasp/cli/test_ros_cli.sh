@@ -59,7 +59,7 @@ ros_pair() {  # ros_pair NAME ROS_CONFIG SIM_OPTIONS... ; leaves $tmp/NAME.sim a
 direct=$("$bin" grasp --seed 2 --model-error 40 --quiet --no-clouds --out "$tmp/direct" --json |
          python3 -c 'import json,sys; print(json.load(sys.stdin)["outcome"])')
 check direct-run 0 "^(object|gripper|grasping|lifting)" -- echo "$direct"
-cfg="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)/configs/ros.yaml"
+cfg="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)/configs/ros.yaml"
 ros_pair images "$cfg"
 check images-outcome-on-topic 0 "ros-sim: outcome on /vsgrasp/outcome: $direct\$" -- cat "$tmp/images.sim"
 check images-lockstep 0 "ros-sim: [0-9]+ frames in lockstep" -- cat "$tmp/images.sim"

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <thread>
 
-#include "../test_util.h"
+#include "../../test_util.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/dynamixel/control_table.h"
 #include "vsgrasp/dynamixel/dynamixel_pan_tilt.h"
