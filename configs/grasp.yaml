@@ -11,7 +11,7 @@ workspace:                            # every pose commanded to the arm must hav
 approach:
   pre_grasp_distance_m: 0.12          # m, first stop: this far back from the grasp pose along the approach, [0, 0.5]
   pre_grasp_height_m: 0.08            # m, the arm first comes this far above the pre-grasp stop, then down, [0, 0.5] (0: straight in, no stop above)
-  over_top_clearance_m: 0.0           # m, [0, 0.5], 0 = off: else that first stop's grasp centre is at least this far above the object's top (the arm goes there in a straight line; 0.07 = the hand's 30 mm below its grasp centre + epsilon). Off: measured 2026-12-17, 0.07 lost the gripper in 9 of 50 harsh VGG 40 mm trials (from the higher stop the arm dropped) and did not help the paper profile's NVGG
+  over_top_clearance_m: 0.0           # m, [0, 0.5], 0 = off: else that first stop's grasp centre is at least this far above the object's top (the arm goes there in a straight line; 0.07 = the hand's 30 mm below its grasp centre + epsilon); off by default: docs/results/2026-12-grasp-campaigns.md
   palm_clearance_m: 0.012             # m, object surface to palm: the axis is (radius + this) along the fingers, [0, 0.1]
   grasp_height_fraction: 0.40         # grasp centre height / object height (below the centre of mass), [0.05, 0.95]
   stop_spacing_m: 0.04                # m, stops at most this far apart from the pre-grasp stop in: short moves keep the arm's error nearly the same, [0.005, 0.5]

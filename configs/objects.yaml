@@ -1,10 +1,13 @@
 # Graspable objects: mostly cylindrical, of known size (the paper's assumption).
-# Each entry's fields are all required. Units: metres, kilograms.
-#   name        text, one word, unique
-#   diameter_m  m, [0.005, 0.5]
-#   height_m    m, [0.01, 1.0]
-#   mass_kg     kg, [0.001, 10]
+# Each entry's fields are all required; they are documented once, here.
+# The simulated scene (sim/grasp_scene.xml) has a body of the same name, size and mass
+# for each (SimCell refuses a scene that disagrees: checkSceneObjects, sim_cell.h).
+#   name        text, one word, unique; the MJCF body, free joint and label texture's name
+#   diameter_m  m, range [0.005, 0.5], outer diameter of the cylinder
+#   height_m    m, range [0.01, 1], height standing upright
+#   mass_kg     kg, range [0.001, 10], total mass
 #   colour      text, what the label looks like (for people; not used by code)
+default_object: water_bottle          # text, one of the names below: the object grasped when a command names none
 objects:
   - name: water_bottle
     diameter_m: 0.070

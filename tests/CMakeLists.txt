@@ -114,6 +114,18 @@ if(VSGRASP_WITH_SIM)
   target_compile_definitions(test_sim PRIVATE VSGRASP_TEST_CACHE_DIR="${PROJECT_BINARY_DIR}/test-cache")
 endif()
 
+# configs/: every field's YAML comment against its loader (the range checked, a comment at all).
+vsgrasp_test(test_config_comments configs/test_config_comments.cpp)
+target_link_libraries(test_config_comments PRIVATE vsgrasp_grasp vsgrasp_dynamixel)
+if(VSGRASP_WITH_SIM)
+  target_link_libraries(test_config_comments PRIVATE vsgrasp_sim)
+  target_compile_definitions(test_config_comments PRIVATE VSGRASP_WITH_SIM=1)
+endif()
+if(VSGRASP_WITH_ROS)
+  target_link_libraries(test_config_comments PRIVATE vsgrasp_ros)
+  target_compile_definitions(test_config_comments PRIVATE VSGRASP_WITH_ROS=1)
+endif()
+
 # The controller's blocks on hand-made inputs, and the task loop on fake drivers: no simulator.
 vsgrasp_test(test_blocks
   grasp/test_blocks.cpp

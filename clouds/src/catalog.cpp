@@ -1,5 +1,6 @@
 #include "vsgrasp/clouds/catalog.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "vsgrasp/clouds/config.h"
@@ -61,6 +62,10 @@ void checkName(const ConfigNode& n, const std::vector<T>& earlier, const std::st
 
 const ObjectSpec& ObjectCatalog::find(const std::string& name) const { return findByName(objects, name, "object"); }
 std::string ObjectCatalog::names() const { return namesOf(objects); }
+const ObjectSpec& ObjectCatalog::defaultObject() const {
+  if (default_object.empty()) throw Error("object catalog: no default_object");
+  return find(default_object);
+}
 
 ObjectCatalog parseObjectCatalog(const ConfigNode& root) {
   ObjectCatalog cat;
@@ -76,11 +81,18 @@ ObjectCatalog parseObjectCatalog(const ConfigNode& root) {
     cat.objects.push_back(o);
   }
   if (cat.objects.empty()) root.fail("objects", "must list at least one object");
+  cat.default_object = root.text("default_object");
+  if (std::none_of(cat.objects.begin(), cat.objects.end(), [&](const ObjectSpec& o) { return o.name == cat.default_object; }))
+    root.fail("default_object", "'" + cat.default_object + "' is not one of the objects (" + cat.names() + ")");
   root.rejectUnknownKeys();
   return cat;
 }
 
 ObjectCatalog loadObjectCatalog(const std::string& path) { return parseObjectCatalog(ConfigNode::loadFile(path)); }
+
+std::string defaultObjectName(const std::string& config_dir) {
+  return loadObjectCatalog(config_dir + "/objects.yaml").defaultObject().name;
+}
 
 const CameraProfile& CameraProfileCatalog::find(const std::string& name) const {
   return findByName(profiles, name, "camera profile");

@@ -19,7 +19,24 @@ std::string fmt(double v) {
   s << v;
   return s.str();
 }
+
+thread_local ConfigReadRecorder* read_recorder = nullptr;
 }  // namespace
+
+void requireInRange(const std::string& what, const std::string& name, double v, ParamRange r) {
+  if (!r.contains(v))
+    throw Error(what + ": parameter " + name + " must be in [" + fmt(r.min) + ", " + fmt(r.max) + "], got " + fmt(v));
+}
+
+ConfigReadRecorder::ConfigReadRecorder() : outer_(read_recorder) { read_recorder = this; }
+ConfigReadRecorder::~ConfigReadRecorder() { read_recorder = outer_; }
+
+void ConfigNode::recordRange(double min, double max) const {
+  if (!read_recorder || read_recorder->fields().empty()) return;
+  ConfigFieldRead& f = read_recorder->fields().back();
+  f.ranged = true;
+  f.range = {min, max};
+}
 
 ConfigNode::ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix)
     : node_(std::move(node)), file_(std::move(file)), prefix_(std::move(prefix)),
@@ -68,6 +85,7 @@ YAML::Node ConfigNode::get(const std::string& key) const {
   used_->insert(key);
   YAML::Node n = (*node_)[key];
   if (!n.IsDefined() || n.IsNull()) fail(key, "is missing");
+  if (read_recorder) read_recorder->fields().push_back({file_, n.Mark().line + 1, path(key), false, {}});
   return n;
 }
 
@@ -78,6 +96,7 @@ double ConfigNode::number(const std::string& key, double min, double max) const 
   double v = 0.0;
   if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) fail(key, "must be a number, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
   if (!std::isfinite(v)) fail(key, "must be finite");
+  recordRange(min, max);
   if (v < min || v > max) fail(key, "must be in [" + fmt(min) + ", " + fmt(max) + "], got " + fmt(v));
   return v;
 }
@@ -86,6 +105,7 @@ int ConfigNode::integer(const std::string& key, int min, int max) const {
   YAML::Node n = get(key);
   long long v = 0;
   if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) fail(key, "must be an integer, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  recordRange(min, max);
   if (v < min || v > max) fail(key, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + std::to_string(v));
   return int(v);
 }
@@ -116,6 +136,7 @@ std::vector<double> ConfigNode::numbers(const std::string& key, std::size_t coun
                                         double min, double max) const {
   YAML::Node n = get(key);
   if (!n.IsSequence()) fail(key, "must be a list of numbers");
+  recordRange(min, max);
   if (n.size() < count_min || n.size() > count_max)
     fail(key, "must have " + (count_min == count_max ? std::to_string(count_min)
                                                      : std::to_string(count_min) + " to " + std::to_string(count_max)) +

@@ -2,35 +2,17 @@
 # its robot and its outcome definitions. Chosen with --world paper on `grasp`,
 # `trials` and `sim arm-error`. Every field is required; values are the defaults.
 #
-# How the numbers were derived (paper sections I, V, VII):
-# - "an accuracy of about 3 cm" (section V) and epsilon, "the maximal error" (section VI):
-#   read as the bound nearly every move stays within, the way a robot's positional
-#   figure is stated (ISO 9283: mean distance + 3 standard deviations of the attained
-#   positions). For a 3-D Gaussian of per-axis std sigma, |e| is chi(3) with mean
-#   1.596 sigma and std 0.673 sigma, so mean + 3 std = 3.616 sigma; 30 mm gives
-#   8.3 mm, and with the drift below sigma = 7.7 mm measures 29.8 mm
-#   (`vsgrasp sim arm-error --world paper --moves 2000 --seed 7`: mean 13.1 mm,
-#   p90 20.3, max 30.4 with the clip below; 29.9 and max 36.3 with the earlier
-#   4 cm clip). Until 2026-12-17 the figure was read as the p90 of |e|
-#   (sigma 11.6 mm, mean 19.1 mm, mean + 3 std 43.5 mm): 10 % of moves beyond
-#   3 cm is not "about 3 cm", and its NVGG at 0 mm failed 5 of 50 where the paper's
-#   arm failed none. The harsh world keeps the mean reading (mean |e| = 30 mm).
-# - epsilon, "the maximal error" of the arm (section VI), is the same 3 cm: the error
-#   is clipped to that length, so no move misses by more (with sigma = 7.7 mm that is
-#   3.9 sigma: the clip acts on about 0.4 % of moves). The paper profile's finger-space
-#   margin is this epsilon (profiles/paper.yaml track.epsilon_m). Until 2026-12-18 both
-#   were 4 cm, the length of the injected model error, which the paper never gives as
-#   epsilon; with E1/E2 4 cm wide of the estimate, a 4 cm model error never took the
-#   fingers out of them and the paper's 14 % "gripper lost" at 40 mm never happened.
-# - "not repeatable": the fresh error renews over moves as in the harsh world;
-#   a small drift (1 mm steps, bounded at 5 mm) models the slow part.
-# - outcomes (section VII): an object lifted is a success, whatever happened to
-#   it before; "object touched" means contact between the gripper and the object
-#   before the gripper closes. So only the gripper's contacts count and a pushed
-#   or tilted object is not a failure by itself (it fails only if it is then not
-#   held or not lifted).
-# - the gripper: the same simulated gripper as the harsh world (110 mm opening,
-#   20 mm slack per side on the 70 mm bottle); the paper gives no other figure.
+# What the numbers stand for (paper sections V-VII):
+# - arm error: "an accuracy of about 3 cm" read as the bound nearly every move stays
+#   within (ISO 9283: mean + 3 std of the error length; for a 3-D Gaussian of per-axis
+#   std sigma that is 3.616 sigma), so sigma = 7.7 mm with a small drift; the error is
+#   clipped at epsilon, "the maximal error" of the arm, the same 3 cm (profiles/paper.yaml
+#   track.epsilon_m).
+# - judge: a lifted object is a success, whatever happened to it before; "object touched"
+#   is contact between the gripper and the object before it closes.
+# - gripper: the simulated one of robot.yaml, as in the harsh world (the paper gives none).
+# How these were chosen, with the measurements: docs/results/2026-12-grasp-campaigns.md
+# ("The paper world's arm", "epsilon and the finger position of the paper profile").
 arm_error:                            # the low-accuracy arm
   sigma_m: 0.0077                     # m, [0, 0.2], per-axis std of the fresh error at every move
   drift_step_m: 0.001                 # m, [0, 0.1], per-move step of the slow drift (bounded random walk)

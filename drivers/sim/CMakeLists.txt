@@ -9,6 +9,7 @@ add_library(vsgrasp_sim
   src/sim_assets.cpp
   src/sim_config.cpp
   src/sim_cell.cpp
+  src/scene_models.cpp
   src/depth_sensor_model.cpp
   src/sim_arm.cpp
   src/sim_trial.cpp

@@ -455,7 +455,7 @@ GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::st
   const std::string cfg_dir = config_dir.empty() ? defaultConfigDir() : config_dir;
   const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
   GraspTaskInputs in;
-  in.object = objects.find(object);
+  in.object = objects.find(objects.nameOr(object));  // empty: objects.yaml default_object
   in.config = loadGraspConfig(cfg_dir + "/grasp.yaml");
   in.robot = loadRobotModel(cfg_dir + "/robot.yaml");
   applyMethodProfile(loadMethodProfile(profile_name, cfg_dir), in.config, in.robot);

@@ -9,18 +9,14 @@
 namespace vsgrasp {
 
 void PartMergeParams::validate() const {
-  if (!(max_gap_m >= 0.0 && max_gap_m <= 10.0))
-    throw Error("part merge: parameter max_gap_m must be in [0, 10] m, got " + std::to_string(max_gap_m));
-  if (min_contact_px < 1 || min_contact_px > 100000)
-    throw Error("part merge: parameter min_contact_px must be in [1, 100000], got " + std::to_string(min_contact_px));
-  if (!(flat_angle_rad >= 0.0 && flat_angle_rad < 1.5))
-    throw Error("part merge: parameter flat_angle must be in [0, 1.5) rad, got " + std::to_string(flat_angle_rad));
-  if (normal_span_px < 1 || normal_span_px > 32)
-    throw Error("part merge: parameter normal_span_px must be in [1, 32], got " + std::to_string(normal_span_px));
-  if (!(chord_noise_multiple > 0.0 && chord_noise_multiple <= 100.0))
-    throw Error("part merge: parameter chord_noise_multiple must be in (0, 100], got " + std::to_string(chord_noise_multiple));
-  if (!(min_convex_fraction > 0.0 && min_convex_fraction <= 1.0))
-    throw Error("part merge: parameter min_convex_fraction must be in (0, 1], got " + std::to_string(min_convex_fraction));
+  const std::string what = "part merge";
+  requireInRange(what, "max_gap_m", max_gap_m, kMaxGapM);
+  requireInRange(what, "min_contact_px", min_contact_px, kMinContactPx);
+  requireInRange(what, "flat_angle_rad", flat_angle_rad,
+                 {kFlatAngleDeg.min * M_PI / 180.0, kFlatAngleDeg.max * M_PI / 180.0});
+  requireInRange(what, "normal_span_px", normal_span_px, kNormalSpanPx);
+  requireInRange(what, "chord_noise_multiple", chord_noise_multiple, kChordNoiseMultiple);
+  requireInRange(what, "min_convex_fraction", min_convex_fraction, kMinConvexFraction);
 }
 
 namespace {

@@ -81,22 +81,23 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
 
   const ConfigNode sp = roi.child("support_plane");
   p.support.enabled = sp.flag("enabled");
-  p.support.noise_multiple = sp.number("noise_multiple", 0.1, 100.0);
-  p.support.min_distance_m = sp.number("min_distance_m", 0.0, 1.0);
-  p.support.min_inlier_fraction = sp.number("min_inlier_fraction", 0.01, 1.0);
-  p.support.iterations = sp.integer("ransac_iterations", 1, 100000);
+  p.support.noise_multiple = sp.number("noise_multiple", SupportPlaneParams::kNoiseMultiple);
+  p.support.min_distance_m = sp.number("min_distance_m", SupportPlaneParams::kMinDistanceM);
+  p.support.min_inlier_fraction = sp.number("min_inlier_fraction", SupportPlaneParams::kMinInlierFraction);
+  p.support.iterations = sp.integer("ransac_iterations", SupportPlaneParams::kIterations);
   sp.rejectUnknownKeys();
 
   const ConfigNode m = roi.child("part_merge");
   p.merge.enabled = m.flag("enabled");
-  p.merge.min_contact_px = m.integer("min_contact_px", 1, 100000);
+  using Merge = PartMergeParams;
+  p.merge.min_contact_px = m.integer("min_contact_px", Merge::kMinContactPx);
   p.merge.across_jumps = m.flag("across_jumps");
-  p.merge.max_gap_m = m.number("max_gap_m", 0.0, 10.0);
+  p.merge.max_gap_m = m.number("max_gap_m", Merge::kMaxGapM);
   p.merge.require_convex = m.flag("require_convex");
-  p.merge.flat_angle_rad = m.number("flat_angle_deg", 0.0, 85.0) * M_PI / 180.0;
-  p.merge.normal_span_px = m.integer("normal_span_px", 1, 32);
-  p.merge.min_convex_fraction = m.number("min_convex_fraction", 0.01, 1.0);
-  p.merge.chord_noise_multiple = m.number("chord_noise_multiple", 0.1, 100.0);
+  p.merge.flat_angle_rad = m.number("flat_angle_deg", Merge::kFlatAngleDeg) * M_PI / 180.0;
+  p.merge.normal_span_px = m.integer("normal_span_px", Merge::kNormalSpanPx);
+  p.merge.min_convex_fraction = m.number("min_convex_fraction", Merge::kMinConvexFraction);
+  p.merge.chord_noise_multiple = m.number("chord_noise_multiple", Merge::kChordNoiseMultiple);
   m.rejectUnknownKeys();
 
   const ConfigNode f = roi.child("size_filter");

@@ -10,12 +10,12 @@
 namespace vsgrasp {
 
 void SupportPlaneParams::validate() const {
-  auto fail = [](const std::string& what) { throw Error("support plane: parameter " + what); };
-  if (!(noise_multiple > 0.0 && noise_multiple <= 100.0)) fail("noise_multiple must be in (0, 100]");
-  if (!(min_distance_m >= 0.0 && min_distance_m <= 1.0)) fail("min_distance_m must be in [0, 1] m");
-  if (!(min_inlier_fraction > 0.0 && min_inlier_fraction <= 1.0)) fail("min_inlier_fraction must be in (0, 1]");
-  if (iterations < 1 || iterations > 100000) fail("iterations must be in [1, 100000]");
-  if (min_pixels < 1) fail("min_pixels must be >= 1");
+  const std::string what = "support plane";
+  requireInRange(what, "noise_multiple", noise_multiple, kNoiseMultiple);
+  requireInRange(what, "min_distance_m", min_distance_m, kMinDistanceM);
+  requireInRange(what, "min_inlier_fraction", min_inlier_fraction, kMinInlierFraction);
+  requireInRange(what, "iterations", iterations, kIterations);
+  if (min_pixels < 1) throw Error("support plane: parameter min_pixels must be >= 1");
 }
 
 namespace {

@@ -99,6 +99,18 @@ TEST(Config, UnknownObjectListsKnownNames) {
   EXPECT_ERROR_MENTIONS(objects.find("teapot"), "teapot", "water_bottle", "soda_can");
 }
 
+TEST(Config, TheDefaultObjectIsOneConfigField) {
+  const ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
+  EXPECT_EQ(objects.defaultObject().name, "water_bottle");
+  EXPECT_EQ(defaultObjectName(kConfigs), "water_bottle");
+  EXPECT_EQ(objects.nameOr(""), "water_bottle");
+  EXPECT_EQ(objects.nameOr("mug"), "mug");
+  TempDir dir;
+  const std::string p = mutated(dir, "objects.yaml", "default_object: water_bottle", "default_object: teapot");
+  EXPECT_ERROR_MENTIONS(loadObjectCatalog(p), p, "default_object", "teapot", "not one of the objects", "mug");
+  EXPECT_ERROR_MENTIONS(ObjectCatalog().defaultObject(), "no default_object");
+}
+
 TEST(Config, DuplicateObjectIsRejected) {
   const auto root = ConfigNode::parse(
       "objects:\n  - {name: a, diameter_m: 0.05, height_m: 0.1, mass_kg: 0.1, colour: red}\n"

@@ -59,6 +59,7 @@ std::string tmpDir(const std::string& name) {
 
 TEST(Campaign, ShardsPartitionTheTrialsAndMethodsShareSeeds) {
   CampaignSpec c;
+  c.objects = {"water_bottle"};
   c.trials = 11;
   c.seed = 40;
   const auto all = planTrials(c);
@@ -87,6 +88,7 @@ TEST(Campaign, ShardsPartitionTheTrialsAndMethodsShareSeeds) {
 
 TEST(Campaign, MergedShardsEqualOneRun) {
   CampaignSpec c;
+  c.objects = {"water_bottle"};
   c.trials = 9;
   c.model_error_mm = 40;
   const CampaignResults one = mergeCampaignResults({run(c, 0, 1)});
@@ -110,6 +112,7 @@ TEST(Campaign, MergedShardsEqualOneRun) {
 
 TEST(Campaign, MergeRefusesOverlapsAndOtherCampaigns) {
   CampaignSpec c;
+  c.objects = {"water_bottle"};
   c.trials = 4;
   EXPECT_THROW(mergeCampaignResults({run(c, 0, 2), run(c, 0, 2)}), Error);
   CampaignSpec other = c;
@@ -128,6 +131,7 @@ TEST(Campaign, MergeRefusesOverlapsAndOtherCampaigns) {
 
 TEST(Campaign, ResultsFileRoundTripAndBadFiles) {
   CampaignSpec c;
+  c.objects = {"water_bottle"};
   c.trials = 5;
   const CampaignResults r = mergeCampaignResults({run(c, 0, 1)});
   const std::string dir = tmpDir("roundtrip");
@@ -205,6 +209,7 @@ TEST(Campaign, ReportOfTheFixedResultsIsThePapersTableII) {
 
 TEST(Campaign, ZeroErrorTableHasNoFailureRowsWhenAllSucceed) {
   CampaignSpec c;
+  c.objects = {"water_bottle"};
   c.methods = {GraspMethod::VGG};
   c.trials = 4;
   CampaignResults r;
@@ -269,6 +274,7 @@ TEST(Campaign, PlotsShowEachMethodsBars) {
 // merge back keyed by (object, method, index); the report has a row per object.
 TEST(Campaign, PerObjectCampaignsShardMergeAndReportByObject) {
   CampaignSpec c;
+  c.objects = {"water_bottle"};
   c.objects = {"water_bottle", "soda_can", "mug"};
   c.trials = 4;
   c.world = "paper";
@@ -338,6 +344,7 @@ TEST(Campaign, OlderResultsReadAsOneObjectInTheHarshWorld) {
 // refusals; a campaign without faults keeps its file, table and plot as they were.
 TEST(Campaign, FaultsAndTheWatchdogsStopsAreRecordedAndReported) {
   CampaignSpec c;
+  c.objects = {"water_bottle"};
   c.trials = 6;
   c.methods = {GraspMethod::VGG};
   const CampaignResults plain = mergeCampaignResults({run(c, 0, 1)});

@@ -17,6 +17,7 @@
 #include "vsgrasp/drivers/arm_kinematics.h"
 #include "vsgrasp/sim/depth_sensor_model.h"
 #include "vsgrasp/sim/mujoco_world.h"
+#include "vsgrasp/sim/scene_models.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_assets.h"
 #include "vsgrasp/sim/sim_cell.h"
@@ -506,4 +507,70 @@ TEST(SimWorld, ArmLimitAvoidanceAndBlendFieldsAreReadAndRangeChecked) {
       {"joint_limit_margin_rad: 0.3", "joint_limit_margin_rad: 0", "arm.joint_limit_margin_rad"},
       {"blend_distance_m: 0.05", "blend_distance_m: 0.5", "arm.blend_distance_m"},
       {"blend_distance_m: 0.05", "blend_distance_m: near", "arm.blend_distance_m"}});
+}
+
+// The scene's objects and fingers are written in the MJCF too; objects.yaml and
+// robot.yaml are their source, and a disagreement is named and refused.
+TEST(SimScene, ObjectsAndFingersAgreeWithTheConfigs) {
+  const SimConfig c = loadSimConfig(kConfigs);
+  const MujocoWorld world(c.scene_path);
+  const ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
+  const std::vector<std::string> object_problems = sceneObjectMismatches(world, objects);
+  EXPECT_TRUE(object_problems.empty()) << ::testing::PrintToString(object_problems);
+  const std::vector<std::string> finger_problems =
+      sceneGripperMismatches(world, loadRobotModel(kConfigs + "/robot.yaml").gripper);
+  EXPECT_TRUE(finger_problems.empty()) << ::testing::PrintToString(finger_problems);
+  EXPECT_EQ(c.arm_motion.gripper.max_opening_m, loadRobotModel(kConfigs + "/robot.yaml").gripper.max_opening_m);
+}
+
+TEST(SimScene, AnObjectThatDisagreesIsNamedAndTheCellRefusesIt) {
+  const SimConfig c = loadSimConfig(kConfigs);
+  const MujocoWorld world(c.scene_path);
+  ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
+  ObjectSpec& can = objects.objects[1];
+  ASSERT_EQ(can.name, "soda_can");
+  can.mass_kg += 0.01;
+  can.height_m += 0.002;
+  const std::vector<std::string> problems = sceneObjectMismatches(world, objects);
+  const std::string all = ::testing::PrintToString(problems);
+  EXPECT_NE(all.find("soda_can mass (kg): scene 0.35, config 0.36"), std::string::npos) << all;
+  EXPECT_NE(all.find("soda_can collision cylinder half height"), std::string::npos) << all;
+  EXPECT_NE(all.find("soda_can visual mesh"), std::string::npos) << all;
+  EXPECT_EQ(all.find("water_bottle"), std::string::npos) << all;
+  EXPECT_ERROR_MENTIONS(SimCell(c, objects, 1), c.scene_path, "disagrees with objects.yaml", "soda_can mass");
+  objects.objects.pop_back();  // detergent_bottle: in the scene, no longer in the catalog
+  EXPECT_NE(::testing::PrintToString(sceneObjectMismatches(world, objects)).find("detergent_bottle: a free body"),
+            std::string::npos);
+}
+
+TEST(SimScene, FingersThatDisagreeWithRobotYamlAreRefusedByTheArm) {
+  const SimConfig c = loadSimConfig(kConfigs);
+  SimCell cell(c, loadObjectCatalog(kConfigs + "/objects.yaml"), 1);
+  ArmMotionParams motion = c.arm_motion;
+  motion.gripper.max_opening_m = 0.12;
+  motion.gripper.finger_length_m = 0.07;
+  const std::string all = ::testing::PrintToString(sceneGripperMismatches(cell.world(), motion.gripper));
+  EXPECT_NE(all.find("finger_left travel from open, upper end (m): max_opening_m / 2: scene 0.055, config 0.06"),
+            std::string::npos) << all;
+  EXPECT_NE(all.find("finger_right length (m): finger_length_m"), std::string::npos) << all;
+  EXPECT_ERROR_MENTIONS(SimArm(cell.world(), c.arm_error, motion), "disagrees with robot.yaml gripper", "finger_left");
+  motion.gripper = {};
+  EXPECT_ERROR_MENTIONS(SimArm(cell.world(), c.arm_error, motion), "robot.yaml gripper");
+}
+
+// The fingers open to robot.yaml's max_opening_m and close each by half the rest.
+TEST(SimScene, TheGripperOpeningIsRobotYamlsOpening) {
+  const SimConfig c = loadSimConfig(kConfigs);
+  SimCell cell(c, loadObjectCatalog(kConfigs + "/objects.yaml"), 1);
+  SimArm arm(cell.world(), c.arm_error, c.arm_motion);
+  arm.reset(c.arm_home_rad);
+  const mjData* d = cell.world().data();
+  const int left = cell.world().actuatorId("finger_left"), right = cell.world().actuatorId("finger_right");
+  EXPECT_DOUBLE_EQ(d->ctrl[left], 0.0);  // fully open
+  arm.commandGripper(0.06);
+  EXPECT_NEAR(d->ctrl[left], (c.arm_motion.gripper.max_opening_m - 0.06) / 2, 1e-12);
+  EXPECT_NEAR(d->ctrl[right], d->ctrl[left], 1e-12);
+  arm.commandGripper(0.0);
+  EXPECT_NEAR(d->ctrl[left], c.arm_motion.gripper.max_opening_m / 2, 1e-12);  // the joint's range, no further
+  EXPECT_DOUBLE_EQ(arm.state().gripper_width_m, 0.0);
 }

@@ -207,7 +207,7 @@ std::unique_ptr<ViewSource> openViewSource(const std::string& what, const ViewOp
 #if VSGRASP_WITH_SIM
     const SimConfig sim = loadSimConfig(o.config_dir);
     const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
-    const std::string object = o.object.empty() ? "water_bottle" : o.object;
+    const std::string object = objects.nameOr(o.object);
     objects.find(object);
     auto cell = std::make_shared<SimCell>(sim, objects, o.seed);
     cell->placeObject(object);

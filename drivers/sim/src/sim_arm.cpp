@@ -6,6 +6,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/sim/mujoco_world.h"
+#include "vsgrasp/sim/scene_models.h"
 #include "vsgrasp/sim/sim_arm.h"
 
 namespace vsgrasp {
@@ -66,6 +67,7 @@ void ArmMotionParams::validate() const {
   if (!(max_joint_speed_rad_s > 0)) throw Error("arm motion: max_joint_speed_rad_s must be > 0");
   if (!(joint_limit_gain >= 0 && joint_limit_margin_rad > 0)) throw Error("arm motion: joint_limit_gain must be >= 0 and joint_limit_margin_rad > 0");
   if (urdf_path.empty()) throw Error("arm motion: urdf_path (sim.yaml arm.urdf) is not set");
+  if (!(gripper.max_opening_m > 0)) throw Error("arm motion: the gripper (robot.yaml gripper) is not set");
 }
 
 ArmMotionParams parseArmMotionParams(const ConfigNode& s) {
@@ -88,6 +90,7 @@ SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionP
     : world_(world), p_(error), motion_((motion.validate(), motion)),
       nominal_(nominalKinematics(motion.urdf_path)), rng_(error.seed) {
   p_.validate();
+  refuseSceneMismatches(world_.path(), "robot.yaml gripper", sceneGripperMismatches(world_, motion_.gripper));
   site_ = world_.siteId("gripper_basis");
   if (nominal_.joints() != kArmJoints)
     throw Error("sim arm: " + motion_.urdf_path + " has " + std::to_string(nominal_.joints()) +
@@ -152,7 +155,7 @@ void SimArm::reset(const ArmJoints& q) {
   line_.clear();
   state_.commanded_pose = forward(q);
   state_.fault.clear();
-  commandGripper(0.11);
+  commandGripper(motion_.gripper.max_opening_m);
   mj_forward(world_.model(), d);
 }
 
@@ -286,8 +289,9 @@ bool SimArm::blend(const Eigen::Isometry3d& to) {
 }
 
 void SimArm::commandGripper(double opening_m) {
-  // Each finger slides (0.11 - opening) / 2 inwards from fully open.
-  const double travel = std::clamp((0.11 - opening_m) / 2, 0.0, 0.055);
+  // Each finger slides (max opening - opening) / 2 inwards from fully open.
+  const double open = motion_.gripper.max_opening_m;
+  const double travel = std::clamp((open - opening_m) / 2, 0.0, open / 2);
   world_.data()->ctrl[finger_act_[0]] = travel;
   world_.data()->ctrl[finger_act_[1]] = travel;
   state_.gripper_width_m = opening_m;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/sim/scene_models.h"
 
 namespace vsgrasp {
 
@@ -32,6 +33,7 @@ void moveMount(MujocoWorld& w, const Eigen::Vector3d& axis) {
 
 SimCell::SimCell(const SimConfig& c, const ObjectCatalog& objects, std::uint64_t seed)
     : cfg_(c), objects_(objects), world_(c.scene_path), rng_(seed), camera_(world_.cameraId(c.camera)) {
+  refuseSceneMismatches(c.scene_path, "objects.yaml", sceneObjectMismatches(world_, objects));
   if (c.pan_axis_m) moveMount(world_, *c.pan_axis_m);
   // The arm at its home pose, as at the start of every trial.
   for (int i = 0; i < kArmJoints; ++i) {

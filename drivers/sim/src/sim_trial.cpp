@@ -198,25 +198,27 @@ ReferenceDatabase simulatedTrialDatabase(const SimTrialOptions& o) {
   dbo.cache_dir = o.cache_dir;
   dbo.profile = o.profile;
   // sim.yaml database_all_objects: the paper's five-object database, else the target's references only.
-  return loadSimConfig(cfg_dir, o.world).database_all_objects ? simulatedDatabaseOfAllObjects(dbo)
-                                                             : simulatedReferenceDatabase(o.object, dbo);
+  return loadSimConfig(cfg_dir, o.world).database_all_objects
+             ? simulatedDatabaseOfAllObjects(dbo)
+             : simulatedReferenceDatabase(loadObjectCatalog(cfg_dir + "/objects.yaml").nameOr(o.object), dbo);
 }
 
 SimTrialRig::SimTrialRig(const SimTrialOptions& o) {
   const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
   const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
-  inputs = loadGraspTaskInputs(cfg_dir, o.profile, o.object, o.method, o.seed);
+  const std::string target = objects.nameOr(o.object);
+  inputs = loadGraspTaskInputs(cfg_dir, o.profile, target, o.method, o.seed);
   inputs.model_error_m = trialModelError(o.model_error_m, o.seed);
   sim = loadSimConfig(cfg_dir, o.world);
   applyMethodProfile(loadMethodProfile(o.profile, cfg_dir), sim, inputs.robot);
   sim.arm_error.seed += o.seed;
   cell = std::make_unique<SimCell>(sim, objects, o.seed);
-  object_truth = cell->placeObject(o.object);
+  object_truth = cell->placeObject(target);
   checkDistractors(o.distractors, objects);
   if (o.distractors > 0) {
     std::vector<std::string> others;
     for (const ObjectSpec& s : objects.objects)
-      if (s.name != o.object) others.push_back(s.name);
+      if (s.name != target) others.push_back(s.name);
     std::mt19937_64 pick(o.seed * 104729 + 3);  // which ones: the trial's seed, apart from the placement's draws
     std::shuffle(others.begin(), others.end(), pick);
     others.resize(std::size_t(o.distractors));
@@ -228,7 +230,7 @@ SimTrialRig::SimTrialRig(const SimTrialOptions& o) {
   arm->reset(sim.arm_home_rad);
   pan_tilt = std::make_unique<SimPanTilt>(cell->world(), sim.pan_tilt_max_speed_rad_s);
   camera = std::make_unique<SimCamera>(*cell);
-  referee = std::make_unique<SimReferee>(*cell, o.object);
+  referee = std::make_unique<SimReferee>(*cell, target);
 }
 
 SimTrialRig::~SimTrialRig() = default;

@@ -53,12 +53,19 @@ struct ObjectSpec {
 class ObjectCatalog {
  public:
   std::vector<ObjectSpec> objects;
+  std::string default_object;  // objects.yaml default_object: grasped when no object is named
   // Throws vsgrasp::Error listing the known names when `name` is unknown.
   const ObjectSpec& find(const std::string& name) const;
+  // The default object; throws vsgrasp::Error when the catalog names none.
+  const ObjectSpec& defaultObject() const;
+  // `name`, or the default object's name when `name` is empty.
+  std::string nameOr(const std::string& name) const { return name.empty() ? defaultObject().name : name; }
   std::string names() const;  // "a, b, c"
 };
 ObjectCatalog loadObjectCatalog(const std::string& path);
 ObjectCatalog parseObjectCatalog(const ConfigNode& root);
+// The object grasped when none is named: `config_dir`/objects.yaml's default_object.
+std::string defaultObjectName(const std::string& config_dir);
 
 // Geometry of the paper's robot that the perception and control code rely on.
 // Frames: `base` is the arm's base (x forward, z up); the pan-tilt sits on the

@@ -10,11 +10,38 @@
 #include <string>
 #include <vector>
 
+#include "vsgrasp/clouds/param_range.h"
+
 namespace YAML {
 class Node;
 }
 
 namespace vsgrasp {
+
+// A field a ConfigNode read: `path` of `file`, its value on `line` (1-based) and,
+// when it is a number (or list of numbers) checked by range, that range.
+struct ConfigFieldRead {
+  std::string file;
+  int line = 0;
+  std::string path;
+  bool ranged = false;
+  ParamRange range;
+};
+// While one is alive, every field a ConfigNode reads on this thread is recorded in
+// it: the YAML comments are tested against these (tests/configs/test_config_comments.cpp).
+class ConfigReadRecorder {
+ public:
+  ConfigReadRecorder();
+  ~ConfigReadRecorder();
+  ConfigReadRecorder(const ConfigReadRecorder&) = delete;
+  ConfigReadRecorder& operator=(const ConfigReadRecorder&) = delete;
+  const std::vector<ConfigFieldRead>& fields() const { return fields_; }
+  std::vector<ConfigFieldRead>& fields() { return fields_; }
+
+ private:
+  std::vector<ConfigFieldRead> fields_;
+  ConfigReadRecorder* outer_;
+};
 
 class ConfigNode {
  public:
@@ -24,7 +51,9 @@ class ConfigNode {
   static ConfigNode parse(const std::string& text, const std::string& name);
 
   double number(const std::string& key, double min, double max) const;
+  double number(const std::string& key, ParamRange r) const { return number(key, r.min, r.max); }
   int integer(const std::string& key, int min, int max) const;
+  int integer(const std::string& key, ParamRange r) const { return integer(key, int(r.min), int(r.max)); }
   bool flag(const std::string& key) const;
   std::string text(const std::string& key) const;
   // One of `allowed`.
@@ -51,6 +80,7 @@ class ConfigNode {
  private:
   ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix);
   YAML::Node get(const std::string& key) const;
+  void recordRange(double min, double max) const;  // the range of the field get() just read
 
   std::shared_ptr<const YAML::Node> node_;
   std::string file_;

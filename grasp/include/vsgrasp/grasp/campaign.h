@@ -18,7 +18,7 @@ namespace vsgrasp {
 struct CampaignSpec {
   // The objects grasped, each in its own trials (the paper: one object). Every trial's
   // database holds all five objects' references, whichever is grasped.
-  std::vector<std::string> objects{"water_bottle"};
+  std::vector<std::string> objects;  // names in objects.yaml (the CLI's default: defaultObjectName)
   std::string world = "harsh";  // the simulated conditions (configs/worlds/NAME.yaml)
   int distractors = 0;          // other objects of the set on the table in every trial
   std::vector<GraspMethod> methods{GraspMethod::NVGG, GraspMethod::VGG};
@@ -37,7 +37,7 @@ struct TrialSpec {
   int index = 0;  // 0 .. trials-1
   std::uint64_t seed = 1;
   GraspMethod method = GraspMethod::VGG;
-  std::string object = "water_bottle";
+  std::string object;
 };
 
 // The trials of shard `shard` (0-based) of `shard_count`: trial indices k with

@@ -113,6 +113,7 @@ struct Snapshot {
 
 // The task's inputs as a trial loads them (configs/grasp.yaml, robot.yaml, perception.yaml,
 // objects.yaml, the method profile applied), with no model error; real robots too.
+// `object`: a name in objects.yaml; empty: its default_object.
 GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::string& profile,
                                     const std::string& object, GraspMethod method, std::uint64_t seed);
 class GraspTask {

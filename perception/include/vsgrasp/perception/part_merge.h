@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "vsgrasp/clouds/organized_cloud.h"
+#include "vsgrasp/clouds/param_range.h"
 #include "vsgrasp/perception/cylinder_size_filter.h"
 #include "vsgrasp/perception/depth_edges.h"
 #include "vsgrasp/perception/superpixels.h"
@@ -57,6 +58,10 @@ struct PartMergeParams {
   double min_convex_fraction = 0.5;
   double chord_noise_multiple = 3.0;
   void validate() const;
+  // The ranges validate() and the loader (perception.yaml roi.part_merge) check; the
+  // flat angle is written in degrees there.
+  static constexpr ParamRange kMinContactPx{1, 100000}, kMaxGapM{0, 10}, kFlatAngleDeg{0, 85}, kNormalSpanPx{1, 32},
+      kMinConvexFraction{0.01, 1}, kChordNoiseMultiple{0.1, 100};
 };
 
 // One cluster per merged group of at most bounds.max_pixels pixels, in order

@@ -18,6 +18,7 @@
 #include <optional>
 
 #include "vsgrasp/clouds/organized_cloud.h"
+#include "vsgrasp/clouds/param_range.h"
 #include "vsgrasp/perception/depth_edges.h"
 #include "vsgrasp/perception/superpixels.h"
 
@@ -31,6 +32,9 @@ struct SupportPlaneParams {
   int iterations = 100;              // RANSAC hypotheses
   int min_pixels = 300;              // smallest component kept
   void validate() const;
+  // The ranges validate() and the loader (perception.yaml roi.support_plane) check.
+  static constexpr ParamRange kNoiseMultiple{0.1, 100}, kMinDistanceM{0, 1}, kMinInlierFraction{0.01, 1},
+      kIterations{1, 100000};
 };
 
 struct SupportPlaneReport {

@@ -26,6 +26,7 @@ class MujocoWorld {
   MujocoWorld& operator=(const MujocoWorld&) = delete;
 
   mjModel_* model() const { return m_; }
+  const std::string& path() const { return path_; }  // the MJCF file
   mjData_* data() const { return d_; }
   double time() const;
   void step(int n = 1);

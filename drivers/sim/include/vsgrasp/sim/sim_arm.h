@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/arm_kinematics.h"
 
@@ -67,6 +68,9 @@ struct ArmMotionParams {
   double blend_distance_m = 0.05;
   // The controller's nominal kinematics (configs/robot/arm.urdf, sim.yaml arm.urdf), absolute.
   std::string urdf_path;
+  // The gripper: robot.yaml's (loadSimConfig), the only place its opening is written;
+  // the scene's fingers must match it (sceneGripperMismatches).
+  GripperGeometry gripper;
   void validate() const;
 };
 ArmMotionParams parseArmMotionParams(const ConfigNode& section);

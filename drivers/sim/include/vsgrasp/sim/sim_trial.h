@@ -74,7 +74,7 @@ struct SimDrivers {
 using SimDriverDecorator = std::function<SimDrivers(const SimDrivers& sim, SimCell& cell)>;
 
 struct SimTrialOptions {
-  std::string object = "water_bottle";
+  std::string object;            // empty: objects.yaml default_object
   std::string world = "harsh";  // configs/worlds/NAME.yaml, or a path to a world file
   GraspMethod method = GraspMethod::VGG;
   double model_error_m = 0;  // length of the random vector added to the camera-arm transform
