@@ -5,12 +5,12 @@
 # Every field is required. Units: mm, px, m.
 #   name                  text, one word, unique
 #   technology            structured_light | active_stereo | passive_stereo
-#   depth_noise_mm_at_1m  mm, white-equivalent depth noise at 1 m as `vsgrasp segment` reports it (sigma_z), [0.01, 100];
-#                         all three technologies triangulate, so the noise grows as z^2
-#   width_px, height_px   px, native depth image size, [16, 8192]
-#   fx_px, fy_px          px, focal lengths of the depth image
-#   cx_px, cy_px          px, principal point
-#   min_range_m, max_range_m  m, nearer / farther surfaces give no depth
+#   depth_noise_mm_at_1m  mm, range [0.01, 100], white-equivalent depth noise at 1 m as `vsgrasp segment` reports it
+#                         (sigma_z); all three technologies triangulate, so the noise grows as z^2
+#   width_px, height_px   px, range [16, 8192], native depth image size
+#   fx_px, fy_px          px, range [1, 100000], focal lengths of the depth image
+#   cx_px, cy_px          px, range [-100000, 100000], principal point
+#   min_range_m, max_range_m  m, range [0, 100], nearer / farther surfaces give no depth; max_range_m > min_range_m
 profiles:
   # Kinect v1 / Asus Xtion PRO LIVE (PrimeSense): a projected speckle pattern matched by a 9x9-ish
   # correlation window; disparity in 1/8 px steps, so depth comes in visible steps that grow with z^2

@@ -14,10 +14,10 @@ camera:
                                     #   to colour and stamped alike (pairs are matched by exact stamp)
   info_topic: /camera/color/camera_info                  # sensor_msgs/CameraInfo of the registered frames
   cloud_topic: /camera/depth_registered/points           # sensor_msgs/PointCloud2, input: cloud only
-  timeout_s: 0.3                    # s, [0.01, 10]: no complete frame for this long -> the task stops the arm
+  timeout_s: 0.3                    # s, range [0.01, 10]: no complete frame for this long -> the task stops the arm
                                     #   and the pan-tilt and ends as an error naming the topics (watchdog)
-  first_frame_timeout_s: 10        # s, [0.01, 600]: the same before the first frame (drivers starting up)
-  tf_timeout_s: 0.05                # s, [0, 1]: wait for base_frame -> the frame's frame_id at its stamp
+  first_frame_timeout_s: 10        # s, range [0.01, 600]: the same before the first frame (drivers starting up)
+  tf_timeout_s: 0.05                # s, range [0, 1]: wait for base_frame -> the frame's frame_id at its stamp
 arm:
   name: ros arm                     # text, names the arm in errors
   pose_command_topic: /arm/command_pose   # geometry_msgs/PoseStamped out: gripper basis G (robot.yaml) in
@@ -30,10 +30,10 @@ arm:
                                     #   PENDING or ACTIVE (a trajectory action server's status topic)
   ack_topic: /arm/command_result    # std_msgs/String in: "ok" or "out_of_reach: WHY" per pose command, from a
                                     #   controller that reports refusals; "" = none (every command taken)
-  ack_timeout_s: 1.0                # s, [0.01, 10]: wait for that answer
+  ack_timeout_s: 1.0                # s, range [0.01, 10]: wait for that answer
   gripper_command_topic: /gripper/command  # std_msgs/Float64 out: the gripper's inner opening (m)
   stop_topic: /arm/stop             # std_msgs/Empty out: stop where you are (the task's faults and watchdog)
-  state_timeout_s: 0.5              # s, [0.01, 10]: no joint state (wall clock) for this long is a fault
+  state_timeout_s: 0.5              # s, range [0.01, 10]: no joint state (wall clock) for this long is a fault
 pan_tilt:
   driver: topics                    # topics | dynamixel: the mount's position controllers on the topics below, or
                                     #   the Dynamixel X-series mount driven directly by vsgrasp (DynamixelPanTilt;
@@ -45,15 +45,15 @@ pan_tilt:
   joint_states_topic: /pan_tilt/joint_states  # sensor_msgs/JointState in
   pan_joint: pan                    # text, the pan joint's name in that message
   tilt_joint: tilt                  # text, the tilt joint's name, not pan_joint
-  pan_min_rad: -1.57                # rad, [-pi, pi]: commands are clipped to [min, max]
-  pan_max_rad: 1.57                 # rad, [-pi, pi], > pan_min_rad
-  tilt_min_rad: -0.5                # rad, [-pi, pi]
-  tilt_max_rad: 1.3                 # rad, [-pi, pi], > tilt_min_rad
-  state_timeout_s: 0.5              # s, [0.01, 10]: no joint state (wall clock) for this long is a fault
+  pan_min_rad: -1.57                # rad, range [-3.14159, 3.14159] (pi): commands are clipped to [min, max]
+  pan_max_rad: 1.57                 # rad, range [-3.14159, 3.14159] (pi), > pan_min_rad
+  tilt_min_rad: -0.5                # rad, range [-3.14159, 3.14159] (pi)
+  tilt_max_rad: 1.3                 # rad, range [-3.14159, 3.14159] (pi), > tilt_min_rad
+  state_timeout_s: 0.5              # s, range [0.01, 10]: no joint state (wall clock) for this long is a fault
 referee_topic: /vsgrasp/referee     # diagnostic_msgs/DiagnosticArray in, status "grasp_referee" with values
                                     #   touched_before_closing, knocked_over, held_by_both_fingers (true/false)
                                     #   and object_rise_m (m): the simulation's judge, or an operator's tool
-state_sync_s: 0.05                  # s, [0, 1]: after a frame, wait at most this long for the arm, pan-tilt
+state_sync_s: 0.05                  # s, range [0, 1]: after a frame, wait at most this long for the arm, pan-tilt
                                     #   and referee messages stamped at or after it (0 = take what arrived)
 markers_topic: /vsgrasp/markers     # visualization_msgs/MarkerArray out: object, target, gripper estimate, E1/E2
 state_topic: /vsgrasp/state         # diagnostic_msgs/DiagnosticArray out, once per control step (after its

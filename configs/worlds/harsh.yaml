@@ -9,14 +9,14 @@
 # "touched", and an object knocked over or pushed away before the lift is a
 # failed grasp even when it is then lifted.
 arm_error:                            # the low-accuracy arm
-  sigma_m: 0.0188                     # m, [0, 0.2], per-axis std of the fresh error at every move
-  drift_step_m: 0.002                 # m, [0, 0.1], per-move step of the slow drift (bounded random walk)
-  drift_max_m: 0.010                  # m, [0, 0.2], bound of the drift
-  correlation_length_m: 0.15          # m, [0.001, 10], move length over which the error renews (rho = exp(-(d/L)^2); 1 cm keeps 99.6 %)
-  max_error_m: 0                      # m, [0, 1], the error vector is clipped to this length (0 = unbounded)
-  seed: 1                             # [0, 2^31), error generator seed (a trial's seed is added)
+  sigma_m: 0.0188                     # m, range [0, 0.2], per-axis std of the fresh error at every move
+  drift_step_m: 0.002                 # m, range [0, 0.1], per-move step of the slow drift (bounded random walk)
+  drift_max_m: 0.010                  # m, range [0, 0.2], bound of the drift
+  correlation_length_m: 0.15          # m, range [0.001, 10], move length over which the error renews (rho = exp(-(d/L)^2); 1 cm keeps 99.6 %)
+  max_error_m: 0                      # m, range [0, 1], the error vector is clipped to this length (0 = unbounded)
+  seed: 1                             # range [0, 2147483647], error generator seed (a trial's seed is added)
 judge:                                # how a trial's outcome is judged
   touched_by: arm                     # gripper | arm: what counts as touching the object before closing (arm: any arm link, gripper included)
   knock_over_fails: true              # bool, an object tilted or pushed past the limits below (before the lift) is "grasping failed"
-  max_tilt_rad: 0.35                  # rad, (0, 3.15], axis tilt that counts as knocked over
-  max_push_m: 0.06                    # m, (0, 1], base pushed farther than this on the table counts as knocked over
+  max_tilt_rad: 0.35                  # rad, range [0.001, 3.15], axis tilt that counts as knocked over
+  max_push_m: 0.06                    # m, range [0.001, 1], base pushed farther than this on the table counts as knocked over

@@ -14,14 +14,14 @@
 # How these were chosen, with the measurements: docs/results/2026-12-grasp-campaigns.md
 # ("The paper world's arm", "epsilon and the finger position of the paper profile").
 arm_error:                            # the low-accuracy arm
-  sigma_m: 0.0077                     # m, [0, 0.2], per-axis std of the fresh error at every move
-  drift_step_m: 0.001                 # m, [0, 0.1], per-move step of the slow drift (bounded random walk)
-  drift_max_m: 0.005                  # m, [0, 0.2], bound of the drift
-  correlation_length_m: 0.15          # m, [0.001, 10], move length over which the error renews (rho = exp(-(d/L)^2))
-  max_error_m: 0.030                  # m, [0, 1], the error vector is clipped to this length (epsilon; 0 = unbounded)
-  seed: 1                             # [0, 2^31), error generator seed (a trial's seed is added)
+  sigma_m: 0.0077                     # m, range [0, 0.2], per-axis std of the fresh error at every move
+  drift_step_m: 0.001                 # m, range [0, 0.1], per-move step of the slow drift (bounded random walk)
+  drift_max_m: 0.005                  # m, range [0, 0.2], bound of the drift
+  correlation_length_m: 0.15          # m, range [0.001, 10], move length over which the error renews (rho = exp(-(d/L)^2))
+  max_error_m: 0.030                  # m, range [0, 1], the error vector is clipped to this length (epsilon; 0 = unbounded)
+  seed: 1                             # range [0, 2147483647], error generator seed (a trial's seed is added)
 judge:                                # how a trial's outcome is judged (the paper's definitions)
   touched_by: gripper                 # gripper | arm: what counts as touching the object before closing
   knock_over_fails: false             # bool, an object tilted or pushed past the limits below is "grasping failed" (paper: no, lifted = success)
-  max_tilt_rad: 0.35                  # rad, (0, 3.15], axis tilt that counts as knocked over (used only with knock_over_fails)
-  max_push_m: 0.06                    # m, (0, 1], base push that counts as knocked over (used only with knock_over_fails)
+  max_tilt_rad: 0.35                  # rad, range [0.001, 3.15], axis tilt that counts as knocked over (used only with knock_over_fails)
+  max_push_m: 0.06                    # m, range [0.001, 1], base push that counts as knocked over (used only with knock_over_fails)

@@ -53,7 +53,7 @@ std::vector<ConfigFieldRead> readEveryConfig(const std::string& dir) {
   loadGripperTrackerParams(dir + "/perception.yaml");
   loadGraspConfig(dir + "/grasp.yaml");
   for (const std::string& p : namedConfigs(dir + "/profiles")) loadMethodProfile(p, dir);
-  loadDynamixelPanTiltConfig(dir + "/pan_tilt_dynamixel.yaml");
+  dynamixel::loadDynamixelPanTiltConfig(dir + "/pan_tilt_dynamixel.yaml");
 #if VSGRASP_WITH_SIM
   for (const std::string& w : namedConfigs(dir + "/worlds")) loadSimConfig(dir, w);
 #endif
@@ -99,22 +99,31 @@ std::string lastKey(const std::string& path) {
   return key.substr(0, key.find('['));
 }
 
-std::string fieldComment(const std::vector<std::string>& lines, int line, const std::string& key) {
-  if (line < 1 || line > int(lines.size())) return "";
+// A field's comment and the lines (1-based) it was taken from.
+struct FieldComment {
+  std::string text;
+  std::vector<int> lines;
+};
+
+FieldComment fieldComment(const std::vector<std::string>& lines, int line, const std::string& key) {
+  FieldComment c;
+  if (line < 1 || line > int(lines.size())) return c;
   const std::string& value_line = lines[std::size_t(line - 1)];
   if (!isCommentLine(value_line)) {
-    const std::string own = trailingComment(value_line);
-    if (!own.empty()) return own;
+    c.text = trailingComment(value_line);
+    if (!c.text.empty()) return c.lines = {line}, c;
   }
-  std::string above;
-  for (int i = line - 2; i >= 0 && isCommentLine(lines[std::size_t(i)]); --i)
-    above = trailingComment(lines[std::size_t(i)]) + " " + above;
-  if (!above.empty()) return above;
-  const std::regex legend("^#\\s+" + key + "\\s+(.*)$");
+  for (int i = line - 2; i >= 0 && isCommentLine(lines[std::size_t(i)]); --i) {
+    c.text = trailingComment(lines[std::size_t(i)]) + " " + c.text;
+    c.lines.push_back(i + 1);
+  }
+  if (!c.lines.empty()) return c;
+  // A legend: "#   KEY  text" or "#   KEY, OTHER  text" (two spaces before the text).
+  const std::regex legend("^#\\s+(?:\\w+, )*" + key + "(?:, \\w+)*\\s{2,}(.*)$");
   std::smatch m;
-  for (const std::string& l : lines)
-    if (std::regex_match(l, m, legend)) return m[1];
-  return "";
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    if (std::regex_match(lines[i], m, legend)) return {m[1], {int(i + 1)}};
+  return c;
 }
 
 std::optional<ParamRange> statedRange(const std::string& comment) {
@@ -154,24 +163,23 @@ bool isSection(const ConfigFieldRead& f, const std::vector<ConfigFieldRead>& all
 std::vector<std::string> commentProblems(const std::vector<ConfigFieldRead>& reads) {
   std::vector<std::string> problems;
   std::map<std::string, std::vector<std::string>> files;
-  std::set<std::pair<std::string, int>> ranged_lines;  // where a loader's range is, or may be, stated
+  std::set<std::pair<std::string, int>> ranged_lines;  // comment lines of the fields read
   std::set<std::string> seen;
   for (const ConfigFieldRead& f : reads) {
     if (!seen.insert(f.file + "\n" + std::to_string(f.line) + "\n" + f.path).second) continue;  // read twice
     auto& lines = files.try_emplace(f.file, fileLines(f.file)).first->second;
     if (isSection(f, reads)) continue;
-    const std::string comment = fieldComment(lines, f.line, lastKey(f.path));
-    if (comment.find_first_not_of(" \t") == std::string::npos) {
+    const FieldComment comment = fieldComment(lines, f.line, lastKey(f.path));
+    if (comment.text.find_first_not_of(" \t") == std::string::npos) {
       problems.push_back(where(f) + ": no comment (say what it means, its unit and range)");
       continue;
     }
-    const auto stated = statedRange(comment);
+    const auto stated = statedRange(comment.text);
+    for (int l : comment.lines) ranged_lines.insert({f.file, l});  // reported here, if at all
     if (!f.ranged) {
       if (stated) problems.push_back(where(f) + ": the comment states a range the loader does not check");
       continue;
     }
-    for (int i = f.line; i >= 1 && (i == f.line || isCommentLine(lines[std::size_t(i - 1)])); --i)
-      ranged_lines.insert({f.file, i});
     const std::string checked = "range [" + bound(f.range.min) + ", " + bound(f.range.max) + "]";
     if (!stated)
       problems.push_back(where(f) + ": the comment states no range; the loader checks " + checked);
@@ -182,8 +190,7 @@ std::vector<std::string> commentProblems(const std::vector<ConfigFieldRead>& rea
   // A "range [..]" on a line no checked field is documented by: a stale range, or a field no loader reads.
   for (const auto& [file, lines] : files)
     for (std::size_t i = 0; i < lines.size(); ++i)
-      if (statedRange(trailingComment(lines[i])) && !ranged_lines.count({file, int(i + 1)}) &&
-          !std::regex_search(lines[i], std::regex("^#\\s+\\w+\\s")))
+      if (statedRange(trailingComment(lines[i])) && !ranged_lines.count({file, int(i + 1)}))
         problems.push_back(fs::path(file).lexically_relative(kConfigDir).string() + ":" + std::to_string(i + 1) +
                            ": states a range that belongs to no field a loader checks");
   return problems;
@@ -237,7 +244,8 @@ TEST(ConfigComments, ARangeNoLoaderChecksIsFound) {
 }
 
 TEST(ConfigComments, AFieldWithoutCommentIsFound) {
-  const fs::path dir = configCopyWith("camera.yaml", "rate_hz: 30", "rate_hz: 30 #");
+  const fs::path dir = configCopyWith("camera.yaml", "rate_hz: 30                     # Hz, range [0.1, 1000], frame rate",
+                                      "rate_hz: 30");
   const auto problems = commentProblems(readEveryConfig(dir.string()));
   fs::remove_all(dir);
   ASSERT_FALSE(problems.empty());
