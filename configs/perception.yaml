@@ -18,16 +18,16 @@ roi:                                  # regions of interest from depth edges (pa
     noise:                            # noise_scaled thresholds: multiples of the frame's depth noise, never below geometric floors.
                                       #   The noise is the robust std (1.4826 MAD) of the 2nd derivative on smooth surfaces (mostly the
                                       #   supporting plane), normalised to 1 m by (z / 1 m)^2; without enough samples, the camera profile's.
-      jump_multiple: 8.0              # x, range [0.1, 1000] the 1st derivative's noise
-      convex_multiple: 6.0            # x, range [0.1, 1000] the 2nd derivative's noise
-      concave_multiple: 4.0           # x, range [0.1, 1000] the 2nd derivative's noise
+      jump_multiple: 8.0              # range [0.1, 1000], x the 1st derivative's noise
+      convex_multiple: 6.0            # range [0.1, 1000], x the 2nd derivative's noise
+      concave_multiple: 4.0           # range [0.1, 1000], x the 2nd derivative's noise
       max_surface_slant_deg: 72       # deg, range [10, 85], jump floor: a surface steeper than this to the image plane reads as a jump
-                                      #   (1000 tan(slant) / f mm/px at 1 m); concave floor: a plane at this slant, 2 D1^2 / z; [10, 85]
+                                      #   (1000 tan(slant) / f mm/px at 1 m); concave floor: a plane at this slant, 2 D1^2 / z
       min_cylinder_radius_m: 0.018    # m, range [0.001, 1], convex floor: a cylinder of radius r has D2 = (z / f)^2 / r, so thinner ones would break
-                                      #   into crease stripes; [0.001, 1]
+                                      #   into crease stripes
       sample_stride_px: 8             # px, range [1, 64], noise samples every this many rows and columns (640x480: ~9600 D2 values, whose MAD is
-                                      #   within ~2 % of the full image's), [1, 64]
-      min_samples: 2000               # fewer, range [10, 10000000] usable samples (no supporting plane in view): the camera profile's noise is used
+                                      #   within ~2 % of the full image's)
+      min_samples: 2000               # range [10, 10000000], fewer usable samples (no supporting plane in view): the camera profile's noise is used
   superpixels:
     connectivity: 4                   # 4, range [4, 8] | 8 neighbours
     restore_band_px: 5                # px, range [0, 32], grow superpixels back into the contour band through depth-continuous pixels, 0 = paper;
@@ -35,10 +35,10 @@ roi:                                  # regions of interest from depth edges (pa
   support_plane:                      # cut objects the edges left attached out of the table's superpixel (not in the paper): a superpixel
                                       #   larger than size_filter.max_pixels that is mostly one plane loses its pixels standing in front of it
     enabled: true                     # bool, false = paper behaviour
-    noise_multiple: 4.0               # x, range [0.1, 100] the frame's white-equivalent depth noise sigma_z(z): farther in front of the plane = not table
+    noise_multiple: 4.0               # range [0.1, 100], x the frame's white-equivalent depth noise sigma_z(z): farther in front of the plane = not table
     min_distance_m: 0.008             # m, range [0, 1], and at least this
-    min_inlier_fraction: 0.5          # fraction, range [0.01, 1] of the superpixel's points within that distance for it to be a plane
-    ransac_iterations: 100            # plane, range [1, 100000] hypotheses tried
+    min_inlier_fraction: 0.5          # range [0.01, 1], fraction of the superpixel's points within that distance for it to be a plane
+    ransac_iterations: 100            # range [1, 100000], plane hypotheses tried
   part_merge:                         # join the parts of one object split by creases (not in the paper)
     enabled: true                     # bool, false = paper behaviour (every superpixel is a candidate alone)
     min_contact_px: 8                 # px, range [1, 100000], contact pixel pairs needed between two parts
@@ -46,13 +46,12 @@ roi:                                  # regions of interest from depth edges (pa
                                       #   (n1 - n2) . (x1 - x2) > 0 for patch centres x and camera-facing normals n; concave
                                       #   connections (object on table, box on box, objects touching) keep parts apart;
                                       #   false = by size alone
-    chord_noise_multiple: 3.0         # x, range [0.1, 100] the depth noise sigma_z(z): the depth profile between the two parts in front of the chord joining
+    chord_noise_multiple: 3.0         # range [0.1, 100], x the depth noise sigma_z(z): the depth profile between the two parts in front of the chord joining
                                       #   them by more = convex, behind it = concave (a groove between stacked objects with parallel sides);
-                                      #   within it, the normals decide; (0, 100]
+                                      #   within it, the normals decide
     flat_angle_deg: 10                # deg, range [0, 85], connections whose normals differ by less count as convex (one surface, a noise crease)
-                                      #   [0, 85]
     normal_span_px: 6                 # px, range [1, 32], normals from central differences over +- this, this far inside each part
-    min_convex_fraction: 0.5          # fraction, range [0.01, 1] of the judged contacts that must be convex
+    min_convex_fraction: 0.5          # range [0.01, 1], fraction of the judged contacts that must be convex
     across_jumps: false               # bool, also join parts separated by a depth jump of at most max_gap_m, by size alone (a mug's
                                       #   rim over its inside); an occluding edge usually separates objects
     max_gap_m: 0.10                   # m, range [0, 10], largest depth jump joined when across_jumps
@@ -79,11 +78,11 @@ matching:                             # features of an ROI against one reference
   ratio: 0.7                          # range [0.01, 1], Lowe's ratio test on the 2 nearest neighbours; 0.8 lets ~25 chance matches per unrelated reference through and costs a RANSAC each
   check_laplacian: true               # bool, SURF: match only keypoints of equal Laplacian sign
   ransac_reprojection_px: 3.0         # px, range [0.1, 50], RANSAC inlier distance for the homography
-  min_inliers: 8                      # homography, range [4, 10000] inliers needed for a detection (the quality index q)
+  min_inliers: 8                      # range [4, 10000], homography inliers needed for a detection (the quality index q)
   kd_trees: 1                         # range [1, 64], FLANN randomised kd-trees (float descriptors); references hold ~100 features, where one tree is 2x faster than four
   checks: 32                          # range [1, 100000], FLANN leaves checked per query
-  max_scale_ratio: 4.0                # homography, range [1, 100] sanity: local scale within [1/this, this]
-  max_anisotropy: 3.0                 # homography, range [1, 100] sanity: max ratio of the singular values of its Jacobian (shear)
+  max_scale_ratio: 4.0                # range [1, 100], homography sanity: local scale within [1/this, this]
+  max_anisotropy: 3.0                 # range [1, 100], homography sanity: max ratio of the singular values of its Jacobian (shear)
 database:                             # probabilistic database of references (paper §IV)
   mode: probabilistic                 # probabilistic (K random references per frame) | all (every reference, the baseline)
   subset_size: 5                      # K, range [1, 100000], random draws per frame (each reference at most once, so often fewer; the paper's figure draws 5)
@@ -94,11 +93,11 @@ database:                             # probabilistic database of references (pa
   compete_other_objects: true         # bool (beyond the paper), an ROI that matches one reference of each other object in the database (drawn at random per frame) with at least as many inliers as its best match of the target gives no detection: it is that other object
   roi_margin_px: 16                   # px, range [0, 512], context kept around each ROI's box when computing its features
 position_filter:                      # outlier-rejecting object position filter (paper §V)
-  capacity: 10                        # l, range [1, 10000], last detections kept, >= 1
-  rejected: 2                         # j, range [0, 9999], entries removed as outliers
-  alpha: 100.0                        # gain, range [1e-09, 1000000000] in Q(F) (unit: 1/s), > 0
+  capacity: 10                        # l, range [1, 10000], last detections kept
+  rejected: 2                         # j, range [0, 9999], at most capacity - 1: entries removed as outliers
+  alpha: 100.0                        # 1/s, range [1e-09, 1000000000], gain in Q(F)
   max_q: 0.02                         # m, range [1e-12, 1000000000], Q(F') at or below this is reliable (Q is an error: weighted mean distance x recency / alpha)
-  min_entries: 6                      # entries, range [1, 10000] F' needs before it can be reliable
+  min_entries: 6                      # range [1, 10000], at most capacity - rejected: entries F' needs before it can be reliable
   min_age_s: 0.0333                   # s, range [1e-06, 10], floor of T - t_i so a detection from this instant has a finite weight
 gripper:                              # gripper tracking (paper §VI)
   max_intensity: 60                   # 0..255, range [0, 255], colour test: a finger pixel has max(R, G, B) <= this (black fingers)
