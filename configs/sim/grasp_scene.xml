@@ -50,8 +50,9 @@
       <!-- Group 3 is not rendered: collision shapes stay invisible to the camera. -->
       <geom group="3"/>
     </default>
+    <!-- Visual geoms weigh nothing: an object's mass is its collision geom's (objects.yaml mass_kg). -->
     <default class="visual">
-      <geom contype="0" conaffinity="0"/>
+      <geom contype="0" conaffinity="0" density="0"/>
     </default>
     <!-- Arm links do not collide with each other (contype 2 & conaffinity 1 = 0)
          but do with the table and objects (contype 1, conaffinity 1). -->

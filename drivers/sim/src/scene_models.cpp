@@ -44,8 +44,9 @@ void checkObject(const mjModel* m, const ObjectSpec& o, std::vector<std::string>
       expectNear(out, o.name + " collision cylinder centre height (m)", m->geom_pos[3 * g + 2], half_h);
     } else if (m->geom_type[g] == mjGEOM_MESH) {
       ++meshes;
-      // The compiled mesh is centred (and may be turned): its bounding sphere is rotation-free.
-      expectNear(out, o.name + " visual mesh bounding radius (m)", m->geom_rbound[g], std::hypot(r, half_h));
+      // The compiled mesh is centred on its box; MuJoCo 2.2's bounding radius of a mesh is that
+      // box's half diagonal: sqrt(r^2 + r^2 + (h/2)^2) for a cylinder of radius r, height h.
+      expectNear(out, o.name + " visual mesh bounding radius (m)", m->geom_rbound[g], std::sqrt(2 * r * r + half_h * half_h));
     }
   }
   if (cylinders != 1) out.push_back(o.name + ": " + std::to_string(cylinders) + " collision cylinders, not 1");
