@@ -10,25 +10,26 @@
 namespace vsgrasp {
 
 void MatchParams::validate() const {
-  if (!(ratio > 0 && ratio <= 1)) throw Error("matching: ratio must be in (0, 1], got " + std::to_string(ratio));
-  if (!(ransac_reprojection_px > 0))
-    throw Error("matching: ransac_reprojection_px must be positive, got " + std::to_string(ransac_reprojection_px));
-  if (min_inliers < 4) throw Error("matching: min_inliers must be >= 4 (a homography needs 4), got " + std::to_string(min_inliers));
-  if (kd_trees < 1 || checks < 1) throw Error("matching: kd_trees and checks must be >= 1");
-  if (!(max_scale_ratio >= 1)) throw Error("matching: max_scale_ratio must be >= 1");
-  if (!(max_anisotropy >= 1)) throw Error("matching: max_anisotropy must be >= 1");
+  const std::string what = "matching";
+  requireInRange(what, "ratio", ratio, kRatio);
+  requireInRange(what, "ransac_reprojection_px", ransac_reprojection_px, kRansacReprojectionPx);
+  requireInRange(what, "min_inliers", min_inliers, kMinInliers);  // a homography needs 4
+  requireInRange(what, "kd_trees", kd_trees, kKdTrees);
+  requireInRange(what, "checks", checks, kChecks);
+  requireInRange(what, "max_scale_ratio", max_scale_ratio, kMaxScaleRatio);
+  requireInRange(what, "max_anisotropy", max_anisotropy, kMaxAnisotropy);
 }
 
 MatchParams parseMatchParams(const ConfigNode& m) {
   MatchParams p;
-  p.ratio = m.number("ratio", 0.01, 1.0);
+  p.ratio = m.number("ratio", MatchParams::kRatio);
   p.check_laplacian = m.flag("check_laplacian");
-  p.ransac_reprojection_px = m.number("ransac_reprojection_px", 0.1, 50.0);
-  p.min_inliers = m.integer("min_inliers", 4, 10000);
-  p.kd_trees = m.integer("kd_trees", 1, 64);
-  p.checks = m.integer("checks", 1, 100000);
-  p.max_scale_ratio = m.number("max_scale_ratio", 1.0, 100.0);
-  p.max_anisotropy = m.number("max_anisotropy", 1.0, 100.0);
+  p.ransac_reprojection_px = m.number("ransac_reprojection_px", MatchParams::kRansacReprojectionPx);
+  p.min_inliers = m.integer("min_inliers", MatchParams::kMinInliers);
+  p.kd_trees = m.integer("kd_trees", MatchParams::kKdTrees);
+  p.checks = m.integer("checks", MatchParams::kChecks);
+  p.max_scale_ratio = m.number("max_scale_ratio", MatchParams::kMaxScaleRatio);
+  p.max_anisotropy = m.number("max_anisotropy", MatchParams::kMaxAnisotropy);
   m.rejectUnknownKeys();
   return p;
 }

@@ -32,13 +32,19 @@ const char* toString(RegionVerdict v) {
 }
 
 void RoiFilterParams::validate() const {
-  auto fail = [](const std::string& what) { throw Error("roi filter: " + what); };
-  if (min_pixels < 1 || max_pixels < min_pixels) fail("parameters min_pixels/max_pixels must satisfy 1 <= min <= max");
-  if (!(min_width_m >= 0) || max_width_m < min_width_m) fail("parameters min_width_m/max_width_m must satisfy 0 <= min <= max");
-  if (!(min_height_m >= 0) || max_height_m < min_height_m) fail("parameters min_height_m/max_height_m must satisfy 0 <= min <= max");
-  if (!(width_tolerance >= 0 && width_tolerance < 1)) fail("parameter width_tolerance must be in [0, 1)");
-  if (!(min_visible_height > 0 && min_visible_height <= 1)) fail("parameter min_visible_height must be in (0, 1]");
-  if (!(height_tolerance >= 0)) fail("parameter height_tolerance must be >= 0");
+  const std::string what = "roi filter";
+  auto fail = [&](const std::string& problem) { throw Error(what + ": " + problem); };
+  requireInRange(what, "min_pixels", min_pixels, kPixels);
+  requireInRange(what, "max_pixels", max_pixels, kPixels);
+  if (max_pixels < min_pixels) fail("parameters min_pixels/max_pixels must satisfy min <= max");
+  for (const auto& [name, v] : {std::pair<const char*, double>{"min_width_m", min_width_m}, {"max_width_m", max_width_m},
+                                {"min_height_m", min_height_m}, {"max_height_m", max_height_m}})
+    requireInRange(what, name, v, kSizeM);
+  if (max_width_m < min_width_m) fail("parameters min_width_m/max_width_m must satisfy min <= max");
+  if (max_height_m < min_height_m) fail("parameters min_height_m/max_height_m must satisfy min <= max");
+  requireInRange(what, "width_tolerance", width_tolerance, kWidthTolerance);
+  requireInRange(what, "min_visible_height", min_visible_height, kMinVisibleHeight);
+  requireInRange(what, "height_tolerance", height_tolerance, kHeightTolerance);
 }
 
 RoiParams parseRoiParams(const ConfigNode& roi) {
@@ -101,22 +107,22 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
   m.rejectUnknownKeys();
 
   const ConfigNode f = roi.child("size_filter");
-  p.filter.min_pixels = f.integer("min_pixels", 1, 10000000);
-  p.filter.max_pixels = f.integer("max_pixels", 1, 10000000);
+  p.filter.min_pixels = f.integer("min_pixels", RoiFilterParams::kPixels);
+  p.filter.max_pixels = f.integer("max_pixels", RoiFilterParams::kPixels);
   if (p.filter.max_pixels < p.filter.min_pixels) f.fail("max_pixels", "must be >= min_pixels");
   const std::string axis = f.choice("axis", {"auto", "gravity", "pca"});
   p.filter.axis = axis == "auto" ? RoiFilterParams::Axis::Auto
                   : axis == "gravity" ? RoiFilterParams::Axis::Gravity : RoiFilterParams::Axis::Pca;
-  p.filter.min_width_m = f.number("min_width_m", 0.0, 2.0);
-  p.filter.max_width_m = f.number("max_width_m", 0.0, 2.0);
+  p.filter.min_width_m = f.number("min_width_m", RoiFilterParams::kSizeM);
+  p.filter.max_width_m = f.number("max_width_m", RoiFilterParams::kSizeM);
   if (p.filter.max_width_m < p.filter.min_width_m) f.fail("max_width_m", "must be >= min_width_m");
-  p.filter.min_height_m = f.number("min_height_m", 0.0, 2.0);
-  p.filter.max_height_m = f.number("max_height_m", 0.0, 2.0);
+  p.filter.min_height_m = f.number("min_height_m", RoiFilterParams::kSizeM);
+  p.filter.max_height_m = f.number("max_height_m", RoiFilterParams::kSizeM);
   if (p.filter.max_height_m < p.filter.min_height_m) f.fail("max_height_m", "must be >= min_height_m");
   p.support.min_pixels = p.filter.min_pixels;
-  p.filter.width_tolerance = f.number("width_tolerance", 0.0, 0.99);
-  p.filter.min_visible_height = f.number("min_visible_height", 0.01, 1.0);
-  p.filter.height_tolerance = f.number("height_tolerance", 0.0, 10.0);
+  p.filter.width_tolerance = f.number("width_tolerance", RoiFilterParams::kWidthTolerance);
+  p.filter.min_visible_height = f.number("min_visible_height", RoiFilterParams::kMinVisibleHeight);
+  p.filter.height_tolerance = f.number("height_tolerance", RoiFilterParams::kHeightTolerance);
   f.rejectUnknownKeys();
   p.camera_profile = roi.text("camera_profile");
   roi.rejectUnknownKeys();

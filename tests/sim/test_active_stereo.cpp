@@ -243,6 +243,7 @@ TEST(ActiveStereo, SimYamlSelectsTheModelAndNamesBadFields) {
     TempDir dir;
     std::ofstream(dir / "sim.yaml") << simYamlWith(edit.first, edit.second);
     std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");  // sim.yaml's world (harsh by default)
+    std::filesystem::copy(kConfigs + "/robot.yaml", dir / "robot.yaml");  // the simulated gripper
     if (field.empty()) {
       EXPECT_EQ(loadSimConfig(dir.path().string()).sensor_model, DepthSensorKind::active_stereo);
       continue;

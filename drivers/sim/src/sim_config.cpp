@@ -45,7 +45,6 @@ SimConfig loadSimConfig(const std::string& dir, const std::string& world) {
   const auto home_q = arm.numbers("home_rad", kArmJoints, kArmJoints, -3.2, 3.2);
   std::copy(home_q.begin(), home_q.end(), c.arm_home_rad.begin());
   c.arm_motion = parseArmMotionParams(arm);
-  c.arm_motion.gripper = loadRobotModel(dir + "/robot.yaml").gripper;
   c.pan_tilt_max_speed_rad_s = root.number("pan_tilt_max_speed_rad_s", 0.01, 20);
   root.rejectUnknownKeys();
   const ConfigNode w = ConfigNode::loadFile(worldFile(dir, world));
@@ -53,6 +52,7 @@ SimConfig loadSimConfig(const std::string& dir, const std::string& world) {
   c.arm_error = parseArmErrorParams(w.child("arm_error"));
   c.judge = parseJudgeParams(w.child("judge"));
   w.rejectUnknownKeys();
+  c.arm_motion.gripper = loadRobotModel(dir + "/robot.yaml").gripper;  // the gripper's only source
   return c;
 }
 

@@ -11,6 +11,7 @@
 #include <memory>
 #include <vector>
 
+#include "vsgrasp/clouds/param_range.h"
 #include "vsgrasp/perception/roi.h"
 
 namespace vsgrasp {
@@ -25,7 +26,7 @@ struct FeatureSet {
 };
 
 struct MatchParams {
-  double ratio = 0.7;             // Lowe's ratio test, (0, 1]
+  double ratio = 0.7;             // Lowe's ratio test
   bool check_laplacian = true;    // SURF: only match keypoints of equal Laplacian sign (class_id)
   double ransac_reprojection_px = 3.0;
   int min_inliers = 8;            // a detection needs at least this many RANSAC inliers
@@ -33,6 +34,9 @@ struct MatchParams {
   double max_scale_ratio = 4.0;   // homography sanity: local scale within [1/r, r]
   double max_anisotropy = 3.0;    // homography sanity: ratio of singular values of its linear part
   void validate() const;
+  // The ranges validate() and the loader (perception.yaml matching) check.
+  static constexpr ParamRange kRatio{0.01, 1}, kRansacReprojectionPx{0.1, 50}, kMinInliers{4, 10000}, kKdTrees{1, 64},
+      kChecks{1, 100000}, kMaxScaleRatio{1, 100}, kMaxAnisotropy{1, 100};
 };
 MatchParams parseMatchParams(const ConfigNode& section);
 

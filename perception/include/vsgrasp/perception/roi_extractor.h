@@ -9,6 +9,7 @@
 
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/organized_cloud.h"
+#include "vsgrasp/clouds/param_range.h"
 #include "vsgrasp/perception/cylinder_size_filter.h"
 #include "vsgrasp/perception/depth_edges.h"
 #include "vsgrasp/perception/part_merge.h"
@@ -28,6 +29,9 @@ struct RoiFilterParams {
   // height within [h * min_visible_height, h * (1 + height_tolerance)] (its bottom may be hidden).
   double width_tolerance = 0.35, min_visible_height = 0.6, height_tolerance = 0.25;
   void validate() const;
+  // The ranges validate() and the loader (perception.yaml roi.size_filter) check; min <= max too.
+  static constexpr ParamRange kPixels{1, 10000000}, kSizeM{0, 2}, kWidthTolerance{0, 0.99}, kMinVisibleHeight{0.01, 1},
+      kHeightTolerance{0, 10};
 };
 
 struct RoiParams {

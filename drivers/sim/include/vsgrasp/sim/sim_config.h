@@ -43,7 +43,8 @@ std::vector<std::string> worldNames(const std::string& config_dir);
 // `world`: a name in configs/worlds/, or a path to a world file (namedConfigFile,
 // clouds/config.h). Throws vsgrasp::Error naming an unknown world and the known ones.
 std::string worldFile(const std::string& config_dir, const std::string& world);
-// sim.yaml and the world's file. Throws vsgrasp::Error naming file and field.
+// sim.yaml, the world's file and robot.yaml's gripper (arm_motion.gripper). Throws
+// vsgrasp::Error naming file and field.
 SimConfig loadSimConfig(const std::string& config_dir, const std::string& world = "harsh");
 
 }  // namespace vsgrasp
