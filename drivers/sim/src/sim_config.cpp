@@ -2,6 +2,7 @@
 
 #include <filesystem>
 
+#include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
 
 namespace vsgrasp {
@@ -51,6 +52,7 @@ SimConfig loadSimConfig(const std::string& dir, const std::string& world) {
   c.arm_error = parseArmErrorParams(w.child("arm_error"));
   w.allow("judge");  // the referee's rules: loadWorldJudge (grasp/experiments)
   w.rejectUnknownKeys();
+  c.arm_motion.gripper = loadRobotModel(dir + "/robot.yaml").gripper;  // the gripper's only source
   return c;
 }
 
