@@ -40,7 +40,7 @@ namespace {
 struct BenchFaultsOptions : CommonOptions {
   int seeds = 20, jobs = 1;
   std::uint64_t seed = 1;
-  std::string method = "vgg", object = "water_bottle", world = "harsh", profile = kDefaultProfile;
+  std::string method = "vgg", world = "harsh", profile = kDefaultProfile;
   double model_error_mm = 40;
   std::vector<std::string> faults;  // empty: the default scenarios
   std::string out = "vsgrasp_bench_faults";
@@ -229,7 +229,7 @@ int runBenchFaultsBench(const BenchFaultsOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchFaultsCommand{
-    {"bench faults", "Each injected fault over N seeds: success, commands outside the workspace, watchdog stop latency", kConfigDir | kJson, "print the figures as JSON"},
+    {"bench faults", "Each injected fault over N seeds: success, commands outside the workspace, watchdog stop latency", kConfigDir | kJson | kObject, "print the figures as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
     auto o = std::make_shared<BenchFaultsOptions>();
@@ -242,7 +242,6 @@ const CommandRegistration kBenchFaultsCommand{
     cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
         ->check(CLI::Range(0.0, 500.0))
         ->capture_default_str();
-    cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
     cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml)")->capture_default_str();
     cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
     cmd->add_option("--out", o->out, "output folder: a campaign folder per fault, bench_faults.{md,json}")->capture_default_str();

@@ -31,7 +31,6 @@ namespace vsgrasp::cli {
 namespace {
 
 struct BenchPerceptionOptions : CommonOptions {
-  std::string object = "water_bottle";
   int placements = 5, frames = 20, warmup = 3;
   double target_ms = 16;
 };
@@ -199,11 +198,10 @@ void runBenchPerception(const BenchPerceptionOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchPerceptionCommand{
-    {"bench perception", "Per-frame perception of the grasp loop (cloud, ROIs + SURF + database, gripper tracking), one thread", kConfigDir | kJson, "print the figures as JSON"},
+    {"bench perception", "Per-frame perception of the grasp loop (cloud, ROIs + SURF + database, gripper tracking), one thread", kConfigDir | kJson | kObject, "print the figures as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
     auto o = std::make_shared<BenchPerceptionOptions>();
-    cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
     cmd->add_option("--placements", o->placements, "object placements (seeds 1..N)")
         ->check(CLI::Range(1, 1000))
         ->capture_default_str();

@@ -62,7 +62,7 @@ namespace {
 constexpr double kFrameRateHz = 30;
 
 struct BenchSoakOptions : CommonOptions {
-  std::string object = "water_bottle", world = "harsh", profile = kDefaultProfile;
+  std::string world = "harsh", profile = kDefaultProfile;
   long frames = 100000;
   int pool = 200, placements = 5, task_frames = 300;
   long baseline = 1000, sample_every = 10000;
@@ -470,7 +470,7 @@ void runBenchSoak(const BenchSoakOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchSoakCommand{
-    {"bench soak", "The perception loop for many frames in one process: RSS at start/after 1000 frames/end, p50/p99/max frame time", kConfigDir | kJson, "print the figures as JSON"},
+    {"bench soak", "The perception loop for many frames in one process: RSS at start/after 1000 frames/end, p50/p99/max frame time", kConfigDir | kJson | kObject, "print the figures as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
     auto o = std::make_shared<BenchSoakOptions>();
@@ -483,7 +483,6 @@ const CommandRegistration kBenchSoakCommand{
     cmd->add_option("--sample-every", o->sample_every, "frames between memory samples")->capture_default_str();
     cmd->add_option("--max-growth", o->max_growth_pct, "target: RSS growth after the baseline, %")->capture_default_str();
     cmd->add_option("--max-p99-ratio", o->max_p99_ratio, "target: p99 / median frame time")->capture_default_str();
-    cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
     cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml), as trials")->capture_default_str();
     cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
     cmd->callback([o] { runBenchSoak(*o); });

@@ -27,7 +27,7 @@ namespace {
 void runSimulated(const std::string& out, int references, std::uint64_t seed) {
   const std::string cfg = defaultConfigDir();
   const ObjectCatalog objects = loadObjectCatalog(cfg + "/objects.yaml");
-  const ObjectSpec& bottle = objects.find("water_bottle");
+  const ObjectSpec& bottle = objects.defaultObject();
   const DetectorParams p = loadDetectorParams(cfg + "/perception.yaml");
   SimCell cell(loadSimConfig(cfg), objects, seed);
   RoiExtractor rois(p.roi);

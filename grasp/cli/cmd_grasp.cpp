@@ -25,7 +25,7 @@ namespace vsgrasp::cli {
 namespace {
 
 struct GraspOptions : CommonOptions {
-  std::string object = "water_bottle", world = "harsh", method = "vgg", out = "vsgrasp_grasp";
+  std::string world = "harsh", method = "vgg", out = "vsgrasp_grasp";
   std::string profile = kDefaultProfile;
   double model_error_mm = 0;
   std::uint64_t seed = 1;
@@ -194,11 +194,10 @@ int runGrasp(const GraspOptions& o) {
 }  // namespace
 
 const CommandRegistration kGraspCommand{
-    {"grasp", "One grasp trial on the simulated work cell (the main job)", kConfigDir | kJson, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm"},
+    {"grasp", "One grasp trial on the simulated work cell (the main job)", kConfigDir | kJson | kObject, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
     auto o = std::make_shared<GraspOptions>();
-    cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
     cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
     cmd->add_option("--distractors", o->distractors,
                     "other objects of the set on the table (beyond the paper; sim.yaml distractors)")

@@ -22,7 +22,7 @@ namespace vsgrasp::cli {
 namespace {
 
 struct RecordOptions : CommonOptions {
-  std::string source = "sim", out, object = "water_bottle", scene, sensor;
+  std::string source = "sim", out, scene, sensor;
   std::string to_bag, bag_topic = "/camera/depth_registered/points", frame_id = "camera_rgb_optical_frame";
   int frames = 30;
   std::uint64_t seed = 1;
@@ -109,7 +109,7 @@ void runRecord(const RecordOptions& o) {
 }  // namespace
 
 const CommandRegistration kRecordCommand{
-    {"record", "Record frames from a source into a TUM RGB-D folder and/or a ROS bag", kFrameSource | kConfigDir},
+    {"record", "Record frames from a source into a TUM RGB-D folder and/or a ROS bag", kFrameSource | kConfigDir | kObject},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
     auto o = std::make_shared<RecordOptions>();
@@ -119,7 +119,6 @@ const CommandRegistration kRecordCommand{
     cmd->add_option("--to-bag", o->to_bag, "output ROS bag: organised PointCloud2 + CameraInfo, written whole or not at all");
     cmd->add_option("--bag-topic", o->bag_topic, "--to-bag: PointCloud2 topic (CameraInfo beside it)")->capture_default_str();
     cmd->add_option("--frame-id", o->frame_id, "--to-bag: header frame_id")->capture_default_str();
-    cmd->add_option("--object", o->object, "sim: object on the table")->capture_default_str();
     cmd->add_option("--seed", o->seed, "sim: placement and noise seed")->capture_default_str();
     cmd->add_option("--scene", o->scene, "sim: MJCF scene file instead of sim.yaml's scene");
     cmd->add_option("--sensor", o->sensor, "sim: depth sensor model instead of sim.yaml's sensor.model: structured_light (xtion) | active_stereo (d4xx)");

@@ -35,7 +35,6 @@ namespace {
 
 struct RosOptions : CommonOptions {
   std::string ros_config;  // empty: config_dir/ros.yaml
-  std::string object = "water_bottle";
   std::string method = "vgg";
   std::string profile = kDefaultProfile;
   std::string database;          // a database file (vsgrasp db build)
@@ -284,12 +283,11 @@ int runRos(const RosOptions& o) {
 }  // namespace
 
 const CommandRegistration kRosCommand{
-    {"ros", "The grasp task as a ROS 1 node: camera, arm, pan-tilt and referee on topics " "(configs/ros.yaml); markers, state and outcome published", kConfigDir},
+    {"ros", "The grasp task as a ROS 1 node: camera, arm, pan-tilt and referee on topics " "(configs/ros.yaml); markers, state and outcome published", kConfigDir | kObject},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
     auto o = std::make_shared<RosOptions>();
     cmd->add_option("--ros-config", o->ros_config, "the bridge's topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
-    cmd->add_option("--object", o->object, "object to grasp (configs/objects.yaml)")->capture_default_str();
     cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
         ->check(CLI::IsMember({"vgg", "nvgg"}))
         ->capture_default_str();

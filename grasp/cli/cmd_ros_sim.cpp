@@ -35,7 +35,6 @@ namespace {
 
 struct RosSimOptions : CommonOptions {
   std::string ros_config;
-  std::string object = "water_bottle";
   std::string world = "harsh";
   std::string profile = kDefaultProfile;
   double model_error_mm = 40;
@@ -219,12 +218,11 @@ int runRosSim(const RosSimOptions& o) {
 }  // namespace
 
 const CommandRegistration kRosSimCommand{
-    {"ros-sim", "The simulated robot of a trial as a ROS 1 node on configs/ros.yaml's topics, " "for `vsgrasp ros` (lockstep: the same steps as `vsgrasp grasp`)", kConfigDir},
+    {"ros-sim", "The simulated robot of a trial as a ROS 1 node on configs/ros.yaml's topics, " "for `vsgrasp ros` (lockstep: the same steps as `vsgrasp grasp`)", kConfigDir | kObject},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
     auto o = std::make_shared<RosSimOptions>();
     cmd->add_option("--ros-config", o->ros_config, "topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
-    cmd->add_option("--object", o->object, "object on the table (configs/objects.yaml)")->capture_default_str();
     cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
     cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
     cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform (into tf)")

@@ -34,7 +34,7 @@ SimConfig simConfigWith(const std::string& config_dir, const std::string& scene,
 namespace {
 
 struct SnapshotOptions : CommonOptions {
-  std::vector<std::string> objects{"water_bottle"};
+  std::vector<std::string> objects;  // empty: objects.yaml default_object
   std::string out = "sim_snapshot", scene, sensor;
   std::uint64_t seed = 1;
   bool no_noise = false;
@@ -42,9 +42,10 @@ struct SnapshotOptions : CommonOptions {
 
 void runSnapshot(const SnapshotOptions& o) {
   const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
-  for (const auto& name : o.objects) objects.find(name);
+  const std::vector<std::string> names = o.objects.empty() ? std::vector<std::string>{objects.defaultObject().name} : o.objects;
+  for (const auto& name : names) objects.find(name);
   SimCell cell(simConfigWith(o.config_dir, o.scene, o.sensor), objects, o.seed);
-  const std::vector<Eigen::Vector3d> at = cell.placeObjects(o.objects);
+  const std::vector<Eigen::Vector3d> at = cell.placeObjects(names);
   cell.world().step(50);  // let them settle on the table (0.1 s)
   const auto t0 = std::chrono::steady_clock::now();
   const RgbdFrame f = cell.grab(!o.no_noise);
@@ -58,7 +59,7 @@ void runSnapshot(const SnapshotOptions& o) {
   std::string placed;
   for (std::size_t i = 0; i < at.size(); ++i) {
     char b[160];
-    std::snprintf(b, sizeof b, "%s%s at (%.3f, %.3f) m", i ? ", " : "", o.objects[i].c_str(), at[i].x(), at[i].y());
+    std::snprintf(b, sizeof b, "%s%s at (%.3f, %.3f) m", i ? ", " : "", names[i].c_str(), at[i].x(), at[i].y());
     placed += b;
   }
   std::printf("sim snapshot: %s, seed %llu, %s depth model, %dx%d, %.1f %% valid depth (%.3f..%.3f m), rendered in %.1f ms\n",
@@ -77,8 +78,9 @@ struct ArmErrorOptions : CommonOptions {
 void runArmError(const ArmErrorOptions& o) {
   SimConfig cfg = loadSimConfig(o.config_dir, o.world);
   cfg.arm_error.seed += o.seed;
-  SimCell cell(cfg, loadObjectCatalog(o.config_dir + "/objects.yaml"), o.seed);
-  cell.placeObject("water_bottle");
+  const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
+  SimCell cell(cfg, objects, o.seed);
+  cell.placeObject(objects.defaultObject().name);
   SimArm arm(cell.world(), cfg.arm_error, cfg.arm_motion);
   arm.reset(cfg.arm_home_rad);
   std::mt19937_64 rng(o.seed);
@@ -127,8 +129,9 @@ void runArmError(const ArmErrorOptions& o) {
 }
 
 void runBenchSim(double seconds, bool json, const std::string& config_dir, const std::string& sensor) {
-  SimCell cell(simConfigWith(config_dir, "", sensor), loadObjectCatalog(config_dir + "/objects.yaml"), 1);
-  cell.placeObject("water_bottle");
+  const ObjectCatalog objects = loadObjectCatalog(config_dir + "/objects.yaml");
+  SimCell cell(simConfigWith(config_dir, "", sensor), objects, 1);
+  cell.placeObject(objects.defaultObject().name);
   SimCamera camera(cell);
   camera.grab();  // the first frame creates the GL context: not timed
   const double t0 = cell.world().time();
@@ -185,9 +188,8 @@ const CommandRegistration kSimSnapshotCommand{
     [](CLI::App& cmd) -> CommonOptions* {
       auto o = std::make_shared<SnapshotOptions>();
       cmd.add_option("--seed", o->seed, "placement and noise seed")->capture_default_str();
-      cmd.add_option("--object", o->objects, "object(s) to place (configs/objects.yaml), comma-separated")
-          ->delimiter(',')
-          ->capture_default_str();
+      cmd.add_option("--object", o->objects, "object(s) to place (configs/objects.yaml), comma-separated; default: its default_object")
+          ->delimiter(',');
       cmd.add_option("--scene", o->scene,
                      "MJCF scene file instead of sim.yaml's scene (e.g. configs/sim/d4xx_table_scene.xml)");
       cmd.add_option("--sensor", o->sensor, kSensorHelp);

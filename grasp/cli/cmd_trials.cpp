@@ -245,7 +245,7 @@ CampaignSpec campaignSpecOf(const TrialsOptions& o, const ObjectCatalog& catalog
     spec.objects.clear();
     for (const ObjectSpec& s : catalog.objects) spec.objects.push_back(s.name);
   } else {
-    spec.objects = {catalog.find(o.object).name};  // unknown names fail before any work
+    spec.objects = {catalog.find(catalog.nameOr(o.object)).name};  // unknown names fail before any work
   }
   spec.world = o.world;
   spec.distractors = o.distractors;
@@ -367,7 +367,8 @@ const CommandRegistration kTrialsCommand{
           ->capture_default_str();
       cmd.add_option("--trials", o->trials, "trials per method")->check(CLI::Range(1, kMaxTrialsPerMethod))->capture_default_str();
       cmd.add_option("--seed", o->seed, "trial k uses seed + k (placement, arm error, model error)")->capture_default_str();
-      cmd.add_option("--object", o->object, "object to grasp (configs/objects.yaml), or all: each object in its own trials")
+      cmd.add_option("--object", o->object, "object to grasp (configs/objects.yaml), or all: each object in its own trials; default: objects.yaml's "
+                      "default_object")
           ->capture_default_str();
       cmd.add_option("--distractors", o->distractors,
                       "other objects of the set on the table in every trial (beyond the paper; sim.yaml distractors)")

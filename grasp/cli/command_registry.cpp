@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "frame_options.h"
+#include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 
@@ -43,6 +44,13 @@ void declareCommonOptions(CLI::App& cmd, const CommandInfo& info, CommonOptions&
   }
   if (info.common & kJson)
     cmd.add_flag("--json", o.json, info.json_help.empty() ? "print the result as one JSON object" : info.json_help);
+  if (info.common & kObject) {
+    cmd.add_option("--object", o.object, "object (configs/objects.yaml); default: its default_object");
+    // After this command's options are parsed, before it runs: the default from the configs it was given.
+    cmd.parse_complete_callback([&o] {
+      if (o.object.empty()) o.object = defaultObjectName(o.config_dir.empty() ? defaultConfigDir() : o.config_dir);
+    });
+  }
   if (info.common & kFrameSource) {
     addOrganiseOption(&cmd, o.organise);
     addTopicOption(&cmd, o.topic);

@@ -32,6 +32,7 @@ struct CommonOptions {
   bool json = false;       // --json: print the result as one JSON object (printResult)
   std::string organise;    // --organise: unorganised PCD re-projection (frame_options.h)
   std::string topic;       // --topic: a ROS bag's stream
+  std::string object;      // --object: once parsed, objects.yaml's default_object when not given
   // The frame-source options of --organise and --topic (throws naming --organise).
   FrameSourceOptions frameSource() const;
 };
@@ -40,6 +41,7 @@ enum CommonOption : unsigned {
   kConfigDir = 1u << 0,
   kJson = 1u << 1,
   kFrameSource = 1u << 2,  // --organise and --topic: every command that reads frames
+  kObject = 1u << 3,       // --object: the one object a simulated command places or grasps
 };
 
 struct CommandInfo {

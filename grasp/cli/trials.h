@@ -9,8 +9,8 @@
 
 namespace vsgrasp::cli {
 
-struct TrialsOptions : CommonOptions {  // config_dir must be set
-  std::string method = "both", object = "water_bottle", world = "harsh", out = "vsgrasp_trials", shard = "1/1";
+struct TrialsOptions : CommonOptions {  // config_dir must be set; object: a name, all, or empty (the default)
+  std::string method = "both", world = "harsh", out = "vsgrasp_trials", shard = "1/1";
   std::string profile = kDefaultProfile;
   double model_error_mm = 0, trial_timeout_s = 900;
   int trials = 50, jobs = 1, distractors = 0;

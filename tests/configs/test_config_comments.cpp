@@ -28,6 +28,7 @@
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/object_detector.h"
 #if VSGRASP_WITH_SIM
+#include "vsgrasp/experiments/sim_referee.h"
 #include "vsgrasp/sim/sim_config.h"
 #endif
 #if VSGRASP_WITH_ROS
@@ -55,7 +56,10 @@ std::vector<ConfigFieldRead> readEveryConfig(const std::string& dir) {
   for (const std::string& p : namedConfigs(dir + "/profiles")) loadMethodProfile(p, dir);
   dynamixel::loadDynamixelPanTiltConfig(dir + "/pan_tilt_dynamixel.yaml");
 #if VSGRASP_WITH_SIM
-  for (const std::string& w : namedConfigs(dir + "/worlds")) loadSimConfig(dir, w);
+  for (const std::string& w : namedConfigs(dir + "/worlds")) {
+    loadSimConfig(dir, w);    // the arm's error
+    loadWorldJudge(dir, w);   // the referee's rules
+  }
 #endif
 #if VSGRASP_WITH_ROS
   loadRosBridgeConfig(dir + "/ros.yaml");
