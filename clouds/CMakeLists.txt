@@ -12,7 +12,6 @@ add_library(vsgrasp_clouds
   src/organise.cpp
   src/config.cpp
   src/catalog.cpp
-  src/camera_mount.cpp
   src/synthetic_scene.cpp
   src/module_loader.cpp
   src/heap_tuning.cpp

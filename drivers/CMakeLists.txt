@@ -13,6 +13,7 @@ add_library(vsgrasp_drivers
   src/dataset_camera.cpp
   src/openni2_camera.cpp
   src/pan_tilt_history.cpp
+  src/camera_mount.cpp
   src/clock_mapped_pan_tilt.cpp
 )
 target_include_directories(vsgrasp_drivers PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -41,7 +41,7 @@ extern "C" std::size_t __sanitizer_get_free_bytes();
 
 #include "bench_stats.h"
 #include "command_registry.h"
-#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"

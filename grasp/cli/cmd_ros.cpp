@@ -9,7 +9,7 @@
 #include <string>
 
 #include "command_registry.h"
-#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"

@@ -20,7 +20,7 @@
 
 #include "command_registry.h"
 #include "sim_options.h"
-#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/method_profile.h"

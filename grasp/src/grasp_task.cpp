@@ -8,7 +8,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/drivers/pan_tilt_history.h"

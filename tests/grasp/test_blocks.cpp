@@ -7,7 +7,7 @@
 #include <iterator>
 
 #include "../test_util.h"
-#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/synthetic_scene.h"

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "../../test_util.h"
-#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/sim/sim_cell.h"

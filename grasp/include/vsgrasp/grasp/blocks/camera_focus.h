@@ -7,7 +7,7 @@
 #include <Eigen/Geometry>
 #include <optional>
 
-#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/grasp/grasp_config.h"
 
 namespace vsgrasp {

@@ -1,4 +1,4 @@
-#include "vsgrasp/clouds/camera_mount.h"
+#include "vsgrasp/drivers/camera_mount.h"
 
 #include <algorithm>
 #include <cmath>
