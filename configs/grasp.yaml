@@ -21,30 +21,32 @@ approach:
   # about sigma * sqrt(2) * d / L per axis (sigma ~ 19 mm for a 3 cm arm, L ~ 0.15 m the move length over which it
   # renews, configs/worlds/harsh.yaml); for that to stay within s at 2 std, d <= s * L / (2 sqrt(2) sigma) = 2.8 s.
   # Only the 100 mm coffee can (s 5 mm: 14 mm stops), the 90 mm detergent bottle (28 mm) and the 82 mm mug (39 mm)
-  # get stops closer than stop_spacing_m. Stop-and-look servo only (servo.mode while_moving has no stops).
+  # get stops closer than stop_spacing_m. Only with stops along the approach (servo law stop_and_look; while_moving has none).
   enclosing_spacing_per_slack: 2.8
-servo:                                # proportional visual correction
-  gain: 0.8                           # fraction of (target - visual gripper) added to the request per correction (stop_and_look; while_moving: moving_time_constant_s), [0.01, 1]
+servo:                                # the visual correction of the approach; the law is the method profile's servo.law, its parameters its section below
   tolerance_m: 0.008                  # m, arrived at the grasp pose when |target - gripper| is below this, [0.0005, 0.1]
   waypoint_tolerance_m: 0.02          # m, same for the stops before it, [0.0005, 0.2]
   across_slack_fraction: 0.5          # x the object's slack, [0.05, 1]: at the stops of the enclosing stretch (approach.enclosing_spacing_per_slack > 0) the seen error across the opening must also be within this x slack (coffee can: 2.5 mm) before the arm goes on or closes
   max_uncertainty_m: 0.015            # m, Kalman position std above this: the arm stops and waits, [0.001, 1]
-  settle_frames: 4                    # frames, after the arm comes to rest, before the next correction (VGG), [0, 100]
   max_correction_m: 0.06              # m, a single correction is clipped to this length, [0.001, 0.5]
-  max_corrections: 12                 # corrections per stop before giving up on better ("gripper lost" at the timeout), [1, 1000]
   reach_attempts: 3                   # tries of a correction the arm refuses as out of reach, each half the last; then given up at this stop, [1, 20]
-  # s, correcting while moving (profile servo.mode while_moving): the correction follows the seen offset of the
-  # controller's estimate (estimate - track) as a first-order filter of this time constant, [0.01, 10]. Longer than
-  # the loop's delay (the Kalman track's response, sqrt(measurement std / acceleration std) = 0.11 s with
-  # perception.yaml's values, plus about 0.1 s for the arm to answer a cm-sized request), so the request does not
-  # chase the track's lag behind a fast move; 3 time constants (1.5 s) are well within an approach.
-  moving_time_constant_s: 0.5
-  # m/s, correcting while moving: the request leads the arm from the pre-grasp stop to the grasp at this speed, advancing
-  # only on confident frames, so the correction acts along that move instead of after it, [0, 1]; 0 = the grasp pose is
-  # requested at once and the arm covers the 0.12 m in about 0.3 s, faster than the correction can follow. 0.08 m/s takes
-  # the pre-grasp distance (approach.pre_grasp_distance_m) in 3 time constants (moving_time_constant_s).
-  moving_approach_speed_m_s: 0.08
-  resend_threshold_m: 0.001           # m, correcting while moving (profile servo.mode while_moving): a new request goes to the arm only when it differs from the last by more than this, [0, 0.05]
+  stop_and_look:                      # law stop_and_look (grasp/src/servo_laws/stop_and_look.cpp): corrections only at rest, at stops approach.stop_spacing_m apart
+    gain: 0.8                         # fraction of (target - visual gripper) added to the request per correction, [0.01, 1]
+    settle_frames: 4                  # frames, after the arm comes to rest, before the next correction (VGG), [0, 100]
+    max_corrections: 12               # corrections per stop before giving up on better ("gripper lost" at the timeout), [1, 1000]
+  while_moving:                       # law while_moving (grasp/src/servo_laws/while_moving.cpp): a correction every confident frame as the arm moves
+    # s, the correction follows the seen offset of the controller's estimate (estimate - track) as a first-order
+    # filter of this time constant, [0.01, 10]. Longer than the loop's delay (the Kalman track's response,
+    # sqrt(measurement std / acceleration std) = 0.11 s with perception.yaml's values, plus about 0.1 s for the arm
+    # to answer a cm-sized request), so the request does not chase the track's lag behind a fast move; 3 time
+    # constants (1.5 s) are well within an approach.
+    time_constant_s: 0.5
+    # m/s, the request leads the arm from the pre-grasp stop to the grasp at this speed, advancing only on confident
+    # frames, so the correction acts along that move instead of after it, [0, 1]; 0 = the grasp pose is requested at
+    # once and the arm covers the 0.12 m in about 0.3 s, faster than the correction can follow. 0.08 m/s takes the
+    # pre-grasp distance (approach.pre_grasp_distance_m) in 3 time constants (time_constant_s).
+    approach_speed_m_s: 0.08
+    resend_threshold_m: 0.001         # m, a new request goes to the arm only when it differs from the last by more than this, [0, 0.05]
 track:                                # the gripper track (VGG)
   unseen_before_search_s: 0.5         # s, fingers unseen this long: search with a margin growing from epsilon (perception.yaml gripper.search_*), [0, 10]
 close:

@@ -1,17 +1,21 @@
 # vsgrasp_grasp: the grasp task (visual servoing, outcomes) on the driver
 # interfaces as a loop over explicit blocks (src/blocks/), and campaign bookkeeping.
 # Depends on perception and drivers; no simulator (the simulated trial is vsgrasp_sim, drivers/sim/).
+# A servo law is one file in src/servo_laws/ (and its line in registry.cpp): no list to edit here.
+file(GLOB servo_law_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/servo_laws/*.cpp)
 add_library(vsgrasp_grasp
   src/grasp_config.cpp
   src/grasp_judge.cpp
   src/method_profile.cpp
   src/grasp_task.cpp
+  src/block_params.cpp
   src/blocks/object_localiser.cpp
   src/blocks/gripper_track.cpp
   src/blocks/approach_plan.cpp
   src/blocks/camera_focus.cpp
   src/blocks/visual_servo.cpp
   src/blocks/grasp_sequencer.cpp
+  ${servo_law_sources}
   src/campaign.cpp
   src/run_record.cpp
   src/fault_injection.cpp

@@ -20,18 +20,13 @@ void loadApproach(const ConfigNode& a, GraspConfig& c) {
 }
 
 void loadServo(const ConfigNode& s, GraspConfig& c) {
-  c.gain = s.number("gain", 0.01, 1.0);
   c.tolerance_m = s.number("tolerance_m", 0.0005, 0.1);
   c.waypoint_tolerance_m = s.number("waypoint_tolerance_m", 0.0005, 0.2);
   c.across_slack_fraction = s.number("across_slack_fraction", 0.05, 1.0);
   c.max_uncertainty_m = s.number("max_uncertainty_m", 0.001, 1.0);
-  c.settle_frames = s.integer("settle_frames", 0, 100);
   c.max_correction_m = s.number("max_correction_m", 0.001, 0.5);
-  c.max_corrections = s.integer("max_corrections", 1, 1000);
   c.reach_attempts = s.integer("reach_attempts", 1, 20);
-  c.resend_threshold_m = s.number("resend_threshold_m", 0.0, 0.05);
-  c.moving_time_constant_s = s.number("moving_time_constant_s", 0.01, 10.0);
-  c.moving_approach_speed_m_s = s.number("moving_approach_speed_m_s", 0.0, 1.0);
+  c.servo_laws = parseServoLaws(s);
   s.rejectUnknownKeys();
 }
 

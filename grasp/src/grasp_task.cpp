@@ -12,11 +12,8 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/drivers/pan_tilt_history.h"
-#include "vsgrasp/grasp/blocks/camera_focus.h"
-#include "vsgrasp/grasp/blocks/grasp_sequencer.h"
-#include "vsgrasp/grasp/blocks/gripper_track.h"
+#include "vsgrasp/grasp/block_params.h"
 #include "vsgrasp/grasp/blocks/object_localiser.h"
-#include "vsgrasp/grasp/blocks/visual_servo.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
@@ -38,14 +35,12 @@ std::string withSource(const std::string& source, std::string what) {
   return source + ": " + what;
 }
 
-// Inside a catch block: the exception in flight as a fault of `source`. OutOfReach
-// passes unchanged: it is no fault, the caller may try another pose.
+// Inside a catch block: the exception in flight as a fault of `source`. (A pose the arm
+// refuses is no fault: Impl::tryPose makes it a MoveResult before it gets here.)
 [[noreturn]] void rethrowFrom(const std::string& source) {
   try {
     throw;
   } catch (const TaskFault&) {
-    throw;
-  } catch (const OutOfReach&) {
     throw;
   } catch (const std::exception& e) {
     throw TaskFault(withSource(source, e.what()));
@@ -87,11 +82,13 @@ struct GraspTask::Impl {
   PanTiltGeometry mount_model;  // the model the controller believes, injected error included
   Eigen::Vector3d centre_G;
   bool vgg;
+  // The blocks, each with its own parameters (block_params.h); the servo first: its law
+  // decides whether the plan has stops along the approach.
   ObjectLocaliser localiser;
+  VisualServo servo;
   ApproachPlan plan;
   GripperTrack track;
   CameraFocus focus;
-  VisualServo servo;
   GraspSequencer seq;
   // One run: its drivers, callbacks and result.
   RgbdCamera* camera = nullptr;
@@ -115,19 +112,23 @@ struct GraspTask::Impl {
         centre_G(graspCentreInGripper(in.robot.gripper)),
         vgg(in.method == GraspMethod::VGG),
         localiser(in.detector, in.position_filter, in.object, std::move(db), in.seed),
-        plan(in.config, in.robot.gripper),
-        track(in.gripper, in.robot.gripper, in.config),
-        focus(mount_model, in.config),
-        servo(in.config, vgg),
-        seq(in.config) {}
+        servo(makeVisualServo(in.config, vgg)),
+        plan(approachPlanParams(in.config, servo.stopsAlongApproach()), in.robot.gripper),
+        track(in.gripper, in.robot.gripper, gripperTrackParams(in.config)),
+        focus(mount_model, cameraFocusParams(in.config)),
+        seq(sequencerParams(in.config)) {}
 
   void begin(RgbdCamera& c, Arm& a, PanTilt& p, GraspReferee& ref, const GraspTask& t);
   bool step();  // one control step; true when the task has ended
   bool detect(const RgbdFrame& f, double t, StepRecord& rec);
   bool approach(const RgbdFrame& f, const ArmState& as, double t, StepRecord& rec);
   void execute(ServoCommand cmd, double t);
+  // Commands a pose: the arm's refusal (out of reach, outside the workspace) is a value for
+  // the blocks to act on; any other failure a fault.
+  MoveResult tryPose(const Eigen::Isometry3d& pose);
   // Commands the current stop, with `correction` added first when given, else without it;
-  // an unreachable stop is skipped (ApproachPlan::skip) until one is reached, or rethrows.
+  // an unreachable stop is skipped (ApproachPlan::skip) until one is reached; the last one
+  // refused is a fault.
   void commandStop(const Eigen::Vector3d* correction);
   bool closeAndLift(const ArmState& as, double t);
   bool skipFrame(const std::string& why, const ArmState& as, double t, StepRecord& rec);
@@ -312,16 +313,8 @@ void GraspTask::Impl::execute(ServoCommand cmd, double t) {
   switch (cmd.action) {
     case ServoAction::None: return;
     case ServoAction::Stop: from(arm_src, [&] { arm->stop(); }); return;
-    case ServoAction::MoveTo:
-      while (cmd.action == ServoAction::MoveTo) {
-        try {
-          from(arm_src, [&] { arm->commandPose(cmd.pose); });
-          servo.accepted();
-          return;
-        } catch (const OutOfReach&) {
-          cmd = servo.refused();
-        }
-      }
+    case ServoAction::MoveTo:  // the arm's answer goes back to the servo: taken, or a halved retry
+      while (cmd.action == ServoAction::MoveTo) cmd = servo.answer(tryPose(cmd.pose));
       return;
     case ServoAction::NextStop:
       plan.advance();
@@ -337,23 +330,29 @@ void GraspTask::Impl::execute(ServoCommand cmd, double t) {
   }
 }
 
+MoveResult GraspTask::Impl::tryPose(const Eigen::Isometry3d& pose) {
+  try {
+    arm->commandPose(pose);
+    return MoveResult::taken();
+  } catch (const OutsideWorkspace& e) {
+    return MoveResult::refused(std::string("workspace: ") + e.what());
+  } catch (const OutOfReach& e) {
+    return MoveResult::refused(withSource(arm_src, e.what()));
+  } catch (...) {
+    rethrowFrom(arm_src);
+  }
+}
+
 void GraspTask::Impl::commandStop(const Eigen::Vector3d* correction) {
   for (;;) {
     if (correction) {
       Eigen::Isometry3d corrected = plan.current();
       corrected.translation() += *correction;
-      try {
-        from(arm_src, [&] { arm->commandPose(corrected); });
-        return;
-      } catch (const OutOfReach&) {
-      }
+      if (tryPose(corrected).accepted) return;
     }
-    try {
-      from(arm_src, [&] { arm->commandPose(plan.current()); });
-      return;
-    } catch (const OutOfReach&) {
-      if (!plan.skip()) throw;
-    }
+    const MoveResult stop = tryPose(plan.current());
+    if (stop.accepted) return;
+    if (!plan.skip()) throw TaskFault(stop.refusal);  // no other pose to try
   }
 }
 
@@ -367,7 +366,8 @@ bool GraspTask::Impl::closeAndLift(const ArmState& as, double t) {
   const SequencerDecision d = seq.decide(v, as.commanded_pose, t);
   if (d.outcome) return finish(*d.outcome, t);
   if (d.lift_to) {
-    from(arm_src, [&] { arm->commandPose(*d.lift_to); });
+    const MoveResult lift = tryPose(*d.lift_to);
+    if (!lift.accepted) throw TaskFault(lift.refusal);
     referee->onPhase(Phase::Lift);
   }
   return false;
@@ -436,12 +436,8 @@ GraspResult GraspTask::run(RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt, Gras
     referee.onPhase(Phase::Detect);
     while (!m.step()) {
     }
-  } catch (const TaskFault& e) {
+  } catch (const TaskFault& e) {  // a device's, or a refused pose with no other to try
     m.fault(e.what());
-  } catch (const OutsideWorkspace& e) {  // no other pose to try: the last stop, or the lift
-    m.fault(std::string("workspace: ") + e.what());
-  } catch (const OutOfReach& e) {  // the last stop out of reach, or the lift
-    m.fault(withSource(m.arm_src, e.what()));
   } catch (const std::exception& e) {  // planning, the referee, a callback
     m.fault(withSource("task", e.what()));
   } catch (...) {

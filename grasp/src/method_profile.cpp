@@ -17,7 +17,8 @@ MethodProfile parseMethodProfile(const ConfigNode& root) {
   p.epsilon_m = tr.number("epsilon_m", 0.0, 0.3);  // the range robot.yaml's gripper.max_error_m takes
   tr.rejectUnknownKeys();
   const ConfigNode sv = root.child("servo");
-  p.servo_while_moving = sv.choice("mode", {"while_moving", "stop_and_look"}) == "while_moving";
+  p.servo_law = sv.text("law");
+  checkServoLaw(p.servo_law, sv, "law");
   sv.rejectUnknownKeys();
   const ConfigNode cam = root.child("camera");
   const auto axis = cam.numbers("pan_axis_in_base_m", 3, 3, -5.0, 5.0);
@@ -38,7 +39,7 @@ MethodProfile loadMethodProfile(const std::string& name_or_path, const std::stri
 void applyMethodProfile(const MethodProfile& p, GraspConfig& c, RobotModel& robot) {
   c.finger_spaces_at_estimate = p.finger_spaces_at_estimate;
   c.constant_search_margin = p.constant_search_margin;
-  c.servo_while_moving = p.servo_while_moving;
+  c.servo_law = p.servo_law;
   c.finger_position_pixel_mean = p.finger_position_pixel_mean;
   robot.pan_tilt.pan_axis_in_base = p.pan_axis_in_base_m;
   robot.gripper.max_error_m = p.epsilon_m;

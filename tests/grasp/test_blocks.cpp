@@ -11,6 +11,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/grasp/block_params.h"
 #include "vsgrasp/grasp/blocks/approach_plan.h"
 #include "vsgrasp/grasp/blocks/camera_focus.h"
 #include "vsgrasp/grasp/blocks/grasp_sequencer.h"
@@ -25,6 +26,11 @@ namespace {
 GraspConfig config() { return loadGraspConfig(kConfigs + "/grasp.yaml"); }
 RobotModel robot() { return loadRobotModel(kConfigs + "/robot.yaml"); }
 ObjectSpec bottle() { return loadObjectCatalog(kConfigs + "/objects.yaml").find("water_bottle"); }
+// A servo law's parameter as configs/grasp.yaml gives it (servo.LAW.KEY): the laws keep theirs private.
+double servoLawParam(const std::string& law, const std::string& key) {
+  return ConfigNode::loadFile(kConfigs + "/grasp.yaml").child("servo").child(law).number(key, -1e9, 1e9);
+}
+const MoveResult kArmRefuses = MoveResult::refused("arm: pose out of reach");
 
 // A resting, confident arm whose grasp centre is at `gripper`, heading for `target`.
 ServoInput at(const Eigen::Vector3d& gripper, const Eigen::Vector3d& target, bool last = false) {
@@ -49,10 +55,10 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
   EXPECT_DOUBLE_EQ(c.unseen_before_search_s, 0.5);
   EXPECT_DOUBLE_EQ(c.lift_motion_timeout_s, 20.0);
   EXPECT_EQ(c.reach_attempts, 3);
-  EXPECT_DOUBLE_EQ(c.resend_threshold_m, 0.001);
   EXPECT_DOUBLE_EQ(c.over_top_clearance_m, 0.0);
-  EXPECT_DOUBLE_EQ(c.moving_time_constant_s, 0.5);
-  EXPECT_DOUBLE_EQ(c.moving_approach_speed_m_s, 0.08);
+  EXPECT_EQ(c.servo_laws.size(), 2u) << "stop_and_look and while_moving, each from its section";
+  EXPECT_EQ(c.servo_laws.count("stop_and_look") + c.servo_laws.count("while_moving"), 2u);
+  EXPECT_DOUBLE_EQ(servoLawParam("while_moving", "time_constant_s"), 0.5);
   EXPECT_DOUBLE_EQ(c.enclosing_spacing_per_slack, 2.8);
   EXPECT_DOUBLE_EQ(c.across_slack_fraction, 0.5);
   struct Case { const char* from; const char* to; const char* field; };
@@ -61,10 +67,13 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
                         Case{"motion_timeout_s: 20.0", "motion_timeout_s: 1e9", "lift.motion_timeout_s"},
                         Case{"reach_attempts: 3", "reach_attempts: 0", "servo.reach_attempts"},
                         Case{"reach_attempts: 3", "reach_attempts: 2.5", "servo.reach_attempts"},
-                        Case{"resend_threshold_m: 0.001", "resend_threshold_m: 0.5", "servo.resend_threshold_m"},
+                        Case{"resend_threshold_m: 0.001", "resend_threshold_m: 0.5", "servo.while_moving.resend_threshold_m"},
+                        Case{"gain: 0.8", "gain: 2", "servo.stop_and_look.gain"},
+                        Case{"settle_frames: 4", "settle_frames: 4\n    settle_s: 1", "servo.stop_and_look.settle_s"},
+                        Case{"  while_moving:", "  while_moving_typo:", "servo.while_moving"},
                         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: -0.1", "approach.over_top_clearance_m"},
-                        Case{"moving_time_constant_s: 0.5", "moving_time_constant_s: 0", "servo.moving_time_constant_s"},
-                        Case{"moving_approach_speed_m_s: 0.08", "moving_approach_speed_m_s: -1", "servo.moving_approach_speed_m_s"},
+                        Case{"time_constant_s: 0.5", "time_constant_s: 0", "servo.while_moving.time_constant_s"},
+                        Case{"approach_speed_m_s: 0.08", "approach_speed_m_s: -1", "servo.while_moving.approach_speed_m_s"},
                         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"},
                         Case{"enclosing_spacing_per_slack: 2.8", "enclosing_spacing_per_slack: -1", "approach.enclosing_spacing_per_slack"},
                         Case{"across_slack_fraction: 0.5", "across_slack_fraction: 0", "servo.across_slack_fraction"}}) {
@@ -94,7 +103,7 @@ TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
   for (double spacing : {0.04, 0.05, 0.5}) {
     c.stop_spacing_m = spacing;
     c.over_top_clearance_m = spacing == 0.05 ? 0.0 : 0.07;  // 0: off, the stop is pre_grasp_height_m above
-    ApproachPlan plan(c, rm.gripper);
+    ApproachPlan plan(approachPlanParams(c, true), rm.gripper);
     plan.plan(object, o);
     const int stops = int(std::ceil(c.pre_grasp_distance_m / spacing));
     ASSERT_EQ(plan.waypoints().size(), std::size_t(stops + 1 + 1)) << spacing;
@@ -118,7 +127,7 @@ TEST(ApproachPlan, StopsEverySpacingFromAboveThePreGraspPoseToTheGraspPose) {
   }
   c.pre_grasp_height_m = 0;  // straight in: no waypoint above
   c.stop_spacing_m = 0.04;
-  ApproachPlan plan(c, rm.gripper);
+  ApproachPlan plan(approachPlanParams(c, true), rm.gripper);
   plan.plan(object, o);
   EXPECT_EQ(plan.waypoints().size(), std::size_t(std::ceil(c.pre_grasp_distance_m / 0.04) + 1));
   // Unreachable stops are skipped up to the last one; the target is the stop's grasp centre.
@@ -142,7 +151,7 @@ TEST(ApproachPlan, WhereTheFingersPassANarrowSlackObjectStopsAreAtMostSpacingTim
     const double fine = c.enclosing_spacing_per_slack * slack;
     const double r = o.diameter_m / 2;
     const double enclosing = g.finger_length_m - std::min(r + c.palm_clearance_m, g.finger_length_m - 0.01) + r;
-    ApproachPlan plan(c, g);
+    ApproachPlan plan(approachPlanParams(c, true), g);
     plan.plan(object, o);
     const auto& w = plan.waypoints();
     const Eigen::Vector3d grasp = w.back().translation();
@@ -172,7 +181,7 @@ TEST(ApproachPlan, WhereTheFingersPassANarrowSlackObjectStopsAreAtMostSpacingTim
   }
   // Off (0): the coffee can gets the stops of old.
   c.enclosing_spacing_per_slack = 0;
-  ApproachPlan off(c, g);
+  ApproachPlan off(approachPlanParams(c, true), g);
   off.plan(object, cat.find("coffee_can"));
   EXPECT_EQ(off.waypoints().size(), std::size_t(std::ceil(c.pre_grasp_distance_m / c.stop_spacing_m) + 2));
   for (std::size_t k = 0; k < off.waypoints().size(); ++k, off.advance()) EXPECT_EQ(off.acrossTolerance_m(), 0.0);
@@ -189,21 +198,21 @@ TEST(VisualServo, InTheEnclosingStretchAnErrorAcrossTheOpeningBeyondItsTolerance
   };
   for (const bool last : {false, true}) {
     // 4 mm across: within the last stop's 8 mm, beyond the 2.5 mm across: a correction.
-    VisualServo s(c, true);
+    VisualServo s = makeVisualServo(c, true);
     const ServoCommand cmd = firstAction(s, with(Eigen::Vector3d(0, 0.004, 0), last));
     ASSERT_EQ(cmd.action, ServoAction::MoveTo) << last;
-    EXPECT_NEAR(cmd.pose.translation().y(), -c.gain * 0.004, 1e-12);
+    EXPECT_NEAR(cmd.pose.translation().y(), -servoLawParam("stop_and_look", "gain") * 0.004, 1e-12);
     // The same 4 mm along the approach or up: no test across, on or close.
-    VisualServo t(c, true);
+    VisualServo t = makeVisualServo(c, true);
     EXPECT_EQ(firstAction(t, with(Eigen::Vector3d(0.004, 0, 0), last)).action, last ? ServoAction::Close : ServoAction::NextStop);
-    VisualServo u(c, true);
+    VisualServo u = makeVisualServo(c, true);
     EXPECT_EQ(firstAction(u, with(Eigen::Vector3d(0, 0.002, 0.004), last)).action, last ? ServoAction::Close : ServoAction::NextStop);
     // Corrections spent at this stop: the test across is waived.
-    VisualServo v(c, true);
+    VisualServo v = makeVisualServo(c, true);
     ServoInput in = with(Eigen::Vector3d(0, 0.004, 0), last);
-    for (int k = 0; k < c.max_corrections; ++k) {
+    for (int k = 0; k < servoLawParam("stop_and_look", "max_corrections"); ++k) {
       ASSERT_EQ(firstAction(v, in).action, ServoAction::MoveTo) << k;
-      v.accepted();
+      v.answer(MoveResult::taken());
     }
     EXPECT_EQ(firstAction(v, in).action, last ? ServoAction::Close : ServoAction::NextStop);
   }
@@ -211,10 +220,9 @@ TEST(VisualServo, InTheEnclosingStretchAnErrorAcrossTheOpeningBeyondItsTolerance
 
 TEST(ApproachPlan, AnUnreachablePreGraspStopOfTheOneMoveApproachComesCloserInSpacingSteps) {
   GraspConfig c = config();
-  c.servo_while_moving = true;  // the paper's servo: above, pre-grasp stop, grasp pose
   c.pre_grasp_distance_m = 0.12, c.stop_spacing_m = 0.04;
   const RobotModel rm = robot();
-  ApproachPlan plan(c, rm.gripper);
+  ApproachPlan plan(approachPlanParams(c, false), rm.gripper);  // no stops along: above, pre-grasp stop, grasp pose
   plan.plan(Eigen::Vector3d(0.5, 0.0, 0.1), bottle());
   ASSERT_EQ(plan.waypoints().size(), 3u);
   const Eigen::Vector3d grasp = plan.waypoints().back().translation();
@@ -235,26 +243,26 @@ TEST(ApproachPlan, AnUnreachablePreGraspStopOfTheOneMoveApproachComesCloserInSpa
 
 TEST(VisualServo, ClipsALargeErrorToMaxCorrectionAfterTheSettleFrames) {
   const GraspConfig c = config();
-  VisualServo s(c, true);
+  VisualServo s = makeVisualServo(c, true);
   const ServoInput in = at({0.5, 0, 0.1}, {0.6, 0, 0.1});  // 10 cm short
-  for (int i = 1; i < c.settle_frames; ++i) EXPECT_EQ(s.step(in).action, ServoAction::None) << "settling, frame " << i;
+  for (int i = 1; i < servoLawParam("stop_and_look", "settle_frames"); ++i) EXPECT_EQ(s.step(in).action, ServoAction::None) << "settling, frame " << i;
   const ServoCommand cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo);
-  ASSERT_GT(c.gain * 0.1, c.max_correction_m) << "the test needs a clipped correction";
+  ASSERT_GT(servoLawParam("stop_and_look", "gain") * 0.1, c.max_correction_m) << "the test needs a clipped correction";
   EXPECT_NEAR(cmd.pose.translation().norm(), c.max_correction_m, 1e-12);
   EXPECT_NEAR(cmd.pose.translation().x(), c.max_correction_m, 1e-12) << "along the error";
-  s.accepted();
+  s.answer(MoveResult::taken());
   EXPECT_EQ(s.corrections(), 1);
   // A small error: gain times the error, no clipping.
-  VisualServo n(c, false);  // NVGG: no settle frames
+  VisualServo n = makeVisualServo(c, false);  // NVGG: no settle frames
   const ServoCommand small = n.step(at({0.5, 0, 0.1}, {0.52, 0, 0.1}));
   ASSERT_EQ(small.action, ServoAction::MoveTo);
-  EXPECT_NEAR(small.pose.translation().x(), c.gain * 0.02, 1e-12);
+  EXPECT_NEAR(small.pose.translation().x(), servoLawParam("stop_and_look", "gain") * 0.02, 1e-12);
 }
 
 TEST(VisualServo, StopsAndWaitsWhenUncertainOrUnseen) {
   const GraspConfig c = config();
-  VisualServo s(c, true);
+  VisualServo s = makeVisualServo(c, true);
   ServoInput in = at({0.5, 0, 0.1}, {0.6, 0, 0.1});
   in.confident = false;
   in.arm_moving = true;
@@ -279,18 +287,18 @@ TEST(VisualServo, StopsAndWaitsWhenUncertainOrUnseen) {
 
 TEST(VisualServo, HalvesAnUnreachableCorrectionThenGivesUpAtThisStop) {
   const GraspConfig c = config();
-  VisualServo s(c, false);
+  VisualServo s = makeVisualServo(c, false);
   ServoInput in = at({0.5, 0, 0.1}, {0.52, 0, 0.1});
   in.nominal = {0.49, 0, 0.1};  // the controller believes 1 cm less
   ServoCommand cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo);
   const double first = cmd.pose.translation().x();
   for (int k = 1; k < c.reach_attempts; ++k) {
-    cmd = s.refused();
+    cmd = s.answer(kArmRefuses);
     ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "attempt " << k;
     EXPECT_NEAR(cmd.pose.translation().x(), first / std::pow(2.0, k), 1e-12);
   }
-  EXPECT_EQ(s.refused().action, ServoAction::None) << "after reach_attempts tries";
+  EXPECT_EQ(s.answer(kArmRefuses).action, ServoAction::None) << "after reach_attempts tries";
   EXPECT_EQ(s.unreachable(), c.reach_attempts);
   EXPECT_EQ(s.corrections(), 0);
   // Given up on better at this stop: on to the next, keeping the correction learnt so far.
@@ -298,26 +306,26 @@ TEST(VisualServo, HalvesAnUnreachableCorrectionThenGivesUpAtThisStop) {
   ASSERT_EQ(next.action, ServoAction::NextStop);
   EXPECT_TRUE(next.correction.isApprox(Eigen::Vector3d(-0.01, 0, 0), 1e-12));
   // At the last stop it waits for the arrival timeout instead.
-  VisualServo t(c, false);
+  VisualServo t = makeVisualServo(c, false);
   in.last_stop = true;
   t.step(in);
-  for (int k = 0; k < c.reach_attempts; ++k) t.refused();
+  for (int k = 0; k < c.reach_attempts; ++k) t.answer(kArmRefuses);
   EXPECT_EQ(t.step(in).action, ServoAction::None);
 }
 
 TEST(VisualServo, ClosesWithinToleranceAtTheLastStop) {
   const GraspConfig c = config();
-  VisualServo s(c, true);
+  VisualServo s = makeVisualServo(c, true);
   const Eigen::Vector3d target(0.6, 0, 0.1);
   const ServoInput near = at(target + Eigen::Vector3d(0, 0.5 * c.tolerance_m, 0), target, true);
   const ServoCommand cmd = firstAction(s, near);
   ASSERT_EQ(cmd.action, ServoAction::Close);
   EXPECT_NEAR(cmd.error_m, 0.5 * c.tolerance_m, 1e-12);
   // The same error at an intermediate stop is within its (wider) tolerance: next stop.
-  VisualServo w(c, true);
+  VisualServo w = makeVisualServo(c, true);
   EXPECT_EQ(firstAction(w, at(near.gripper, target, false)).action, ServoAction::NextStop);
   // Between the two tolerances: correct at the last stop.
-  VisualServo x(c, true);
+  VisualServo x = makeVisualServo(c, true);
   const double between = 0.5 * (c.tolerance_m + c.waypoint_tolerance_m);
   EXPECT_EQ(firstAction(x, at(target + Eigen::Vector3d(between, 0, 0), target, true)).action, ServoAction::MoveTo);
 }
@@ -326,7 +334,7 @@ TEST(CameraFocus, DoesNothingInsideTheDeadband) {
   GraspConfig c = config();
   const PanTiltGeometry g = robot().pan_tilt;
   const Eigen::Isometry3d T = cameraPoseInBase(g, 0.1, 0.3);
-  const CameraFocus focus(g, c);
+  const CameraFocus focus(g, cameraFocusParams(c));
   const double inside = 0.5 * c.camera_deadband_rad, outside = 3 * c.camera_deadband_rad;
   EXPECT_FALSE(focus.step(T * Eigen::Vector3d(std::tan(inside), 0, 1), T)) << "inside the deadband";
   const Eigen::Vector3d off = T * Eigen::Vector3d(std::tan(outside), 0, 1);
@@ -336,12 +344,12 @@ TEST(CameraFocus, DoesNothingInsideTheDeadband) {
   // Commanded there, the point is (nearly) centred: no further command.
   EXPECT_FALSE(focus.step(off, cameraPoseInBase(g, cmd->x(), cmd->y())));
   c.camera_focus = false;
-  EXPECT_FALSE(CameraFocus(g, c).step(off, T)) << "focusing off";
+  EXPECT_FALSE(CameraFocus(g, cameraFocusParams(c)).step(off, T)) << "focusing off";
 }
 
 TEST(GraspSequencer, TimeoutsOfDetectionAndArrival) {
   const GraspConfig c = config();
-  GraspSequencer s(c);
+  GraspSequencer s(sequencerParams(c));
   s.reset();
   EXPECT_FALSE(s.timedOut(c.detection_timeout_s - 0.01));
   EXPECT_EQ(s.timedOut(c.detection_timeout_s + 0.01), Outcome::ObjectNotDetected);
@@ -352,7 +360,7 @@ TEST(GraspSequencer, TimeoutsOfDetectionAndArrival) {
 
 TEST(GraspSequencer, CloseThenLiftThenJudge) {
   const GraspConfig c = config();
-  GraspSequencer s(c);
+  GraspSequencer s(sequencerParams(c));
   s.reset();
   s.enter(Phase::Close, 10.0);
   EXPECT_FALSE(s.verdictDue(10.0 + 0.5 * c.close_time_s, false)) << "still closing";
@@ -392,7 +400,7 @@ TEST(GraspSequencer, CloseThenLiftThenJudge) {
 
 TEST(GraspSequencer, LiftAtRestIsJudgedAfterTheHold) {
   const GraspConfig c = config();
-  GraspSequencer s(c);
+  GraspSequencer s(sequencerParams(c));
   s.reset();
   s.enter(Phase::Lift, 5.0);
   EXPECT_FALSE(s.verdictDue(5.5, true)) << "moving";
@@ -409,7 +417,7 @@ TEST(GripperTrack, GrowsItsSearchMarginOnlyAfterTheUnseenTime) {
   const GraspConfig c = config();
   const RobotModel rm = robot();
   const GripperTrackerParams p = loadGripperTrackerParams(kConfigs + "/perception.yaml");
-  GripperTrack track(p, rm.gripper, c);
+  GripperTrack track(p, rm.gripper, gripperTrackParams(c));
   track.reset();
   const Eigen::Isometry3d pose = vsgrasp::test::sideGrasp({0.55, 0.0, 0.1});
   const Eigen::Vector3d centre = pose * graspCentreInGripper(rm.gripper);
@@ -512,10 +520,12 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   const MethodProfile paper = loadMethodProfile("paper", kConfigs), ours = loadMethodProfile("vsgrasp", kConfigs);
   EXPECT_EQ(paper.name, "paper");
   EXPECT_EQ(ours.name, "vsgrasp");
-  EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin && paper.servo_while_moving &&
+  EXPECT_EQ(paper.servo_law, "while_moving");
+  EXPECT_EQ(ours.servo_law, "stop_and_look");
+  EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin &&
               paper.finger_position_pixel_mean && paper.home_facing_placement &&
               paper.elbow_preference);  // the arm's redundancy: see paper.yaml
-  EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin || ours.servo_while_moving ||
+  EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin ||
                ours.finger_position_pixel_mean || ours.home_facing_placement || !ours.elbow_preference);
   // Ours keeps robot.yaml's mount (the scene's); the paper's camera stands above the arm's base.
   EXPECT_TRUE(ours.pan_axis_in_base_m.isApprox(robot().pan_tilt.pan_axis_in_base, 0));
@@ -524,13 +534,13 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   GraspConfig c = config();
   RobotModel rm = robot();
   applyMethodProfile(ours, c, rm);
-  EXPECT_FALSE(c.finger_spaces_at_estimate || c.constant_search_margin || c.servo_while_moving ||
-               c.finger_position_pixel_mean);
-  EXPECT_TRUE(GripperTrack::withFingerPosition({}, c).correct_seen_faces);
+  EXPECT_FALSE(c.finger_spaces_at_estimate || c.constant_search_margin || c.finger_position_pixel_mean);
+  EXPECT_EQ(c.servo_law, "stop_and_look");
+  EXPECT_TRUE(GripperTrack::withFingerPosition({}, gripperTrackParams(c)).correct_seen_faces);
   applyMethodProfile(paper, c, rm);
-  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.servo_while_moving &&
-              c.finger_position_pixel_mean);
-  EXPECT_FALSE(GripperTrack::withFingerPosition({}, c).correct_seen_faces);
+  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.finger_position_pixel_mean);
+  EXPECT_EQ(c.servo_law, "while_moving");
+  EXPECT_FALSE(GripperTrack::withFingerPosition({}, gripperTrackParams(c)).correct_seen_faces);
   EXPECT_TRUE(rm.pan_tilt.pan_axis_in_base.isApprox(paper.pan_axis_in_base_m, 0));
   // Epsilon, the finger spaces' margin, is the profile's: the paper's arm accuracy (3 cm), ours 4 cm.
   EXPECT_DOUBLE_EQ(rm.gripper.max_error_m, paper.epsilon_m);
@@ -543,7 +553,7 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
 
 TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
   const std::string yaml = slurp(kConfigs + "/profiles/paper.yaml");
-  for (const char* field : {"name", "finger_spaces", "search_margin", "finger_position", "epsilon_m", "mode",
+  for (const char* field : {"name", "finger_spaces", "search_margin", "finger_position", "epsilon_m", "law",
                             "pan_axis_in_base_m", "home", "elbow_preference"}) {
     vsgrasp::test::TempDir dir;
     std::string cut = yaml;
@@ -553,13 +563,14 @@ TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
     cut.erase(line, cut.find('\n', at) - line + 1);
     std::ofstream(dir / "p.yaml") << cut;
     // The only field of servo or arm gone leaves the map empty: then the map itself is missing.
-    const char* named = !std::strcmp(field, "elbow_preference") ? "'arm'" : !std::strcmp(field, "mode") ? "'servo'" : field;
+    const char* named = !std::strcmp(field, "elbow_preference") ? "'arm'" : !std::strcmp(field, "law") ? "'servo'" : field;
     EXPECT_ERROR_MENTIONS(loadMethodProfile(dir / "p.yaml", kConfigs), named);
   }
   struct Bad {
     const char *from, *to, *field;
   };
-  for (const Bad& b : {Bad{"mode: while_moving", "mode: sometimes", "servo.mode"},
+  for (const Bad& b : {Bad{"law: while_moving", "law: sometimes", "servo.law': unknown servo law 'sometimes' (known: stop_and_look, while_moving)"},
+                       Bad{"law: while_moving", "law: paper_proportional", "servo.law': paper_proportional: not implemented yet, see issue 33"},
                        Bad{"finger_spaces: at_estimate", "finger_spaces: near", "track.finger_spaces"},
                        Bad{"epsilon_m: 0.030", "epsilon_m: 0.5", "track.epsilon_m"},
                        Bad{"finger_position: pixel_mean", "finger_position: median", "track.finger_position"},
@@ -581,7 +592,7 @@ TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
 TEST(ApproachPlan, CorrectedWhileMovingGoesFromThePreGraspStopToTheGraspInOneMove) {
   const GraspConfig c = paperConfig();
   ASSERT_GT(c.pre_grasp_distance_m, c.stop_spacing_m) << "the test needs stops between in our plan";
-  ApproachPlan plan(c, robot().gripper);
+  ApproachPlan plan(approachPlanParams(c, makeVisualServo(c, true).stopsAlongApproach()), robot().gripper);
   plan.plan({0.6, 0.1, 0.1}, bottle());
   ASSERT_EQ(plan.waypoints().size(), 3u) << "above the pre-grasp stop, at it, the grasp";
   EXPECT_NEAR((plan.waypoints()[1].translation() - plan.waypoints()[2].translation()).norm(), c.pre_grasp_distance_m, 1e-12);
@@ -589,7 +600,7 @@ TEST(ApproachPlan, CorrectedWhileMovingGoesFromThePreGraspStopToTheGraspInOneMov
 
 TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   const GraspConfig c = paperConfig();
-  VisualServo s(c, true);
+  VisualServo s = makeVisualServo(c, true);
   s.reset();
   // Moving towards the stop; the track sees the gripper 5 cm off the controller's estimate in y.
   const Eigen::Vector3d offset(0, 0.05, 0);
@@ -600,20 +611,20 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   in.commanded_pose = in.stop_pose;
   in.t_s = 2.0;
   EXPECT_EQ(s.step(in).action, ServoAction::None) << "the filter's first frame: no time has passed";
-  const double dt = 1.0 / 30, alpha = 1 - std::exp(-dt / c.moving_time_constant_s);
+  const double dt = 1.0 / 30, alpha = 1 - std::exp(-dt / servoLawParam("while_moving", "time_constant_s"));
   in.t_s += dt;
   ServoCommand cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "no settle frames, no rest needed";
   const Eigen::Vector3d step = alpha * offset;
   EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step, 1e-12)) << cmd.pose.translation().transpose();
-  s.accepted();
+  s.answer(MoveResult::taken());
   // The same view a frame later: the correction grows by alpha of what is left of the seen offset.
   in.commanded_pose = cmd.pose;
   in.t_s += dt;
   cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo);
   EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step + alpha * (offset - step), 1e-12));
-  s.accepted();
+  s.answer(MoveResult::taken());
   // Converged (the seen error is the correction): nothing new to send.
   in.nominal = in.gripper + (cmd.pose.translation() - in.stop_pose.translation());
   in.commanded_pose = cmd.pose;
@@ -627,7 +638,7 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "after a stop";
   EXPECT_TRUE(cmd.pose.translation().isApprox(in.commanded_pose.translation(), 1e-12));
-  s.accepted();
+  s.answer(MoveResult::taken());
   // Within the stop's tolerance: on to the next one with the correction; at the last one: close.
   const Eigen::Vector3d correction = cmd.pose.translation() - in.stop_pose.translation();
   ServoInput there = in;
@@ -647,7 +658,7 @@ TEST(VisualServo, PaperGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest
   // estimate. The arm takes the first request, then refuses the next one reach_attempts times
   // (out of reach). Without giving up here it would stand at this stop until the timeout.
   const GraspConfig c = paperConfig();
-  VisualServo s(c, true);
+  VisualServo s = makeVisualServo(c, true);
   s.reset();
   const Eigen::Vector3d offset(-0.04, 0, 0);
   ServoInput in = at({0.40, 0.0, 0.15}, {0.60, 0, 0.1});
@@ -662,12 +673,12 @@ TEST(VisualServo, PaperGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest
   ASSERT_EQ(cmd.action, ServoAction::MoveTo);
   const Eigen::Vector3d taken = cmd.pose.translation() - in.stop_pose.translation();
   ASSERT_GT(taken.norm(), 0.0);
-  s.accepted();
+  s.answer(MoveResult::taken());
   in.commanded_pose = cmd.pose;
   in.t_s += dt;
   ASSERT_EQ(s.step(in).action, ServoAction::MoveTo);
-  for (int k = 1; k < c.reach_attempts; ++k) ASSERT_EQ(s.refused().action, ServoAction::MoveTo) << "attempt " << k;
-  ASSERT_EQ(s.refused().action, ServoAction::None) << "after reach_attempts tries";
+  for (int k = 1; k < c.reach_attempts; ++k) ASSERT_EQ(s.answer(kArmRefuses).action, ServoAction::MoveTo) << "attempt " << k;
+  ASSERT_EQ(s.answer(kArmRefuses).action, ServoAction::None) << "after reach_attempts tries";
   in.arm_moving = true;  // still on its way to this stop: no new request, and no corner cut to the next
   for (int k = 0; k < 3; ++k) {
     in.t_s += dt;
@@ -684,7 +695,7 @@ TEST(VisualServo, PaperGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest
   // At the last stop there is nothing to go on to: the next frame tries again.
   in.last_stop = true;
   in.previous_stop_pose = in.stop_pose;
-  for (int k = 0; k < c.reach_attempts; ++k) s.refused();
+  for (int k = 0; k < c.reach_attempts; ++k) s.answer(kArmRefuses);
   in.t_s += dt;
   EXPECT_EQ(s.step(in).action, ServoAction::MoveTo);
 }
@@ -696,7 +707,7 @@ TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
   // (the request runs away); the paper's request follows the offset (estimate - seen), which
   // the lag does not change, so it settles at the target plus the offset.
   const GraspConfig c = paperConfig();
-  VisualServo s(c, true);
+  VisualServo s = makeVisualServo(c, true);
   s.reset();
   const Eigen::Vector3d offset(0.01, -0.03, 0.005);  // estimate minus the real gripper
   ServoInput in = at({0.45, 0.0, 0.15}, {0.60, 0.0, 0.10});
@@ -711,13 +722,13 @@ TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
     in.nominal = nominal, in.gripper = nominal - offset, in.t_s = frame / 30.0;
     const ServoCommand cmd = s.step(in);
     if (cmd.action == ServoAction::Close) break;
-    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted();
+    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.answer(MoveResult::taken());
     const Eigen::Vector3d request = in.commanded_pose.translation();
     largest_m = std::max(largest_m, (request - in.target).norm());
     nominal += 0.1 * (request - nominal);
   }
   EXPECT_TRUE(in.commanded_pose.translation().isApprox(in.target + offset, 1e-2)) << in.commanded_pose.translation().transpose();
-  EXPECT_LE(largest_m, offset.norm() + c.resend_threshold_m) << "the request overshot the offset: corrections piled up";
+  EXPECT_LE(largest_m, offset.norm() + servoLawParam("while_moving", "resend_threshold_m")) << "the request overshot the offset: corrections piled up";
   EXPECT_LE((in.gripper - in.target).norm(), c.tolerance_m + 0.1 * offset.norm());
 }
 
@@ -726,8 +737,8 @@ TEST(VisualServo, PaperCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceT
   // threshold, yet the request must go out once the filtered correction has moved by more than
   // it, and after one time constant the correction covers 1 - 1/e of the offset.
   const GraspConfig c = paperConfig();
-  ASSERT_LT((1 - std::exp(-1.0 / 30 / c.moving_time_constant_s)) * 0.004, c.resend_threshold_m) << "the test needs sub-threshold steps";
-  VisualServo s(c, true);
+  ASSERT_LT((1 - std::exp(-1.0 / 30 / servoLawParam("while_moving", "time_constant_s"))) * 0.004, servoLawParam("while_moving", "resend_threshold_m")) << "the test needs sub-threshold steps";
+  VisualServo s = makeVisualServo(c, true);
   s.reset();
   const Eigen::Vector3d offset(0.004, 0, 0);  // estimate minus the real gripper
   ServoInput in = at({0.50, 0.0, 0.1}, {0.60, 0.0, 0.1});
@@ -740,18 +751,18 @@ TEST(VisualServo, PaperCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceT
   for (int frame = 0; frame <= 15; ++frame) {  // 0.5 s
     in.t_s = frame / 30.0;
     const ServoCommand cmd = s.step(in);
-    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted(), ++sent;
+    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.answer(MoveResult::taken()), ++sent;
   }
   EXPECT_GE(sent, 1) << "a residual below the resend threshold per frame was never corrected";
-  const double expected = (1 - std::exp(-0.5 / c.moving_time_constant_s)) * offset.norm();
+  const double expected = (1 - std::exp(-0.5 / servoLawParam("while_moving", "time_constant_s"))) * offset.norm();
   const double corrected = (in.commanded_pose.translation() - in.stop_pose.translation()).x();
-  EXPECT_NEAR(corrected, expected, c.resend_threshold_m + 1e-9) << "after 0.5 s";
+  EXPECT_NEAR(corrected, expected, servoLawParam("while_moving", "resend_threshold_m") + 1e-9) << "after 0.5 s";
 }
 
 TEST(VisualServo, PaperLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt) {
   const GraspConfig c = paperConfig();
-  ASSERT_GT(c.moving_approach_speed_m_s, 0);
-  VisualServo s(c, true);
+  ASSERT_GT(servoLawParam("while_moving", "approach_speed_m_s"), 0);
+  VisualServo s = makeVisualServo(c, true);
   s.reset();
   EXPECT_TRUE(s.leadsTheLastStop());
   ServoInput in = at({0.46, 0.0, 0.1}, {0.60, 0.0, 0.1});  // the gripper stays behind: no Close
@@ -765,17 +776,17 @@ TEST(VisualServo, PaperLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt)
     for (int k = 0; k < frames; ++k) {
       in.t_s += dt, in.confident = confident;
       const ServoCommand cmd = s.step(in);
-      if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted();
+      if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.answer(MoveResult::taken());
     }
     return in.commanded_pose.translation().x();
   };
   in.t_s = 1.0;
   requested_x(1, true);  // the first frame: no time step yet
-  EXPECT_NEAR(requested_x(15, true), 0.46 + 0.5 * c.moving_approach_speed_m_s, c.resend_threshold_m + 1e-9) << "after 0.5 s";
+  EXPECT_NEAR(requested_x(15, true), 0.46 + 0.5 * servoLawParam("while_moving", "approach_speed_m_s"), servoLawParam("while_moving", "resend_threshold_m") + 1e-9) << "after 0.5 s";
   const double before_wait = in.commanded_pose.translation().x();
   requested_x(30, false);
   EXPECT_DOUBLE_EQ(in.commanded_pose.translation().x(), before_wait) << "the lead went on while the servo waited";
-  EXPECT_NEAR(requested_x(15, true), 0.46 + 1.0 * c.moving_approach_speed_m_s, c.resend_threshold_m + 2 * c.moving_approach_speed_m_s * dt);
+  EXPECT_NEAR(requested_x(15, true), 0.46 + 1.0 * servoLawParam("while_moving", "approach_speed_m_s"), servoLawParam("while_moving", "resend_threshold_m") + 2 * servoLawParam("while_moving", "approach_speed_m_s") * dt);
   EXPECT_NEAR(requested_x(90, true), 0.58, 1e-9) << "the lead ends at the stop";
   // Within tolerance of the grasp while the request still leads there: no closing yet (it
   // would grasp short along the fingers); once the request is the grasp pose: close.
@@ -787,12 +798,16 @@ TEST(VisualServo, PaperLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt)
   for (ServoCommand cmd; cmd.action != ServoAction::Close && frames_to_close < 200; ++frames_to_close) {
     in.t_s += dt;
     cmd = s.step(in);
-    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.accepted();
+    if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.answer(MoveResult::taken());
   }
-  EXPECT_NEAR(frames_to_close * dt, 0.12 / c.moving_approach_speed_m_s, 2 * dt) << "closed before the lead reached the grasp";
-  GraspConfig at_once = c;
-  at_once.moving_approach_speed_m_s = 0;
-  EXPECT_FALSE(VisualServo(at_once, true).leadsTheLastStop());
+  EXPECT_NEAR(frames_to_close * dt, 0.12 / servoLawParam("while_moving", "approach_speed_m_s"), 2 * dt) << "closed before the lead reached the grasp";
+  vsgrasp::test::TempDir dir;  // servo.while_moving.approach_speed_m_s 0: the grasp pose at once
+  std::string yaml = slurp(kConfigs + "/grasp.yaml");
+  yaml.replace(yaml.find("approach_speed_m_s: 0.08"), std::strlen("approach_speed_m_s: 0.08"), "approach_speed_m_s: 0");
+  std::ofstream(dir / "grasp.yaml") << yaml;
+  GraspConfig at_once = loadGraspConfig(dir / "grasp.yaml");
+  at_once.servo_law = c.servo_law;
+  EXPECT_FALSE(makeVisualServo(at_once, true).leadsTheLastStop());
 }
 
 namespace {
@@ -825,7 +840,7 @@ TEST(GripperTrack, PaperPlacesTheFingerSpacesAtTheEstimateNotShiftedByTheTracked
   const Eigen::Vector3d offset = truth.translation() - estimate.translation();
   for (bool paper : {false, true}) {
     const GraspConfig c = paper ? paperConfig() : config();
-    GripperTrack track(p, rm.gripper, c);
+    GripperTrack track(p, rm.gripper, gripperTrackParams(c));
     track.reset();
     track.start(estimate * graspCentreInGripper(rm.gripper), 0.0, 0.0);
     TrackInput in;
@@ -850,7 +865,7 @@ TEST(GripperTrack, PaperKeepsTheSearchMarginAtEpsilon) {
   const RobotModel rm = robot();
   const GripperTrackerParams p = loadGripperTrackerParams(kConfigs + "/perception.yaml");
   ASSERT_GT(p.search_growth_m_s, 0) << "the test needs a growing margin in our method";
-  GripperTrack track(p, rm.gripper, c);
+  GripperTrack track(p, rm.gripper, gripperTrackParams(c));
   track.reset();
   const Eigen::Isometry3d pose = vsgrasp::test::sideGrasp({0.55, 0.0, 0.1});
   track.start(pose * graspCentreInGripper(rm.gripper), 100.0, 0.0);

@@ -19,8 +19,8 @@ namespace {
 JudgeParams paperJudge() { return JudgeParams{JudgeParams::Toucher::Gripper, false, 0.35, 0.06}; }
 JudgeParams harshJudge() { return JudgeParams{JudgeParams::Toucher::Arm, true, 0.35, 0.06}; }
 
-GraspConfig taskConfig() {
-  GraspConfig c;
+SequencerParams taskConfig() {
+  SequencerParams c;
   c.detection_timeout_s = 30, c.arrival_timeout_s = 30;
   c.close_time_s = 1;
   c.lift_height_m = 0.15, c.lift_success_height_m = 0.10, c.lift_hold_s = 1, c.lift_motion_timeout_s = 20;
@@ -38,7 +38,7 @@ struct History {
 
 // Plays a history through the judge and the sequencer at 30 Hz, as GraspTask does.
 Outcome play(const JudgeParams& jp, const History& h) {
-  const GraspConfig c = taskConfig();
+  const SequencerParams c = taskConfig();
   GraspSequencer seq(c);
   GraspJudge judge(jp);
   const auto observed = [&](double t) {

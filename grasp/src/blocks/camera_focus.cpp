@@ -4,8 +4,8 @@
 
 namespace vsgrasp {
 
-CameraFocus::CameraFocus(const PanTiltGeometry& model, const GraspConfig& c)
-    : model_(model), enabled_(c.camera_focus), deadband_rad_(c.camera_deadband_rad) {}
+CameraFocus::CameraFocus(const PanTiltGeometry& model, const CameraFocusParams& p)
+    : model_(model), enabled_(p.enabled), deadband_rad_(p.deadband_rad) {}
 
 std::optional<Eigen::Vector2d> CameraFocus::step(const Eigen::Vector3d& look_at,
                                                  const Eigen::Isometry3d& T_base_camera) const {

@@ -2,7 +2,7 @@
 
 namespace vsgrasp {
 
-GraspSequencer::GraspSequencer(const GraspConfig& c) : c_(c) {}
+GraspSequencer::GraspSequencer(const SequencerParams& p) : c_(p) {}
 
 void GraspSequencer::reset() {
   phase_ = Phase::Detect;

@@ -4,10 +4,10 @@
 
 namespace vsgrasp {
 
-GripperTrack::GripperTrack(const GripperTrackerParams& p, const GripperGeometry& g, const GraspConfig& c)
+GripperTrack::GripperTrack(const GripperTrackerParams& p, const GripperGeometry& g, const GripperTrackParams& c)
     : detector_(withFingerPosition(p, c), g), kalman_(p), c_(c), centre_(graspCentreInGripper(g)) {}
 
-GripperTrackerParams GripperTrack::withFingerPosition(GripperTrackerParams p, const GraspConfig& c) {
+GripperTrackerParams GripperTrack::withFingerPosition(GripperTrackerParams p, const GripperTrackParams& c) {
   p.correct_seen_faces = !c.finger_position_pixel_mean;
   return p;
 }

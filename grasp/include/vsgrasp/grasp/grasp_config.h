@@ -2,7 +2,10 @@
 // The grasp task's vocabulary: its configuration (configs/grasp.yaml), the
 // methods, phases and outcomes. Shared by the task and its blocks.
 #include <Eigen/Core>
+#include <map>
 #include <string>
+
+#include "vsgrasp/grasp/servo_law.h"
 
 namespace vsgrasp {
 
@@ -24,14 +27,12 @@ struct GraspConfig {
   // the object's slack across the opening apart (0: off), and each stop there corrects until
   // the seen error across the opening is within across_slack_fraction of that slack.
   double enclosing_spacing_per_slack{}, across_slack_fraction{};
-  double gain{}, tolerance_m{}, waypoint_tolerance_m{}, max_uncertainty_m{};
-  int settle_frames{};
+  double tolerance_m{}, waypoint_tolerance_m{}, max_uncertainty_m{};
   double max_correction_m{};
-  int max_corrections{};
   int reach_attempts{};
-  double resend_threshold_m{};  // while moving: smaller changes of the request are not sent
-  double moving_time_constant_s{};  // while moving: the correction's first-order filter
-  double moving_approach_speed_m_s{};  // while moving: the request leads the arm to the last stop at this speed (0: at once)
+  // Every implemented servo law, made from its own section servo.NAME (servo_law.h);
+  // the method profile's servo.law (servo_law) picks one.
+  std::map<std::string, ServoLawMaker> servo_laws;
   double unseen_before_search_s{};
   double close_margin_m{}, close_time_s{};
   double lift_height_m{}, lift_success_height_m{}, lift_hold_s{}, lift_motion_timeout_s{};
@@ -47,7 +48,7 @@ struct GraspConfig {
   // grasp.yaml. Value-initialised they are our method (the vsgrasp profile); set, the paper's.
   bool finger_spaces_at_estimate{};  // E1/E2 at the controller's estimate, not shifted by the tracked offset
   bool constant_search_margin{};     // the finger spaces' margin stays epsilon however long the fingers are unseen
-  bool servo_while_moving{};         // a proportional correction every confident frame as the arm moves, no stops between
+  std::string servo_law = "stop_and_look";  // servo.law: a key of servo_laws
   bool finger_position_pixel_mean{}; // a finger at the mean of its superpixel's points, without the seen-faces correction
 };
 GraspConfig loadGraspConfig(const std::string& grasp_yaml);  // throws naming file and field

@@ -20,7 +20,7 @@ struct MethodProfile {
   bool constant_search_margin{};     // track.search_margin: constant (paper) | growing
   bool finger_position_pixel_mean{}; // track.finger_position: pixel_mean (paper) | seen_faces
   double epsilon_m{};                // track.epsilon_m: the finger spaces' margin, replaces robot.yaml gripper.max_error_m
-  bool servo_while_moving{};         // servo.mode: while_moving (paper) | stop_and_look
+  std::string servo_law;             // servo.law: while_moving (paper) | stop_and_look (servo_law.h registry)
   Eigen::Vector3d pan_axis_in_base_m = Eigen::Vector3d::Zero();  // camera.pan_axis_in_base_m
   bool home_facing_placement{};      // camera.home: facing_placement (computed) | sim_yaml
   bool elbow_preference{};           // arm.elbow_preference

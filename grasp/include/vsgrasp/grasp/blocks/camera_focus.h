@@ -8,13 +8,17 @@
 #include <optional>
 
 #include "vsgrasp/clouds/camera_mount.h"
-#include "vsgrasp/grasp/grasp_config.h"
 
 namespace vsgrasp {
 
+struct CameraFocusParams {  // grasp.yaml camera.*
+  bool enabled = false;     // camera.focus
+  double deadband_rad = 0;  // camera.deadband_rad
+};
+
 class CameraFocus {
  public:
-  CameraFocus(const PanTiltGeometry& model, const GraspConfig& c);
+  CameraFocus(const PanTiltGeometry& model, const CameraFocusParams& p);
   std::optional<Eigen::Vector2d> step(const Eigen::Vector3d& look_at, const Eigen::Isometry3d& T_base_camera) const;
 
  private:

@@ -25,9 +25,16 @@ struct SequencerDecision {
   std::optional<Eigen::Isometry3d> lift_to;   // command the arm here (the lift)
 };
 
+// grasp.yaml: the timeouts, close.* and lift.*.
+struct SequencerParams {
+  double detection_timeout_s = 0, arrival_timeout_s = 0;
+  double close_time_s = 0;
+  double lift_height_m = 0, lift_success_height_m = 0, lift_hold_s = 0, lift_motion_timeout_s = 0;
+};
+
 class GraspSequencer {
  public:
-  explicit GraspSequencer(const GraspConfig& c);
+  explicit GraspSequencer(const SequencerParams& p);
   void reset();  // Detect, from t = 0
   Phase phase() const { return phase_; }
   double phaseStart_s() const { return phase_start_s_; }
@@ -43,7 +50,7 @@ class GraspSequencer {
   SequencerDecision decide(const RefereeVerdict& v, const Eigen::Isometry3d& commanded_pose, double t_s);
 
  private:
-  GraspConfig c_;
+  SequencerParams c_;
   Phase phase_ = Phase::Detect;
   double phase_start_s_ = 0;
   std::optional<double> lift_rest_s_;

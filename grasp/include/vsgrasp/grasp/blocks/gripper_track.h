@@ -16,16 +16,23 @@
 // stops; without the offset a lost track could only be found again within epsilon
 // of the controller's estimate, which a 40 mm model error alone exceeds. Unseen for
 // more than unseen_before_search_s, the search margin grows (GripperDetector::searchMargin).
-// The paper's switches (GraspConfig): finger_spaces_at_estimate keeps the offset zero (E1/E2
+// The paper's switches (GripperTrackParams, from the method profile): finger_spaces_at_estimate keeps the offset zero (E1/E2
 // at the controller's estimate), constant_search_margin keeps the margin at epsilon.
 #include <Eigen/Geometry>
 #include <string>
 
 #include "vsgrasp/clouds/rgbd_frame.h"
-#include "vsgrasp/grasp/grasp_config.h"
 #include "vsgrasp/perception/gripper_tracker.h"
 
 namespace vsgrasp {
+
+struct GripperTrackParams {
+  double max_uncertainty_m = 0;       // grasp.yaml servo.max_uncertainty_m: confident within this std
+  double unseen_before_search_s = 0;  // grasp.yaml track.unseen_before_search_s
+  bool finger_spaces_at_estimate = false;   // profile track.finger_spaces: at_estimate
+  bool constant_search_margin = false;      // profile track.search_margin: constant
+  bool finger_position_pixel_mean = false;  // profile track.finger_position: pixel_mean
+};
 
 struct TrackInput {
   double t_s = 0;  // task time
@@ -53,9 +60,9 @@ struct TrackOutput {
 
 class GripperTrack {
  public:
-  GripperTrack(const GripperTrackerParams& p, const GripperGeometry& g, const GraspConfig& c);
-  // The detector's parameters with the profile's finger position (GraspConfig::finger_position_pixel_mean).
-  static GripperTrackerParams withFingerPosition(GripperTrackerParams p, const GraspConfig& c);
+  GripperTrack(const GripperTrackerParams& p, const GripperGeometry& g, const GripperTrackParams& c);
+  // The detector's parameters with the profile's finger position (finger_position_pixel_mean).
+  static GripperTrackerParams withFingerPosition(GripperTrackerParams p, const GripperTrackParams& c);
   void reset();  // a new task: nothing tracked, no offset, no debug events given
   // Starts the Kalman filter at the controller's grasp centre (the approach begins).
   void start(const Eigen::Vector3d& grasp_centre, double stamp_s, double t_s);
@@ -67,7 +74,7 @@ class GripperTrack {
  private:
   GripperDetector detector_;
   PointKalmanFilter kalman_;
-  GraspConfig c_;
+  GripperTrackParams c_;
   Eigen::Vector3d centre_;
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();
   double last_seen_s_ = 0;
