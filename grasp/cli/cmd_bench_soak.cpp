@@ -46,6 +46,7 @@ extern "C" std::size_t __sanitizer_get_free_bytes();
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/drivers/arm.h"
+#include "vsgrasp/grasp/block_params.h"
 #include "vsgrasp/grasp/blocks/approach_plan.h"
 #include "vsgrasp/grasp/blocks/camera_focus.h"
 #include "vsgrasp/grasp/blocks/gripper_track.h"
@@ -149,7 +150,7 @@ PoolTask renderPlacement(const BenchSoakOptions& o, std::uint64_t seed, int n, P
   const GraspTaskInputs& in = rig.inputs;
   const Eigen::Vector3d centre_G = graspCentreInGripper(in.robot.gripper);
   const PanTiltGeometry mount = withModelError(in.robot.pan_tilt, in.model_error_m);
-  const CameraFocus focus(mount, in.config);
+  const CameraFocus focus(mount, cameraFocusParams(in.config));
   auto grab = [&] {
     PoolFrame p;
     p.frame = rig.camera->grab();
@@ -169,7 +170,7 @@ PoolTask renderPlacement(const BenchSoakOptions& o, std::uint64_t seed, int n, P
   t.approach = int(pool.frames.size());
   // The plan for the true object (the localiser's estimate is what the task plans from; the
   // soak needs the gripper where the task would bring it, not the localiser's error).
-  ApproachPlan plan(in.config, in.robot.gripper);
+  ApproachPlan plan(approachPlanParams(in.config, makeVisualServo(in.config, true).stopsAlongApproach()), in.robot.gripper);
   const Eigen::Vector3d axis = rig.object_truth + Eigen::Vector3d(0, 0, in.object.height_m / 2);
   plan.plan(axis, in.object);
   rig.arm->commandGripper(in.robot.gripper.max_opening_m);
@@ -253,7 +254,7 @@ SoakFigures soak(const BenchSoakOptions& o, const Pool& pool, const ReferenceDat
   const GraspTaskInputs in = loadGraspTaskInputs(o.config_dir, o.profile, o.object, GraspMethod::VGG, 1);
   const Eigen::Vector3d centre_G = graspCentreInGripper(in.robot.gripper);
   ObjectLocaliser localiser(in.detector, in.position_filter, in.object, db, in.seed);
-  GripperTrack track(in.gripper, in.robot.gripper, in.config);
+  GripperTrack track(in.gripper, in.robot.gripper, gripperTrackParams(in.config));
   getloadavg(fig.load_start, 3);
   const long switches0 = involuntarySwitches();
   fig.start = sampleMemory(0);
