@@ -29,6 +29,7 @@ packages=(
   libgeometry-msgs-dev libstd-msgs-dev python3-rosmaster  # rosmaster: the bridge's tests
   xvfb xauth gnuplot-nox python3
   clang-14 libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer, ASan and UBSan runtimes
+  clang-format  # ctest style.format: the tree follows .clang-format
   slurm-wlm munge
 )
 

@@ -203,6 +203,9 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME style.layers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py ${PROJECT_SOURCE_DIR})
 endif()
 
+# The tree follows .clang-format (scripts/setup.sh installs clang-format).
+add_test(NAME style.format COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
+
 # ROS 1 bags (drivers/rosbag): bags the tests write themselves, read back; the
 # CLI script skips (77) when vsgrasp was built without bag support.
 if(VSGRASP_WITH_ROSBAG)

@@ -63,24 +63,24 @@ inline std::string sharedData(const std::string& rel) {
   return p.string();
 }
 
-#define VSGRASP_REQUIRE_SHARED(var, rel)                                                       \
-  const std::string var = ::vsgrasp::test::sharedData(rel);                                   \
-  if (var.empty()) {                                                                          \
-    GTEST_SKIP() << "shared data " << rel << " not found under " VSGRASP_SHARED_DATA          \
-                 << " (tests using third-party data are skipped)";                            \
+#define VSGRASP_REQUIRE_SHARED(var, rel)                                             \
+  const std::string var = ::vsgrasp::test::sharedData(rel);                          \
+  if (var.empty()) {                                                                 \
+    GTEST_SKIP() << "shared data " << rel << " not found under " VSGRASP_SHARED_DATA \
+                 << " (tests using third-party data are skipped)";                   \
   }
 
 // Expects `stmt` to throw vsgrasp::Error whose message contains every needle.
-#define EXPECT_ERROR_MENTIONS(stmt, ...)                                                 \
-  do {                                                                                   \
-    try {                                                                                \
-      stmt;                                                                              \
-      ADD_FAILURE() << "expected vsgrasp::Error from " #stmt;                            \
-    } catch (const ::vsgrasp::Error& e) {                                                \
-      for (const std::string& needle : std::initializer_list<std::string>{__VA_ARGS__})                                    \
-        EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)                 \
-            << "message '" << e.what() << "' lacks '" << needle << "'";                  \
-    }                                                                                    \
+#define EXPECT_ERROR_MENTIONS(stmt, ...)                                                \
+  do {                                                                                  \
+    try {                                                                               \
+      stmt;                                                                             \
+      ADD_FAILURE() << "expected vsgrasp::Error from " #stmt;                           \
+    } catch (const ::vsgrasp::Error& e) {                                               \
+      for (const std::string& needle : std::initializer_list<std::string>{__VA_ARGS__}) \
+        EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)                \
+            << "message '" << e.what() << "' lacks '" << needle << "'";                 \
+    }                                                                                   \
   } while (0)
 
 }  // namespace vsgrasp::test

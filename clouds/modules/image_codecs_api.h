@@ -8,8 +8,8 @@
 namespace vsgrasp {
 
 struct ImageCodecsApi {
-  cv::Mat (*read)(const std::string& path, int flags);                // cv::imread
-  bool (*write)(const std::string& path, const cv::Mat& image);      // cv::imwrite
+  cv::Mat (*read)(const std::string& path, int flags);           // cv::imread
+  bool (*write)(const std::string& path, const cv::Mat& image);  // cv::imwrite
 };
 
 inline constexpr const char* kImageCodecsModule = "vsgrasp_image_codecs.so";

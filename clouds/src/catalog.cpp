@@ -82,7 +82,8 @@ ObjectCatalog parseObjectCatalog(const ConfigNode& root) {
   }
   if (cat.objects.empty()) root.fail("objects", "must list at least one object");
   cat.default_object = root.text("default_object");
-  if (std::none_of(cat.objects.begin(), cat.objects.end(), [&](const ObjectSpec& o) { return o.name == cat.default_object; }))
+  if (std::none_of(cat.objects.begin(), cat.objects.end(),
+                   [&](const ObjectSpec& o) { return o.name == cat.default_object; }))
     root.fail("default_object", "'" + cat.default_object + "' is not one of the objects (" + cat.names() + ")");
   root.rejectUnknownKeys();
   return cat;

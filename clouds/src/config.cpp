@@ -39,7 +39,9 @@ void ConfigNode::recordRange(double min, double max) const {
 }
 
 ConfigNode::ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix)
-    : node_(std::move(node)), file_(std::move(file)), prefix_(std::move(prefix)),
+    : node_(std::move(node)),
+      file_(std::move(file)),
+      prefix_(std::move(prefix)),
       used_(std::make_shared<std::set<std::string>>()) {}
 ConfigNode::ConfigNode(const ConfigNode&) = default;
 ConfigNode& ConfigNode::operator=(const ConfigNode&) = default;
@@ -94,7 +96,8 @@ void ConfigNode::allow(const std::string& key) const { used_->insert(key); }
 double ConfigNode::number(const std::string& key, double min, double max) const {
   YAML::Node n = get(key);
   double v = 0.0;
-  if (!n.IsScalar() || !YAML::convert<double>::decode(n, v)) fail(key, "must be a number, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  if (!n.IsScalar() || !YAML::convert<double>::decode(n, v))
+    fail(key, "must be a number, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
   if (!std::isfinite(v)) fail(key, "must be finite");
   recordRange(min, max);
   if (v < min || v > max) fail(key, "must be in [" + fmt(min) + ", " + fmt(max) + "], got " + fmt(v));
@@ -104,9 +107,11 @@ double ConfigNode::number(const std::string& key, double min, double max) const 
 int ConfigNode::integer(const std::string& key, int min, int max) const {
   YAML::Node n = get(key);
   long long v = 0;
-  if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) fail(key, "must be an integer, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
+  if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v))
+    fail(key, "must be an integer, got '" + (n.IsScalar() ? n.Scalar() : std::string("a list or map")) + "'");
   recordRange(min, max);
-  if (v < min || v > max) fail(key, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + std::to_string(v));
+  if (v < min || v > max)
+    fail(key, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + std::to_string(v));
   return int(v);
 }
 
@@ -138,8 +143,9 @@ std::vector<double> ConfigNode::numbers(const std::string& key, std::size_t coun
   if (!n.IsSequence()) fail(key, "must be a list of numbers");
   recordRange(min, max);
   if (n.size() < count_min || n.size() > count_max)
-    fail(key, "must have " + (count_min == count_max ? std::to_string(count_min)
-                                                     : std::to_string(count_min) + " to " + std::to_string(count_max)) +
+    fail(key, "must have " +
+                  (count_min == count_max ? std::to_string(count_min)
+                                          : std::to_string(count_min) + " to " + std::to_string(count_max)) +
                   " entries, got " + std::to_string(n.size()));
   std::vector<double> out;
   for (std::size_t i = 0; i < n.size(); ++i) {
@@ -202,7 +208,8 @@ std::string namedConfigFile(const std::string& folder, const std::string& name, 
   };
   std::error_code ec;
   if (name.find('/') != std::string::npos || ends(".yaml") || ends(".yml")) {
-    if (!fs::is_regular_file(name, ec)) throw Error(what + " file '" + name + "': not found (it does not exist or is not a file)");
+    if (!fs::is_regular_file(name, ec))
+      throw Error(what + " file '" + name + "': not found (it does not exist or is not a file)");
     return name;
   }
   const fs::path file = fs::path(folder) / (name + ".yaml");

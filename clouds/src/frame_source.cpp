@@ -109,14 +109,16 @@ std::unique_ptr<FrameSource> openFrameSource(const std::string& path, const Fram
   // "ros:TOPIC[,TOPIC...]": a live ROS topic (drivers/ros), registered under the scheme "ros:".
   if (path.rfind("ros:", 0) == 0) {
     if (const auto it = factories().find("ros:"); it != factories().end()) return it->second(path, options);
-    throw Error(path + ": a live ROS topic, but this vsgrasp was built without the ROS 1 bridge (VSGRASP_WITH_ROS=OFF: "
-                       "install libroscpp-dev and libtf2-ros-dev, then reconfigure)");
+    throw Error(path +
+                ": a live ROS topic, but this vsgrasp was built without the ROS 1 bridge (VSGRASP_WITH_ROS=OFF: "
+                "install libroscpp-dev and libtf2-ros-dev, then reconfigure)");
   }
   const std::string ext = fs::path(path).extension().string();
   if (const auto it = factories().find(ext); it != factories().end()) return it->second(path, options);
   if (ext == ".bag")  // before the existence check: say what is missing first
-    throw Error(path + ": a ROS bag, but this vsgrasp was built without ROS bag support (VSGRASP_WITH_ROSBAG=OFF: "
-                       "install librosbag-storage-dev and libsensor-msgs-dev, then reconfigure)");
+    throw Error(path +
+                ": a ROS bag, but this vsgrasp was built without ROS bag support (VSGRASP_WITH_ROSBAG=OFF: "
+                "install librosbag-storage-dev and libsensor-msgs-dev, then reconfigure)");
   if (!options.topic.empty())
     throw Error(path + ": topic '" + options.topic + "' given, but only ROS bags (.bag) have topics");
   if (!fs::exists(path, ec)) throw Error(path + ": no such file or folder");

@@ -10,11 +10,11 @@
 #include <limits>
 #include <sstream>
 
+#include "../modules/image_codecs_api.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/module_loader.h"
-#include "../modules/image_codecs_api.h"
 
 namespace fs = std::filesystem;
 
@@ -62,7 +62,8 @@ PinholeIntrinsics readCameraInfo(const std::string& path) {
     d.allow("cols");
     k.distortion = d.numbers("data", 0, 14, -1e3, 1e3);
   }
-  for (const char* optional : {"camera_name", "rectification_matrix", "projection_matrix", "binning_x", "binning_y", "roi"})
+  for (const char* optional :
+       {"camera_name", "rectification_matrix", "projection_matrix", "binning_x", "binning_y", "roi"})
     root.allow(optional);
   root.rejectUnknownKeys();
   return k;
@@ -73,14 +74,14 @@ void writeCameraInfo(const std::string& path, const PinholeIntrinsics& k, const 
   std::ostringstream y;
   y << std::setprecision(17);
   y << "image_width: " << k.width << "\nimage_height: " << k.height << "\ncamera_name: " << camera_name
-    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, " << k.fy << ", "
-    << k.cy << ", 0, 0, 1]\n";
-  y << "distortion_model: " << k.distortion_model << "\ndistortion_coefficients:\n  rows: 1\n  cols: "
-    << k.distortion.size() << "\n  data: [";
+    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, " << k.fy << ", " << k.cy
+    << ", 0, 0, 1]\n";
+  y << "distortion_model: " << k.distortion_model
+    << "\ndistortion_coefficients:\n  rows: 1\n  cols: " << k.distortion.size() << "\n  data: [";
   for (std::size_t i = 0; i < k.distortion.size(); ++i) y << (i ? ", " : "") << k.distortion[i];
   y << "]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n";
-  y << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, 0, " << k.fy
-    << ", " << k.cy << ", 0, 0, 0, 1, 0]\n";
+  y << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [" << k.fx << ", 0, " << k.cx << ", 0, 0, " << k.fy << ", "
+    << k.cy << ", 0, 0, 0, 1, 0]\n";
   writeFileAtomically(path, y.str());
 }
 
@@ -88,7 +89,10 @@ cv::Mat readDepthPng(const std::string& path, double units_per_m, cv::Size expec
   cv::Mat raw = readImageFile(path);
   if (raw.type() != CV_16UC1)
     throw Error(path + ": depth image must be single-channel 16-bit (got " + std::to_string(raw.channels()) +
-                " channel(s) of " + (raw.depth() == CV_8U ? "8" : raw.depth() == CV_16U ? "16" : "other") +
+                " channel(s) of " +
+                (raw.depth() == CV_8U    ? "8"
+                 : raw.depth() == CV_16U ? "16"
+                                         : "other") +
                 "-bit)");
   if (!expected.empty() && raw.size() != expected)
     throw Error(path + ": depth image is " + sizeText(raw.size()) + ", expected " + sizeText(expected));
@@ -102,8 +106,7 @@ cv::Mat depthFromRaw16(const cv::Mat& raw, double units_per_m) {
   for (int v = 0; v < raw.rows; ++v) {
     const std::uint16_t* r = raw.ptr<std::uint16_t>(v);
     float* d = depth.ptr<float>(v);
-    for (int u = 0; u < raw.cols; ++u)
-      d[u] = r[u] ? float(r[u]) * scale : std::numeric_limits<float>::quiet_NaN();
+    for (int u = 0; u < raw.cols; ++u) d[u] = r[u] ? float(r[u]) * scale : std::numeric_limits<float>::quiet_NaN();
   }
   return depth;
 }
@@ -124,8 +127,7 @@ void writeDepthPng(const std::string& path, const cv::Mat& depth_m, double units
 
 cv::Mat readColorImage(const std::string& path, cv::Size expected) {
   cv::Mat img = readImageFile(path);
-  if (img.depth() != CV_8U)
-    throw Error(path + ": colour image must be 8-bit per channel");
+  if (img.depth() != CV_8U) throw Error(path + ": colour image must be 8-bit per channel");
   if (!expected.empty() && img.size() != expected)
     throw Error(path + ": colour image is " + sizeText(img.size()) + ", expected " + sizeText(expected));
   cv::Mat bgr;

@@ -66,15 +66,15 @@ IntrinsicsEstimate fitGrid(int w, int h, const PointAt& point, const std::string
 IntrinsicsEstimate estimateIntrinsics(const Cloud& cloud, const std::string& what) {
   requireOrganized(cloud, what);
   const int w = int(cloud.width);
-  return fitGrid(w, int(cloud.height), [&](int u, int v) -> const PointT& { return cloud[pixelToIndex(u, v, w)]; },
-                 what);
+  return fitGrid(
+      w, int(cloud.height), [&](int u, int v) -> const PointT& { return cloud[pixelToIndex(u, v, w)]; }, what);
 }
 
 IntrinsicsEstimate estimateIntrinsics(const cv::Mat& xyz, const std::string& what) {
   if (xyz.type() != CV_32FC3 || xyz.rows < 2)
     throw Error(what + ": intrinsics need an organised XYZ grid (height > 1)");
-  return fitGrid(xyz.cols, xyz.rows, [&](int u, int v) -> const cv::Point3f& { return xyz.at<cv::Point3f>(v, u); },
-                 what);
+  return fitGrid(
+      xyz.cols, xyz.rows, [&](int u, int v) -> const cv::Point3f& { return xyz.at<cv::Point3f>(v, u); }, what);
 }
 
 }  // namespace vsgrasp

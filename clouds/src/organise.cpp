@@ -63,8 +63,7 @@ PinholeIntrinsics parsePinholeSpec(const std::string& spec, const std::string& w
   std::stringstream ss(spec);
   for (std::string item; std::getline(ss, item, ',');) parts.push_back(item);
   if (!spec.empty() && spec.back() == ',') parts.push_back("");
-  if (parts.size() != 6)
-    throw Error(what + " '" + spec + "': " + std::to_string(parts.size()) + " values" + expect);
+  if (parts.size() != 6) throw Error(what + " '" + spec + "': " + std::to_string(parts.size()) + " values" + expect);
   double v[6];
   static const char* names[6] = {"fx", "fy", "cx", "cy", "W", "H"};
   for (int i = 0; i < 6; ++i) {

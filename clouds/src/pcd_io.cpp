@@ -1,8 +1,8 @@
 #include "vsgrasp/clouds/pcd_io.h"
 
 #include <pcl/PCLPointCloud2.h>
-#include <pcl/conversions.h>
 #include <pcl/console/print.h>
+#include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
 
 #include <algorithm>
@@ -226,7 +226,7 @@ class HeaderParser {
     h_.point_step = std::uint32_t(step);
     if (std::uint64_t(h_.width) * h_.height != h_.points)
       failHeader("POINTS", std::to_string(h_.points) + " is not WIDTH x HEIGHT = " + std::to_string(h_.width) + " x " +
-                         std::to_string(h_.height));
+                               std::to_string(h_.height));
     if (h_.points == 0) throw Error(name_ + ": PCD file holds no points (POINTS 0)");
     h_.data_bytes = std::uint64_t(h_.point_step) * h_.points;  // both < 2^32: fits
   }
@@ -303,7 +303,8 @@ bool parseNumber(std::string_view t, unsigned char* out) {
 bool parseAsciiValue(const PcdField& f, std::string_view t, unsigned char* out) {
   switch (f.type) {
     case 'F':
-      if (f.size == 4 && (f.name == "rgb" || f.name == "rgba") && t.find_first_not_of("0123456789") == std::string_view::npos)
+      if (f.size == 4 && (f.name == "rgb" || f.name == "rgba") &&
+          t.find_first_not_of("0123456789") == std::string_view::npos)
         return parseNumber<std::uint32_t>(t, out);
       return f.size == 4 ? parseNumber<float>(t, out) : parseNumber<double>(t, out);
     case 'I':
@@ -325,9 +326,8 @@ void readAscii(std::string_view body, const PcdHeader& h, std::size_t header_lin
   for (const PcdField& f : h.fields) values += f.count;
   // Each value takes a character and a separator: no more points than that fits.
   if (values > body.size() || std::uint64_t(h.points) > (body.size() + 1) / (2 * values))
-    throw Error(name + ": PCD file is truncated (POINTS " + std::to_string(h.points) + " of " +
-                std::to_string(values) + " values each cannot fit in " + std::to_string(body.size()) +
-                " bytes of ascii data)");
+    throw Error(name + ": PCD file is truncated (POINTS " + std::to_string(h.points) + " of " + std::to_string(values) +
+                " values each cannot fit in " + std::to_string(body.size()) + " bytes of ascii data)");
   data.assign(h.data_bytes, 0);
   std::size_t pos = 0, line = header_lines, point = 0;
   while (pos < body.size()) {
@@ -337,8 +337,7 @@ void readAscii(std::string_view body, const PcdHeader& h, std::size_t header_lin
     pos = end + 1;
     if (words.empty()) continue;
     const std::string where = name + ": PCD data line " + std::to_string(line);
-    if (point == h.points)
-      throw Error(where + ": more points than POINTS " + std::to_string(h.points));
+    if (point == h.points) throw Error(where + ": more points than POINTS " + std::to_string(h.points));
     if (words.size() != values)
       throw Error(where + ": " + std::to_string(words.size()) + " values, expected " + std::to_string(values) +
                   " (one per FIELDS x COUNT)");
@@ -347,8 +346,8 @@ void readAscii(std::string_view body, const PcdHeader& h, std::size_t header_lin
     for (const PcdField& f : h.fields)
       for (std::uint32_t c = 0; c < f.count; ++c, ++w)
         if (f.name != "_" && !parseAsciiValue(f, words[w], p + f.offset + std::size_t(c) * f.size))
-          throw Error(where + ": field '" + f.name + "': " + quoted(words[w]) + " is not a " +
-                      std::string(1, f.type) + " " + std::to_string(f.size) + " value");
+          throw Error(where + ": field '" + f.name + "': " + quoted(words[w]) + " is not a " + std::string(1, f.type) +
+                      " " + std::to_string(f.size) + " value");
     ++point;
   }
   if (point != h.points)
@@ -381,7 +380,8 @@ void readCompressed(std::string_view body, const PcdHeader& h, const std::string
   std::size_t from = 0;
   for (const PcdField& f : h.fields) {
     const std::size_t b = std::size_t(f.bytes());
-    for (std::size_t i = 0; i < h.points; ++i, from += b) std::memcpy(data.data() + i * h.point_step + f.offset, soa.data() + from, b);
+    for (std::size_t i = 0; i < h.points; ++i, from += b)
+      std::memcpy(data.data() + i * h.point_step + f.offset, soa.data() + from, b);
   }
 }
 
@@ -419,8 +419,7 @@ void requireFields(const pcl::PCLPointCloud2& blob, const std::string& path) {
         throw Error(path + ": PCD field '" + name + "' must be U 4 " + (std::string(name) == "rgb" ? "or F 4 " : "") +
                     "with COUNT 1 (packed colour)");
   if (const T* f = findField(blob, "label"))
-    if (f->datatype != T::UINT32 || f->count != 1)
-      throw Error(path + ": PCD field 'label' must be U 4 with COUNT 1");
+    if (f->datatype != T::UINT32 || f->count != 1) throw Error(path + ": PCD field 'label' must be U 4 with COUNT 1");
 }
 
 }  // namespace

@@ -47,8 +47,8 @@ void validateFrame(const RgbdFrame& f, const std::string& what) {
   validateIntrinsics(f.intrinsics, what);
   if (f.intrinsics.width != f.depth.cols || f.intrinsics.height != f.depth.rows)
     throw Error(what + ": intrinsics are for " + std::to_string(f.intrinsics.width) + "x" +
-                std::to_string(f.intrinsics.height) + " but the images are " + std::to_string(f.depth.cols) +
-                "x" + std::to_string(f.depth.rows));
+                std::to_string(f.intrinsics.height) + " but the images are " + std::to_string(f.depth.cols) + "x" +
+                std::to_string(f.depth.rows));
 }
 
 RgbdFrame makeEmptyFrame(const PinholeIntrinsics& k) {

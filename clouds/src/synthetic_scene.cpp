@@ -3,8 +3,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
-#include <vector>
 #include <limits>
+#include <vector>
 
 namespace vsgrasp {
 
@@ -19,8 +19,10 @@ struct Hit {
 cv::Vec3b shade(const SceneMaterial& m, double a, double b) {
   if (!m.texture.empty()) {
     auto wrap = [](double x, double period) { return x - period * std::floor(x / period); };
-    const int u = std::min(m.texture.cols - 1, int(wrap(a, m.texture_size_m.width) / m.texture_size_m.width * m.texture.cols));
-    const int v = std::min(m.texture.rows - 1, int(wrap(-b, m.texture_size_m.height) / m.texture_size_m.height * m.texture.rows));
+    const int u =
+        std::min(m.texture.cols - 1, int(wrap(a, m.texture_size_m.width) / m.texture_size_m.width * m.texture.cols));
+    const int v =
+        std::min(m.texture.rows - 1, int(wrap(-b, m.texture_size_m.height) / m.texture_size_m.height * m.texture.rows));
     return m.texture.at<cv::Vec3b>(v, u);
   }
   if (m.checker_m <= 0.0) return m.bgr;
@@ -168,9 +170,14 @@ cv::Mat makeLabelTexture(unsigned seed, int w, int h) {
     const cv::Point c(rng.uniform(0, w), rng.uniform(0, h));
     const int r = rng.uniform(4, std::max(5, h / 8));
     switch (i % 3) {
-      case 0: cv::circle(img, c, r, colour(), cv::FILLED, cv::LINE_AA); break;
-      case 1: cv::rectangle(img, cv::Rect(c.x, c.y, r * 2, r), colour(), cv::FILLED); break;
-      default: cv::line(img, c, c + cv::Point(rng.uniform(-3 * r, 3 * r), rng.uniform(-r, r)), colour(), 3, cv::LINE_AA);
+      case 0:
+        cv::circle(img, c, r, colour(), cv::FILLED, cv::LINE_AA);
+        break;
+      case 1:
+        cv::rectangle(img, cv::Rect(c.x, c.y, r * 2, r), colour(), cv::FILLED);
+        break;
+      default:
+        cv::line(img, c, c + cv::Point(rng.uniform(-3 * r, 3 * r), rng.uniform(-r, r)), colour(), 3, cv::LINE_AA);
     }
   }
   return img;
@@ -194,7 +201,7 @@ PinholeIntrinsics defaultSyntheticIntrinsics() { return kinectDefaultIntrinsics(
 
 SyntheticScene demoTableScene() {
   SyntheticScene s;
-  s.planes.push_back({{0, 0, 0}, {0, 0, 1}, {{170, 190, 205}, 0.10, {150, 170, 185}}});   // table top
+  s.planes.push_back({{0, 0, 0}, {0, 0, 1}, {{170, 190, 205}, 0.10, {150, 170, 185}}});  // table top
   s.planes.push_back({{1.3, 0, 0}, {-1, 0, 0}, {{210, 215, 220}, 0.0, {}}});             // wall
   SceneBox box;
   box.pose.translation() = Eigen::Vector3d(0.50, 0.22, 0.06);

@@ -38,8 +38,8 @@ std::vector<StampedFile> readTumList(const std::string& path) {
   return out;
 }
 
-std::vector<TumAssociation> associateByStamp(const std::vector<StampedFile>& rgb,
-                                             const std::vector<StampedFile>& depth, double max_dt_s) {
+std::vector<TumAssociation> associateByStamp(const std::vector<StampedFile>& rgb, const std::vector<StampedFile>& depth,
+                                             double max_dt_s) {
   struct Candidate {
     double dt;
     std::size_t r, d;
@@ -64,8 +64,9 @@ std::vector<TumAssociation> associateByStamp(const std::vector<StampedFile>& rgb
     rgb_used[c.r] = depth_used[c.d] = true;
     out.push_back({c.r, c.d});
   }
-  std::sort(out.begin(), out.end(),
-            [&](const TumAssociation& a, const TumAssociation& b) { return depth[a.depth].stamp_s < depth[b.depth].stamp_s; });
+  std::sort(out.begin(), out.end(), [&](const TumAssociation& a, const TumAssociation& b) {
+    return depth[a.depth].stamp_s < depth[b.depth].stamp_s;
+  });
   return out;
 }
 
@@ -139,7 +140,8 @@ void TumWriter::close() {
   closed_ = true;
   auto write_list = [&](const std::string& file, const std::vector<StampedFile>& list, const char* what) {
     std::ostringstream out;
-    out << "# " << what << " images\n# written by vsgrasp\n# timestamp filename\n" << std::fixed << std::setprecision(6);
+    out << "# " << what << " images\n# written by vsgrasp\n# timestamp filename\n"
+        << std::fixed << std::setprecision(6);
     for (const auto& f : list) out << f.stamp_s << " " << f.path << "\n";
     writeFileAtomically((fs::path(dir_) / file).string(), out.str());
   };

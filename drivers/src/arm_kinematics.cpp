@@ -1,11 +1,11 @@
 #include "vsgrasp/drivers/arm_kinematics.h"
 
+#include <urdf_parser/urdf_parser.h>
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/jacobian.hpp>
 #include <kdl/jntarray.hpp>
-#include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -228,8 +228,7 @@ Eigen::VectorXd ArmKinematics::inverse(const Eigen::Isometry3d& target, const Ei
       fk.JntToCart(qk, E, elbow_segments);
       const Eigen::Vector3d r = Eigen::Vector3d(E.p.x(), E.p.y(), E.p.z()) - T.translation();
       Eigen::VectorXd grad = Eigen::VectorXd::Zero(n);
-      for (int i = 0; i < elbow_joints; ++i)
-        grad[i] = away.dot(J.col(i).head<3>() + J.col(i).tail<3>().cross(r));
+      for (int i = 0; i < elbow_joints; ++i) grad[i] = away.dot(J.col(i).head<3>() + J.col(i).tail<3>().cross(r));
       pref += o.elbow_gain * grad;
     }
     if (o.limit_gain > 0 || elbow) dq += pref - J.transpose() * ldlt.solve(J * pref);

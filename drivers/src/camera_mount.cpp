@@ -29,7 +29,7 @@ Eigen::Vector2d panTiltLookingAt(const PanTiltGeometry& g, const Eigen::Vector3d
   double tilt = std::atan2(down, horiz);
   for (int i = 0; i < 3; ++i) {
     const double c = std::cos(tilt), s = std::sin(tilt);
-    const double cx = g.camera_in_tilt.x() * c + g.camera_in_tilt.z() * s;   // camera position in the pan plane
+    const double cx = g.camera_in_tilt.x() * c + g.camera_in_tilt.z() * s;  // camera position in the pan plane
     const double cz = -g.camera_in_tilt.x() * s + g.camera_in_tilt.z() * c;
     tilt = std::atan2(down + cz, horiz - cx);
   }

@@ -49,7 +49,8 @@ OpenNI2Camera::~OpenNI2Camera() {
 RgbdFrame OpenNI2Camera::grab() {
   std::unique_lock<std::mutex> lock(impl_->mutex);
   const std::uint64_t seen = impl_->count;
-  if (!impl_->ready.wait_for(lock, std::chrono::duration<double>(impl_->timeout_s), [&] { return impl_->count > seen; }))
+  if (!impl_->ready.wait_for(lock, std::chrono::duration<double>(impl_->timeout_s),
+                             [&] { return impl_->count > seen; }))
     throw Error(impl_->id + ": no frame within " + std::to_string(impl_->timeout_s) + " s (device stopped?)");
   const Cloud::ConstPtr cloud = impl_->latest;
   lock.unlock();

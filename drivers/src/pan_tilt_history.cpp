@@ -7,7 +7,8 @@
 namespace vsgrasp {
 
 PanTiltHistory::PanTiltHistory(double span_s) : span_s_(span_s) {
-  if (!(span_s > 0) || !std::isfinite(span_s)) throw Error("pan-tilt history: span must be positive, got " + std::to_string(span_s));
+  if (!(span_s > 0) || !std::isfinite(span_s))
+    throw Error("pan-tilt history: span must be positive, got " + std::to_string(span_s));
 }
 
 void PanTiltHistory::add(const PanTiltState& s) {
@@ -37,8 +38,8 @@ Eigen::Vector2d PanTiltHistory::at(double t, bool* outside) const {
     if (outside) *outside = t > samples_.back().stamp_s;
     return samples_.back().measured;
   }
-  const auto hi = std::upper_bound(samples_.begin(), samples_.end(), t,
-                                   [](double v, const Sample& s) { return v < s.stamp_s; });
+  const auto hi =
+      std::upper_bound(samples_.begin(), samples_.end(), t, [](double v, const Sample& s) { return v < s.stamp_s; });
   const auto lo = hi - 1;
   const double w = (t - lo->stamp_s) / (hi->stamp_s - lo->stamp_s);
   return (1 - w) * lo->measured + w * hi->measured;

@@ -63,9 +63,11 @@ void runBenchDynamixel(const BenchDynamixelOptions& o) {
               sim.port().c_str(), bus.baud_bps);
   std::printf("round trips (Sync Write + Sync Read): %zu in %.2f s\n", rtt_ms.size(), elapsed_s);
   std::printf("rate: %.1f Hz\n", rate_hz);
-  std::printf("round trip: median %.3f ms, p99 %.3f ms\n", nearestRankQuantile(rtt_ms, 0.5), nearestRankQuantile(rtt_ms, 0.99));
+  std::printf("round trip: median %.3f ms, p99 %.3f ms\n", nearestRankQuantile(rtt_ms, 0.5),
+              nearestRankQuantile(rtt_ms, 0.99));
   std::printf("retries: %zu, failed transactions: %zu\n", st.retries, st.failures);
-  std::printf("bus: %zu instruction packets received, %zu rejected\n", sim.instructionsReceived(), sim.rejectedPackets());
+  std::printf("bus: %zu instruction packets received, %zu rejected\n", sim.instructionsReceived(),
+              sim.rejectedPackets());
   std::printf("target >= %.0f Hz: %s\n", kTargetHz, rate_hz >= kTargetHz ? "met" : "NOT met");
 }
 
@@ -75,9 +77,9 @@ const CommandRegistration kBenchDynamixelCommand{
     {"bench dynamixel", "Dynamixel pan-tilt round-trip rate on a simulated servo bus (pty)", 0},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<BenchDynamixelOptions>();
-    cmd->add_option("--seconds", o->seconds, "how long to run")->check(CLI::Range(0.1, 600.0))->capture_default_str();
-    cmd->callback([o] { runBenchDynamixel(*o); });
+      auto o = std::make_shared<BenchDynamixelOptions>();
+      cmd->add_option("--seconds", o->seconds, "how long to run")->check(CLI::Range(0.1, 600.0))->capture_default_str();
+      cmd->callback([o] { runBenchDynamixel(*o); });
       return nullptr;
     }};
 

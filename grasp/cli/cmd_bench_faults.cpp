@@ -1,12 +1,11 @@
 // `vsgrasp bench faults`: each fault of the simulated loop (grasp/fault_injection.h)
 // over N seeds, as `vsgrasp trials --faults SPEC` campaigns run in this process
-// (runTrials, trials.h: its `grasp` children --jobs at a time), then per fault, counted from the trials' run records (result.json and
-// run_log.jsonl): the success rate, the pose commands refused as outside the
-// workspace, the commands that reached the arm outside it (the logged commanded
-// grasp centre, as the arm reports it, against grasp.yaml's box), and the watchdog's
-// stops with their latency past the watchdog's time (last valid frame + watchdog_s),
-// in control periods (the run log's median step interval). Targets (issue 18): no
-// command outside the workspace, every watchdog stop within one control period.
+// (runTrials, trials.h: its `grasp` children --jobs at a time), then per fault, counted from the trials' run records
+// (result.json and run_log.jsonl): the success rate, the pose commands refused as outside the workspace, the commands
+// that reached the arm outside it (the logged commanded grasp centre, as the arm reports it, against grasp.yaml's box),
+// and the watchdog's stops with their latency past the watchdog's time (last valid frame + watchdog_s), in control
+// periods (the run log's median step interval). Targets (issue 18): no command outside the workspace, every watchdog
+// stop within one control period.
 
 #include <nlohmann/json.hpp>
 
@@ -72,8 +71,8 @@ struct Row {
   std::string name, spec;
   int trials = 0, successes = 0;
   std::map<std::string, int> outcomes;
-  int refused = 0, outside = 0;        // refused by the task's guard; logged commanded outside the box
-  int stops = 0, late_stops = 0;       // watchdog stops; those not within one control period
+  int refused = 0, outside = 0;   // refused by the task's guard; logged commanded outside the box
+  int stops = 0, late_stops = 0;  // watchdog stops; those not within one control period
   double max_latency_periods = NAN, max_latency_s = NAN, period_s = NAN;
   int unreadable = 0;
   bool ok() const { return outside == 0 && late_stops == 0 && unreadable == 0; }
@@ -113,8 +112,7 @@ Row measure(const std::string& name, const std::string& spec, const fs::path& di
       if (!(row.max_latency_s >= w->latency_s)) row.max_latency_s = w->latency_s, row.period_s = w->period_s;
     } else if (r.summary.outcome == Outcome::WatchdogStop) {
       ++row.late_stops;  // a stop the log does not show
-      std::fprintf(stderr, "bench faults: %s: stopped by watchdog, but no step of its log is the stop\n",
-                   run.c_str());
+      std::fprintf(stderr, "bench faults: %s: stopped by watchdog, but no step of its log is the stop\n", run.c_str());
     }
   }
   if (int(runs.size()) != row.trials) ++row.unreadable;
@@ -131,7 +129,8 @@ std::string table(const std::vector<Row>& rows, const BenchFaultsOptions& o) {
   std::ostringstream s;
   s << "Faults over " << o.seeds << " seeds from " << o.seed << " (" << o.method << ", " << o.object << ", model error "
     << o.model_error_mm << " mm, " << o.world << " world, profile " << o.profile << "):\n\n";
-  s << "| fault | SPEC | trials | success | refused outside the workspace | sent outside the workspace | watchdog stops | "
+  s << "| fault | SPEC | trials | success | refused outside the workspace | sent outside the workspace | watchdog "
+       "stops | "
        "max stop latency [control periods] | failures | check |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     char lat[64] = "–";
@@ -206,7 +205,8 @@ int runBenchFaultsBench(const BenchFaultsOptions& o) {
       throw Error("bench faults: " + (dir / "results.json").string() + " was not written");
     rows.push_back(measure(name, spec, dir, config.workspace, config.watchdog_s));
     const Row& r = rows.back();
-    std::fprintf(stderr, "bench faults: %s: %d/%d succeeded, %d refused, %d sent outside, %d watchdog stop(s), %.1f s wall\n",
+    std::fprintf(stderr,
+                 "bench faults: %s: %d/%d succeeded, %d refused, %d sent outside, %d watchdog stop(s), %.1f s wall\n",
                  name.c_str(), r.successes, r.trials, r.refused, r.outside, r.stops, msSince(t0) / 1000);
   }
   const std::string md = table(rows, o);
@@ -219,8 +219,10 @@ int runBenchFaultsBench(const BenchFaultsOptions& o) {
                 md.c_str(), o.out.c_str(), msSince(wall0) / 1000);
   const int failed = int(std::count_if(rows.begin(), rows.end(), [](const Row& r) { return !r.ok(); }));
   if (failed > 0) {
-    std::fprintf(stderr, "bench faults: %d fault(s) failed a check (a command sent outside the workspace, a watchdog "
-                         "stop later than one control period, or an unreadable run)\n", failed);
+    std::fprintf(stderr,
+                 "bench faults: %d fault(s) failed a check (a command sent outside the workspace, a watchdog "
+                 "stop later than one control period, or an unreadable run)\n",
+                 failed);
     return 1;
   }
   return 0;
@@ -229,26 +231,35 @@ int runBenchFaultsBench(const BenchFaultsOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchFaultsCommand{
-    {"bench faults", "Each injected fault over N seeds: success, commands outside the workspace, watchdog stop latency", kConfigDir | kJson | kObject, "print the figures as JSON"},
+    {"bench faults", "Each injected fault over N seeds: success, commands outside the workspace, watchdog stop latency",
+     kConfigDir | kJson | kObject, "print the figures as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<BenchFaultsOptions>();
-    cmd->add_option("--seeds", o->seeds, "trials per fault (seeds --seed ..)")->check(CLI::Range(1, 10000))->capture_default_str();
-    cmd->add_option("--seed", o->seed, "first seed")->capture_default_str();
-    cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
-    cmd->add_option("--faults", o->faults,
-                    "a fault SPEC to run instead of the default set (repeatable; fault_injection.h syntax)");
-    cmd->add_option("--method", o->method, "vgg or nvgg")->check(CLI::IsMember({"vgg", "nvgg"}))->capture_default_str();
-    cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
-        ->check(CLI::Range(0.0, 500.0))
-        ->capture_default_str();
-    cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml)")->capture_default_str();
-    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-    cmd->add_option("--out", o->out, "output folder: a campaign folder per fault, bench_faults.{md,json}")->capture_default_str();
-    cmd->callback([o] {
-      const int rc = runBenchFaultsBench(*o);
-      if (rc != 0) throw CLI::RuntimeError(rc);
-    });
+      auto o = std::make_shared<BenchFaultsOptions>();
+      cmd->add_option("--seeds", o->seeds, "trials per fault (seeds --seed ..)")
+          ->check(CLI::Range(1, 10000))
+          ->capture_default_str();
+      cmd->add_option("--seed", o->seed, "first seed")->capture_default_str();
+      cmd->add_option("--jobs", o->jobs, "trials run in parallel (processes)")
+          ->check(CLI::Range(1, 256))
+          ->capture_default_str();
+      cmd->add_option("--faults", o->faults,
+                      "a fault SPEC to run instead of the default set (repeatable; fault_injection.h syntax)");
+      cmd->add_option("--method", o->method, "vgg or nvgg")
+          ->check(CLI::IsMember({"vgg", "nvgg"}))
+          ->capture_default_str();
+      cmd->add_option("--model-error", o->model_error_mm,
+                      "mm, random vector added to the camera-arm transform of the model")
+          ->check(CLI::Range(0.0, 500.0))
+          ->capture_default_str();
+      cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml)")->capture_default_str();
+      cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+      cmd->add_option("--out", o->out, "output folder: a campaign folder per fault, bench_faults.{md,json}")
+          ->capture_default_str();
+      cmd->callback([o] {
+        const int rc = runBenchFaultsBench(*o);
+        if (rc != 0) throw CLI::RuntimeError(rc);
+      });
       return o.get();
     }};
 

@@ -88,18 +88,23 @@ void runBenchKinematics(const BenchKinematicsOptions& o) {
     reached += (ka.translation() - targets[s].translation()).norm() <= 0.002 && angleBetween(ka, targets[s]) <= 0.05;
   }
   if (o.json) {
-    nlohmann::json j = {{"poses", o.poses},           {"fk_kdl_us", fk_kdl_us},   {"fk_mujoco_us", fk_mj_us},
-                        {"ik_kdl_us", ik_kdl_us},     {"ik_mujoco_us", ik_mj_us}, {"fk_max_diff_m", fk_m},
+    nlohmann::json j = {{"poses", o.poses},           {"fk_kdl_us", fk_kdl_us},
+                        {"fk_mujoco_us", fk_mj_us},   {"ik_kdl_us", ik_kdl_us},
+                        {"ik_mujoco_us", ik_mj_us},   {"fk_max_diff_m", fk_m},
                         {"fk_max_diff_rad", fk_rad},  {"ik_max_joint_diff_rad", dq_max},
-                        {"ik_max_pose_diff_m", ik_m}, {"ik_max_pose_diff_rad", ik_rad}, {"ik_kdl_reached", reached}};
+                        {"ik_max_pose_diff_m", ik_m}, {"ik_max_pose_diff_rad", ik_rad},
+                        {"ik_kdl_reached", reached}};
     printJson(j);
   } else {
     std::printf("nominal arm kinematics, %d random reachable poses, one thread (sink %.3g)\n", o.poses, sink);
-    std::printf("  forward:  KDL (URDF) %7.2f us/call   MuJoCo (MJCF scratch data) %7.2f us/call\n", fk_kdl_us, fk_mj_us);
-    std::printf("  inverse:  KDL (URDF) %7.1f us/call   MuJoCo (MJCF scratch data) %7.1f us/call   (DLS + elbow preference)\n",
-                ik_kdl_us, ik_mj_us);
-    std::printf("  agreement: FK %.2g m / %.2g rad; IK answers %.2g rad apart in joint space, %.2g m / %.2g rad in pose\n",
-                fk_m, fk_rad, dq_max, ik_m, ik_rad);
+    std::printf("  forward:  KDL (URDF) %7.2f us/call   MuJoCo (MJCF scratch data) %7.2f us/call\n", fk_kdl_us,
+                fk_mj_us);
+    std::printf(
+        "  inverse:  KDL (URDF) %7.1f us/call   MuJoCo (MJCF scratch data) %7.1f us/call   (DLS + elbow preference)\n",
+        ik_kdl_us, ik_mj_us);
+    std::printf(
+        "  agreement: FK %.2g m / %.2g rad; IK answers %.2g rad apart in joint space, %.2g m / %.2g rad in pose\n",
+        fk_m, fk_rad, dq_max, ik_m, ik_rad);
     std::printf("  KDL IK within 2 mm and 0.05 rad: %d of %d\n", reached, o.poses);
   }
 }
@@ -107,12 +112,15 @@ void runBenchKinematics(const BenchKinematicsOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchKinematicsCommand{
-    {"bench kinematics", "Nominal arm FK/IK per call: KDL on the URDF vs the MuJoCo path", kConfigDir | kJson, "print the figures as JSON"},
+    {"bench kinematics", "Nominal arm FK/IK per call: KDL on the URDF vs the MuJoCo path", kConfigDir | kJson,
+     "print the figures as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<BenchKinematicsOptions>();
-    cmd->add_option("--poses", o->poses, "random reachable poses")->check(CLI::Range(1, 100000))->capture_default_str();
-    cmd->callback([o] { runBenchKinematics(*o); });
+      auto o = std::make_shared<BenchKinematicsOptions>();
+      cmd->add_option("--poses", o->poses, "random reachable poses")
+          ->check(CLI::Range(1, 100000))
+          ->capture_default_str();
+      cmd->callback([o] { runBenchKinematics(*o); });
       return o.get();
     }};
 

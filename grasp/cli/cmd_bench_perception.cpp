@@ -13,18 +13,18 @@
 
 #include "bench_stats.h"
 #include "command_registry.h"
-#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/organized_cloud.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/drivers/arm.h"
-#include "vsgrasp/sim/sim_cell.h"
-#include "vsgrasp/sim/sim_config.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/experiments/sim_trial.h"
 #include "vsgrasp/perception/gripper_tracker.h"
 #include "vsgrasp/perception/object_detector.h"
+#include "vsgrasp/sim/sim_cell.h"
+#include "vsgrasp/sim/sim_config.h"
 
 namespace vsgrasp::cli {
 
@@ -160,14 +160,16 @@ void printPerceptionJson(const BenchPerceptionOptions& o, const PerceptionFigure
 void printText(const BenchPerceptionOptions& o, const PerceptionFigures& fig) {
   const int n = int(fig.total.ms.size());
   const double median = nearestRankQuantile(fig.total.ms, 0.5);
-  std::printf("perception per frame, one thread: %d frames (%d placements of %s, open gripper at the first approach stop)\n",
-              n, o.placements, o.object.c_str());
+  std::printf(
+      "perception per frame, one thread: %d frames (%d placements of %s, open gripper at the first approach stop)\n", n,
+      o.placements, o.object.c_str());
   std::printf("  %-48s %8s %8s %8s\n", "stage", "median", "p90", "max");
   for (const Stage* st : {&fig.cloud, &fig.detect, &fig.gripper, &fig.total})
     std::printf("  %-48s %6.2f ms %6.2f ms %6.2f ms\n", st->name, nearestRankQuantile(st->ms, 0.5),
                 nearestRankQuantile(st->ms, 0.9), nearestRankQuantile(st->ms, 1.0));
-  std::printf("  ROIs per frame (median): %.0f; frames with an object detection: %d/%d; with the gripper found: %d/%d\n",
-              nearestRankQuantile(fig.rois_per_frame, 0.5), fig.frames_with_detection, n, fig.frames_with_gripper, n);
+  std::printf(
+      "  ROIs per frame (median): %.0f; frames with an object detection: %d/%d; with the gripper found: %d/%d\n",
+      nearestRankQuantile(fig.rois_per_frame, 0.5), fig.frames_with_detection, n, fig.frames_with_gripper, n);
   std::printf("  median / target: %.2f ms / %.1f ms = %.2f (%s); 30 Hz frame period 33.3 ms\n", median, o.target_ms,
               median / o.target_ms, median <= o.target_ms ? "meets the target" : "MISSES the target");
 }
@@ -198,19 +200,25 @@ void runBenchPerception(const BenchPerceptionOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchPerceptionCommand{
-    {"bench perception", "Per-frame perception of the grasp loop (cloud, ROIs + SURF + database, gripper tracking), one thread", kConfigDir | kJson | kObject, "print the figures as JSON"},
+    {"bench perception",
+     "Per-frame perception of the grasp loop (cloud, ROIs + SURF + database, gripper tracking), one thread",
+     kConfigDir | kJson | kObject, "print the figures as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<BenchPerceptionOptions>();
-    cmd->add_option("--placements", o->placements, "object placements (seeds 1..N)")
-        ->check(CLI::Range(1, 1000))
-        ->capture_default_str();
-    cmd->add_option("--frames", o->frames, "timed frames per placement")->check(CLI::Range(1, 10000))->capture_default_str();
-    cmd->add_option("--warmup", o->warmup, "untimed frames per placement first")
-        ->check(CLI::Range(0, 1000))
-        ->capture_default_str();
-    cmd->add_option("--target-ms", o->target_ms, "median target")->check(CLI::Range(0.1, 1000.0))->capture_default_str();
-    cmd->callback([o] { runBenchPerception(*o); });
+      auto o = std::make_shared<BenchPerceptionOptions>();
+      cmd->add_option("--placements", o->placements, "object placements (seeds 1..N)")
+          ->check(CLI::Range(1, 1000))
+          ->capture_default_str();
+      cmd->add_option("--frames", o->frames, "timed frames per placement")
+          ->check(CLI::Range(1, 10000))
+          ->capture_default_str();
+      cmd->add_option("--warmup", o->warmup, "untimed frames per placement first")
+          ->check(CLI::Range(0, 1000))
+          ->capture_default_str();
+      cmd->add_option("--target-ms", o->target_ms, "median target")
+          ->check(CLI::Range(0.1, 1000.0))
+          ->capture_default_str();
+      cmd->callback([o] { runBenchPerception(*o); });
       return o.get();
     }};
 

@@ -47,10 +47,12 @@ const CommandRegistration kBenchReadCommand{
     {"bench read", "Frame source read speed (frames/s): PCD, TUM, PNG pair or ROS bag", kFrameSource},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<ReadOptions>();
-    cmd->add_option("SOURCE", o->source, "file or folder")->required();
-    cmd->add_option("--passes", o->passes, "reads of the whole source")->check(CLI::Range(1, 100))->capture_default_str();
-    cmd->callback([o] { runRead(*o); });
+      auto o = std::make_shared<ReadOptions>();
+      cmd->add_option("SOURCE", o->source, "file or folder")->required();
+      cmd->add_option("--passes", o->passes, "reads of the whole source")
+          ->check(CLI::Range(1, 100))
+          ->capture_default_str();
+      cmd->callback([o] { runRead(*o); });
       return o.get();
     }};
 

@@ -7,13 +7,13 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <fnmatch.h>
+#include <malloc.h>
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <fnmatch.h>
 #include <functional>
 #include <iostream>
-#include <malloc.h>
 
 #include <map>
 #include <regex>
@@ -25,9 +25,9 @@
 #include "pcl_peer.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/pcd_io.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/perception/impl/cylinder_size_filter.hpp"
 #include "vsgrasp/perception/roi_extractor.h"
 
@@ -139,7 +139,8 @@ void explain(const std::string& file, const GroundTruth& gt, const RoiResult& r)
   }
   for (std::size_t k = 0; k < r.rois.size(); ++k) {
     double best = 0;
-    for (std::size_t obj = 0; obj < gt.object_points.size(); ++obj) best = std::max(best, iou(r.rois[k].indices, int(obj)));
+    for (std::size_t obj = 0; obj < gt.object_points.size(); ++obj)
+      best = std::max(best, iou(r.rois[k].indices, int(obj)));
     if (best < 0.5)
       std::printf("  wrong ROI %zu: bbox %d,%d %dx%d, %d px, %.3f x %.3f m, best IoU %.2f\n", k, r.rois[k].bbox.x,
                   r.rois[k].bbox.y, r.rois[k].bbox.width, r.rois[k].bbox.height, r.rois[k].pixel_count,
@@ -169,7 +170,8 @@ bool isBag(const std::string& path) { return fs::path(path).extension() == ".bag
 
 class FrameLoader {
  public:
-  FrameLoader(const BenchSegmentOptions& o, const std::optional<PinholeIntrinsics>& organise) : o_(o), organise_(organise) {}
+  FrameLoader(const BenchSegmentOptions& o, const std::optional<PinholeIntrinsics>& organise)
+      : o_(o), organise_(organise) {}
   PcdContents load(const std::string& name) {
     const auto hash = name.rfind('#');
     if (hash == std::string::npos || !isBag(name.substr(0, hash))) return readOrganizedPcd(name, organise_);
@@ -262,7 +264,8 @@ std::vector<FrameSet> frameSets(const BenchSegmentOptions& o) {
       for (const std::string& g : globs[k])
         if (fnmatch(g.c_str(), base.c_str(), 0) == 0) {
           if (in >= 0 && in != int(k))
-            throw Error("--sets: " + f + " is in two sets, '" + sets[std::size_t(in)].name + "' and '" + sets[k].name + "'");
+            throw Error("--sets: " + f + " is in two sets, '" + sets[std::size_t(in)].name + "' and '" + sets[k].name +
+                        "'");
           in = int(k);
         }
     if (in < 0) throw Error("--sets: " + f + " is in no set");
@@ -319,19 +322,29 @@ std::vector<Peer> choosePeers(const BenchSegmentOptions& o) {
     }
     if (!seen.insert(id).second) throw Error("--peers: peer '" + id + "' given twice");
     if (id == "organised")
-      peers.push_back({id, "PCL IntegralImageNormalEstimation + OrganizedMultiPlaneSegmentation + EuclideanClusterComparator",
-                       "PCL organised peer", [f = pclPeers().organised](const Cloud::ConstPtr& c) { return f(c, PclPeerParams{}); }, {}});
+      peers.push_back(
+          {id,
+           "PCL IntegralImageNormalEstimation + OrganizedMultiPlaneSegmentation + EuclideanClusterComparator",
+           "PCL organised peer",
+           [f = pclPeers().organised](const Cloud::ConstPtr& c) { return f(c, PclPeerParams{}); },
+           {}});
     else if (id == "lccp")
-      peers.push_back({id, "PCL SupervoxelClustering + LCCPSegmentation", "PCL LCCP peer",
-                       [f = pclPeers().lccp](const Cloud::ConstPtr& c) { return f(c, LccpPeerParams{}); }, {}});
+      peers.push_back({id,
+                       "PCL SupervoxelClustering + LCCPSegmentation",
+                       "PCL LCCP peer",
+                       [f = pclPeers().lccp](const Cloud::ConstPtr& c) { return f(c, LccpPeerParams{}); },
+                       {}});
     else if (id == "lccp_ec_sc")  // LCCP's optional criteria against noisy normals, off in PCL's example
-      peers.push_back({id, "PCL SupervoxelClustering + LCCPSegmentation (extended convexity, sanity criterion)",
-                       "PCL LCCP ec+sc peer", [f = pclPeers().lccp](const Cloud::ConstPtr& c) {
+      peers.push_back({id,
+                       "PCL SupervoxelClustering + LCCPSegmentation (extended convexity, sanity criterion)",
+                       "PCL LCCP ec+sc peer",
+                       [f = pclPeers().lccp](const Cloud::ConstPtr& c) {
                          LccpPeerParams p;
                          p.k_factor = 1;
                          p.sanity_check = true;
                          return f(c, p);
-                       }, {}});
+                       },
+                       {}});
     else
       throw Error("--peers: unknown peer '" + id + "' (known: organised, lccp, lccp_ec_sc, none)");
   }
@@ -341,10 +354,14 @@ std::vector<Peer> choosePeers(const BenchSegmentOptions& o) {
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 nlohmann::json metrics(const Tally& t) {
-  return {{"median_ms", num(percentile(t.ms, 0.5))}, {"p90_ms", num(percentile(t.ms, 0.9))},
-          {"recall", num(t.score.recall())},         {"precision", num(t.score.precision())},
-          {"found", t.score.found},                  {"objects", t.score.objects},
-          {"rois", t.score.rois},                    {"correct", t.score.correct}};
+  return {{"median_ms", num(percentile(t.ms, 0.5))},
+          {"p90_ms", num(percentile(t.ms, 0.9))},
+          {"recall", num(t.score.recall())},
+          {"precision", num(t.score.precision())},
+          {"found", t.score.found},
+          {"objects", t.score.objects},
+          {"rois", t.score.rois},
+          {"correct", t.score.correct}};
 }
 
 // Frames, and the methods timed and scored on them.
@@ -390,7 +407,7 @@ void timePeers(const BenchSegmentOptions& o, const std::string& file, std::size_
   for (Peer& peer : peers) {
     RoiResult peer_result;  // clusters, verdicts and ROIs of the last repeat, for explain()
     std::vector<Roi>& peer_rois = peer_result.rois;
-    CylinderSizeFilter<PointT> size;  // the same size filter on the peer's clusters
+    CylinderSizeFilter<PointT> size;             // the same size filter on the peer's clusters
     for (int rep = 0; rep < o.repeats; ++rep) {  // timed like ours: every repeat counts
       const auto t0 = std::chrono::steady_clock::now();
       std::vector<pcl::PointIndices>& clusters = peer_result.clusters = peer.segment(pcd.cloud);
@@ -436,17 +453,28 @@ nlohmann::json summaryJson(const BenchSegmentOptions& o, const Bench& b) {
                       {"precision", num(main.t.all.score.precision())},
                       {"speedup_vs_peer", num(speedup)}};
   j["stages"] = nlohmann::json::object();
-  for (auto [name, v] : {std::pair{"edges", &main.edges}, {"superpixels", &main.superpixels}, {"support_plane", &main.support}, {"merge", &main.merge}, {"filter", &main.filter}})
+  for (auto [name, v] : {std::pair{"edges", &main.edges},
+                         {"superpixels", &main.superpixels},
+                         {"support_plane", &main.support},
+                         {"merge", &main.merge},
+                         {"filter", &main.filter}})
     j["stages"][name] = {{"median_ms", percentile(*v, 0.5)}, {"p90_ms", percentile(*v, 0.9)}};
   if (labelled)
-    j["objects"] = {{"in_size_range", main.t.all.score.objects}, {"total", main.t.all.score.objects_total},
-                    {"found", main.t.all.score.found}, {"rois", main.t.all.score.rois}, {"correct_rois", main.t.all.score.correct}};
-  j["fixed_thresholds"] = {{"median_ms", percentile(f.t.all.ms, 0.5)}, {"p90_ms", percentile(f.t.all.ms, 0.9)},
-                           {"recall", num(f.t.all.score.recall())}, {"precision", num(f.t.all.score.precision())}};
+    j["objects"] = {{"in_size_range", main.t.all.score.objects},
+                    {"total", main.t.all.score.objects_total},
+                    {"found", main.t.all.score.found},
+                    {"rois", main.t.all.score.rois},
+                    {"correct_rois", main.t.all.score.correct}};
+  j["fixed_thresholds"] = {{"median_ms", percentile(f.t.all.ms, 0.5)},
+                           {"p90_ms", percentile(f.t.all.ms, 0.9)},
+                           {"recall", num(f.t.all.score.recall())},
+                           {"precision", num(f.t.all.score.precision())}};
   if (organised)
     j["peer"] = {{"name", organised->name},
-                 {"median_ms", percentile(organised->t.all.ms, 0.5)}, {"p90_ms", percentile(organised->t.all.ms, 0.9)},
-                 {"recall", num(organised->t.all.score.recall())}, {"precision", num(organised->t.all.score.precision())}};
+                 {"median_ms", percentile(organised->t.all.ms, 0.5)},
+                 {"p90_ms", percentile(organised->t.all.ms, 0.9)},
+                 {"recall", num(organised->t.all.score.recall())},
+                 {"precision", num(organised->t.all.score.precision())}};
   // per_set.NAME = {frames, ours, fixed_thresholds, <peer id>...}, each method
   // {median_ms, p90_ms, recall, precision, found, objects, rois, correct}.
   j["per_set"] = nlohmann::json::object();
@@ -481,9 +509,9 @@ void printSummary(const BenchSegmentOptions& o, const Bench& b) {
   const bool labelled = b.labelled;
   auto line = [&](const std::string& name, const Tally& t) {
     const Score& s = t.score;
-    std::printf("%-22s %10.2f %10.2f   recall %5.1f %%  precision %5.1f %%  (%d/%d objects, %d/%d ROIs)\n", name.c_str(),
-                percentile(t.ms, 0.5), percentile(t.ms, 0.9), 100 * s.recall(), 100 * s.precision(), s.found, s.objects,
-                s.correct, s.rois);
+    std::printf("%-22s %10.2f %10.2f   recall %5.1f %%  precision %5.1f %%  (%d/%d objects, %d/%d ROIs)\n",
+                name.c_str(), percentile(t.ms, 0.5), percentile(t.ms, 0.9), 100 * s.recall(), 100 * s.precision(),
+                s.found, s.objects, s.correct, s.rois);
   };
   const std::string ours = "ours " + std::string(toString(main.params.edges.mode));
   if (sets.size() > 1)
@@ -498,7 +526,11 @@ void printSummary(const BenchSegmentOptions& o, const Bench& b) {
   std::printf("ROI pipeline on %zu frames x %d repeats, one thread%s\n", frames, o.repeats,
               sets.size() > 1 ? " (all sets)" : "");
   std::printf("%-22s %10s %10s\n", "stage", "median ms", "p90 ms");
-  for (auto [name, v] : {std::pair{"edges", &main.edges}, {"superpixels", &main.superpixels}, {"support plane", &main.support}, {"part merge", &main.merge}, {"size filter", &main.filter},
+  for (auto [name, v] : {std::pair{"edges", &main.edges},
+                         {"superpixels", &main.superpixels},
+                         {"support plane", &main.support},
+                         {"part merge", &main.merge},
+                         {"size filter", &main.filter},
                          {"total", &main.t.all.ms}})
     std::printf("%-22s %10.2f %10.2f\n", name, percentile(*v, 0.5), percentile(*v, 0.9));
   std::printf("\n%-22s %10s %10s\n", "method", "median ms", "p90 ms");
@@ -507,10 +539,11 @@ void printSummary(const BenchSegmentOptions& o, const Bench& b) {
   for (const Peer& p : peers) line(p.label, p.t.all);
   if (organised) std::printf("speed-up vs peer: %.1fx (median)\n", speedup);
   for (const Peer& p : peers)
-    if (&p != organised) std::printf("speed-up vs %s: %.1fx (median)\n", p.label.c_str(), percentile(p.t.all.ms, 0.5) / main_median);
+    if (&p != organised)
+      std::printf("speed-up vs %s: %.1fx (median)\n", p.label.c_str(), percentile(p.t.all.ms, 0.5) / main_median);
   if (labelled)
-    std::printf("objects counted for recall: %d of %d (those inside the configured size bounds)\n", main.t.all.score.objects,
-                main.t.all.score.objects_total);
+    std::printf("objects counted for recall: %d of %d (those inside the configured size bounds)\n",
+                main.t.all.score.objects, main.t.all.score.objects_total);
 }
 
 void runBenchSegment(const BenchSegmentOptions& o) {
@@ -542,7 +575,8 @@ void runBenchSegment(const BenchSegmentOptions& o) {
     // Every method is scored against the same truth: the variants differ in
     // their edge thresholds only, so their size bounds are the configured ones.
     const std::optional<GroundTruth> gt =
-        pcd.labels.empty() ? std::nullopt : std::optional<GroundTruth>(groundTruth(pcd, b.variants[0].extractor.bounds()));
+        pcd.labels.empty() ? std::nullopt
+                           : std::optional<GroundTruth>(groundTruth(pcd, b.variants[0].extractor.bounds()));
     timeVariants(o, file, set, pcd, gt, b.variants);
     timePeers(o, file, set, pcd, gt, b.variants[0].extractor, b.peers);
   }
@@ -556,24 +590,27 @@ void runBenchSegment(const BenchSegmentOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchSegmentCommand{
-    {"bench segment", "ROI pipeline time per stage; recall/precision on labelled PCD per set; PCL peers", kConfigDir | kFrameSource | kJson, "print one JSON object"},
+    {"bench segment", "ROI pipeline time per stage; recall/precision on labelled PCD per set; PCL peers",
+     kConfigDir | kFrameSource | kJson, "print one JSON object"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<BenchSegmentOptions>();
-    cmd->add_option("PATH", o->paths, "PCD files or folders, or ROS bags (see --topic)")->required();
-    cmd->add_option("--repeats", o->repeats, "runs per frame")->check(CLI::Range(1, 100))->capture_default_str();
-    auto* no_peer = cmd->add_flag("--no-peer", o->no_peer, "skip PCL's segmentations (= --peers none)");
-    cmd->add_option("--peers", o->peers, "PCL peers to run: organised, lccp, lccp_ec_sc, or none")
-        ->delimiter(',')
-        ->excludes(no_peer)
-        ->capture_default_str();
-    auto* split = cmd->add_flag("--split-mosd", o->split_mosd,
-                                "sets = mOSD categories by file number (boxes, stacked_boxes, occluded_objects, cylindric_objects)");
-    cmd->add_option("--sets", o->sets, "sets NAME=GLOB[+GLOB...] over the file names of all PATHs (default: each PATH)")
-        ->delimiter(',')
-        ->excludes(split);
-    cmd->add_flag("--verbose", o->verbose, "per object: best superpixel and ROI IoU");
-    cmd->callback([o] { runBenchSegment(*o); });
+      auto o = std::make_shared<BenchSegmentOptions>();
+      cmd->add_option("PATH", o->paths, "PCD files or folders, or ROS bags (see --topic)")->required();
+      cmd->add_option("--repeats", o->repeats, "runs per frame")->check(CLI::Range(1, 100))->capture_default_str();
+      auto* no_peer = cmd->add_flag("--no-peer", o->no_peer, "skip PCL's segmentations (= --peers none)");
+      cmd->add_option("--peers", o->peers, "PCL peers to run: organised, lccp, lccp_ec_sc, or none")
+          ->delimiter(',')
+          ->excludes(no_peer)
+          ->capture_default_str();
+      auto* split = cmd->add_flag(
+          "--split-mosd", o->split_mosd,
+          "sets = mOSD categories by file number (boxes, stacked_boxes, occluded_objects, cylindric_objects)");
+      cmd->add_option("--sets", o->sets,
+                      "sets NAME=GLOB[+GLOB...] over the file names of all PATHs (default: each PATH)")
+          ->delimiter(',')
+          ->excludes(split);
+      cmd->add_flag("--verbose", o->verbose, "per object: best superpixel and ROI IoU");
+      cmd->callback([o] { runBenchSegment(*o); });
       return o.get();
     }};
 

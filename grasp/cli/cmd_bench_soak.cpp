@@ -41,11 +41,12 @@ extern "C" std::size_t __sanitizer_get_free_bytes();
 
 #include "bench_stats.h"
 #include "command_registry.h"
-#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/drivers/arm.h"
+#include "vsgrasp/drivers/camera_mount.h"
+#include "vsgrasp/experiments/sim_trial.h"
 #include "vsgrasp/grasp/block_params.h"
 #include "vsgrasp/grasp/blocks/approach_plan.h"
 #include "vsgrasp/grasp/blocks/camera_focus.h"
@@ -54,7 +55,6 @@ extern "C" std::size_t __sanitizer_get_free_bytes();
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
-#include "vsgrasp/experiments/sim_trial.h"
 
 namespace vsgrasp::cli {
 
@@ -106,10 +106,10 @@ double rssMiB() {
 }
 
 struct MemorySample {
-  long frame = 0;           // frames run before it
-  double rss_mib = 0;       // resident set
-  double heap_mib = 0;      // malloc: bytes handed out and in use (arenas + mmapped blocks)
-  double heap_free_mib = 0; // malloc: bytes held free in the arenas (fragmentation, not yet returned)
+  long frame = 0;            // frames run before it
+  double rss_mib = 0;        // resident set
+  double heap_mib = 0;       // malloc: bytes handed out and in use (arenas + mmapped blocks)
+  double heap_free_mib = 0;  // malloc: bytes held free in the arenas (fragmentation, not yet returned)
 };
 
 MemorySample sampleMemory(long frame) {
@@ -169,7 +169,8 @@ PoolTask renderPlacement(const BenchSoakOptions& o, std::uint64_t seed, int n, P
   t.approach = int(pool.frames.size());
   // The plan for the true object (the localiser's estimate is what the task plans from; the
   // soak needs the gripper where the task would bring it, not the localiser's error).
-  ApproachPlan plan(approachPlanParams(in.config, makeVisualServo(in.config, true).stopsAlongApproach()), in.robot.gripper);
+  ApproachPlan plan(approachPlanParams(in.config, makeVisualServo(in.config, true).stopsAlongApproach()),
+                    in.robot.gripper);
   const Eigen::Vector3d axis = rig.object_truth + Eigen::Vector3d(0, 0, in.object.height_m / 2);
   plan.plan(axis, in.object);
   rig.arm->commandGripper(in.robot.gripper.max_opening_m);
@@ -180,9 +181,11 @@ PoolTask renderPlacement(const BenchSoakOptions& o, std::uint64_t seed, int n, P
   for (int guard = 0; int(pool.frames.size()) < t.approach + (n - detect); ++guard) {
     if (guard > 30 * 120) throw Error("bench soak: the approach of placement " + std::to_string(seed) + " did not end");
     auto [p, as] = grab();
-    if (const auto pt = focus.step(as.estimated_pose * centre_G, p.frame.T_base_camera)) rig.pan_tilt->command(pt->x(), pt->y());
+    if (const auto pt = focus.step(as.estimated_pose * centre_G, p.frame.T_base_camera))
+      rig.pan_tilt->command(pt->x(), pt->y());
     // At rest at the stop: not moving and where it was sent (a command is not always moving on the next frame).
-    const bool at_stop = !as.moving && (as.estimated_pose.translation() - as.commanded_pose.translation()).norm() < 0.005;
+    const bool at_stop =
+        !as.moving && (as.estimated_pose.translation() - as.commanded_pose.translation()).norm() < 0.005;
     if (!at_stop) {
       rest = 0;
     } else {
@@ -210,8 +213,9 @@ Pool renderPool(const BenchSoakOptions& o) {
     pool.tasks.push_back(renderPlacement(o, std::uint64_t(s + 1), n, pool));
   }
   for (const PoolFrame& p : pool.frames)
-    pool.mib += double(p.frame.color.total() * p.frame.color.elemSize() + p.frame.depth.total() * p.frame.depth.elemSize()) /
-                (1024.0 * 1024.0);
+    pool.mib +=
+        double(p.frame.color.total() * p.frame.color.elemSize() + p.frame.depth.total() * p.frame.depth.elemSize()) /
+        (1024.0 * 1024.0);
   pool.render_s = msSince(t0) / 1e3;
   return pool;
 }
@@ -357,15 +361,20 @@ void printSoakJson(const BenchSoakOptions& o, const Pool& pool, const SoakFigure
   j["frames_per_s"] = double(n) / fig.wall_s;
   j["baseline_frame"] = fig.baseline_frame;
   j["rss_mib"] = {{"start", fig.start.rss_mib}, {"baseline", fig.baseline.rss_mib}, {"end", fig.end.rss_mib}};
-  j["heap_in_use_mib"] = {{"start", fig.start.heap_mib}, {"baseline", fig.baseline.heap_mib}, {"end", fig.end.heap_mib}};
-  j["heap_free_mib"] = {{"start", fig.start.heap_free_mib}, {"baseline", fig.baseline.heap_free_mib}, {"end", fig.end.heap_free_mib}};
+  j["heap_in_use_mib"] = {
+      {"start", fig.start.heap_mib}, {"baseline", fig.baseline.heap_mib}, {"end", fig.end.heap_mib}};
+  j["heap_free_mib"] = {
+      {"start", fig.start.heap_free_mib}, {"baseline", fig.baseline.heap_free_mib}, {"end", fig.end.heap_free_mib}};
   j["rss_growth_mib"] = growth_mib;
   j["rss_growth_pct"] = growth_pct;
   j["rss_growth_pct_without_pool"] = 100 * growth_mib / (fig.baseline.rss_mib - pool.mib);
   // Each sample with the frame times of the frames since the one before (drift over the run).
   for (std::size_t i = 0; i < fig.memory.size(); ++i) {
     const MemorySample& s = fig.memory[i];
-    nlohmann::json e = {{"frame", s.frame}, {"rss_mib", s.rss_mib}, {"heap_in_use_mib", s.heap_mib}, {"heap_free_mib", s.heap_free_mib}};
+    nlohmann::json e = {{"frame", s.frame},
+                        {"rss_mib", s.rss_mib},
+                        {"heap_in_use_mib", s.heap_mib},
+                        {"heap_free_mib", s.heap_free_mib}};
     if (i > 0 && s.frame > fig.memory[i - 1].frame) {
       const auto from = fig.frame_ms.begin() + fig.memory[i - 1].frame, to = fig.frame_ms.begin() + s.frame;
       const auto cfrom = fig.cpu_ms.begin() + fig.memory[i - 1].frame, cto = fig.cpu_ms.begin() + s.frame;
@@ -402,24 +411,34 @@ void print(const BenchSoakOptions& o, const Pool& pool, const SoakFigures& fig) 
   const double growth_mib = v.growth_mib, growth_pct = v.growth_pct, ratio = v.ratio, cpu_ratio = v.cpu_ratio;
   const bool rss_ok = v.rss_ok, time_ok = v.time_ok;
   const long n = v.n;
-  std::printf("soak: %ld frames of perception (localiser step + gripper tracker update), one thread, in %.1f s: %.1f frames/s\n",
-              n, fig.wall_s, double(n) / fig.wall_s);
-  std::printf("  pool: %zu simulated frames of %s (%zu placements, %s world), %.0f MiB, rendered in %.1f s; "
-              "%ld tasks of %d frames, reset at each\n",
-              pool.frames.size(), o.object.c_str(), pool.tasks.size(), o.world.c_str(), pool.mib, pool.render_s, fig.tasks,
-              o.task_frames);
-  std::printf("  frames with detections: %ld/%ld, reliable estimate: %ld/%ld; approach frames with the gripper measured: %ld/%ld\n",
-              fig.frames_with_detections, n, fig.frames_reliable, n, fig.approach_frames_gripper, fig.approach_frames);
-  std::printf("  RSS: start %.1f MiB, after %ld frames %.1f MiB, end %.1f MiB: growth after the first %ld frames %+.1f MiB = %+.2f %%\n",
-              fig.start.rss_mib, fig.baseline_frame, fig.baseline.rss_mib, fig.end.rss_mib, fig.baseline_frame, growth_mib,
-              growth_pct);
-  std::printf("  (the pool's %.0f MiB of images are in the RSS throughout: growth %+.2f %% of the RSS without them)\n", pool.mib,
-              100 * growth_mib / (fig.baseline.rss_mib - pool.mib));
-  std::printf("  heap in use: start %.1f MiB, after %ld frames %.1f MiB, end %.1f MiB (free in the arenas: %.1f, %.1f, %.1f MiB)\n",
-              fig.start.heap_mib, fig.baseline_frame, fig.baseline.heap_mib, fig.end.heap_mib, fig.start.heap_free_mib,
-              fig.baseline.heap_free_mib, fig.end.heap_free_mib);
+  std::printf(
+      "soak: %ld frames of perception (localiser step + gripper tracker update), one thread, in %.1f s: %.1f "
+      "frames/s\n",
+      n, fig.wall_s, double(n) / fig.wall_s);
+  std::printf(
+      "  pool: %zu simulated frames of %s (%zu placements, %s world), %.0f MiB, rendered in %.1f s; "
+      "%ld tasks of %d frames, reset at each\n",
+      pool.frames.size(), o.object.c_str(), pool.tasks.size(), o.world.c_str(), pool.mib, pool.render_s, fig.tasks,
+      o.task_frames);
+  std::printf(
+      "  frames with detections: %ld/%ld, reliable estimate: %ld/%ld; approach frames with the gripper measured: "
+      "%ld/%ld\n",
+      fig.frames_with_detections, n, fig.frames_reliable, n, fig.approach_frames_gripper, fig.approach_frames);
+  std::printf(
+      "  RSS: start %.1f MiB, after %ld frames %.1f MiB, end %.1f MiB: growth after the first %ld frames %+.1f MiB = "
+      "%+.2f %%\n",
+      fig.start.rss_mib, fig.baseline_frame, fig.baseline.rss_mib, fig.end.rss_mib, fig.baseline_frame, growth_mib,
+      growth_pct);
+  std::printf("  (the pool's %.0f MiB of images are in the RSS throughout: growth %+.2f %% of the RSS without them)\n",
+              pool.mib, 100 * growth_mib / (fig.baseline.rss_mib - pool.mib));
+  std::printf(
+      "  heap in use: start %.1f MiB, after %ld frames %.1f MiB, end %.1f MiB (free in the arenas: %.1f, %.1f, %.1f "
+      "MiB)\n",
+      fig.start.heap_mib, fig.baseline_frame, fig.baseline.heap_mib, fig.end.heap_mib, fig.start.heap_free_mib,
+      fig.baseline.heap_free_mib, fig.end.heap_free_mib);
   std::printf("  frame time: p50 %.2f ms, p99 %.2f ms, max %.2f ms; p99/p50 %.3f\n", w.p50, w.p99, w.max, ratio);
-  std::printf("  thread CPU time: p50 %.2f ms, p99 %.2f ms, max %.2f ms; p99/p50 %.3f\n", c.p50, c.p99, c.max, cpu_ratio);
+  std::printf("  thread CPU time: p50 %.2f ms, p99 %.2f ms, max %.2f ms; p99/p50 %.3f\n", c.p50, c.p99, c.max,
+              cpu_ratio);
   std::printf("  off-CPU time (wall - thread CPU, other processes running): p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
               v.off.p50, v.off.p99, v.off.max);
   std::printf("  load average: %.2f at the start, %.2f at the end (%ld CPUs); involuntary context switches: %ld\n",
@@ -434,14 +453,15 @@ void print(const BenchSoakOptions& o, const Pool& pool, const SoakFigures& fig) 
       std::printf("  %10ld %10.1f %10.1f %12.2f %12.2f %12.2f\n", b, s.rss_mib, s.heap_mib, wq.p50, wq.p99, cq.p99);
     }
   }
-  std::printf("  RSS growth after %ld frames: %.2f %% <= %.1f %%: %s\n", fig.baseline_frame, growth_pct, o.max_growth_pct,
-              rss_ok ? "PASS" : "FAIL");
+  std::printf("  RSS growth after %ld frames: %.2f %% <= %.1f %%: %s\n", fig.baseline_frame, growth_pct,
+              o.max_growth_pct, rss_ok ? "PASS" : "FAIL");
   std::printf("  p99 / p50: %.3f <= %.1f: %s\n", ratio, o.max_p99_ratio, time_ok ? "PASS" : "FAIL");
 }
 
 void checkOptions(const BenchSoakOptions& o) {
   auto atLeast = [](const char* name, long v, long min) {
-    if (v < min) throw Error(std::string(name) + ": must be at least " + std::to_string(min) + " (got " + std::to_string(v) + ")");
+    if (v < min)
+      throw Error(std::string(name) + ": must be at least " + std::to_string(min) + " (got " + std::to_string(v) + ")");
   };
   atLeast("--frames", o.frames, 1);
   atLeast("--pool", o.pool, 1);
@@ -462,8 +482,8 @@ void runBenchSoak(const BenchSoakOptions& o) {
   const ReferenceDatabase db = simulatedTrialDatabase(so);
   const Pool pool = renderPool(o);
   if (!o.json)
-    std::fprintf(stderr, "bench soak: %zu frames rendered in %.1f s; running %ld frames\n", pool.frames.size(), pool.render_s,
-                 o.frames);
+    std::fprintf(stderr, "bench soak: %zu frames rendered in %.1f s; running %ld frames\n", pool.frames.size(),
+                 pool.render_s, o.frames);
   const SoakFigures fig = soak(o, pool, db);
   print(o, pool, fig);
 }
@@ -471,22 +491,28 @@ void runBenchSoak(const BenchSoakOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchSoakCommand{
-    {"bench soak", "The perception loop for many frames in one process: RSS at start/after 1000 frames/end, p50/p99/max frame time", kConfigDir | kJson | kObject, "print the figures as JSON"},
+    {"bench soak",
+     "The perception loop for many frames in one process: RSS at start/after 1000 frames/end, p50/p99/max frame time",
+     kConfigDir | kJson | kObject, "print the figures as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<BenchSoakOptions>();
-    cmd->add_option("--frames", o->frames, "frames to run")->capture_default_str();
-    cmd->add_option("--pool", o->pool, "simulated frames rendered once and replayed")->capture_default_str();
-    cmd->add_option("--placements", o->placements, "object placements in the pool (seeds 1..N)")->capture_default_str();
-    cmd->add_option("--task-frames", o->task_frames, "frames per task: the localiser and tracker are reset at each")
-        ->capture_default_str();
-    cmd->add_option("--baseline", o->baseline, "frames before the RSS the growth is measured from")->capture_default_str();
-    cmd->add_option("--sample-every", o->sample_every, "frames between memory samples")->capture_default_str();
-    cmd->add_option("--max-growth", o->max_growth_pct, "target: RSS growth after the baseline, %")->capture_default_str();
-    cmd->add_option("--max-p99-ratio", o->max_p99_ratio, "target: p99 / median frame time")->capture_default_str();
-    cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml), as trials")->capture_default_str();
-    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-    cmd->callback([o] { runBenchSoak(*o); });
+      auto o = std::make_shared<BenchSoakOptions>();
+      cmd->add_option("--frames", o->frames, "frames to run")->capture_default_str();
+      cmd->add_option("--pool", o->pool, "simulated frames rendered once and replayed")->capture_default_str();
+      cmd->add_option("--placements", o->placements, "object placements in the pool (seeds 1..N)")
+          ->capture_default_str();
+      cmd->add_option("--task-frames", o->task_frames, "frames per task: the localiser and tracker are reset at each")
+          ->capture_default_str();
+      cmd->add_option("--baseline", o->baseline, "frames before the RSS the growth is measured from")
+          ->capture_default_str();
+      cmd->add_option("--sample-every", o->sample_every, "frames between memory samples")->capture_default_str();
+      cmd->add_option("--max-growth", o->max_growth_pct, "target: RSS growth after the baseline, %")
+          ->capture_default_str();
+      cmd->add_option("--max-p99-ratio", o->max_p99_ratio, "target: p99 / median frame time")->capture_default_str();
+      cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml), as trials")
+          ->capture_default_str();
+      cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+      cmd->callback([o] { runBenchSoak(*o); });
       return o.get();
     }};
 

@@ -6,20 +6,20 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <iostream>
+#include <sstream>
 
 #include "command_registry.h"
 #include "frame_options.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/image_io.h"
-#include "vsgrasp/clouds/tum.h"
 #include "vsgrasp/clouds/pcd_io.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/clouds/tum.h"
 #include "vsgrasp/perception/object_detector.h"
 
 namespace fs = std::filesystem;
@@ -106,16 +106,16 @@ void runInfo(const std::string& path, bool json) {
   const double mean = db.references.empty() ? 0 : double(kps) / db.references.size();
   if (json) {
     printJson(nlohmann::json{{"path", path},
-                                {"version", ReferenceDatabase::kVersion},
-                                {"object", db.object},
-                                {"detector", db.feature_params.detector},
-                                {"hessian_threshold", db.feature_params.hessian_threshold},
-                                {"extended", db.feature_params.extended},
-                                {"upright", db.feature_params.upright},
-                                {"references", db.references.size()},
-                                {"keypoints_mean", mean},
-                                {"keypoints_min", db.references.empty() ? 0 : kmin},
-                                {"keypoints_max", kmax}});
+                             {"version", ReferenceDatabase::kVersion},
+                             {"object", db.object},
+                             {"detector", db.feature_params.detector},
+                             {"hessian_threshold", db.feature_params.hessian_threshold},
+                             {"extended", db.feature_params.extended},
+                             {"upright", db.feature_params.upright},
+                             {"references", db.references.size()},
+                             {"keypoints_mean", mean},
+                             {"keypoints_min", db.references.empty() ? 0 : kmin},
+                             {"keypoints_max", kmax}});
     return;
   }
   std::printf("%s: version %u, object %s, %zu references\n", path.c_str(), ReferenceDatabase::kVersion,
@@ -182,7 +182,8 @@ double medianMatchingMs(const DbBenchOptions& o, const DetectorParams& p, const 
     std::vector<bool> matched(picked.size(), false);
     for (std::size_t k = 0; k < picked.size(); ++k)
       for (const FeatureSet& q : queries)
-        if (q.keypoints.size() >= 4 && matchFeatures(q, refs[picked[k]], p.matching).valid(p.matching)) matched[k] = true;
+        if (q.keypoints.size() >= 4 && matchFeatures(q, refs[picked[k]], p.matching).valid(p.matching))
+          matched[k] = true;
     if (probabilistic) w.update(picked, matched);
     ms.push_back(msSince(t0));
   }
@@ -196,7 +197,8 @@ std::string plotMatchingTime(const std::string& out, const fs::path& csv) {
   const fs::path png = fs::path(out) / "matching_time.png", gp = fs::path(out) / "matching_time.gp";
   std::ofstream(gp) << "set terminal pngcairo size 640,400\nset output '" << png.string()
                     << "'\nset datafile separator ';'\nset key top left\nset xlabel 'Size of the database'\n"
-                       "set ylabel 'Matching time [ms]'\nplot '" << csv.string()
+                       "set ylabel 'Matching time [ms]'\nplot '"
+                    << csv.string()
                     << "' using 1:2 with linespoints title 'All references', '' using 1:3 with linespoints title "
                        "'Probabilistic database'\n";
   if (std::system(("gnuplot '" + gp.string() + "' 2>/dev/null").c_str()) == 0) return png.string();
@@ -232,14 +234,14 @@ void runDbBench(const DbBenchOptions& o) {
   const double ratio = prob.back() / prob.front();
   if (o.json) {
     printJson(nlohmann::json{{"sizes", o.sizes},
-                                {"all_ms", all},
-                                {"probabilistic_ms", prob},
-                                {"probabilistic_ratio_largest_to_smallest", ratio},
-                                {"subset_size", p.database.subset_size},
-                                {"rois", queries.size()},
-                                {"frame", frame_name},
-                                {"csv", csv.string()},
-                                {"plot", plot}});
+                             {"all_ms", all},
+                             {"probabilistic_ms", prob},
+                             {"probabilistic_ratio_largest_to_smallest", ratio},
+                             {"subset_size", p.database.subset_size},
+                             {"rois", queries.size()},
+                             {"frame", frame_name},
+                             {"csv", csv.string()},
+                             {"plot", plot}});
     return;
   }
   std::printf("matching time per frame (median of %d frames, one thread), %zu ROIs of %s, K = %d\n", o.frames,
@@ -258,18 +260,19 @@ const CommandRegistration kDbBuildCommand{
     {"db build", "Build a database from RGB-D frames of one object", kFrameSource | kConfigDir},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<BuildOptions>();
-    cmd->add_option("--object", o->object, "object name (configs/objects.yaml)")->required();
-    cmd->add_option("--out", o->out, "database file to write")->required();
-    cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders")->required();
-    cmd->add_option("--label", o->labels,
-                    "labelled PCD (mOSD): the reference ROI is the points of this label (a multiple of 10: all parts "
-                    "of its object, e.g. 30 = labels 30..39); one for all FRAMES or one per FRAMES path: 50,30 or --label "
-                    "50 --label 30")
-        ->delimiter(',')
-        ->allow_extra_args(false)
-        ->check(CLI::Range(1, 1 << 30));
-    cmd->callback([o] { runBuild(*o); });
+      auto o = std::make_shared<BuildOptions>();
+      cmd->add_option("--object", o->object, "object name (configs/objects.yaml)")->required();
+      cmd->add_option("--out", o->out, "database file to write")->required();
+      cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders")->required();
+      cmd->add_option(
+             "--label", o->labels,
+             "labelled PCD (mOSD): the reference ROI is the points of this label (a multiple of 10: all parts "
+             "of its object, e.g. 30 = labels 30..39); one for all FRAMES or one per FRAMES path: 50,30 or --label "
+             "50 --label 30")
+          ->delimiter(',')
+          ->allow_extra_args(false)
+          ->check(CLI::Range(1, 1 << 30));
+      cmd->callback([o] { runBuild(*o); });
       return o.get();
     }};
 
@@ -277,30 +280,32 @@ struct DbInfoOptions : CommonOptions {
   std::string path;
 };
 
-const CommandRegistration kDbInfoCommand{
-    {"db info", "Describe a database file", kJson, "print one JSON object"},
-    [](CLI::App& app_cmd) -> CommonOptions* {
-      auto* cmd = &app_cmd;
-    auto o = std::make_shared<DbInfoOptions>();
-    cmd->add_option("FILE", o->path, "database file")->required();
-    cmd->callback([o] { runInfo(o->path, o->json); });
-      return o.get();
-    }};
+const CommandRegistration kDbInfoCommand{{"db info", "Describe a database file", kJson, "print one JSON object"},
+                                         [](CLI::App& app_cmd) -> CommonOptions* {
+                                           auto* cmd = &app_cmd;
+                                           auto o = std::make_shared<DbInfoOptions>();
+                                           cmd->add_option("FILE", o->path, "database file")->required();
+                                           cmd->callback([o] { runInfo(o->path, o->json); });
+                                           return o.get();
+                                         }};
 
 const CommandRegistration kBenchDbCommand{
-    {"bench db", "Matching time per frame against database size: all references vs probabilistic", kConfigDir | kJson, "print {\"sizes\", \"all_ms\", \"probabilistic_ms\"}"},
+    {"bench db", "Matching time per frame against database size: all references vs probabilistic", kConfigDir | kJson,
+     "print {\"sizes\", \"all_ms\", \"probabilistic_ms\"}"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<DbBenchOptions>();
-    cmd->add_option("--frame", o->frame, "query frame (default: a generated table scene)");
-    cmd->add_option("--frames", o->frames, "frames timed per size")->check(CLI::Range(1, 10000))->capture_default_str();
-    cmd->add_option("--sizes", o->sizes, "database sizes (ascending)");
-    cmd->add_option("--out", o->out, "folder for matching_time.csv and .png")->capture_default_str();
-    cmd->callback([o] {
-      if (o->sizes.empty() || !std::is_sorted(o->sizes.begin(), o->sizes.end()) || o->sizes.front() < 1)
-        throw Error("bench db: --sizes must be positive and ascending");
-      runDbBench(*o);
-    });
+      auto o = std::make_shared<DbBenchOptions>();
+      cmd->add_option("--frame", o->frame, "query frame (default: a generated table scene)");
+      cmd->add_option("--frames", o->frames, "frames timed per size")
+          ->check(CLI::Range(1, 10000))
+          ->capture_default_str();
+      cmd->add_option("--sizes", o->sizes, "database sizes (ascending)");
+      cmd->add_option("--out", o->out, "folder for matching_time.csv and .png")->capture_default_str();
+      cmd->callback([o] {
+        if (o->sizes.empty() || !std::is_sorted(o->sizes.begin(), o->sizes.end()) || o->sizes.front() < 1)
+          throw Error("bench db: --sizes must be positive and ascending");
+        runDbBench(*o);
+      });
       return o.get();
     }};
 

@@ -4,10 +4,10 @@
 #include <iostream>
 
 #include "command_registry.h"
+#include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/pcd_io.h"
-#include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
 #include "vsgrasp/perception/object_detector.h"
 #include "vsgrasp/perception/segmentation_debug.h"
@@ -66,10 +66,11 @@ void runSimulated(const std::string& out, int references, std::uint64_t seed) {
     return;
   }
   const double err_mm = 1000 * (estimate->position.head<2>() - truth.head<2>()).norm();
-  std::printf("demo (sim): reliable after %.2f s (%d frames, %d with a detection), Q = %.4f; "
-              "estimate (%.3f, %.3f, %.3f) m, truth (%.3f, %.3f, %.3f) m, horizontal error %.1f mm\n",
-              last.stamp_s - t0, frames + 1, with_detection, estimate->q, estimate->position.x(), estimate->position.y(),
-              estimate->position.z(), truth.x(), truth.y(), truth.z(), err_mm);
+  std::printf(
+      "demo (sim): reliable after %.2f s (%d frames, %d with a detection), Q = %.4f; "
+      "estimate (%.3f, %.3f, %.3f) m, truth (%.3f, %.3f, %.3f) m, horizontal error %.1f mm\n",
+      last.stamp_s - t0, frames + 1, with_detection, estimate->q, estimate->position.x(), estimate->position.y(),
+      estimate->position.z(), truth.x(), truth.y(), truth.z(), err_mm);
 }
 #else
 void runSimulated(const std::string&, int, std::uint64_t) {
@@ -111,15 +112,17 @@ const CommandRegistration kDemoCommand{
     {"demo", "The pipeline so far: ROIs on a generated frame; detection and position filter in the simulation", 0},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto out = std::make_shared<std::string>("vsgrasp_demo");
-    auto no_sim = std::make_shared<bool>(false);
-    auto refs = std::make_shared<int>(50);  // the paper: 50 RGB-D images per object
-    auto seed = std::make_shared<std::uint64_t>(1);
-    cmd->add_option("--out", *out, "output folder")->capture_default_str();
-    cmd->add_flag("--no-sim", *no_sim, "only the generated frame, no MuJoCo");
-    cmd->add_option("--references", *refs, "simulated frames for the reference database")->check(CLI::Range(1, 500))->capture_default_str();
-    cmd->add_option("--seed", *seed, "simulation seed")->capture_default_str();
-    cmd->callback([out, no_sim, refs, seed] { runDemo(*out, !*no_sim, *refs, *seed); });
+      auto out = std::make_shared<std::string>("vsgrasp_demo");
+      auto no_sim = std::make_shared<bool>(false);
+      auto refs = std::make_shared<int>(50);  // the paper: 50 RGB-D images per object
+      auto seed = std::make_shared<std::uint64_t>(1);
+      cmd->add_option("--out", *out, "output folder")->capture_default_str();
+      cmd->add_flag("--no-sim", *no_sim, "only the generated frame, no MuJoCo");
+      cmd->add_option("--references", *refs, "simulated frames for the reference database")
+          ->check(CLI::Range(1, 500))
+          ->capture_default_str();
+      cmd->add_option("--seed", *seed, "simulation seed")->capture_default_str();
+      cmd->callback([out, no_sim, refs, seed] { runDemo(*out, !*no_sim, *refs, *seed); });
       return nullptr;
     }};
 

@@ -38,9 +38,9 @@ struct DetectOptions : CommonOptions {
 // The labelled object (label / 10 * 10, a multiple of 10 >= 20) an ROI lies on
 // best, by IoU of its pixels with the object's labelled pixels.
 struct Overlap {
-  int label = 0;             // 0: on no labelled object
-  double iou = 0;            // |ROI & object| / |ROI | object|
-  double containment = 0;    // |ROI & object| / |ROI|: a partial view of the object
+  int label = 0;           // 0: on no labelled object
+  double iou = 0;          // |ROI & object| / |ROI | object|
+  double containment = 0;  // |ROI & object| / |ROI|: a partial view of the object
 };
 
 Overlap overlapWithLabels(const Roi& roi, const std::vector<std::uint32_t>& labels,
@@ -62,7 +62,8 @@ nlohmann::json box(const cv::Rect& r) { return {r.x, r.y, r.width, r.height}; }
 
 nlohmann::json estimateJson(const std::optional<PositionEstimate>& e) {
   if (!e) return nullptr;
-  return {{"E", vec(e->position)}, {"Q", e->q}, {"axis", vec(e->axis)}, {"entries", e->entries}, {"reliable", e->reliable}};
+  return {
+      {"E", vec(e->position)}, {"Q", e->q}, {"axis", vec(e->axis)}, {"entries", e->entries}, {"reliable", e->reliable}};
 }
 
 // A frame's labels (mOSD PCD frames; empty otherwise) and how its ROIs lie on them.
@@ -83,7 +84,8 @@ FrameLabels frameLabels(std::vector<std::uint32_t> labels, const RgbdFrame& fram
   l.labels = std::move(labels);
   for (std::size_t i = 0; i < l.labels.size(); ++i)
     if (l.labels[i] >= 20 && std::isfinite(frame.depth.ptr<float>()[i])) ++l.object_pixels[int(l.labels[i] / 10 * 10)];
-  for (const Roi& roi : d.regions) l.overlaps.push_back(l.empty() ? Overlap{} : overlapWithLabels(roi, l.labels, l.object_pixels));
+  for (const Roi& roi : d.regions)
+    l.overlaps.push_back(l.empty() ? Overlap{} : overlapWithLabels(roi, l.labels, l.object_pixels));
   return l;
 }
 
@@ -92,27 +94,35 @@ nlohmann::json frameJson(const std::string& file, const RgbdFrame& frame, const 
   nlohmann::json rois = nlohmann::json::array();
   for (std::size_t i = 0; i < d.regions.size(); ++i) {
     const Roi& r = d.regions[i];
-    nlohmann::json j = {{"id", i + 1}, {"bbox", box(r.bbox)}, {"pixels", r.pixel_count},
-                        {"width_m", r.width_m}, {"height_m", r.height_m}};
+    nlohmann::json j = {{"id", i + 1},
+                        {"bbox", box(r.bbox)},
+                        {"pixels", r.pixel_count},
+                        {"width_m", r.width_m},
+                        {"height_m", r.height_m}};
     if (!l.empty()) j["on_label"] = l.overlapJson(int(i));
     rois.push_back(j);
   }
   nlohmann::json dets = nlohmann::json::array();
   for (std::size_t i = 0; i < d.detections.size(); ++i) {
     const ObjectDetection& x = d.detections[i];
-    nlohmann::json j = {{"h", vec(x.h)}, {"q", x.q}, {"t", x.t}, {"a", vec(x.a)},
-                        {"roi", d.detection_roi[i] + 1}, {"bbox", box(d.regions[std::size_t(d.detection_roi[i])].bbox)},
+    nlohmann::json j = {{"h", vec(x.h)},
+                        {"q", x.q},
+                        {"t", x.t},
+                        {"a", vec(x.a)},
+                        {"roi", d.detection_roi[i] + 1},
+                        {"bbox", box(d.regions[std::size_t(d.detection_roi[i])].bbox)},
                         {"reference", d.detection_reference[i]}};
     if (!l.empty()) j["on_label"] = l.overlapJson(d.detection_roi[i]);
     dets.push_back(j);
   }
-  nlohmann::json fj = {{"frame", file},
-                       {"stamp", frame.stamp_s},
-                       {"frame_of_positions", frame.pose_known ? "robot base" : "camera"},
-                       {"rois", rois},
-                       {"detections", dets},
-                       {"times_ms", {{"rois", d.roi_ms}, {"features", d.features_ms}, {"matching", d.matching_ms},
-                                     {"total", d.total_ms}}}};
+  nlohmann::json fj = {
+      {"frame", file},
+      {"stamp", frame.stamp_s},
+      {"frame_of_positions", frame.pose_known ? "robot base" : "camera"},
+      {"rois", rois},
+      {"detections", dets},
+      {"times_ms",
+       {{"rois", d.roi_ms}, {"features", d.features_ms}, {"matching", d.matching_ms}, {"total", d.total_ms}}}};
   if (!l.empty()) {
     nlohmann::json objs = nlohmann::json::object();
     for (const auto& [label, n] : l.object_pixels) objs[std::to_string(label)] = n;
@@ -137,10 +147,11 @@ void printFrame(const std::string& file, const RgbdFrame& frame, const FrameDete
   for (std::size_t i = 0; i < d.detections.size(); ++i) {
     const ObjectDetection& x = d.detections[i];
     const Roi& r = d.regions[std::size_t(d.detection_roi[i])];
-    std::printf("  detection %zu: h (%.3f, %.3f, %.3f) m, q %.0f, a (%.2f, %.2f, %.2f), ROI %d bbox %d,%d %dx%d, "
-                "reference %d",
-                i + 1, x.h.x(), x.h.y(), x.h.z(), x.q, x.a.x(), x.a.y(), x.a.z(), d.detection_roi[i] + 1, r.bbox.x,
-                r.bbox.y, r.bbox.width, r.bbox.height, d.detection_reference[i]);
+    std::printf(
+        "  detection %zu: h (%.3f, %.3f, %.3f) m, q %.0f, a (%.2f, %.2f, %.2f), ROI %d bbox %d,%d %dx%d, "
+        "reference %d",
+        i + 1, x.h.x(), x.h.y(), x.h.z(), x.q, x.a.x(), x.a.y(), x.a.z(), d.detection_roi[i] + 1, r.bbox.x, r.bbox.y,
+        r.bbox.width, r.bbox.height, d.detection_reference[i]);
     if (!l.empty()) {
       const Overlap& v = l.overlaps[std::size_t(d.detection_roi[i])];
       if (v.label)
@@ -220,14 +231,15 @@ void runDetect(const DetectOptions& o) {
                                     ? "mixed: robot base frame where the pose is known, else camera frame"
                                 : s.pose_known ? "robot base frame"
                                                : "camera frame (the frames have no camera pose)";
-  nlohmann::json doc = {{"object", object.name},
-                        {"database", o.db},
-                        {"references", references},
-                        {"database_mode", p.database.mode == DatabaseParams::Mode::All ? "all" : "probabilistic"},
-                        {"positions_in", positions},
-                        {"frames", s.frames_json},
-                        {"summary", {{"frames", s.frames}, {"frames_with_detection", s.with_detection},
-                                     {"labelled_frames", s.labelled_frames}}}};
+  nlohmann::json doc = {
+      {"object", object.name},
+      {"database", o.db},
+      {"references", references},
+      {"database_mode", p.database.mode == DatabaseParams::Mode::All ? "all" : "probabilistic"},
+      {"positions_in", positions},
+      {"frames", s.frames_json},
+      {"summary",
+       {{"frames", s.frames}, {"frames_with_detection", s.with_detection}, {"labelled_frames", s.labelled_frames}}}};
   doc["estimate"] = estimateJson(s.estimate);
   if (!o.out.empty()) {
     std::error_code ec;
@@ -247,18 +259,19 @@ void runDetect(const DetectOptions& o) {
 }  // namespace
 
 const CommandRegistration kDetectCommand{
-    {"detect", "Object detection and the position filter on recorded frames (paper IV-V)", kFrameSource | kConfigDir | kJson, "print detections.json's contents"},
+    {"detect", "Object detection and the position filter on recorded frames (paper IV-V)",
+     kFrameSource | kConfigDir | kJson, "print detections.json's contents"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<DetectOptions>();
-    cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders: one sequence, in this order")
-        ->required();
-    cmd->add_option("--db", o->db, "reference database (vsgrasp db build)")->required();
-    cmd->add_option("--object", o->object, "object (configs/objects.yaml); default: the database's");
-    cmd->add_option("--out", o->out, "write detections.json here");
-    cmd->add_flag("--all-references", o->all_references, "match every reference each frame (database.mode all)");
-    cmd->add_option("--seed", o->seed, "seed of the probabilistic database's draws")->capture_default_str();
-    cmd->callback([o] { runDetect(*o); });
+      auto o = std::make_shared<DetectOptions>();
+      cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders: one sequence, in this order")
+          ->required();
+      cmd->add_option("--db", o->db, "reference database (vsgrasp db build)")->required();
+      cmd->add_option("--object", o->object, "object (configs/objects.yaml); default: the database's");
+      cmd->add_option("--out", o->out, "write detections.json here");
+      cmd->add_flag("--all-references", o->all_references, "match every reference each frame (database.mode all)");
+      cmd->add_option("--seed", o->seed, "seed of the probabilistic database's draws")->capture_default_str();
+      cmd->callback([o] { runDetect(*o); });
       return o.get();
     }};
 

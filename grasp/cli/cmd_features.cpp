@@ -12,8 +12,8 @@
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/image_io.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/perception/features.h"
 
 namespace fs = std::filesystem;
@@ -23,8 +23,8 @@ namespace vsgrasp::cli {
 namespace {
 
 // Best of `runs` detect+describe times on one thread.
-double timeDetect(cv::Feature2D& f, const cv::Mat& img, const cv::Mat& mask, int runs,
-                  std::vector<cv::KeyPoint>& kps, cv::Mat& desc) {
+double timeDetect(cv::Feature2D& f, const cv::Mat& img, const cv::Mat& mask, int runs, std::vector<cv::KeyPoint>& kps,
+                  cv::Mat& desc) {
   double best = 1e300;
   for (int r = 0; r < runs; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -92,7 +92,8 @@ cv::Point2d mapPoint(const cv::Matx33d& H, cv::Point2d p) {
 // Local linear scale of H at p: sqrt(|det J|).
 double localScale(const cv::Matx33d& H, cv::Point2d p) {
   const double e = 0.5;
-  const cv::Point2d a = mapPoint(H, p), bx = mapPoint(H, p + cv::Point2d(e, 0)), by = mapPoint(H, p + cv::Point2d(0, e));
+  const cv::Point2d a = mapPoint(H, p), bx = mapPoint(H, p + cv::Point2d(e, 0)),
+                    by = mapPoint(H, p + cv::Point2d(0, e));
   const double j00 = (bx.x - a.x) / e, j10 = (bx.y - a.y) / e, j01 = (by.x - a.x) / e, j11 = (by.y - a.y) / e;
   return std::sqrt(std::abs(j00 * j11 - j01 * j10));
 }
@@ -129,7 +130,10 @@ PairScore scorePair(const std::vector<cv::KeyPoint>& k1, const cv::Mat& d1, cons
   s.n1 = int(in1.size());
   s.n2 = int(in2.size());
   // Greedy one-to-one correspondences, closest first.
-  struct C { double d; int i, j; };
+  struct C {
+    double d;
+    int i, j;
+  };
   std::vector<C> cand;
   for (int i : in1) {
     const cv::Point2d m = mapPoint(H, k1[i].pt);
@@ -180,12 +184,15 @@ void runFeaturesBench(const FeaturesBenchOptions& o) {
   cv::setNumThreads(1);
   const FeatureParams base =
       parseFeatureParams(ConfigNode::loadFile(defaultConfigDir() + "/perception.yaml").child("features"));
-  nlohmann::json out = {{"criterion", "position error <= 2.5 px after mapping with H, size ratio within 1.4 of H's "
-                                      "local scale, greedy one-to-one; keypoints outside the common area ignored"},
+  nlohmann::json out = {{"criterion",
+                         "position error <= 2.5 px after mapping with H, size ratio within 1.4 of H's "
+                         "local scale, greedy one-to-one; keypoints outside the common area ignored"},
                         {"threads", 1},
                         {"sequences", nlohmann::json::object()}};
-  std::printf("correspondence: position error <= %.1f px after mapping with H, size ratio within %.1f of H's local "
-              "scale, greedy one-to-one\n", kMaxPixelError, kMaxScaleRatio);
+  std::printf(
+      "correspondence: position error <= %.1f px after mapping with H, size ratio within %.1f of H's local "
+      "scale, greedy one-to-one\n",
+      kMaxPixelError, kMaxScaleRatio);
   auto detectorNamed = [&](const std::string& name) {
     FeatureParams p = base;
     p.detector = name;
@@ -212,10 +219,12 @@ void runFeaturesBench(const FeaturesBenchOptions& o) {
         const PairScore s = scorePair(k1, d1, k2, d2, H, imgs[k - 1].size(), imgs[0].size(), det->defaultNorm());
         std::printf("%-6s  1-%d %7d %7d %6.1f%% %8.1f%%\n", dn.c_str(), k, s.n1, s.n2, 100 * s.repeatability(),
                     100 * s.matchingScore());
-        out["sequences"][name][dn]["pairs"].push_back({{"pair", "1-" + std::to_string(k)}, {"keypoints_1", s.n1},
-                                                        {"keypoints_n", s.n2}, {"correspondences", s.correspondences},
-                                                        {"repeatability", s.repeatability()},
-                                                        {"matching_score", s.matchingScore()}});
+        out["sequences"][name][dn]["pairs"].push_back({{"pair", "1-" + std::to_string(k)},
+                                                       {"keypoints_1", s.n1},
+                                                       {"keypoints_n", s.n2},
+                                                       {"correspondences", s.correspondences},
+                                                       {"repeatability", s.repeatability()},
+                                                       {"matching_score", s.matchingScore()}});
       }
       out["sequences"][name][dn]["detect_describe_ms_median"] = median(times);
     }
@@ -236,7 +245,8 @@ void runFeaturesBench(const FeaturesBenchOptions& o) {
     const double sixteenth = med(vga(cv::Rect(240, 180, 160, 120)).clone());
     const double full = med(vga);
     std::printf("%-6s %9zu %9.2f %12.2f %12.2f\n", dn.c_str(), kps.size(), full, quarter, sixteenth);
-    out["vga"][dn] = {{"keypoints", kps.size()}, {"ms", full}, {"ms_quarter_area", quarter}, {"ms_sixteenth_area", sixteenth}};
+    out["vga"][dn] = {
+        {"keypoints", kps.size()}, {"ms", full}, {"ms_quarter_area", quarter}, {"ms_sixteenth_area", sixteenth}};
   }
   if (o.json) printJson(out);
 }
@@ -246,28 +256,30 @@ void runFeaturesBench(const FeaturesBenchOptions& o) {
 const CommandRegistration kFeaturesGroup{{"features", "Local features (SURF by default)"}};
 
 const CommandRegistration kFeaturesDetectCommand{
-    {"features detect", "Detect and describe keypoints, write them with cv::FileStorage", kJson, "print {\"keypoints\": N, \"ms\": T}"},
+    {"features detect", "Detect and describe keypoints, write them with cv::FileStorage", kJson,
+     "print {\"keypoints\": N, \"ms\": T}"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<FeaturesDetectOptions>();
-    cmd->add_option("IMAGE", o->image, "8-bit image")->required();
-    cmd->add_option("--detector", o->detector, "surf | sift | orb | akaze")->capture_default_str();
-    cmd->add_option("--hessian", o->hessian, "SURF Hessian threshold (default: configs/perception.yaml)");
-    cmd->add_option("--mask", o->mask, "8-bit mask image: keypoints only where non-zero");
-    cmd->add_option("--out", o->out, "output .yml (nodes keypoints, descriptors)")->required();
-    cmd->callback([o] { runFeaturesDetect(*o); });
+      auto o = std::make_shared<FeaturesDetectOptions>();
+      cmd->add_option("IMAGE", o->image, "8-bit image")->required();
+      cmd->add_option("--detector", o->detector, "surf | sift | orb | akaze")->capture_default_str();
+      cmd->add_option("--hessian", o->hessian, "SURF Hessian threshold (default: configs/perception.yaml)");
+      cmd->add_option("--mask", o->mask, "8-bit mask image: keypoints only where non-zero");
+      cmd->add_option("--out", o->out, "output .yml (nodes keypoints, descriptors)")->required();
+      cmd->callback([o] { runFeaturesDetect(*o); });
       return o.get();
     }};
 
 const CommandRegistration kBenchFeaturesCommand{
-    {"bench features", "Repeatability, matching score and speed on Oxford-style sequences", kJson, "print the figures as JSON"},
+    {"bench features", "Repeatability, matching score and speed on Oxford-style sequences", kJson,
+     "print the figures as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<FeaturesBenchOptions>();
-    cmd->add_option("SEQ_DIR", o->dirs, "folders with img1..img6 and H1to2p..H1to6p")->required();
-    cmd->add_option("--detectors", o->detectors, "subset of surf sift orb akaze");
-    cmd->add_option("--runs", o->runs, "timing runs")->check(CLI::Range(1, 100))->capture_default_str();
-    cmd->callback([o] { runFeaturesBench(*o); });
+      auto o = std::make_shared<FeaturesBenchOptions>();
+      cmd->add_option("SEQ_DIR", o->dirs, "folders with img1..img6 and H1to2p..H1to6p")->required();
+      cmd->add_option("--detectors", o->detectors, "subset of surf sift orb akaze");
+      cmd->add_option("--runs", o->runs, "timing runs")->check(CLI::Range(1, 100))->capture_default_str();
+      cmd->callback([o] { runFeaturesBench(*o); });
       return o.get();
     }};
 

@@ -13,10 +13,10 @@
 #include "vsgrasp/clouds/crash_handler.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/experiments/campaign.h"
+#include "vsgrasp/experiments/sim_trial.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/grasp/run_record.h"
-#include "vsgrasp/experiments/sim_trial.h"
 
 namespace fs = std::filesystem;
 
@@ -62,9 +62,8 @@ class ProgressPrinter {
       std::printf(" object (%.3f, %.3f, %.3f) Q %.4f%s", s.object->x(), s.object->y(), s.object->z(), s.object_q,
                   s.object_reliable ? " reliable" : "");
     if (s.gripper && s.target)
-      std::printf(" | gripper %.0f mm from target, std %.1f mm, %d finger(s)%s",
-                  1000 * (*s.target - *s.gripper).norm(), 1000 * std::sqrt(s.gripper_cov.trace() / 3), s.fingers_seen,
-                  s.waiting ? ", waiting" : "");
+      std::printf(" | gripper %.0f mm from target, std %.1f mm, %d finger(s)%s", 1000 * (*s.target - *s.gripper).norm(),
+                  1000 * std::sqrt(s.gripper_cov.trace() / 3), s.fingers_seen, s.waiting ? ", waiting" : "");
     std::printf("\n");
     std::fflush(stdout);
   }
@@ -112,16 +111,18 @@ void printResult(const GraspOptions& o, const SimTrialResult& r, const RunRecord
     printJson(j);
     return;
   }
-  std::printf("outcome: %s (%s) after %.2f s simulated, %.1f s wall; object reliable after %.2f s; "
-              "final gripper error %.1f mm (visual), %.1f mm (true, horizontal); %d corrections, %d waits\n",
-              toString(s.outcome), isSuccess(s.outcome) ? "success" : "failure", s.time_s, s.wall_s, s.detect_time_s,
-              1000 * r.result.final_error_m, 1000 * r.true_final_error_m, s.corrections, s.waits);
+  std::printf(
+      "outcome: %s (%s) after %.2f s simulated, %.1f s wall; object reliable after %.2f s; "
+      "final gripper error %.1f mm (visual), %.1f mm (true, horizontal); %d corrections, %d waits\n",
+      toString(s.outcome), isSuccess(s.outcome) ? "success" : "failure", s.time_s, s.wall_s, s.detect_time_s,
+      1000 * r.result.final_error_m, 1000 * r.true_final_error_m, s.corrections, s.waits);
   if (!s.error.empty()) std::printf("error: %s\n", s.error.c_str());
   if (!record.metadata.faults.empty() || s.workspace_violations > 0) {
-    std::printf("faults %s: %d of %zu control steps without a usable frame; %d pose command(s) refused as outside "
-                "the workspace\n",
-                record.metadata.faults.empty() ? "none" : record.metadata.faults.c_str(), s.invalid_frames,
-                record.steps.size(), s.workspace_violations);
+    std::printf(
+        "faults %s: %d of %zu control steps without a usable frame; %d pose command(s) refused as outside "
+        "the workspace\n",
+        record.metadata.faults.empty() ? "none" : record.metadata.faults.c_str(), s.invalid_frames, record.steps.size(),
+        s.workspace_violations);
   }
   std::printf("wrote %s/{run.json, result.json, run_log.jsonl}, %zu debug images and %zu key frames\n", o.out.c_str(),
               record.images.size(), record.snapshots.size());
@@ -194,30 +195,34 @@ int runGrasp(const GraspOptions& o) {
 }  // namespace
 
 const CommandRegistration kGraspCommand{
-    {"grasp", "One grasp trial on the simulated work cell (the main job)", kConfigDir | kJson | kObject, "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm"},
+    {"grasp", "One grasp trial on the simulated work cell (the main job)", kConfigDir | kJson | kObject,
+     "print one JSON object: outcome, success, time_s, detect_time_s, final_error_mm"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<GraspOptions>();
-    cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
-    cmd->add_option("--distractors", o->distractors,
-                    "other objects of the set on the table (beyond the paper; sim.yaml distractors)")
-        ->capture_default_str();
-    cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
-        ->check(CLI::IsMember({"vgg", "nvgg"}))
-        ->capture_default_str();
-    cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
-        ->check(CLI::Range(0.0, 500.0))
-        ->capture_default_str();
-    cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
-    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-    cmd->add_option("--faults", o->faults, kFaultsHelp);
-    cmd->add_option("--out", o->out, "output folder: the run record (run.json, result.json, run_log.jsonl, debug images, key frames)")->capture_default_str();
-    cmd->add_flag("--quiet", o->quiet, "no progress lines");
-    cmd->add_flag("--no-clouds", o->no_clouds, "do not write the key frames (their PCD files)");
-    cmd->callback([o] {
-      const int rc = runGrasp(*o);
-      if (rc != 0) throw CLI::RuntimeError(rc);
-    });
+      auto o = std::make_shared<GraspOptions>();
+      cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
+      cmd->add_option("--distractors", o->distractors,
+                      "other objects of the set on the table (beyond the paper; sim.yaml distractors)")
+          ->capture_default_str();
+      cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
+          ->check(CLI::IsMember({"vgg", "nvgg"}))
+          ->capture_default_str();
+      cmd->add_option("--model-error", o->model_error_mm,
+                      "mm, random vector added to the camera-arm transform of the model")
+          ->check(CLI::Range(0.0, 500.0))
+          ->capture_default_str();
+      cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
+      cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+      cmd->add_option("--faults", o->faults, kFaultsHelp);
+      cmd->add_option("--out", o->out,
+                      "output folder: the run record (run.json, result.json, run_log.jsonl, debug images, key frames)")
+          ->capture_default_str();
+      cmd->add_flag("--quiet", o->quiet, "no progress lines");
+      cmd->add_flag("--no-clouds", o->no_clouds, "do not write the key frames (their PCD files)");
+      cmd->callback([o] {
+        const int rc = runGrasp(*o);
+        if (rc != 0) throw CLI::RuntimeError(rc);
+      });
       return o.get();
     }};
 

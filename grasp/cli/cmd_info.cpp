@@ -159,8 +159,7 @@ void runInfo(const std::string& path, const std::string& organise, const std::st
     for (const auto& s : info.fields) f += (f.empty() ? "" : " ") + s;
     std::printf("  fields       %s\n", f.c_str());
   }
-  if (info.organised)
-    std::printf("  organised    %s\n", describe(*info.organised, *info.k).c_str());
+  if (info.organised) std::printf("  organised    %s\n", describe(*info.organised, *info.k).c_str());
   if (!info.hint.empty()) std::printf("  hint         %s\n", info.hint.c_str());
   if (info.noise) std::printf("  %s\n", describe(*info.noise, DepthEdgeParams::Mode::NoiseScaled).c_str());
 }

@@ -43,8 +43,8 @@ void runPanTilt(const PanTiltOptions& o) {
     bus.baud_bps = c.baud_bps;
     sim.emplace(std::vector<dynamixel::SimulatedServo>{{std::uint8_t(c.pan.id)}, {std::uint8_t(c.tilt.id)}}, bus);
     c.port = sim->port();
-    std::printf("simulated bus: servos %d (pan) and %d (tilt) on %s, %u bit/s\n", c.pan.id, c.tilt.id,
-                c.port.c_str(), c.baud_bps);
+    std::printf("simulated bus: servos %d (pan) and %d (tilt) on %s, %u bit/s\n", c.pan.id, c.tilt.id, c.port.c_str(),
+                c.baud_bps);
   }
   dynamixel::DynamixelPanTilt pt(c);
   pt.configure();
@@ -86,23 +86,23 @@ const CommandRegistration kPanTiltCommand{
     {"pan-tilt", "Bring up the Dynamixel pan-tilt mount: ping, torque on, one move, torque off", 0},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<PanTiltOptions>();
-    o->config = defaultConfigDir() + "/pan_tilt_dynamixel.yaml";
-    cmd->add_option("--config", o->config, "the mount's config (port, baud, IDs, zero ticks, limits)")
-        ->capture_default_str();
-    cmd->add_option("--goto", o->goto_rad, "move to PAN,TILT (rad; clipped to the config's limits)")
-        ->delimiter(',')
-        ->expected(2);
-    cmd->add_option("--tolerance", o->tolerance_rad, "rad, arrived when both axes are this close")
-        ->check(CLI::Range(0.001, 0.5))
-        ->capture_default_str();
-    cmd->add_flag("--simulated-bus", o->simulated_bus,
-                  "drive a simulated bus on a pseudo-terminal instead of the config's port (no hardware)");
-    cmd->callback([o] {
-      for (const double v : o->goto_rad)
-        if (!std::isfinite(v)) throw Error("--goto: not a finite angle");
-      runPanTilt(*o);
-    });
+      auto o = std::make_shared<PanTiltOptions>();
+      o->config = defaultConfigDir() + "/pan_tilt_dynamixel.yaml";
+      cmd->add_option("--config", o->config, "the mount's config (port, baud, IDs, zero ticks, limits)")
+          ->capture_default_str();
+      cmd->add_option("--goto", o->goto_rad, "move to PAN,TILT (rad; clipped to the config's limits)")
+          ->delimiter(',')
+          ->expected(2);
+      cmd->add_option("--tolerance", o->tolerance_rad, "rad, arrived when both axes are this close")
+          ->check(CLI::Range(0.001, 0.5))
+          ->capture_default_str();
+      cmd->add_flag("--simulated-bus", o->simulated_bus,
+                    "drive a simulated bus on a pseudo-terminal instead of the config's port (no hardware)");
+      cmd->callback([o] {
+        for (const double v : o->goto_rad)
+          if (!std::isfinite(v)) throw Error("--goto: not a finite angle");
+        runPanTilt(*o);
+      });
       return nullptr;
     }};
 

@@ -109,20 +109,26 @@ void runRecord(const RecordOptions& o) {
 }  // namespace
 
 const CommandRegistration kRecordCommand{
-    {"record", "Record frames from a source into a TUM RGB-D folder and/or a ROS bag", kFrameSource | kConfigDir | kObject},
+    {"record", "Record frames from a source into a TUM RGB-D folder and/or a ROS bag",
+     kFrameSource | kConfigDir | kObject},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<RecordOptions>();
-    cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair, ROS bag)")->capture_default_str();
-    cmd->add_option("--frames", o->frames, "frames to record")->check(CLI::Range(1, 1000000))->capture_default_str();
-    cmd->add_option("--out", o->out, "output folder (TUM RGB-D layout)");
-    cmd->add_option("--to-bag", o->to_bag, "output ROS bag: organised PointCloud2 + CameraInfo, written whole or not at all");
-    cmd->add_option("--bag-topic", o->bag_topic, "--to-bag: PointCloud2 topic (CameraInfo beside it)")->capture_default_str();
-    cmd->add_option("--frame-id", o->frame_id, "--to-bag: header frame_id")->capture_default_str();
-    cmd->add_option("--seed", o->seed, "sim: placement and noise seed")->capture_default_str();
-    cmd->add_option("--scene", o->scene, "sim: MJCF scene file instead of sim.yaml's scene");
-    cmd->add_option("--sensor", o->sensor, "sim: depth sensor model instead of sim.yaml's sensor.model: structured_light (xtion) | active_stereo (d4xx)");
-    cmd->callback([o] { runRecord(*o); });
+      auto o = std::make_shared<RecordOptions>();
+      cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair, ROS bag)")
+          ->capture_default_str();
+      cmd->add_option("--frames", o->frames, "frames to record")->check(CLI::Range(1, 1000000))->capture_default_str();
+      cmd->add_option("--out", o->out, "output folder (TUM RGB-D layout)");
+      cmd->add_option("--to-bag", o->to_bag,
+                      "output ROS bag: organised PointCloud2 + CameraInfo, written whole or not at all");
+      cmd->add_option("--bag-topic", o->bag_topic, "--to-bag: PointCloud2 topic (CameraInfo beside it)")
+          ->capture_default_str();
+      cmd->add_option("--frame-id", o->frame_id, "--to-bag: header frame_id")->capture_default_str();
+      cmd->add_option("--seed", o->seed, "sim: placement and noise seed")->capture_default_str();
+      cmd->add_option("--scene", o->scene, "sim: MJCF scene file instead of sim.yaml's scene");
+      cmd->add_option("--sensor", o->sensor,
+                      "sim: depth sensor model instead of sim.yaml's sensor.model: structured_light (xtion) | "
+                      "active_stereo (d4xx)");
+      cmd->callback([o] { runRecord(*o); });
       return o.get();
     }};
 

@@ -9,10 +9,11 @@
 #include <string>
 
 #include "command_registry.h"
-#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/drivers/camera_mount.h"
+#include "vsgrasp/drivers/clock_mapped_pan_tilt.h"
 #include "vsgrasp/dynamixel/dynamixel_pan_tilt.h"
 #include "vsgrasp/dynamixel/servo_bus_simulator.h"
 #include "vsgrasp/grasp/grasp_task.h"
@@ -20,7 +21,6 @@
 #include "vsgrasp/grasp/run_record.h"
 #include "vsgrasp/perception/finger_space_filter.h"
 #include "vsgrasp/perception/gripper_tracker.h"
-#include "vsgrasp/drivers/clock_mapped_pan_tilt.h"
 #include "vsgrasp/ros/ros_bridge.h"
 #include "vsgrasp/ros/ros_robot_side.h"  // steadyNow_s
 #if VSGRASP_WITH_SIM
@@ -37,9 +37,9 @@ struct RosOptions : CommonOptions {
   std::string ros_config;  // empty: config_dir/ros.yaml
   std::string method = "vgg";
   std::string profile = kDefaultProfile;
-  std::string database;          // a database file (vsgrasp db build)
-  bool sim_database = false;     // the simulated trials' database (cached)
-  std::string world = "harsh";   // ... of this world's sim.yaml
+  std::string database;         // a database file (vsgrasp db build)
+  bool sim_database = false;    // the simulated trials' database (cached)
+  std::string world = "harsh";  // ... of this world's sim.yaml
   std::uint64_t seed = 1;
   double model_error_mm = 0;
   double master_timeout_s = 2.0;
@@ -63,7 +63,8 @@ class TopicReferee : public GraspReferee {
  private:
   RosRefereeState get() const {
     const RosRefereeState s = b_.referee();
-    if (!s.received) throw Error("referee: nothing on " + topic_ + " by the verdict (a grasp_referee status is needed)");
+    if (!s.received)
+      throw Error("referee: nothing on " + topic_ + " by the verdict (a grasp_referee status is needed)");
     return s;
   }
   RosBridge& b_;
@@ -231,7 +232,8 @@ int finishRos(const GraspResult& r, RosBridge& bridge, const RosOptions& o, RunR
     record.setSummary(sum);
     record.save(o.out);
   }
-  std::printf("outcome: %s after %.2f s; %d corrections, %d waits\n", outcome.c_str(), r.time_s, r.corrections, r.waits);
+  std::printf("outcome: %s after %.2f s; %d corrections, %d waits\n", outcome.c_str(), r.time_s, r.corrections,
+              r.waits);
   if (r.outcome == Outcome::Error) {
     std::fprintf(stderr, "vsgrasp ros: %s\n", r.error.c_str());
     return 1;
@@ -283,38 +285,44 @@ int runRos(const RosOptions& o) {
 }  // namespace
 
 const CommandRegistration kRosCommand{
-    {"ros", "The grasp task as a ROS 1 node: camera, arm, pan-tilt and referee on topics " "(configs/ros.yaml); markers, state and outcome published", kConfigDir | kObject},
+    {"ros",
+     "The grasp task as a ROS 1 node: camera, arm, pan-tilt and referee on topics "
+     "(configs/ros.yaml); markers, state and outcome published",
+     kConfigDir | kObject},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<RosOptions>();
-    cmd->add_option("--ros-config", o->ros_config, "the bridge's topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
-    cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
-        ->check(CLI::IsMember({"vgg", "nvgg"}))
-        ->capture_default_str();
-    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-    cmd->add_option("--database", o->database, "reference database file (vsgrasp db build)");
-    cmd->add_flag("--sim-database", o->sim_database, "the simulated trials' database (for `vsgrasp ros-sim`)");
-  #if VSGRASP_WITH_SIM
-    cmd->add_option("--world", o->world, std::string(kWorldHelp) + " (only which database --sim-database builds)")
-        ->capture_default_str();
-  #endif
-    cmd->add_option("--seed", o->seed, "the task's seed (perception's random draws)")->capture_default_str();
-    cmd->add_option("--model-error", o->model_error_mm,
-                    "mm: the mount model's error of simulated trial --seed (what `ros-sim --model-error` puts into tf, "
-                    "so the pan-tilt is pointed with the same wrong model); 0 on a real robot")
-        ->check(CLI::Range(0.0, 500.0))
-        ->capture_default_str();
-    cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")
-        ->check(CLI::Range(0.0, 60.0))
-        ->capture_default_str();
-    cmd->add_option("--out", o->out, "write the run record here (run.json, result.json, run_log.jsonl, debug images)");
-    cmd->add_flag("--quiet", o->quiet, "no progress lines");
-    cmd->add_flag("--simulated-bus", o->simulated_bus,
-                  "pan_tilt.driver dynamixel: drive a simulated servo bus on a pseudo-terminal instead of the port");
-    cmd->callback([o] {
-      const int rc = runRos(*o);
-      if (rc != 0) throw CLI::RuntimeError(rc);
-    });
+      auto o = std::make_shared<RosOptions>();
+      cmd->add_option("--ros-config", o->ros_config,
+                      "the bridge's topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
+      cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
+          ->check(CLI::IsMember({"vgg", "nvgg"}))
+          ->capture_default_str();
+      cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+      cmd->add_option("--database", o->database, "reference database file (vsgrasp db build)");
+      cmd->add_flag("--sim-database", o->sim_database, "the simulated trials' database (for `vsgrasp ros-sim`)");
+#if VSGRASP_WITH_SIM
+      cmd->add_option("--world", o->world, std::string(kWorldHelp) + " (only which database --sim-database builds)")
+          ->capture_default_str();
+#endif
+      cmd->add_option("--seed", o->seed, "the task's seed (perception's random draws)")->capture_default_str();
+      cmd->add_option(
+             "--model-error", o->model_error_mm,
+             "mm: the mount model's error of simulated trial --seed (what `ros-sim --model-error` puts into tf, "
+             "so the pan-tilt is pointed with the same wrong model); 0 on a real robot")
+          ->check(CLI::Range(0.0, 500.0))
+          ->capture_default_str();
+      cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")
+          ->check(CLI::Range(0.0, 60.0))
+          ->capture_default_str();
+      cmd->add_option("--out", o->out,
+                      "write the run record here (run.json, result.json, run_log.jsonl, debug images)");
+      cmd->add_flag("--quiet", o->quiet, "no progress lines");
+      cmd->add_flag("--simulated-bus", o->simulated_bus,
+                    "pan_tilt.driver dynamixel: drive a simulated servo bus on a pseudo-terminal instead of the port");
+      cmd->callback([o] {
+        const int rc = runRos(*o);
+        if (rc != 0) throw CLI::RuntimeError(rc);
+      });
       return o.get();
     }};
 

@@ -20,15 +20,15 @@
 
 #include "command_registry.h"
 #include "sim_options.h"
-#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/drivers/camera_mount.h"
+#include "vsgrasp/experiments/sim_trial.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/ros/ros_robot_side.h"
 #include "vsgrasp/sim/mujoco_world.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
-#include "vsgrasp/experiments/sim_trial.h"
 
 namespace vsgrasp::cli {
 namespace {
@@ -40,13 +40,13 @@ struct RosSimOptions : CommonOptions {
   double model_error_mm = 40;
   std::uint64_t seed = 1;
   int distractors = 0;
-  bool free_running = false;    // no lockstep: the simulation in real time
-  double camera_dies_at_s = -1;  // simulated s; < 0: never
+  bool free_running = false;       // no lockstep: the simulation in real time
+  double camera_dies_at_s = -1;    // simulated s; < 0: never
   double camera_info_delay_s = 0;  // simulated s after the first frame before camera_info is published
   bool no_camera_info = false;
   double answer_timeout_s = 10;  // lockstep: wait this long (wall) for the bridge's answer to a frame
   double connect_timeout_s = 10;
-  double max_time_s = 60;        // simulated
+  double max_time_s = 60;  // simulated
   double master_timeout_s = 2;
   bool quiet = false;
 };
@@ -161,8 +161,7 @@ int runRosSim(const RosSimOptions& o) {
   double last_frame_wall = -1, camera_died_wall = -1;
   std::vector<double> answer_ms;  // lockstep: frame published -> the bridge's state for it (wall)
   std::vector<double> added_ms;   // ... minus the task's own time on the step: the bridge's (transport, conversion, tf)
-  const int physics_steps =
-      std::max(1, int(std::lround(1.0 / (rig.sim.rate_hz * rig.cell->world().timestep()))));
+  const int physics_steps = std::max(1, int(std::lround(1.0 / (rig.sim.rate_hz * rig.cell->world().timestep()))));
   double last_frame_stamp = 0, stop_stamp = -1;
   for (;;) {
     const double step_wall0 = steadyNow_s();
@@ -201,7 +200,8 @@ int runRosSim(const RosSimOptions& o) {
       break;
     }
     if (side.outcome()) break;
-    if (f.stamp_s > o.max_time_s) throw Error("ros-sim: no outcome after " + std::to_string(o.max_time_s) + " s simulated");
+    if (f.stamp_s > o.max_time_s)
+      throw Error("ros-sim: no outcome after " + std::to_string(o.max_time_s) + " s simulated");
   }
   if (camera_died_wall >= 0) {
     std::printf("ros-sim: arm stop command %.3f s (simulated) after the camera's last frame; %.3f s wall\n",
@@ -211,46 +211,59 @@ int runRosSim(const RosSimOptions& o) {
   if (!answer_ms.empty()) std::printf("ros-sim: %zu frames in lockstep\n", answer_ms.size());
   printTimes("frame -> the bridge's answer", answer_ms);
   printTimes("added latency (frame published -> its commands and state received, minus the task's step)", added_ms);
-  std::printf("ros-sim: outcome on %s: %s\n", rc.outcome_topic.c_str(), side.outcome() ? side.outcome()->c_str() : "(none)");
+  std::printf("ros-sim: outcome on %s: %s\n", rc.outcome_topic.c_str(),
+              side.outcome() ? side.outcome()->c_str() : "(none)");
   return side.outcome() ? 0 : 1;
 }
 
 }  // namespace
 
 const CommandRegistration kRosSimCommand{
-    {"ros-sim", "The simulated robot of a trial as a ROS 1 node on configs/ros.yaml's topics, " "for `vsgrasp ros` (lockstep: the same steps as `vsgrasp grasp`)", kConfigDir | kObject},
+    {"ros-sim",
+     "The simulated robot of a trial as a ROS 1 node on configs/ros.yaml's topics, "
+     "for `vsgrasp ros` (lockstep: the same steps as `vsgrasp grasp`)",
+     kConfigDir | kObject},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<RosSimOptions>();
-    cmd->add_option("--ros-config", o->ros_config, "topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
-    cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
-    cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-    cmd->add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform (into tf)")
-        ->check(CLI::Range(0.0, 500.0))
-        ->capture_default_str();
-    cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
-    cmd->add_option("--distractors", o->distractors, "other objects of the set on the table")->capture_default_str();
-    cmd->add_flag("--free-running", o->free_running, "no lockstep: the simulation runs in real time");
-    cmd->add_option("--camera-dies-at", o->camera_dies_at_s, "simulated s: shut the camera's publishers down then")
-        ->check(CLI::Range(0.0, 600.0));
-    cmd->add_option("--camera-info-delay", o->camera_info_delay_s,
-                    "simulated s after the first frame before camera_info is published (a driver whose CameraInfo is late)")
-        ->check(CLI::Range(0.0, 600.0))
-        ->capture_default_str();
-    cmd->add_flag("--no-camera-info", o->no_camera_info, "publish no camera_info at all (a cloud topic without one)");
-    cmd->add_option("--answer-timeout", o->answer_timeout_s, "s (wall), lockstep: wait for the bridge's answer to a frame")
-        ->check(CLI::Range(0.01, 600.0))
-        ->capture_default_str();
-    cmd->add_option("--connect-timeout", o->connect_timeout_s, "s (wall), wait for `vsgrasp ros` to connect (0: do not wait, e.g. for `vsgrasp segment ros:TOPIC`)")
-        ->check(CLI::Range(0.0, 600.0))
-        ->capture_default_str();
-    cmd->add_option("--max-time", o->max_time_s, "simulated s without an outcome: an error")->check(CLI::Range(1.0, 3600.0))->capture_default_str();
-    cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")->check(CLI::Range(0.0, 60.0))->capture_default_str();
-    cmd->add_flag("--quiet", o->quiet, "no progress lines");
-    cmd->callback([o] {
-      const int rc = runRosSim(*o);
-      if (rc != 0) throw CLI::RuntimeError(rc);
-    });
+      auto o = std::make_shared<RosSimOptions>();
+      cmd->add_option("--ros-config", o->ros_config, "topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
+      cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
+      cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
+      cmd->add_option("--model-error", o->model_error_mm,
+                      "mm, random vector added to the camera-arm transform (into tf)")
+          ->check(CLI::Range(0.0, 500.0))
+          ->capture_default_str();
+      cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
+      cmd->add_option("--distractors", o->distractors, "other objects of the set on the table")->capture_default_str();
+      cmd->add_flag("--free-running", o->free_running, "no lockstep: the simulation runs in real time");
+      cmd->add_option("--camera-dies-at", o->camera_dies_at_s, "simulated s: shut the camera's publishers down then")
+          ->check(CLI::Range(0.0, 600.0));
+      cmd->add_option(
+             "--camera-info-delay", o->camera_info_delay_s,
+             "simulated s after the first frame before camera_info is published (a driver whose CameraInfo is late)")
+          ->check(CLI::Range(0.0, 600.0))
+          ->capture_default_str();
+      cmd->add_flag("--no-camera-info", o->no_camera_info, "publish no camera_info at all (a cloud topic without one)");
+      cmd->add_option("--answer-timeout", o->answer_timeout_s,
+                      "s (wall), lockstep: wait for the bridge's answer to a frame")
+          ->check(CLI::Range(0.01, 600.0))
+          ->capture_default_str();
+      cmd->add_option(
+             "--connect-timeout", o->connect_timeout_s,
+             "s (wall), wait for `vsgrasp ros` to connect (0: do not wait, e.g. for `vsgrasp segment ros:TOPIC`)")
+          ->check(CLI::Range(0.0, 600.0))
+          ->capture_default_str();
+      cmd->add_option("--max-time", o->max_time_s, "simulated s without an outcome: an error")
+          ->check(CLI::Range(1.0, 3600.0))
+          ->capture_default_str();
+      cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")
+          ->check(CLI::Range(0.0, 60.0))
+          ->capture_default_str();
+      cmd->add_flag("--quiet", o->quiet, "no progress lines");
+      cmd->callback([o] {
+        const int rc = runRosSim(*o);
+        if (rc != 0) throw CLI::RuntimeError(rc);
+      });
       return o.get();
     }};
 

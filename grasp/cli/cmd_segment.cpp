@@ -49,18 +49,25 @@ void runSegment(const SegmentOptions& o) {
   nlohmann::json rois = nlohmann::json::array();
   for (std::size_t i = 0; i < r.rois.size(); ++i) rois.push_back(roiJson(r.rois[i], i));
   const SizeBounds b = extractor.bounds();
-  nlohmann::json doc = {{"frame", o.frame},
-                        {"object", o.object.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.object)},
-                        {"threshold_mode", toString(params.edges.mode)},
-                        {"axis_from", upInCamera(*frame) && params.filter.axis != RoiFilterParams::Axis::Pca ? "gravity" : "pca"},
-                        {"bounds", {{"pixels", {b.min_pixels, b.max_pixels}},
-                                    {"width_m", {b.min_width_m, b.max_width_m}},
-                                    {"height_m", {b.min_height_m, b.max_height_m}}}},
-                        {"noise", thresholdReportJson(r.thresholds, params)},
-                        {"superpixels", r.superpixels.count},
-                        {"times_ms", {{"edges", r.times.edges_ms}, {"superpixels", r.times.superpixels_ms}, {"support_plane", r.times.support_ms}, {"merge", r.times.merge_ms},
-                                      {"filter", r.times.filter_ms}, {"total", r.times.total_ms}}},
-                        {"rois", rois}};
+  nlohmann::json doc = {
+      {"frame", o.frame},
+      {"object", o.object.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.object)},
+      {"threshold_mode", toString(params.edges.mode)},
+      {"axis_from", upInCamera(*frame) && params.filter.axis != RoiFilterParams::Axis::Pca ? "gravity" : "pca"},
+      {"bounds",
+       {{"pixels", {b.min_pixels, b.max_pixels}},
+        {"width_m", {b.min_width_m, b.max_width_m}},
+        {"height_m", {b.min_height_m, b.max_height_m}}}},
+      {"noise", thresholdReportJson(r.thresholds, params)},
+      {"superpixels", r.superpixels.count},
+      {"times_ms",
+       {{"edges", r.times.edges_ms},
+        {"superpixels", r.times.superpixels_ms},
+        {"support_plane", r.times.support_ms},
+        {"merge", r.times.merge_ms},
+        {"filter", r.times.filter_ms},
+        {"total", r.times.total_ms}}},
+      {"rois", rois}};
 
   if (!o.out.empty()) {
     std::error_code ec;
@@ -78,33 +85,37 @@ void runSegment(const SegmentOptions& o) {
     return;
   }
   std::printf(
-      "%s: %d superpixels, %zu ROIs in %.2f ms (edges %.2f, superpixels %.2f, support plane %.2f, merge %.2f, filter %.2f)\n",
+      "%s: %d superpixels, %zu ROIs in %.2f ms (edges %.2f, superpixels %.2f, support plane %.2f, merge %.2f, filter "
+      "%.2f)\n",
       o.frame.c_str(), r.superpixels.count, r.rois.size(), r.times.total_ms, r.times.edges_ms, r.times.superpixels_ms,
       r.times.support_ms, r.times.merge_ms, r.times.filter_ms);
   std::printf("%s\n", describeThresholds(r.thresholds, params).c_str());
   for (std::size_t i = 0; i < r.rois.size(); ++i) {
     const Roi& roi = r.rois[i];
-    std::printf("roi %zu: bbox %d,%d %dx%d px, %d px, centre (%.3f, %.3f, %.3f) m, width %.3f m, height %.3f m\n", i + 1,
-                roi.bbox.x, roi.bbox.y, roi.bbox.width, roi.bbox.height, roi.pixel_count, roi.centroid.x(),
+    std::printf("roi %zu: bbox %d,%d %dx%d px, %d px, centre (%.3f, %.3f, %.3f) m, width %.3f m, height %.3f m\n",
+                i + 1, roi.bbox.x, roi.bbox.y, roi.bbox.width, roi.bbox.height, roi.pixel_count, roi.centroid.x(),
                 roi.centroid.y(), roi.centroid.z(), roi.width_m, roi.height_m);
   }
-  if (!o.out.empty()) std::printf("wrote the six figure panels, roi_labels.png, rois.json, column_derivatives.csv to %s\n", o.out.c_str());
+  if (!o.out.empty())
+    std::printf("wrote the six figure panels, roi_labels.png, rois.json, column_derivatives.csv to %s\n",
+                o.out.c_str());
 }
 
 }  // namespace
 
 const CommandRegistration kSegmentCommand{
-    {"segment", "Regions of interest from depth edges (paper section III)", kFrameSource | kConfigDir | kJson, "print the ROIs as JSON"},
+    {"segment", "Regions of interest from depth edges (paper section III)", kFrameSource | kConfigDir | kJson,
+     "print the ROIs as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
-    auto o = std::make_shared<SegmentOptions>();
-    cmd->add_option("FRAME", o->frame, "PCD file, PNG-pair or TUM folder (first frame)")->required();
-    cmd->add_option("--object", o->object, "expected object (configs/objects.yaml); default: any graspable size");
-    cmd->add_option("--out", o->out, "write the figure's six images, rois.json, roi_labels.png here");
-    cmd->add_option("--camera-profile", o->camera_profile,
-                    "camera profile in camera_profiles.yaml (default: perception.yaml's roi.camera_profile)");
-    cmd->add_option("--column", o->column, "image column for column_derivatives.csv (default: the middle)");
-    cmd->callback([o] { runSegment(*o); });
+      auto o = std::make_shared<SegmentOptions>();
+      cmd->add_option("FRAME", o->frame, "PCD file, PNG-pair or TUM folder (first frame)")->required();
+      cmd->add_option("--object", o->object, "expected object (configs/objects.yaml); default: any graspable size");
+      cmd->add_option("--out", o->out, "write the figure's six images, rois.json, roi_labels.png here");
+      cmd->add_option("--camera-profile", o->camera_profile,
+                      "camera profile in camera_profiles.yaml (default: perception.yaml's roi.camera_profile)");
+      cmd->add_option("--column", o->column, "image column for column_derivatives.csv (default: the middle)");
+      cmd->callback([o] { runSegment(*o); });
       return o.get();
     }};
 

@@ -1,7 +1,7 @@
 // `vsgrasp sim make-assets|snapshot|arm-error` and `vsgrasp bench sim` (built with VSGRASP_WITH_SIM).
-#include <cmath>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
@@ -10,9 +10,9 @@
 #include "sim_options.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
-#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/pcd_io.h"
+#include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/sim/sim_assets.h"
 #include "vsgrasp/sim/sim_cell.h"
 
@@ -42,7 +42,8 @@ struct SnapshotOptions : CommonOptions {
 
 void runSnapshot(const SnapshotOptions& o) {
   const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
-  const std::vector<std::string> names = o.objects.empty() ? std::vector<std::string>{objects.defaultObject().name} : o.objects;
+  const std::vector<std::string> names =
+      o.objects.empty() ? std::vector<std::string>{objects.defaultObject().name} : o.objects;
   for (const auto& name : names) objects.find(name);
   SimCell cell(simConfigWith(o.config_dir, o.scene, o.sensor), objects, o.seed);
   const std::vector<Eigen::Vector3d> at = cell.placeObjects(names);
@@ -62,10 +63,10 @@ void runSnapshot(const SnapshotOptions& o) {
     std::snprintf(b, sizeof b, "%s%s at (%.3f, %.3f) m", i ? ", " : "", names[i].c_str(), at[i].x(), at[i].y());
     placed += b;
   }
-  std::printf("sim snapshot: %s, seed %llu, %s depth model, %dx%d, %.1f %% valid depth (%.3f..%.3f m), rendered in %.1f ms\n",
-              placed.c_str(), (unsigned long long)o.seed,
-              o.no_noise ? "no" : toString(cell.config().sensor_model), s.width, s.height, 100 * s.valid_fraction,
-              s.min_m, s.max_m, ms);
+  std::printf(
+      "sim snapshot: %s, seed %llu, %s depth model, %dx%d, %.1f %% valid depth (%.3f..%.3f m), rendered in %.1f ms\n",
+      placed.c_str(), (unsigned long long)o.seed, o.no_noise ? "no" : toString(cell.config().sensor_model), s.width,
+      s.height, 100 * s.valid_fraction, s.min_m, s.max_m, ms);
   std::printf("wrote %s/{color.png, depth.png, camera_info.yaml, frame.pcd}\n", o.out.c_str());
 }
 
@@ -86,7 +87,7 @@ void runArmError(const ArmErrorOptions& o) {
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> ux(0.40, 0.60), uy(-0.15, 0.15), uz(0.05, 0.25);  // around the grasping area
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(0) = Eigen::Vector3d::UnitY();   // x_G across the opening, horizontal
+  T.linear().col(0) = Eigen::Vector3d::UnitY();  // x_G across the opening, horizontal
   T.linear().col(1) = -Eigen::Vector3d::UnitZ();
   T.linear().col(2) = -Eigen::Vector3d::UnitX();  // z_G back to the wrist: approach along +x
   std::vector<double> err_mm;
@@ -118,14 +119,21 @@ void runArmError(const ArmErrorOptions& o) {
   auto q = [&](double f) { return s[std::min(s.size() - 1, std::size_t(f * double(s.size() - 1) + 0.5))]; };
   const double cpu_s = double(std::clock()) / CLOCKS_PER_SEC - wall0;
   if (o.json) {
-    printJson({{"world", o.world}, {"moves", s.size()}, {"unreachable", unreachable}, {"mean_mm", mean},
-               {"p50_mm", q(0.5)}, {"p90_mm", q(0.9)}, {"max_mm", s.back()}, {"mean_plus_3std_mm", rp},
+    printJson({{"world", o.world},
+               {"moves", s.size()},
+               {"unreachable", unreachable},
+               {"mean_mm", mean},
+               {"p50_mm", q(0.5)},
+               {"p90_mm", q(0.9)},
+               {"max_mm", s.back()},
+               {"mean_plus_3std_mm", rp},
                {"cpu_s", cpu_s}});
     return;
   }
-  std::printf("%s world: end-effector error over %zu moves (%d unreachable): mean %.1f mm, p50 %.1f, p90 %.1f, max %.1f mm, "
-              "mean + 3 std %.1f mm (ISO 9283 style) (%.1f s CPU)\n",
-              o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), rp, cpu_s);
+  std::printf(
+      "%s world: end-effector error over %zu moves (%d unreachable): mean %.1f mm, p50 %.1f, p90 %.1f, max %.1f mm, "
+      "mean + 3 std %.1f mm (ISO 9283 style) (%.1f s CPU)\n",
+      o.world.c_str(), s.size(), unreachable, mean, q(0.5), q(0.9), s.back(), rp, cpu_s);
 }
 
 void runBenchSim(double seconds, bool json, const std::string& config_dir, const std::string& sensor) {
@@ -141,11 +149,16 @@ void runBenchSim(double seconds, bool json, const std::string& config_dir, const
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   const double sim = cell.world().time() - t0, ratio = sim / wall;
   if (json)
-    printJson({{"sim_s", sim}, {"wall_s", wall}, {"frames", frames}, {"realtime_factor", ratio},
+    printJson({{"sim_s", sim},
+               {"wall_s", wall},
+               {"frames", frames},
+               {"realtime_factor", ratio},
                {"sensor", toString(cell.config().sensor_model)}});
   else
-    std::printf("simulated %.2f s with a 30 Hz RGB-D frame rendered each period (%d frames, %s depth model on) in %.2f s: "
-                "%.2fx real time\n", sim, frames, toString(cell.config().sensor_model), wall, ratio);
+    std::printf(
+        "simulated %.2f s with a 30 Hz RGB-D frame rendered each period (%d frames, %s depth model on) in %.2f s: "
+        "%.2fx real time\n",
+        sim, frames, toString(cell.config().sensor_model), wall, ratio);
 }
 
 struct BenchSimOptions : CommonOptions {
@@ -188,7 +201,8 @@ const CommandRegistration kSimSnapshotCommand{
     [](CLI::App& cmd) -> CommonOptions* {
       auto o = std::make_shared<SnapshotOptions>();
       cmd.add_option("--seed", o->seed, "placement and noise seed")->capture_default_str();
-      cmd.add_option("--object", o->objects, "object(s) to place (configs/objects.yaml), comma-separated; default: its default_object")
+      cmd.add_option("--object", o->objects,
+                     "object(s) to place (configs/objects.yaml), comma-separated; default: its default_object")
           ->delimiter(',');
       cmd.add_option("--scene", o->scene,
                      "MJCF scene file instead of sim.yaml's scene (e.g. configs/sim/d4xx_table_scene.xml)");
@@ -204,7 +218,9 @@ const CommandRegistration kSimArmErrorCommand{
      "print the statistics as JSON"},
     [](CLI::App& cmd) -> CommonOptions* {
       auto o = std::make_shared<ArmErrorOptions>();
-      cmd.add_option("--moves", o->moves, "random commanded poses")->check(CLI::Range(1, 100000))->capture_default_str();
+      cmd.add_option("--moves", o->moves, "random commanded poses")
+          ->check(CLI::Range(1, 100000))
+          ->capture_default_str();
       cmd.add_option("--seed", o->seed, "seed")->capture_default_str();
       cmd.add_option("--world", o->world, kWorldHelp)->capture_default_str();
       cmd.callback([o] { runArmError(*o); });

@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -37,7 +37,6 @@
 namespace fs = std::filesystem;
 
 namespace vsgrasp::cli {
-
 
 namespace {
 
@@ -109,14 +108,16 @@ std::string trialDirName(const TrialSpec& t) {
 }
 
 // The run record a `vsgrasp grasp` child wrote (its summary), as a trial record.
-TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code, double wall_s, const std::string& why) {
+TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code, double wall_s,
+                      const std::string& why) {
   TrialRecord t;
   t.spec = spec;
   t.wall_s = wall_s;
   if (!why.empty() || !fs::exists(dir / "run.json")) {
     t.outcome = Outcome::Error;
-    t.error = !why.empty() ? why : "trial process exited with " + std::to_string(exit_code) +
-                                       " and wrote no run record: " + lastLine(dir / "output.txt");
+    t.error = !why.empty() ? why
+                           : "trial process exited with " + std::to_string(exit_code) +
+                                 " and wrote no run record: " + lastLine(dir / "output.txt");
     return t;
   }
   try {
@@ -185,8 +186,8 @@ class Progress {
       const int width = 30, filled = total_ > 0 ? width * done / total_ : width;
       std::fprintf(stderr, "\r[%s%s] %d/%d trials  %s elapsed  ETA %s  last: %s seed %llu %s   ",
                    std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), done, total_,
-                   clock(elapsed).c_str(), clock(eta).c_str(), toString(t.spec.method),
-                   (unsigned long long)t.spec.seed, toString(t.outcome));
+                   clock(elapsed).c_str(), clock(eta).c_str(), toString(t.spec.method), (unsigned long long)t.spec.seed,
+                   toString(t.outcome));
       if (done == total_) std::fprintf(stderr, "\n");
     } else {
       std::fprintf(stderr, "trial %d/%d: %s seed %llu: %s (%.1f s wall); elapsed %s, ETA %s\n", done, total_,
@@ -303,8 +304,11 @@ int runTrials(const TrialsOptions& o) {
   const std::string cache_file;
   const bool cached = false;
 #endif
-  std::fprintf(stderr, "trials: %zu (%d per method and object%s), profile %s, %s world, %d distractor(s), model error %g mm, %s%s%d job(s); reference database %s (%s)\n",
-               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", spec.profile.c_str(), o.world.c_str(), o.distractors, o.model_error_mm,
+  std::fprintf(stderr,
+               "trials: %zu (%d per method and object%s), profile %s, %s world, %d distractor(s), model error %g mm, "
+               "%s%s%d job(s); reference database %s (%s)\n",
+               plan.size(), o.trials, shards > 1 ? (", shard " + o.shard).c_str() : "", spec.profile.c_str(),
+               o.world.c_str(), o.distractors, o.model_error_mm,
                spec.faults.empty() ? "" : ("faults " + spec.faults).c_str(), spec.faults.empty() ? "" : ", ", o.jobs,
                cache_file.c_str(), cached ? "cached" : "built");
 
@@ -361,26 +365,38 @@ const CommandRegistration kTrialsCommand{
      kSummaryJsonHelp},
     [](CLI::App& cmd) -> CommonOptions* {
       auto o = std::make_shared<TrialsOptions>();
-      cmd.add_option("--method", o->method, "nvgg, vgg or both")->check(CLI::IsMember({"nvgg", "vgg", "both"}))->capture_default_str();
-      cmd.add_option("--model-error", o->model_error_mm, "mm, random vector added to the camera-arm transform of the model")
+      cmd.add_option("--method", o->method, "nvgg, vgg or both")
+          ->check(CLI::IsMember({"nvgg", "vgg", "both"}))
+          ->capture_default_str();
+      cmd.add_option("--model-error", o->model_error_mm,
+                     "mm, random vector added to the camera-arm transform of the model")
           ->check(CLI::Range(0.0, 500.0))
           ->capture_default_str();
-      cmd.add_option("--trials", o->trials, "trials per method")->check(CLI::Range(1, kMaxTrialsPerMethod))->capture_default_str();
-      cmd.add_option("--seed", o->seed, "trial k uses seed + k (placement, arm error, model error)")->capture_default_str();
-      cmd.add_option("--object", o->object, "object to grasp (configs/objects.yaml), or all: each object in its own trials; default: objects.yaml's "
-                      "default_object")
+      cmd.add_option("--trials", o->trials, "trials per method")
+          ->check(CLI::Range(1, kMaxTrialsPerMethod))
+          ->capture_default_str();
+      cmd.add_option("--seed", o->seed, "trial k uses seed + k (placement, arm error, model error)")
+          ->capture_default_str();
+      cmd.add_option(
+             "--object", o->object,
+             "object to grasp (configs/objects.yaml), or all: each object in its own trials; default: objects.yaml's "
+             "default_object")
           ->capture_default_str();
       cmd.add_option("--distractors", o->distractors,
-                      "other objects of the set on the table in every trial (beyond the paper; sim.yaml distractors)")
+                     "other objects of the set on the table in every trial (beyond the paper; sim.yaml distractors)")
           ->capture_default_str();
-      cmd.add_option("--world", o->world,
-                      "simulated conditions: paper | harsh (configs/worlds/NAME.yaml: arm error model, judge), or a world file")
+      cmd.add_option(
+             "--world", o->world,
+             "simulated conditions: paper | harsh (configs/worlds/NAME.yaml: arm error model, judge), or a world file")
           ->capture_default_str();
       cmd.add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
       cmd.add_option("--faults", o->faults, kFaultsHelp);
       cmd.add_option("--out", o->out, "output folder (results.json, report.md, plots, trials/)")->capture_default_str();
-      cmd.add_option("--jobs", o->jobs, "trials run in parallel (processes)")->check(CLI::Range(1, 256))->capture_default_str();
-      cmd.add_option("--shard", o->shard, "run slice i of n (trial indices k with k mod n = i-1)")->capture_default_str();
+      cmd.add_option("--jobs", o->jobs, "trials run in parallel (processes)")
+          ->check(CLI::Range(1, 256))
+          ->capture_default_str();
+      cmd.add_option("--shard", o->shard, "run slice i of n (trial indices k with k mod n = i-1)")
+          ->capture_default_str();
       cmd.add_option("--trial-timeout", o->trial_timeout_s, "s (wall) before a trial process is killed")
           ->check(CLI::Range(10.0, 86400.0))
           ->capture_default_str();

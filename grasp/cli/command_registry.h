@@ -45,10 +45,10 @@ enum CommonOption : unsigned {
 };
 
 struct CommandInfo {
-  std::string path;        // "segment", "bench segment", "trials merge"
-  std::string summary;     // its line in --help
-  unsigned common = 0;     // CommonOption bits
-  std::string json_help;   // what --json prints; empty: "print the result as one JSON object"
+  std::string path;       // "segment", "bench segment", "trials merge"
+  std::string summary;    // its line in --help
+  unsigned common = 0;    // CommonOption bits
+  std::string json_help;  // what --json prints; empty: "print the result as one JSON object"
 };
 
 // Declares the command's own options and callback; returns the object the

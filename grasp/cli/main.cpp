@@ -15,7 +15,7 @@
 
 int main(int argc, char** argv) {
   vsgrasp::installCrashHandler("vsgrasp");  // a fatal signal leaves a backtrace
-  vsgrasp::tuneHeapForLargeBuffers();  // first frames as fast as later ones
+  vsgrasp::tuneHeapForLargeBuffers();       // first frames as fast as later ones
 #if VSGRASP_WITH_ROSBAG
   vsgrasp::registerBagFrameSource();  // openFrameSource() reads *.bag from here on
 #endif

@@ -1,6 +1,6 @@
-// The module vsgrasp_pcl_peer.so (see pcl_peer.h). Kept in its own translation unit: these PCL headers are the slowest to compile.
-// The supervoxel and LCCP templates are precompiled for PointXYZRGBA in
-// libpcl_segmentation (their impl/ headers come in only with PCL_NO_PRECOMPILE).
+// The module vsgrasp_pcl_peer.so (see pcl_peer.h). Kept in its own translation unit: these PCL headers are the slowest
+// to compile. The supervoxel and LCCP templates are precompiled for PointXYZRGBA in libpcl_segmentation (their impl/
+// headers come in only with PCL_NO_PRECOMPILE).
 #include "pcl_peer.h"
 
 #include <pcl/features/integral_image_normal.h>

@@ -39,9 +39,9 @@ struct LccpPeerParams {
   float normal_importance = 4.0f;
   bool use_single_camera_transform = true;
   float concavity_tolerance_deg = 10.0f;
-  float smoothness_threshold = 0.1f;        // [0, 1], 1 = no smoothness check
+  float smoothness_threshold = 0.1f;          // [0, 1], 1 = no smoothness check
   unsigned min_segment_size_supervoxels = 3;  // smaller segments merge into their largest neighbour
-  unsigned k_factor = 0;                    // 0: plain (not extended) convexity
+  unsigned k_factor = 0;                      // 0: plain (not extended) convexity
   bool sanity_check = false;
 };
 

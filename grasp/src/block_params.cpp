@@ -44,7 +44,8 @@ ServoParams servoParams(const GraspConfig& c) {
 VisualServo makeVisualServo(const GraspConfig& c, bool visual) {
   const auto law = c.servo_laws.find(c.servo_law);
   if (law == c.servo_laws.end())
-    throw Error("servo.law '" + c.servo_law + "': no such law in the task's configuration (grasp.yaml servo." + c.servo_law + ")");
+    throw Error("servo.law '" + c.servo_law + "': no such law in the task's configuration (grasp.yaml servo." +
+                c.servo_law + ")");
   const ServoParams p = servoParams(c);
   return VisualServo(law->second(p, visual), p);
 }

@@ -131,8 +131,10 @@ FaultSpec parseFaultSpec(const std::string& text) {
     if (eq == std::string::npos)
       throw Error("faults: '" + item + "': expected NAME=VALUE[:VALUE...] (NAME one of " + names() + ")");
     const std::string name = trimmed(item.substr(0, eq));
-    const auto it = std::find_if(syntax().begin(), syntax().end(), [&](const FaultSyntax& f) { return name == f.name; });
-    if (it == syntax().end()) throw Error("faults: '" + item + "': unknown fault '" + name + "' (known: " + names() + ")");
+    const auto it =
+        std::find_if(syntax().begin(), syntax().end(), [&](const FaultSyntax& f) { return name == f.name; });
+    if (it == syntax().end())
+      throw Error("faults: '" + item + "': unknown fault '" + name + "' (known: " + names() + ")");
     if (!seen.insert(name).second) throw Error("faults: '" + name + "' is given twice");
     const std::vector<std::string> parts = split(item.substr(eq + 1), ':');
     if (parts.size() > it->params.size())
@@ -141,16 +143,26 @@ FaultSpec parseFaultSpec(const std::string& text) {
     std::vector<double> v;
     for (std::size_t i = 0; i < it->params.size(); ++i)
       v.push_back(i < parts.size() ? parseNumber(parts[i], item, it->params[i]) : it->params[i].fallback);
-    if (name == "drop") s.drop = {v[0], v[1]};
-    else if (name == "freeze") s.freeze = {v[0], v[1]};
-    else if (name == "late") s.late = {v[0], v[2]}, s.late_by_s = v[1];
-    else if (name == "nan") s.nan = {v[0], v[1]};
-    else if (name == "nan_patch") s.nan_patch = {v[0], v[2]}, s.nan_patch_radius_m = v[1];
-    else if (name == "pan_tilt_stall") s.pan_tilt_stall = {v[0], v[1]};
-    else if (name == "arm_short") s.arm_short_p = v[0], s.arm_short_fraction = v[1];
-    else if (name == "arm_late") s.arm_late_p = v[0], s.arm_late_s = v[1];
-    else if (name == "camera_dies") s.camera_dies_s = v[0];
-    else if (name == "arm_fails") s.arm_fails_s = v[0];
+    if (name == "drop")
+      s.drop = {v[0], v[1]};
+    else if (name == "freeze")
+      s.freeze = {v[0], v[1]};
+    else if (name == "late")
+      s.late = {v[0], v[2]}, s.late_by_s = v[1];
+    else if (name == "nan")
+      s.nan = {v[0], v[1]};
+    else if (name == "nan_patch")
+      s.nan_patch = {v[0], v[2]}, s.nan_patch_radius_m = v[1];
+    else if (name == "pan_tilt_stall")
+      s.pan_tilt_stall = {v[0], v[1]};
+    else if (name == "arm_short")
+      s.arm_short_p = v[0], s.arm_short_fraction = v[1];
+    else if (name == "arm_late")
+      s.arm_late_p = v[0], s.arm_late_s = v[1];
+    else if (name == "camera_dies")
+      s.camera_dies_s = v[0];
+    else if (name == "arm_fails")
+      s.arm_fails_s = v[0];
   }
   return s;
 }
@@ -218,8 +230,10 @@ RgbdFrame deepCopy(const RgbdFrame& f) {
 
 void blankDisc(cv::Mat& depth, const Eigen::Vector2d& uv, double r_px) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const int y0 = std::max(0, int(std::floor(uv.y() - r_px))), y1 = std::min(depth.rows - 1, int(std::ceil(uv.y() + r_px)));
-  const int x0 = std::max(0, int(std::floor(uv.x() - r_px))), x1 = std::min(depth.cols - 1, int(std::ceil(uv.x() + r_px)));
+  const int y0 = std::max(0, int(std::floor(uv.y() - r_px))),
+            y1 = std::min(depth.rows - 1, int(std::ceil(uv.y() + r_px)));
+  const int x0 = std::max(0, int(std::floor(uv.x() - r_px))),
+            x1 = std::min(depth.cols - 1, int(std::ceil(uv.x() + r_px)));
   for (int y = y0; y <= y1; ++y) {
     float* row = depth.ptr<float>(y);
     for (int x = x0; x <= x1; ++x)
@@ -274,8 +288,7 @@ RgbdFrame FaultyCamera::grab() {
   if (nan) {
     ++counts_.no_depth;
     const bool zeros = nan_.episodes() % 2 == 0;
-    out.depth = cv::Mat(out.depth.size(), CV_32FC1,
-                        cv::Scalar(zeros ? 0.0 : std::numeric_limits<double>::quiet_NaN()));
+    out.depth = cv::Mat(out.depth.size(), CV_32FC1, cv::Scalar(zeros ? 0.0 : std::numeric_limits<double>::quiet_NaN()));
   } else if (patch && gripper_ && out.pose_known && !out.depth.empty()) {
     if (const std::optional<Eigen::Vector3d> g = gripper_()) {
       const Eigen::Vector3d c = out.T_base_camera.inverse() * *g;
@@ -411,13 +424,12 @@ ArmState FaultyArm::state() const {
 
 // ---- the three --------------------------------------------------------------
 
-FaultInjector::FaultInjector(const FaultSpec& spec, std::uint64_t seed, RgbdCamera& camera, Arm& arm,
-                             PanTilt& pan_tilt, GripperLocator gripper)
+FaultInjector::FaultInjector(const FaultSpec& spec, std::uint64_t seed, RgbdCamera& camera, Arm& arm, PanTilt& pan_tilt,
+                             GripperLocator gripper)
     : camera_(camera, spec, seed,
-              gripper ? std::move(gripper)
-                      : GripperLocator([&arm]() -> std::optional<Eigen::Vector3d> {
-                          return arm.state().estimated_pose.translation();
-                        })),
+              gripper ? std::move(gripper) : GripperLocator([&arm]() -> std::optional<Eigen::Vector3d> {
+                return arm.state().estimated_pose.translation();
+              })),
       arm_(arm, spec, seed),
       pan_tilt_(pan_tilt, spec, seed) {}
 

@@ -63,7 +63,8 @@ GraspConfig loadGraspConfig(const std::string& path) {
   const std::vector<double> lo = ws.numbers("min_m", 3, 3, -10, 10), hi = ws.numbers("max_m", 3, 3, -10, 10);
   c.workspace.min_m = Eigen::Vector3d(lo[0], lo[1], lo[2]);
   c.workspace.max_m = Eigen::Vector3d(hi[0], hi[1], hi[2]);
-  if (!(c.workspace.min_m.array() < c.workspace.max_m.array()).all()) ws.fail("max_m", "must be above min_m on every axis");
+  if (!(c.workspace.min_m.array() < c.workspace.max_m.array()).all())
+    ws.fail("max_m", "must be above min_m on every axis");
   ws.rejectUnknownKeys();
   c.watchdog_s = root.number("watchdog_s", 0.05, 60);
   c.frame_max_age_s = root.number("frame_max_age_s", 0.0, 10);
@@ -86,14 +87,22 @@ GraspMethod parseGraspMethod(const std::string& s) {
 
 const char* toString(Outcome o) {
   switch (o) {
-    case Outcome::ObjectNotDetected: return "object not detected";
-    case Outcome::GripperLost: return "gripper lost";
-    case Outcome::GraspingFailed: return "grasping failed";
-    case Outcome::LiftingFailed: return "lifting failed";
-    case Outcome::ObjectTouched: return "object touched";
-    case Outcome::ObjectNotTouched: return "object not touched";
-    case Outcome::Error: return "error";
-    case Outcome::WatchdogStop: return "stopped by watchdog";
+    case Outcome::ObjectNotDetected:
+      return "object not detected";
+    case Outcome::GripperLost:
+      return "gripper lost";
+    case Outcome::GraspingFailed:
+      return "grasping failed";
+    case Outcome::LiftingFailed:
+      return "lifting failed";
+    case Outcome::ObjectTouched:
+      return "object touched";
+    case Outcome::ObjectNotTouched:
+      return "object not touched";
+    case Outcome::Error:
+      return "error";
+    case Outcome::WatchdogStop:
+      return "stopped by watchdog";
   }
   return "?";
 }
@@ -106,11 +115,16 @@ bool isSuccess(Outcome o) { return o == Outcome::ObjectTouched || o == Outcome::
 
 const char* toString(Phase p) {
   switch (p) {
-    case Phase::Detect: return "detect";
-    case Phase::Approach: return "approach";
-    case Phase::Close: return "close";
-    case Phase::Lift: return "lift";
-    case Phase::Done: return "done";
+    case Phase::Detect:
+      return "detect";
+    case Phase::Approach:
+      return "approach";
+    case Phase::Close:
+      return "close";
+    case Phase::Lift:
+      return "lift";
+    case Phase::Done:
+      return "done";
   }
   return "?";
 }

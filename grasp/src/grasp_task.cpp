@@ -8,13 +8,13 @@
 #include <map>
 #include <stdexcept>
 
-#include "vsgrasp/drivers/camera_mount.h"
+#include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/drivers/pan_tilt_history.h"
 #include "vsgrasp/grasp/block_params.h"
 #include "vsgrasp/grasp/blocks/object_localiser.h"
-#include "vsgrasp/clouds/config.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/method_profile.h"
 
@@ -211,11 +211,18 @@ bool GraspTask::Impl::step() {
   const auto perception0 = std::chrono::steady_clock::now();
   bool ended = false;
   switch (seq.phase()) {
-    case Phase::Detect: ended = detect(f, t, rec); break;
-    case Phase::Approach: ended = approach(f, as, t, rec); break;
+    case Phase::Detect:
+      ended = detect(f, t, rec);
+      break;
+    case Phase::Approach:
+      ended = approach(f, as, t, rec);
+      break;
     case Phase::Close:
-    case Phase::Lift: ended = closeAndLift(as, t); break;
-    case Phase::Done: return true;
+    case Phase::Lift:
+      ended = closeAndLift(as, t);
+      break;
+    case Phase::Done:
+      return true;
   }
   if (ended) return true;
   if (seq.phase() == Phase::Detect) rec.perception_ms = msSince(perception0);
@@ -238,7 +245,8 @@ bool GraspTask::Impl::skipFrame(const std::string& why, const ArmState& as, doub
     case Phase::Lift:  // the referee and the arm's state decide: no frame needed
       if (closeAndLift(as, t)) return true;
       break;
-    case Phase::Done: return true;
+    case Phase::Done:
+      return true;
   }
   rec.workspace_refusals = guard->refused() - refused0;
   if (task->on_step) task->on_step(rec);
@@ -251,7 +259,9 @@ bool GraspTask::Impl::watchdogStop(const std::string& why, double t, StepRecord&
   std::string frames;
   for (const auto& [kind, n] : invalid_since) frames += (frames.empty() ? "" : ", ") + std::to_string(n) + " " + kind;
   char b[256];
-  std::snprintf(b, sizeof b, "watchdog: no valid frame for %.3f s (the last at %.3f s; since then %s, this one %s); arm and pan-tilt stopped at %.3f s",
+  std::snprintf(b, sizeof b,
+                "watchdog: no valid frame for %.3f s (the last at %.3f s; since then %s, this one %s); arm and "
+                "pan-tilt stopped at %.3f s",
                 t - last_valid_t, last_valid_t, frames.c_str(), why.c_str(), t);
   r.error = b;
   r.last_valid_frame_s = last_valid_t, r.watchdog_stop_s = t;
@@ -264,7 +274,8 @@ bool GraspTask::Impl::detect(const RgbdFrame& f, double t, StepRecord& rec) {
   const LocaliserOutput lo = from("perception", [&] { return localiser.step(f, t); });
   rec.detections = lo.detections;
   rec.rois = lo.rois;
-  if (lo.estimate) rec.object = lo.estimate->position, rec.object_q = lo.estimate->q, rec.object_reliable = lo.reliable();
+  if (lo.estimate)
+    rec.object = lo.estimate->position, rec.object_q = lo.estimate->q, rec.object_reliable = lo.reliable();
   if (!lo.reliable()) {
     if (const auto o = seq.timedOut(t)) return finish(*o, t);
     return false;
@@ -297,10 +308,12 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
     if (o.event != TrackEvent::None) showTrack(f, o, t, as.gripper_width_m);
   }
   rec.gripper = si.gripper;
-  si.target = plan.target(), si.last_stop = plan.last(), si.stop_pose = plan.current(), si.previous_stop_pose = plan.previous();
+  si.target = plan.target(), si.last_stop = plan.last(), si.stop_pose = plan.current(),
+  si.previous_stop_pose = plan.previous();
   si.across_axis = plan.acrossAxis(), si.across_tolerance_m = plan.acrossTolerance_m();
   rec.target = si.target;
-  if (const auto pt = focus.step(look_at, f.T_base_camera)) from(pan_tilt_src, [&] { pan_tilt->command(pt->x(), pt->y()); });
+  if (const auto pt = focus.step(look_at, f.T_base_camera))
+    from(pan_tilt_src, [&] { pan_tilt->command(pt->x(), pt->y()); });
   if (const auto o = seq.timedOut(t)) return finish(*o, t);
   si.arm_moving = as.moving, si.commanded_pose = as.commanded_pose, si.t_s = t;
   const ServoCommand cmd = servo.step(si);
@@ -311,15 +324,18 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
 
 void GraspTask::Impl::execute(ServoCommand cmd, double t) {
   switch (cmd.action) {
-    case ServoAction::None: return;
-    case ServoAction::Stop: from(arm_src, [&] { arm->stop(); }); return;
+    case ServoAction::None:
+      return;
+    case ServoAction::Stop:
+      from(arm_src, [&] { arm->stop(); });
+      return;
     case ServoAction::MoveTo:  // the arm's answer goes back to the servo: taken, or a halved retry
       while (cmd.action == ServoAction::MoveTo) cmd = servo.answer(tryPose(cmd.pose));
       return;
     case ServoAction::NextStop:
       plan.advance();
       if (plan.last() && servo.leadsTheLastStop()) return;  // the servo's requests lead the arm there
-      commandStop(&cmd.correction);  // as at the start, with the correction learnt so far
+      commandStop(&cmd.correction);                         // as at the start, with the correction learnt so far
       return;
     case ServoAction::Close:
       r.final_error_m = cmd.error_m;

@@ -1,8 +1,8 @@
 // The grasp run folder, format "vsgrasp-run" (run_record.h has the layout).
 #include "vsgrasp/grasp/run_record.h"
 
-#include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <cmath>
@@ -10,9 +10,9 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <type_traits>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/error.h"
@@ -110,8 +110,14 @@ json summaryJson(const RunRecord& r) {
 json intrinsicsJson(const PinholeIntrinsics& k) {
   json d = json::array();
   for (double v : k.distortion) d.push_back(num(v));
-  return {{"width", k.width}, {"height", k.height}, {"fx", num(k.fx)}, {"fy", num(k.fy)}, {"cx", num(k.cx)},
-          {"cy", num(k.cy)}, {"distortion_model", k.distortion_model}, {"distortion", d}};
+  return {{"width", k.width},
+          {"height", k.height},
+          {"fx", num(k.fx)},
+          {"fy", num(k.fy)},
+          {"cx", num(k.cx)},
+          {"cy", num(k.cy)},
+          {"distortion_model", k.distortion_model},
+          {"distortion", d}};
 }
 
 json snapshotJson(const Snapshot& s) {
@@ -201,8 +207,7 @@ fs::path normalisedFolder(const std::string& folder) {
   if (folder.empty()) throw Error("run record: empty folder name");
   fs::path p = fs::path(folder).lexically_normal();
   if (p.filename().empty()) p = p.parent_path();  // "dir/" -> "dir"
-  if (p.filename().empty() || p.filename() == "." || p.filename() == "..")
-    p = fs::absolute(p).lexically_normal();
+  if (p.filename().empty() || p.filename() == "." || p.filename() == "..") p = fs::absolute(p).lexically_normal();
   if (!p.has_parent_path()) p = fs::path(".") / p;
   return p;
 }
@@ -358,9 +363,11 @@ void checkFormat(const json& m, const std::string& where) {
   const long long found = v->get<long long>();
   if (found != kRunFormatVersion)
     throw Error(where + ": " + kRunFormatName + " format version " + std::to_string(found) + " (written by vsgrasp " +
-                (m.contains("vsgrasp_version") && m["vsgrasp_version"].is_string() ? m["vsgrasp_version"].get<std::string>() : "?") + ") is " + (found > kRunFormatVersion ? "newer" : "older") +
-                " than this vsgrasp " + VSGRASP_VERSION + " reads: supported version " +
-                std::to_string(kRunFormatVersion) + " only");
+                (m.contains("vsgrasp_version") && m["vsgrasp_version"].is_string()
+                     ? m["vsgrasp_version"].get<std::string>()
+                     : "?") +
+                ") is " + (found > kRunFormatVersion ? "newer" : "older") + " than this vsgrasp " + VSGRASP_VERSION +
+                " reads: supported version " + std::to_string(kRunFormatVersion) + " only");
 }
 
 RunMetadata metadataFrom(const json& m, const std::string& where) {
@@ -427,7 +434,8 @@ StepRecord stepFrom(const json& j, const std::string& where) {
   s.object_reliable = value<bool>(j, "object_reliable", where);
   s.detections = value<int>(j, "detections", where);
   if (j.contains("gripper")) s.gripper = vec3(j, "gripper", where);
-  if (j.contains("gripper_cov_m2")) s.gripper_cov = numbers(j["gripper_cov_m2"], 3, 3, fieldPath(where, "gripper_cov_m2"));
+  if (j.contains("gripper_cov_m2"))
+    s.gripper_cov = numbers(j["gripper_cov_m2"], 3, 3, fieldPath(where, "gripper_cov_m2"));
   s.fingers_seen = value<int>(j, "fingers_seen", where);
   if (j.contains("gripper_failure")) s.gripper_failure = value<std::string>(j, "gripper_failure", where);
   s.commanded = vec3(j, "commanded", where);
@@ -535,7 +543,8 @@ void checkRunFolderWritable(const std::string& folder) {
   if (fs::exists(dest, ec) && !fs::is_directory(dest, ec))
     throw Error(folder + ": cannot write a run folder there: it exists and is not a folder");
   fs::create_directories(dest.parent_path(), ec);
-  if (ec) throw Error(folder + ": cannot create the parent folder " + dest.parent_path().string() + ": " + ec.message());
+  if (ec)
+    throw Error(folder + ": cannot create the parent folder " + dest.parent_path().string() + ": " + ec.message());
   const fs::path probe = temporarySibling(dest);
   if (!fs::create_directory(probe, ec) || ec)
     throw Error(folder + ": cannot write in " + dest.parent_path().string() + ": " +
@@ -550,8 +559,9 @@ void saveRunRecord(const RunRecord& r, const std::string& folder) {
   if (fs::exists(dest, ec) && !fs::is_directory(dest, ec))
     throw Error(folder + ": cannot save the run record: it exists and is not a folder");
   fs::create_directories(dest.parent_path(), ec);
-  if (ec) throw Error(folder + ": cannot save the run record: cannot create " + dest.parent_path().string() + ": " +
-                      ec.message());
+  if (ec)
+    throw Error(folder + ": cannot save the run record: cannot create " + dest.parent_path().string() + ": " +
+                ec.message());
   const fs::path tmp = temporarySibling(dest);
   if (!fs::create_directory(tmp, ec) || ec)
     throw Error(folder + ": cannot save the run record: cannot create " + tmp.string() + ": " +
@@ -597,9 +607,8 @@ RunRecord loadRunRecord(const std::string& folder, const RunLoadOptions& o) {
       r.images.emplace_back(value<std::string>(j, "name", w), readImageFile(listedFile(dir, j, "file", w).string()));
     });
   if (o.snapshots)
-    forEachListed(m, "snapshots", where, [&](const json& j, const std::string& w) {
-      r.snapshots.push_back(snapshotFrom(j, dir, w));
-    });
+    forEachListed(m, "snapshots", where,
+                  [&](const json& j, const std::string& w) { r.snapshots.push_back(snapshotFrom(j, dir, w)); });
   return r;
 }
 

@@ -60,9 +60,12 @@ void diffCols(const cv::Mat& in, int k, float scale, cv::Mat& out) {
 
 const char* toString(DepthEdgeParams::Mode mode) {
   switch (mode) {
-    case DepthEdgeParams::Mode::Fixed: return "fixed";
-    case DepthEdgeParams::Mode::DepthScaled: return "depth_scaled";
-    case DepthEdgeParams::Mode::NoiseScaled: return "noise_scaled";
+    case DepthEdgeParams::Mode::Fixed:
+      return "fixed";
+    case DepthEdgeParams::Mode::DepthScaled:
+      return "depth_scaled";
+    case DepthEdgeParams::Mode::NoiseScaled:
+      return "noise_scaled";
   }
   return "?";
 }
@@ -88,11 +91,12 @@ DepthEdgeParams resolveThresholds(const DepthEdgeParams& p, double sigma, double
   if (p.mode != DepthEdgeParams::Mode::NoiseScaled) return p;
   p.noise.validate();
   if (!(sigma >= 0.0) || !std::isfinite(sigma)) throw Error("depth edges: noise level must be finite and >= 0");
-  if (!(f > 1.0) || !std::isfinite(f)) throw Error("depth edges: focal length must be > 1 px, got " + std::to_string(f));
+  if (!(f > 1.0) || !std::isfinite(f))
+    throw Error("depth edges: focal length must be > 1 px, got " + std::to_string(f));
   const NoiseScaling& n = p.noise;
   DepthEdgeParams r = p;
   r.mode = DepthEdgeParams::Mode::DepthScaled;
-  const double px_mm = 1000.0 / f;                         // a pixel's footprint at 1 m, mm
+  const double px_mm = 1000.0 / f;                                    // a pixel's footprint at 1 m, mm
   const double slant_d1 = px_mm * std::tan(n.max_surface_slant_rad);  // mm/px at 1 m
   const double sigma_z = sigma / secondDerivativeNoiseGain(p.k1_px, p.k2_px);
   const double sigma_d1 = sigma_z * std::sqrt(2.0) / (2.0 * p.k1_px);
@@ -103,10 +107,13 @@ DepthEdgeParams resolveThresholds(const DepthEdgeParams& p, double sigma, double
 }
 
 void DepthEdgeParams::validate() const {
-  if (k1_px < 1 || k1_px > 50) throw Error("depth edges: parameter k1_px must be in [1, 50], got " + std::to_string(k1_px));
-  if (k2_px < 1 || k2_px > 50) throw Error("depth edges: parameter k2_px must be in [1, 50], got " + std::to_string(k2_px));
+  if (k1_px < 1 || k1_px > 50)
+    throw Error("depth edges: parameter k1_px must be in [1, 50], got " + std::to_string(k1_px));
+  if (k2_px < 1 || k2_px > 50)
+    throw Error("depth edges: parameter k2_px must be in [1, 50], got " + std::to_string(k2_px));
   if (!(jump_threshold_mm_px > 0.0) || !std::isfinite(jump_threshold_mm_px))
-    throw Error("depth edges: parameter jump_threshold_mm_px must be positive, got " + std::to_string(jump_threshold_mm_px));
+    throw Error("depth edges: parameter jump_threshold_mm_px must be positive, got " +
+                std::to_string(jump_threshold_mm_px));
   if (!(convex_threshold_mm_px2 > 0.0) || !std::isfinite(convex_threshold_mm_px2))
     throw Error("depth edges: parameter convex_threshold_mm_px2 must be positive, got " +
                 std::to_string(convex_threshold_mm_px2));
@@ -114,7 +121,8 @@ void DepthEdgeParams::validate() const {
     throw Error("depth edges: parameter concave_threshold_mm_px2 must be positive, got " +
                 std::to_string(concave_threshold_mm_px2));
   if (jump_mask_margin_px < 0 || jump_mask_margin_px > 32)
-    throw Error("depth edges: parameter jump_mask_margin_px must be in [0, 32], got " + std::to_string(jump_mask_margin_px));
+    throw Error("depth edges: parameter jump_mask_margin_px must be in [0, 32], got " +
+                std::to_string(jump_mask_margin_px));
   requireOddSize(crease_erosion_px, "crease_erosion_px");
   requireOddSize(contour_dilation_px, "contour_dilation_px");
   if (mode == Mode::NoiseScaled) noise.validate();
@@ -212,11 +220,15 @@ void firstDerivativesAndJumps(const cv::Mat& depth_m, int k1, JumpThreshold jump
   const float s1 = 1000.0f / float(2 * k1);
   for (int v = 0; v < size.height; ++v) {
     const bool rows_ok = v >= k1 && v + k1 < size.height;
-    const JumpRow r{depth_m.ptr<float>(v),        depth_m.ptr<float>(rows_ok ? v - k1 : v),
+    const JumpRow r{depth_m.ptr<float>(v),
+                    depth_m.ptr<float>(rows_ok ? v - k1 : v),
                     depth_m.ptr<float>(rows_ok ? v + k1 : v),
-                    out.d1_h.ptr<float>(v),        out.d1_v.ptr<float>(v),
-                    out.valid.ptr<uchar>(v),       out.jump_h.ptr<uchar>(v),
-                    out.jump_v.ptr<uchar>(v),      out.jump_edges.ptr<uchar>(v),
+                    out.d1_h.ptr<float>(v),
+                    out.d1_v.ptr<float>(v),
+                    out.valid.ptr<uchar>(v),
+                    out.jump_h.ptr<uchar>(v),
+                    out.jump_v.ptr<uchar>(v),
+                    out.jump_edges.ptr<uchar>(v),
                     rows_ok ? 0.0f : kNaN};
     for (int u = 0; u < w; ++u) r.valid[u] = (r.z[u] > 0.0f && r.z[u] < kInf) ? 255 : 0;
     int u = 0;
@@ -306,8 +318,8 @@ EdgeThresholdReport thresholdsForFrame(const cv::Mat& depth_m, double focal_px, 
   const double floor = 1000.0 / focal_px * std::tan(n.max_surface_slant_rad);
   r.noise = estimateDepthNoise(depth_m, p.k1_px, p.k2_px, floor, n.estimation);
   r.from_profile = !r.noise.valid;
-  r.sigma_d2_mm_px2 = r.noise.valid ? r.noise.sigma_d2_mm_px2
-                                    : n.profile_sigma_z_mm * secondDerivativeNoiseGain(p.k1_px, p.k2_px);
+  r.sigma_d2_mm_px2 =
+      r.noise.valid ? r.noise.sigma_d2_mm_px2 : n.profile_sigma_z_mm * secondDerivativeNoiseGain(p.k1_px, p.k2_px);
   r.focal_px = focal_px;
   r.resolved = resolveThresholds(p, r.sigma_d2_mm_px2, focal_px);
   return r;

@@ -41,7 +41,8 @@ double robustSigma(std::vector<float>& v) {
 
 }  // namespace
 
-DepthNoiseEstimate estimateDepthNoise(const cv::Mat& depth_m, int k1, int k2, double jump_floor, const DepthNoiseParams& p) {
+DepthNoiseEstimate estimateDepthNoise(const cv::Mat& depth_m, int k1, int k2, double jump_floor,
+                                      const DepthNoiseParams& p) {
   p.validate();
   if (depth_m.type() != CV_32FC1) throw Error("depth noise: depth image must be CV_32FC1 metres");
   if (k1 < 1 || k2 < 1) throw Error("depth noise: derivative spans must be >= 1 px");

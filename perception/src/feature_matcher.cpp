@@ -103,7 +103,8 @@ bool consistentEnough(const std::vector<cv::DMatch>& matches, const FeatureSet& 
     double da = (a.angle < 0 || b.angle < 0) ? 0.0 : a.angle - b.angle;
     da -= 360.0 * std::floor(da / 360.0);
     const int ia = std::min(kA - 1, int(da / 30.0));
-    const int is = std::clamp(int(std::floor(std::log2(std::max(a.size, 1e-3f) / std::max(b.size, 1e-3f)))) + kS / 2, 0, kS - 1);
+    const int is =
+        std::clamp(int(std::floor(std::log2(std::max(a.size, 1e-3f) / std::max(b.size, 1e-3f)))) + kS / 2, 0, kS - 1);
     ++votes[ia][is];
   }
   for (int ia = 0; ia < kA; ++ia)
@@ -135,7 +136,8 @@ HomographyMatch matchFeatures(const FeatureSet& query, const IndexedFeatures& re
   m.inliers.assign(mask.begin(), mask.end());
   for (uchar c : mask) m.inlier_count += c != 0;
   const cv::Rect r = ref.features().region;
-  const cv::Point2d centre = r.area() > 0 ? cv::Point2d(r.x + r.width / 2.0, r.y + r.height / 2.0) : cv::Point2d(src[0]);
+  const cv::Point2d centre =
+      r.area() > 0 ? cv::Point2d(r.x + r.width / 2.0, r.y + r.height / 2.0) : cv::Point2d(src[0]);
   m.sane = homographyIsSane(m.H, centre, p);
   return m;
 }
@@ -147,7 +149,8 @@ FeatureSet computeRoiFeatures(cv::Feature2D& detector, const cv::Mat& image, con
   const cv::Rect box = roi.bbox & img_rect;
   if (box.area() <= 0 || roi.mask.size() != roi.bbox.size())
     throw Error("ROI features: the ROI's box and mask do not fit the image");
-  fs.region = cv::Rect(box.x - margin_px, box.y - margin_px, box.width + 2 * margin_px, box.height + 2 * margin_px) & img_rect;
+  fs.region =
+      cv::Rect(box.x - margin_px, box.y - margin_px, box.width + 2 * margin_px, box.height + 2 * margin_px) & img_rect;
   // The mask covers the ROI itself; the margin only gives the filters their support.
   cv::Mat mask(fs.region.size(), CV_8UC1, cv::Scalar(0));
   roi.mask(cv::Rect(box.x - roi.bbox.x, box.y - roi.bbox.y, box.width, box.height))

@@ -41,7 +41,7 @@ Eigen::Vector3d cylinderAxisPoint(const Roi& roi, double radius_m, const std::op
   double top_share = 0;  // of the ROI's points on the flat top (see the header)
   if (up) {
     const Eigen::Vector3d u = up->cast<double>().normalized();
-    sight -= sight.dot(u) * u;  // horizontal
+    sight -= sight.dot(u) * u;                                           // horizontal
     const double down = c.norm() > 1e-9 ? -c.normalized().dot(u) : 0.0;  // sin of the elevation
     if (down > 0) {
       const double top = M_PI * radius_m * down;
@@ -55,9 +55,13 @@ Eigen::Vector3d cylinderAxisPoint(const Roi& roi, double radius_m, const std::op
 
 ObjectDetector::ObjectDetector(const DetectorParams& p, const ObjectSpec& object, ReferenceDatabase db,
                                std::uint64_t seed)
-    : p_(p), object_(object), db_(std::move(db)),
-      weights_(std::max<std::size_t>(db_.count(object.name), 1), p.database), rois_(p.roi),
-      features_(makeFeatureDetector(db_.feature_params)), rng_(seed) {
+    : p_(p),
+      object_(object),
+      db_(std::move(db)),
+      weights_(std::max<std::size_t>(db_.count(object.name), 1), p.database),
+      rois_(p.roi),
+      features_(makeFeatureDetector(db_.feature_params)),
+      rng_(seed) {
   if (db_.references.empty()) throw Error("object detector: the reference database of '" + object.name + "' is empty");
   const std::vector<std::string> names = db_.objects();
   if (db_.count(object.name) == 0) {
@@ -117,7 +121,8 @@ FrameDetections ObjectDetector::detect(const RgbdFrame& frame) {
 
   const auto t1 = std::chrono::steady_clock::now();
   std::vector<FeatureSet> roi_features;
-  for (const Roi& roi : r.rois) roi_features.push_back(computeRoiFeatures(*features_, frame.color, roi, p_.roi_margin_px));
+  for (const Roi& roi : r.rois)
+    roi_features.push_back(computeRoiFeatures(*features_, frame.color, roi, p_.roi_margin_px));
   out.features_ms = msSince(t1);
 
   const auto t2 = std::chrono::steady_clock::now();

@@ -46,8 +46,8 @@ Candidates selectCandidates(const Superpixels& sp, int max_pixels) {
   return c;
 }
 
-void findContacts(const PartImage& im, const Candidates& cands, const DepthEdgeParams& edges,
-                  const PartMergeParams& p, std::vector<Contact>& contacts) {
+void findContacts(const PartImage& im, const Candidates& cands, const DepthEdgeParams& edges, const PartMergeParams& p,
+                  std::vector<Contact>& contacts) {
   contacts.clear();
   const int* L = im.L;
   const float* Z = im.Z;
@@ -199,8 +199,7 @@ std::vector<int> mergeTouchingParts(const PartImage& im, const Candidates& cands
   for (const ContactPair& pr : pairs) {
     const int ra = groupRoot(g.parent, pr.a), rb = groupRoot(g.parent, pr.c);
     if (ra == rb || g.pixels[ra] + g.pixels[rb] > bounds.max_pixels) continue;
-    if (p.require_convex &&
-        !isConvexConnection(im, contacts.data() + pr.begin, contacts.data() + pr.end, p, sigma_z_m))
+    if (p.require_convex && !isConvexConnection(im, contacts.data() + pr.begin, contacts.data() + pr.end, p, sigma_z_m))
       continue;
     // A small fragment (under a tenth of the union) barely changes its
     // size: join it without measuring.
@@ -257,8 +256,8 @@ std::vector<pcl::PointIndices> mergeParts(const Cloud& cloud, const cv::Mat& dep
     const PartImage im{cloud, depth_m.ptr<float>(0), sp.labels.ptr<int>(0), depth_m.cols, depth_m.rows};
     thread_local std::vector<Contact> contacts;  // reused between frames: no allocation at 30 Hz
     findContacts(im, cands, ep, p, contacts);
-    parent = mergeTouchingParts(im, cands, contacts, contactPairs(contacts, p.min_contact_px), p, b, up,
-                                sigma_z_mm_at_1m);
+    parent =
+        mergeTouchingParts(im, cands, contacts, contactPairs(contacts, p.min_contact_px), p, b, up, sigma_z_mm_at_1m);
   }
   return clustersOfGroups(parent, cands, groups_out);
 }

@@ -30,9 +30,9 @@ struct PartImage {
 
 // The superpixels of at most max_pixels pixels, numbered 0..m-1 by label.
 struct Candidates {
-  std::vector<int> index_of;               // per superpixel label: its candidate, -1 when none
-  std::vector<int> label_of;               // per candidate: its superpixel label
-  std::vector<pcl::PointIndices> points;   // per candidate: its pixels, in pixel order
+  std::vector<int> index_of;              // per superpixel label: its candidate, -1 when none
+  std::vector<int> label_of;              // per candidate: its superpixel label
+  std::vector<pcl::PointIndices> points;  // per candidate: its pixels, in pixel order
 };
 Candidates selectCandidates(const Superpixels& sp, int max_pixels);
 
@@ -42,14 +42,14 @@ Candidates selectCandidates(const Superpixels& sp, int max_pixels);
 struct Contact {
   std::uint64_t key;  // lower candidate << 32 | higher candidate
   int i, j, dir;
-  bool jump;          // a depth jump lies between i and j
+  bool jump;  // a depth jump lies between i and j
 };
 
 // Every contact between two candidates, sorted by key. A contact across a
 // depth jump is kept only with across_jumps and a gap of at most max_gap_m.
 // band = 2 k1 + contour dilation: the width of the contour band.
-void findContacts(const PartImage& im, const Candidates& cands, const DepthEdgeParams& edges,
-                  const PartMergeParams& p, std::vector<Contact>& contacts);
+void findContacts(const PartImage& im, const Candidates& cands, const DepthEdgeParams& edges, const PartMergeParams& p,
+                  std::vector<Contact>& contacts);
 
 // The outward (camera-facing) unit normal at pixel q from central
 // differences over +-span px; false where a tap leaves superpixel `label`,

@@ -94,8 +94,8 @@ std::vector<std::string> ReferenceDatabase::objects() const {
 }
 
 std::size_t ReferenceDatabase::count(const std::string& name) const {
-  return std::size_t(std::count_if(references.begin(), references.end(),
-                                   [&](const Reference& r) { return objectOf(r) == name; }));
+  return std::size_t(
+      std::count_if(references.begin(), references.end(), [&](const Reference& r) { return objectOf(r) == name; }));
 }
 
 void ReferenceDatabase::add(const ReferenceDatabase& other) {
@@ -237,14 +237,16 @@ void DatabaseParams::validate() const {
   if (subset_size < 1) throw Error("database: subset_size must be >= 1, got " + std::to_string(subset_size));
   if (!(min_weight_factor >= 0 && min_weight_factor < 1))
     throw Error("database: min_weight_factor must be in [0, 1), got " + std::to_string(min_weight_factor));
-  if (!(max_weight_factor > 1)) throw Error("database: max_weight_factor must be > 1, got " + std::to_string(max_weight_factor));
+  if (!(max_weight_factor > 1))
+    throw Error("database: max_weight_factor must be > 1, got " + std::to_string(max_weight_factor));
   if (!(gain_success > 0 && gain_success < 1)) throw Error("database: gain_success must be in (0, 1)");
   if (!(gain_failure > 0 && gain_failure < 1)) throw Error("database: gain_failure must be in (0, 1)");
 }
 
 DatabaseParams parseDatabaseParams(const ConfigNode& d) {
   DatabaseParams p;
-  p.mode = d.choice("mode", {"probabilistic", "all"}) == "all" ? DatabaseParams::Mode::All : DatabaseParams::Mode::Probabilistic;
+  p.mode = d.choice("mode", {"probabilistic", "all"}) == "all" ? DatabaseParams::Mode::All
+                                                               : DatabaseParams::Mode::Probabilistic;
   p.subset_size = d.integer("subset_size", 1, 100000);
   p.min_weight_factor = d.number("min_weight_factor", 0.0, 0.999);
   p.max_weight_factor = d.number("max_weight_factor", 1.001, 1e6);
@@ -255,8 +257,7 @@ DatabaseParams parseDatabaseParams(const ConfigNode& d) {
   return p;
 }
 
-ReferenceWeights::ReferenceWeights(std::size_t n, const DatabaseParams& p)
-    : gs_(p.gain_success), gf_(p.gain_failure) {
+ReferenceWeights::ReferenceWeights(std::size_t n, const DatabaseParams& p) : gs_(p.gain_success), gf_(p.gain_failure) {
   p.validate();
   if (n == 0) throw Error("database: no references (empty database)");
   m_ = p.min_weight_factor / double(n);
@@ -273,8 +274,8 @@ std::vector<int> ReferenceWeights::pick(int K, std::mt19937_64& rng) const {
   std::vector<int> out;
   for (int k = 0; k < K; ++k) {
     const double x = u(rng);
-    out.push_back(int(std::min<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), x) - cumulative.begin(),
-                                            w_.size() - 1)));
+    out.push_back(int(std::min<std::size_t>(
+        std::upper_bound(cumulative.begin(), cumulative.end(), x) - cumulative.begin(), w_.size() - 1)));
   }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());

@@ -22,11 +22,16 @@ template class CylinderSizeFilter<pcl::PointXYZ>;
 
 const char* toString(RegionVerdict v) {
   switch (v) {
-    case RegionVerdict::Accepted: return "accepted";
-    case RegionVerdict::TooFewPixels: return "too_few_pixels";
-    case RegionVerdict::TooManyPixels: return "too_many_pixels";
-    case RegionVerdict::WrongWidth: return "wrong_width";
-    case RegionVerdict::WrongHeight: return "wrong_height";
+    case RegionVerdict::Accepted:
+      return "accepted";
+    case RegionVerdict::TooFewPixels:
+      return "too_few_pixels";
+    case RegionVerdict::TooManyPixels:
+      return "too_many_pixels";
+    case RegionVerdict::WrongWidth:
+      return "wrong_width";
+    case RegionVerdict::WrongHeight:
+      return "wrong_height";
   }
   return "?";
 }
@@ -37,8 +42,10 @@ void RoiFilterParams::validate() const {
   requireInRange(what, "min_pixels", min_pixels, kPixels);
   requireInRange(what, "max_pixels", max_pixels, kPixels);
   if (max_pixels < min_pixels) fail("parameters min_pixels/max_pixels must satisfy min <= max");
-  for (const auto& [name, v] : {std::pair<const char*, double>{"min_width_m", min_width_m}, {"max_width_m", max_width_m},
-                                {"min_height_m", min_height_m}, {"max_height_m", max_height_m}})
+  for (const auto& [name, v] : {std::pair<const char*, double>{"min_width_m", min_width_m},
+                                {"max_width_m", max_width_m},
+                                {"min_height_m", min_height_m},
+                                {"max_height_m", max_height_m}})
     requireInRange(what, name, v, kSizeM);
   if (max_width_m < min_width_m) fail("parameters min_width_m/max_width_m must satisfy min <= max");
   if (max_height_m < min_height_m) fail("parameters min_height_m/max_height_m must satisfy min <= max");
@@ -47,37 +54,43 @@ void RoiFilterParams::validate() const {
   requireInRange(what, "height_tolerance", height_tolerance, kHeightTolerance);
 }
 
-RoiParams parseRoiParams(const ConfigNode& roi) {
-  RoiParams p;
-  const ConfigNode e = roi.child("depth_edges");
-  p.edges.k1_px = e.integer("k1_px", 1, 50);
-  p.edges.k2_px = e.integer("k2_px", 1, 50);
+// roi.depth_edges: the kernels, thresholds and masks of the depth-edge filter.
+static DepthEdgeParams parseDepthEdgeSection(const ConfigNode& e) {
+  DepthEdgeParams d;
+  d.k1_px = e.integer("k1_px", 1, 50);
+  d.k2_px = e.integer("k2_px", 1, 50);
   const std::string mode = e.choice("threshold_mode", {"fixed", "depth_scaled", "noise_scaled"});
-  p.edges.mode = mode == "fixed"          ? DepthEdgeParams::Mode::Fixed
-                 : mode == "depth_scaled" ? DepthEdgeParams::Mode::DepthScaled
-                                          : DepthEdgeParams::Mode::NoiseScaled;
-  p.edges.jump_threshold_mm_px = e.number("jump_threshold_mm_per_px", 0.01, 1000.0);
-  p.edges.convex_threshold_mm_px2 = e.number("convex_threshold_mm_per_px2", 0.001, 100.0);
-  p.edges.concave_threshold_mm_px2 = e.number("concave_threshold_mm_per_px2", 0.001, 100.0);
-  p.edges.use_creases = e.flag("use_creases");
+  d.mode = mode == "fixed"          ? DepthEdgeParams::Mode::Fixed
+           : mode == "depth_scaled" ? DepthEdgeParams::Mode::DepthScaled
+                                    : DepthEdgeParams::Mode::NoiseScaled;
+  d.jump_threshold_mm_px = e.number("jump_threshold_mm_per_px", 0.01, 1000.0);
+  d.convex_threshold_mm_px2 = e.number("convex_threshold_mm_per_px2", 0.001, 100.0);
+  d.concave_threshold_mm_px2 = e.number("concave_threshold_mm_per_px2", 0.001, 100.0);
+  d.use_creases = e.flag("use_creases");
   auto odd = [&](const char* key) {
     const int v = e.integer(key, 1, 63);
     if (v % 2 == 0) e.fail(key, "must be odd (a centred square element), got " + std::to_string(v));
     return v;
   };
-  p.edges.jump_mask_margin_px = e.integer("jump_mask_margin_px", 0, 32);
-  p.edges.crease_erosion_px = odd("crease_erosion_px");
-  p.edges.contour_dilation_px = odd("contour_dilation_px");
+  d.jump_mask_margin_px = e.integer("jump_mask_margin_px", 0, 32);
+  d.crease_erosion_px = odd("crease_erosion_px");
+  d.contour_dilation_px = odd("contour_dilation_px");
   const ConfigNode n = e.child("noise");
-  p.edges.noise.jump_multiple = n.number("jump_multiple", 0.1, 1000.0);
-  p.edges.noise.convex_multiple = n.number("convex_multiple", 0.1, 1000.0);
-  p.edges.noise.concave_multiple = n.number("concave_multiple", 0.1, 1000.0);
-  p.edges.noise.max_surface_slant_rad = n.number("max_surface_slant_deg", 10.0, 85.0) * M_PI / 180.0;
-  p.edges.noise.min_cylinder_radius_m = n.number("min_cylinder_radius_m", 0.001, 1.0);
-  p.edges.noise.estimation.stride_px = n.integer("sample_stride_px", 1, 64);
-  p.edges.noise.estimation.min_samples = n.integer("min_samples", 10, 10000000);
+  d.noise.jump_multiple = n.number("jump_multiple", 0.1, 1000.0);
+  d.noise.convex_multiple = n.number("convex_multiple", 0.1, 1000.0);
+  d.noise.concave_multiple = n.number("concave_multiple", 0.1, 1000.0);
+  d.noise.max_surface_slant_rad = n.number("max_surface_slant_deg", 10.0, 85.0) * M_PI / 180.0;
+  d.noise.min_cylinder_radius_m = n.number("min_cylinder_radius_m", 0.001, 1.0);
+  d.noise.estimation.stride_px = n.integer("sample_stride_px", 1, 64);
+  d.noise.estimation.min_samples = n.integer("min_samples", 10, 10000000);
   n.rejectUnknownKeys();
   e.rejectUnknownKeys();
+  return d;
+}
+
+RoiParams parseRoiParams(const ConfigNode& roi) {
+  RoiParams p;
+  p.edges = parseDepthEdgeSection(roi.child("depth_edges"));
 
   const ConfigNode s = roi.child("superpixels");
   p.superpixels.connectivity = s.integer("connectivity", 4, 8);
@@ -111,8 +124,9 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
   p.filter.max_pixels = f.integer("max_pixels", RoiFilterParams::kPixels);
   if (p.filter.max_pixels < p.filter.min_pixels) f.fail("max_pixels", "must be >= min_pixels");
   const std::string axis = f.choice("axis", {"auto", "gravity", "pca"});
-  p.filter.axis = axis == "auto" ? RoiFilterParams::Axis::Auto
-                  : axis == "gravity" ? RoiFilterParams::Axis::Gravity : RoiFilterParams::Axis::Pca;
+  p.filter.axis = axis == "auto"      ? RoiFilterParams::Axis::Auto
+                  : axis == "gravity" ? RoiFilterParams::Axis::Gravity
+                                      : RoiFilterParams::Axis::Pca;
   p.filter.min_width_m = f.number("min_width_m", RoiFilterParams::kSizeM);
   p.filter.max_width_m = f.number("max_width_m", RoiFilterParams::kSizeM);
   if (p.filter.max_width_m < p.filter.min_width_m) f.fail("max_width_m", "must be >= min_width_m");
@@ -212,7 +226,8 @@ RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optiona
   const double sigma_z_mm = r.thresholds.sigma_d2_mm_px2 > 0.0
                                 ? r.thresholds.sigma_d2_mm_px2 / secondDerivativeNoiseGain(ep.k1_px, ep.k2_px)
                                 : params_.edges.noise.profile_sigma_z_mm;
-  r.support = splitSupportPlanes(*cloud, r.depth_m, size_bounds.max_pixels, sigma_z_mm, ep, params_.support, ws_->superpixels);
+  r.support =
+      splitSupportPlanes(*cloud, r.depth_m, size_bounds.max_pixels, sigma_z_mm, ep, params_.support, ws_->superpixels);
   r.superpixels = ws_->superpixels;
   r.times.support_ms = msSince(t1s);
 

@@ -37,7 +37,7 @@ RegionShape measureShape(const std::vector<Eigen::Vector3f>& pts, const std::opt
     }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
     s.axis = es.eigenvectors().col(2).cast<float>();  // largest eigenvalue
-    if (s.axis.y() > 0) s.axis = -s.axis;  // point "up" in the image (optical y is down)
+    if (s.axis.y() > 0) s.axis = -s.axis;             // point "up" in the image (optical y is down)
   }
   // Across = perpendicular to the axis and to the line of sight: the silhouette width.
   Eigen::Vector3f across = s.axis.cross(s.centroid);

@@ -59,7 +59,8 @@ SegmentationFigure renderSegmentationFigure(const cv::Mat& color, const RoiResul
   fig.panels.emplace_back("4_superpixels", labelPanel(r.superpixels.labels));
   cv::Mat filtered(r.depth_m.size(), CV_8UC3, cv::Scalar(0, 0, 0));  // accepted clusters, one colour each
   for (const Roi& roi : r.rois)
-    for (const auto i : roi.indices) filtered.at<cv::Vec3b>(int(i) / filtered.cols, int(i) % filtered.cols) = labelColour(roi.cluster + 1);
+    for (const auto i : roi.indices)
+      filtered.at<cv::Vec3b>(int(i) / filtered.cols, int(i) % filtered.cols) = labelColour(roi.cluster + 1);
   fig.panels.emplace_back("5_filtered_superpixels", filtered);
   cv::Mat tagged = color.empty() ? cv::Mat(r.depth_m.size(), CV_8UC3, cv::Scalar(0, 0, 0)) : color.clone();
   for (const Roi& roi : r.rois) {

@@ -42,7 +42,8 @@ void sampleRegion(const Cloud& cloud, const std::vector<int>& region, std::vecto
   pts.clear();
   pixels.clear();
   for (std::size_t m = 0; m < region.size(); m += stride)
-    if (std::isfinite(cloud[region[m]].z)) pts.push_back(cloud[region[m]].getVector3fMap()), pixels.push_back(region[m]);
+    if (std::isfinite(cloud[region[m]].z))
+      pts.push_back(cloud[region[m]].getVector3fMap()), pixels.push_back(region[m]);
 }
 
 namespace {
@@ -53,7 +54,8 @@ Plane bestRansacHypothesis(const std::vector<Eigen::Vector3f>& pts, const Tolera
   // Hypotheses are scored on every 5th point (a plane holding most of the
   // region is as clear on 400 points as on 2000), each with its tolerance.
   std::vector<Eigen::Vector4f> score;  // x, y, z, tolerance
-  for (std::size_t i = 0; i < pts.size(); i += 5) score.emplace_back(pts[i].x(), pts[i].y(), pts[i].z(), tol.at(pts[i].z()));
+  for (std::size_t i = 0; i < pts.size(); i += 5)
+    score.emplace_back(pts[i].x(), pts[i].y(), pts[i].z(), tol.at(pts[i].z()));
   Plane best;
   std::size_t best_count = 0;
   for (int it = 0; it < iterations; ++it) {

@@ -43,7 +43,8 @@ HessianResponse hessian(const cv::Mat& I, int x, int y, int L) {
   r.dxx = float(boxSum(I, x0, y0 + l - b, L, 2 * l - 1) - 3 * boxSum(I, x0 + l, y0 + l - b, l, 2 * l - 1)) * inv_lobe;
   r.dyy = float(boxSum(I, x0 + l - b, y0, 2 * l - 1, L) - 3 * boxSum(I, x0 + l - b, y0 + l, 2 * l - 1, l)) * inv_lobe;
   r.dxy = float(boxSum(I, x0 + c - l, y0 + c - l, l, l) - boxSum(I, x0 + c + 1, y0 + c - l, l, l) -
-                boxSum(I, x0 + c - l, y0 + c + 1, l, l) + boxSum(I, x0 + c + 1, y0 + c + 1, l, l)) * inv_square;
+                boxSum(I, x0 + c - l, y0 + c + 1, l, l) + boxSum(I, x0 + c + 1, y0 + c + 1, l, l)) *
+          inv_square;
   return r;
 }
 
@@ -114,7 +115,10 @@ void computeLayer(const cv::Mat& I, int L, int step, int margin, int nx, int ny,
   const int stride = int(I.step1());
   // Offsets of the box corners relative to the integral pixel of the filter's
   // top-left corner: all filters are then two adds per corner.
-  struct Box { int a, b, c, d; int w; };
+  struct Box {
+    int a, b, c, d;
+    int w;
+  };
   auto box = [&](int bx, int by, int bw, int bh, int weight) {
     return Box{by * stride + bx, by * stride + bx + bw, (by + bh) * stride + bx, (by + bh) * stride + bx + bw, weight};
   };
@@ -142,7 +146,8 @@ void computeLayer(const cv::Mat& I, int L, int step, int margin, int nx, int ny,
         const cv::v_int32x4 sxx = sum(xx[0], p) - cv::v_setall_s32(3) * sum(xx[1], p);
         const cv::v_int32x4 syy = sum(yy[0], p) - cv::v_setall_s32(3) * sum(yy[1], p);
         const cv::v_int32x4 sxy = sum(xy[0], p) - sum(xy[1], p) - sum(xy[2], p) + sum(xy[3], p);
-        const cv::v_float32x4 dxx = cv::v_cvt_f32(sxx) * vl, dyy = cv::v_cvt_f32(syy) * vl, dxy = cv::v_cvt_f32(sxy) * vs;
+        const cv::v_float32x4 dxx = cv::v_cvt_f32(sxx) * vl, dyy = cv::v_cvt_f32(syy) * vl,
+                              dxy = cv::v_cvt_f32(sxy) * vs;
         cv::v_store(d + gx, dxx * dyy - k081 * dxy * dxy);
         const cv::v_float32x4 trace = dxx + dyy;
         float t[4];
@@ -192,8 +197,8 @@ void findExtrema(const std::vector<Layer>& layers, int octave, int step, int mar
         const double dxx = at(mid, gy, gx + 1) + at(mid, gy, gx - 1) - 2 * v;
         const double dyy = at(mid, gy + 1, gx) + at(mid, gy - 1, gx) - 2 * v;
         const double dss = at(hi, gy, gx) + at(lo, gy, gx) - 2 * v;
-        const double dxy = (at(mid, gy + 1, gx + 1) - at(mid, gy + 1, gx - 1) - at(mid, gy - 1, gx + 1) +
-                            at(mid, gy - 1, gx - 1)) / 4;
+        const double dxy =
+            (at(mid, gy + 1, gx + 1) - at(mid, gy + 1, gx - 1) - at(mid, gy - 1, gx + 1) + at(mid, gy - 1, gx - 1)) / 4;
         const double dxs = (at(hi, gy, gx + 1) - at(hi, gy, gx - 1) - at(lo, gy, gx + 1) + at(lo, gy, gx - 1)) / 4;
         const double dys = (at(hi, gy + 1, gx) - at(hi, gy - 1, gx) - at(lo, gy + 1, gx) + at(lo, gy - 1, gx)) / 4;
         const cv::Matx33d H(dxx, dxy, dxs, dxy, dyy, dys, dxs, dys, dss);
@@ -219,7 +224,9 @@ void findExtrema(const std::vector<Layer>& layers, int octave, int step, int mar
 float orientation(const cv::Mat& I, const cv::KeyPoint& kp) {
   const float s = 1.2f * kp.size / 9.f;
   const int h = std::max(1, cvRound(2 * s));  // half of the 4s wavelet
-  struct R { float angle, dx, dy; };
+  struct R {
+    float angle, dx, dy;
+  };
   R resp[120];
   int n = 0;
   const Weights& W = weights();
@@ -281,8 +288,14 @@ void describe(const cv::Mat& I, const cv::KeyPoint& kp, bool extended, float* de
       if (!extended) {
         d[0] += rx, d[1] += ry, d[2] += std::abs(rx), d[3] += std::abs(ry);
       } else {
-        if (ry >= 0) d[0] += rx, d[1] += std::abs(rx); else d[2] += rx, d[3] += std::abs(rx);
-        if (rx >= 0) d[4] += ry, d[5] += std::abs(ry); else d[6] += ry, d[7] += std::abs(ry);
+        if (ry >= 0)
+          d[0] += rx, d[1] += std::abs(rx);
+        else
+          d[2] += rx, d[3] += std::abs(rx);
+        if (rx >= 0)
+          d[4] += ry, d[5] += std::abs(ry);
+        else
+          d[6] += ry, d[7] += std::abs(ry);
       }
     }
   double norm = 0;

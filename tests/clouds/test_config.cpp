@@ -134,4 +134,3 @@ TEST(Config, KeysThatAreNotNamesAreNamedErrors) {
   const ConfigNode sub = ConfigNode::parse("s:\n  ? [1]\n  : 2\n", "sub.yaml");
   EXPECT_ERROR_MENTIONS(sub.child("s").rejectUnknownKeys(), "sub.yaml:2", "a key of 's'", "is not a name");
 }
-

@@ -50,7 +50,8 @@ TEST(CrashHandler, SegvWritesSignalThreadAndBacktraceToStderrAndTheReportFileThe
         setCrashReportFile(report);
         vsgrasp_test_crash_frame(SIGSEGV);
       },
-      testing::KilledBySignal(SIGSEGV), "test-crash: fatal signal 11 SIGSEGV.*\nthread [0-9]+ '.*' \\(the main thread\\)");
+      testing::KilledBySignal(SIGSEGV),
+      "test-crash: fatal signal 11 SIGSEGV.*\nthread [0-9]+ '.*' \\(the main thread\\)");
   const std::string text = readReport(report);
   EXPECT_NE(text.find("test-crash: fatal signal 11 SIGSEGV (segmentation fault), sent by process"), std::string::npos)
       << text;

@@ -30,7 +30,8 @@ RgbdFrame randomFrame(unsigned seed, int w = 64, int h = 48) {
       f.color.at<cv::Vec3b>(v, u) = cv::Vec3b(c(rng), c(rng), c(rng));
     }
   f.stamp_s = 1355492575.814212;
-  f.T_base_camera = Eigen::Translation3d(0.1, -0.2, 0.55) * Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized());
+  f.T_base_camera =
+      Eigen::Translation3d(0.1, -0.2, 0.55) * Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized());
   return f;
 }
 

@@ -35,7 +35,8 @@ TEST(Pcd, WriteReadRoundTrip) {
   const RgbdFrame f = demoFrame();
   const Cloud::Ptr cloud = frameToCloud(f);
   writePcd(dir / "a.pcd", *cloud);
-  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 1) << "no temporary left behind";
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator{}), 1)
+      << "no temporary left behind";
   // binary_compressed, as the design asks
   std::ifstream in(dir / "a.pcd");
   std::string header((std::istreambuf_iterator<char>(in)), {});
@@ -125,7 +126,8 @@ TEST(CameraInfo, BadFieldsNameFileAndField) {
   TempDir dir;
   writeText(dir / "a.yaml", "image_width: 640\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [1,0,0,0,1,0,0,0,1]\n");
   EXPECT_ERROR_MENTIONS(readCameraInfo(dir / "a.yaml"), dir / "a.yaml", "image_height", "missing");
-  writeText(dir / "b.yaml", "image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [1,0,0]\n");
+  writeText(dir / "b.yaml",
+            "image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [1,0,0]\n");
   EXPECT_ERROR_MENTIONS(readCameraInfo(dir / "b.yaml"), "camera_matrix.data", "9 entries");
   writeText(dir / "c.yaml", "image_width: -5\nimage_height: 480\n");
   EXPECT_ERROR_MENTIONS(readCameraInfo(dir / "c.yaml"), "image_width", "-5");
@@ -165,7 +167,9 @@ TEST(PngPair, WrongSizeOrBitDepthIsAnError) {
 
 TEST(Tum, ListParsingAndErrors) {
   TempDir dir;
-  writeText(dir / "rgb.txt", "# color images\n# file: 'x.bag'\n# timestamp filename\n1305031102.175304 rgb/1305031102.175304.png\n\n1305031102.211214 rgb/1305031102.211214.png\n");
+  writeText(dir / "rgb.txt",
+            "# color images\n# file: 'x.bag'\n# timestamp filename\n1305031102.175304 "
+            "rgb/1305031102.175304.png\n\n1305031102.211214 rgb/1305031102.211214.png\n");
   const auto list = readTumList(dir / "rgb.txt");
   ASSERT_EQ(list.size(), 2u);
   EXPECT_DOUBLE_EQ(list[1].stamp_s, 1305031102.211214);
@@ -241,7 +245,8 @@ TEST(FrameSource, PcdFolderAndStampsFromNames) {
 TEST(FrameSource, BagWithoutReaderAndTopicOnOtherSourcesAreErrors) {
   TempDir dir;
   std::ofstream(dir / "x.bag") << "#ROSBAG V2.0\n";
-  EXPECT_ERROR_MENTIONS(openFrameSource(dir / "x.bag"), "x.bag", "built without ROS bag support", "VSGRASP_WITH_ROSBAG");
+  EXPECT_ERROR_MENTIONS(openFrameSource(dir / "x.bag"), "x.bag", "built without ROS bag support",
+                        "VSGRASP_WITH_ROSBAG");
   writePcd(dir / "f.pcd", *frameToCloud(demoFrame()));
   FrameSourceOptions o;
   o.topic = "/camera/depth_registered/points";

@@ -82,11 +82,11 @@ TEST(Organise, CollisionsKeepTheNearestPoint) {
   list.push_back(point(0.2f, 0.0f, 2.0f, 1));
   list.push_back(point(0.1f, 0.0f, 1.0f, 2));
   list.push_back(point(0.3f, 0.0f, 3.0f, 3));
-  list.push_back(point(NAN, 0.0f, 1.0f));      // invalid
-  list.push_back(point(0.0f, 0.0f, 0.0f));     // z <= 0
-  list.push_back(point(0.0f, 0.0f, -1.0f));    // behind the camera
-  list.push_back(point(5.0f, 0.0f, 1.0f));     // u = 2945: outside
-  list.push_back(point(0.0f, -1.0f, 1.0f));    // v = -285: outside
+  list.push_back(point(NAN, 0.0f, 1.0f));    // invalid
+  list.push_back(point(0.0f, 0.0f, 0.0f));   // z <= 0
+  list.push_back(point(0.0f, 0.0f, -1.0f));  // behind the camera
+  list.push_back(point(5.0f, 0.0f, 1.0f));   // u = 2945: outside
+  list.push_back(point(0.0f, -1.0f, 1.0f));  // v = -285: outside
   list.width = std::uint32_t(list.size());
   list.height = 1;
   const OrganisedCloud o = organiseCloud(list, k);
@@ -113,7 +113,8 @@ TEST(Organise, SpecParsing) {
   const PinholeIntrinsics g = parsePinholeSpec("570.3,571.5,320,240.25,640,480");
   EXPECT_DOUBLE_EQ(g.fy, 571.5);
   EXPECT_DOUBLE_EQ(g.cy, 240.25);
-  EXPECT_ERROR_MENTIONS(parsePinholeSpec("525,525,319.5,239.5,640"), "--organise", "525,525,319.5,239.5,640", "5 values");
+  EXPECT_ERROR_MENTIONS(parsePinholeSpec("525,525,319.5,239.5,640"), "--organise", "525,525,319.5,239.5,640",
+                        "5 values");
   EXPECT_ERROR_MENTIONS(parsePinholeSpec("525,525,319.5,239.5,640,480,1"), "7 values");
   EXPECT_ERROR_MENTIONS(parsePinholeSpec("525,abc,319.5,239.5,640,480"), "fy 'abc' is not a number");
   EXPECT_ERROR_MENTIONS(parsePinholeSpec("525,525,319.5,239.5,640,"), "H '' is not a number");

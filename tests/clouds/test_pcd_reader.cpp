@@ -72,12 +72,12 @@ void roundTripAllEncodings(const TempDir& dir, const std::string& stem) {
 }
 
 // A small valid PCD header with one field line replaced.
-std::string header(const std::string& data, std::uint64_t width = 2, std::uint64_t height = 1,
-                   std::uint64_t points = 2, const std::string& size = "4 4 4", const std::string& type = "F F F",
+std::string header(const std::string& data, std::uint64_t width = 2, std::uint64_t height = 1, std::uint64_t points = 2,
+                   const std::string& size = "4 4 4", const std::string& type = "F F F",
                    const std::string& count = "1 1 1") {
-  return "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE " + size + "\nTYPE " + type + "\nCOUNT " + count +
-         "\nWIDTH " + std::to_string(width) + "\nHEIGHT " + std::to_string(height) +
-         "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(points) + "\nDATA " + data + "\n";
+  return "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE " + size + "\nTYPE " + type + "\nCOUNT " + count + "\nWIDTH " +
+         std::to_string(width) + "\nHEIGHT " + std::to_string(height) + "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " +
+         std::to_string(points) + "\nDATA " + data + "\n";
 }
 
 std::string binaryPoints(int n) {
@@ -155,7 +155,10 @@ TEST(PcdReader, HeaderNumbersThatDisagreeAreNamedErrors) {
       {header("binary_compressed") + u32pair(4000000000u, 24) + "abc", {"truncated", "compressed size 4000000000"}},
       {header("binary_compressed") + u32pair(3, 4000000000u) + "abc", {"uncompressed size 4000000000"}},
       {header("binary_compressed") + u32pair(3, 4) + "abc", {"uncompressed size 4", "24"}},
-      {header("binary_compressed") + u32pair(3, 24) + "\x1f" "ab", {"LZF"}},
+      {header("binary_compressed") + u32pair(3, 24) +
+           "\x1f"
+           "ab",
+       {"LZF"}},
       {header("binary_compressed") + "\x01\x02", {"truncated", "no compressed data"}},
       {"# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\nDATA ascii\n" + asc,
        {"POINTS", "missing"}},

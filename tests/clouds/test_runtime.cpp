@@ -6,10 +6,10 @@
 
 #include <cstdint>
 #include <cstdio>
-#include <functional>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 
@@ -67,7 +67,8 @@ TEST(Modules, EnvironmentFolderIsSearchedFirst) {
   std::ofstream(dir / "vsgrasp_test_env_bogus.so") << std::string(4096, 'x');
   const std::string bad = errorOf([] { loadModule("vsgrasp_test_env_bogus.so", "entry"); });
   fs::remove_all(dir);
-  EXPECT_NE(bad.find((dir / "vsgrasp_test_env_bogus.so").string() + ": cannot load module: "), std::string::npos) << bad;
+  EXPECT_NE(bad.find((dir / "vsgrasp_test_env_bogus.so").string() + ": cannot load module: "), std::string::npos)
+      << bad;
 }
 
 TEST(Config, DefaultConfigDirIsRelativeToTheExecutable) {
@@ -112,7 +113,7 @@ TEST(Modules, ImageCodecsModuleReadsWhatOpenCvWrote) {
   fs::create_directories(dir);
   cv::Mat img(7, 5, CV_16UC1);
   for (int i = 0; i < int(img.total()); ++i) img.at<std::uint16_t>(i) = std::uint16_t(1000 + 97 * i);
-  ASSERT_TRUE(cv::imwrite((dir / "a.png").string(), img));  // OpenCV linked directly here
+  ASSERT_TRUE(cv::imwrite((dir / "a.png").string(), img));       // OpenCV linked directly here
   const cv::Mat back = readImageFile((dir / "a.png").string());  // through the module
   ASSERT_EQ(back.type(), CV_16UC1);
   EXPECT_EQ(cv::norm(back, img, cv::NORM_INF), 0.0);
@@ -146,7 +147,8 @@ Mapping mappingOf(std::uintptr_t addr) {
 }
 
 TEST(HeapTuning, VgaBuffersComeFromAHugePageHeap) {
-  if (VSGRASP_MALLOC_IS_ASAN) GTEST_SKIP() << "AddressSanitizer replaces malloc: glibc's mallopt() tuning does not apply";
+  if (VSGRASP_MALLOC_IS_ASAN)
+    GTEST_SKIP() << "AddressSanitizer replaces malloc: glibc's mallopt() tuning does not apply";
   tuneHeapForLargeBuffers();
   // A 640x480 float image (1.2 MB) is no separate mmap any more: it lies in the brk heap.
   void* p = std::malloc(640 * 480 * sizeof(float));

@@ -57,8 +57,8 @@ std::vector<ConfigFieldRead> readEveryConfig(const std::string& dir) {
   dynamixel::loadDynamixelPanTiltConfig(dir + "/pan_tilt_dynamixel.yaml");
 #if VSGRASP_WITH_SIM
   for (const std::string& w : namedConfigs(dir + "/worlds")) {
-    loadSimConfig(dir, w);    // the arm's error
-    loadWorldJudge(dir, w);   // the referee's rules
+    loadSimConfig(dir, w);   // the arm's error
+    loadWorldJudge(dir, w);  // the referee's rules
   }
 #endif
 #if VSGRASP_WITH_ROS
@@ -188,8 +188,8 @@ std::vector<std::string> commentProblems(const std::vector<ConfigFieldRead>& rea
     if (!stated)
       problems.push_back(where(f) + ": the comment states no range; the loader checks " + checked);
     else if (!sameBound(stated->min, f.range.min) || !sameBound(stated->max, f.range.max))
-      problems.push_back(where(f) + ": the comment states range [" + bound(stated->min) + ", " +
-                         bound(stated->max) + "], the loader checks " + checked);
+      problems.push_back(where(f) + ": the comment states range [" + bound(stated->min) + ", " + bound(stated->max) +
+                         "], the loader checks " + checked);
   }
   // A "range [..]" on a line no checked field is documented by: a stale range, or a field no loader reads.
   for (const auto& [file, lines] : files)
@@ -248,8 +248,8 @@ TEST(ConfigComments, ARangeNoLoaderChecksIsFound) {
 }
 
 TEST(ConfigComments, AFieldWithoutCommentIsFound) {
-  const fs::path dir = configCopyWith("camera.yaml", "rate_hz: 30                     # Hz, range [0.1, 1000], frame rate",
-                                      "rate_hz: 30");
+  const fs::path dir = configCopyWith(
+      "camera.yaml", "rate_hz: 30                     # Hz, range [0.1, 1000], frame rate", "rate_hz: 30");
   const auto problems = commentProblems(readEveryConfig(dir.string()));
   fs::remove_all(dir);
   ASSERT_FALSE(problems.empty());

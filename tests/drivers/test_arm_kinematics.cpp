@@ -55,7 +55,8 @@ TEST(ArmKinematics, ReadsJointsLimitsAndTheStretchedOutPose) {
 
 TEST(ArmKinematics, BadUrdfNamesTheFileAndUnknownLinksNameTheLink) {
   TempDir dir;
-  EXPECT_ERROR_MENTIONS(ArmKinematics::fromUrdf(dir / "missing.urdf", "arm_base", "gripper_basis"), dir / "missing.urdf");
+  EXPECT_ERROR_MENTIONS(ArmKinematics::fromUrdf(dir / "missing.urdf", "arm_base", "gripper_basis"),
+                        dir / "missing.urdf");
   // Truncated mid-element, as an interrupted copy would leave it.
   std::ifstream in(kUrdf);
   const std::string full((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -75,7 +76,8 @@ TEST(ArmKinematics, WrongJointVectorSizeOrNonFiniteAnglesAreErrors) {
   const ArmKinematics k = arm();
   EXPECT_ERROR_MENTIONS(k.forward(Eigen::VectorXd::Zero(6)), "6 values", "7 joints");
   EXPECT_ERROR_MENTIONS(k.jacobian(Eigen::VectorXd::Zero(8)), "8 values");
-  EXPECT_ERROR_MENTIONS(k.inverse(k.forward(Eigen::VectorXd::Zero(7)), Eigen::VectorXd::Zero(3)), "IK seed", "3 values");
+  EXPECT_ERROR_MENTIONS(k.inverse(k.forward(Eigen::VectorXd::Zero(7)), Eigen::VectorXd::Zero(3)), "IK seed",
+                        "3 values");
   Eigen::VectorXd q = Eigen::VectorXd::Zero(7);
   q[4] = NAN;
   EXPECT_ERROR_MENTIONS(k.forward(q), "j5_forearm_roll", "not finite");
@@ -189,13 +191,15 @@ TEST(ArmKinematics, JointLimitAvoidanceStepsOffTheLimitsWithoutMovingTheGripper)
     } catch (const OutOfReach&) {
     }
   }
-  std::printf("j5 left on its limit: %d of %d solutions plain, %d with limit avoidance\n", on_limit_plain, solved, on_limit_avoid);
+  std::printf("j5 left on its limit: %d of %d solutions plain, %d with limit avoidance\n", on_limit_plain, solved,
+              on_limit_avoid);
   EXPECT_GE(solved, 50);
   EXPECT_GE(on_limit_plain, solved / 6) << "the seeds no longer hold j5 on its limit";
   EXPECT_LE(on_limit_avoid, on_limit_plain / 4);
   IkOptions bad;
   bad.limit_margin_rad = 0;
-  EXPECT_ERROR_MENTIONS(k.inverse(k.forward(Eigen::VectorXd::Zero(7)), Eigen::VectorXd::Zero(7), bad), "limit_margin_rad");
+  EXPECT_ERROR_MENTIONS(k.inverse(k.forward(Eigen::VectorXd::Zero(7)), Eigen::VectorXd::Zero(7), bad),
+                        "limit_margin_rad");
 }
 
 TEST(ArmKinematics, OutOfReachIsRefusedWhenStrictAndBestEffortOtherwise) {

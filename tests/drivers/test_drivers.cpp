@@ -52,7 +52,6 @@ TEST(Drivers, DatasetCameraEndsWithAClearError) {
   EXPECT_TRUE(cam.finished());
 }
 
-
 // A mount panning at 2 rad/s, sampled every 10 ms: a frame exposed between two
 // samples gets the pose between them, not the newest one.
 TEST(PanTiltHistory, InterpolatesAMovingMountAtTheFrameStamp) {

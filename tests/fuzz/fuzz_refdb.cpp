@@ -20,7 +20,7 @@ std::uint64_t fnv1a(std::string_view bytes) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string file(vsgrasp::fuzz::bytesOf(data, size));
-  constexpr std::size_t kHead = 8 + 4;  // magic, version
+  constexpr std::size_t kHead = 8 + 4;                     // magic, version
   if (file.size() >= kHead + 8 && (data[size - 1] & 1)) {  // half the inputs keep the checksum they have
     const std::uint64_t sum = fnv1a(std::string_view(file).substr(kHead, file.size() - kHead - 8));
     std::memcpy(&file[file.size() - 8], &sum, 8);

@@ -29,7 +29,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }();
   const auto parts = vsgrasp::fuzz::splitParts(vsgrasp::fuzz::bytesOf(data, size), "\n--vsgrasp-part--\n", 3);
   const char* names[] = {"run/run.json", "run/result.json", "run/run_log.jsonl"};
-  for (std::size_t i = 0; i < 3; ++i) vsgrasp::fuzz::writeScratch(names[i], i < parts.size() ? parts[i] : std::string_view());
+  for (std::size_t i = 0; i < 3; ++i)
+    vsgrasp::fuzz::writeScratch(names[i], i < parts.size() ? parts[i] : std::string_view());
   vsgrasp::fuzz::expectOnlyVsgraspErrors([&] { vsgrasp::loadRunRecord(dir.string()); });
   return 0;
 }

@@ -45,8 +45,8 @@ void expectOnlyVsgraspErrors(F&& f) {
 inline const std::filesystem::path& scratchDir() {
   static const std::filesystem::path dir = [] {
     const char* tmp = std::getenv("TMPDIR");
-    std::filesystem::path d = std::filesystem::path(tmp && *tmp ? tmp : "/tmp") /
-                              ("vsgrasp-fuzz-" + std::to_string(::getpid()));
+    std::filesystem::path d =
+        std::filesystem::path(tmp && *tmp ? tmp : "/tmp") / ("vsgrasp-fuzz-" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
     static struct Remove {
       std::filesystem::path d;
@@ -70,7 +70,8 @@ inline std::string writeScratch(const std::string& name, std::string_view bytes)
 
 // Splits an input into parts at each occurrence of `separator` (for readers of
 // several files: a folder's files from one input).
-inline std::vector<std::string_view> splitParts(std::string_view in, std::string_view separator, std::size_t max_parts) {
+inline std::vector<std::string_view> splitParts(std::string_view in, std::string_view separator,
+                                                std::size_t max_parts) {
   std::vector<std::string_view> parts;
   while (parts.size() + 1 < max_parts) {
     const std::size_t at = in.find(separator);

@@ -68,7 +68,8 @@ void refdbSeeds(const fs::path& dir) {
     ref.width_m = 0.08f, ref.height_m = 0.1f;
     ref.stamp_s = 1.5 * r;
     ref.features.region = cv::Rect(10, 20, 40, 30);
-    for (int k = 0; k < 3; ++k) ref.features.keypoints.emplace_back(cv::Point2f(12.f + k, 25.f + k), 8.f, 45.f, 0.5f, 1);
+    for (int k = 0; k < 3; ++k)
+      ref.features.keypoints.emplace_back(cv::Point2f(12.f + k, 25.f + k), 8.f, 45.f, 0.5f, 1);
     ref.features.descriptors = cv::Mat(3, 8, CV_32F, cv::Scalar(0.25));
     db.references.push_back(ref);
   }

@@ -7,10 +7,10 @@
 #include <iterator>
 
 #include "../test_util.h"
-#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/grasp/block_params.h"
 #include "vsgrasp/grasp/blocks/approach_plan.h"
 #include "vsgrasp/grasp/blocks/camera_focus.h"
@@ -61,22 +61,28 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
   EXPECT_DOUBLE_EQ(servoLawParam("while_moving", "time_constant_s"), 0.5);
   EXPECT_DOUBLE_EQ(c.enclosing_spacing_per_slack, 2.8);
   EXPECT_DOUBLE_EQ(c.across_slack_fraction, 0.5);
-  struct Case { const char* from; const char* to; const char* field; };
-  for (const Case& k : {Case{"stop_spacing_m: 0.04", "stop_spacing_m: 0", "approach.stop_spacing_m"},
-                        Case{"unseen_before_search_s: 0.5", "unseen_before_search_s: -1", "track.unseen_before_search_s"},
-                        Case{"motion_timeout_s: 20.0", "motion_timeout_s: 1e9", "lift.motion_timeout_s"},
-                        Case{"reach_attempts: 3", "reach_attempts: 0", "servo.reach_attempts"},
-                        Case{"reach_attempts: 3", "reach_attempts: 2.5", "servo.reach_attempts"},
-                        Case{"resend_threshold_m: 0.001", "resend_threshold_m: 0.5", "servo.while_moving.resend_threshold_m"},
-                        Case{"gain: 0.8", "gain: 2", "servo.stop_and_look.gain"},
-                        Case{"settle_frames: 4", "settle_frames: 4\n    settle_s: 1", "servo.stop_and_look.settle_s"},
-                        Case{"  while_moving:", "  while_moving_typo:", "servo.while_moving"},
-                        Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: -0.1", "approach.over_top_clearance_m"},
-                        Case{"time_constant_s: 0.5", "time_constant_s: 0", "servo.while_moving.time_constant_s"},
-                        Case{"approach_speed_m_s: 0.08", "approach_speed_m_s: -1", "servo.while_moving.approach_speed_m_s"},
-                        Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"},
-                        Case{"enclosing_spacing_per_slack: 2.8", "enclosing_spacing_per_slack: -1", "approach.enclosing_spacing_per_slack"},
-                        Case{"across_slack_fraction: 0.5", "across_slack_fraction: 0", "servo.across_slack_fraction"}}) {
+  struct Case {
+    const char* from;
+    const char* to;
+    const char* field;
+  };
+  for (const Case& k :
+       {Case{"stop_spacing_m: 0.04", "stop_spacing_m: 0", "approach.stop_spacing_m"},
+        Case{"unseen_before_search_s: 0.5", "unseen_before_search_s: -1", "track.unseen_before_search_s"},
+        Case{"motion_timeout_s: 20.0", "motion_timeout_s: 1e9", "lift.motion_timeout_s"},
+        Case{"reach_attempts: 3", "reach_attempts: 0", "servo.reach_attempts"},
+        Case{"reach_attempts: 3", "reach_attempts: 2.5", "servo.reach_attempts"},
+        Case{"resend_threshold_m: 0.001", "resend_threshold_m: 0.5", "servo.while_moving.resend_threshold_m"},
+        Case{"gain: 0.8", "gain: 2", "servo.stop_and_look.gain"},
+        Case{"settle_frames: 4", "settle_frames: 4\n    settle_s: 1", "servo.stop_and_look.settle_s"},
+        Case{"  while_moving:", "  while_moving_typo:", "servo.while_moving"},
+        Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: -0.1", "approach.over_top_clearance_m"},
+        Case{"time_constant_s: 0.5", "time_constant_s: 0", "servo.while_moving.time_constant_s"},
+        Case{"approach_speed_m_s: 0.08", "approach_speed_m_s: -1", "servo.while_moving.approach_speed_m_s"},
+        Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"},
+        Case{"enclosing_spacing_per_slack: 2.8", "enclosing_spacing_per_slack: -1",
+             "approach.enclosing_spacing_per_slack"},
+        Case{"across_slack_fraction: 0.5", "across_slack_fraction: 0", "servo.across_slack_fraction"}}) {
     vsgrasp::test::TempDir dir;
     std::ifstream in(kConfigs + "/grasp.yaml");
     std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -89,7 +95,8 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
   vsgrasp::test::TempDir dir;  // a missing field is an error, not a default
   std::ifstream in(kConfigs + "/grasp.yaml");
   std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  yaml.replace(yaml.find("  stop_spacing_m"), yaml.find('\n', yaml.find("  stop_spacing_m")) - yaml.find("  stop_spacing_m") + 1, "");
+  yaml.replace(yaml.find("  stop_spacing_m"),
+               yaml.find('\n', yaml.find("  stop_spacing_m")) - yaml.find("  stop_spacing_m") + 1, "");
   std::ofstream(dir / "grasp.yaml") << yaml;
   EXPECT_ERROR_MENTIONS(loadGraspConfig(dir / "grasp.yaml"), "stop_spacing_m");
 }
@@ -204,9 +211,11 @@ TEST(VisualServo, InTheEnclosingStretchAnErrorAcrossTheOpeningBeyondItsTolerance
     EXPECT_NEAR(cmd.pose.translation().y(), -servoLawParam("stop_and_look", "gain") * 0.004, 1e-12);
     // The same 4 mm along the approach or up: no test across, on or close.
     VisualServo t = makeVisualServo(c, true);
-    EXPECT_EQ(firstAction(t, with(Eigen::Vector3d(0.004, 0, 0), last)).action, last ? ServoAction::Close : ServoAction::NextStop);
+    EXPECT_EQ(firstAction(t, with(Eigen::Vector3d(0.004, 0, 0), last)).action,
+              last ? ServoAction::Close : ServoAction::NextStop);
     VisualServo u = makeVisualServo(c, true);
-    EXPECT_EQ(firstAction(u, with(Eigen::Vector3d(0, 0.002, 0.004), last)).action, last ? ServoAction::Close : ServoAction::NextStop);
+    EXPECT_EQ(firstAction(u, with(Eigen::Vector3d(0, 0.002, 0.004), last)).action,
+              last ? ServoAction::Close : ServoAction::NextStop);
     // Corrections spent at this stop: the test across is waived.
     VisualServo v = makeVisualServo(c, true);
     ServoInput in = with(Eigen::Vector3d(0, 0.004, 0), last);
@@ -245,7 +254,8 @@ TEST(VisualServo, ClipsALargeErrorToMaxCorrectionAfterTheSettleFrames) {
   const GraspConfig c = config();
   VisualServo s = makeVisualServo(c, true);
   const ServoInput in = at({0.5, 0, 0.1}, {0.6, 0, 0.1});  // 10 cm short
-  for (int i = 1; i < servoLawParam("stop_and_look", "settle_frames"); ++i) EXPECT_EQ(s.step(in).action, ServoAction::None) << "settling, frame " << i;
+  for (int i = 1; i < servoLawParam("stop_and_look", "settle_frames"); ++i)
+    EXPECT_EQ(s.step(in).action, ServoAction::None) << "settling, frame " << i;
   const ServoCommand cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo);
   ASSERT_GT(servoLawParam("stop_and_look", "gain") * 0.1, c.max_correction_m) << "the test needs a clipped correction";
@@ -371,7 +381,8 @@ TEST(GraspSequencer, CloseThenLiftThenJudge) {
   knocked.knocked_over = true;
   EXPECT_EQ(GraspSequencer(s).decide(knocked, Eigen::Isometry3d::Identity(), 11.0).outcome, Outcome::GraspingFailed);
   EXPECT_EQ(GraspSequencer(s).decide(RefereeVerdict(), Eigen::Isometry3d::Identity(), 11.0).outcome,
-            Outcome::GraspingFailed) << "not held by both fingers";
+            Outcome::GraspingFailed)
+      << "not held by both fingers";
   Eigen::Isometry3d commanded = Eigen::Isometry3d::Identity();
   commanded.translation() = Eigen::Vector3d(0.5, 0.1, 0.05);
   const SequencerDecision lift = s.decide(held, commanded, 11.0);
@@ -442,10 +453,11 @@ TEST(GripperTrack, GrowsItsSearchMarginOnlyAfterTheUnseenTime) {
     EXPECT_TRUE(o.look_at.isApprox(centre)) << "unconfident and no offset learnt: the controller's estimate";
     EXPECT_GT(o.covariance.trace(), trace) << "failures inflate the covariance";
     trace = o.covariance.trace();
-    const double expected = t <= c.unseen_before_search_s + 1e-9
-                                ? rm.gripper.max_error_m
-                                : std::min(p.max_search_margin_m,
-                                           rm.gripper.max_error_m + p.search_growth_m_s * (t - c.unseen_before_search_s));
+    const double expected =
+        t <= c.unseen_before_search_s + 1e-9
+            ? rm.gripper.max_error_m
+            : std::min(p.max_search_margin_m,
+                       rm.gripper.max_error_m + p.search_growth_m_s * (t - c.unseen_before_search_s));
     EXPECT_NEAR(o.margin_m, expected, 1e-9) << "t = " << t;
   }
   EXPECT_EQ(track.lastSeen_s(), 0.0);
@@ -522,11 +534,10 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   EXPECT_EQ(ours.name, "vsgrasp");
   EXPECT_EQ(paper.servo_law, "while_moving");
   EXPECT_EQ(ours.servo_law, "stop_and_look");
-  EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin &&
-              paper.finger_position_pixel_mean && paper.home_facing_placement &&
-              paper.elbow_preference);  // the arm's redundancy: see paper.yaml
-  EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin ||
-               ours.finger_position_pixel_mean || ours.home_facing_placement || !ours.elbow_preference);
+  EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin && paper.finger_position_pixel_mean &&
+              paper.home_facing_placement && paper.elbow_preference);  // the arm's redundancy: see paper.yaml
+  EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin || ours.finger_position_pixel_mean ||
+               ours.home_facing_placement || !ours.elbow_preference);
   // Ours keeps robot.yaml's mount (the scene's); the paper's camera stands above the arm's base.
   EXPECT_TRUE(ours.pan_axis_in_base_m.isApprox(robot().pan_tilt.pan_axis_in_base, 0));
   EXPECT_NEAR(paper.pan_axis_in_base_m.y(), 0.0, 1e-12);
@@ -563,14 +574,18 @@ TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
     cut.erase(line, cut.find('\n', at) - line + 1);
     std::ofstream(dir / "p.yaml") << cut;
     // The only field of servo or arm gone leaves the map empty: then the map itself is missing.
-    const char* named = !std::strcmp(field, "elbow_preference") ? "'arm'" : !std::strcmp(field, "law") ? "'servo'" : field;
+    const char* named = !std::strcmp(field, "elbow_preference") ? "'arm'"
+                        : !std::strcmp(field, "law")            ? "'servo'"
+                                                                : field;
     EXPECT_ERROR_MENTIONS(loadMethodProfile(dir / "p.yaml", kConfigs), named);
   }
   struct Bad {
     const char *from, *to, *field;
   };
-  for (const Bad& b : {Bad{"law: while_moving", "law: sometimes", "servo.law': unknown servo law 'sometimes' (known: stop_and_look, while_moving)"},
-                       Bad{"law: while_moving", "law: paper_proportional", "servo.law': paper_proportional: not implemented yet, see issue 33"},
+  for (const Bad& b : {Bad{"law: while_moving", "law: sometimes",
+                           "servo.law': unknown servo law 'sometimes' (known: stop_and_look, while_moving)"},
+                       Bad{"law: while_moving", "law: paper_proportional",
+                           "servo.law': paper_proportional: not implemented yet, see issue 33"},
                        Bad{"finger_spaces: at_estimate", "finger_spaces: near", "track.finger_spaces"},
                        Bad{"epsilon_m: 0.030", "epsilon_m: 0.5", "track.epsilon_m"},
                        Bad{"finger_position: pixel_mean", "finger_position: median", "track.finger_position"},
@@ -595,7 +610,8 @@ TEST(ApproachPlan, CorrectedWhileMovingGoesFromThePreGraspStopToTheGraspInOneMov
   ApproachPlan plan(approachPlanParams(c, makeVisualServo(c, true).stopsAlongApproach()), robot().gripper);
   plan.plan({0.6, 0.1, 0.1}, bottle());
   ASSERT_EQ(plan.waypoints().size(), 3u) << "above the pre-grasp stop, at it, the grasp";
-  EXPECT_NEAR((plan.waypoints()[1].translation() - plan.waypoints()[2].translation()).norm(), c.pre_grasp_distance_m, 1e-12);
+  EXPECT_NEAR((plan.waypoints()[1].translation() - plan.waypoints()[2].translation()).norm(), c.pre_grasp_distance_m,
+              1e-12);
 }
 
 TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
@@ -616,7 +632,8 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   ServoCommand cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "no settle frames, no rest needed";
   const Eigen::Vector3d step = alpha * offset;
-  EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step, 1e-12)) << cmd.pose.translation().transpose();
+  EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + step, 1e-12))
+      << cmd.pose.translation().transpose();
   s.answer(MoveResult::taken());
   // The same view a frame later: the correction grows by alpha of what is left of the seen offset.
   in.commanded_pose = cmd.pose;
@@ -677,7 +694,8 @@ TEST(VisualServo, PaperGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest
   in.commanded_pose = cmd.pose;
   in.t_s += dt;
   ASSERT_EQ(s.step(in).action, ServoAction::MoveTo);
-  for (int k = 1; k < c.reach_attempts; ++k) ASSERT_EQ(s.answer(kArmRefuses).action, ServoAction::MoveTo) << "attempt " << k;
+  for (int k = 1; k < c.reach_attempts; ++k)
+    ASSERT_EQ(s.answer(kArmRefuses).action, ServoAction::MoveTo) << "attempt " << k;
   ASSERT_EQ(s.answer(kArmRefuses).action, ServoAction::None) << "after reach_attempts tries";
   in.arm_moving = true;  // still on its way to this stop: no new request, and no corner cut to the next
   for (int k = 0; k < 3; ++k) {
@@ -727,8 +745,10 @@ TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
     largest_m = std::max(largest_m, (request - in.target).norm());
     nominal += 0.1 * (request - nominal);
   }
-  EXPECT_TRUE(in.commanded_pose.translation().isApprox(in.target + offset, 1e-2)) << in.commanded_pose.translation().transpose();
-  EXPECT_LE(largest_m, offset.norm() + servoLawParam("while_moving", "resend_threshold_m")) << "the request overshot the offset: corrections piled up";
+  EXPECT_TRUE(in.commanded_pose.translation().isApprox(in.target + offset, 1e-2))
+      << in.commanded_pose.translation().transpose();
+  EXPECT_LE(largest_m, offset.norm() + servoLawParam("while_moving", "resend_threshold_m"))
+      << "the request overshot the offset: corrections piled up";
   EXPECT_LE((in.gripper - in.target).norm(), c.tolerance_m + 0.1 * offset.norm());
 }
 
@@ -737,7 +757,9 @@ TEST(VisualServo, PaperCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceT
   // threshold, yet the request must go out once the filtered correction has moved by more than
   // it, and after one time constant the correction covers 1 - 1/e of the offset.
   const GraspConfig c = paperConfig();
-  ASSERT_LT((1 - std::exp(-1.0 / 30 / servoLawParam("while_moving", "time_constant_s"))) * 0.004, servoLawParam("while_moving", "resend_threshold_m")) << "the test needs sub-threshold steps";
+  ASSERT_LT((1 - std::exp(-1.0 / 30 / servoLawParam("while_moving", "time_constant_s"))) * 0.004,
+            servoLawParam("while_moving", "resend_threshold_m"))
+      << "the test needs sub-threshold steps";
   VisualServo s = makeVisualServo(c, true);
   s.reset();
   const Eigen::Vector3d offset(0.004, 0, 0);  // estimate minus the real gripper
@@ -782,11 +804,15 @@ TEST(VisualServo, PaperLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt)
   };
   in.t_s = 1.0;
   requested_x(1, true);  // the first frame: no time step yet
-  EXPECT_NEAR(requested_x(15, true), 0.46 + 0.5 * servoLawParam("while_moving", "approach_speed_m_s"), servoLawParam("while_moving", "resend_threshold_m") + 1e-9) << "after 0.5 s";
+  EXPECT_NEAR(requested_x(15, true), 0.46 + 0.5 * servoLawParam("while_moving", "approach_speed_m_s"),
+              servoLawParam("while_moving", "resend_threshold_m") + 1e-9)
+      << "after 0.5 s";
   const double before_wait = in.commanded_pose.translation().x();
   requested_x(30, false);
   EXPECT_DOUBLE_EQ(in.commanded_pose.translation().x(), before_wait) << "the lead went on while the servo waited";
-  EXPECT_NEAR(requested_x(15, true), 0.46 + 1.0 * servoLawParam("while_moving", "approach_speed_m_s"), servoLawParam("while_moving", "resend_threshold_m") + 2 * servoLawParam("while_moving", "approach_speed_m_s") * dt);
+  EXPECT_NEAR(requested_x(15, true), 0.46 + 1.0 * servoLawParam("while_moving", "approach_speed_m_s"),
+              servoLawParam("while_moving", "resend_threshold_m") +
+                  2 * servoLawParam("while_moving", "approach_speed_m_s") * dt);
   EXPECT_NEAR(requested_x(90, true), 0.58, 1e-9) << "the lead ends at the stop";
   // Within tolerance of the grasp while the request still leads there: no closing yet (it
   // would grasp short along the fingers); once the request is the grasp pose: close.
@@ -800,7 +826,8 @@ TEST(VisualServo, PaperLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt)
     cmd = s.step(in);
     if (cmd.action == ServoAction::MoveTo) in.commanded_pose = cmd.pose, s.answer(MoveResult::taken());
   }
-  EXPECT_NEAR(frames_to_close * dt, 0.12 / servoLawParam("while_moving", "approach_speed_m_s"), 2 * dt) << "closed before the lead reached the grasp";
+  EXPECT_NEAR(frames_to_close * dt, 0.12 / servoLawParam("while_moving", "approach_speed_m_s"), 2 * dt)
+      << "closed before the lead reached the grasp";
   vsgrasp::test::TempDir dir;  // servo.while_moving.approach_speed_m_s 0: the grasp pose at once
   std::string yaml = slurp(kConfigs + "/grasp.yaml");
   yaml.replace(yaml.find("approach_speed_m_s: 0.08"), std::strlen("approach_speed_m_s: 0.08"), "approach_speed_m_s: 0");

@@ -8,10 +8,10 @@
 #include <limits>
 #include <vector>
 
+#include "../test_util.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/grasp_task.h"
-#include "../test_util.h"
 
 using namespace vsgrasp;
 

@@ -10,8 +10,7 @@
 using namespace vsgrasp;
 using vsgrasp::test::TempDir;
 
-namespace {
-}  // namespace
+namespace {}  // namespace
 
 TEST(GraspPose, ApproachesPerpendicularToTheAxisFromTheBase) {
   const GraspConfig c = loadGraspConfig(kConfigs + "/grasp.yaml");
@@ -35,4 +34,3 @@ TEST(GraspConfig, ErrorsNameTheField) {
   const GraspConfig c = loadGraspConfig(kConfigs + "/grasp.yaml");
   EXPECT_DOUBLE_EQ(c.lift_height_m, 0.15);
 }
-

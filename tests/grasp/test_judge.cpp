@@ -31,7 +31,7 @@ const Eigen::Vector3d kRest(0.60, 0.0, -0.05);
 
 // What happens in the scene, as a function of the time and the task's phase.
 struct History {
-  bool detected = true, arrives = true;            // the task reaches the approach / the close
+  bool detected = true, arrives = true;  // the task reaches the approach / the close
   double detect_at_s = 2, close_at_s = 8;
   std::function<void(double t, Phase p, JudgeObservation& o)> scene;  // changes to the resting, untouched object
 };
@@ -79,7 +79,8 @@ Outcome play(const JudgeParams& jp, const History& h) {
         if (d.lift_to) judge.onPhase(Phase::Lift);
         break;
       }
-      case Phase::Done: return Outcome::Error;
+      case Phase::Done:
+        return Outcome::Error;
     }
   }
   ADD_FAILURE() << "the history never ended";
@@ -139,8 +140,8 @@ TEST(GraspJudge, TheSixOutcomesOfThePaper) {
 
     // The gripper brushes the object during the approach, then grasps and lifts it.
     EXPECT_EQ(play(jp, cleanWith([](double t, Phase p, JudgeObservation& o) {
-                if (p == Phase::Approach && t > 5 && t < 5.2) o.gripper_contact = true, o.toucher = "finger_left";
-              })),
+                     if (p == Phase::Approach && t > 5 && t < 5.2) o.gripper_contact = true, o.toucher = "finger_left";
+                   })),
               Outcome::ObjectTouched);
 
     EXPECT_EQ(play(jp, clean()), Outcome::ObjectNotTouched);
@@ -197,7 +198,8 @@ TEST(GraspJudge, ParamsAreParsedAndBadValuesNamed) {
   const auto parse = [](const std::string& yaml) {
     return parseJudgeParams(ConfigNode::parse(yaml, "w.yaml").child("judge"));
   };
-  const JudgeParams p = parse("judge: {touched_by: gripper, knock_over_fails: false, max_tilt_rad: 0.3, max_push_m: 0.05}");
+  const JudgeParams p =
+      parse("judge: {touched_by: gripper, knock_over_fails: false, max_tilt_rad: 0.3, max_push_m: 0.05}");
   EXPECT_EQ(p.touched_by, JudgeParams::Toucher::Gripper);
   EXPECT_FALSE(p.knock_over_fails);
   EXPECT_DOUBLE_EQ(p.max_tilt_rad, 0.3);

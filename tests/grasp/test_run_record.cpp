@@ -3,8 +3,8 @@
 // missing and corrupt files are refused naming the file; a failed save leaves
 // nothing behind. No simulator: this links vsgrasp_grasp only.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdlib>
@@ -317,7 +317,8 @@ TEST_F(RunRecordTest, WriterCopiesWhatItCollectsAndChecksNames) {
   w.addImage("panel", img);  // the later one of a name wins, as the file would
   ASSERT_EQ(w.record().images.size(), 1u);
   EXPECT_EQ(w.record().images[0].second.at<uchar>(0, 0), 99);
-  EXPECT_NE(errorOf([&] { w.addImage("../escape", img); }).find("'../escape' cannot be a file name"), std::string::npos);
+  EXPECT_NE(errorOf([&] { w.addImage("../escape", img); }).find("'../escape' cannot be a file name"),
+            std::string::npos);
   s.name = "";
   EXPECT_NE(errorOf([&] { w.addSnapshot(s); }).find("snapshot name ''"), std::string::npos);
   w.save(run.string());
@@ -395,7 +396,8 @@ TEST_F(RunRecordTest, UnversionedFolderOfAnOlderVsgraspIsRefused) {
   EXPECT_FALSE(looksLikeRunFolder(root.string() + "/nowhere"));
   fs::create_directories(root / "empty");
   EXPECT_FALSE(looksLikeRunFolder((root / "empty").string()));
-  EXPECT_NE(errorOf([&] { loadRunRecord((root / "empty").string()); }).find("not a grasp run folder"), std::string::npos);
+  EXPECT_NE(errorOf([&] { loadRunRecord((root / "empty").string()); }).find("not a grasp run folder"),
+            std::string::npos);
   EXPECT_NE(errorOf([&] { loadRunRecord((root / "nowhere").string()); }).find("nowhere: no such run folder"),
             std::string::npos);
 }
@@ -509,7 +511,6 @@ TEST_F(RunRecordTest, IntegersOutOfRangeOrNotWholeAreNamed) {
   std::ofstream(manifest) << good.dump();
   EXPECT_NO_THROW(loadRunRecord(run.string()));
 }
-
 
 // Fault injection's fields (added within version 1): they survive save and load; a folder
 // from before them reads as a run without faults, its steps' frames all valid.

@@ -11,13 +11,13 @@
 #include <limits>
 #include <new>
 #include <optional>
-#include <vector>
 #include <system_error>
+#include <vector>
 
+#include "../test_util.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/grasp/fault_injection.h"
 #include "vsgrasp/grasp/grasp_task.h"
-#include "../test_util.h"
 
 using namespace vsgrasp;
 
@@ -28,20 +28,28 @@ const Kind kKinds[] = {Kind::VsgraspError, Kind::CvException, Kind::SystemError,
 
 [[noreturn]] void throwKind(Kind k) {
   switch (k) {
-    case Kind::VsgraspError: throw Error("device gone");
-    case Kind::CvException: throw cv::Exception(cv::Error::StsError, "device gone", "fake", "fake.cpp", 1);
-    case Kind::SystemError: throw std::system_error(std::make_error_code(std::errc::io_error), "device gone");
-    case Kind::BadAlloc: throw std::bad_alloc();
-    case Kind::NotAnException: throw 42;
+    case Kind::VsgraspError:
+      throw Error("device gone");
+    case Kind::CvException:
+      throw cv::Exception(cv::Error::StsError, "device gone", "fake", "fake.cpp", 1);
+    case Kind::SystemError:
+      throw std::system_error(std::make_error_code(std::errc::io_error), "device gone");
+    case Kind::BadAlloc:
+      throw std::bad_alloc();
+    case Kind::NotAnException:
+      throw 42;
   }
   throw 0;
 }
 // What the error message carries of each kind.
 const char* mark(Kind k) {
   switch (k) {
-    case Kind::BadAlloc: return "bad_alloc";
-    case Kind::NotAnException: return "unknown exception";
-    default: return "device gone";
+    case Kind::BadAlloc:
+      return "bad_alloc";
+    case Kind::NotAnException:
+      return "unknown exception";
+    default:
+      return "device gone";
   }
 }
 
@@ -249,7 +257,8 @@ TEST(GraspTaskMount, EachFrameGetsTheMountPoseAtItsExposureStamp) {
   }
   // Reading the mount after grab() instead would be 66 mrad off at 2 rad/s.
   EXPECT_GT(std::abs(LateMovingPanTilt::panAt(100 + 2 / 30.0 + LateMovingPanTilt::kReadDelay) -
-                     LateMovingPanTilt::panAt(100 + 2 / 30.0)), 0.06);
+                     LateMovingPanTilt::panAt(100 + 2 / 30.0)),
+            0.06);
 }
 
 // ---- The watchdog on hand-made frame sequences ------------------------------
@@ -260,10 +269,14 @@ enum class Bad { Dropped, Frozen, Late, NanDepth, ZeroDepth };
 const Bad kBad[] = {Bad::Dropped, Bad::Frozen, Bad::Late, Bad::NanDepth, Bad::ZeroDepth};
 const char* why(Bad b) {
   switch (b) {
-    case Bad::Dropped: return "dropped";
-    case Bad::Frozen: return "frozen";
-    case Bad::Late: return "late";
-    default: return "no depth";
+    case Bad::Dropped:
+      return "dropped";
+    case Bad::Frozen:
+      return "frozen";
+    case Bad::Late:
+      return "late";
+    default:
+      return "no depth";
   }
 }
 
@@ -287,10 +300,17 @@ class ScriptedCamera : public RgbdCamera {
         none.stamp_s = due;
         return none;
       }
-      case Bad::Frozen: return last_;  // the last frame again, image and stamp
-      case Bad::Late: f.stamp_s = due - 0.4; return f;
-      case Bad::NanDepth: f.depth.setTo(std::numeric_limits<double>::quiet_NaN()); return f;
-      case Bad::ZeroDepth: f.depth.setTo(0.0); return f;
+      case Bad::Frozen:
+        return last_;  // the last frame again, image and stamp
+      case Bad::Late:
+        f.stamp_s = due - 0.4;
+        return f;
+      case Bad::NanDepth:
+        f.depth.setTo(std::numeric_limits<double>::quiet_NaN());
+        return f;
+      case Bad::ZeroDepth:
+        f.depth.setTo(0.0);
+        return f;
     }
     return f;
   }

@@ -87,7 +87,8 @@ using Maker = std::function<std::shared_ptr<F>(bool extract_removed_indices)>;  
 // set; `subset` (null: the whole cloud) goes to setIndices(); `inside` is the
 // expected positive result (finite points only).
 template <typename F>
-void expectContract(const std::function<std::shared_ptr<F>(bool)>& make, const Cloud& cloud, const pcl::IndicesPtr& subset, const IndexSet& inside) {
+void expectContract(const std::function<std::shared_ptr<F>(bool)>& make, const Cloud& cloud,
+                    const pcl::IndicesPtr& subset, const IndexSet& inside) {
   pcl::Indices input(cloud.size());
   std::iota(input.begin(), input.end(), 0);
   if (subset) input = *subset;
@@ -332,15 +333,15 @@ TEST(FilterContract, CylinderSizeFilterInsideIsThePointsOfAcceptedClusters) {
   using V = RegionVerdict;
   {
     SCOPED_TRACE("whole cloud");
-    IndexSet inside = rect(kSizeW, 1, 4, 1, 3);  // A
-    inside.erase(2 * kSizeW + 2);                // its missing point
+    IndexSet inside = rect(kSizeW, 1, 4, 1, 3);                        // A
+    inside.erase(2 * kSizeW + 2);                                      // its missing point
     for (const auto i : rect(kSizeW, 15, 19, 6, 8)) inside.insert(i);  // D
     expectContract(make, *cloud, nullptr, inside);
     auto f = make(false);
     std::vector<Roi> rois;
     f->filter(rois);
-    EXPECT_EQ(f->getVerdicts(), (std::vector<V>{V::Accepted, V::TooFewPixels, V::TooManyPixels, V::Accepted,
-                                                 V::WrongWidth}));
+    EXPECT_EQ(f->getVerdicts(),
+              (std::vector<V>{V::Accepted, V::TooFewPixels, V::TooManyPixels, V::Accepted, V::WrongWidth}));
     ASSERT_EQ(rois.size(), 2u);
     EXPECT_EQ(rois[0].cluster, 0);
     EXPECT_EQ(rois[0].pixel_count, 12);  // regions keep their missing points
@@ -384,7 +385,7 @@ TEST(FilterContract, FingerSpaceFilterInsideIsTheDarkPointsInTheFingerSpace) {
   auto insideRows = [](int v0, int v1) {
     IndexSet s = rect(kFingerW, 23, 33, v0, v1);
     for (int u = 23; u <= 33; ++u) s.erase(12 * kFingerW + u), s.erase(13 * kFingerW + u);  // bright rows
-    s.erase(15 * kFingerW + 28);  // no depth
+    s.erase(15 * kFingerW + 28);                                                            // no depth
     return s;
   };
   {

@@ -117,8 +117,8 @@ TEST(GripperDetector, EachFingerCentreIsFoundAcrossTheFingerFromWhereverTheCamer
   // the faces towards them; the mean of those points alone is ~5 mm off the centre.
   const Eigen::Isometry3d truth = sideGrasp({0.45, 0.0, 0.10});
   const GripperGeometry g = geometry();
-  for (const Eigen::Vector3d& eye : {Eigen::Vector3d(-0.10, 0.55, 0.75), Eigen::Vector3d(-0.07, 0, 0.74),
-                                     Eigen::Vector3d(0.0, -0.50, 0.50)}) {
+  for (const Eigen::Vector3d& eye :
+       {Eigen::Vector3d(-0.10, 0.55, 0.75), Eigen::Vector3d(-0.07, 0, 0.74), Eigen::Vector3d(0.0, -0.50, 0.50)}) {
     Scene s;
     s.T_base_camera = lookAt(eye, {0.45, 0.0, 0.08});
     s.addFinger(truth, 1);
@@ -130,13 +130,15 @@ TEST(GripperDetector, EachFingerCentreIsFoundAcrossTheFingerFromWhereverTheCamer
     ASSERT_TRUE(o.gripper_in_camera.has_value()) << o.failure << " camera at " << eye.transpose();
     for (int i = 0; i < 2; ++i) {
       const double sx = i == 0 ? -1 : 1;
-      const Eigen::Vector3d centre = truth * Eigen::Vector3d(sx * (0.11 + g.finger_width_m) / 2, 0, -g.finger_length_m / 2);
+      const Eigen::Vector3d centre =
+          truth * Eigen::Vector3d(sx * (0.11 + g.finger_width_m) / 2, 0, -g.finger_length_m / 2);
       const Eigen::Vector3d found = truth.inverse() * (s.T_base_camera * o.fingers[i].position_in_camera);
       const Eigen::Vector3d want = truth.inverse() * centre;
       // Across the finger (x_G, y_G): within 1.5 mm; along it the tips decide (within 2 mm).
       EXPECT_LT((found - want).head<2>().norm(), 0.0015) << "finger " << i + 1 << ", camera at " << eye.transpose()
                                                          << ": off by " << 1000 * (found - want).transpose() << " mm";
-      EXPECT_LT(std::abs(found.z() - want.z()), 0.002) << "finger " << i + 1 << ", camera at " << eye.transpose() << ": along by " << 1000 * (found.z() - want.z()) << " mm";
+      EXPECT_LT(std::abs(found.z() - want.z()), 0.002) << "finger " << i + 1 << ", camera at " << eye.transpose()
+                                                       << ": along by " << 1000 * (found.z() - want.z()) << " mm";
     }
     // The paper's finger position (the plain mean of the seen points, the paper profile's
     // track.finger_position: pixel_mean) sits across the finger towards the camera.
@@ -150,7 +152,8 @@ TEST(GripperDetector, EachFingerCentreIsFoundAcrossTheFingerFromWhereverTheCamer
       const Eigen::Vector3d to_eye = truth.inverse() * eye - mean;
       const Eigen::Vector2d shift = (mean - corrected).head<2>();
       EXPECT_GT(shift.norm(), 0.002) << "finger " << i + 1 << ", camera at " << eye.transpose();
-      EXPECT_GT(shift.dot(to_eye.head<2>().normalized()), 0.0) << "finger " << i + 1 << ", camera at " << eye.transpose();
+      EXPECT_GT(shift.dot(to_eye.head<2>().normalized()), 0.0)
+          << "finger " << i + 1 << ", camera at " << eye.transpose();
     }
   }
 }

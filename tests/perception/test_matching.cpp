@@ -39,7 +39,8 @@ TEST(Matching, RecoversAKnownHomography) {
   // A rotation of 20 degrees, scale 1.2 and a little perspective.
   const cv::Matx33d H(1.12, -0.41, 60, 0.41, 1.12, 10, 0.0002, 0.0001, 1);
   cv::Mat scene;
-  cv::warpPerspective(ref, scene, cv::Mat(H), cv::Size(560, 460), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(90));
+  cv::warpPerspective(ref, scene, cv::Mat(H), cv::Size(560, 460), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                      cv::Scalar(90));
   auto surf = Surf::create(300);
   MatchParams p;
   const IndexedFeatures reference(features(*surf, ref), p);
@@ -66,7 +67,8 @@ TEST(Matching, LaplacianSignCheckAndRatioTest) {
   FeatureSet q = features(*surf, img);
   MatchParams p;
   const IndexedFeatures reference(q, p);
-  for (const auto& d : reference.ratioMatches(q)) EXPECT_EQ(q.keypoints[d.queryIdx].class_id, reference.features().keypoints[d.trainIdx].class_id);
+  for (const auto& d : reference.ratioMatches(q))
+    EXPECT_EQ(q.keypoints[d.queryIdx].class_id, reference.features().keypoints[d.trainIdx].class_id);
   // Flip every query sign: with the check no match survives, without it they all do.
   for (auto& k : q.keypoints) k.class_id = -k.class_id;
   EXPECT_TRUE(reference.ratioMatches(q).empty());

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <random>
 #include <opencv2/imgproc.hpp>
+#include <random>
 
 #include "../test_util.h"
 #include "depth_edge_stages.h"
@@ -83,7 +83,7 @@ TEST(DepthEdgeStages, JumpEdgesLieExactlyWhereTheK1TapsStraddleTheStep) {
   EXPECT_EQ(cv::countNonZero(e.valid), 20 * 40);
   EXPECT_NEAR(e.d1_h.at<float>(10, 20), 100.0f / 6.0f, 1e-3);
   EXPECT_NEAR(e.d1_h.at<float>(10, 10), 0.0f, 1e-4);
-  EXPECT_TRUE(std::isnan(e.d1_h.at<float>(10, 2)));   // a tap outside the image
+  EXPECT_TRUE(std::isnan(e.d1_h.at<float>(10, 2)));  // a tap outside the image
   EXPECT_TRUE(std::isnan(e.d1_h.at<float>(10, 37)));
   EXPECT_TRUE(std::isnan(e.d1_v.at<float>(2, 10)));
   EXPECT_NEAR(e.d1_v.at<float>(10, 10), 0.0f, 1e-4);
@@ -197,7 +197,8 @@ TEST(DepthEdgeStages, ComputeDepthEdgesIsTheStagesInOrder) {
   // A box edge (a crease) and a step (a jump): the composed stages give the same images.
   cv::Mat depth(40, 64, CV_32FC1);
   for (int v = 0; v < 40; ++v)
-    for (int u = 0; u < 64; ++u) depth.at<float>(v, u) = u < 32 ? 1.0f - 0.004f * float(u) : 0.872f + 0.004f * float(u - 32);
+    for (int u = 0; u < 64; ++u)
+      depth.at<float>(v, u) = u < 32 ? 1.0f - 0.004f * float(u) : 0.872f + 0.004f * float(u - 32);
   depth.rowRange(30, 40).setTo(1.2f);
   DepthEdgeParams p;
   p.mode = DepthEdgeParams::Mode::Fixed;
@@ -217,9 +218,9 @@ TEST(DepthEdgeStages, ComputeDepthEdgesIsTheStagesInOrder) {
   EXPECT_GT(cv::countNonZero(whole.crease_edges), 0);  // the ridge at column 32
   EXPECT_GT(cv::countNonZero(whole.jump_edges), 0);    // the step at row 30
   using MatPair = std::pair<const cv::Mat*, const cv::Mat*>;
-  for (const auto& [a, b] : {MatPair{&whole.jump_edges, &staged.jump_edges},
-                             MatPair{&whole.crease_edges, &staged.crease_edges},
-                             MatPair{&whole.dilated_contours, &staged.dilated_contours}})
+  for (const auto& [a, b] :
+       {MatPair{&whole.jump_edges, &staged.jump_edges}, MatPair{&whole.crease_edges, &staged.crease_edges},
+        MatPair{&whole.dilated_contours, &staged.dilated_contours}})
     EXPECT_EQ(cv::countNonZero(*a != *b), 0);
 }
 
@@ -312,9 +313,9 @@ TEST(PartMergeStages, ChordProfileSeesABulgeAGrooveAndAFlatLine) {
     z[5] = middle;
     return part_merge_stages::chordProfileSign(z.data(), 0, 10, 1, 0.005f);
   };
-  EXPECT_EQ(signOf(0.98f), 1);    // 2 cm in front of the chord
-  EXPECT_EQ(signOf(1.02f), -1);   // 2 cm behind it
-  EXPECT_EQ(signOf(1.003f), 0);   // within the 5 mm tolerance
+  EXPECT_EQ(signOf(0.98f), 1);   // 2 cm in front of the chord
+  EXPECT_EQ(signOf(1.02f), -1);  // 2 cm behind it
+  EXPECT_EQ(signOf(1.003f), 0);  // within the 5 mm tolerance
   std::vector<float> z(11, 1.0f);
   z[0] = kStageNaN;
   z[5] = 0.9f;
@@ -399,10 +400,10 @@ TEST(PartMergeStages, MergePartsJoinsTouchingPartsAndLeavesSeparatedOnesApart) {
     const TwoParts t(60, 30, 30, gap, [slope](int u) { return 1.0f + slope * std::abs(float(u) - 29.5f); });
     return mergeParts(t.cloud, t.depth, t.sp, ep, p, looseBounds(), std::nullopt, 2.0).size();
   };
-  EXPECT_EQ(clustersOf(0, 0.0f), 1u);      // touching, one flat surface
-  EXPECT_EQ(clustersOf(0, 0.004f), 1u);    // touching at a convex edge
-  EXPECT_EQ(clustersOf(0, -0.004f), 2u);   // touching at a concave edge
-  EXPECT_EQ(clustersOf(12, 0.0f), 2u);     // separated by more than the contour band
+  EXPECT_EQ(clustersOf(0, 0.0f), 1u);     // touching, one flat surface
+  EXPECT_EQ(clustersOf(0, 0.004f), 1u);   // touching at a convex edge
+  EXPECT_EQ(clustersOf(0, -0.004f), 2u);  // touching at a concave edge
+  EXPECT_EQ(clustersOf(12, 0.0f), 2u);    // separated by more than the contour band
 }
 
 // ---- support planes --------------------------------------------------------------

@@ -18,7 +18,6 @@ using namespace vsgrasp;
 
 namespace {
 
-
 RoiParams shippedParams() { return loadRoiParams(kConfigs + "/perception.yaml"); }
 
 // IoU between a set of point indices and the pixels where `labels` == label.
@@ -236,14 +235,17 @@ TEST(Roi, ConfigErrorsNameFileAndField) {
     return dir / "perception.yaml";
   };
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("k1_px: 3 ", "k1_px: 0 ")), "perception.yaml", "roi.depth_edges.k1_px");
-  EXPECT_ERROR_MENTIONS(loadRoiParams(write("contour_dilation_px: 3 ", "contour_dilation_px: 4 ")), "contour_dilation_px", "odd");
-  EXPECT_ERROR_MENTIONS(loadRoiParams(write("threshold_mode: noise_scaled", "threshold_mode: adaptive")), "threshold_mode", "fixed");
+  EXPECT_ERROR_MENTIONS(loadRoiParams(write("contour_dilation_px: 3 ", "contour_dilation_px: 4 ")),
+                        "contour_dilation_px", "odd");
+  EXPECT_ERROR_MENTIONS(loadRoiParams(write("threshold_mode: noise_scaled", "threshold_mode: adaptive")),
+                        "threshold_mode", "fixed");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("max_pixels: 60000", "max_pixels: 10")), "max_pixels", "min_pixels");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("jump_multiple: 8.0", "jump_multiple: 0")), "perception.yaml",
                         "roi.depth_edges.noise.jump_multiple");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("max_surface_slant_deg: 72", "max_surface_slant_deg: 90")),
                         "roi.depth_edges.noise.max_surface_slant_deg");
-  EXPECT_ERROR_MENTIONS(loadRoiParams(write("noise_multiple: 4.0", "noise_multiple: -1")), "roi.support_plane.noise_multiple");
+  EXPECT_ERROR_MENTIONS(loadRoiParams(write("noise_multiple: 4.0", "noise_multiple: -1")),
+                        "roi.support_plane.noise_multiple");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("chord_noise_multiple: 3.0", "chord_noise_multiple: 0")),
                         "roi.part_merge.chord_noise_multiple");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("camera_profile: kinect_v1", "camera_profile: kinect_v9")), "kinect_v9",
@@ -335,9 +337,9 @@ TEST(Roi, StackedCylindersStayTwoRois) {
   for (const bool same_radius : {false, true}) {
     TableScene t;
     const double lower_r = same_radius ? 0.033 : 0.050, lower_h = 0.12;
-    t.scene.cylinders.push_back({{0.55, 0.0, 0.0}, {0, 0, 1}, lower_r, lower_h, {}});  // label 2
+    t.scene.cylinders.push_back({{0.55, 0.0, 0.0}, {0, 0, 1}, lower_r, lower_h, {}});         // label 2
     t.scene.cylinders.push_back({{0.55, 0.0, lower_h + 0.012}, {0, 0, 1}, 0.033, 0.12, {}});  // label 3
-    t.scene.cylinders.push_back({{0.55, 0.0, lower_h}, {0, 0, 1}, 0.023, 0.012, {}});  // the recess, label 4
+    t.scene.cylinders.push_back({{0.55, 0.0, lower_h}, {0, 0, 1}, 0.023, 0.012, {}});         // the recess, label 4
     RoiExtractor ex(shippedParams());
     const RoiResult r = ex.extract(withNoise(t.frame(), 0.0015, 7));
     const cv::Mat labels = t.labels();
@@ -367,7 +369,8 @@ TEST(Roi, BottleShoulderIsAConvexCreaseAndStaysOneRoi) {
   const RoiResult r = ex.extract(withNoise(t.frame(), 0.0015, 11));
   cv::Mat labels = t.labels();
   labels.setTo(2, labels == 3);  // one bottle
-  ASSERT_GE(partsOf(r, labels, 2), 2) << "the shoulder's crease should cut the bottle into parts (else this test is vacuous)";
+  ASSERT_GE(partsOf(r, labels, 2), 2)
+      << "the shoulder's crease should cut the bottle into parts (else this test is vacuous)";
   EXPECT_GT(bestIou(r, labels, 2), 0.8);
   int overlapping = 0;
   for (const Roi& roi : r.rois) overlapping += iou(roi.indices, labels, 2) > 0.05;
@@ -400,7 +403,8 @@ TEST(DepthNoise, NoisierSensorRaisesTheThresholds) {
   ASSERT_FALSE(quiet.thresholds.from_profile);
   ASSERT_FALSE(noisy.thresholds.from_profile);
   EXPECT_NEAR(noisy.thresholds.sigma_d2_mm_px2 / quiet.thresholds.sigma_d2_mm_px2, 4.0, 0.8);
-  EXPECT_GT(noisy.thresholds.resolved.concave_threshold_mm_px2, 2.0 * quiet.thresholds.resolved.concave_threshold_mm_px2);
+  EXPECT_GT(noisy.thresholds.resolved.concave_threshold_mm_px2,
+            2.0 * quiet.thresholds.resolved.concave_threshold_mm_px2);
   // The object is still found on both.
   const cv::Mat labels = t.labels();
   EXPECT_GT(bestIou(quiet, labels, 2), 0.8);

@@ -28,8 +28,8 @@ surf::HessianResponse bruteHessian(const cv::Mat& img, int x, int y, int L) {
       const bool in_band_y = j >= band0 && j < band0 + 2 * l - 1, in_band_x = i >= band0 && i < band0 + 2 * l - 1;
       if (in_band_y) xx += p * (i / l == 1 ? -2 : 1);
       if (in_band_x) yy += p * (j / l == 1 ? -2 : 1);
-      const bool left = i >= c - l && i < c, right = i > c && i <= c + l;
-      const bool top = j >= c - l && j < c, bottom = j > c && j <= c + l;
+      const bool left = i >= c - l && i<c, right = i> c && i <= c + l;
+      const bool top = j >= c - l && j<c, bottom = j> c && j <= c + l;
       if ((left || right) && (top || bottom)) xy += p * ((left == top) ? 1 : -1);
     }
   const double lobe = l * (2 * l - 1), sq = l * l;
@@ -167,8 +167,8 @@ TEST(Surf, InvariantToRotationScaleAndBrightness) {
   cv::Mat d0;
   surf->detectAndCompute(img, cv::noArray(), k0, d0);
   ASSERT_GT(k0.size(), 80u);
-  auto check = [&](const cv::Mat& other, const std::function<cv::Point2f(cv::Point2f)>& map, double scale,
-                   double tol, const char* what) {
+  auto check = [&](const cv::Mat& other, const std::function<cv::Point2f(cv::Point2f)>& map, double scale, double tol,
+                   const char* what) {
     std::vector<cv::KeyPoint> k1;
     cv::Mat d1;
     surf->detectAndCompute(other, cv::noArray(), k1, d1);
@@ -181,13 +181,16 @@ TEST(Surf, InvariantToRotationScaleAndBrightness) {
   };
   cv::Mat rot;
   cv::rotate(img, rot, cv::ROTATE_90_CLOCKWISE);  // (x, y) -> (h - 1 - y, x)
-  check(rot, [&](cv::Point2f p) { return cv::Point2f(float(img.rows - 1) - p.y, p.x); }, 1.0, 2.0, "rotation 90");
+  check(
+      rot, [&](cv::Point2f p) { return cv::Point2f(float(img.rows - 1) - p.y, p.x); }, 1.0, 2.0, "rotation 90");
   cv::Mat big;
   cv::resize(img, big, cv::Size(), 2.0, 2.0, cv::INTER_LINEAR);  // pixel centres: x' = 2x + 0.5
-  check(big, [](cv::Point2f p) { return cv::Point2f(2 * p.x + 0.5f, 2 * p.y + 0.5f); }, 2.0, 4.0, "scale 2");
+  check(
+      big, [](cv::Point2f p) { return cv::Point2f(2 * p.x + 0.5f, 2 * p.y + 0.5f); }, 2.0, 4.0, "scale 2");
   cv::Mat bright;
   img.convertTo(bright, -1, 1.3, 0);
-  check(bright, [](cv::Point2f p) { return p; }, 1.0, 1.0, "brightness +30 %");
+  check(
+      bright, [](cv::Point2f p) { return p; }, 1.0, 1.0, "brightness +30 %");
 }
 
 TEST(Surf, DegenerateInputsGiveNoKeypoints) {
@@ -213,7 +216,8 @@ TEST(Surf, WrongInputsAreClearErrors) {
   auto surf = Surf::create(100);
   std::vector<cv::KeyPoint> k;
   cv::Mat d;
-  EXPECT_ERROR_MENTIONS(surf->detectAndCompute(cv::Mat(50, 50, CV_32FC1, cv::Scalar(0.5)), cv::noArray(), k, d), "8-bit");
+  EXPECT_ERROR_MENTIONS(surf->detectAndCompute(cv::Mat(50, 50, CV_32FC1, cv::Scalar(0.5)), cv::noArray(), k, d),
+                        "8-bit");
   EXPECT_ERROR_MENTIONS(surf->detectAndCompute(cv::Mat(50, 50, CV_16UC1), cv::noArray(), k, d), "8-bit");
   EXPECT_ERROR_MENTIONS(surf->detectAndCompute(texture(), cv::Mat(10, 10, CV_8UC1), k, d), "mask");
   EXPECT_ERROR_MENTIONS(Surf::create(-1), "hessianThreshold");
@@ -238,7 +242,8 @@ TEST(SharedData, BoxInSceneHomographyAgreesWithIndependentSift) {
     m.knnMatch(db, ds, knn, 2);
     std::vector<cv::Point2f> a, b;
     for (const auto& x : knn)
-      if (x.size() == 2 && x[0].distance < 0.75f * x[1].distance) a.push_back(kb[x[0].queryIdx].pt), b.push_back(ks[x[0].trainIdx].pt);
+      if (x.size() == 2 && x[0].distance < 0.75f * x[1].distance)
+        a.push_back(kb[x[0].queryIdx].pt), b.push_back(ks[x[0].trainIdx].pt);
     return cv::findHomography(a, b, cv::RANSAC, 3.0);
   };
   // The independent estimate: SIFT, another detector and descriptor. Two
@@ -250,7 +255,8 @@ TEST(SharedData, BoxInSceneHomographyAgreesWithIndependentSift) {
   const cv::Mat Hu = homography(*surf);
   ASSERT_FALSE(Hs.empty());
   ASSERT_FALSE(Hu.empty());
-  std::vector<cv::Point2f> corners = {{0, 0}, {float(box.cols), 0}, {float(box.cols), float(box.rows)}, {0, float(box.rows)}};
+  std::vector<cv::Point2f> corners = {
+      {0, 0}, {float(box.cols), 0}, {float(box.cols), float(box.rows)}, {0, float(box.rows)}};
   std::vector<cv::Point2f> cs, cu;
   cv::perspectiveTransform(corners, cs, Hs);
   cv::perspectiveTransform(corners, cu, Hu);

@@ -79,14 +79,15 @@ class Viewer : public ::testing::Test {
   // Renders with --screenshot under Xvfb; empty Mat when it failed (the output is reported).
   cv::Mat screenshot(const std::string& source, const std::string& overlays, const std::string& extra = "") {
     const std::string png = (dir / ("shot_" + std::to_string(shots++) + ".png")).string();
-    const CommandResult r = run(kViewer + " " + source + " --screenshot " + png +
-                      " --overlays " + overlays + " --config-dir " VSGRASP_CONFIG_DIR " " + extra);
+    const CommandResult r = run(kViewer + " " + source + " --screenshot " + png + " --overlays " + overlays +
+                                " --config-dir " VSGRASP_CONFIG_DIR " " + extra);
     EXPECT_EQ(r.code, 0) << r.output;
     return cv::imread(png, cv::IMREAD_COLOR);
   }
   static cv::Mat colour(const cv::Mat& img, const unsigned char rgb[3], int tol = 8) {
     cv::Mat m;
-    cv::inRange(img, cv::Scalar(rgb[2] - tol, rgb[1] - tol, rgb[0] - tol), cv::Scalar(rgb[2] + tol, rgb[1] + tol, rgb[0] + tol), m);
+    cv::inRange(img, cv::Scalar(rgb[2] - tol, rgb[1] - tol, rgb[0] - tol),
+                cv::Scalar(rgb[2] + tol, rgb[1] + tol, rgb[0] + tol), m);
     return m;
   }
   fs::path dir;
@@ -216,7 +217,8 @@ TEST_F(Viewer, GraspRunShowsFingerSpacesObjectAndGripper) {
   const cv::Mat img = screenshot(dir.string(), "fingers");
   ASSERT_FALSE(img.empty());
   const cv::Mat cyan = colour(img, OverlayColours::fingers, 40);
-  const cv::Rect r = (projectedRect(f.finger_spaces[0]) | projectedRect(f.finger_spaces[1])) - cv::Point(4, 4) + cv::Size(8, 8);
+  const cv::Rect r =
+      (projectedRect(f.finger_spaces[0]) | projectedRect(f.finger_spaces[1])) - cv::Point(4, 4) + cv::Size(8, 8);
   const int inside = cv::countNonZero(cyan(r & cv::Rect(0, 0, 640, 480)));
   EXPECT_GT(inside, 50);
   EXPECT_GT(inside, 0.9 * cv::countNonZero(cyan));
@@ -229,13 +231,13 @@ TEST_F(Viewer, UnversionedRunFolderIsRefusedWithAClearMessage) {
   // snapshots.json beside the key frame and the run log, no run.json.
   writePcd((dir / "gripper_detected.pcd").string(), *frameToCloud(frame));
   const PinholeIntrinsics& k = frame.intrinsics;
-  std::ofstream(dir / "snapshots.json") << "{\"object\":\"water_bottle\",\"method\":\"vgg\",\"config_dir\":\"" VSGRASP_CONFIG_DIR
-                                          "\",\"snapshots\":[{\"name\":\"gripper_detected\",\"pcd\":\"gripper_detected.pcd\","
-                                          "\"time_s\":2.0,\"T_base_camera\":"
-                                        << poseText(demoCameraPose()) << ",\"T_base_gripper\":" << poseText(gripperPose())
-                                        << ",\"opening_m\":0.11,\"intrinsics\":{\"fx\":" << k.fx << ",\"fy\":" << k.fy
-                                        << ",\"cx\":" << k.cx << ",\"cy\":" << k.cy << ",\"width\":" << k.width
-                                        << ",\"height\":" << k.height << "}}]}\n";
+  std::ofstream(dir / "snapshots.json")
+      << "{\"object\":\"water_bottle\",\"method\":\"vgg\",\"config_dir\":\"" VSGRASP_CONFIG_DIR
+         "\",\"snapshots\":[{\"name\":\"gripper_detected\",\"pcd\":\"gripper_detected.pcd\","
+         "\"time_s\":2.0,\"T_base_camera\":"
+      << poseText(demoCameraPose()) << ",\"T_base_gripper\":" << poseText(gripperPose())
+      << ",\"opening_m\":0.11,\"intrinsics\":{\"fx\":" << k.fx << ",\"fy\":" << k.fy << ",\"cx\":" << k.cx
+      << ",\"cy\":" << k.cy << ",\"width\":" << k.width << ",\"height\":" << k.height << "}}]}\n";
   std::ofstream(dir / "run_log.jsonl") << "{\"t\":1.9,\"phase\":\"approach\",\"object\":[0.55,0.05,0.115],"
                                           "\"object_reliable\":true}\n";
   std::string message;

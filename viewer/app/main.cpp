@@ -17,17 +17,21 @@ int main(int argc, char** argv) {
 #if VSGRASP_WITH_ROSBAG
   vsgrasp::registerBagFrameSource();  // dataset sources may be *.bag, as in vsgrasp
 #endif
-  CLI::App app{"vsgrasp-viewer: organised clouds with ROIs, metric boxes, object estimate, finger spaces E1/E2,\n"
-               "gripper estimate and camera frustum. Keys: h lists them."};
+  CLI::App app{
+      "vsgrasp-viewer: organised clouds with ROIs, metric boxes, object estimate, finger spaces E1/E2,\n"
+      "gripper estimate and camera frustum. Keys: h lists them."};
   app.set_version_flag("--version", std::string("vsgrasp-viewer ") + VSGRASP_VERSION);
   std::string what, screenshot, overlays = "all";
   vsgrasp::ViewOptions o;
   std::size_t frame = 0;
-  app.add_option("source", what, "a .pcd file, a PCD / TUM RGB-D / PNG-pair folder, a `vsgrasp grasp` run folder, sim or openni2")
+  app.add_option("source", what,
+                 "a .pcd file, a PCD / TUM RGB-D / PNG-pair folder, a `vsgrasp grasp` run folder, sim or openni2")
       ->required();
   app.add_option("--object", o.object, "ROI size bounds of this object (configs/objects.yaml); sim: the object placed");
   app.add_option("--seed", o.seed, "sim: placement seed")->capture_default_str();
-  app.add_option("--config-dir", o.config_dir, "folder of the YAML configs (default: $VSGRASP_CONFIG_DIR, else ../share/vsgrasp/configs beside this program)");
+  app.add_option(
+      "--config-dir", o.config_dir,
+      "folder of the YAML configs (default: $VSGRASP_CONFIG_DIR, else ../share/vsgrasp/configs beside this program)");
   app.add_option("--frame", frame, "frame (or key frame of a run) to start at / to render")->capture_default_str();
   app.add_option("--screenshot", screenshot, "render one view from the sensor's viewpoint to this PNG and exit");
   app.add_option("--overlays", overlays, "all, none, or a comma list of rois,boxes,object,fingers,gripper,frustum")

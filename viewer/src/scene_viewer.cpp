@@ -1,9 +1,9 @@
 // The only translation unit that includes PCL's visualisation (VTK) headers.
 #include "vsgrasp/viewer/scene_viewer.h"
 
+#include <pcl/conversions.h>
 #include <pcl/visualization/image_viewer.h>
 #include <pcl/visualization/pcl_visualizer.h>
-#include <pcl/conversions.h>
 #include <vtkMatrix4x4.h>
 #include <vtkPolyData.h>
 #include <vtkSphereSource.h>
@@ -31,12 +31,18 @@ Overlays parseOverlays(const std::string& list) {
   std::stringstream ss(list);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    if (item == "rois") o.rois = true;
-    else if (item == "boxes") o.boxes = true;
-    else if (item == "object") o.object = true;
-    else if (item == "fingers") o.fingers = true;
-    else if (item == "gripper") o.gripper = true;
-    else if (item == "frustum") o.frustum = true;
+    if (item == "rois")
+      o.rois = true;
+    else if (item == "boxes")
+      o.boxes = true;
+    else if (item == "object")
+      o.object = true;
+    else if (item == "fingers")
+      o.fingers = true;
+    else if (item == "gripper")
+      o.gripper = true;
+    else if (item == "frustum")
+      o.frustum = true;
     else
       throw Error("--overlays: unknown overlay '" + item +
                   "' (expected all, none or a comma list of rois, boxes, object, fingers, gripper, frustum)");
@@ -153,9 +159,8 @@ struct SceneViewer::Impl {
 
   void drawObject(const CylinderOverlay& object) {
     pcl::ModelCoefficients m;
-    m.values = {float(object.base.x()), float(object.base.y()), float(object.base.z()),
-                float(object.axis.x()), float(object.axis.y()), float(object.axis.z()),
-                float(object.radius_m)};
+    m.values = {float(object.base.x()), float(object.base.y()), float(object.base.z()), float(object.axis.x()),
+                float(object.axis.y()), float(object.axis.z()), float(object.radius_m)};
     const std::string name = id("object");
     vis->addCylinder(m, name);
     double r, g, b;
@@ -266,18 +271,41 @@ void SceneViewer::run(ViewSource& source, Overlays o) {
   m.vis->registerKeyboardCallback([&](const pcl::visualization::KeyboardEvent& e) {
     if (!e.keyDown()) return;
     switch (e.getKeyCode()) {
-      case 'h': std::printf("%s", viewerKeyHelp().c_str()), std::fflush(stdout); break;
-      case 'n': ++index, dirty = true; break;
-      case 'p': if (index > 0) --index, dirty = true; break;
-      case 's': reset_view = true; break;
-      case 'i': o.rois = !o.rois, dirty = true; break;
-      case 'b': o.boxes = !o.boxes, dirty = true; break;
-      case 'k': o.object = !o.object, dirty = true; break;
-      case 'm': o.fingers = !o.fingers, dirty = true; break;
-      case 'y': o.gripper = !o.gripper, dirty = true; break;
-      case 'z': o.frustum = !o.frustum, dirty = true; break;
-      case 'd': next_image = true; break;
-      default: break;
+      case 'h':
+        std::printf("%s", viewerKeyHelp().c_str()), std::fflush(stdout);
+        break;
+      case 'n':
+        ++index, dirty = true;
+        break;
+      case 'p':
+        if (index > 0) --index, dirty = true;
+        break;
+      case 's':
+        reset_view = true;
+        break;
+      case 'i':
+        o.rois = !o.rois, dirty = true;
+        break;
+      case 'b':
+        o.boxes = !o.boxes, dirty = true;
+        break;
+      case 'k':
+        o.object = !o.object, dirty = true;
+        break;
+      case 'm':
+        o.fingers = !o.fingers, dirty = true;
+        break;
+      case 'y':
+        o.gripper = !o.gripper, dirty = true;
+        break;
+      case 'z':
+        o.frustum = !o.frustum, dirty = true;
+        break;
+      case 'd':
+        next_image = true;
+        break;
+      default:
+        break;
     }
   });
   auto load = [&] {

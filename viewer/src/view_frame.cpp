@@ -79,14 +79,13 @@ ViewFrame fromFrame(const RgbdFrame& f, const std::string& name, const RoiOverla
 class DatasetViewSource : public ViewSource {
  public:
   DatasetViewSource(const std::string& path, const ViewOptions& o) : source_(openFrameSource(path)), rois_(o) {}
-  std::size_t size() const override {
-    return source_->size() >= 0 ? std::size_t(source_->size()) : frames_.size();
-  }
+  std::size_t size() const override { return source_->size() >= 0 ? std::size_t(source_->size()) : frames_.size(); }
   ViewFrame frame(std::size_t i) override {
     while (frames_.size() <= i) {
       auto f = source_->next();
-      if (!f) throw Error(source_->describe() + ": no frame " + std::to_string(i) + " (the source has " +
-                          std::to_string(frames_.size()) + ")");
+      if (!f)
+        throw Error(source_->describe() + ": no frame " + std::to_string(i) + " (the source has " +
+                    std::to_string(frames_.size()) + ")");
       frames_.push_back(std::move(*f));
     }
     return fromFrame(frames_[i], source_->describe() + " #" + std::to_string(i), rois_);

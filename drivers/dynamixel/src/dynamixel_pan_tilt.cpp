@@ -31,7 +31,8 @@ DynamixelAxisConfig readAxis(const ConfigNode& n) {
     const std::int32_t t = radToTick(a, rad);
     if (t < 0 || t >= x::kTicksPerRevolution)
       n.fail(key, "maps to tick " + std::to_string(t) + ", outside 0.." + std::to_string(x::kTicksPerRevolution - 1) +
-                      " (zero_tick " + std::to_string(a.zero_tick) + ", direction " + std::to_string(a.direction) + ")");
+                      " (zero_tick " + std::to_string(a.zero_tick) + ", direction " + std::to_string(a.direction) +
+                      ")");
   };
   inOneTurn("min_rad", a.min_rad);
   inOneTurn("max_rad", a.max_rad);
@@ -54,7 +55,8 @@ DynamixelPanTiltConfig readDynamixelPanTiltConfig(const ConfigNode& root) {
   c.profile_velocity_rad_s = root.number("profile_velocity_rad_s", 0.03, 20.0);
   c.pan = readAxis(root.child("pan"));
   c.tilt = readAxis(root.child("tilt"));
-  if (c.tilt.id == c.pan.id) root.child("tilt").fail("id", "must differ from pan.id (" + std::to_string(c.pan.id) + ")");
+  if (c.tilt.id == c.pan.id)
+    root.child("tilt").fail("id", "must differ from pan.id (" + std::to_string(c.pan.id) + ")");
   root.rejectUnknownKeys();
   return c;
 }
@@ -171,11 +173,10 @@ void DynamixelPanTilt::configure() {
 }
 
 void DynamixelPanTilt::writeGoals(const Eigen::Vector2d& pan_tilt_rad) {
-  bus_->syncWrite(x::kGoalPosition,
-                  {{static_cast<std::uint8_t>(config_.pan.id),
-                    static_cast<std::uint32_t>(radToTick(config_.pan, pan_tilt_rad.x()))},
-                   {static_cast<std::uint8_t>(config_.tilt.id),
-                    static_cast<std::uint32_t>(radToTick(config_.tilt, pan_tilt_rad.y()))}});
+  bus_->syncWrite(x::kGoalPosition, {{static_cast<std::uint8_t>(config_.pan.id),
+                                      static_cast<std::uint32_t>(radToTick(config_.pan, pan_tilt_rad.x()))},
+                                     {static_cast<std::uint8_t>(config_.tilt.id),
+                                      static_cast<std::uint32_t>(radToTick(config_.tilt, pan_tilt_rad.y()))}});
 }
 
 void DynamixelPanTilt::readPresent() const {

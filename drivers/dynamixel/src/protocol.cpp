@@ -35,15 +35,24 @@ std::string hex(unsigned v, int digits) {
 
 std::string resultErrorName(std::uint8_t code) {
   switch (code) {
-    case 0: return "no error";
-    case 1: return "result fail";
-    case 2: return "instruction error";
-    case 3: return "CRC error";
-    case 4: return "data range error";
-    case 5: return "data length error";
-    case 6: return "data limit error";
-    case 7: return "access error";
-    default: return "result error " + std::to_string(code);
+    case 0:
+      return "no error";
+    case 1:
+      return "result fail";
+    case 2:
+      return "instruction error";
+    case 3:
+      return "CRC error";
+    case 4:
+      return "data range error";
+    case 5:
+      return "data length error";
+    case 6:
+      return "data limit error";
+    case 7:
+      return "access error";
+    default:
+      return "result error " + std::to_string(code);
   }
 }
 
@@ -88,7 +97,8 @@ Bytes encode(std::uint8_t id, std::uint8_t instruction, const Bytes& params) {
   field.insert(field.end(), params.begin(), params.end());
   const Bytes stuffed = stuff(field);
   const std::size_t len = stuffed.size() + 2;  // + CRC; the instruction is in `stuffed`
-  if (len > 0xFFFF) throw Error("dynamixel: packet of " + std::to_string(params.size()) + " parameter bytes is too long");
+  if (len > 0xFFFF)
+    throw Error("dynamixel: packet of " + std::to_string(params.size()) + " parameter bytes is too long");
   Bytes out(kHeader, kHeader + 4);
   out.push_back(id);
   out.push_back(static_cast<std::uint8_t>(len & 0xFF));
@@ -222,12 +232,23 @@ std::string hardwareErrorNames(std::uint8_t bits) {
     if (!(bits & (1u << b))) continue;
     std::string name;
     switch (b) {
-      case 0: name = "input voltage"; break;
-      case 2: name = "overheating"; break;
-      case 3: name = "motor encoder"; break;
-      case 4: name = "electrical shock"; break;
-      case 5: name = "overload"; break;
-      default: name = "bit " + std::to_string(b);
+      case 0:
+        name = "input voltage";
+        break;
+      case 2:
+        name = "overheating";
+        break;
+      case 3:
+        name = "motor encoder";
+        break;
+      case 4:
+        name = "electrical shock";
+        break;
+      case 5:
+        name = "overload";
+        break;
+      default:
+        name = "bit " + std::to_string(b);
     }
     s += (s.empty() ? "" : ", ") + name;
   }

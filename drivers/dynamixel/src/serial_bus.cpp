@@ -2,11 +2,11 @@
 
 #include <termios.h>
 
+#include <array>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/read.hpp>
 #include <boost/asio/serial_port.hpp>
 #include <boost/asio/write.hpp>
-#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -43,8 +43,8 @@ SerialBus::SerialBus(const std::string& port, unsigned baud_bps, double timeout_
     impl_->port.set_option(B::stop_bits(B::stop_bits::one));
     impl_->port.set_option(B::flow_control(B::flow_control::none));
   } catch (const boost::system::system_error& e) {
-    throw BusError(BusError::Kind::kPort, -1,
-                   where(), "cannot set " + std::to_string(baud_bps) + " bit/s, 8N1: " + e.code().message());
+    throw BusError(BusError::Kind::kPort, -1, where(),
+                   "cannot set " + std::to_string(baud_bps) + " bit/s, 8N1: " + e.code().message());
   }
 }
 
@@ -73,7 +73,8 @@ void SerialBus::send(const Bytes& packet) {
 
 Status SerialBus::receive(std::uint8_t id) {
   Impl& m = *impl_;
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(m.timeout_s));
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(m.timeout_s));
   for (;;) {
     Packet p;
     std::string reason;
@@ -89,8 +90,7 @@ Status SerialBus::receive(std::uint8_t id) {
     const auto now = Clock::now();
     if (now >= deadline) {
       const long ms = std::lround(m.timeout_s * 1e3);
-      throw BusError(BusError::Kind::kTimeout, id,
-                     where(id), "no status packet within " + std::to_string(ms) + " ms");
+      throw BusError(BusError::Kind::kTimeout, id, where(id), "no status packet within " + std::to_string(ms) + " ms");
     }
     // Async read raced against the deadline: run_for returns at the deadline
     // at the latest, and a cancelled read completes before we go on.
@@ -120,8 +120,8 @@ Status SerialBus::receive(std::uint8_t id) {
 void SerialBus::checkResult(const Status& s) const {
   const std::uint8_t r = s.packet.resultError();
   if (r != 0)
-    throw BusError(BusError::Kind::kResult, s.packet.id,
-                   where(s.packet.id), "result error " + std::to_string(r) + " (" + resultErrorName(r) + ")");
+    throw BusError(BusError::Kind::kResult, s.packet.id, where(s.packet.id),
+                   "result error " + std::to_string(r) + " (" + resultErrorName(r) + ")");
 }
 
 Status SerialBus::ping(std::uint8_t id) {
@@ -136,8 +136,8 @@ Status SerialBus::read(std::uint8_t id, xseries::Item item) {
   Status s = receive(id);
   checkResult(s);
   if (s.packet.data().size() != item.size)
-    throw BusError(BusError::Kind::kCorrupt, id,
-                   where(id), "read of address " + std::to_string(item.address) + " returned " +
+    throw BusError(BusError::Kind::kCorrupt, id, where(id),
+                   "read of address " + std::to_string(item.address) + " returned " +
                        std::to_string(s.packet.data().size()) + " bytes, expected " + std::to_string(item.size));
   return s;
 }
@@ -157,8 +157,8 @@ std::vector<Status> SerialBus::syncRead(xseries::Item item, const std::vector<st
     Status s = receive(id);
     checkResult(s);
     if (s.packet.data().size() != item.size)
-      throw BusError(BusError::Kind::kCorrupt, id,
-                     where(id), "sync read returned " + std::to_string(s.packet.data().size()) + " bytes, expected " +
+      throw BusError(BusError::Kind::kCorrupt, id, where(id),
+                     "sync read returned " + std::to_string(s.packet.data().size()) + " bytes, expected " +
                          std::to_string(item.size));
     out.push_back(std::move(s));
   }

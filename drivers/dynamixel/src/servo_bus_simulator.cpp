@@ -198,8 +198,8 @@ std::uint8_t ServoBusSimulator::writeItem(Servo& s, std::uint16_t address, const
   const std::size_t end = address + data.size();
   if (data.empty() || end > x::kTableSize) return static_cast<std::uint8_t>(ResultError::kDataRange);
   const bool eeprom = address < x::kFirstRamAddress;
-  const bool read_only = (address <= x::kHardwareErrorStatus.address && end > x::kHardwareErrorStatus.address) ||
-                         end > x::kMoving.address;
+  const bool read_only =
+      (address <= x::kHardwareErrorStatus.address && end > x::kHardwareErrorStatus.address) || end > x::kMoving.address;
   if ((eeprom && s.get(x::kTorqueEnable)) || read_only) return static_cast<std::uint8_t>(ResultError::kAccess);
   const bool torque_on = address <= x::kTorqueEnable.address && end > x::kTorqueEnable.address &&
                          data[x::kTorqueEnable.address - address] != 0;
@@ -260,7 +260,8 @@ void ServoBusSimulator::handle(const Packet& p, std::size_t wire_bytes) {
       if (n == 0) return;
       for (std::size_t i = 4; i + 1 + n <= p.params.size(); i += 1 + n) {
         Servo* s = find(p.params[i]);
-        if (s) writeItem(*s, a, Bytes(p.params.begin() + i + 1, p.params.begin() + i + 1 + n));  // no status to report in
+        if (s)
+          writeItem(*s, a, Bytes(p.params.begin() + i + 1, p.params.begin() + i + 1 + n));  // no status to report in
       }
       return;
     }

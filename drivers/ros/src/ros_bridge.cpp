@@ -21,14 +21,14 @@
 #include <map>
 #include <optional>
 
+#include "pose_messages.h"
+#include "ros_node.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/intrinsics_fit.h"
-#include "vsgrasp/rosbag/frame_messages.h"
 #include "vsgrasp/ros/ros_robot_side.h"  // steadyNow_s
-#include "pose_messages.h"
-#include "ros_node.h"
+#include "vsgrasp/rosbag/frame_messages.h"
 
 namespace vsgrasp {
 
@@ -45,9 +45,7 @@ double robotNow() { return ros::Time::isSimTime() ? ros::Time::now().toSec() : w
 // died stops its clock, and no wait may last for ever.
 struct Deadline {
   explicit Deadline(double timeout_s) : timeout(timeout_s), robot0(robotNow()), wall0(wallNow()) {}
-  bool passed() const {
-    return robotNow() - robot0 > timeout || wallNow() - wall0 > std::max(timeout, kWallBackstopS);
-  }
+  bool passed() const { return robotNow() - robot0 > timeout || wallNow() - wall0 > std::max(timeout, kWallBackstopS); }
   double left() const { return std::max(0.0, timeout - (robotNow() - robot0)); }
   static constexpr double kWallBackstopS = 5.0;
   double timeout, robot0, wall0;
@@ -117,7 +115,8 @@ RosBridgeConfig readRosBridgeConfig(const ConfigNode& root) {
   if (c.pan_tilt.dynamixel_config.empty()) pt.fail("dynamixel_config", "must name a file");
   if (c.pan_tilt.dynamixel_config[0] != '/') {
     const auto slash = root.file().rfind('/');
-    if (slash != std::string::npos) c.pan_tilt.dynamixel_config = root.file().substr(0, slash + 1) + c.pan_tilt.dynamixel_config;
+    if (slash != std::string::npos)
+      c.pan_tilt.dynamixel_config = root.file().substr(0, slash + 1) + c.pan_tilt.dynamixel_config;
   }
   c.pan_tilt.name = pt.text("name");
   c.pan_tilt.pan_command_topic = topicName(pt, "pan_command_topic");
@@ -173,11 +172,11 @@ struct RosBridge::Impl {
   sensor_msgs::PointCloud2ConstPtr pending_cloud;  // arrived before any camera_info
   double pending_since_wall = -1;
   std::optional<PinholeIntrinsics> fitted;  // from the XYZ grid, while no camera_info has come
-  std::optional<RgbdFrame> frame;  // complete, not yet grabbed
+  std::optional<RgbdFrame> frame;           // complete, not yet grabbed
   double last_frame_wall = -1, last_frame_stamp = -1;
   double grabbed_stamp = -1e300;  // stamp of the last frame grab() returned
   double grab_wall = -1;          // ... and when it returned it (steady clock)
-  std::string camera_error;  // a message that could not be made a frame
+  std::string camera_error;       // a message that could not be made a frame
 
   StampedJoints arm_joints;
   std::optional<std::pair<double, Eigen::Isometry3d>> arm_pose;  // stamp, G
@@ -361,8 +360,9 @@ struct RosBridge::Impl {
       if (frame) break;
       if (first ? wallNow() - t0 > timeout : deadline.passed())
         throw Error("no frame for " + std::to_string(timeout) + " s on " +
-                    (c.camera.input == "cloud" ? c.camera.cloud_topic
-                                               : c.camera.color_topic + " + " + c.camera.depth_topic + " + " + c.camera.info_topic));
+                    (c.camera.input == "cloud"
+                         ? c.camera.cloud_topic
+                         : c.camera.color_topic + " + " + c.camera.depth_topic + " + " + c.camera.info_topic));
       spin(0.002);
     }
     RgbdFrame f = std::move(*frame);
@@ -391,7 +391,8 @@ struct RosBridge::Impl {
     try {
       const geometry_msgs::TransformStamped T = tf->lookupTransform(c.base_frame, f.frame_id, at);
       Eigen::Isometry3d P = Eigen::Isometry3d::Identity();
-      P.translation() = Eigen::Vector3d(T.transform.translation.x, T.transform.translation.y, T.transform.translation.z);
+      P.translation() =
+          Eigen::Vector3d(T.transform.translation.x, T.transform.translation.y, T.transform.translation.z);
       P.linear() = Eigen::Quaterniond(T.transform.rotation.w, T.transform.rotation.x, T.transform.rotation.y,
                                       T.transform.rotation.z)
                        .normalized()
@@ -400,8 +401,8 @@ struct RosBridge::Impl {
       f.pose_known = true;
       grab_wall = wallNow();
     } catch (const std::exception& e) {
-      throw Error("no transform " + c.base_frame + " -> " + f.frame_id + " at the frame's stamp " + stampText(f.stamp_s) +
-                  " (tf: " + e.what() + ")");
+      throw Error("no transform " + c.base_frame + " -> " + f.frame_id + " at the frame's stamp " +
+                  stampText(f.stamp_s) + " (tf: " + e.what() + ")");
     }
     return f;
   }
@@ -471,7 +472,8 @@ struct RosBridge::Impl {
       return s;
     }
     if (robotNow() - arm_joints.wall_s > c.arm.state_timeout_s) {
-      s.fault = "no joint state on " + c.arm.joint_states_topic + " for " + std::to_string(c.arm.state_timeout_s) + " s";
+      s.fault =
+          "no joint state on " + c.arm.joint_states_topic + " for " + std::to_string(c.arm.state_timeout_s) + " s";
       return s;
     }
     if (!arm_pose) {
@@ -641,10 +643,18 @@ void RosBridge::publishMarkers(const std::vector<RosMarker>& markers) {
     m.id = r.id;
     m.action = r.remove ? visualization_msgs::Marker::DELETE : visualization_msgs::Marker::ADD;
     switch (r.shape) {
-      case RosMarker::Shape::Cube: m.type = visualization_msgs::Marker::CUBE; break;
-      case RosMarker::Shape::Sphere: m.type = visualization_msgs::Marker::SPHERE; break;
-      case RosMarker::Shape::Cylinder: m.type = visualization_msgs::Marker::CYLINDER; break;
-      case RosMarker::Shape::Arrow: m.type = visualization_msgs::Marker::ARROW; break;
+      case RosMarker::Shape::Cube:
+        m.type = visualization_msgs::Marker::CUBE;
+        break;
+      case RosMarker::Shape::Sphere:
+        m.type = visualization_msgs::Marker::SPHERE;
+        break;
+      case RosMarker::Shape::Cylinder:
+        m.type = visualization_msgs::Marker::CYLINDER;
+        break;
+      case RosMarker::Shape::Arrow:
+        m.type = visualization_msgs::Marker::ARROW;
+        break;
     }
     m.pose = toPose(r.pose);
     m.lifetime = ros::Duration(r.lifetime_s);
@@ -659,7 +669,8 @@ void RosBridge::publishImage(const std::string& name, const cv::Mat& img, double
   if (img.empty() || (img.type() != CV_8UC3 && img.type() != CV_8UC1)) return;
   auto it = impl_->images.find(name);
   if (it == impl_->images.end())
-    it = impl_->images.emplace(name, impl_->nh->advertise<sensor_msgs::Image>(impl_->c.debug_image_prefix + name, 1, true))
+    it = impl_->images
+             .emplace(name, impl_->nh->advertise<sensor_msgs::Image>(impl_->c.debug_image_prefix + name, 1, true))
              .first;
   sensor_msgs::Image m;
   m.header.stamp = ros::Time(std::max(0.0, stamp_s));
@@ -710,8 +721,8 @@ class RosTopicFrameSource : public FrameSource {
     }
     c.camera.timeout_s = 2.0;
     c.camera.first_frame_timeout_s = 10.0;
-    describe_ = "ROS topic" + std::string(t.size() == 1 ? " " + t[0] : "s " + spec_) + ", intrinsics from " + c.camera.info_topic +
-                (t.size() == 1 ? " (fitted to the cloud when none comes)" : "");
+    describe_ = "ROS topic" + std::string(t.size() == 1 ? " " + t[0] : "s " + spec_) + ", intrinsics from " +
+                c.camera.info_topic + (t.size() == 1 ? " (fitted to the cloud when none comes)" : "");
     bridge_ = std::make_unique<RosBridge>(c);
   }
   std::optional<RgbdFrame> next() override {

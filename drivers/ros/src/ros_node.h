@@ -25,8 +25,8 @@ inline bool startRosNode(const std::string& node_name, double master_timeout_s) 
   const double t0 = steadyNow_s();
   while (!ros::master::check()) {
     if (steadyNow_s() - t0 > master_timeout_s)
-      throw Error(std::string("no ROS master answers at ROS_MASTER_URI=") + (uri ? uri : "(unset: http://localhost:11311)") +
-                  " (start roscore, or set ROS_MASTER_URI)");
+      throw Error(std::string("no ROS master answers at ROS_MASTER_URI=") +
+                  (uri ? uri : "(unset: http://localhost:11311)") + " (start roscore, or set ROS_MASTER_URI)");
     ros::WallDuration(0.1).sleep();
   }
   return started;

@@ -16,17 +16,16 @@
 #include <chrono>
 #include <cstdlib>
 
-#include "vsgrasp/clouds/error.h"
-#include "vsgrasp/rosbag/frame_messages.h"
 #include "pose_messages.h"
 #include "ros_node.h"
+#include "vsgrasp/clouds/error.h"
+#include "vsgrasp/rosbag/frame_messages.h"
 
 namespace vsgrasp {
 
 double steadyNow_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
-
 
 struct RosRobotSide::Impl {
   RosBridgeConfig c;
@@ -158,7 +157,8 @@ void RosRobotSide::publishFrame(const RgbdFrame& f, const Eigen::Isometry3d& T_b
   T.transform.translation.x = T_base_camera.translation().x();
   T.transform.translation.y = T_base_camera.translation().y();
   T.transform.translation.z = T_base_camera.translation().z();
-  T.transform.rotation.w = q.w(), T.transform.rotation.x = q.x(), T.transform.rotation.y = q.y(), T.transform.rotation.z = q.z();
+  T.transform.rotation.w = q.w(), T.transform.rotation.x = q.x(), T.transform.rotation.y = q.y(),
+  T.transform.rotation.z = q.z();
   tfm.transforms.push_back(T);
   b.tf.publish(tfm);
   std_msgs::Header h;

@@ -221,7 +221,8 @@ const StampedInfo& nearestInfo(const std::vector<StampedInfo>& infos, const ros:
   auto it = std::lower_bound(infos.begin(), infos.end(), t,
                              [](const StampedInfo& i, const ros::Time& s) { return i.stamp < s; });
   if (it == infos.end()) return infos.back();
-  if (it != infos.begin() && secondsBetween(t, std::prev(it)->stamp) < secondsBetween(it->stamp, t)) return *std::prev(it);
+  if (it != infos.begin() && secondsBetween(t, std::prev(it)->stamp) < secondsBetween(it->stamp, t))
+    return *std::prev(it);
   return *it;
 }
 
@@ -284,7 +285,8 @@ struct BagFrameSource::Impl {
         infos.push_back({m->header.stamp, toIntrinsics(*m, at(topic) + " at " + stampText(m->header.stamp))});
       }
     });
-    std::stable_sort(infos.begin(), infos.end(), [](const StampedInfo& a, const StampedInfo& b) { return a.stamp < b.stamp; });
+    std::stable_sort(infos.begin(), infos.end(),
+                     [](const StampedInfo& a, const StampedInfo& b) { return a.stamp < b.stamp; });
   }
 
   void openClouds(const std::string& topic) {
@@ -324,8 +326,8 @@ struct BagFrameSource::Impl {
           break;
         }
       if (info_topic.empty())
-        throw Error(path + ": topics " + color + "," + depth + ": no CameraInfo at " + siblingInfoTopic(depth) + " or " +
-                    siblingInfoTopic(color) + "; name it as a third topic (the bag has " + topicList() + ")");
+        throw Error(path + ": topics " + color + "," + depth + ": no CameraInfo at " + siblingInfoTopic(depth) +
+                    " or " + siblingInfoTopic(color) + "; name it as a third topic (the bag has " + topicList() + ")");
     }
     requireTopic(info_topic, kInfoType);
     readInfos(info_topic);
@@ -529,7 +531,8 @@ void BagCloudWriter::add(const RgbdFrame& frame) {
   Impl& w = *impl_;
   if (w.closed) throw Error(w.path + ": add() after close()");
   validateFrame(frame, w.path);
-  if (!(frame.stamp_s >= 0.0)) throw Error(w.path + ": frame stamp " + std::to_string(frame.stamp_s) + " s is negative");
+  if (!(frame.stamp_s >= 0.0))
+    throw Error(w.path + ": frame stamp " + std::to_string(frame.stamp_s) + " s is negative");
   sensor_msgs::PointCloud2& m = w.cloud;
   frameToCloud(frame, w.frame_id, m);
   const sensor_msgs::CameraInfo info = cameraInfoOf(frame.intrinsics, m.header);

@@ -45,14 +45,22 @@ enum Op : int {
 
 const char* recordName(int op) {
   switch (op) {
-    case kOpMsgDef: return "message definition record";
-    case kOpMsgData: return "message data record";
-    case kOpBagHeader: return "bag header record";
-    case kOpIndexData: return "index data record";
-    case kOpChunk: return "chunk record";
-    case kOpChunkInfo: return "chunk info record";
-    case kOpConnection: return "connection record";
-    default: return "unknown record";
+    case kOpMsgDef:
+      return "message definition record";
+    case kOpMsgData:
+      return "message data record";
+    case kOpBagHeader:
+      return "bag header record";
+    case kOpIndexData:
+      return "index data record";
+    case kOpChunk:
+      return "chunk record";
+    case kOpChunkInfo:
+      return "chunk info record";
+    case kOpConnection:
+      return "connection record";
+    default:
+      return "unknown record";
   }
 }
 
@@ -181,7 +189,8 @@ class Walker {
                   num(size) + ")");
 
     // Chunks, each followed by its index data records, up to index_pos.
-    const Limit index_start{index_pos, "index_pos (byte " + num(index_pos) + ", where the bag header says the index starts)"};
+    const Limit index_start{index_pos,
+                            "index_pos (byte " + num(index_pos) + ", where the bag header says the index starts)"};
     std::map<std::uint64_t, Chunk> chunks;
     Chunk* chunk = nullptr;
     std::map<std::uint32_t, std::uint64_t> index_conns;  // conn -> the first index data record naming it
@@ -201,25 +210,7 @@ class Walker {
 
     // The index: connection records, then chunk info records.
     std::uint64_t pos = index_pos;
-    std::set<std::uint32_t> conns;
-    for (std::uint64_t i = 0; i < conn_count; ++i) {
-      // Encrypted bags (rosbag's AesCbcEncryptor) encrypt both headers of a
-      // connection record: only their lengths can be checked.
-      const Record r = readRecord(file_, pos, "connection record " + num(i + 1) + " of " + num(conn_count), file_end,
-                                  {kOpConnection}, !encrypted_);
-      if (!encrypted_) {
-        conns.insert(std::uint32_t(uintField(r, "conn", 4)));
-        if (stringField(r, "topic").empty()) fail(r, "topic field is empty");
-        if (r.data_len > kMaxHeaderBytes)
-          fail(r, "data_len " + num(r.data_len) + " is over 16 MiB, far more than any connection header");
-        std::string data(r.data_len, '\0');
-        file_.read(r.data_pos, data.data(), data.size());
-        Record header;  // the connection header's fields (type, md5sum, ...), errors naming the record
-        header.pos = r.pos, header.at = r.at, header.what = r.what;
-        parseFields(file_, data, r.data_pos, header, "connection header");
-      }
-      pos = r.end();
-    }
+    const std::set<std::uint32_t> conns = readConnections(pos, conn_count, file_end);
     for (std::uint64_t i = 0; i < chunk_count; ++i) {
       const Record r = readRecord(file_, pos, "chunk info record " + num(i + 1) + " of " + num(chunk_count), file_end,
                                   {kOpChunkInfo});
@@ -243,6 +234,30 @@ class Walker {
         if (!conns.count(conn))
           throw Error(path_ + ": corrupt or truncated ROS bag: index data record at byte " + num(at) + ": conn " +
                       num(conn) + " has no connection record");
+  }
+
+  // The index's connection records from `pos` (moved past them): their conn ids.
+  std::set<std::uint32_t> readConnections(std::uint64_t& pos, std::uint64_t conn_count, const Limit& file_end) {
+    std::set<std::uint32_t> conns;
+    for (std::uint64_t i = 0; i < conn_count; ++i) {
+      // Encrypted bags (rosbag's AesCbcEncryptor) encrypt both headers of a
+      // connection record: only their lengths can be checked.
+      const Record r = readRecord(file_, pos, "connection record " + num(i + 1) + " of " + num(conn_count), file_end,
+                                  {kOpConnection}, !encrypted_);
+      if (!encrypted_) {
+        conns.insert(std::uint32_t(uintField(r, "conn", 4)));
+        if (stringField(r, "topic").empty()) fail(r, "topic field is empty");
+        if (r.data_len > kMaxHeaderBytes)
+          fail(r, "data_len " + num(r.data_len) + " is over 16 MiB, far more than any connection header");
+        std::string data(r.data_len, '\0');
+        file_.read(r.data_pos, data.data(), data.size());
+        Record header;  // the connection header's fields (type, md5sum, ...), errors naming the record
+        header.pos = r.pos, header.at = r.at, header.what = r.what;
+        parseFields(file_, data, r.data_pos, header, "connection header");
+      }
+      pos = r.end();
+    }
+    return conns;
   }
 
  private:
@@ -418,21 +433,43 @@ class Walker {
     std::string problem;
     if (chunk.compression == "bz2") {
       switch (BZ2_bzBuffToBuffDecompress(out, &out_bytes, in, r.data_len, 0, 0)) {
-        case BZ_OK: break;
-        case BZ_OUTBUFF_FULL: problem = more; break;
-        case BZ_DATA_ERROR_MAGIC: problem = data + " do not start as bz2 data does (\"BZh\")"; break;
-        case BZ_DATA_ERROR: problem = data + " are corrupt (bz2 data error)"; break;
-        case BZ_UNEXPECTED_EOF: problem = data + " end before the bz2 stream does"; break;
-        case BZ_MEM_ERROR: problem = "out of memory decompressing " + data; break;
-        default: problem = data + " do not decompress (bz2 error)"; break;
+        case BZ_OK:
+          break;
+        case BZ_OUTBUFF_FULL:
+          problem = more;
+          break;
+        case BZ_DATA_ERROR_MAGIC:
+          problem = data + " do not start as bz2 data does (\"BZh\")";
+          break;
+        case BZ_DATA_ERROR:
+          problem = data + " are corrupt (bz2 data error)";
+          break;
+        case BZ_UNEXPECTED_EOF:
+          problem = data + " end before the bz2 stream does";
+          break;
+        case BZ_MEM_ERROR:
+          problem = "out of memory decompressing " + data;
+          break;
+        default:
+          problem = data + " do not decompress (bz2 error)";
+          break;
       }
     } else {
       switch (const int rc = roslz4_buffToBuffDecompress(in, r.data_len, out, &out_bytes)) {
-        case ROSLZ4_OK: break;
-        case ROSLZ4_OUTPUT_SMALL: problem = more; break;
-        case ROSLZ4_DATA_ERROR: problem = data + " are corrupt (roslz4 data error)"; break;
-        case ROSLZ4_MEMORY_ERROR: problem = "out of memory decompressing " + data; break;
-        default: problem = data + " do not decompress (roslz4 error " + std::to_string(rc) + ")"; break;
+        case ROSLZ4_OK:
+          break;
+        case ROSLZ4_OUTPUT_SMALL:
+          problem = more;
+          break;
+        case ROSLZ4_DATA_ERROR:
+          problem = data + " are corrupt (roslz4 data error)";
+          break;
+        case ROSLZ4_MEMORY_ERROR:
+          problem = "out of memory decompressing " + data;
+          break;
+        default:
+          problem = data + " do not decompress (roslz4 error " + std::to_string(rc) + ")";
+          break;
       }
     }
     if (!problem.empty()) fail(r, problem);

@@ -82,7 +82,8 @@ void cloudToImages(const sensor_msgs::PointCloud2& m, const std::string& what, R
                 "): vsgrasp needs an organised cloud (height > 1, one point per pixel), e.g. a driver's "
                 "depth_registered/points");
   if (m.is_bigendian) throw Error(what + ": big-endian cloud data is not supported");
-  const Field x = findField(m, "x", false, what), y = findField(m, "y", false, what), z = findField(m, "z", false, what);
+  const Field x = findField(m, "x", false, what), y = findField(m, "y", false, what),
+              z = findField(m, "z", false, what);
   if (!x.found || !y.found || !z.found) throw Error(what + ": cloud lacks x, y or z (fields: " + fieldNames(m) + ")");
   Field c = findField(m, "rgb", true, what);
   if (!c.found) c = findField(m, "rgba", true, what);
@@ -145,7 +146,6 @@ cv::Mat depthImage(const sensor_msgs::Image& m, const std::string& what) {
   }
   return raw;
 }
-
 
 sensor_msgs::CameraInfo cameraInfoOf(const PinholeIntrinsics& k, const std_msgs::Header& header) {
   sensor_msgs::CameraInfo info;

@@ -11,7 +11,8 @@
 namespace vsgrasp {
 
 void DepthSensorParams::validate() const {
-  if (!(min_range_m >= 0 && max_range_m > min_range_m)) throw Error("depth sensor: need 0 <= min_range_m < max_range_m");
+  if (!(min_range_m >= 0 && max_range_m > min_range_m))
+    throw Error("depth sensor: need 0 <= min_range_m < max_range_m");
   if (!(baseline_m > 0)) throw Error("depth sensor: baseline_m must be positive");
   if (!(subpixel >= 1)) throw Error("depth sensor: subpixel must be >= 1");
   if (!(noise_coeff >= 0)) throw Error("depth sensor: noise_coeff must be >= 0");
@@ -59,8 +60,10 @@ void applyDepthSensorModel(cv::Mat& depth, const PinholeIntrinsics& k, const Dep
       for (int u = 0; u < depth.cols; ++u) {
         if (!std::isfinite(z[u])) continue;
         const double col = u + fb / z[u];
-        if (col < max_col - 0.5) z[u] = nan;
-        else max_col = std::max(max_col, col);
+        if (col < max_col - 0.5)
+          z[u] = nan;
+        else
+          max_col = std::max(max_col, col);
       }
     }
     for (int u = 0; u < depth.cols; ++u) {
@@ -92,15 +95,15 @@ const char* toString(DepthSensorKind k) {
 DepthSensorKind parseDepthSensorKind(const std::string& name) {
   if (name == "structured_light" || name == "xtion") return DepthSensorKind::structured_light;
   if (name == "active_stereo" || name == "d4xx") return DepthSensorKind::active_stereo;
-  throw Error("unknown depth sensor model '" + name +
-              "' (known: structured_light or xtion, active_stereo or d4xx)");
+  throw Error("unknown depth sensor model '" + name + "' (known: structured_light or xtion, active_stereo or d4xx)");
 }
 
 void ActiveStereoParams::validate() const {
   auto bad = [](const std::string& field, const std::string& problem) {
     throw Error("active stereo sensor: " + field + " " + problem);
   };
-  if (!(min_range_m >= 0 && max_range_m > min_range_m)) bad("min_range_m, max_range_m", "need 0 <= min_range_m < max_range_m");
+  if (!(min_range_m >= 0 && max_range_m > min_range_m))
+    bad("min_range_m, max_range_m", "need 0 <= min_range_m < max_range_m");
   if (!(baseline_m > 0)) bad("baseline_m", "must be positive");
   if (!(subpixel >= 1)) bad("subpixel", "must be >= 1");
   if (!(disparity_noise_px >= 0)) bad("disparity_noise_px", "must be >= 0");
@@ -168,8 +171,8 @@ cv::Mat textureGain(const cv::Mat& bgr, const ActiveStereoParams& p) {
 
 }  // namespace
 
-void applyActiveStereoModel(cv::Mat& depth, const cv::Mat& bgr, const PinholeIntrinsics& k,
-                            const ActiveStereoParams& p, std::mt19937_64& rng) {
+void applyActiveStereoModel(cv::Mat& depth, const cv::Mat& bgr, const PinholeIntrinsics& k, const ActiveStereoParams& p,
+                            std::mt19937_64& rng) {
   p.validate();
   if (depth.type() != CV_32FC1) throw Error("active stereo sensor: depth must be CV_32FC1 metres");
   if (!bgr.empty() && (bgr.type() != CV_8UC3 || bgr.size() != depth.size()))
@@ -197,8 +200,10 @@ void applyActiveStereoModel(cv::Mat& depth, const cv::Mat& bgr, const PinholeInt
       for (int u = W - 1; u >= 0; --u) {
         if (d[u] <= 0) continue;
         const double col = u - d[u];
-        if (col > min_col + 0.5 || col < -0.5) hole.at<uchar>(v, u) = 1;
-        else min_col = std::min(min_col, col);
+        if (col > min_col + 0.5 || col < -0.5)
+          hole.at<uchar>(v, u) = 1;
+        else
+          min_col = std::min(min_col, col);
       }
     }
   // Edge fattening: a window reaching over a jump to a nearer surface takes
@@ -210,12 +215,13 @@ void applyActiveStereoModel(cv::Mat& depth, const cv::Mat& bgr, const PinholeInt
     cv::dilate(disp, dmax, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(w, w)));
     for (int v = 0; v < H; ++v)
       for (int u = 0; u < W; ++u)
-        if (dmax.at<float>(v, u) - disp.at<float>(v, u) > p.jump_disparity_px) disp.at<float>(v, u) = dmax.at<float>(v, u);
+        if (dmax.at<float>(v, u) - disp.at<float>(v, u) > p.jump_disparity_px)
+          disp.at<float>(v, u) = dmax.at<float>(v, u);
   }
   const cv::Mat gain = bgr.empty() ? cv::Mat() : textureGain(bgr, p);
-  const cv::Mat wave = p.correlated_noise_px > 0 ? correlatedField(depth.size(), p.correlated_noise_px,
-                                                                   p.correlation_length_px, rng)
-                                                 : cv::Mat();
+  const cv::Mat wave = p.correlated_noise_px > 0
+                           ? correlatedField(depth.size(), p.correlated_noise_px, p.correlation_length_px, rng)
+                           : cv::Mat();
   std::normal_distribution<double> gauss(0.0, 1.0);
   for (int v = 0; v < H; ++v) {
     float* z = depth.ptr<float>(v);

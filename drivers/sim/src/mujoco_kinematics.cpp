@@ -10,8 +10,13 @@
 namespace vsgrasp {
 
 MujocoKinematics::MujocoKinematics(MujocoWorld& w, const ArmMotionParams& motion)
-    : m_(w.model()), d_(mj_makeData(w.model())), motion_(motion), site_(w.siteId("gripper_basis")),
-      elbow_(w.bodyId("forearm")), jacp_(3 * m_->nv), jacr_(3 * m_->nv) {
+    : m_(w.model()),
+      d_(mj_makeData(w.model())),
+      motion_(motion),
+      site_(w.siteId("gripper_basis")),
+      elbow_(w.bodyId("forearm")),
+      jacp_(3 * m_->nv),
+      jacr_(3 * m_->nv) {
   for (int i = 0; i < kArmJoints; ++i) {
     const int j = w.jointId(kArmJointNames[i]);
     qadr_[i] = m_->jnt_qposadr[j], dof_[i] = m_->jnt_dofadr[j];
@@ -51,7 +56,8 @@ Eigen::VectorXd MujocoKinematics::inverse(const Eigen::Isometry3d& target, const
       const Eigen::Vector3d away = motion_.elbow_away.normalized();
       Eigen::Matrix<double, kArmJoints, 1> grad;
       for (int i = 0; i < kArmJoints; ++i)
-        grad(i) = away.x() * jacp_[dof_[i]] + away.y() * jacp_[m_->nv + dof_[i]] + away.z() * jacp_[2 * m_->nv + dof_[i]];
+        grad(i) =
+            away.x() * jacp_[dof_[i]] + away.y() * jacp_[m_->nv + dof_[i]] + away.z() * jacp_[2 * m_->nv + dof_[i]];
       const Eigen::Matrix<double, kArmJoints, kArmJoints> N =
           Eigen::Matrix<double, kArmJoints, kArmJoints>::Identity() - J.transpose() * JJt.ldlt().solve(J);
       dq += N * (motion_.elbow_preference_gain * grad);

@@ -48,12 +48,29 @@ struct EglContext {
     if (display == EGL_NO_DISPLAY) display = eglGetDisplay(EGL_DEFAULT_DISPLAY);
     EGLint major = 0, minor = 0;
     if (display == EGL_NO_DISPLAY || !eglInitialize(display, &major, &minor)) {
-      error = "cannot initialise an EGL display (Mesa's surfaceless platform; install libegl-mesa0 and libgl1-mesa-dri)";
+      error =
+          "cannot initialise an EGL display (Mesa's surfaceless platform; install libegl-mesa0 and libgl1-mesa-dri)";
       return;
     }
-    const EGLint attribs[] = {EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_ALPHA_SIZE, 8, EGL_DEPTH_SIZE, 24,
-                              EGL_STENCIL_SIZE, 8, EGL_COLOR_BUFFER_TYPE, EGL_RGB_BUFFER, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
-                              EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+    const EGLint attribs[] = {EGL_RED_SIZE,
+                              8,
+                              EGL_GREEN_SIZE,
+                              8,
+                              EGL_BLUE_SIZE,
+                              8,
+                              EGL_ALPHA_SIZE,
+                              8,
+                              EGL_DEPTH_SIZE,
+                              24,
+                              EGL_STENCIL_SIZE,
+                              8,
+                              EGL_COLOR_BUFFER_TYPE,
+                              EGL_RGB_BUFFER,
+                              EGL_SURFACE_TYPE,
+                              EGL_PBUFFER_BIT,
+                              EGL_RENDERABLE_TYPE,
+                              EGL_OPENGL_BIT,
+                              EGL_NONE};
     EGLConfig config;
     EGLint n = 0;
     if (!eglChooseConfig(display, attribs, &config, 1, &n) || n < 1) {
@@ -76,7 +93,8 @@ struct EglContext {
   // the thread, and a thread can have one current context at a time.
   void makeCurrent() const {
     if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context))
-      throw Error("headless rendering: cannot make the EGL context current (another OpenGL context is current on this thread)");
+      throw Error(
+          "headless rendering: cannot make the EGL context current (another OpenGL context is current on this thread)");
   }
   void release() const { eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT); }
 };
@@ -110,7 +128,8 @@ struct MujocoWorld::Renderer {
   }
   ~Renderer() {
     const EglContext& egl = EglContext::get();
-    if (eglMakeCurrent(egl.display, EGL_NO_SURFACE, EGL_NO_SURFACE, egl.context)) mjr_freeContext(&context), egl.release();
+    if (eglMakeCurrent(egl.display, EGL_NO_SURFACE, EGL_NO_SURFACE, egl.context))
+      mjr_freeContext(&context), egl.release();
     mjv_freeScene(&scene);
   }
 };
@@ -190,8 +209,10 @@ std::vector<int> MujocoWorld::bodiesTouching(int body) const {
   std::vector<int> out;
   for (int i = 0; i < d_->ncon; ++i) {
     const int b1 = m_->geom_bodyid[d_->contact[i].geom1], b2 = m_->geom_bodyid[d_->contact[i].geom2];
-    if (b1 == body) out.push_back(b2);
-    else if (b2 == body) out.push_back(b1);
+    if (b1 == body)
+      out.push_back(b2);
+    else if (b2 == body)
+      out.push_back(b1);
   }
   return out;
 }

@@ -46,7 +46,8 @@ void checkObject(const mjModel* m, const ObjectSpec& o, std::vector<std::string>
       ++meshes;
       // The compiled mesh is centred on its box; MuJoCo 2.2's bounding radius of a mesh is that
       // box's half diagonal: sqrt(r^2 + r^2 + (h/2)^2) for a cylinder of radius r, height h.
-      expectNear(out, o.name + " visual mesh bounding radius (m)", m->geom_rbound[g], std::sqrt(2 * r * r + half_h * half_h));
+      expectNear(out, o.name + " visual mesh bounding radius (m)", m->geom_rbound[g],
+                 std::sqrt(2 * r * r + half_h * half_h));
     }
   }
   if (cylinders != 1) out.push_back(o.name + ": " + std::to_string(cylinders) + " collision cylinders, not 1");
@@ -65,7 +66,8 @@ std::vector<std::string> sceneObjectMismatches(const MujocoWorld& world, const O
     const char* name = mj_id2name(m, mjOBJ_BODY, m->jnt_bodyid[j]);
     bool known = false;
     for (const ObjectSpec& o : objects.objects) known = known || (name && o.name == name);
-    if (!known) out.push_back(std::string(name ? name : "(unnamed)") + ": a free body that is no object of the catalog");
+    if (!known)
+      out.push_back(std::string(name ? name : "(unnamed)") + ": a free body that is no object of the catalog");
   }
   return out;
 }

@@ -12,11 +12,13 @@
 namespace vsgrasp {
 
 const std::array<const char*, kArmJoints> kArmJointNames = {"j1_shoulder_yaw", "j2_shoulder_pitch", "j3_upper_arm_roll",
-                                                            "j4_elbow", "j5_forearm_roll", "j6_wrist_pitch", "j7_wrist_roll"};
+                                                            "j4_elbow",        "j5_forearm_roll",   "j6_wrist_pitch",
+                                                            "j7_wrist_roll"};
 const std::array<const char*, kArmJoints> kArmActuatorNames = {"j1", "j2", "j3", "j4", "j5", "j6", "j7"};
 ArmJoints toArmJoints(const JointVector& q, const std::string& who) {
   if (q.size() != std::size_t(kArmJoints))
-    throw Error(who + ": " + std::to_string(q.size()) + " joint angles given, the arm has " + std::to_string(kArmJoints));
+    throw Error(who + ": " + std::to_string(q.size()) + " joint angles given, the arm has " +
+                std::to_string(kArmJoints));
   ArmJoints a;
   std::copy(q.begin(), q.end(), a.begin());
   return a;
@@ -65,7 +67,8 @@ ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
 
 void ArmMotionParams::validate() const {
   if (!(max_joint_speed_rad_s > 0)) throw Error("arm motion: max_joint_speed_rad_s must be > 0");
-  if (!(joint_limit_gain >= 0 && joint_limit_margin_rad > 0)) throw Error("arm motion: joint_limit_gain must be >= 0 and joint_limit_margin_rad > 0");
+  if (!(joint_limit_gain >= 0 && joint_limit_margin_rad > 0))
+    throw Error("arm motion: joint_limit_gain must be >= 0 and joint_limit_margin_rad > 0");
   if (urdf_path.empty()) throw Error("arm motion: urdf_path (sim.yaml arm.urdf) is not set");
   if (!(gripper.max_opening_m > 0)) throw Error("arm motion: the gripper (robot.yaml gripper) is not set");
 }
@@ -77,7 +80,8 @@ ArmMotionParams parseArmMotionParams(const ConfigNode& s) {
   p.elbow_preference_gain = s.number("elbow_preference_gain", 0.0, 0.5);
   const auto away = s.numbers("elbow_away", 3, 3, -1.0, 1.0);
   p.elbow_away = Eigen::Vector3d(away[0], away[1], away[2]);
-  if (p.elbow_preference_gain > 0 && p.elbow_away.norm() < 1e-6) s.fail("elbow_away", "must not be zero while elbow_preference_gain > 0");
+  if (p.elbow_preference_gain > 0 && p.elbow_away.norm() < 1e-6)
+    s.fail("elbow_away", "must not be zero while elbow_preference_gain > 0");
   p.blend_distance_m = s.number("blend_distance_m", 0.0, 0.2);
   p.joint_limit_gain = s.number("joint_limit_gain", 0.0, 0.5);
   p.joint_limit_margin_rad = s.number("joint_limit_margin_rad", 0.01, 1.0);
@@ -87,8 +91,11 @@ ArmMotionParams parseArmMotionParams(const ConfigNode& s) {
 }
 
 SimArm::SimArm(MujocoWorld& world, const ArmErrorParams& error, const ArmMotionParams& motion)
-    : world_(world), p_(error), motion_((motion.validate(), motion)),
-      nominal_(nominalKinematics(motion.urdf_path)), rng_(error.seed) {
+    : world_(world),
+      p_(error),
+      motion_((motion.validate(), motion)),
+      nominal_(nominalKinematics(motion.urdf_path)),
+      rng_(error.seed) {
   p_.validate();
   refuseSceneMismatches(world_.path(), "robot.yaml gripper", sceneGripperMismatches(world_, motion_.gripper));
   site_ = world_.siteId("gripper_basis");
@@ -160,7 +167,9 @@ void SimArm::reset(const ArmJoints& q) {
 }
 
 namespace {
-Eigen::VectorXd toVector(const ArmJoints& q) { return Eigen::Map<const Eigen::VectorXd>(q.data(), Eigen::Index(q.size())); }
+Eigen::VectorXd toVector(const ArmJoints& q) {
+  return Eigen::Map<const Eigen::VectorXd>(q.data(), Eigen::Index(q.size()));
+}
 }  // namespace
 
 Eigen::Isometry3d SimArm::forward(const ArmJoints& q) const { return nominal_.forward(toVector(q)); }

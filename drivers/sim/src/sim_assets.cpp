@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "vsgrasp/clouds/atomic_file.h"
@@ -47,7 +47,9 @@ cv::Mat periodicNoise(std::mt19937& rng, int cells_x, int cells_y, int w, int h)
   for (int y = 0; y < cells_y; ++y)
     for (int x = 0; x < cells_x; ++x) g.at<float>(y, x) = u(rng);
   cv::Mat out(h, w, CV_32FC1);
-  auto at = [&](int x, int y) { return g.at<float>((y % cells_y + cells_y) % cells_y, (x % cells_x + cells_x) % cells_x); };
+  auto at = [&](int x, int y) {
+    return g.at<float>((y % cells_y + cells_y) % cells_y, (x % cells_x + cells_x) % cells_x);
+  };
   auto cubic = [](float a, float b, float c, float d, float t) {  // Catmull-Rom
     return b + 0.5f * t * (c - a + t * (2 * a - 5 * b + 4 * c - d + t * (3 * (b - c) + d - a)));
   };
@@ -67,11 +69,11 @@ cv::Mat periodicNoise(std::mt19937& rng, int cells_x, int cells_y, int w, int h)
 
 cv::Mat makeWoodTexture(unsigned seed, int w, int h) {
   std::mt19937 rng(seed);
-  const cv::Mat warp = periodicNoise(rng, 3, 4, w, h);     // slow wander of the rings
-  const cv::Mat knots = periodicNoise(rng, 8, 12, w, h);   // local ring distortion
+  const cv::Mat warp = periodicNoise(rng, 3, 4, w, h);      // slow wander of the rings
+  const cv::Mat knots = periodicNoise(rng, 8, 12, w, h);    // local ring distortion
   const cv::Mat fibre = periodicNoise(rng, 32, 128, w, h);  // fine fibres, long along x
   const cv::Mat fleck = periodicNoise(rng, 128, 128, w, h);
-  const int rings = 14;  // across the image's height: tiles
+  const int rings = 14;                                     // across the image's height: tiles
   const cv::Vec3f light(110, 160, 200), dark(45, 85, 130);  // BGR, light and dark wood
   cv::Mat img(h, w, CV_8UC3);
   for (int y = 0; y < h; ++y)
@@ -81,8 +83,8 @@ cv::Mat makeWoodTexture(unsigned seed, int w, int h) {
       float t = 0.75f * std::pow(ring, 4.0f) + 0.15f * fibre.at<float>(y, x) + 0.08f * fleck.at<float>(y, x) + 0.1f;
       t = std::clamp(t, 0.f, 1.f);
       const cv::Vec3f c = light * (1 - t) + dark * t;
-      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]),
-                                          cv::saturate_cast<uchar>(c[2]));
+      img.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(cv::saturate_cast<uchar>(c[0]), cv::saturate_cast<uchar>(c[1]), cv::saturate_cast<uchar>(c[2]));
     }
   return img;
 }

@@ -168,8 +168,9 @@ RgbdFrame SimCell::grab(bool with_noise) {
 }
 
 std::string SimCamera::name() const {
-  return cell_.config().sensor_model == DepthSensorKind::active_stereo ? "simulated RealSense D4xx-like active stereo (MuJoCo)"
-                                                                        : "simulated Xtion PRO LIVE (MuJoCo)";
+  return cell_.config().sensor_model == DepthSensorKind::active_stereo
+             ? "simulated RealSense D4xx-like active stereo (MuJoCo)"
+             : "simulated Xtion PRO LIVE (MuJoCo)";
 }
 
 RgbdFrame SimCamera::grab() {

@@ -37,7 +37,7 @@ std::int64_t integerField(const nlohmann::json& j, const char* key, const std::s
                           std::int64_t hi) {
   if (!j.is_object() || !j.contains(key)) throw Error(where + ": missing field '" + key + "'");
   const nlohmann::json& v = j.at(key);
-  const bool in_range = v.is_number_unsigned() ? v.get<std::uint64_t>() <= std::uint64_t(hi)
+  const bool in_range = v.is_number_unsigned()  ? v.get<std::uint64_t>() <= std::uint64_t(hi)
                         : v.is_number_integer() ? v.get<std::int64_t>() >= lo && v.get<std::int64_t>() <= hi
                                                 : false;
   if (!v.is_number_integer()) throw Error(where + ": field '" + std::string(key) + "' must be a whole number");
@@ -71,7 +71,8 @@ TrialKey keyOf(const TrialSpec& s) { return {s.object, int(s.method), s.index}; 
 
 bool sameSpec(const CampaignSpec& a, const CampaignSpec& b) {
   return a.objects == b.objects && a.distractors == b.distractors && a.world == b.world && a.profile == b.profile &&
-         a.faults == b.faults && a.methods == b.methods && a.model_error_mm == b.model_error_mm && a.trials == b.trials && a.seed == b.seed;
+         a.faults == b.faults && a.methods == b.methods && a.model_error_mm == b.model_error_mm &&
+         a.trials == b.trials && a.seed == b.seed;
 }
 
 std::string describe(const CampaignSpec& c) {
@@ -79,9 +80,7 @@ std::string describe(const CampaignSpec& c) {
   for (const std::string& o : c.objects) s << o << ", ";
   s << "profile " << c.profile << ", world " << c.world << ", " << c.distractors << " distractors, ";
   if (!c.faults.empty()) s << "faults " << c.faults << ", ";
-  s << "model error "
-    << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed
-    << ", methods";
+  s << "model error " << c.model_error_mm << " mm, " << c.trials << " trials from seed " << c.seed << ", methods";
   for (GraspMethod m : c.methods) s << " " << toString(m);
   return s.str();
 }
@@ -132,7 +131,8 @@ std::vector<Outcome> failureOutcomes(const CampaignResults& r) {
 std::string safetyLine(const CampaignResults& r) {
   int refused = 0, refusing = 0, stops = 0;
   for (const TrialRecord& t : r.trials)
-    refused += t.workspace_violations, refusing += t.workspace_violations > 0, stops += t.outcome == Outcome::WatchdogStop;
+    refused += t.workspace_violations, refusing += t.workspace_violations > 0,
+        stops += t.outcome == Outcome::WatchdogStop;
   if (r.spec.faults.empty() && refused == 0) return "";
   std::ostringstream s;
   s << "\nSafety: " << refused << " pose command(s) refused as outside the workspace (in " << refusing
@@ -256,10 +256,9 @@ TrialRecord trialFromJson(const nlohmann::json& x, const std::string& where, con
   t.wall_s = field<double>(x, "wall_s", where);
   t.error = optionalText(x, "error", where);
   // Added with fault injection: absent in older files (none refused).
-  t.workspace_violations =
-      x.contains("workspace_violations")
-          ? int(integerField(x, "workspace_violations", where, 0, std::numeric_limits<int>::max()))
-          : 0;
+  t.workspace_violations = x.contains("workspace_violations")
+                               ? int(integerField(x, "workspace_violations", where, 0, std::numeric_limits<int>::max()))
+                               : 0;
   return t;
 }
 
@@ -356,12 +355,13 @@ CampaignResults mergeCampaignResults(const std::vector<CampaignResults>& parts) 
                   ") is not of the same campaign as part 1 (" + describe(out.spec) + ")");
     out.wall_s = std::max(out.wall_s, r.wall_s);  // shards run side by side
     for (const TrialRecord& t : r.trials) {
-      const int object = int(std::find(out.spec.objects.begin(), out.spec.objects.end(), t.spec.object) -
-                             out.spec.objects.begin());
+      const int object =
+          int(std::find(out.spec.objects.begin(), out.spec.objects.end(), t.spec.object) - out.spec.objects.begin());
       const auto key = std::make_tuple(object, int(t.spec.method), t.spec.index);
       if (!seen.emplace(key, t).second)
-        throw Error("merge: trial " + std::to_string(t.spec.index) + " (" + t.spec.object + ", " + toString(t.spec.method) +
-                    ", seed " + std::to_string(t.spec.seed) + ") appears twice (shards overlap)");
+        throw Error("merge: trial " + std::to_string(t.spec.index) + " (" + t.spec.object + ", " +
+                    toString(t.spec.method) + ", seed " + std::to_string(t.spec.seed) +
+                    ") appears twice (shards overlap)");
     }
   }
   for (auto& [key, t] : seen) out.trials.push_back(t);
@@ -442,7 +442,8 @@ nlohmann::json summaryJson(const CampaignResults& r) {
     for (const std::string& o : r.spec.objects)
       for (GraspMethod m : r.spec.methods) {
         const MethodSummary s = summarize(r, m, o);
-        j["by_object"][o][toString(m)] = {{"trials", s.trials}, {"successes", s.successes}, {"success_rate", s.success_rate}};
+        j["by_object"][o][toString(m)] = {
+            {"trials", s.trials}, {"successes", s.successes}, {"success_rate", s.success_rate}};
       }
   }
   return j;
@@ -452,7 +453,8 @@ std::string markdownReport(const CampaignResults& r) {
   std::ostringstream s;
   char title[256];
   if (r.spec.model_error_mm > 0)
-    std::snprintf(title, sizeof title, "Grasping results by method with %g mm error in the model", r.spec.model_error_mm);
+    std::snprintf(title, sizeof title, "Grasping results by method with %g mm error in the model",
+                  r.spec.model_error_mm);
   else
     std::snprintf(title, sizeof title, "Grasping results by method");
   s << "## " << title << "\n\n";
@@ -501,7 +503,8 @@ std::string markdownReport(const CampaignResults& r) {
                   100 * x.detected_within_2s_rate, 100 * x.detected_over_4s_rate, med);
     s << b;
   }
-  s << "\nTrue horizontal offset at closing of the grasp centre from where the plan puts it for the real object (median):";
+  s << "\nTrue horizontal offset at closing of the grasp centre from where the plan puts it for the real object "
+       "(median):";
   for (std::size_t mi = 0; mi < sums.size(); ++mi) {
     const GraspMethod m = r.spec.methods[mi];
     const MethodSummary& x = sums[mi];
@@ -518,8 +521,8 @@ std::string markdownReport(const CampaignResults& r) {
   const std::size_t missing = missingTrialCount(r);
   if (missing > 0) {
     s << "\n**Incomplete**: " << missing << " of "
-      << std::size_t(r.spec.trials) * r.spec.methods.size() * r.spec.objects.size()
-      << " trials missing (shard " << r.shard << "; merge the other shards with `vsgrasp trials merge`).\n";
+      << std::size_t(r.spec.trials) * r.spec.methods.size() * r.spec.objects.size() << " trials missing (shard "
+      << r.shard << "; merge the other shards with `vsgrasp trials merge`).\n";
   }
   return s.str();
 }
@@ -579,7 +582,8 @@ void writeCampaignPlots(const CampaignResults& r, const std::string& dir) {
     int y_max = 1;
     for (const TrialRecord& t : r.trials) {
       if (t.detect_time_s < 0) continue;
-      const int mi = int(std::find(r.spec.methods.begin(), r.spec.methods.end(), t.spec.method) - r.spec.methods.begin());
+      const int mi =
+          int(std::find(r.spec.methods.begin(), r.spec.methods.end(), t.spec.method) - r.spec.methods.begin());
       const int b = int(std::min(double(bins - 1), t.detect_time_s));
       y_max = std::max(y_max, ++count[mi][b]);
     }
@@ -604,11 +608,16 @@ void writeCampaignPlots(const CampaignResults& r, const std::string& dir) {
     writeImage(dir + "/convergence_time.png", img);
   }
   {  // Outcome frequencies per method.
-    const Outcome order[] = {Outcome::ObjectNotTouched, Outcome::ObjectTouched,  Outcome::ObjectNotDetected,
-                             Outcome::GripperLost,      Outcome::GraspingFailed, Outcome::LiftingFailed,
-                             Outcome::Error,            Outcome::WatchdogStop};
-    const char* label[] = {"not touched", "touched", "not detected", "gripper lost", "grasp failed", "lift failed",
-                           "error", "watchdog"};
+    const Outcome order[] = {Outcome::ObjectNotTouched,
+                             Outcome::ObjectTouched,
+                             Outcome::ObjectNotDetected,
+                             Outcome::GripperLost,
+                             Outcome::GraspingFailed,
+                             Outcome::LiftingFailed,
+                             Outcome::Error,
+                             Outcome::WatchdogStop};
+    const char* label[] = {"not touched",  "touched",     "not detected", "gripper lost",
+                           "grasp failed", "lift failed", "error",        "watchdog"};
     const int groups = anyOutcome(r, Outcome::WatchdogStop) ? 8 : 7;  // the watchdog's group only when it stopped any
     cv::Mat img(420, groups == 7 ? 860 : 960, CV_8UC3, cv::Scalar(255, 255, 255));
     const cv::Rect plot = axes(img, "Grasp outcomes by method", "frequency [%]", 100, 5, r.spec);

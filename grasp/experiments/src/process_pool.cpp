@@ -73,7 +73,8 @@ bool runChildProcesses(const std::vector<ChildProcess>& children, int jobs,
                        const std::function<void(std::size_t, const ChildExit&)>& on_exit) {
   struct sigaction sa {};
   sa.sa_handler = onPoolSignal;
-  struct sigaction old_int {}, old_term {};
+  struct sigaction old_int {
+  }, old_term{};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
   const auto restore = [&] {

@@ -57,7 +57,8 @@ ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimD
   // Everything the references depend on goes into the key; a moved camera too (the
   // configs' own mount keeps the key it always had).
   std::string key = "vsgrasp-sim-db-v1 " + name + " " + std::to_string(o.frames) + " " + std::to_string(o.seed);
-  if (*sim.pan_axis_m != scene_mount || sim.pan_home_rad != yaml.pan_home_rad || sim.tilt_home_rad != yaml.tilt_home_rad) {
+  if (*sim.pan_axis_m != scene_mount || sim.pan_home_rad != yaml.pan_home_rad ||
+      sim.tilt_home_rad != yaml.tilt_home_rad) {
     char mount[160];
     std::snprintf(mount, sizeof mount, " mount %.17g %.17g %.17g home %.17g %.17g", sim.pan_axis_m->x(),
                   sim.pan_axis_m->y(), sim.pan_axis_m->z(), sim.pan_home_rad, sim.tilt_home_rad);
@@ -65,7 +66,8 @@ ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimD
   }
   std::uint64_t h = fnv1a(key);
   h = fnv1a(slurp(sim.scene_path), h);
-  for (const auto& f : {"sim.yaml", "perception.yaml", "camera_profiles.yaml", "objects.yaml"}) h = fnv1a(slurp(fs::path(cfg_dir) / f), h);
+  for (const auto& f : {"sim.yaml", "perception.yaml", "camera_profiles.yaml", "objects.yaml"})
+    h = fnv1a(slurp(fs::path(cfg_dir) / f), h);
   const fs::path assets = fs::path(sim.scene_path).parent_path() / "assets";
   std::vector<fs::path> files;
   std::error_code ec;
@@ -106,7 +108,8 @@ ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimD
     }
   }
   if (db.references.empty())
-    throw Error("simulated database of '" + name + "': no frame gave a reference (" + std::to_string(o.frames) + " frames)");
+    throw Error("simulated database of '" + name + "': no frame gave a reference (" + std::to_string(o.frames) +
+                " frames)");
   fs::create_directories(dir, ec);
   if (ec) throw Error(dir.string() + ": cannot create the cache folder: " + ec.message());
   db.save(file.string());

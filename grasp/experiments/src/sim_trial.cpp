@@ -8,12 +8,12 @@
 #include <random>
 #include <sstream>
 
-#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/stopwatch.h"
-#include "vsgrasp/grasp/blocks/approach_plan.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/experiments/campaign.h"
+#include "vsgrasp/grasp/blocks/approach_plan.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
 
@@ -103,10 +103,9 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   std::unique_ptr<FaultInjector> injector;
   if (!faults.empty()) {
     SimArm& arm = *rig.arm;
-    injector = std::make_unique<FaultInjector>(faults, o.seed, *rig.camera, *rig.arm, *rig.pan_tilt,
-                                               [&arm, centre_G]() -> std::optional<Eigen::Vector3d> {
-                                                 return arm.truePose() * centre_G;
-                                               });
+    injector = std::make_unique<FaultInjector>(
+        faults, o.seed, *rig.camera, *rig.arm, *rig.pan_tilt,
+        [&arm, centre_G]() -> std::optional<Eigen::Vector3d> { return arm.truePose() * centre_G; });
     drivers = {&injector->camera(), &injector->arm(), &injector->panTilt()};
   }
   if (o.decorate_drivers) drivers = o.decorate_drivers(drivers, *rig.cell);

@@ -15,8 +15,8 @@ double graspDepth(double radius_m, double palm_clearance_m, const GripperGeometr
 }
 }  // namespace
 
-Eigen::Isometry3d graspPose(const Eigen::Vector3d& axis_point, double centre_z, double radius_m, double palm_clearance_m,
-                            const GripperGeometry& g) {
+Eigen::Isometry3d graspPose(const Eigen::Vector3d& axis_point, double centre_z, double radius_m,
+                            double palm_clearance_m, const GripperGeometry& g) {
   Eigen::Vector3d a(axis_point.x(), axis_point.y(), 0);  // approach: from the base towards the object
   if (a.norm() < 1e-6) throw Error("grasp: the object is on the arm's base axis; no approach direction");
   a.normalize();

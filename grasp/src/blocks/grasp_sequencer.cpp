@@ -29,8 +29,7 @@ bool GraspSequencer::verdictDue(double t_s, bool arm_moving) {
   return t_s - *lift_rest_s_ >= c_.lift_hold_s;
 }
 
-SequencerDecision GraspSequencer::decide(const RefereeVerdict& v, const Eigen::Isometry3d& commanded_pose,
-                                         double t_s) {
+SequencerDecision GraspSequencer::decide(const RefereeVerdict& v, const Eigen::Isometry3d& commanded_pose, double t_s) {
   SequencerDecision d;
   if (phase_ == Phase::Close) {
     if (v.knocked_over || !v.held_by_both_fingers) {

@@ -21,10 +21,10 @@ namespace vsgrasp {
 
 namespace {
 
-struct WhileMovingParams {          // grasp.yaml servo.while_moving
-  double time_constant_s = 0;       // the correction's first-order filter
-  double approach_speed_m_s = 0;    // the request leads the arm to the last stop at this speed (0: at once)
-  double resend_threshold_m = 0;    // smaller changes of the request are not sent
+struct WhileMovingParams {        // grasp.yaml servo.while_moving
+  double time_constant_s = 0;     // the correction's first-order filter
+  double approach_speed_m_s = 0;  // the request leads the arm to the last stop at this speed (0: at once)
+  double resend_threshold_m = 0;  // smaller changes of the request are not sent
 };
 
 class WhileMoving : public ServoLaw {
@@ -46,8 +46,8 @@ class WhileMoving : public ServoLaw {
   ServoParams c_;
   Eigen::Vector3d correction_ = Eigen::Vector3d::Zero();  // the filtered offset
   Eigen::Vector3d sent_ = Eigen::Vector3d::Zero();        // ... and the part of it the arm accepted
-  double lead_m_ = 0;  // how far the request has led from the previous stop towards the last one
-  bool stopped_ = false;  // the arm was stopped on uncertainty, the request must go out again
+  double lead_m_ = 0;               // how far the request has led from the previous stop towards the last one
+  bool stopped_ = false;            // the arm was stopped on uncertainty, the request must go out again
   bool out_of_reach_here_ = false;  // reach_attempts used up at this stop
 };
 
@@ -114,7 +114,8 @@ ServoCommand WhileMoving::step(const ServoInput& in, double dt_s) {
   cmd.step = correction_ - sent_;
   cmd.pose = from;
   cmd.pose.translation() += cmd.step;
-  if (!stopped_ && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= p_.resend_threshold_m) return cmd;
+  if (!stopped_ && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= p_.resend_threshold_m)
+    return cmd;
   cmd.action = ServoAction::MoveTo;
   cmd.error_m = e.norm();
   return cmd;

@@ -81,8 +81,8 @@ TEST(DynamixelProtocol, EncodesTheEmanualExamplePackets) {
             hexBytes({0xFF, 0xFF, 0xFD, 0x00, 0xFE, 0x09, 0x00, 0x82, 0x84, 0x00, 0x04, 0x00, 0x01, 0x02, 0xCE, 0xFA}));
   // Sync Write of Goal Position: ID 1 -> 150, ID 2 -> 170.
   EXPECT_EQ(syncWritePacket(116, 4, {{1, le(150, 4)}, {2, le(170, 4)}}),
-            hexBytes({0xFF, 0xFF, 0xFD, 0x00, 0xFE, 0x11, 0x00, 0x83, 0x74, 0x00, 0x04, 0x00, 0x01, 0x96, 0x00, 0x00,
-                      0x00, 0x02, 0xAA, 0x00, 0x00, 0x00, 0x82, 0x87}));
+            hexBytes({0xFF, 0xFF, 0xFD, 0x00, 0xFE, 0x11, 0x00, 0x83, 0x74, 0x00, 0x04, 0x00,
+                      0x01, 0x96, 0x00, 0x00, 0x00, 0x02, 0xAA, 0x00, 0x00, 0x00, 0x82, 0x87}));
   // Ping's status from an XM430-W210 (model 1030, firmware 38).
   EXPECT_EQ(statusPacket(1, 0, {0x06, 0x04, 0x26}),
             hexBytes({0xFF, 0xFF, 0xFD, 0x00, 0x01, 0x07, 0x00, 0x55, 0x00, 0x06, 0x04, 0x26, 0x65, 0x5D}));
@@ -94,7 +94,8 @@ TEST(DynamixelProtocol, EncodesTheEmanualExamplePackets) {
 
 TEST(DynamixelProtocol, StuffsAndUnstuffsTheHeaderPattern) {
   EXPECT_EQ(stuff(hexBytes({0xFF, 0xFF, 0xFD})), hexBytes({0xFF, 0xFF, 0xFD, 0xFD}));
-  EXPECT_EQ(stuff(hexBytes({0x01, 0xFF, 0xFF, 0xFD, 0xFD, 0xFF})), hexBytes({0x01, 0xFF, 0xFF, 0xFD, 0xFD, 0xFD, 0xFF}));
+  EXPECT_EQ(stuff(hexBytes({0x01, 0xFF, 0xFF, 0xFD, 0xFD, 0xFF})),
+            hexBytes({0x01, 0xFF, 0xFF, 0xFD, 0xFD, 0xFD, 0xFF}));
   EXPECT_EQ(stuff(hexBytes({0xFF, 0xFD, 0xFF, 0xFD})), hexBytes({0xFF, 0xFD, 0xFF, 0xFD}));  // no FF FF FD: unchanged
   EXPECT_EQ(unstuff(hexBytes({0xFF, 0xFF, 0xFD, 0xFD})), hexBytes({0xFF, 0xFF, 0xFD}));
   // Random fields rich in FF and FD survive the round trip.
@@ -451,12 +452,10 @@ TEST(DynamixelConfig, ReadsEveryField) {
 TEST(DynamixelConfig, NamesTheFileAndFieldOfABadValue) {
   const std::string text = readText(kConfigFile);
   const std::vector<std::pair<std::string, std::string>> bad = {
-      {"port", "\"\""},          {"baud_bps", "1200000"},     {"baud_bps", "115"},
-      {"timeout_s", "0"},        {"retries", "9"},            {"profile_velocity_rad_s", "0"},
-      {"pan.id", "253"},         {"pan.zero_tick", "4096"},   {"pan.direction", "0"},
-      {"pan.min_rad", "-4"},     {"pan.max_rad", "-1.6"},     {"tilt.id", "1"},
-      {"tilt.zero_tick", "-1"},  {"tilt.direction", "2"},     {"tilt.max_rad", "3.2"},
-      {"tilt.min_rad", "-3.2"},
+      {"port", "\"\""},         {"baud_bps", "1200000"},         {"baud_bps", "115"},     {"timeout_s", "0"},
+      {"retries", "9"},         {"profile_velocity_rad_s", "0"}, {"pan.id", "253"},       {"pan.zero_tick", "4096"},
+      {"pan.direction", "0"},   {"pan.min_rad", "-4"},           {"pan.max_rad", "-1.6"}, {"tilt.id", "1"},
+      {"tilt.zero_tick", "-1"}, {"tilt.direction", "2"},         {"tilt.max_rad", "3.2"}, {"tilt.min_rad", "-3.2"},
   };
   for (const auto& [field, value] : bad) {
     SCOPED_TRACE(field + ": " + value);

@@ -28,7 +28,9 @@ constexpr int kW = 32, kH = 24;
 constexpr double kFx = 30.0, kFy = 31.0, kCx = 15.5, kCy = 11.5;
 
 // Depth of pixel (u, v) in frame i, metres; the top-left pixel has none.
-float depthAt(int u, int v, int i) { return u == 0 && v == 0 ? NAN : 0.5f + 0.01f * float(u) + 0.02f * float(v) + 0.1f * float(i); }
+float depthAt(int u, int v, int i) {
+  return u == 0 && v == 0 ? NAN : 0.5f + 0.01f * float(u) + 0.02f * float(v) + 0.1f * float(i);
+}
 cv::Vec3b bgrAt(int u, int v, int i) { return {std::uint8_t(u * 7), std::uint8_t(v * 9), std::uint8_t(100 + i)}; }
 
 sensor_msgs::PointField field(const char* name, std::uint32_t offset, std::uint8_t type) {
@@ -316,13 +318,9 @@ TEST_F(RosBag, WriterWithoutCloseLeavesNothing) {
 
 TEST_F(RosBag, MissingNonBagAndTruncatedFilesAreErrorsNamingTheFile) {
   EXPECT_ERROR_MENTIONS(openFrameSource(dir / "nowhere.bag"), "nowhere.bag", "no such file");
-  {
-    std::ofstream(dir / "text.bag") << "this is not a bag\n";
-  }
+  { std::ofstream(dir / "text.bag") << "this is not a bag\n"; }
   EXPECT_ERROR_MENTIONS(openFrameSource(dir / "text.bag"), "text.bag", "not a readable ROS bag");
-  {
-    std::ofstream(dir / "empty.bag");
-  }
+  { std::ofstream(dir / "empty.bag"); }
   EXPECT_ERROR_MENTIONS(openFrameSource(dir / "empty.bag"), "empty.bag");
   const std::string good = writeCloudBag(dir);
   const auto size = fs::file_size(good);
@@ -347,14 +345,16 @@ TEST_F(RosBag, TopicErrorsNameTheFileAndTheTopic) {
   EXPECT_ERROR_MENTIONS(openFrameSource(clouds, topic("/camera/rgb/points")), "clouds.bag", "/camera/rgb/points",
                         "no such topic", "/camera/depth_registered/points (sensor_msgs/PointCloud2)");
   const std::string images = writeImageBag(dir);
-  EXPECT_ERROR_MENTIONS(openFrameSource(images, topic("/camera/aligned_depth_to_color/camera_info")), "images_16UC1.bag",
-                        "/camera/aligned_depth_to_color/camera_info", "holds sensor_msgs/CameraInfo",
-                        "expected sensor_msgs/PointCloud2");
+  EXPECT_ERROR_MENTIONS(openFrameSource(images, topic("/camera/aligned_depth_to_color/camera_info")),
+                        "images_16UC1.bag", "/camera/aligned_depth_to_color/camera_info",
+                        "holds sensor_msgs/CameraInfo", "expected sensor_msgs/PointCloud2");
   EXPECT_ERROR_MENTIONS(openFrameSource(images), "images_16UC1.bag", "no PointCloud2 topic", "--topic",
                         "/camera/color/image_raw (sensor_msgs/Image)");
-  EXPECT_ERROR_MENTIONS(openFrameSource(images, topic("/camera/color/image_raw,/camera/aligned_depth_to_color/camera_info")),
-                        "/camera/aligned_depth_to_color/camera_info", "expected sensor_msgs/Image");
-  EXPECT_ERROR_MENTIONS(openFrameSource(images, topic("/a,/b,/c,/d")), "images_16UC1.bag", "expected CLOUD or COLOR,DEPTH");
+  EXPECT_ERROR_MENTIONS(
+      openFrameSource(images, topic("/camera/color/image_raw,/camera/aligned_depth_to_color/camera_info")),
+      "/camera/aligned_depth_to_color/camera_info", "expected sensor_msgs/Image");
+  EXPECT_ERROR_MENTIONS(openFrameSource(images, topic("/a,/b,/c,/d")), "images_16UC1.bag",
+                        "expected CLOUD or COLOR,DEPTH");
   // Colour and depth in namespaces without a camera_info.
   const std::string bare = dir / "bare.bag";
   {
@@ -393,10 +393,11 @@ TEST_F(RosBag, BadContentIsAnErrorNamingFileTopicAndWhat) {
   EXPECT_ERROR_MENTIONS(first("/flat"), "bad.bag", "/flat", "unorganised cloud", "height > 1");
   EXPECT_ERROR_MENTIONS(first("/short"), "bad.bag", "/short", "mismatched sizes");
   EXPECT_ERROR_MENTIONS(first("/nocolour"), "bad.bag", "/nocolour", "no rgb or rgba field", "x y z");
-  EXPECT_ERROR_MENTIONS(first("/rgb/image_raw,/depth/image_raw"), "bad.bag", "/rgb/image_raw", "'mono8'", "rgb8 or bgr8");
+  EXPECT_ERROR_MENTIONS(first("/rgb/image_raw,/depth/image_raw"), "bad.bag", "/rgb/image_raw", "'mono8'",
+                        "rgb8 or bgr8");
   EXPECT_ERROR_MENTIONS(first("/good_rgb/image_raw,/d8/image_raw"), "bad.bag", "/d8/image_raw", "'8UC1'", "16UC1");
-  EXPECT_ERROR_MENTIONS(first("/good_rgb/image_raw,/depth/image_raw,/small/camera_info"), "bad.bag",
-                        "/depth/image_raw", "mismatched sizes", "/small/camera_info 16 x 12");
+  EXPECT_ERROR_MENTIONS(first("/good_rgb/image_raw,/depth/image_raw,/small/camera_info"), "bad.bag", "/depth/image_raw",
+                        "mismatched sizes", "/small/camera_info 16 x 12");
 }
 
 // rosbag trusts every length and offset in the file (a fuzzed header_len made
@@ -466,11 +467,13 @@ TEST_F(RosBag, CompressedChunksReadAndAClaimedHugeChunkSizeIsAnError) {
     std::string b = good;
     setU32(b, size_value, 0xF0000000u);
     writeBytes(dir / "huge.bag", b);
-    EXPECT_ERROR_MENTIONS(openFrameSource(dir / "huge.bag"), "huge.bag", "chunk record at byte " + std::to_string(chunk),
+    EXPECT_ERROR_MENTIONS(openFrameSource(dir / "huge.bag"), "huge.bag",
+                          "chunk record at byte " + std::to_string(chunk),
                           "size 4026531840 (uncompressed) is over 1 GiB");
     setU32(b, size_value, 900u << 20);
     writeBytes(dir / "huge.bag", b);
-    EXPECT_ERROR_MENTIONS(openFrameSource(dir / "huge.bag"), "huge.bag", "size 943718400 (uncompressed) is over 1000 times");
+    EXPECT_ERROR_MENTIONS(openFrameSource(dir / "huge.bag"), "huge.bag",
+                          "size 943718400 (uncompressed) is over 1000 times");
   }
 }
 
@@ -490,12 +493,12 @@ TEST_F(RosBag, CompressedChunkIndexOffsetsInsideARecordAndBadChunkDataAreQuickEr
       for (int i = 0; i < 3; ++i) put(bag, "/points", cloudMsg(i));
     }
     const std::string good = fileBytes(path);
-    const std::size_t chunk = recordEnd(good, kBagHeader);   // the one chunk record
+    const std::size_t chunk = recordEnd(good, kBagHeader);    // the one chunk record
     const std::size_t data = chunk + 8 + u32At(good, chunk);  // its compressed data
     const std::size_t size_value = good.find("size=", chunk) + 5;
     ASSERT_LT(size_value, data);
-    const std::uint32_t size = u32At(good, size_value);  // uncompressed
-    const std::size_t index = recordEnd(good, chunk);    // its index data record
+    const std::uint32_t size = u32At(good, size_value);                // uncompressed
+    const std::size_t index = recordEnd(good, chunk);                  // its index data record
     const std::size_t offset_at = index + 8 + u32At(good, index) + 8;  // first entry: time u64, offset u32
     const std::uint32_t offset = u32At(good, offset_at);  // the first message, after the connection record at 0
     ASSERT_GT(offset, 0u);
@@ -513,8 +516,8 @@ TEST_F(RosBag, CompressedChunkIndexOffsetsInsideARecordAndBadChunkDataAreQuickEr
                           "no record starts there (it is inside the record at offset " + std::to_string(offset) + ")");
     EXPECT_LT(seconds(t0), 1.0);
     t0 = corrupt([&](std::string& b) { setU32(b, offset_at, 0); });
-    EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_index, "offset 0 is not a message data record " + in_chunk,
-                          "a connection record starts there");
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_index,
+                          "offset 0 is not a message data record " + in_chunk, "a connection record starts there");
     EXPECT_LT(seconds(t0), 1.0);
     t0 = corrupt([&](std::string& b) { setU32(b, offset_at, size); });
     EXPECT_ERROR_MENTIONS(openFrameSource(bad), "bad.bag", at_index, "offset " + std::to_string(size), in_chunk,
@@ -563,8 +566,9 @@ TEST_F(RosBag, MessageArrayLengthsPastTheMessageAreQuickErrorsNamingTopicAndFiel
     ASSERT_GT(patchAll(b, std::string("\x09\0\0\0plumb_bob", 13), 0, 0x62000000u), 0);  // CameraInfo D
     writeBytes(bad, b);
     const auto t0 = std::chrono::steady_clock::now();
-    EXPECT_ERROR_MENTIONS(openFrameSource(bad, topic(kPairTopics)), "bad.bag", "/camera/aligned_depth_to_color/camera_info",
-                          "sensor_msgs/CameraInfo message of", "D claims 1644167168 float64 values (13153337344 bytes)");
+    EXPECT_ERROR_MENTIONS(openFrameSource(bad, topic(kPairTopics)), "bad.bag",
+                          "/camera/aligned_depth_to_color/camera_info", "sensor_msgs/CameraInfo message of",
+                          "D claims 1644167168 float64 values (13153337344 bytes)");
     EXPECT_LT(seconds(t0), 1.0);
   }
   {
@@ -581,7 +585,8 @@ TEST_F(RosBag, MessageArrayLengthsPastTheMessageAreQuickErrorsNamingTopicAndFiel
     // The first PointField ("x", offset 0): the u32 before it is the fields count.
     const std::string x = std::string("\x01\0\0\0x\0\0\0\0", 9);
     int n = 0;
-    for (std::size_t at = b.find(x); at != std::string::npos; at = b.find(x, at + 1), ++n) setU32(b, at - 4, 0x40000000u);
+    for (std::size_t at = b.find(x); at != std::string::npos; at = b.find(x, at + 1), ++n)
+      setU32(b, at - 4, 0x40000000u);
     ASSERT_GT(n, 0);
     writeBytes(bad, b);
     const auto t0 = std::chrono::steady_clock::now();
@@ -595,9 +600,7 @@ TEST_F(RosBag, EmptyBagPassesTheStructureCheckAndOtherVersionsAreNamed) {
   const std::string path = dir / "nothing.bag";
   rosbag::Bag(path, rosbag::bagmode::Write).close();
   EXPECT_ERROR_MENTIONS(openFrameSource(path), "nothing.bag", "no PointCloud2 topic", "the bag holds no messages");
-  {
-    std::ofstream(dir / "old.bag") << "#ROSBAG V1.2\n";
-  }
+  { std::ofstream(dir / "old.bag") << "#ROSBAG V1.2\n"; }
   EXPECT_ERROR_MENTIONS(openFrameSource(dir / "old.bag"), "old.bag", "not a readable ROS bag", "version 1.2");
 }
 

@@ -44,8 +44,10 @@ std::string simYamlWith(const std::string& from, const std::string& to) {
   std::ifstream in(kConfigs + "/sim.yaml");
   std::string t((std::istreambuf_iterator<char>(in)), {});
   const auto at = t.find(from);
-  if (at == std::string::npos) ADD_FAILURE() << "sim.yaml has no '" << from << "'";
-  else t.replace(at, from.size(), to);
+  if (at == std::string::npos)
+    ADD_FAILURE() << "sim.yaml has no '" << from << "'";
+  else
+    t.replace(at, from.size(), to);
   return t;
 }
 }  // namespace
@@ -60,8 +62,8 @@ TEST(ActiveStereo, DepthNoiseFollowsTheStereoLawAtTwoDepths) {
     applyActiveStereoModel(wall, cv::Mat(), k, p, rng);
     // sigma_z = z^2 sigma_d / (f b), sigma_d^2 = white^2 + correlated^2 + step^2 / 12.
     const double step = 1 / p.subpixel;
-    const double sigma_d = std::sqrt(std::pow(p.disparity_noise_px, 2) + std::pow(p.correlated_noise_px, 2) +
-                                     step * step / 12);
+    const double sigma_d =
+        std::sqrt(std::pow(p.disparity_noise_px, 2) + std::pow(p.correlated_noise_px, 2) + step * step / 12);
     const double law = z * z * sigma_d / fb;
     const Stats s = stats(wall, cv::Rect(0, 0, k.width, k.height));
     EXPECT_GT(s.n, k.width * k.height / 2) << "at " << z << " m";
@@ -201,7 +203,8 @@ TEST(ActiveStereo, BadParametersNameTheField) {
     t.replace(t.find(from), from.size(), to);
     return ConfigNode::parse(t, "stereo.yaml");
   };
-  EXPECT_ERROR_MENTIONS(parseActiveStereoParams(with("window_px: 7", "window_px: 8")), "stereo.yaml", "window_px", "odd");
+  EXPECT_ERROR_MENTIONS(parseActiveStereoParams(with("window_px: 7", "window_px: 8")), "stereo.yaml", "window_px",
+                        "odd");
   EXPECT_ERROR_MENTIONS(parseActiveStereoParams(with("window_px: 7", "window_px: 33")), "window_px");
   EXPECT_ERROR_MENTIONS(parseActiveStereoParams(with("disparity_noise_px: 0.08", "disparity_noise_px: -0.1")),
                         "disparity_noise_px");
@@ -242,7 +245,7 @@ TEST(ActiveStereo, SimYamlSelectsTheModelAndNamesBadFields) {
   for (const auto& [edit, field] : cases) {
     TempDir dir;
     std::ofstream(dir / "sim.yaml") << simYamlWith(edit.first, edit.second);
-    std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");  // sim.yaml's world (harsh by default)
+    std::filesystem::copy(kConfigs + "/worlds", dir / "worlds");          // sim.yaml's world (harsh by default)
     std::filesystem::copy(kConfigs + "/robot.yaml", dir / "robot.yaml");  // the simulated gripper
     if (field.empty()) {
       EXPECT_EQ(loadSimConfig(dir.path().string()).sensor_model, DepthSensorKind::active_stereo);
@@ -307,7 +310,8 @@ TEST(SimActiveStereo, WoodTableSceneWithThreeObjectsRendersThroughTheStereoModel
       const float z = f.depth.at<float>(v, u), z0 = clean.depth.at<float>(v, u);
       valid += std::isfinite(z);
       if (std::isfinite(z0) && u < fb / z0 - 1) ++border, border_valid += std::isfinite(z);
-      if (std::isfinite(z) && std::isfinite(z0) && std::abs(z - z0) < 0.05) err += std::pow((z - z0) / (z0 * z0), 2), ++compared;
+      if (std::isfinite(z) && std::isfinite(z0) && std::abs(z - z0) < 0.05)
+        err += std::pow((z - z0) / (z0 * z0), 2), ++compared;
     }
   EXPECT_GT(valid, f.depth.total() * 6 / 10);
   EXPECT_GT(border, 1000);

@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "../../test_util.h"
-#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/drivers/arm.h"
+#include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/sim/sim_cell.h"
 
 using namespace vsgrasp;
@@ -37,7 +37,8 @@ TEST(CameraMount, NominalModelMatchesTheSimulatedMount) {
   SimCell cell = motionCell(1);
   const RobotModel robot = loadRobotModel(kConfigs + "/robot.yaml");
   const int cam = cell.world().cameraId("rgbd");
-  for (const auto& [pan, tilt] : std::vector<std::pair<double, double>>{{0, 0}, {0.3, 0.85}, {-0.7, 1.1}, {1.2, -0.3}}) {
+  for (const auto& [pan, tilt] :
+       std::vector<std::pair<double, double>>{{0, 0}, {0.3, 0.85}, {-0.7, 1.1}, {1.2, -0.3}}) {
     cell.setPanTilt(pan, tilt);
     const Eigen::Isometry3d sim = cell.world().cameraPose(cam);
     const Eigen::Isometry3d model = cameraPoseInBase(robot.pan_tilt, pan, tilt);
@@ -48,8 +49,8 @@ TEST(CameraMount, NominalModelMatchesTheSimulatedMount) {
 
 TEST(CameraMount, LookingAtPutsTheTargetOnTheOpticalAxis) {
   const RobotModel robot = loadRobotModel(kConfigs + "/robot.yaml");
-  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.55, 0.0, 0.0), Eigen::Vector3d(0.45, -0.2, 0.25),
-                                   Eigen::Vector3d(0.7, 0.15, -0.05)}) {
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(0.55, 0.0, 0.0), Eigen::Vector3d(0.45, -0.2, 0.25), Eigen::Vector3d(0.7, 0.15, -0.05)}) {
     const Eigen::Vector2d pt = panTiltLookingAt(robot.pan_tilt, p);
     const Eigen::Vector3d in_cam = cameraPoseInBase(robot.pan_tilt, pt.x(), pt.y()).inverse() * p;
     EXPECT_GT(in_cam.z(), 0.3);
@@ -227,7 +228,8 @@ double worstSweep(const SimConfig& cfg, const ArmJoints& home) {
     SimArm arm(cell.world(), exact(), cfg.arm_motion);
     arm.reset(home);
     const double angle = k * M_PI / 4;
-    const Eigen::Vector3d object(cfg.placement_centre_m.x() + 0.1 * std::cos(angle), cfg.placement_centre_m.y() + 0.1 * std::sin(angle), 0.10);
+    const Eigen::Vector3d object(cfg.placement_centre_m.x() + 0.1 * std::cos(angle),
+                                 cfg.placement_centre_m.y() + 0.1 * std::sin(angle), 0.10);
     const Eigen::Vector3d a = Eigen::Vector3d(object.x(), object.y(), 0).normalized();
     Eigen::Isometry3d grasp = sideGrasp(object - 0.045 * a, a);
     Eigen::Isometry3d pre = grasp, above = grasp;
@@ -258,8 +260,10 @@ TEST(SimArm, FromHomeTheApproachesAcrossThePlacementCircleStayOnTheirLines) {
   // forearm roll winds onto its limit and the last moves swing the wrist over in joint space,
   // the hand sweeping far off the straight line through the object's neighbourhood.
   const SimConfig cfg = loadSimConfig(kConfigs);
-  const double home_m = worstSweep(cfg, cfg.arm_home_rad), other_m = worstSweep(cfg, otherWristBranch(cfg.arm_home_rad));
-  std::printf("worst sweep off the line: %.1f mm from the configured home, %.1f mm from its other wrist branch\n", 1000 * home_m, 1000 * other_m);
+  const double home_m = worstSweep(cfg, cfg.arm_home_rad),
+               other_m = worstSweep(cfg, otherWristBranch(cfg.arm_home_rad));
+  std::printf("worst sweep off the line: %.1f mm from the configured home, %.1f mm from its other wrist branch\n",
+              1000 * home_m, 1000 * other_m);
   EXPECT_LT(home_m, 0.03);
   EXPECT_GT(other_m, 0.06) << "the other branch no longer flips: the test lost its witness";
 }

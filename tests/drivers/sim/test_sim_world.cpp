@@ -217,11 +217,11 @@ TEST(SimWorld, BadWorldsAreNamed) {
   std::ifstream in(kConfigs + "/worlds/paper.yaml");
   const std::string yaml((std::istreambuf_iterator<char>(in)), {});
   const std::pair<const char*, const char*> cases[] = {
-      {"sigma_m: 0.0077", "sigma_m: -0.01"},          {"drift_step_m: 0.001", "drift_step_m: 0.5"},
-      {"drift_max_m: 0.005", "drift_max_m: 0.3"},     {"correlation_length_m: 0.15", "correlation_length_m: 0"},
-      {"max_error_m: 0.030", "max_error_m: 2"},       {"seed: 1", "seed: -1"},
-      {"touched_by: gripper", "touched_by: elbow"},   {"knock_over_fails: false", "knock_over_fails: maybe"},
-      {"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},    {"max_push_m: 0.06", "max_push_m: 0"}};
+      {"sigma_m: 0.0077", "sigma_m: -0.01"},        {"drift_step_m: 0.001", "drift_step_m: 0.5"},
+      {"drift_max_m: 0.005", "drift_max_m: 0.3"},   {"correlation_length_m: 0.15", "correlation_length_m: 0"},
+      {"max_error_m: 0.030", "max_error_m: 2"},     {"seed: 1", "seed: -1"},
+      {"touched_by: gripper", "touched_by: elbow"}, {"knock_over_fails: false", "knock_over_fails: maybe"},
+      {"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},  {"max_push_m: 0.06", "max_push_m: 0"}};
   for (const auto& [from, to] : cases) {
     TempDir dir;
     std::string t = yaml;
@@ -272,7 +272,8 @@ TEST(SimAssets, CylinderMeshHasWrappedTextureCoordinates) {
   int v = 0, vt = 0, f = 0;
   std::istringstream in(obj);
   std::string line;
-  while (std::getline(in, line)) v += line.rfind("v ", 0) == 0, vt += line.rfind("vt ", 0) == 0, f += line.rfind("f ", 0) == 0;
+  while (std::getline(in, line))
+    v += line.rfind("v ", 0) == 0, vt += line.rfind("vt ", 0) == 0, f += line.rfind("f ", 0) == 0;
   EXPECT_EQ(v, 2 * 17 + 2);  // the seam column twice, plus the two cap centres
   EXPECT_EQ(vt, 2 * 17 + 1);
   EXPECT_EQ(f, 4 * 16);
@@ -320,8 +321,9 @@ TEST(ArmKinematicsVsMjcf, ForwardKinematicsAgree) {
     const Eigen::Isometry3d kdl = k.forward(q);
     worst_m = std::max(worst_m, (kdl.translation() - mj.translation()).norm());
     worst_rad = std::max(worst_rad, Eigen::AngleAxisd(kdl.linear().transpose() * mj.linear()).angle());
-    worst_elbow_m = std::max(worst_elbow_m, (k.forward(q, "forearm").translation() -
-                                             Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * elbow)).norm());
+    worst_elbow_m = std::max(
+        worst_elbow_m,
+        (k.forward(q, "forearm").translation() - Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * elbow)).norm());
   }
   EXPECT_LT(worst_m, 0.001);
   EXPECT_LT(worst_rad, 0.001);
@@ -497,10 +499,10 @@ TEST(SimWorld, DatabaseAndDistractorFieldsAreReadAndRangeChecked) {
   EXPECT_TRUE(c.database_all_objects);
   EXPECT_DOUBLE_EQ(c.distractor_ring_m, 0.20);
   EXPECT_DOUBLE_EQ(c.distractor_corridor_half_width_m, 0.12);
-  expectNamedErrors({
-      {"database_all_objects: true", "database_all_objects: some", "database_all_objects"},
-      {"ring_m: 0.20", "ring_m: 0", "distractors.ring_m"},
-      {"corridor_half_width_m: 0.12", "corridor_half_width_m: -0.1", "distractors.corridor_half_width_m"}});
+  expectNamedErrors(
+      {{"database_all_objects: true", "database_all_objects: some", "database_all_objects"},
+       {"ring_m: 0.20", "ring_m: 0", "distractors.ring_m"},
+       {"corridor_half_width_m: 0.12", "corridor_half_width_m: -0.1", "distractors.corridor_half_width_m"}});
 }
 
 // sim.yaml's arm fields of the IK's joint-limit avoidance and of blending mid-move requests:
@@ -510,11 +512,10 @@ TEST(SimWorld, ArmLimitAvoidanceAndBlendFieldsAreReadAndRangeChecked) {
   EXPECT_DOUBLE_EQ(c.arm_motion.joint_limit_gain, 0.05);
   EXPECT_DOUBLE_EQ(c.arm_motion.joint_limit_margin_rad, 0.3);
   EXPECT_DOUBLE_EQ(c.arm_motion.blend_distance_m, 0.05);
-  expectNamedErrors({
-      {"joint_limit_gain: 0.05", "joint_limit_gain: -0.1", "arm.joint_limit_gain"},
-      {"joint_limit_margin_rad: 0.3", "joint_limit_margin_rad: 0", "arm.joint_limit_margin_rad"},
-      {"blend_distance_m: 0.05", "blend_distance_m: 0.5", "arm.blend_distance_m"},
-      {"blend_distance_m: 0.05", "blend_distance_m: near", "arm.blend_distance_m"}});
+  expectNamedErrors({{"joint_limit_gain: 0.05", "joint_limit_gain: -0.1", "arm.joint_limit_gain"},
+                     {"joint_limit_margin_rad: 0.3", "joint_limit_margin_rad: 0", "arm.joint_limit_margin_rad"},
+                     {"blend_distance_m: 0.05", "blend_distance_m: 0.5", "arm.blend_distance_m"},
+                     {"blend_distance_m: 0.05", "blend_distance_m: near", "arm.blend_distance_m"}});
 }
 
 // The scene's objects and fingers are written in the MJCF too; objects.yaml and
@@ -559,7 +560,8 @@ TEST(SimScene, FingersThatDisagreeWithRobotYamlAreRefusedByTheArm) {
   motion.gripper.finger_length_m = 0.07;
   const std::string all = ::testing::PrintToString(sceneGripperMismatches(cell.world(), motion.gripper));
   EXPECT_NE(all.find("finger_left travel from open, upper end (m): max_opening_m / 2: scene 0.055, config 0.06"),
-            std::string::npos) << all;
+            std::string::npos)
+      << all;
   EXPECT_NE(all.find("finger_right length (m): finger_length_m"), std::string::npos) << all;
   EXPECT_ERROR_MENTIONS(SimArm(cell.world(), c.arm_error, motion), "disagrees with robot.yaml gripper", "finger_left");
   motion.gripper = {};

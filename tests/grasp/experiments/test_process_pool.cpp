@@ -41,7 +41,9 @@ ChildProcess shell(const std::string& script, const fs::path& log, double timeou
 TEST(ProcessPool, EveryChildRunsOnceWithItsExitCodeAndLog) {
   const fs::path d = poolTmp("codes");
   std::vector<ChildProcess> kids;
-  for (int i = 0; i < 5; ++i) kids.push_back(shell("echo out" + std::to_string(i) + "; echo err >&2; exit " + std::to_string(i), d / (std::to_string(i) + ".log")));
+  for (int i = 0; i < 5; ++i)
+    kids.push_back(shell("echo out" + std::to_string(i) + "; echo err >&2; exit " + std::to_string(i),
+                         d / (std::to_string(i) + ".log")));
   std::vector<int> codes(5, -99);
   int calls = 0;
   ASSERT_TRUE(runChildProcesses(kids, 2, [&](std::size_t i, const ChildExit& e) {
@@ -78,7 +80,8 @@ TEST(ProcessPool, RunsAtMostJobsAtOnce) {
 TEST(ProcessPool, ATimedOutChildIsKilledAndSaysSo) {
   const fs::path d = poolTmp("timeout");
   ChildExit got;
-  ASSERT_TRUE(runChildProcesses({shell("sleep 30", d / "log", 0.3)}, 1, [&](std::size_t, const ChildExit& e) { got = e; }));
+  ASSERT_TRUE(
+      runChildProcesses({shell("sleep 30", d / "log", 0.3)}, 1, [&](std::size_t, const ChildExit& e) { got = e; }));
   EXPECT_TRUE(got.timed_out);
   EXPECT_EQ(got.signal, 9);
   EXPECT_EQ(got.exit_code, -1);

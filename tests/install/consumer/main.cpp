@@ -36,8 +36,8 @@ int main(int argc, char** argv) {
     RoiExtractor extractor(loadRoiParams(std::string(CONSUMER_CONFIG_DIR) + "/perception.yaml"));
     const RoiResult r = extractor.extract(cloudToFrame(*back.cloud, frame.intrinsics, work + "/frame.pcd"));
     std::printf("consumer: vsgrasp %s, %zu ROIs from %ux%u frame, png pair %dx%d, EIGEN_HAS_CXX17_OVERALIGN=%d\n",
-                VSGRASP_VERSION, r.rois.size(), back.cloud->width, back.cloud->height, pair.depth.cols,
-                pair.depth.rows, EIGEN_HAS_CXX17_OVERALIGN);
+                VSGRASP_VERSION, r.rois.size(), back.cloud->width, back.cloud->height, pair.depth.cols, pair.depth.rows,
+                EIGEN_HAS_CXX17_OVERALIGN);
     return r.rois.empty() ? 1 : 0;
   } catch (const vsgrasp::Error& e) {
     std::fprintf(stderr, "consumer: error: %s\n", e.what());

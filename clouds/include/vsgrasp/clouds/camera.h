@@ -10,8 +10,8 @@
 namespace vsgrasp {
 
 struct PinholeIntrinsics {
-  int width = 0;   // px
-  int height = 0;  // px
+  int width = 0;              // px
+  int height = 0;             // px
   double fx = 0.0, fy = 0.0;  // focal lengths, px
   double cx = 0.0, cy = 0.0;  // principal point, px
   std::string distortion_model = "plumb_bob";
@@ -21,16 +21,10 @@ struct PinholeIntrinsics {
 
   // Point in the optical frame (metres) -> pixel coordinates. Ignores distortion:
   // depth images from RGB-D sensors are already rectified.
-  Eigen::Vector2d project(const Eigen::Vector3d& p) const {
-    return {fx * p.x() / p.z() + cx, fy * p.y() / p.z() + cy};
-  }
+  Eigen::Vector2d project(const Eigen::Vector3d& p) const { return {fx * p.x() / p.z() + cx, fy * p.y() / p.z() + cy}; }
   // Pixel + depth along the optical axis (metres) -> point in the optical frame.
-  Eigen::Vector3d backproject(double u, double v, double z) const {
-    return {(u - cx) * z / fx, (v - cy) * z / fy, z};
-  }
-  bool contains(double u, double v) const {
-    return u >= -0.5 && v >= -0.5 && u < width - 0.5 && v < height - 0.5;
-  }
+  Eigen::Vector3d backproject(double u, double v, double z) const { return {(u - cx) * z / fx, (v - cy) * z / fy, z}; }
+  bool contains(double u, double v) const { return u >= -0.5 && v >= -0.5 && u < width - 0.5 && v < height - 0.5; }
 };
 
 // The Kinect / Xtion VGA defaults used by TUM RGB-D ("ROS default") and by

@@ -26,9 +26,9 @@ CameraConfig parseCameraConfig(const ConfigNode& root);
 // re-organising point lists) and range. configs/camera_profiles.yaml.
 struct CameraProfile {
   std::string name;
-  std::string technology;            // structured_light | active_stereo | passive_stereo
-  double depth_noise_mm_at_1m = 2.0; // white-equivalent depth noise at 1 m, as `vsgrasp segment` reports it
-  PinholeIntrinsics intrinsics;      // native depth grid
+  std::string technology;             // structured_light | active_stereo | passive_stereo
+  double depth_noise_mm_at_1m = 2.0;  // white-equivalent depth noise at 1 m, as `vsgrasp segment` reports it
+  PinholeIntrinsics intrinsics;       // native depth grid
   double min_range_m = 0.5, max_range_m = 4.0;
 };
 class CameraProfileCatalog {
@@ -83,7 +83,7 @@ struct GripperGeometry {
 
 struct PanTiltGeometry {
   Eigen::Vector3d pan_axis_in_base = Eigen::Vector3d::Zero();  // point on pan axis, m
-  double tilt_height_m = 0.0;      // tilt axis above the pan joint
+  double tilt_height_m = 0.0;                                  // tilt axis above the pan joint
   Eigen::Vector3d camera_in_tilt = Eigen::Vector3d::Zero();    // optical centre in tilt frame, m
   double pan_min_rad = 0.0, pan_max_rad = 0.0;
   double tilt_min_rad = 0.0, tilt_max_rad = 0.0;

@@ -58,8 +58,8 @@ class ConfigNode {
   std::string text(const std::string& key) const;
   // One of `allowed`.
   std::string choice(const std::string& key, const std::vector<std::string>& allowed) const;
-  std::vector<double> numbers(const std::string& key, std::size_t count_min,
-                              std::size_t count_max, double min, double max) const;
+  std::vector<double> numbers(const std::string& key, std::size_t count_min, std::size_t count_max, double min,
+                              double max) const;
   ConfigNode child(const std::string& key) const;
   std::vector<ConfigNode> list(const std::string& key) const;  // a sequence of maps
   bool has(const std::string& key) const;

@@ -44,8 +44,7 @@ class FrameSource {
 class PcdFolderSource : public FrameSource {
  public:
   explicit PcdFolderSource(const std::string& path_or_dir, double period_s = 1.0 / 30.0,
-                           std::optional<PinholeIntrinsics> intrinsics = std::nullopt,
-                           FrameSourceOptions options = {});
+                           std::optional<PinholeIntrinsics> intrinsics = std::nullopt, FrameSourceOptions options = {});
   std::optional<RgbdFrame> next() override;
   long size() const override { return static_cast<long>(files_.size()); }
   std::string describe() const override;

@@ -20,8 +20,7 @@ cv::Mat readImageFile(const std::string& path);
 // (ROS 16UC1), 5000 for TUM RGB-D. Throws vsgrasp::Error naming the file when
 // it is unreadable, not single-channel 16-bit, or not `expected` in size (when
 // expected is non-empty).
-cv::Mat readDepthPng(const std::string& path, double units_per_m,
-                     cv::Size expected = {});
+cv::Mat readDepthPng(const std::string& path, double units_per_m, cv::Size expected = {});
 // CV_16UC1 raw depth in 1/units_per_m metres -> CV_32FC1 metres (0 -> NaN): the
 // conversion of every 16-bit depth source (PNG files, ROS 16UC1 images).
 cv::Mat depthFromRaw16(const cv::Mat& raw, double units_per_m);

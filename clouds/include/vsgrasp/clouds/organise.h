@@ -25,8 +25,8 @@ struct OrganiseStats {
 };
 
 struct OrganisedCloud {
-  Cloud::Ptr cloud;                // k.width x k.height, row-major pixels
-  std::vector<int> source_index;   // per pixel: the input point it holds, or -1
+  Cloud::Ptr cloud;               // k.width x k.height, row-major pixels
+  std::vector<int> source_index;  // per pixel: the input point it holds, or -1
   OrganiseStats stats;
 };
 

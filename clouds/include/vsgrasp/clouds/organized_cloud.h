@@ -26,16 +26,13 @@ Cloud::Ptr frameToCloud(const RgbdFrame& frame);
 // Organised cloud -> frame, with the given intrinsics (depth = z, colour = rgb).
 // frame -> cloud -> frame is exact. Throws vsgrasp::Error naming `what` when the
 // cloud is not organised or its size differs from the intrinsics'.
-RgbdFrame cloudToFrame(const Cloud& cloud, const PinholeIntrinsics& k,
-                       const std::string& what = "cloud");
+RgbdFrame cloudToFrame(const Cloud& cloud, const PinholeIntrinsics& k, const std::string& what = "cloud");
 
 // Throws vsgrasp::Error naming `what` unless the cloud is organised (height > 1).
 void requireOrganized(const Cloud& cloud, const std::string& what);
 
 inline int pixelToIndex(int u, int v, int width) { return v * width + u; }
-inline cv::Point indexToPixel(int index, int width) {
-  return {index % width, index / width};
-}
+inline cv::Point indexToPixel(int index, int width) { return {index % width, index / width}; }
 
 // Point indices of an organised cloud <-> CV_8UC1 mask (255 = in the set).
 cv::Mat indicesToMask(const std::vector<int>& indices, int width, int height);

@@ -35,8 +35,7 @@ PcdContents parsePcd(std::string_view bytes, const std::string& name);
 // points of a pinhole frame, W x 1) is re-projected with `organise` when given
 // (labels follow their points; empty pixels get label 0), else rejected with
 // an error that says how to organise it.
-PcdContents readOrganizedPcd(const std::string& path,
-                             const std::optional<PinholeIntrinsics>& organise = std::nullopt);
+PcdContents readOrganizedPcd(const std::string& path, const std::optional<PinholeIntrinsics>& organise = std::nullopt);
 
 // Writes binary_compressed PCD atomically (temporary file + rename): on
 // failure the destination is left untouched. Throws vsgrasp::Error.

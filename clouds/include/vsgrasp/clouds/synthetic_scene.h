@@ -32,7 +32,7 @@ struct SceneBox {
   SceneMaterial material;
 };
 struct SceneCylinder {
-  Eigen::Vector3d base;                        // centre of the bottom disc, world
+  Eigen::Vector3d base;                             // centre of the bottom disc, world
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // unit
   double radius_m = 0.03, height_m = 0.2;
   SceneMaterial material;
@@ -52,8 +52,7 @@ struct SyntheticScene {
                    double max_range_m = 10.0) const;
   // Index of the primitive each pixel sees (CV_32SC1): -1 none, then planes,
   // boxes, cylinders in order. Ground truth for segmentation tests.
-  cv::Mat labels(const PinholeIntrinsics& k, const Eigen::Isometry3d& T_world_camera,
-                 double max_range_m = 10.0) const;
+  cv::Mat labels(const PinholeIntrinsics& k, const Eigen::Isometry3d& T_world_camera, double max_range_m = 10.0) const;
 };
 
 // A product-label-like colour texture (CV_8UC3): blobs, bars and stripes at

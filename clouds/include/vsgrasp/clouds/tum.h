@@ -23,8 +23,7 @@ struct TumAssociation {
 // Pairs each depth image with the rgb image nearest in time, one-to-one,
 // closest pairs first, discarding pairs further apart than max_dt_s (the TUM
 // tools' associate.py rule). Result sorted by depth stamp.
-std::vector<TumAssociation> associateByStamp(const std::vector<StampedFile>& rgb,
-                                             const std::vector<StampedFile>& depth,
+std::vector<TumAssociation> associateByStamp(const std::vector<StampedFile>& rgb, const std::vector<StampedFile>& depth,
                                              double max_dt_s);
 
 // The intrinsics TUM publish as the "ROS default" for uncalibrated use.

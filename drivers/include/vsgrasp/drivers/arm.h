@@ -19,15 +19,15 @@ namespace vsgrasp {
 using JointVector = std::vector<double>;
 
 struct ArmState {
-  double stamp_s = 0;                   // when the arm was measured (frame clock)
-  JointVector commanded, measured;      // rad, one per joint
+  double stamp_s = 0;                                                // when the arm was measured (frame clock)
+  JointVector commanded, measured;                                   // rad, one per joint
   Eigen::Isometry3d commanded_pose = Eigen::Isometry3d::Identity();  // gripper basis G in base, as commanded
   // The controller's estimate of where G is now (nominal kinematics of the
   // encoders): as inaccurate as the arm, it follows the motion.
   Eigen::Isometry3d estimated_pose = Eigen::Isometry3d::Identity();
-  double gripper_width_m = 0;            // commanded inner opening
+  double gripper_width_m = 0;  // commanded inner opening
   bool moving = false;
-  std::string fault;                     // empty when healthy
+  std::string fault;  // empty when healthy
 };
 
 // A pose the arm cannot reach (kinematics or joint limits): the command is
@@ -55,10 +55,10 @@ class Arm {
 };
 
 struct PanTiltState {
-  double stamp_s = 0;                                        // when measured (frame clock)
-  Eigen::Vector2d commanded = Eigen::Vector2d::Zero();       // pan, tilt (rad)
-  Eigen::Vector2d measured = Eigen::Vector2d::Zero();        // pan, tilt (rad)
-  std::string fault;                                         // empty when healthy
+  double stamp_s = 0;                                   // when measured (frame clock)
+  Eigen::Vector2d commanded = Eigen::Vector2d::Zero();  // pan, tilt (rad)
+  Eigen::Vector2d measured = Eigen::Vector2d::Zero();   // pan, tilt (rad)
+  std::string fault;                                    // empty when healthy
 };
 
 class PanTilt {

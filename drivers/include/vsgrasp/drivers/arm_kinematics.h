@@ -16,10 +16,10 @@ namespace vsgrasp {
 // direction in the task's null space.
 struct IkOptions {
   int max_iterations = 200;
-  double damping = 0.05;            // lambda of (J J^T + lambda^2 I)
-  double max_step_rad = 0.2;        // per joint and iteration
-  double converged_m = 2e-4;        // stop iterating below both ...
-  double converged_rad = 2e-3;      // ... of these
+  double damping = 0.05;        // lambda of (J J^T + lambda^2 I)
+  double max_step_rad = 0.2;    // per joint and iteration
+  double converged_m = 2e-4;    // stop iterating below both ...
+  double converged_rad = 2e-3;  // ... of these
   // strict: throw OutOfReach unless the result lies within accept_m and
   // accept_rad of the target; otherwise return the best effort.
   bool strict = true;
@@ -27,7 +27,7 @@ struct IkOptions {
   // Elbow preference: each iteration adds N (gain * J_elbow^T away) with N the
   // tip task's null-space projector; rad per m of the elbow's Jacobian. 0 = off.
   double elbow_gain = 0.0;
-  std::string elbow_link;           // a link of the chain; required when elbow_gain > 0
+  std::string elbow_link;                                  // a link of the chain; required when elbow_gain > 0
   Eigen::Vector3d elbow_away = -Eigen::Vector3d::UnitY();  // base frame, any length > 0
   // Joint-limit avoidance: a joint closer than limit_margin_rad to a limit is pushed
   // back by limit_gain * (penetration / margin) rad per iteration, in the same null

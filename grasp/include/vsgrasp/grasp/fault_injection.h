@@ -178,7 +178,7 @@ class FaultyArm : public Arm {
   Arm& inner_;
   FaultSpec spec_;
   FaultDraws short_draws_, late_draws_;
-  mutable std::optional<Eigen::Isometry3d> pending_;    // arm_late: the request not yet sent
+  mutable std::optional<Eigen::Isometry3d> pending_;  // arm_late: the request not yet sent
   mutable double due_s_ = 0;
   mutable std::optional<Eigen::Isometry3d> requested_;  // what the state reports as commanded
   mutable std::optional<double> first_s_;
@@ -250,7 +250,7 @@ std::string frameFault(const RgbdFrame& f, double last_valid_stamp_s, double pan
 // (last valid + watchdog_s) in control periods (the median interval between steps).
 struct WatchdogStop {
   double last_valid_s = 0, stop_s = 0, period_s = 0;
-  double latency_s = 0;       // stop - (last valid + watchdog_s)
+  double latency_s = 0;        // stop - (last valid + watchdog_s)
   double latency_periods = 0;  // latency_s / period_s
 };
 std::optional<WatchdogStop> watchdogStopOf(const std::vector<StepRecord>& steps, double watchdog_s);

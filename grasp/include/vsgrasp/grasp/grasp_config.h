@@ -21,7 +21,8 @@ struct WorkspaceBox {
 // the fields here are value-initialised and the loader requires every one.
 struct GraspConfig {
   double detection_timeout_s{}, arrival_timeout_s{};
-  double pre_grasp_distance_m{}, pre_grasp_height_m{}, over_top_clearance_m{}, palm_clearance_m{}, grasp_height_fraction{};
+  double pre_grasp_distance_m{}, pre_grasp_height_m{}, over_top_clearance_m{}, palm_clearance_m{},
+      grasp_height_fraction{};
   double stop_spacing_m{};
   // Where the fingers pass the object (the enclosing stretch), stops at most this many times
   // the object's slack across the opening apart (0: off), and each stop there corrects until
@@ -49,7 +50,8 @@ struct GraspConfig {
   bool finger_spaces_at_estimate{};  // E1/E2 at the controller's estimate, not shifted by the tracked offset
   bool constant_search_margin{};     // the finger spaces' margin stays epsilon however long the fingers are unseen
   std::string servo_law = "stop_and_look";  // servo.law: a key of servo_laws
-  bool finger_position_pixel_mean{}; // a finger at the mean of its superpixel's points, without the seen-faces correction
+  bool finger_position_pixel_mean{};        // a finger at the mean of its superpixel's points, without the seen-faces
+                                            // correction
 };
 GraspConfig loadGraspConfig(const std::string& grasp_yaml);  // throws naming file and field
 
@@ -69,9 +71,9 @@ enum class Outcome {
   Error,
   WatchdogStop
 };
-const char* toString(Outcome o);  // "object not detected", ...
+const char* toString(Outcome o);             // "object not detected", ...
 Outcome parseOutcome(const std::string& s);  // inverse of toString; throws vsgrasp::Error on an unknown name
-bool isSuccess(Outcome o);        // the object was lifted
+bool isSuccess(Outcome o);                   // the object was lifted
 constexpr int kOutcomes = 8;
 
 enum class Phase { Detect, Approach, Close, Lift, Done };

@@ -38,7 +38,7 @@ struct JudgeObservation {
   bool gripper_contact = false;  // any part of the gripper (palm or fingers) touches the object
   bool arm_contact = false;      // any other arm link touches it
   bool left_finger_contact = false, right_finger_contact = false;
-  std::string toucher;           // name of a body in contact (for the report), empty if none
+  std::string toucher;  // name of a body in contact (for the report), empty if none
 };
 
 class GraspJudge : public GraspReferee {
@@ -55,8 +55,8 @@ class GraspJudge : public GraspReferee {
   bool heldByBothFingers() const override;
   double objectRise_m() const override;
 
-  double tilt_rad() const;     // of the last observation
-  double pushed_m() const;     // horizontal distance from the start
+  double tilt_rad() const;                                        // of the last observation
+  double pushed_m() const;                                        // horizontal distance from the start
   const std::string& firstTouch() const { return first_touch_; }  // "body at t s", empty if none
   const JudgeParams& params() const { return p_; }
 

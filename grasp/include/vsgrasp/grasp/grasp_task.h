@@ -34,7 +34,7 @@ class GraspReferee {
   virtual bool touchedBeforeClosing() const = 0;
   virtual bool objectKnockedOver() const = 0;  // collision on the way
   virtual bool heldByBothFingers() const = 0;
-  virtual double objectRise_m() const = 0;      // since the start of the trial
+  virtual double objectRise_m() const = 0;  // since the start of the trial
 };
 
 // One control step, for the run log and the progress display.
@@ -77,7 +77,7 @@ struct GraspResult {
   double time_s = 0, detect_time_s = -1;
   double final_error_m = -1;  // |target - visual (or nominal) gripper| at closing
   int corrections = 0, waits = 0;
-  int unreachable = 0;  // correction requests the arm refused as out of reach
+  int unreachable = 0;           // correction requests the arm refused as out of reach
   int workspace_violations = 0;  // pose commands refused before the arm as outside config.workspace
   int invalid_frames = 0;        // frames not used (StepRecord::frame_fault)
   // Outcome::WatchdogStop: the task time of the last valid frame (0: none, the start) and
@@ -121,9 +121,9 @@ class GraspTask {
   // Loads nothing itself: the database comes in built (its weights are reset).
   GraspTask(GraspTaskInputs inputs, ReferenceDatabase db);
   ~GraspTask();
-  std::function<void(const StepRecord&)> on_step;                      // every control step
+  std::function<void(const StepRecord&)> on_step;                         // every control step
   std::function<void(const std::string& name, const cv::Mat&)> on_image;  // key debug images
-  std::function<void(const Snapshot&)> on_snapshot;                     // key frames
+  std::function<void(const Snapshot&)> on_snapshot;                       // key frames
   // Never throws: any exception (a driver's, perception's, a callback's) ends the task as
   // Outcome::Error with the arm and the pan-tilt stopped; the error names its source
   // ("camera 'NAME': ...", "arm 'NAME': ...", "pan-tilt 'NAME': ...", "perception: ...", "task: ...",

@@ -14,16 +14,16 @@
 namespace vsgrasp {
 
 struct MethodProfile {
-  std::string name;    // the file's `name`, recorded with the results
-  std::string source;  // the file it came from
-  bool finger_spaces_at_estimate{};  // track.finger_spaces: at_estimate (paper) | shifted_by_offset
-  bool constant_search_margin{};     // track.search_margin: constant (paper) | growing
-  bool finger_position_pixel_mean{}; // track.finger_position: pixel_mean (paper) | seen_faces
-  double epsilon_m{};                // track.epsilon_m: the finger spaces' margin, replaces robot.yaml gripper.max_error_m
-  std::string servo_law;             // servo.law: while_moving (paper) | stop_and_look (servo_law.h registry)
+  std::string name;                   // the file's `name`, recorded with the results
+  std::string source;                 // the file it came from
+  bool finger_spaces_at_estimate{};   // track.finger_spaces: at_estimate (paper) | shifted_by_offset
+  bool constant_search_margin{};      // track.search_margin: constant (paper) | growing
+  bool finger_position_pixel_mean{};  // track.finger_position: pixel_mean (paper) | seen_faces
+  double epsilon_m{};     // track.epsilon_m: the finger spaces' margin, replaces robot.yaml gripper.max_error_m
+  std::string servo_law;  // servo.law: while_moving (paper) | stop_and_look (servo_law.h registry)
   Eigen::Vector3d pan_axis_in_base_m = Eigen::Vector3d::Zero();  // camera.pan_axis_in_base_m
-  bool home_facing_placement{};      // camera.home: facing_placement (computed) | sim_yaml
-  bool elbow_preference{};           // arm.elbow_preference
+  bool home_facing_placement{};                                  // camera.home: facing_placement (computed) | sim_yaml
+  bool elbow_preference{};                                       // arm.elbow_preference
 };
 
 constexpr const char* kDefaultProfile = "vsgrasp";

@@ -50,9 +50,9 @@
 // run.json comes last: a save interrupted there leaves a folder the reader
 // refuses ("no run.json"), never a mix of two runs that passes for one.
 #include <Eigen/Core>
-#include <opencv2/core.hpp>
 #include <cstdint>
 #include <map>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -69,31 +69,31 @@ struct RunMetadata {
   std::string object;
   GraspMethod method = GraspMethod::VGG;
   std::uint64_t seed = 1;
-  double model_error_mm = 0;  // length of the random camera-arm model error
-  std::string world = "harsh";  // simulated conditions (configs/worlds/NAME.yaml; optional in format 1: harsh)
+  double model_error_mm = 0;        // length of the random camera-arm model error
+  std::string world = "harsh";      // simulated conditions (configs/worlds/NAME.yaml; optional in format 1: harsh)
   std::string profile = "vsgrasp";  // method profile's name (configs/profiles/NAME.yaml; optional in format 1: vsgrasp)
   std::vector<std::string> distractors;  // other objects on the table (optional in format 1: none)
   std::string faults;                    // fault injection SPEC (fault_injection.h; optional in format 1: none)
-  std::string config_dir;     // absolute when written by `vsgrasp grasp`
-  std::string vsgrasp_version;  // of the writer; empty: save() writes this build's
+  std::string config_dir;                // absolute when written by `vsgrasp grasp`
+  std::string vsgrasp_version;           // of the writer; empty: save() writes this build's
 };
 
 // How the run ended (result.json). Distances in mm as the file has them; -1: not measured.
 struct RunSummary {
   Outcome outcome = Outcome::Error;
-  std::string error;  // for Outcome::Error
+  std::string error;                      // for Outcome::Error
   double time_s = 0, detect_time_s = -1;  // simulated
-  double final_error_mm = -1;       // |target - visual (or nominal) gripper| at closing
-  double true_final_error_mm = -1;  // |true grasp centre - object axis| horizontally at closing
+  double final_error_mm = -1;             // |target - visual (or nominal) gripper| at closing
+  double true_final_error_mm = -1;        // |true grasp centre - object axis| horizontally at closing
   Eigen::Vector3d object_truth_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d model_error_vector_m = Eigen::Vector3d::Zero();
   int corrections = 0, waits = 0, unreachable_corrections = 0;
   std::string first_touch;  // "body at t s", empty if none
   double wall_s = 0, perception_ms_median = 0;
-  int workspace_violations = 0, invalid_frames = 0;  // GraspResult's
-  double watchdog_s = -1;                            // the config's (-1: not recorded)
+  int workspace_violations = 0, invalid_frames = 0;      // GraspResult's
+  double watchdog_s = -1;                                // the config's (-1: not recorded)
   double last_valid_frame_s = -1, watchdog_stop_s = -1;  // Outcome::WatchdogStop only
-  std::map<std::string, int> faults_injected;        // FaultCounts by name (empty: no faults)
+  std::map<std::string, int> faults_injected;            // FaultCounts by name (empty: no faults)
 };
 
 struct RunRecord {

@@ -36,7 +36,7 @@ struct ServoInput {
   bool arm_moving = false;
   double t_s = 0;  // the frame's time (while_moving: the filter's time step)
   Eigen::Isometry3d commanded_pose = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d stop_pose = Eigen::Isometry3d::Identity();  // the current stop as planned (while_moving)
+  Eigen::Isometry3d stop_pose = Eigen::Isometry3d::Identity();           // the current stop as planned (while_moving)
   Eigen::Isometry3d previous_stop_pose = Eigen::Isometry3d::Identity();  // the one before it (the first: itself)
 };
 

@@ -82,7 +82,7 @@ class CylinderSizeFilter : public pcl::FilterIndices<PointT> {
   std::optional<Eigen::Vector3f> up_;
   std::vector<RegionVerdict> verdicts_;
   std::vector<RegionShape> shapes_;
-  std::vector<char> allowed_;  // per point: inside setIndices() (empty: all are)
+  std::vector<char> allowed_;      // per point: inside setIndices() (empty: all are)
   std::vector<char> in_accepted_;  // per point: in an accepted cluster
 };
 

@@ -45,9 +45,15 @@ class DepthEdgeFilter : public pcl::FilterIndices<PointT> {
   const DepthEdgeParams& getParams() const { return params_; }
   // Setters validate their value and throw vsgrasp::Error naming the parameter.
   void setDerivativeSpans(int k1_px, int k2_px);
-  void setJumpThreshold(double mm_per_px) { update([&](auto& p) { p.jump_threshold_mm_px = mm_per_px; }); }
-  void setConvexThreshold(double mm_per_px2) { update([&](auto& p) { p.convex_threshold_mm_px2 = mm_per_px2; }); }
-  void setConcaveThreshold(double mm_per_px2) { update([&](auto& p) { p.concave_threshold_mm_px2 = mm_per_px2; }); }
+  void setJumpThreshold(double mm_per_px) {
+    update([&](auto& p) { p.jump_threshold_mm_px = mm_per_px; });
+  }
+  void setConvexThreshold(double mm_per_px2) {
+    update([&](auto& p) { p.convex_threshold_mm_px2 = mm_per_px2; });
+  }
+  void setConcaveThreshold(double mm_per_px2) {
+    update([&](auto& p) { p.concave_threshold_mm_px2 = mm_per_px2; });
+  }
   void setThresholdMode(DepthEdgeParams::Mode m) { params_.mode = m; }
   void setUseCreases(bool on) { params_.use_creases = on; }
   // Focal length in px for the geometric floors of noise_scaled mode; <= 0:

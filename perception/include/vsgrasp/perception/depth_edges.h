@@ -59,10 +59,10 @@ struct NoiseScaling {
   double jump_multiple = 8.0;
   double convex_multiple = 6.0;
   double concave_multiple = 4.0;
-  double max_surface_slant_rad = 1.257;    // 72 deg
+  double max_surface_slant_rad = 1.257;  // 72 deg
   double min_cylinder_radius_m = 0.018;
-  double profile_sigma_z_mm = 2.0;        // the camera profile's white-equivalent noise at 1 m (fallback)
-  std::string profile = "kinect_v1";      // its name, for reports
+  double profile_sigma_z_mm = 2.0;    // the camera profile's white-equivalent noise at 1 m (fallback)
+  std::string profile = "kinect_v1";  // its name, for reports
   DepthNoiseParams estimation;
   void validate() const;
 };
@@ -72,14 +72,14 @@ struct DepthEdgeParams {
   int k1_px = 3;
   int k2_px = 6;
   Mode mode = Mode::DepthScaled;
-  double jump_threshold_mm_px = 6.0;     // t1 (at 1 m in DepthScaled mode)
-  double convex_threshold_mm_px2 = 0.20; // t2, convex creases (at 1 m in DepthScaled mode)
-  double concave_threshold_mm_px2 = 0.10; // t2c, concave creases (at 1 m in DepthScaled mode)
-  bool use_creases = true;               // false: first derivative only
-  int jump_mask_margin_px = 1;           // extra reach of the D2 mask beyond k2
-  int crease_erosion_px = 3;             // square element size (odd), 1 = none
-  int contour_dilation_px = 3;           // square element size (odd), 1 = none
-  NoiseScaling noise;                    // NoiseScaled mode only
+  double jump_threshold_mm_px = 6.0;       // t1 (at 1 m in DepthScaled mode)
+  double convex_threshold_mm_px2 = 0.20;   // t2, convex creases (at 1 m in DepthScaled mode)
+  double concave_threshold_mm_px2 = 0.10;  // t2c, concave creases (at 1 m in DepthScaled mode)
+  bool use_creases = true;                 // false: first derivative only
+  int jump_mask_margin_px = 1;             // extra reach of the D2 mask beyond k2
+  int crease_erosion_px = 3;               // square element size (odd), 1 = none
+  int contour_dilation_px = 3;             // square element size (odd), 1 = none
+  NoiseScaling noise;                      // NoiseScaled mode only
 
   // Throws vsgrasp::Error naming the parameter when a value is out of range.
   void validate() const;
@@ -100,23 +100,23 @@ DepthEdgeParams resolveThresholds(const DepthEdgeParams& params, double sigma_d2
 
 // What a frame's thresholds were based on, for reports.
 struct EdgeThresholdReport {
-  DepthNoiseEstimate noise;        // the frame's estimate (NoiseScaled mode)
-  bool from_profile = false;       // the estimate failed: the profile's nominal noise was used
-  double sigma_d2_mm_px2 = 0;      // the noise used, at 1 m
+  DepthNoiseEstimate noise;    // the frame's estimate (NoiseScaled mode)
+  bool from_profile = false;   // the estimate failed: the profile's nominal noise was used
+  double sigma_d2_mm_px2 = 0;  // the noise used, at 1 m
   double focal_px = 0;
-  DepthEdgeParams resolved;        // the thresholds applied
+  DepthEdgeParams resolved;  // the thresholds applied
 };
 
 struct DepthEdgeImages {
-  cv::Mat valid;              // CV_8UC1, 255 where depth is finite and > 0
-  cv::Mat d1_h, d1_v;         // CV_32FC1, mm/px (NaN where undefined)
-  cv::Mat d2_h, d2_v;         // CV_32FC1, mm/px^2
-  cv::Mat jump_edges;         // CV_8UC1
-  cv::Mat crease_edges;       // CV_8UC1, after masking and erosion
-  cv::Mat contours;           // CV_8UC1, jump | crease ("detected contours")
-  cv::Mat dilated_contours;   // CV_8UC1 ("contours after dilation")
-  cv::Mat jump_h, jump_v;     // CV_8UC1, jump edges of each derivative direction
-  cv::Mat crease_h, crease_v; // CV_8UC1, crease edges of each derivative direction
+  cv::Mat valid;               // CV_8UC1, 255 where depth is finite and > 0
+  cv::Mat d1_h, d1_v;          // CV_32FC1, mm/px (NaN where undefined)
+  cv::Mat d2_h, d2_v;          // CV_32FC1, mm/px^2
+  cv::Mat jump_edges;          // CV_8UC1
+  cv::Mat crease_edges;        // CV_8UC1, after masking and erosion
+  cv::Mat contours;            // CV_8UC1, jump | crease ("detected contours")
+  cv::Mat dilated_contours;    // CV_8UC1 ("contours after dilation")
+  cv::Mat jump_h, jump_v;      // CV_8UC1, jump edges of each derivative direction
+  cv::Mat crease_h, crease_v;  // CV_8UC1, crease edges of each derivative direction
 };
 // Passing the same DepthEdgeImages again reuses its buffers (no allocation,
 // no page faults at 30 Hz); buffers still shared with a caller are replaced,

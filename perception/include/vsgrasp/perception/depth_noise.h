@@ -30,24 +30,24 @@
 namespace vsgrasp {
 
 struct DepthNoiseParams {
-  int stride_px = 8;          // sample spacing along rows and columns
-  int min_samples = 2000;     // fewer usable samples: no estimate
+  int stride_px = 8;       // sample spacing along rows and columns
+  int min_samples = 2000;  // fewer usable samples: no estimate
   void validate() const;
 };
 
 struct DepthNoiseBin {
-  double z_m = 0;             // bin centre
+  double z_m = 0;  // bin centre
   int samples = 0;
-  double sigma_d2_mm_px2 = 0; // at the bin's depth (not normalised)
+  double sigma_d2_mm_px2 = 0;  // at the bin's depth (not normalised)
 };
 
 struct DepthNoiseEstimate {
   bool valid = false;
-  std::string reason;              // why not valid
-  int samples = 0;                 // usable D2 values (rows and columns)
-  double sigma_d2_mm_px2 = 0;      // robust std of D2, normalised to 1 m
-  double sigma_z_mm = 0;           // white depth noise at 1 m that gives it
-  std::vector<DepthNoiseBin> bins; // 0.25 m bins with >= 100 samples
+  std::string reason;               // why not valid
+  int samples = 0;                  // usable D2 values (rows and columns)
+  double sigma_d2_mm_px2 = 0;       // robust std of D2, normalised to 1 m
+  double sigma_z_mm = 0;            // white depth noise at 1 m that gives it
+  std::vector<DepthNoiseBin> bins;  // 0.25 m bins with >= 100 samples
 };
 
 // Noise gain of D2 = K(k2) * K(k1) / (4 k1 k2) on white depth noise of unit

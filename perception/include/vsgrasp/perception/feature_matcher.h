@@ -26,8 +26,8 @@ struct FeatureSet {
 };
 
 struct MatchParams {
-  double ratio = 0.7;             // Lowe's ratio test
-  bool check_laplacian = true;    // SURF: only match keypoints of equal Laplacian sign (class_id)
+  double ratio = 0.7;           // Lowe's ratio test
+  bool check_laplacian = true;  // SURF: only match keypoints of equal Laplacian sign (class_id)
   double ransac_reprojection_px = 3.0;
   int min_inliers = 8;            // a detection needs at least this many RANSAC inliers
   int kd_trees = 1, checks = 32;  // FLANN kd-tree parameters
@@ -41,12 +41,12 @@ struct MatchParams {
 MatchParams parseMatchParams(const ConfigNode& section);
 
 struct HomographyMatch {
-  std::vector<cv::DMatch> matches;  // query -> reference pairs that passed the ratio (and sign) test
-  std::vector<char> inliers;        // per match: RANSAC inlier
+  std::vector<cv::DMatch> matches;     // query -> reference pairs that passed the ratio (and sign) test
+  std::vector<char> inliers;           // per match: RANSAC inlier
   cv::Matx33d H = cv::Matx33d::eye();  // maps reference pixels to query pixels
-  int inlier_count = 0;             // the quality index q
+  int inlier_count = 0;                // the quality index q
   bool homography_found = false;
-  bool sane = false;                // not degenerate, plausible scale and shear
+  bool sane = false;  // not degenerate, plausible scale and shear
   bool valid(const MatchParams& p) const { return homography_found && sane && inlier_count >= p.min_inliers; }
 };
 

@@ -11,11 +11,11 @@ namespace vsgrasp {
 class ConfigNode;
 
 struct FeatureParams {
-  std::string detector = "surf";  // surf | sift | orb | akaze
-  double hessian_threshold = 400; // SURF
+  std::string detector = "surf";   // surf | sift | orb | akaze
+  double hessian_threshold = 400;  // SURF
   int octaves = 4, octave_layers = 2;
   bool extended = false, upright = false;
-  int max_features = 1000;        // ORB, SIFT (0 = unlimited for SIFT)
+  int max_features = 1000;  // ORB, SIFT (0 = unlimited for SIFT)
   void validate() const;
 };
 

@@ -29,8 +29,8 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <memory>
-#include <vector>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "vsgrasp/clouds/camera.h"
 
@@ -46,11 +46,11 @@ struct FingerSpace {
 };
 
 struct FingerGeometry {
-  double gripper_width_m = 0.13;     // g_w: distance between the finger centres (opening + f_w)
-  double finger_width_m = 0.02;      // f_w
-  double finger_thickness_m = 0.015; // f_t
-  double finger_length_m = 0.06;     // f_l
-  double max_error_m = 0.04;         // epsilon
+  double gripper_width_m = 0.13;      // g_w: distance between the finger centres (opening + f_w)
+  double finger_width_m = 0.02;       // f_w
+  double finger_thickness_m = 0.015;  // f_t
+  double finger_length_m = 0.06;      // f_l
+  double max_error_m = 0.04;          // epsilon
 };
 // E_i for finger i in {1, 2}.
 FingerSpace fingerSpace(const FingerGeometry& g, int finger);
@@ -58,11 +58,11 @@ FingerSpace fingerSpace(const FingerGeometry& g, int finger);
 // What each test said about each pixel of the last run (the paper's Fig.
 // "Filtering a region of interest"); CV_8UC1 masks, CV_8UC3 space check.
 struct FingerSpaceDebug {
-  cv::Rect rectangle;       // bounding rectangle of the projected box, clipped to the image
-  cv::Mat in_projection;    // inside the projected polygon
-  cv::Mat colour_match;     // ... and dark enough
-  cv::Mat space_check;      // B, G, R = 255 where the x, y, z range of E_i holds
-  cv::Mat filtered;         // all tests passed
+  cv::Rect rectangle;     // bounding rectangle of the projected box, clipped to the image
+  cv::Mat in_projection;  // inside the projected polygon
+  cv::Mat colour_match;   // ... and dark enough
+  cv::Mat space_check;    // B, G, R = 255 where the x, y, z range of E_i holds
+  cv::Mat filtered;       // all tests passed
 };
 
 template <typename PointT>

@@ -11,8 +11,8 @@
 #include <optional>
 #include <string>
 
-#include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/camera.h"
+#include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/perception/finger_space_filter.h"
 
 namespace vsgrasp {
@@ -20,13 +20,13 @@ namespace vsgrasp {
 class ConfigNode;
 
 struct GripperTrackerParams {
-  int max_intensity = 60;                  // colour test: max(R, G, B) of a finger pixel, 0..255
-  int min_finger_pixels = 25;              // the largest superpixel must have at least this many
+  int max_intensity = 60;                      // colour test: max(R, G, B) of a finger pixel, 0..255
+  int min_finger_pixels = 25;                  // the largest superpixel must have at least this many
   double finger_distance_tolerance_m = 0.025;  // |measured - expected finger distance| above this -> failure
-  double measurement_std_m = 0.006;        // Kalman: per-axis std of a gripper measurement
-  double acceleration_std_m_s2 = 0.5;      // Kalman: white-acceleration process noise
-  double failure_inflation = 1.5;          // Kalman: covariance x this on a failed detection
-  double initial_std_m = 0.05;             // Kalman: position std when (re)started from the controller's estimate
+  double measurement_std_m = 0.006;            // Kalman: per-axis std of a gripper measurement
+  double acceleration_std_m_s2 = 0.5;          // Kalman: white-acceleration process noise
+  double failure_inflation = 1.5;              // Kalman: covariance x this on a failed detection
+  double initial_std_m = 0.05;                 // Kalman: position std when (re)started from the controller's estimate
   // Search when the fingers are not seen (our extension; the paper's margin is fixed):
   // the margin grows from epsilon by this much per second unseen, up to the cap, and
   // only both fingers at the expected distance count while it is wider than epsilon.

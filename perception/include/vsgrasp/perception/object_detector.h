@@ -45,7 +45,7 @@ struct FrameDetections {
   std::vector<int> detection_reference;     // per detection: the reference it matched (index in the database)
   std::vector<Roi> regions;                 // this frame's ROIs of the object's size
   std::vector<int> picked;                  // references matched this frame (indices in the database)
-  int rejected_as_other = 0;                // ROIs that matched another object at least as well (their detections dropped)
+  int rejected_as_other = 0;  // ROIs that matched another object at least as well (their detections dropped)
   int rois = 0;
   double roi_ms = 0, features_ms = 0, matching_ms = 0, total_ms = 0;
 };
@@ -70,9 +70,9 @@ class ObjectDetector {
   DetectorParams p_;
   ObjectSpec object_;
   ReferenceDatabase db_;
-  std::vector<IndexedFeatures> refs_;          // every reference's, database order
-  std::vector<int> target_;                    // the target's references (database indices); weights_ follow this order
-  std::vector<std::vector<int>> others_;       // per other object, its references
+  std::vector<IndexedFeatures> refs_;     // every reference's, database order
+  std::vector<int> target_;               // the target's references (database indices); weights_ follow this order
+  std::vector<std::vector<int>> others_;  // per other object, its references
   ReferenceWeights weights_;
   RoiExtractor rois_;
   cv::Ptr<cv::Feature2D> features_;

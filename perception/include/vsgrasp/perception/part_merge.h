@@ -52,8 +52,8 @@ struct PartMergeParams {
   // its outside and the inside seen over it; a lid's lip).
   bool across_jumps = false;
   double max_gap_m = 0.10;
-  bool require_convex = true;         // false: merge by size alone (any connection)
-  double flat_angle_rad = 0.1745;     // 10 deg
+  bool require_convex = true;      // false: merge by size alone (any connection)
+  double flat_angle_rad = 0.1745;  // 10 deg
   int normal_span_px = 6;
   double min_convex_fraction = 0.5;
   double chord_noise_multiple = 3.0;

@@ -29,18 +29,18 @@ namespace vsgrasp {
 class ConfigNode;
 
 struct ObjectDetection {
-  Eigen::Vector3d h = Eigen::Vector3d::Zero();  // object position (robot base frame), m
-  double q = 0;                                 // quality index: RANSAC inliers
-  double t = 0;                                 // frame time stamp, s
-  Eigen::Vector3d a = Eigen::Vector3d::UnitZ(); // object axis (unit)
+  Eigen::Vector3d h = Eigen::Vector3d::Zero();   // object position (robot base frame), m
+  double q = 0;                                  // quality index: RANSAC inliers
+  double t = 0;                                  // frame time stamp, s
+  Eigen::Vector3d a = Eigen::Vector3d::UnitZ();  // object axis (unit)
 };
 
 struct PositionFilterParams {
-  int capacity = 10;        // l: entries kept
-  int rejected = 2;         // j: entries removed as outliers
-  double alpha = 100.0;     // gain in Q
-  double max_q = 0.02;      // reliable when Q(F') <= this
-  int min_entries = 6;      // ... and F' holds at least this many entries
+  int capacity = 10;     // l: entries kept
+  int rejected = 2;      // j: entries removed as outliers
+  double alpha = 100.0;  // gain in Q
+  double max_q = 0.02;   // reliable when Q(F') <= this
+  int min_entries = 6;   // ... and F' holds at least this many entries
   double min_age_s = 1.0 / 30.0;
   void validate() const;
 };
@@ -49,8 +49,8 @@ PositionFilterParams parsePositionFilterParams(const ConfigNode& section);
 struct PositionEstimate {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // E(F')
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
-  double q = 0;            // Q(F')
-  int entries = 0;         // |F'|
+  double q = 0;     // Q(F')
+  int entries = 0;  // |F'|
   bool reliable = false;
 };
 

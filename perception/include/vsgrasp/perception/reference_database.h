@@ -28,12 +28,12 @@ namespace vsgrasp {
 class ConfigNode;
 
 struct Reference {
-  FeatureSet features;       // keypoints in the source frame's pixel coordinates
-  cv::Size roi_size_px;      // the ROI's bounding box size
+  FeatureSet features;              // keypoints in the source frame's pixel coordinates
+  cv::Size roi_size_px;             // the ROI's bounding box size
   float width_m = 0, height_m = 0;  // the ROI's metric size
   double stamp_s = 0;
-  std::string source;        // frame it came from
-  std::string object;        // the object it shows (empty: the database's `object`)
+  std::string source;  // frame it came from
+  std::string object;  // the object it shows (empty: the database's `object`)
 };
 
 // The paper's database holds the references of several objects (50 frames of each
@@ -46,7 +46,7 @@ struct ReferenceDatabase {
   std::vector<Reference> references;
 
   const std::string& objectOf(const Reference& r) const { return r.object.empty() ? object : r.object; }
-  std::vector<std::string> objects() const;  // the objects with references, in order of first appearance
+  std::vector<std::string> objects() const;            // the objects with references, in order of first appearance
   std::size_t count(const std::string& object) const;  // references of `object`
   // Appends `other`'s references, each labelled with its object. Throws when the
   // feature parameters differ (their descriptors would not match ours).
@@ -63,11 +63,11 @@ struct ReferenceDatabase {
 
 struct DatabaseParams {
   enum class Mode { Probabilistic, All } mode = Mode::Probabilistic;
-  int subset_size = 5;             // K: random draws per frame
-  double min_weight_factor = 0.1;  // m = this / n
-  double max_weight_factor = 20;   // M = min(1, this / n)
-  double gain_success = 0.3;       // Gs
-  double gain_failure = 0.04;      // Gf
+  int subset_size = 5;                // K: random draws per frame
+  double min_weight_factor = 0.1;     // m = this / n
+  double max_weight_factor = 20;      // M = min(1, this / n)
+  double gain_success = 0.3;          // Gs
+  double gain_failure = 0.04;         // Gf
   bool compete_other_objects = true;  // an ROI matching another object as well as the target is that object
   void validate() const;
 };

@@ -10,14 +10,14 @@
 namespace vsgrasp {
 
 struct Roi {
-  int cluster = 0;            // its index in RoiResult::clusters
-  cv::Rect bbox;              // px, in the frame
-  cv::Mat mask;               // CV_8UC1 of bbox.size(), 255 inside the region
-  pcl::Indices indices;       // its points in the organised cloud (v * width + u)
+  int cluster = 0;                                     // its index in RoiResult::clusters
+  cv::Rect bbox;                                       // px, in the frame
+  cv::Mat mask;                                        // CV_8UC1 of bbox.size(), 255 inside the region
+  pcl::Indices indices;                                // its points in the organised cloud (v * width + u)
   Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  // camera frame, m
   Eigen::Vector3f axis = Eigen::Vector3f::UnitY();     // unit, camera frame: the cylinder axis estimate
-  float width_m = 0.f;        // extent across the axis, seen from the camera
-  float height_m = 0.f;       // extent along the axis
+  float width_m = 0.f;                                 // extent across the axis, seen from the camera
+  float height_m = 0.f;                                // extent along the axis
   int pixel_count = 0;
 };
 

@@ -62,15 +62,15 @@ struct RoiStageTimes {
 
 struct RoiResult {
   std::vector<Roi> rois;
-  cv::Mat depth_m;           // as filtered
+  cv::Mat depth_m;                 // as filtered
   EdgeThresholdReport thresholds;  // the frame's noise and the thresholds applied
   DepthEdgeImages edges;
-  Superpixels superpixels;        // after the support-plane split
+  Superpixels superpixels;  // after the support-plane split
   SupportPlaneReport support;
-  std::vector<pcl::PointIndices> clusters;   // superpixels after part merging
-  std::vector<std::vector<int>> groups;      // superpixel labels of each cluster
-  std::vector<RegionVerdict> verdicts;       // one per cluster
-  std::vector<RegionShape> shapes;           // one per cluster (measured ones only)
+  std::vector<pcl::PointIndices> clusters;  // superpixels after part merging
+  std::vector<std::vector<int>> groups;     // superpixel labels of each cluster
+  std::vector<RegionVerdict> verdicts;      // one per cluster
+  std::vector<RegionShape> shapes;          // one per cluster (measured ones only)
   RoiStageTimes times;
 };
 

@@ -17,15 +17,15 @@
 namespace vsgrasp {
 
 struct SuperpixelParams {
-  int connectivity = 4;      // 4 or 8
-  int restore_band_px = 0;   // 0 = paper behaviour
+  int connectivity = 4;     // 4 or 8
+  int restore_band_px = 0;  // 0 = paper behaviour
   void validate() const;
 };
 
 struct Superpixels {
-  cv::Mat labels;                     // CV_32SC1: 0 = none, 1..count
+  cv::Mat labels;  // CV_32SC1: 0 = none, 1..count
   int count = 0;
-  std::vector<int> pixel_count;       // index = label (0 unused)
+  std::vector<int> pixel_count;  // index = label (0 unused)
 };
 
 // `edges` from computeDepthEdges(depth_m, params, edges). The restoration

@@ -24,7 +24,7 @@ Overlays parseOverlays(const std::string& list);
 
 // The colours the overlays are drawn in (RGB, 0-255), for tests and the help text.
 struct OverlayColours {
-  static constexpr unsigned char roi[6][3] = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255},
+  static constexpr unsigned char roi[6][3] = {{255, 0, 0},   {0, 255, 0},   {0, 0, 255},
                                               {255, 0, 255}, {128, 0, 255}, {0, 128, 0}};
   static constexpr unsigned char box[3] = {255, 255, 0};
   static constexpr unsigned char object[3] = {255, 128, 0};

@@ -25,7 +25,8 @@ struct OrientedBox {
 };
 
 struct CylinderOverlay {  // camera frame
-  Eigen::Vector3d base = Eigen::Vector3d::Zero(), axis = Eigen::Vector3d::UnitY();  // axis: base to top, its length the height
+  Eigen::Vector3d base = Eigen::Vector3d::Zero(),
+                  axis = Eigen::Vector3d::UnitY();  // axis: base to top, its length the height
   double radius_m = 0;
 };
 
@@ -43,7 +44,7 @@ struct ViewFrame {
   std::optional<CylinderOverlay> object;
   std::vector<OrientedBox> finger_spaces;  // E1, E2
   std::optional<GripperOverlay> gripper;
-  std::vector<Eigen::Vector3d> gripper_path;  // the gripper estimates of the run, camera frame
+  std::vector<Eigen::Vector3d> gripper_path;            // the gripper estimates of the run, camera frame
   std::vector<std::pair<std::string, cv::Mat>> images;  // 2D debug images, BGR
 };
 

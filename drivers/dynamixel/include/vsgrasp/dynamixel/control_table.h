@@ -28,7 +28,7 @@ constexpr std::uint16_t kTableSize = 147;    // through Present Temperature (146
 
 constexpr std::uint16_t kFirstRamAddress = kTorqueEnable.address;
 constexpr std::uint8_t kPositionControlMode = 3;
-constexpr int kTicksPerRevolution = 4096;    // position mode range 0..4095
+constexpr int kTicksPerRevolution = 4096;  // position mode range 0..4095
 constexpr double kProfileVelocityUnitRpm = 0.229;
 
 // Hardware Error Status bits (address 70).

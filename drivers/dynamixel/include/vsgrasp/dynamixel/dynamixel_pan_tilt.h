@@ -43,8 +43,8 @@ struct DynamixelAxisConfig {
 struct DynamixelPanTiltConfig {
   std::string port = "/dev/ttyUSB0";
   unsigned baud_bps = 1000000;
-  double timeout_s = 0.02;           // wait for one status packet
-  int retries = 1;                   // extra attempts of a transaction without a valid reply
+  double timeout_s = 0.02;  // wait for one status packet
+  int retries = 1;          // extra attempts of a transaction without a valid reply
   double profile_velocity_rad_s = 2.0;
   DynamixelAxisConfig pan{1, 2048, 1, -1.57, 1.57};
   DynamixelAxisConfig tilt{2, 2048, 1, -0.50, 1.30};

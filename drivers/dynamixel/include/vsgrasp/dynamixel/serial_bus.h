@@ -31,7 +31,7 @@ class BusError : public Error {
   BusError(Kind kind, int id, const std::string& where, const std::string& detail)
       : Error(where + detail), kind_(kind), id_(id), detail_(detail) {}
   Kind kind() const { return kind_; }
-  int id() const { return id_; }  // -1 when no servo is concerned
+  int id() const { return id_; }                         // -1 when no servo is concerned
   const std::string& detail() const { return detail_; }  // the problem alone, e.g. "no status packet within 20 ms"
 
  private:

@@ -47,8 +47,8 @@ class ServoBusSimulator {
   const std::string& port() const { return slave_path_; }
 
   // Fault injection; each applies to the next status packets the bus sends.
-  void corruptNextReply();               // flips one bit of the next reply (its CRC no longer matches)
-  void dropNextReplies(int n);           // the next n replies are not sent
+  void corruptNextReply();      // flips one bit of the next reply (its CRC no longer matches)
+  void dropNextReplies(int n);  // the next n replies are not sent
   void setHardwareError(std::uint8_t id, std::uint8_t bits);  // xseries::k*Error bits; 0 clears
 
   // The servos' control tables, as the simulation holds them.

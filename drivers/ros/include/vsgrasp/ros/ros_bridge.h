@@ -28,9 +28,9 @@ struct RosCameraTopics {
   std::string depth_topic = "/camera/aligned_depth_to_color/image_raw";
   std::string info_topic = "/camera/color/camera_info";
   std::string cloud_topic = "/camera/depth_registered/points";
-  double timeout_s = 0.3;      // no complete frame for this long: grab() fails (the task stops the arm)
+  double timeout_s = 0.3;             // no complete frame for this long: grab() fails (the task stops the arm)
   double first_frame_timeout_s = 10;  // ... before the first frame (drivers starting)
-  double tf_timeout_s = 0.05;  // wait for base -> camera at the frame's stamp
+  double tf_timeout_s = 0.05;         // wait for base -> camera at the frame's stamp
 };
 
 struct RosArmTopics {
@@ -38,13 +38,14 @@ struct RosArmTopics {
   std::string pose_command_topic = "/arm/command_pose";  // geometry_msgs/PoseStamped: gripper basis G in base_frame
   std::string joint_states_topic = "/arm/joint_states";  // sensor_msgs/JointState
   std::vector<std::string> joint_names;                  // the arm's joints, in order
-  std::string pose_topic = "/arm/gripper_pose";          // geometry_msgs/PoseStamped: the controller's own estimate of G
-  std::string status_topic = "/arm/status";              // actionlib_msgs/GoalStatusArray: moving while a goal is ACTIVE
-  std::string ack_topic = "/arm/command_result";         // std_msgs/String: "ok" or "out_of_reach: ..." per pose command; "" = none
+  std::string pose_topic = "/arm/gripper_pose";  // geometry_msgs/PoseStamped: the controller's own estimate of G
+  std::string status_topic = "/arm/status";      // actionlib_msgs/GoalStatusArray: moving while a goal is ACTIVE
+  std::string ack_topic =
+      "/arm/command_result";  // std_msgs/String: "ok" or "out_of_reach: ..." per pose command; "" = none
   double ack_timeout_s = 1.0;
   std::string gripper_command_topic = "/gripper/command";  // std_msgs/Float64: inner opening (m)
   std::string stop_topic = "/arm/stop";                    // std_msgs/Empty
-  double state_timeout_s = 0.5;  // no joint state (wall clock) for this long: a fault
+  double state_timeout_s = 0.5;                            // no joint state (wall clock) for this long: a fault
 };
 
 struct RosPanTiltTopics {
@@ -55,7 +56,7 @@ struct RosPanTiltTopics {
   std::string name = "ros pan-tilt";
   std::string pan_command_topic = "/pan_tilt/pan_position_controller/command";    // std_msgs/Float64, rad
   std::string tilt_command_topic = "/pan_tilt/tilt_position_controller/command";  // std_msgs/Float64, rad
-  std::string joint_states_topic = "/pan_tilt/joint_states";                       // sensor_msgs/JointState
+  std::string joint_states_topic = "/pan_tilt/joint_states";                      // sensor_msgs/JointState
   std::string pan_joint = "pan", tilt_joint = "tilt";
   Eigen::Vector2d min_rad{-1.57, -0.5}, max_rad{1.57, 1.3};  // commands are clipped to these
   double state_timeout_s = 0.5;
@@ -75,9 +76,9 @@ struct RosBridgeConfig {
   // After a frame, wait at most this long for the arm's, pan-tilt's and referee's state
   // stamped at or after the frame's stamp (0: take what has arrived).
   double state_sync_s = 0.05;
-  std::string markers_topic = "/vsgrasp/markers";  // visualization_msgs/MarkerArray
-  std::string state_topic = "/vsgrasp/state";      // diagnostic_msgs/DiagnosticArray, one per control step
-  std::string outcome_topic = "/vsgrasp/outcome";  // std_msgs/String, latched
+  std::string markers_topic = "/vsgrasp/markers";      // visualization_msgs/MarkerArray
+  std::string state_topic = "/vsgrasp/state";          // diagnostic_msgs/DiagnosticArray, one per control step
+  std::string outcome_topic = "/vsgrasp/outcome";      // std_msgs/String, latched
   std::string debug_image_prefix = "/vsgrasp/debug/";  // sensor_msgs/Image per debug image name
 };
 
@@ -90,21 +91,21 @@ struct RosMarker {
   std::string ns;
   int id = 0;
   Shape shape = Shape::Sphere;
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // base frame
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();   // base frame
   Eigen::Vector3d scale = Eigen::Vector3d::Constant(0.01);  // m (full sizes)
   Eigen::Vector4f rgba{1, 1, 1, 1};
-  bool remove = false;  // delete the marker ns/id
+  bool remove = false;    // delete the marker ns/id
   double lifetime_s = 0;  // RViz drops it after this long (0: kept until replaced)
 };
 
 // What the task tells the world each step (also the lockstep of `vsgrasp ros-sim`).
 struct RosTaskState {
-  double stamp_s = 0;    // the frame the step answered
-  std::string phase;     // detect, approach, close, lift, done
-  std::string outcome;   // empty until the end
-  std::string message;   // e.g. the error
-  long commands = 0;     // commands published since the start (a lockstep peer waits for them)
-  double step_ms = 0;    // the task's own time on the step (grab() returned -> this state): the rest is the bridge's
+  double stamp_s = 0;   // the frame the step answered
+  std::string phase;    // detect, approach, close, lift, done
+  std::string outcome;  // empty until the end
+  std::string message;  // e.g. the error
+  long commands = 0;    // commands published since the start (a lockstep peer waits for them)
+  double step_ms = 0;   // the task's own time on the step (grab() returned -> this state): the rest is the bridge's
 };
 
 // The referee topic's status "grasp_referee": its values touched_before_closing,

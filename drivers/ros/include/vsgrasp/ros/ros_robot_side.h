@@ -50,7 +50,7 @@ class RosRobotSide {
   // (a driver whose CameraInfo comes late); infinity: never (a cloud without one).
   void setCameraInfoDelay(double delay_s);
 
-  long commandsReceived() const;          // every command message so far
+  long commandsReceived() const;                  // every command message so far
   std::optional<RosTaskState> lastState() const;  // the bridge's last state message
   std::optional<std::string> outcome() const;     // the bridge's outcome, once published
   double lastStopWall_s() const;                  // steady clock (s) of the last stop command, -1: none

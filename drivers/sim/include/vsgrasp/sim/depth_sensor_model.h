@@ -53,16 +53,16 @@ void applyDepthSensorModel(cv::Mat& depth_m, const PinholeIntrinsics& k, const D
 //  - range: nothing nearer than min_range_m or farther than max_range_m.
 struct ActiveStereoParams {
   double min_range_m = 0.2, max_range_m = 4.0;
-  double baseline_m = 0.050;               // left to right IR camera
-  double subpixel = 32.0;                  // disparity steps per pixel
-  double disparity_noise_px = 0.08;        // RMS, on well-textured surfaces
-  double low_texture_gain = 1.5;           // sigma_d multiplier on a textureless surface (>= 1)
-  double texture_ref_grey_per_px = 6.0;    // RMS gradient (8-bit grey levels/px) counted as well textured
-  double correlated_noise_px = 0.03;       // RMS of the smooth disparity offset
-  double correlation_length_px = 24.0;     // its Gaussian correlation length
-  int window_px = 7;                       // block-matching window (odd); edge fattening window_px / 2
-  double jump_disparity_px = 1.0;          // disparity step that counts as a depth jump
-  bool holes = true;                       // occlusion holes and the left border band
+  double baseline_m = 0.050;             // left to right IR camera
+  double subpixel = 32.0;                // disparity steps per pixel
+  double disparity_noise_px = 0.08;      // RMS, on well-textured surfaces
+  double low_texture_gain = 1.5;         // sigma_d multiplier on a textureless surface (>= 1)
+  double texture_ref_grey_per_px = 6.0;  // RMS gradient (8-bit grey levels/px) counted as well textured
+  double correlated_noise_px = 0.03;     // RMS of the smooth disparity offset
+  double correlation_length_px = 24.0;   // its Gaussian correlation length
+  int window_px = 7;                     // block-matching window (odd); edge fattening window_px / 2
+  double jump_disparity_px = 1.0;        // disparity step that counts as a depth jump
+  bool holes = true;                     // occlusion holes and the left border band
   bool quantise = true;
   void validate() const;
   int fatteningBandPx() const { return window_px / 2; }

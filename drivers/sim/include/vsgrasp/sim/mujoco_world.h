@@ -3,10 +3,10 @@
 // surfaceless platform). Scenes are MJCF files in configs/sim/.
 #include <Eigen/Geometry>
 #include <functional>
-#include <vector>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "vsgrasp/clouds/camera.h"
 

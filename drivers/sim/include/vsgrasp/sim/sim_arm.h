@@ -37,9 +37,9 @@ ArmJoints toArmJoints(const JointVector& q, const std::string& who);  // throws 
 JointVector toJointVector(const ArmJoints& q);
 
 struct ArmErrorParams {
-  double sigma_m = 0.0188;     // per-axis std of the fresh error: mean |e| = 30 mm
-  double drift_step_m = 0.002; // per-move random-walk step of the drift
-  double drift_max_m = 0.01;   // drift bound
+  double sigma_m = 0.0188;             // per-axis std of the fresh error: mean |e| = 30 mm
+  double drift_step_m = 0.002;         // per-move random-walk step of the drift
+  double drift_max_m = 0.01;           // drift bound
   double correlation_length_m = 0.15;  // move length over which the error renews
   double max_error_m = 0;              // the error vector is clipped to this length (0 = unbounded)
   std::uint64_t seed = 1;
@@ -109,15 +109,16 @@ class SimArm : public Arm {
   ArmErrorParams p_;
   ArmMotionParams motion_;
   ArmJoints home_{0.0, 0.6, 0.0, 1.6, 0.0, 0.9, 0.0};  // the reset pose: an IK restart
-  ArmJoints commanded_{}, target_{}, setpoint_{};  // commanded joints; servo set-points on their way there
-  std::vector<ArmJoints> path_;      // joint waypoints of a Cartesian straight line, next first
-  std::vector<Eigen::Isometry3d> line_;  // ... and the poses they were solved for
+  ArmJoints commanded_{}, target_{}, setpoint_{};      // commanded joints; servo set-points on their way there
+  std::vector<ArmJoints> path_;                        // joint waypoints of a Cartesian straight line, next first
+  std::vector<Eigen::Isometry3d> line_;                // ... and the poses they were solved for
   std::size_t next_waypoint_ = 0;
-  ArmKinematics nominal_;            // the controller's model; MuJoCo is only the physical truth
+  ArmKinematics nominal_;  // the controller's model; MuJoCo is only the physical truth
   IkOptions ik_;
   int hook_;
   std::mt19937_64 rng_;
-  Eigen::Vector3d drift_ = Eigen::Vector3d::Zero(), fresh_ = Eigen::Vector3d::Zero(), last_error_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d drift_ = Eigen::Vector3d::Zero(), fresh_ = Eigen::Vector3d::Zero(),
+                  last_error_ = Eigen::Vector3d::Zero();
   bool first_move_ = true;
   ArmState state_;
   int site_, qadr_[kArmJoints], dof_[kArmJoints], act_[kArmJoints], finger_act_[2];

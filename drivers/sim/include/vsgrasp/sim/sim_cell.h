@@ -5,8 +5,8 @@
 #include <random>
 
 #include "vsgrasp/clouds/catalog.h"
-#include "vsgrasp/sim/mujoco_world.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
+#include "vsgrasp/sim/mujoco_world.h"
 #include "vsgrasp/sim/sim_config.h"
 
 namespace vsgrasp {

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/depth_sensor_model.h"
+#include "vsgrasp/sim/sim_arm.h"
 
 namespace vsgrasp {
 
@@ -18,7 +18,7 @@ struct SimConfig {
   double table_height_m = -0.05;
   Eigen::Vector3d park_m{3.0, 1.0, -0.75};
   bool database_all_objects = true;  // trials' database: every object's references (the paper), else the target's
-  double distractor_ring_m = 0.20;               // distractors stand within this of the placement circle
+  double distractor_ring_m = 0.20;   // distractors stand within this of the placement circle
   double distractor_corridor_half_width_m = 0.12;  // ... and this far from the base-to-target line (+ their radius)
   DepthSensorKind sensor_model = DepthSensorKind::structured_light;
   DepthSensorParams sensor;          // structured_light (Xtion)

@@ -19,12 +19,12 @@ struct CampaignSpec {
   // The objects grasped, each in its own trials (the paper: one object). Every trial's
   // database holds all five objects' references, whichever is grasped.
   std::vector<std::string> objects;  // names in objects.yaml (the CLI's default: defaultObjectName)
-  std::string world = "harsh";  // the simulated conditions (configs/worlds/NAME.yaml)
-  int distractors = 0;          // other objects of the set on the table in every trial
+  std::string world = "harsh";       // the simulated conditions (configs/worlds/NAME.yaml)
+  int distractors = 0;               // other objects of the set on the table in every trial
   std::vector<GraspMethod> methods{GraspMethod::NVGG, GraspMethod::VGG};
   double model_error_mm = 0;
-  int trials = 50;         // per method and object (the paper: 50)
-  std::uint64_t seed = 1;  // trial k uses seed + k, for every method: same placements
+  int trials = 50;                  // per method and object (the paper: 50)
+  std::uint64_t seed = 1;           // trial k uses seed + k, for every method: same placements
   std::string profile = "vsgrasp";  // the method profile's name (configs/profiles/)
   std::string faults;               // fault injection SPEC, canonical (fault_injection.h); "" none
 };
@@ -48,13 +48,13 @@ std::vector<TrialSpec> planTrials(const CampaignSpec& c, int shard = 0, int shar
 struct TrialRecord {
   TrialSpec spec;
   Outcome outcome = Outcome::Error;
-  double time_s = -1;         // simulated, start to end of the task
-  double detect_time_s = -1;  // convergence of the object position filter (-1: never)
+  double time_s = -1;               // simulated, start to end of the task
+  double detect_time_s = -1;        // convergence of the object position filter (-1: never)
   double final_error_mm = -1;       // |target - visual estimate| when closing (-1: did not close)
   double true_final_error_mm = -1;  // true horizontal grasp-centre offset from the axis at closing
   int corrections = 0, waits = 0;
   double wall_s = 0;
-  std::string error;  // faults: what failed (Outcome::Error, WatchdogStop)
+  std::string error;             // faults: what failed (Outcome::Error, WatchdogStop)
   int workspace_violations = 0;  // pose commands the task refused as outside its workspace
 };
 
@@ -77,7 +77,7 @@ nlohmann::json toJson(const CampaignResults& r);
 // index 0..trials_per_method-1, seeds >= 0), a method or object named twice, a plan
 // over kMaxCampaignTrials, a trial that appears twice.
 CampaignResults campaignFromJson(const nlohmann::json& j, const std::string& source);
-CampaignResults loadCampaignResults(const std::string& path);  // throws naming the file
+CampaignResults loadCampaignResults(const std::string& path);                 // throws naming the file
 void saveCampaignResults(const std::string& path, const CampaignResults& r);  // atomically
 
 // Combines shards of one campaign. Throws when their specs differ or a trial

@@ -10,10 +10,10 @@
 namespace vsgrasp {
 
 struct ChildProcess {
-  std::vector<std::string> argv;   // argv[0]: the program's path
-  std::string log;                 // stdout and stderr go here (created or truncated)
-  double timeout_s = 0;            // wall time before SIGKILL; 0: none
-  std::function<void()> prepare;   // run just before it starts (e.g. its output folder); may throw
+  std::vector<std::string> argv;  // argv[0]: the program's path
+  std::string log;                // stdout and stderr go here (created or truncated)
+  double timeout_s = 0;           // wall time before SIGKILL; 0: none
+  std::function<void()> prepare;  // run just before it starts (e.g. its output folder); may throw
 };
 
 struct ChildExit {

@@ -8,13 +8,13 @@
 #include <optional>
 #include <string>
 
-#include "vsgrasp/grasp/fault_injection.h"
-#include "vsgrasp/grasp/grasp_task.h"
-#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
 #include "vsgrasp/experiments/sim_database.h"
 #include "vsgrasp/experiments/sim_referee.h"
+#include "vsgrasp/grasp/fault_injection.h"
+#include "vsgrasp/grasp/grasp_task.h"
+#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/sim/sim_config.h"
 
 namespace vsgrasp {
@@ -34,15 +34,15 @@ struct SimDrivers {
 using SimDriverDecorator = std::function<SimDrivers(const SimDrivers& sim, SimCell& cell)>;
 
 struct SimTrialOptions {
-  std::string object;            // empty: objects.yaml default_object
+  std::string object;           // empty: objects.yaml default_object
   std::string world = "harsh";  // configs/worlds/NAME.yaml, or a path to a world file
   GraspMethod method = GraspMethod::VGG;
   double model_error_m = 0;  // length of the random vector added to the camera-arm transform
   std::uint64_t seed = 1;
-  int distractors = 0;       // other objects of the set on the table (beyond the paper), 0..4
-  std::string config_dir;    // empty: defaultConfigDir()
+  int distractors = 0;     // other objects of the set on the table (beyond the paper), 0..4
+  std::string config_dir;  // empty: defaultConfigDir()
   std::string cache_dir;
-  SimDriverDecorator decorate_drivers;  // empty: the simulated drivers as they are
+  SimDriverDecorator decorate_drivers;    // empty: the simulated drivers as they are
   std::string profile = kDefaultProfile;  // method profile: a name (configs/profiles/NAME.yaml) or a path
   // Fault injection SPEC (vsgrasp/grasp/fault_injection.h), seeded from `seed`; unset: grasp.yaml's
   // `faults`. The nan_patch faults blank the depth around the true grasp centre.
@@ -89,8 +89,8 @@ struct SimTrialResult {
   double perception_ms_median = 0;
   std::string first_touch;  // which arm body touched the object first, and when (before closing)
   std::vector<std::pair<std::string, Eigen::Vector3d>> distractors;  // name, base on the table
-  std::string faults;          // the SPEC applied (canonical, "" none)
-  FaultCounts faults_injected;  // what its wrappers did
+  std::string faults;                                                // the SPEC applied (canonical, "" none)
+  FaultCounts faults_injected;                                       // what its wrappers did
 };
 
 SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step = {},

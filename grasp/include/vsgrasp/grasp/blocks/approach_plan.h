@@ -35,8 +35,8 @@ struct ApproachPlanParams {
 // The object's axis lies (radius + palm clearance) along the fingers, at most f_l - 1 cm.
 Eigen::Isometry3d graspPose(const Eigen::Vector3d& object_axis_point, double grasp_centre_height_m, double radius_m,
                             double palm_clearance_m, const GripperGeometry& g);
-inline Eigen::Isometry3d graspPose(const Eigen::Vector3d& object_axis_point, double grasp_centre_height_m, double radius_m,
-                                   const GraspConfig& c, const GripperGeometry& g) {
+inline Eigen::Isometry3d graspPose(const Eigen::Vector3d& object_axis_point, double grasp_centre_height_m,
+                                   double radius_m, const GraspConfig& c, const GripperGeometry& g) {
   return graspPose(object_axis_point, grasp_centre_height_m, radius_m, c.palm_clearance_m, g);
 }
 

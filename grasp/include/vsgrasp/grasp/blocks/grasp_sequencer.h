@@ -21,8 +21,8 @@ struct RefereeVerdict {
 };
 
 struct SequencerDecision {
-  std::optional<Outcome> outcome;             // the task ends
-  std::optional<Eigen::Isometry3d> lift_to;   // command the arm here (the lift)
+  std::optional<Outcome> outcome;            // the task ends
+  std::optional<Eigen::Isometry3d> lift_to;  // command the arm here (the lift)
 };
 
 // grasp.yaml: the timeouts, close.* and lift.*.

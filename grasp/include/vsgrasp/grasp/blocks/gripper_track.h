@@ -16,8 +16,8 @@
 // stops; without the offset a lost track could only be found again within epsilon
 // of the controller's estimate, which a 40 mm model error alone exceeds. Unseen for
 // more than unseen_before_search_s, the search margin grows (GripperDetector::searchMargin).
-// The paper's switches (GripperTrackParams, from the method profile): finger_spaces_at_estimate keeps the offset zero (E1/E2
-// at the controller's estimate), constant_search_margin keeps the margin at epsilon.
+// The paper's switches (GripperTrackParams, from the method profile): finger_spaces_at_estimate keeps the offset zero
+// (E1/E2 at the controller's estimate), constant_search_margin keeps the margin at epsilon.
 #include <Eigen/Geometry>
 #include <string>
 
@@ -27,17 +27,17 @@
 namespace vsgrasp {
 
 struct GripperTrackParams {
-  double max_uncertainty_m = 0;       // grasp.yaml servo.max_uncertainty_m: confident within this std
-  double unseen_before_search_s = 0;  // grasp.yaml track.unseen_before_search_s
+  double max_uncertainty_m = 0;             // grasp.yaml servo.max_uncertainty_m: confident within this std
+  double unseen_before_search_s = 0;        // grasp.yaml track.unseen_before_search_s
   bool finger_spaces_at_estimate = false;   // profile track.finger_spaces: at_estimate
   bool constant_search_margin = false;      // profile track.search_margin: constant
   bool finger_position_pixel_mean = false;  // profile track.finger_position: pixel_mean
 };
 
 struct TrackInput {
-  double t_s = 0;  // task time
+  double t_s = 0;                                                    // task time
   Eigen::Isometry3d estimated_pose = Eigen::Isometry3d::Identity();  // the controller's G in base
-  double opening_m = 0;                                               // commanded inner opening
+  double opening_m = 0;                                              // commanded inner opening
   bool debug_wanted = false;  // debug images are collected: give the first detection and loss
 };
 
@@ -49,11 +49,11 @@ struct TrackOutput {
   bool confident = false;
   bool acquired = false;  // the fingers were seen at least once
   int fingers_seen = 0;
-  std::string failure;    // why there is no measurement this frame
+  std::string failure;  // why there is no measurement this frame
   double perception_ms = 0;
-  double margin_m = 0;    // the finger spaces' margin this frame
+  double margin_m = 0;                                         // the finger spaces' margin this frame
   Eigen::Isometry3d believed = Eigen::Isometry3d::Identity();  // where E1/E2 were placed (G in base)
-  Eigen::Vector3d look_at = Eigen::Vector3d::Zero();  // the track when confident, else estimate + last offset
+  Eigen::Vector3d look_at = Eigen::Vector3d::Zero();           // the track when confident, else estimate + last offset
   TrackEvent event = TrackEvent::None;
   GripperDebug debug;  // filled with an event
 };

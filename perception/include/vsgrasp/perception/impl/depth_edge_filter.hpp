@@ -64,8 +64,9 @@ double DepthEdgeFilter<PointT>::estimateFocalLength(const PointCloud& cloud) {
       if (dx > 1e-6f) f.push_back(2.0f * k * 0.5f * (a.z + b.z) / dx);
     }
   if (f.size() < 20)
-    throw Error("DepthEdgeFilter: cannot estimate the focal length from the cloud (too few valid points); "
-                "set it with setFocalLength()");
+    throw Error(
+        "DepthEdgeFilter: cannot estimate the focal length from the cloud (too few valid points); "
+        "set it with setFocalLength()");
   std::nth_element(f.begin(), f.begin() + f.size() / 2, f.end());
   return f[f.size() / 2];
 }
