@@ -28,29 +28,23 @@ vsgrasp_install_library(vsgrasp_grasp)
 # task and the simulated drivers.
 add_subdirectory(experiments)
 
-# The `vsgrasp` command-line tool; the simulation's commands only with VSGRASP_WITH_SIM.
-add_executable(vsgrasp
-  cli/main.cpp
-  cli/command_registry.cpp
-  cli/cmd_info.cpp
-  cli/cmd_demo.cpp
-  cli/cmd_segment.cpp
-  cli/cmd_bench_segment.cpp
-  cli/cmd_features.cpp
-  cli/cmd_db.cpp
-  cli/cmd_detect.cpp
-  cli/cmd_record.cpp
-  cli/cmd_trials.cpp
-  cli/cmd_bench_dynamixel.cpp
-  cli/cmd_pan_tilt.cpp
-)
+# The `vsgrasp` command-line tool. A command is one file that registers itself
+# (cli/command_registry.h); the folder it is in says what it needs:
+# cli/commands/ always, sim/ VSGRASP_WITH_SIM, ros/ VSGRASP_WITH_ROS, ros_sim/
+# both, no_sim/ only without the simulation. No list to edit here.
+file(GLOB cli_commands CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/commands/*.cpp)
+file(GLOB cli_sim_commands CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/commands/sim/*.cpp)
+file(GLOB cli_ros_commands CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/commands/ros/*.cpp)
+file(GLOB cli_ros_sim_commands CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/commands/ros_sim/*.cpp)
+file(GLOB cli_no_sim_commands CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/commands/no_sim/*.cpp)
+add_executable(vsgrasp cli/main.cpp cli/command_registry.cpp ${cli_commands})
+target_include_directories(vsgrasp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)  # the commands' shared headers
 if(VSGRASP_WITH_SIM)
-  target_sources(vsgrasp PRIVATE cli/cmd_sim.cpp cli/cmd_grasp.cpp cli/cmd_bench_perception.cpp cli/cmd_bench_kinematics.cpp
-                 cli/cmd_bench_soak.cpp cli/cmd_bench_faults.cpp)
+  target_sources(vsgrasp PRIVATE ${cli_sim_commands})
   target_link_libraries(vsgrasp PRIVATE vsgrasp_sim)
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=1)
 else()
-  target_sources(vsgrasp PRIVATE cli/cmd_without_sim.cpp)
+  target_sources(vsgrasp PRIVATE ${cli_no_sim_commands})
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_SIM=0)
 endif()
 target_link_libraries(vsgrasp PRIVATE vsgrasp_experiments vsgrasp_grasp vsgrasp_clouds vsgrasp_perception vsgrasp_drivers CLI11::CLI11 nlohmann_json::nlohmann_json)
@@ -68,16 +62,15 @@ target_compile_definitions(vsgrasp_pcl_peer PRIVATE $<TARGET_PROPERTY:vsgrasp_cl
 target_link_libraries(vsgrasp_pcl_peer PRIVATE ${PCL_FEATURES_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES})
 add_dependencies(vsgrasp vsgrasp_pcl_peer)
 
-# `bench read` times any frame source; ROS bags (drivers/rosbag) only with VSGRASP_WITH_ROSBAG.
-target_sources(vsgrasp PRIVATE cli/cmd_bench_read.cpp)
+# `bench read` (and every frame-reading command) reads ROS bags (drivers/rosbag) only with VSGRASP_WITH_ROSBAG.
 vsgrasp_reads_bags(vsgrasp)
 
 # `vsgrasp ros` (the task as a ROS 1 node) and `ros-sim` (the simulated robot as one)
 # only with VSGRASP_WITH_ROS (drivers/ros).
 if(VSGRASP_WITH_ROS)
-  target_sources(vsgrasp PRIVATE cli/cmd_ros.cpp)
+  target_sources(vsgrasp PRIVATE ${cli_ros_commands})
   if(VSGRASP_WITH_SIM)
-    target_sources(vsgrasp PRIVATE cli/cmd_ros_sim.cpp)
+    target_sources(vsgrasp PRIVATE ${cli_ros_sim_commands})
   endif()
   target_link_libraries(vsgrasp PRIVATE vsgrasp_ros)
   target_compile_definitions(vsgrasp PRIVATE VSGRASP_WITH_ROS=1)

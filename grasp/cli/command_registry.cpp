@@ -117,6 +117,24 @@ void printResult(const CommonOptions& o, const nlohmann::json& j, const std::fun
     text();
 }
 
+CLI::Option* addMethodOption(CLI::App& cmd, std::string& method, bool allow_both) {
+  if (allow_both)
+    return cmd.add_option("--method", method, "nvgg, vgg or both")
+        ->check(CLI::IsMember({"nvgg", "vgg", "both"}))
+        ->capture_default_str();
+  return cmd.add_option("--method", method, "vgg (visually guided) or nvgg (arm controller only)")
+      ->check(CLI::IsMember({"vgg", "nvgg"}))
+      ->capture_default_str();
+}
+
+CLI::Option* addModelErrorOption(CLI::App& cmd, double& model_error_mm, const std::string& help) {
+  return cmd
+      .add_option("--model-error", model_error_mm,
+                  help.empty() ? "mm, random vector added to the camera-arm transform of the model" : help)
+      ->check(CLI::Range(0.0, 500.0))
+      ->capture_default_str();
+}
+
 std::string selfExecutable() {
   std::error_code ec;
   const std::filesystem::path p = std::filesystem::read_symlink("/proc/self/exe", ec);

@@ -72,6 +72,12 @@ void printResult(const CommonOptions& o, const nlohmann::json& j, const std::fun
 // JSON on stdout, the one way vsgrasp prints it: indented by 2, one newline after.
 void printJson(const nlohmann::json& j);
 
+// --method: vgg (visually guided) | nvgg (the arm controller only), and `both` for campaigns.
+CLI::Option* addMethodOption(CLI::App& cmd, std::string& method, bool allow_both = false);
+// --model-error MM, [0, 500]: the length of the random vector added to the camera-arm
+// transform of the model (paper section VII); `help` says where it goes when not the default.
+CLI::Option* addModelErrorOption(CLI::App& cmd, double& model_error_mm, const std::string& help = "");
+
 // This program's path (/proc/self/exe), for commands that run it as child
 // processes (trials). Throws vsgrasp::Error when it cannot be read.
 std::string selfExecutable();

@@ -365,13 +365,8 @@ const CommandRegistration kTrialsCommand{
      kSummaryJsonHelp},
     [](CLI::App& cmd) -> CommonOptions* {
       auto o = std::make_shared<TrialsOptions>();
-      cmd.add_option("--method", o->method, "nvgg, vgg or both")
-          ->check(CLI::IsMember({"nvgg", "vgg", "both"}))
-          ->capture_default_str();
-      cmd.add_option("--model-error", o->model_error_mm,
-                     "mm, random vector added to the camera-arm transform of the model")
-          ->check(CLI::Range(0.0, 500.0))
-          ->capture_default_str();
+      addMethodOption(cmd, o->method, true);
+      addModelErrorOption(cmd, o->model_error_mm);
       cmd.add_option("--trials", o->trials, "trials per method")
           ->check(CLI::Range(1, kMaxTrialsPerMethod))
           ->capture_default_str();

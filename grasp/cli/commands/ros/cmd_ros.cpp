@@ -294,9 +294,7 @@ const CommandRegistration kRosCommand{
       auto o = std::make_shared<RosOptions>();
       cmd->add_option("--ros-config", o->ros_config,
                       "the bridge's topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
-      cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
-          ->check(CLI::IsMember({"vgg", "nvgg"}))
-          ->capture_default_str();
+      addMethodOption(*cmd, o->method);
       cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
       cmd->add_option("--database", o->database, "reference database file (vsgrasp db build)");
       cmd->add_flag("--sim-database", o->sim_database, "the simulated trials' database (for `vsgrasp ros-sim`)");
@@ -305,12 +303,9 @@ const CommandRegistration kRosCommand{
           ->capture_default_str();
 #endif
       cmd->add_option("--seed", o->seed, "the task's seed (perception's random draws)")->capture_default_str();
-      cmd->add_option(
-             "--model-error", o->model_error_mm,
-             "mm: the mount model's error of simulated trial --seed (what `ros-sim --model-error` puts into tf, "
-             "so the pan-tilt is pointed with the same wrong model); 0 on a real robot")
-          ->check(CLI::Range(0.0, 500.0))
-          ->capture_default_str();
+      addModelErrorOption(*cmd, o->model_error_mm,
+                          "mm: the mount model's error of simulated trial --seed (what `ros-sim --model-error` puts "
+                          "into tf, so the pan-tilt is pointed with the same wrong model); 0 on a real robot");
       cmd->add_option("--master-timeout", o->master_timeout_s, "s, wait for the ROS master")
           ->check(CLI::Range(0.0, 60.0))
           ->capture_default_str();

@@ -204,13 +204,8 @@ const CommandRegistration kGraspCommand{
       cmd->add_option("--distractors", o->distractors,
                       "other objects of the set on the table (beyond the paper; sim.yaml distractors)")
           ->capture_default_str();
-      cmd->add_option("--method", o->method, "vgg (visually guided) or nvgg (arm controller only)")
-          ->check(CLI::IsMember({"vgg", "nvgg"}))
-          ->capture_default_str();
-      cmd->add_option("--model-error", o->model_error_mm,
-                      "mm, random vector added to the camera-arm transform of the model")
-          ->check(CLI::Range(0.0, 500.0))
-          ->capture_default_str();
+      addMethodOption(*cmd, o->method);
+      addModelErrorOption(*cmd, o->model_error_mm);
       cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
       cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
       cmd->add_option("--faults", o->faults, kFaultsHelp);

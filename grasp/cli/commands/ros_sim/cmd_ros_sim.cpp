@@ -229,10 +229,7 @@ const CommandRegistration kRosSimCommand{
       cmd->add_option("--ros-config", o->ros_config, "topics, frames and timeouts (default CONFIG_DIR/ros.yaml)");
       cmd->add_option("--world", o->world, kWorldHelp)->capture_default_str();
       cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
-      cmd->add_option("--model-error", o->model_error_mm,
-                      "mm, random vector added to the camera-arm transform (into tf)")
-          ->check(CLI::Range(0.0, 500.0))
-          ->capture_default_str();
+      addModelErrorOption(*cmd, o->model_error_mm, "mm, random vector added to the camera-arm transform (into tf)");
       cmd->add_option("--seed", o->seed, "trial seed: placement, arm error, model error")->capture_default_str();
       cmd->add_option("--distractors", o->distractors, "other objects of the set on the table")->capture_default_str();
       cmd->add_flag("--free-running", o->free_running, "no lockstep: the simulation runs in real time");

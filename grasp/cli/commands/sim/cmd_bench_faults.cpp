@@ -245,13 +245,8 @@ const CommandRegistration kBenchFaultsCommand{
           ->capture_default_str();
       cmd->add_option("--faults", o->faults,
                       "a fault SPEC to run instead of the default set (repeatable; fault_injection.h syntax)");
-      cmd->add_option("--method", o->method, "vgg or nvgg")
-          ->check(CLI::IsMember({"vgg", "nvgg"}))
-          ->capture_default_str();
-      cmd->add_option("--model-error", o->model_error_mm,
-                      "mm, random vector added to the camera-arm transform of the model")
-          ->check(CLI::Range(0.0, 500.0))
-          ->capture_default_str();
+      addMethodOption(*cmd, o->method);
+      addModelErrorOption(*cmd, o->model_error_mm);
       cmd->add_option("--world", o->world, "simulated conditions (configs/worlds/NAME.yaml)")->capture_default_str();
       cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
       cmd->add_option("--out", o->out, "output folder: a campaign folder per fault, bench_faults.{md,json}")
