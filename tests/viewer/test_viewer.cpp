@@ -28,7 +28,7 @@ struct CommandResult {
   std::string output;
 };
 
-CommandResult run(const std::string& cmd) {
+CommandResult runOnce(const std::string& cmd) {
   CommandResult r{-1, ""};
   FILE* p = popen((cmd + " 2>&1").c_str(), "r");
   if (!p) return r;
@@ -36,6 +36,20 @@ CommandResult run(const std::string& cmd) {
   while (fgets(buf, sizeof buf, p)) r.output += buf;
   const int st = pclose(p);
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+// As tests/grasp/cli/check.sh: when LeakSanitizer's own tracer crashed at the
+// process's exit (a fault of the sanitizer runtime, not a leak report), the command
+// runs again without the leak check, and says so; any other failure stands.
+CommandResult run(const std::string& cmd) {
+  CommandResult r = runOnce(cmd);
+  if (r.code != 0 && r.output.find("Tracer caught signal") != std::string::npos &&
+      r.output.find("LeakSanitizer has encountered a fatal error") != std::string::npos) {
+    std::fprintf(stderr,
+                 "LeakSanitizer's tracer crashed at exit (not a leak report); run again without the leak check\n");
+    r = runOnce("ASAN_OPTIONS=\"${ASAN_OPTIONS:-}:detect_leaks=0\" " + cmd);
+  }
   return r;
 }
 

@@ -6,12 +6,13 @@ check() {  # check NAME EXPECTED_EXIT PATTERN -- command...
   local name="$1" want="$2" pattern="$3"; shift 4
   local out; out="$("$@" 2>&1)"; local rc=$?
   # LeakSanitizer's own stop-the-world tracer can crash at a process's exit (a fault
-  # of the sanitizer runtime, not a leak report: google/sanitizers#1353). Once, and
-  # said: the command runs again; a second crash, or any leak report, fails.
+  # of the sanitizer runtime, not a leak report: google/sanitizers#1353; here the D4xx
+  # `sim snapshot`, see docs/testing.md). Then, and said: the command runs again with
+  # ASan and UBSan as before but without the leak check; any other failure stands.
   if [ "$rc" -ne "$want" ] && grep -q "Tracer caught signal" <<<"$out" &&
      grep -q "LeakSanitizer has encountered a fatal error" <<<"$out"; then
-    echo "check $name: LeakSanitizer's tracer crashed at exit (not a leak report); running it once more"
-    out="$("$@" 2>&1)"; rc=$?
+    echo "check $name: LeakSanitizer's tracer crashed at exit (not a leak report); run again without the leak check"
+    out="$(ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0" "$@" 2>&1)"; rc=$?
   fi
   if [ "$rc" -eq "$want" ] && grep -qE -- "$pattern" <<<"$out"; then
     pass=$((pass + 1))
