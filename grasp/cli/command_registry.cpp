@@ -65,13 +65,6 @@ CommandRegistration::CommandRegistration(CommandInfo info, CommandSetup setup) {
   registry().push_back({std::move(info), std::move(setup)});
 }
 
-std::vector<std::string> registeredCommandPaths() {
-  std::vector<std::string> paths;
-  for (const Registered& r : registry()) paths.push_back(r.info.path);
-  std::sort(paths.begin(), paths.end());
-  return paths;
-}
-
 void addRegisteredCommands(CLI::App& app) {
   std::vector<const Registered*> order;
   for (const Registered& r : registry()) order.push_back(&r);

@@ -64,9 +64,6 @@ struct CommandRegistration {
 // vsgrasp::Error for a command under an unregistered group or registered twice.
 void addRegisteredCommands(CLI::App& app);
 
-// The registered paths, sorted (tests: every command has a --help).
-std::vector<std::string> registeredCommandPaths();
-
 // A command's result on stdout: `j` as indented JSON when o.json, else `text()`.
 void printResult(const CommonOptions& o, const nlohmann::json& j, const std::function<void()>& text);
 // JSON on stdout, the one way vsgrasp prints it: indented by 2, one newline after.

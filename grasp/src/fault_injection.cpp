@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/fnv1a.h"
 #include "vsgrasp/grasp/grasp_task.h"
 
 namespace vsgrasp {
@@ -22,12 +23,6 @@ std::uint64_t splitmix64(std::uint64_t x) {
   x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
   return x ^ (x >> 31);
-}
-
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
-  return h;
 }
 
 std::string trimmed(const std::string& s) {

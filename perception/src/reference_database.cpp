@@ -10,6 +10,7 @@
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/fnv1a.h"
 
 namespace fs = std::filesystem;
 
@@ -25,12 +26,6 @@ namespace vsgrasp {
 namespace {
 
 constexpr char kMagic[8] = {'V', 'S', 'G', 'R', 'D', 'B', '\0', '\1'};
-
-std::uint64_t fnv1a(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
 
 class Writer {
  public:

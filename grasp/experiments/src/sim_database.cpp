@@ -8,6 +8,7 @@
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/fnv1a.h"
 #include "vsgrasp/experiments/sim_trial.h"
 #include "vsgrasp/sim/sim_cell.h"
 
@@ -30,12 +31,6 @@ std::string slurp(const fs::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-// FNV-1a: stable across runs and machines (std::hash is not guaranteed to be).
-std::uint64_t fnv1a(const std::string& s, std::uint64_t h = 1469598103934665603ull) {
-  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
-  return h;
 }
 
 }  // namespace
