@@ -39,6 +39,18 @@ roi:                                  # regions of interest from depth edges (pa
     min_distance_m: 0.008             # m, range [0, 1], and at least this
     min_inlier_fraction: 0.5          # range [0.01, 1], fraction of the superpixel's points within that distance for it to be a plane
     ransac_iterations: 100            # range [1, 100000], plane hypotheses tried
+  junction_split:                     # keep apart objects standing on or leaning against objects (not in the paper): local convexity
+                                      #   (Stein et al. CVPR 2014) on a grid of surface patches inside each candidate superpixel; concave
+                                      #   connections beyond the tolerance form a junction band that splits it (perception/junction_split.h)
+    enabled: true                     # bool, false = paper behaviour
+    patch_size_m: 0.02                # m, range [0.002, 0.2], patch width at the candidates' median depth z (square cells of this x f / z px)
+    min_concave_angle_deg: 10         # deg, range [0, 89], concave connections whose normals differ by less are noise (LCCP's concavity tolerance)
+    normal_noise_multiple: 2.0        # range [0, 100], and by more than this x the angle noise of two patches, 2 sqrt(12) sigma_z(z) / (s sqrt(N))
+    min_concave_fraction: 0.5         # range [0.01, 1], two parts stay apart when at least this fraction of their common boundary is concave
+    max_band_fraction: 0.35           # range [0, 1], a superpixel with more of its patches on concave connections is a concave surface
+                                      #   (a bowl's inside) and is not split
+    max_internal_concave_fraction: 0.2 # range [0, 1], and at most this fraction of the connections between its own patches concave (more: a
+                                      #   concave surface such as a bowl's inside, which stays whole)
   part_merge:                         # join the parts of one object split by creases (not in the paper)
     enabled: true                     # bool, false = paper behaviour (every superpixel is a candidate alone)
     min_contact_px: 8                 # px, range [1, 100000], contact pixel pairs needed between two parts

@@ -8,6 +8,7 @@ add_library(vsgrasp_perception
   src/roi_shape.cpp
   src/roi_extractor.cpp
   src/part_merge.cpp
+  src/junction_split.cpp
   src/segmentation_debug.cpp
   src/surf.cpp
   src/features.cpp

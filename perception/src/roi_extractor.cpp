@@ -106,6 +106,18 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
   p.support.iterations = sp.integer("ransac_iterations", SupportPlaneParams::kIterations);
   sp.rejectUnknownKeys();
 
+  const ConfigNode j = roi.child("junction_split");
+  p.junction.enabled = j.flag("enabled");
+  using Junction = JunctionSplitParams;
+  p.junction.patch_size_m = j.number("patch_size_m", Junction::kPatchSizeM);
+  p.junction.min_concave_angle_rad = j.number("min_concave_angle_deg", Junction::kMinConcaveAngleDeg) * M_PI / 180.0;
+  p.junction.normal_noise_multiple = j.number("normal_noise_multiple", Junction::kNormalNoiseMultiple);
+  p.junction.min_concave_fraction = j.number("min_concave_fraction", Junction::kMinConcaveFraction);
+  p.junction.max_band_fraction = j.number("max_band_fraction", Junction::kMaxBandFraction);
+  p.junction.max_internal_concave_fraction =
+      j.number("max_internal_concave_fraction", Junction::kMaxInternalConcaveFraction);
+  j.rejectUnknownKeys();
+
   const ConfigNode m = roi.child("part_merge");
   p.merge.enabled = m.flag("enabled");
   using Merge = PartMergeParams;
@@ -133,7 +145,7 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
   p.filter.min_height_m = f.number("min_height_m", RoiFilterParams::kSizeM);
   p.filter.max_height_m = f.number("max_height_m", RoiFilterParams::kSizeM);
   if (p.filter.max_height_m < p.filter.min_height_m) f.fail("max_height_m", "must be >= min_height_m");
-  p.support.min_pixels = p.filter.min_pixels;
+  p.support.min_pixels = p.junction.min_pixels = p.filter.min_pixels;
   p.filter.width_tolerance = f.number("width_tolerance", RoiFilterParams::kWidthTolerance);
   p.filter.min_visible_height = f.number("min_visible_height", RoiFilterParams::kMinVisibleHeight);
   p.filter.height_tolerance = f.number("height_tolerance", RoiFilterParams::kHeightTolerance);
@@ -178,6 +190,7 @@ RoiExtractor::RoiExtractor(const RoiParams& params) : params_(params), ws_(std::
   params_.edges.validate();
   params_.superpixels.validate();
   params_.support.validate();
+  params_.junction.validate();
   params_.merge.validate();
   params_.filter.validate();
 }
@@ -228,8 +241,14 @@ RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optiona
                                 : params_.edges.noise.profile_sigma_z_mm;
   r.support =
       splitSupportPlanes(*cloud, r.depth_m, size_bounds.max_pixels, sigma_z_mm, ep, params_.support, ws_->superpixels);
-  r.superpixels = ws_->superpixels;
   r.times.support_ms = msSince(t1s);
+  const auto t1j = std::chrono::steady_clock::now();
+  const double f_px = r.thresholds.focal_px > 0 ? r.thresholds.focal_px
+                      : focal_px > 0            ? focal_px
+                                                : DepthEdgeFilter<PointT>::estimateFocalLength(*cloud);
+  r.junctions = splitJunctions(*cloud, f_px, size_bounds.max_pixels, sigma_z_mm, params_.junction, ws_->superpixels);
+  r.superpixels = ws_->superpixels;
+  r.times.junction_ms = msSince(t1j);
 
   std::optional<Eigen::Vector3f> up;
   if (params_.filter.axis != RoiFilterParams::Axis::Pca) up = up_in;

@@ -248,6 +248,8 @@ TEST(Roi, ConfigErrorsNameFileAndField) {
                         "roi.support_plane.noise_multiple");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("chord_noise_multiple: 3.0", "chord_noise_multiple: 0")),
                         "roi.part_merge.chord_noise_multiple");
+  EXPECT_ERROR_MENTIONS(loadRoiParams(write("min_concave_angle_deg: 10 ", "min_concave_angle_deg: 95 ")),
+                        "roi.junction_split.min_concave_angle_deg");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("camera_profile: kinect_v1", "camera_profile: kinect_v9")), "kinect_v9",
                         "known camera profiles");
 }

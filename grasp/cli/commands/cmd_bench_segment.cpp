@@ -300,7 +300,7 @@ struct Variant {
   std::string name;
   RoiParams params;
   RoiExtractor extractor;
-  std::vector<double> edges, superpixels, support, merge, filter;
+  std::vector<double> edges, superpixels, support, junction, merge, filter;
   Tallies t;
 };
 
@@ -390,6 +390,7 @@ void timeVariants(const BenchSegmentOptions& o, const std::string& file, std::si
       var.edges.push_back(r.times.edges_ms);
       var.superpixels.push_back(r.times.superpixels_ms);
       var.support.push_back(r.times.support_ms);
+      var.junction.push_back(r.times.junction_ms);
       var.merge.push_back(r.times.merge_ms);
       var.filter.push_back(r.times.filter_ms);
     }
@@ -456,6 +457,7 @@ nlohmann::json summaryJson(const BenchSegmentOptions& o, const Bench& b) {
   for (auto [name, v] : {std::pair{"edges", &main.edges},
                          {"superpixels", &main.superpixels},
                          {"support_plane", &main.support},
+                         {"junction_split", &main.junction},
                          {"merge", &main.merge},
                          {"filter", &main.filter}})
     j["stages"][name] = {{"median_ms", percentile(*v, 0.5)}, {"p90_ms", percentile(*v, 0.9)}};
@@ -529,6 +531,7 @@ void printSummary(const BenchSegmentOptions& o, const Bench& b) {
   for (auto [name, v] : {std::pair{"edges", &main.edges},
                          {"superpixels", &main.superpixels},
                          {"support plane", &main.support},
+                         {"junction split", &main.junction},
                          {"part merge", &main.merge},
                          {"size filter", &main.filter},
                          {"total", &main.t.all.ms}})

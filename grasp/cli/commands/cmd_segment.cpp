@@ -60,10 +60,16 @@ void runSegment(const SegmentOptions& o) {
         {"height_m", {b.min_height_m, b.max_height_m}}}},
       {"noise", thresholdReportJson(r.thresholds, params)},
       {"superpixels", r.superpixels.count},
+      {"junction_split",
+       {{"patches", r.junctions.patches},
+        {"concave_links", r.junctions.concave_links},
+        {"split_superpixels", r.junctions.split_superpixels},
+        {"new_superpixels", r.junctions.new_superpixels}}},
       {"times_ms",
        {{"edges", r.times.edges_ms},
         {"superpixels", r.times.superpixels_ms},
         {"support_plane", r.times.support_ms},
+        {"junction_split", r.times.junction_ms},
         {"merge", r.times.merge_ms},
         {"filter", r.times.filter_ms},
         {"total", r.times.total_ms}}},
@@ -85,10 +91,10 @@ void runSegment(const SegmentOptions& o) {
     return;
   }
   std::printf(
-      "%s: %d superpixels, %zu ROIs in %.2f ms (edges %.2f, superpixels %.2f, support plane %.2f, merge %.2f, filter "
-      "%.2f)\n",
+      "%s: %d superpixels, %zu ROIs in %.2f ms (edges %.2f, superpixels %.2f, support plane %.2f, junction split "
+      "%.2f, merge %.2f, filter %.2f)\n",
       o.frame.c_str(), r.superpixels.count, r.rois.size(), r.times.total_ms, r.times.edges_ms, r.times.superpixels_ms,
-      r.times.support_ms, r.times.merge_ms, r.times.filter_ms);
+      r.times.support_ms, r.times.junction_ms, r.times.merge_ms, r.times.filter_ms);
   std::printf("%s\n", describeThresholds(r.thresholds, params).c_str());
   for (std::size_t i = 0; i < r.rois.size(); ++i) {
     const Roi& roi = r.rois[i];

@@ -68,13 +68,15 @@ class DepthEdgeFilter : public pcl::FilterIndices<PointT> {
   const cv::Mat& getDepthImage() const { return depth_; }  // CV_32FC1 m, as filtered
   // The noise estimate and the thresholds of the last cloud.
   const EdgeThresholdReport& getThresholdReport() const { return report_; }
+  // f from an organised cloud's grid (x = (u - cx) z / f); throws vsgrasp::Error
+  // with too few valid points.
+  static double estimateFocalLength(const PointCloud& cloud);
 
  protected:
   void applyFilter(pcl::Indices& indices) override;
 
  private:
   void computeImages();
-  static double estimateFocalLength(const PointCloud& cloud);
   template <typename Fn>
   void update(Fn&& fn) {
     DepthEdgeParams p = params_;

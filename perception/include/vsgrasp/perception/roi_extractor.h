@@ -12,6 +12,7 @@
 #include "vsgrasp/clouds/param_range.h"
 #include "vsgrasp/perception/cylinder_size_filter.h"
 #include "vsgrasp/perception/depth_edges.h"
+#include "vsgrasp/perception/junction_split.h"
 #include "vsgrasp/perception/part_merge.h"
 #include "vsgrasp/perception/superpixels.h"
 #include "vsgrasp/perception/support_plane.h"
@@ -37,7 +38,8 @@ struct RoiFilterParams {
 struct RoiParams {
   DepthEdgeParams edges;
   SuperpixelParams superpixels;
-  SupportPlaneParams support;  // min_pixels is the size filter's
+  SupportPlaneParams support;    // min_pixels is the size filter's
+  JunctionSplitParams junction;  // min_pixels is the size filter's
   PartMergeParams merge;
   RoiFilterParams filter;
   std::string camera_profile;  // name in camera_profiles.yaml
@@ -57,7 +59,7 @@ void applyCameraProfile(RoiParams& params, const std::string& perception_yaml, c
 RoiParams loadRoiParams(const std::string& perception_yaml, const std::string& camera_profile = "");
 
 struct RoiStageTimes {
-  double edges_ms = 0, superpixels_ms = 0, support_ms = 0, merge_ms = 0, filter_ms = 0, total_ms = 0;
+  double edges_ms = 0, superpixels_ms = 0, support_ms = 0, junction_ms = 0, merge_ms = 0, filter_ms = 0, total_ms = 0;
 };
 
 struct RoiResult {
@@ -65,8 +67,9 @@ struct RoiResult {
   cv::Mat depth_m;                 // as filtered
   EdgeThresholdReport thresholds;  // the frame's noise and the thresholds applied
   DepthEdgeImages edges;
-  Superpixels superpixels;  // after the support-plane split
+  Superpixels superpixels;  // after the support-plane and junction splits
   SupportPlaneReport support;
+  JunctionSplitReport junctions;
   std::vector<pcl::PointIndices> clusters;  // superpixels after part merging
   std::vector<std::vector<int>> groups;     // superpixel labels of each cluster
   std::vector<RegionVerdict> verdicts;      // one per cluster
