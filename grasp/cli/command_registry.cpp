@@ -55,6 +55,7 @@ void declareCommonOptions(CLI::App& cmd, const CommandInfo& info, CommonOptions&
     addOrganiseOption(&cmd, o.organise);
     addTopicOption(&cmd, o.topic);
   }
+  if (info.common & kCameraProfile) addCameraProfileOption(&cmd, o.camera_profile);
 }
 
 }  // namespace

@@ -28,11 +28,12 @@ namespace vsgrasp::cli {
 // Options shared by many commands, declared once (command_registry.cpp) on
 // every command that asks for them in its CommandInfo.
 struct CommonOptions {
-  std::string config_dir;  // --config-dir: the YAML configs (default: defaultConfigDir())
-  bool json = false;       // --json: print the result as one JSON object (printResult)
-  std::string organise;    // --organise: unorganised PCD re-projection (frame_options.h)
-  std::string topic;       // --topic: a ROS bag's stream
-  std::string object;      // --object: once parsed, objects.yaml's default_object when not given
+  std::string config_dir;      // --config-dir: the YAML configs (default: defaultConfigDir())
+  bool json = false;           // --json: print the result as one JSON object (printResult)
+  std::string organise;        // --organise: unorganised PCD re-projection (frame_options.h)
+  std::string topic;           // --topic: a ROS bag's stream
+  std::string camera_profile;  // --camera-profile: empty = perception.yaml's roi.camera_profile
+  std::string object;          // --object: once parsed, objects.yaml's default_object when not given
   // The frame-source options of --organise and --topic (throws naming --organise).
   FrameSourceOptions frameSource() const;
 };
@@ -40,8 +41,11 @@ struct CommonOptions {
 enum CommonOption : unsigned {
   kConfigDir = 1u << 0,
   kJson = 1u << 1,
-  kFrameSource = 1u << 2,  // --organise and --topic: every command that reads frames
-  kObject = 1u << 3,       // --object: the one object a simulated command places or grasps
+  kFrameSource = 1u << 2,    // --organise and --topic: every command that reads frames
+  kObject = 1u << 3,         // --object: the one object a simulated command places or grasps
+  kCameraProfile = 1u << 4,  // --camera-profile: the noise model of the ROI stage run on those frames
+  // The frame-source option set of a command that reads frames and runs the ROI stage on them.
+  kRoiFrameSource = kFrameSource | kCameraProfile,
 };
 
 struct CommandInfo {

@@ -1,4 +1,7 @@
 #pragma once
+// The frame-source options (declared once, command_registry.cpp): --organise,
+// --topic, and --camera-profile where the ROI stage runs on the frames.
+//
 // `--organise SPEC` for every command that reads frames: unorganised PCD
 // files (W x 1 lists of a pinhole frame's points) are re-projected onto the
 // pixel grid of SPEC = fx,fy,cx,cy,W,H or `kinect` (clouds/organise.h).
@@ -55,6 +58,14 @@ inline void addTopicOption(CLI::App* cmd, std::string& topic) {
       "ROS bag: an organised PointCloud2 topic (e.g. /camera/depth_registered/points), or COLOR,DEPTH[,INFO] "
       "Image topics (e.g. /camera/color/image_raw,/camera/aligned_depth_to_color/image_raw; CameraInfo "
       "from the depth topic's namespace unless INFO names it); default: the bag's only PointCloud2 topic");
+}
+
+// `--camera-profile` for every command that runs the ROI stage on the frames
+// it reads: the sensor whose noise model the depth-edge thresholds use.
+inline void addCameraProfileOption(CLI::App* cmd, std::string& profile) {
+  cmd->add_option("--camera-profile", profile,
+                  "camera profile in configs/camera_profiles.yaml whose noise model the ROI stage uses (e.g. "
+                  "kinect_v1); default: perception.yaml's roi.camera_profile");
 }
 
 }  // namespace vsgrasp::cli

@@ -4,7 +4,7 @@
 // - organised: integral-image normals, multi-plane segmentation, then
 //   Euclidean clustering of what is not a plane;
 // - LCCP: supervoxels (SupervoxelClustering) merged into locally convex
-//   segments (LCCPSegmentation).
+//   segments (LCCPSegmentation), with the parameters of PCL's LCCP example.
 #include <pcl/PointIndices.h>
 
 #include <vector>
@@ -28,22 +28,37 @@ struct PclPeerParams {
 std::vector<pcl::PointIndices> pclPeerSegment(const Cloud::ConstPtr& cloud, const PclPeerParams& p);
 using PclPeerFn = decltype(&pclPeerSegment);
 
-// Defaults of PCL's examples/segmentation/example_lccp_segmentation.cpp except
-// the camera transform (on: the frames are single Kinect-style views, for which
-// PCL documents it) and the small-segment merge (on: noise fragments).
+// The defaults of PCL's examples/segmentation/example_lccp_segmentation.cpp
+// run without switches, field by field (its -v -s -c -z -n -tvoxel -ct -st
+// -smooth -ec -sc). Where the peer differs from that example: it never reads
+// normals from the input (the example uses a PCD's normal_x.. fields when
+// present; our frames have none, so both let the supervoxels estimate them),
+// it skips the example's optional supervoxel refinement (-refine, off by
+// default), and points of label 0 (voxels no supervoxel owns) form no segment.
+// The example calls setUseSingleCameraTransform(false) unless -tvoxel, which
+// overrides PCL's own default for organised clouds; so does the peer.
 struct LccpPeerParams {
-  float voxel_resolution_m = 0.0075f;
-  float seed_resolution_m = 0.03f;
-  float color_importance = 0.0f;
-  float spatial_importance = 1.0f;
-  float normal_importance = 4.0f;
-  bool use_single_camera_transform = true;
-  float concavity_tolerance_deg = 10.0f;
-  float smoothness_threshold = 0.1f;          // [0, 1], 1 = no smoothness check
-  unsigned min_segment_size_supervoxels = 3;  // smaller segments merge into their largest neighbour
-  unsigned k_factor = 0;                      // 0: plain (not extended) convexity
-  bool sanity_check = false;
+  float voxel_resolution_m = 0.0075f;         // -v
+  float seed_resolution_m = 0.03f;            // -s
+  float color_importance = 0.0f;              // -c
+  float spatial_importance = 1.0f;            // -z
+  float normal_importance = 4.0f;             // -n
+  bool use_single_camera_transform = false;   // -tvoxel
+  float concavity_tolerance_deg = 10.0f;      // -ct
+  float smoothness_threshold = 0.1f;          // -st, [0, 1], 1 = no smoothness check
+  unsigned min_segment_size_supervoxels = 0;  // -smooth: smaller segments merge into their largest neighbour
+  unsigned k_factor = 0;                      // -ec sets 1: extended convexity
+  bool sanity_check = false;                  // -sc
 };
+
+// The example with -ec -sc: extended convexity (k_factor 1) and the sanity
+// criterion, LCCP's two checks against noisy normals (Stein et al. 2014).
+inline LccpPeerParams lccpExtendedParams() {
+  LccpPeerParams p;
+  p.k_factor = 1;
+  p.sanity_check = true;
+  return p;
+}
 
 // LCCP segments (organised point indices), the table included: each finite
 // input point takes the segment of the supervoxel that owns its voxel

@@ -1,9 +1,13 @@
 // `vsgrasp bench segment PATH... [--json]`: ROI pipeline speed (PCD files or
 // folders, ROS bags) and, on frames with a `label` field (mOSD), object
-// recall and precision, side by side with
-// PCL's organised segmentation and PCL's supervoxels + LCCP on the same frames,
-// all scored the same way, per set of frames (each PATH, or --sets, or the
-// mOSD categories) and overall. One thread.
+// recall and precision, side by side with PCL's peers on the same frames:
+// the organised segmentation, and supervoxels + LCCP as PCL's example runs it
+// and with extended convexity + sanity criterion (pcl_peer.h). Every method is
+// scored the same way: objects in the size range count, a hit is IoU >= 0.5.
+// A peer's segments go through our size filter, like our regions, for the
+// headline figure; its "segments" figures score every segment before that
+// filter, the most the PCL classes can do. Per set of frames (each PATH, or
+// --sets, or the mOSD categories) and overall. One thread.
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
@@ -41,7 +45,7 @@ struct BenchSegmentOptions : CommonOptions {
   std::vector<std::string> paths;
   int repeats = 3;
   bool no_peer = false, verbose = false;
-  std::vector<std::string> sets, peers{"organised", "lccp"};
+  std::vector<std::string> sets, peers{"organised", "lccp", "lccp_ec_sc"};
   bool split_mosd = false;
 };
 
@@ -304,11 +308,13 @@ struct Variant {
   Tallies t;
 };
 
-// A PCL peer: its clusters go through our size filter, like our regions.
+// A PCL peer: its clusters go through our size filter, like our regions (t);
+// `segments` scores all its clusters before that filter.
 struct Peer {
   std::string id, name, label;
   std::function<std::vector<pcl::PointIndices>(const Cloud::ConstPtr&)> segment;
   Tallies t;
+  Tallies segments;  // scores only: the clusters are timed in t
 };
 
 std::vector<Peer> choosePeers(const BenchSegmentOptions& o) {
@@ -327,23 +333,21 @@ std::vector<Peer> choosePeers(const BenchSegmentOptions& o) {
            "PCL IntegralImageNormalEstimation + OrganizedMultiPlaneSegmentation + EuclideanClusterComparator",
            "PCL organised peer",
            [f = pclPeers().organised](const Cloud::ConstPtr& c) { return f(c, PclPeerParams{}); },
+           {},
            {}});
-    else if (id == "lccp")
+    else if (id == "lccp")  // example_lccp_segmentation's defaults
       peers.push_back({id,
-                       "PCL SupervoxelClustering + LCCPSegmentation",
+                       "PCL SupervoxelClustering + LCCPSegmentation (PCL example's defaults)",
                        "PCL LCCP peer",
                        [f = pclPeers().lccp](const Cloud::ConstPtr& c) { return f(c, LccpPeerParams{}); },
+                       {},
                        {}});
-    else if (id == "lccp_ec_sc")  // LCCP's optional criteria against noisy normals, off in PCL's example
+    else if (id == "lccp_ec_sc")  // the example with -ec -sc: LCCP's criteria against noisy normals
       peers.push_back({id,
                        "PCL SupervoxelClustering + LCCPSegmentation (extended convexity, sanity criterion)",
                        "PCL LCCP ec+sc peer",
-                       [f = pclPeers().lccp](const Cloud::ConstPtr& c) {
-                         LccpPeerParams p;
-                         p.k_factor = 1;
-                         p.sanity_check = true;
-                         return f(c, p);
-                       },
+                       [f = pclPeers().lccp](const Cloud::ConstPtr& c) { return f(c, lccpExtendedParams()); },
+                       {},
                        {}});
     else
       throw Error("--peers: unknown peer '" + id + "' (known: organised, lccp, lccp_ec_sc, none)");
@@ -362,6 +366,45 @@ nlohmann::json metrics(const Tally& t) {
           {"objects", t.score.objects},
           {"rois", t.score.rois},
           {"correct", t.score.correct}};
+}
+
+// A peer's scores before the size filter: every segment it returns.
+nlohmann::json segmentsMetrics(const Score& s) {
+  return {{"recall", num(s.recall())}, {"precision", num(s.precision())},
+          {"found", s.found},          {"objects", s.objects},
+          {"segments", s.rois},        {"correct", s.correct}};
+}
+
+// A peer's figures on some frames: after our size filter, and "segments" before it.
+nlohmann::json peerMetrics(const Tally& t, const Tally& segments) {
+  nlohmann::json j = metrics(t);
+  j["segments"] = segmentsMetrics(segments.score);
+  return j;
+}
+
+// A method's tally on one set, or on all frames (nullopt).
+using SetIndex = std::optional<std::size_t>;
+const Tally& tallyOn(const Tallies& t, SetIndex set) { return set ? t.sets[*set] : t.all; }
+
+// The strongest peer on some frames: the highest recall after the size filter
+// (the headline figure), ties to the higher precision; nullptr without scores.
+const Peer* strongestPeer(const std::vector<Peer>& peers, SetIndex set) {
+  const Peer* best = nullptr;
+  for (const Peer& p : peers) {
+    const Score& s = tallyOn(p.t, set).score;
+    if (!std::isfinite(s.recall())) continue;
+    const Score* b = best ? &tallyOn(best->t, set).score : nullptr;
+    if (!b || s.recall() > b->recall() || (s.recall() == b->recall() && s.precision() > b->precision())) best = &p;
+  }
+  return best;
+}
+
+// {id, recall, ours_minus_peer_recall} of the strongest peer, or null.
+nlohmann::json strongestJson(const std::vector<Peer>& peers, const Tallies& ours, SetIndex set) {
+  const Peer* best = strongestPeer(peers, set);
+  if (!best) return nullptr;
+  const double r = tallyOn(best->t, set).score.recall();
+  return {{"id", best->id}, {"recall", num(r)}, {"ours_minus_peer_recall", num(tallyOn(ours, set).score.recall() - r)}};
 }
 
 // Frames, and the methods timed and scored on them.
@@ -420,9 +463,11 @@ void timePeers(const BenchSegmentOptions& o, const std::string& file, std::size_
         std::fprintf(stderr, "%s %s %.1f ms\n", peer.id.c_str(), file.c_str(), peer.t.all.ms.back());
     }
     if (!pcd.labels.empty()) {
-      std::vector<const pcl::Indices*> rois;
+      std::vector<const pcl::Indices*> rois, segments;
       for (const Roi& roi : peer_rois) rois.push_back(&roi.indices);
+      for (const pcl::PointIndices& c : peer_result.clusters) segments.push_back(&c.indices);
       peer.t.score(set, *gt, rois);
+      peer.segments.score(set, *gt, segments);
       if (o.verbose) {
         peer_result.verdicts = size.getVerdicts();
         peer_result.shapes = size.getShapes();
@@ -475,26 +520,55 @@ nlohmann::json summaryJson(const BenchSegmentOptions& o, const Bench& b) {
                  {"p90_ms", percentile(organised->t.all.ms, 0.9)},
                  {"recall", num(organised->t.all.score.recall())},
                  {"precision", num(organised->t.all.score.precision())}};
-  // per_set.NAME = {frames, ours, fixed_thresholds, <peer id>...}, each method
-  // {median_ms, p90_ms, recall, precision, found, objects, rois, correct}.
+  // per_set.NAME = {frames, ours, fixed_thresholds, <peer id>..., strongest_peer},
+  // each method {median_ms, p90_ms, recall, precision, found, objects, rois,
+  // correct}, a peer's also segments {recall, precision, found, objects,
+  // segments, correct} over all its segments before the size filter.
   j["per_set"] = nlohmann::json::object();
   for (std::size_t k = 0; k < sets.size(); ++k) {
     nlohmann::json& s = j["per_set"][sets[k].name];
     s["frames"] = sets[k].files.size();
     s["ours"] = metrics(main.t.sets[k]);
     s["fixed_thresholds"] = metrics(f.t.sets[k]);
-    for (const Peer& p : peers) s[p.id] = metrics(p.t.sets[k]);
+    for (const Peer& p : peers) s[p.id] = peerMetrics(p.t.sets[k], p.segments.sets[k]);
+    s["strongest_peer"] = strongestJson(peers, main.t, k);
   }
+  j["strongest_peer"] = strongestJson(peers, main.t, std::nullopt);
   j["peers"] = nlohmann::json::object();
   for (const Peer& p : peers) {
     nlohmann::json& pj = j["peers"][p.id];
-    pj = metrics(p.t.all);
+    pj = peerMetrics(p.t.all, p.segments.all);
     pj["name"] = p.name;
     pj["speedup"] = num(percentile(p.t.all.ms, 0.5) / main_median);
     pj["per_set"] = nlohmann::json::object();
-    for (std::size_t k = 0; k < sets.size(); ++k) pj["per_set"][sets[k].name] = metrics(p.t.sets[k]);
+    for (std::size_t k = 0; k < sets.size(); ++k)
+      pj["per_set"][sets[k].name] = peerMetrics(p.t.sets[k], p.segments.sets[k]);
   }
   return j;
+}
+
+// "method  median  p90  recall  precision (found/objects, correct/ROIs)".
+void printMethodLine(const std::string& name, const Tally& t) {
+  const Score& s = t.score;
+  std::printf("%-22s %10.2f %10.2f   recall %5.1f %%  precision %5.1f %%  (%d/%d objects, %d/%d ROIs)\n", name.c_str(),
+              percentile(t.ms, 0.5), percentile(t.ms, 0.9), 100 * s.recall(), 100 * s.precision(), s.found, s.objects,
+              s.correct, s.rois);
+}
+
+// Each peer's line, then on labelled frames the same scores over all its
+// segments before the size filter, and the strongest peer with ours minus its recall.
+void printPeerLines(const std::vector<Peer>& peers, const Tallies& ours, bool labelled, SetIndex set) {
+  for (const Peer& p : peers) {
+    printMethodLine(p.label, tallyOn(p.t, set));
+    if (!labelled) continue;
+    const Score& s = tallyOn(p.segments, set).score;
+    std::printf("%-44s   recall %5.1f %%  precision %5.1f %%  (%d/%d objects, %d/%d segments)\n",
+                "  all segments, before the size filter", 100 * s.recall(), 100 * s.precision(), s.found, s.objects,
+                s.correct, s.rois);
+  }
+  if (const Peer* best = labelled ? strongestPeer(peers, set) : nullptr)
+    std::printf("strongest peer (recall after the size filter): %s; ours minus it: %+.1f points of recall\n",
+                best->label.c_str(), 100 * (tallyOn(ours, set).score.recall() - tallyOn(best->t, set).score.recall()));
 }
 
 void printSummary(const BenchSegmentOptions& o, const Bench& b) {
@@ -507,20 +581,14 @@ void printSummary(const BenchSegmentOptions& o, const Bench& b) {
   const double speedup = organised ? percentile(organised->t.all.ms, 0.5) / main_median : NAN;
   const std::size_t frames = b.files.size();
   const bool labelled = b.labelled;
-  auto line = [&](const std::string& name, const Tally& t) {
-    const Score& s = t.score;
-    std::printf("%-22s %10.2f %10.2f   recall %5.1f %%  precision %5.1f %%  (%d/%d objects, %d/%d ROIs)\n",
-                name.c_str(), percentile(t.ms, 0.5), percentile(t.ms, 0.9), 100 * s.recall(), 100 * s.precision(),
-                s.found, s.objects, s.correct, s.rois);
-  };
   const std::string ours = "ours " + std::string(toString(main.params.edges.mode));
   if (sets.size() > 1)
     for (std::size_t k = 0; k < sets.size(); ++k) {
       std::printf("set %s: %zu frames x %d repeats\n", sets[k].name.c_str(), sets[k].files.size(), o.repeats);
       std::printf("%-22s %10s %10s\n", "method", "median ms", "p90 ms");
-      line(ours, main.t.sets[k]);
-      line("ours fixed (paper)", f.t.sets[k]);
-      for (const Peer& p : peers) line(p.label, p.t.sets[k]);
+      printMethodLine(ours, main.t.sets[k]);
+      printMethodLine("ours fixed (paper)", f.t.sets[k]);
+      printPeerLines(peers, main.t, labelled, k);
       std::printf("\n");
     }
   std::printf("ROI pipeline on %zu frames x %d repeats, one thread%s\n", frames, o.repeats,
@@ -534,9 +602,9 @@ void printSummary(const BenchSegmentOptions& o, const Bench& b) {
                          {"total", &main.t.all.ms}})
     std::printf("%-22s %10.2f %10.2f\n", name, percentile(*v, 0.5), percentile(*v, 0.9));
   std::printf("\n%-22s %10s %10s\n", "method", "median ms", "p90 ms");
-  line(ours, main.t.all);
-  line("ours fixed (paper)", f.t.all);
-  for (const Peer& p : peers) line(p.label, p.t.all);
+  printMethodLine(ours, main.t.all);
+  printMethodLine("ours fixed (paper)", f.t.all);
+  printPeerLines(peers, main.t, labelled, std::nullopt);
   if (organised) std::printf("speed-up vs peer: %.1fx (median)\n", speedup);
   for (const Peer& p : peers)
     if (&p != organised)
@@ -560,13 +628,13 @@ void runBenchSegment(const BenchSegmentOptions& o) {
   b.sets = frameSets(o);
   for (std::size_t k = 0; k < b.sets.size(); ++k)
     for (const std::string& f : b.sets[k].files) b.files.emplace_back(f, k);
-  const RoiParams configured = loadRoiParams(o.config_dir + "/perception.yaml");
+  const RoiParams configured = loadRoiParams(o.config_dir + "/perception.yaml", o.camera_profile);
   b.variants.push_back({"configured", configured, RoiExtractor(configured), {}, {}, {}, {}, {}, {}});
   RoiParams fixed = configured;  // the paper's fixed thresholds, same values at 1 m
   fixed.edges.mode = DepthEdgeParams::Mode::Fixed;
   b.variants.push_back({"fixed_thresholds", fixed, RoiExtractor(fixed), {}, {}, {}, {}, {}, {}});
   for (Variant& v : b.variants) v.t.sets.resize(b.sets.size());
-  for (Peer& p : b.peers) p.t.sets.resize(b.sets.size());
+  for (Peer& p : b.peers) p.t.sets.resize(b.sets.size()), p.segments.sets.resize(b.sets.size());
   FrameLoader loader(o, organise);
   for (const auto& [file, set] : b.files) {
     const PcdContents pcd = loader.load(file);
@@ -591,14 +659,16 @@ void runBenchSegment(const BenchSegmentOptions& o) {
 
 const CommandRegistration kBenchSegmentCommand{
     {"bench segment", "ROI pipeline time per stage; recall/precision on labelled PCD per set; PCL peers",
-     kConfigDir | kFrameSource | kJson, "print one JSON object"},
+     kConfigDir | kRoiFrameSource | kJson, "print one JSON object"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
       auto o = std::make_shared<BenchSegmentOptions>();
       cmd->add_option("PATH", o->paths, "PCD files or folders, or ROS bags (see --topic)")->required();
       cmd->add_option("--repeats", o->repeats, "runs per frame")->check(CLI::Range(1, 100))->capture_default_str();
       auto* no_peer = cmd->add_flag("--no-peer", o->no_peer, "skip PCL's segmentations (= --peers none)");
-      cmd->add_option("--peers", o->peers, "PCL peers to run: organised, lccp, lccp_ec_sc, or none")
+      cmd->add_option("--peers", o->peers,
+                      "PCL peers to run: organised, lccp (PCL example's defaults), lccp_ec_sc (extended convexity + "
+                      "sanity criterion), or none")
           ->delimiter(',')
           ->excludes(no_peer)
           ->capture_default_str();

@@ -36,7 +36,8 @@ struct BuildOptions : CommonOptions {
 
 void runBuild(const BuildOptions& o) {
   const ObjectSpec object = loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);
-  const DetectorParams p = loadDetectorParams(o.config_dir + "/perception.yaml");
+  DetectorParams p = loadDetectorParams(o.config_dir + "/perception.yaml");
+  if (!o.camera_profile.empty()) applyCameraProfile(p.roi, o.config_dir + "/perception.yaml", o.camera_profile);
   RoiExtractor rois(p.roi);
   auto detector = makeFeatureDetector(p.features);
   ReferenceDatabase db;
@@ -138,7 +139,7 @@ struct DbBenchOptions : CommonOptions {
 RgbdFrame benchFrame(const DbBenchOptions& o, std::string& frame_name) {
   frame_name = "generated table scene";
   if (!o.frame.empty()) {
-    auto src = openFrameSource(o.frame);
+    auto src = openFrameSource(o.frame, o.frameSource());
     auto f = src->next();
     if (!f) throw Error(o.frame + ": holds no frames");
     frame_name = o.frame;
@@ -208,6 +209,7 @@ std::string plotMatchingTime(const std::string& out, const fs::path& csv) {
 void runDbBench(const DbBenchOptions& o) {
   cv::setNumThreads(1);
   DetectorParams p = loadDetectorParams(o.config_dir + "/perception.yaml");
+  if (!o.camera_profile.empty()) applyCameraProfile(p.roi, o.config_dir + "/perception.yaml", o.camera_profile);
   std::string frame_name;
   const RgbdFrame frame = benchFrame(o, frame_name);
   RoiExtractor rois(p.roi);
@@ -257,13 +259,13 @@ void runDbBench(const DbBenchOptions& o) {
 const CommandRegistration kDbGroup{{"db", "Reference databases (paper section IV)"}};
 
 const CommandRegistration kDbBuildCommand{
-    {"db build", "Build a database from RGB-D frames of one object", kFrameSource | kConfigDir},
+    {"db build", "Build a database from RGB-D frames of one object", kRoiFrameSource | kConfigDir},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
       auto o = std::make_shared<BuildOptions>();
       cmd->add_option("--object", o->object, "object name (configs/objects.yaml)")->required();
       cmd->add_option("--out", o->out, "database file to write")->required();
-      cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders")->required();
+      cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders, ROS bags")->required();
       cmd->add_option(
              "--label", o->labels,
              "labelled PCD (mOSD): the reference ROI is the points of this label (a multiple of 10: all parts "
@@ -290,12 +292,12 @@ const CommandRegistration kDbInfoCommand{{"db info", "Describe a database file",
                                          }};
 
 const CommandRegistration kBenchDbCommand{
-    {"bench db", "Matching time per frame against database size: all references vs probabilistic", kConfigDir | kJson,
-     "print {\"sizes\", \"all_ms\", \"probabilistic_ms\"}"},
+    {"bench db", "Matching time per frame against database size: all references vs probabilistic",
+     kConfigDir | kJson | kRoiFrameSource, "print {\"sizes\", \"all_ms\", \"probabilistic_ms\"}"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
       auto o = std::make_shared<DbBenchOptions>();
-      cmd->add_option("--frame", o->frame, "query frame (default: a generated table scene)");
+      cmd->add_option("--frame", o->frame, "query frame: its first (default: a generated table scene)");
       cmd->add_option("--frames", o->frames, "frames timed per size")
           ->check(CLI::Range(1, 10000))
           ->capture_default_str();

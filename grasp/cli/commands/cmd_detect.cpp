@@ -219,6 +219,7 @@ void runDetect(const DetectOptions& o) {
     throw Error(o.db + ": the database holds no reference of --object '" + object.name + "' (it holds " + held + ")");
   }
   DetectorParams p = loadDetectorParams(cfg);
+  if (!o.camera_profile.empty()) applyCameraProfile(p.roi, cfg, o.camera_profile);
   if (o.all_references) p.database.mode = DatabaseParams::Mode::All;
   const std::size_t references = db.count(object.name);
   ObjectDetector detector(p, object, std::move(db), o.seed);
@@ -260,11 +261,12 @@ void runDetect(const DetectOptions& o) {
 
 const CommandRegistration kDetectCommand{
     {"detect", "Object detection and the position filter on recorded frames (paper IV-V)",
-     kFrameSource | kConfigDir | kJson, "print detections.json's contents"},
+     kRoiFrameSource | kConfigDir | kJson, "print detections.json's contents"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
       auto o = std::make_shared<DetectOptions>();
-      cmd->add_option("FRAMES", o->frames, "PCD files/folders, TUM or PNG-pair folders: one sequence, in this order")
+      cmd->add_option("FRAMES", o->frames,
+                      "PCD files/folders, TUM or PNG-pair folders, ROS bags: one sequence, in this order")
           ->required();
       cmd->add_option("--db", o->db, "reference database (vsgrasp db build)")->required();
       cmd->add_option("--object", o->object, "object (configs/objects.yaml); default: the database's");

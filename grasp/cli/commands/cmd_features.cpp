@@ -9,9 +9,11 @@
 #include <iostream>
 
 #include "command_registry.h"
+#include "frame_options.h"
 #include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/perception/features.h"
@@ -39,13 +41,26 @@ struct FeaturesDetectOptions : CommonOptions {
   double hessian = -1;
 };
 
+// IMAGE: an image file as it is, or the colour image of the first frame of a
+// frame source (PCD, TUM or PNG-pair folder, ROS bag), read with --topic and --organise.
+cv::Mat featuresInputImage(const FeaturesDetectOptions& o) {
+  std::error_code ec;
+  const std::string ext = fs::path(o.image).extension().string();
+  if (fs::is_regular_file(o.image, ec) && ext != ".pcd" && ext != ".bag") return readImageFile(o.image);
+  auto source = openFrameSource(o.image, o.frameSource());
+  const std::optional<RgbdFrame> frame = source->next();
+  if (!frame) throw Error(o.image + ": holds no frames");
+  if (frame->color.empty()) throw Error(o.image + ": the frame has no colour image");
+  return frame->color;
+}
+
 void runFeaturesDetect(const FeaturesDetectOptions& o) {
   cv::setNumThreads(1);
   FeatureParams p = parseFeatureParams(ConfigNode::loadFile(defaultConfigDir() + "/perception.yaml").child("features"));
   p.detector = o.detector;
   if (o.hessian >= 0) p.hessian_threshold = o.hessian;
   cv::Ptr<cv::Feature2D> det = makeFeatureDetector(p);
-  const cv::Mat img = readImageFile(o.image);
+  const cv::Mat img = featuresInputImage(o);
   if (img.depth() != CV_8U)
     throw Error(o.image + ": image must be 8 bits per channel (got " + std::to_string(img.elemSize1() * 8) + "-bit)");
   cv::Mat mask;
@@ -256,12 +271,14 @@ void runFeaturesBench(const FeaturesBenchOptions& o) {
 const CommandRegistration kFeaturesGroup{{"features", "Local features (SURF by default)"}};
 
 const CommandRegistration kFeaturesDetectCommand{
-    {"features detect", "Detect and describe keypoints, write them with cv::FileStorage", kJson,
+    {"features detect", "Detect and describe keypoints, write them with cv::FileStorage", kJson | kFrameSource,
      "print {\"keypoints\": N, \"ms\": T}"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
       auto o = std::make_shared<FeaturesDetectOptions>();
-      cmd->add_option("IMAGE", o->image, "8-bit image")->required();
+      cmd->add_option("IMAGE", o->image,
+                      "8-bit image, or a frame source (PCD, TUM or PNG-pair folder, ROS bag): its first colour image")
+          ->required();
       cmd->add_option("--detector", o->detector, "surf | sift | orb | akaze")->capture_default_str();
       cmd->add_option("--hessian", o->hessian, "SURF Hessian threshold (default: configs/perception.yaml)");
       cmd->add_option("--mask", o->mask, "8-bit mask image: keypoints only where non-zero");

@@ -1,5 +1,5 @@
-// `vsgrasp info PATH [--organise SPEC] [--topic TOPIC] [--json]`: what a PCD file, TUM folder, PNG pair or
-// ROS bag holds.
+// `vsgrasp info PATH [--organise SPEC] [--topic TOPIC] [--camera-profile NAME] [--json]`: what a PCD file, TUM
+// folder, PNG pair or ROS bag holds, and the depth noise the ROI stage would measure on it.
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -23,6 +23,10 @@ namespace {
 
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+struct InfoOptions : CommonOptions {
+  std::string path;
+};
+
 struct Info {
   std::string source;
   int width = 0, height = 0;
@@ -39,10 +43,11 @@ struct Info {
   RoiParams noise_params;                    // what it was measured with
 };
 
-// The depth noise the ROI stage would measure on this frame, and its thresholds.
-void measureNoise(Info& info, const cv::Mat& depth, double fx) {
+// The depth noise the ROI stage would measure on this frame, and its thresholds
+// (with --camera-profile's noise model, or perception.yaml's).
+void measureNoise(Info& info, const cv::Mat& depth, double fx, const std::string& camera_profile) {
   if (!(fx > 1.0) || depth.empty()) return;
-  info.noise_params = loadRoiParams(defaultConfigDir() + "/perception.yaml");
+  info.noise_params = loadRoiParams(defaultConfigDir() + "/perception.yaml", camera_profile);
   info.noise_params.edges.mode = DepthEdgeParams::Mode::NoiseScaled;
   info.noise = thresholdsForFrame(depth, fx, info.noise_params.edges);
 }
@@ -54,7 +59,8 @@ constexpr const char* kOrganiseHint =
 
 // Unorganised clouds have no image: report z statistics and no intrinsics,
 // unless --organise gives them a pixel grid.
-Info infoOfPcd(const std::string& path, const std::optional<PinholeIntrinsics>& organise) {
+Info infoOfPcd(const std::string& path, const std::optional<PinholeIntrinsics>& organise,
+               const std::string& camera_profile) {
   Info info;
   PcdContents pcd = readPcd(path);
   info.source = "PCD file " + path;
@@ -72,7 +78,7 @@ Info infoOfPcd(const std::string& path, const std::optional<PinholeIntrinsics>& 
     info.intrinsics_origin = "given by --organise";
     const RgbdFrame f = cloudToFrame(*pcd.cloud, *organise, path);
     info.stats = depthStats(f.depth);
-    measureNoise(info, f.depth, organise->fx);
+    measureNoise(info, f.depth, organise->fx, camera_profile);
   } else if (info.organized) {
     const IntrinsicsEstimate e = estimateIntrinsics(*pcd.cloud, path);
     info.k = e.intrinsics;
@@ -80,7 +86,7 @@ Info infoOfPcd(const std::string& path, const std::optional<PinholeIntrinsics>& 
     info.fit_rms_px = std::max(e.rms_u_px, e.rms_v_px);
     const RgbdFrame f = cloudToFrame(*pcd.cloud, e.intrinsics, path);
     info.stats = depthStats(f.depth);
-    measureNoise(info, f.depth, e.intrinsics.fx);
+    measureNoise(info, f.depth, e.intrinsics.fx, camera_profile);
   } else {
     cv::Mat z(1, int(pcd.cloud->size()), CV_32FC1);
     for (std::size_t i = 0; i < pcd.cloud->size(); ++i) z.at<float>(0, int(i)) = (*pcd.cloud)[i].z;
@@ -90,8 +96,9 @@ Info infoOfPcd(const std::string& path, const std::optional<PinholeIntrinsics>& 
   return info;
 }
 
-Info infoOfSource(const std::string& path, const std::string& organise, const std::string& topic) {
-  auto source = openFrameSource(path, frameSourceOptions(organise, topic));
+Info infoOfSource(const InfoOptions& o) {
+  const std::string& path = o.path;
+  auto source = openFrameSource(path, o.frameSource());
   auto frame = source->next();
   if (!frame) throw Error(path + ": holds no frames");
   Info info;
@@ -102,16 +109,19 @@ Info infoOfSource(const std::string& path, const std::string& organise, const st
   info.k = frame->intrinsics;
   info.intrinsics_origin = "from the source";
   info.stats = depthStats(frame->depth);
-  measureNoise(info, frame->depth, frame->intrinsics.fx);
+  measureNoise(info, frame->depth, frame->intrinsics.fx, o.camera_profile);
   return info;
 }
 
-void runInfo(const std::string& path, const std::string& organise, const std::string& topic, bool json) {
-  const std::optional<PinholeIntrinsics> k = organiseIntrinsics(organise);  // bad spec: fail first
+void runFileInfo(const InfoOptions& o) {
+  const std::string& path = o.path;
+  const std::optional<PinholeIntrinsics> k = organiseIntrinsics(o.organise);  // bad spec: fail first
+  // An unknown profile fails even where no noise is measured (unorganised clouds).
+  if (!o.camera_profile.empty()) loadRoiParams(defaultConfigDir() + "/perception.yaml", o.camera_profile);
   std::error_code ec;
   const bool pcd_file = fs::is_regular_file(path, ec) && fs::path(path).extension() == ".pcd";
-  const Info info = pcd_file ? infoOfPcd(path, k) : infoOfSource(path, organise, topic);
-  if (json) {
+  const Info info = pcd_file ? infoOfPcd(path, k, o.camera_profile) : infoOfSource(o);
+  if (o.json) {
     nlohmann::json j;
     j["path"] = path;
     j["width"] = info.width;
@@ -164,16 +174,12 @@ void runInfo(const std::string& path, const std::string& organise, const std::st
   if (info.noise) std::printf("  %s\n", describe(*info.noise, DepthEdgeParams::Mode::NoiseScaled).c_str());
 }
 
-struct InfoOptions : CommonOptions {
-  std::string path;
-};
-
 const CommandRegistration kInfoCommand{
-    {"info", "Describe a PCD file, a PCD or TUM RGB-D folder, a PNG-pair folder or a ROS bag", kJson | kFrameSource},
+    {"info", "Describe a PCD file, a PCD or TUM RGB-D folder, a PNG-pair folder or a ROS bag", kJson | kRoiFrameSource},
     [](CLI::App& cmd) -> CommonOptions* {
       auto o = std::make_shared<InfoOptions>();
       cmd.add_option("PATH", o->path, "file or folder")->required();
-      cmd.callback([o] { runInfo(o->path, o->organise, o->topic, o->json); });
+      cmd.callback([o] { runFileInfo(*o); });
       return o.get();
     }};
 

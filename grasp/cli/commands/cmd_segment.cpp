@@ -23,7 +23,7 @@ namespace vsgrasp::cli {
 namespace {
 
 struct SegmentOptions : CommonOptions {
-  std::string frame, object, out, camera_profile;
+  std::string frame, object, out;
   int column = -1;
 };
 
@@ -104,16 +104,14 @@ void runSegment(const SegmentOptions& o) {
 }  // namespace
 
 const CommandRegistration kSegmentCommand{
-    {"segment", "Regions of interest from depth edges (paper section III)", kFrameSource | kConfigDir | kJson,
+    {"segment", "Regions of interest from depth edges (paper section III)", kRoiFrameSource | kConfigDir | kJson,
      "print the ROIs as JSON"},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
       auto o = std::make_shared<SegmentOptions>();
-      cmd->add_option("FRAME", o->frame, "PCD file, PNG-pair or TUM folder (first frame)")->required();
+      cmd->add_option("FRAME", o->frame, "PCD file, PNG-pair or TUM folder, or ROS bag (first frame)")->required();
       cmd->add_option("--object", o->object, "expected object (configs/objects.yaml); default: any graspable size");
       cmd->add_option("--out", o->out, "write the figure's six images, rois.json, roi_labels.png here");
-      cmd->add_option("--camera-profile", o->camera_profile,
-                      "camera profile in camera_profiles.yaml (default: perception.yaml's roi.camera_profile)");
       cmd->add_option("--column", o->column, "image column for column_derivatives.csv (default: the middle)");
       cmd->callback([o] { runSegment(*o); });
       return o.get();

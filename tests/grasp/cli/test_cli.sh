@@ -41,10 +41,24 @@ check segment-bad-config 1 "roi.depth_edges.k2_px" -- "$bin" segment "$tmp/demo/
 # The nominal kinematics: KDL on the URDF answers as the former MuJoCo path did (IK within 2 mm on every pose).
 # The command registry: every command that reads frames has the same frame-source options,
 # every command with configs the same --config-dir (grasp/cli/command_registry.h).
-for c in info segment detect "db build" record "bench segment" "bench read"; do
+for c in info segment detect "db build" record "bench segment" "bench read" "bench db" "features detect"; do
   check "frame-options-$c" 0 "--organise.*|--topic" -- bash -c "\"$bin\" $c --help | grep -E -- '--organise|--topic' | tr '\n' ' '"
   check "frame-options-both-$c" 0 "^2$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +(--organise|--topic) '"
 done
+# --camera-profile, one declaration: on the commands that run the ROI stage on the frames they read, and no other.
+for c in info segment detect "db build" "bench segment" "bench db"; do
+  check "camera-profile-$c" 0 "^1$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +--camera-profile .*noise model the ROI stage'"
+done
+for c in record "bench read" "features detect"; do
+  check "no-camera-profile-$c" 0 "^0$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +--camera-profile '"
+done
+check segment-camera-profile 0 '"camera_profile": "realsense_d4xx"' -- "$bin" segment "$tmp/demo/frame.pcd" --camera-profile realsense_d4xx --json
+check info-camera-profile 0 '"camera_profile": "realsense_d4xx"' -- "$bin" info "$tmp/demo/frame.pcd" --camera-profile realsense_d4xx --json
+for c in segment info "bench segment"; do
+  check "unknown-camera-profile-$c" 1 "unknown camera profile 'nope'; known camera profiles: .*kinect_v1" -- \
+    "$bin" $c "$tmp/demo/frame.pcd" --camera-profile nope
+done
+check features-from-frame 0 "frame.pcd: [0-9]+ keypoints" -- "$bin" features detect "$tmp/demo/frame.pcd" --out "$tmp/ff.yml"
 for c in segment detect grasp trials "bench segment" "bench perception" "sim snapshot" "sim arm-error"; do
   check "config-dir-$c" 0 "^1$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +--config-dir '"
 done
@@ -73,6 +87,7 @@ assert "OrganizedMultiPlaneSegmentation" in j["peers"]["organised"]["name"], j["
 assert "LCCPSegmentation" in j["peers"]["lccp"]["name"], j["peers"]
 assert j["peer"]["name"] == j["peers"]["organised"]["name"] and j["speedup_vs_peer"] > 0, j
 assert j["peers"]["lccp"]["per_set"]["two"] == j["per_set"]["two"]["lccp"], j["peers"]["lccp"]
+assert j["strongest_peer"] is None and all(s["strongest_peer"] is None for s in j["per_set"].values()), j  # no labels
 PY
 then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL bench-segment-sets: $out" | head -20; fi
 check bench-segment-sets-text 0 "set two: 1 frames" -- "$bin" bench segment "$tmp/sets" --sets 'one=a.pcd,two=b*.pcd' --repeats 1 --peers none
@@ -384,7 +399,7 @@ assert sorted(j["per_set"]) == sorted(sets), j["per_set"].keys()
 assert all(j["per_set"][s]["frames"] == 1 for s in sets), j["per_set"]
 def total(m, k):
     return sum(j["per_set"][s][m][k] for s in sets)
-for m in ("ours", "fixed_thresholds", "organised", "lccp"):
+for m in ("ours", "fixed_thresholds", "organised", "lccp", "lccp_ec_sc"):
     assert all(j["per_set"][s][m]["objects"] >= 1 for s in sets), m
     overall = j if m == "ours" else j["fixed_thresholds"] if m == "fixed_thresholds" else j["peers"][m]
     assert abs(overall["recall"] - total(m, "found") / total(m, "objects")) < 1e-9, m
@@ -392,8 +407,20 @@ for m in ("ours", "fixed_thresholds", "organised", "lccp"):
 for k, o in (("found", "found"), ("objects", "in_size_range"), ("rois", "rois"), ("correct", "correct_rois")):
     assert total("ours", k) == j["objects"][o], k
 assert 0 <= j["peers"]["lccp"]["recall"] <= 1 and 0 <= j["peers"]["lccp"]["precision"] <= 1, j["peers"]["lccp"]
-for p in ("organised", "lccp"):
+for p in ("organised", "lccp", "lccp_ec_sc"):
     assert j["peers"][p]["per_set"] == {s: j["per_set"][s][p] for s in sets}, p
+    # Every segment before the size filter, scored the same way: the filter only removes segments.
+    seg = j["peers"][p]["segments"]
+    assert seg["objects"] == j["peers"][p]["objects"] and seg["found"] >= j["peers"][p]["found"], (p, seg)
+    assert seg["segments"] >= j["peers"][p]["rois"] and seg["correct"] >= j["peers"][p]["correct"], (p, seg)
+    assert seg["found"] == sum(j["per_set"][s][p]["segments"]["found"] for s in sets), p
+# The strongest peer: the highest recall after the size filter, per set and overall.
+for s in sets + [None]:
+    got = j["per_set"][s]["strongest_peer"] if s else j["strongest_peer"]
+    ours = j["per_set"][s]["ours"]["recall"] if s else j["recall"]
+    recalls = {p: (j["per_set"][s][p] if s else j["peers"][p])["recall"] for p in ("organised", "lccp", "lccp_ec_sc")}
+    assert got["recall"] == max(recalls.values()) and recalls[got["id"]] == got["recall"], (s, got, recalls)
+    assert abs(got["ours_minus_peer_recall"] - (ours - got["recall"])) < 1e-9, (s, got)
 PY
   then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL mosd-bench-split: $out" | head -30; fi
 else

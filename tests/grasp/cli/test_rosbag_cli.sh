@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # ROS bags from the command line: `record --to-bag` from a small source, then
-# `info`, `bench read` and `bench segment` on that bag, and bad bags.
+# `info`, `bench read`, `bench segment`, `segment`, `db build`, `detect` and
+# `features detect` on that bag, and bad bags.
 # Usage: test_rosbag_cli.sh VSGRASP_BINARY [VIEWER_BINARY]. Exit 77 (skipped) when vsgrasp
 # was built without ROS bag support.
 set -u
@@ -33,6 +34,29 @@ check tum-written 0 "rgb/" -- cat "$tmp/tum/rgb.txt"
 check info-two 0 "PointCloud2 /cam/points" -- "$bin" info "$tmp/two.bag" --topic /cam/points
 check bench-read 0 "read: [0-9.]+ frames/s" -- "$bin" bench read "$tmp/one.bag" --passes 1
 check bench-segment-bag 0 "ROI pipeline on 1 frames" -- "$bin" bench segment "$tmp/one.bag" --repeats 1 --no-peer
+# segment, db build and detect read the stream --topic names (one.bag holds only that one, two.bag another);
+# a topic the bag lacks, or an unknown --camera-profile, is an error naming it.
+topic=/camera/depth_registered/points
+check segment-bag 0 "one.bag: [0-9]+ superpixels, 3 ROIs" -- "$bin" segment "$tmp/one.bag" --topic "$topic"
+check segment-bag-profile 0 '"camera_profile": "realsense_d4xx"' -- \
+  "$bin" segment "$tmp/one.bag" --topic "$topic" --camera-profile realsense_d4xx --json
+check segment-bag-other-topic 1 "two.bag: topic $topic: no such topic; the bag has .*/cam/points" -- \
+  "$bin" segment "$tmp/two.bag" --topic "$topic"
+check db-build-bag 0 "1 references of water_bottle from 1 frames" -- \
+  "$bin" db build --object water_bottle --out "$tmp/bag.vsgdb" "$tmp/one.bag" --topic "$topic"
+check db-build-bag-two 0 "1 references of water_bottle from 1 frames" -- \
+  "$bin" db build --object water_bottle --out "$tmp/bag2.vsgdb" "$tmp/two.bag" --topic /cam/points
+check db-build-bag-wrong-topic 1 "one.bag: topic /nope: no such topic" -- \
+  "$bin" db build --object water_bottle --out "$tmp/x.vsgdb" "$tmp/one.bag" --topic /nope
+check detect-bag 0 "1 frames, 1 with a detection" -- \
+  "$bin" detect "$tmp/one.bag" --db "$tmp/bag.vsgdb" --all-references --topic "$topic"
+check detect-bag-wrong-topic 1 "one.bag: topic /nope: no such topic" -- \
+  "$bin" detect "$tmp/one.bag" --db "$tmp/bag.vsgdb" --topic /nope
+check features-bag 0 "one.bag: [0-9]+ keypoints" -- "$bin" features detect "$tmp/one.bag" --topic "$topic" --out "$tmp/fb.yml"
+for c in segment "db build --object water_bottle --out $tmp/y.vsgdb" "detect --db $tmp/bag.vsgdb"; do
+  check "bag-unknown-camera-profile-${c%% *}" 1 "unknown camera profile 'nope'; known camera profiles: .*kinect_v1" -- \
+    bash -c "\"$bin\" $c \"$tmp/one.bag\" --topic $topic --camera-profile nope"
+done
 # The viewer reads the bag too (under a virtual display, where xvfb-run exists).
 if [ -n "$viewer" ] && command -v xvfb-run >/dev/null; then
   check viewer-bag 0 "wrote .*view.png \(640x480\): ROS bag .*one.bag, PointCloud2 /camera/depth_registered/points" -- \
