@@ -51,12 +51,19 @@ struct LccpPeerParams {
   bool sanity_check = false;                  // -sc
 };
 
-// The example with -ec -sc: extended convexity (k_factor 1) and the sanity
-// criterion, LCCP's two checks against noisy normals (Stein et al. 2014).
+// The example with -ec -sc -tvoxel -smooth 3: extended convexity (k_factor 1)
+// and the sanity criterion, LCCP's two checks against noisy normals (Stein et
+// al. 2014); the single-camera voxel transform, which PCL itself applies to
+// organised clouds unless told otherwise and documents for single views; and
+// segments of fewer than 3 supervoxels (depth-noise fragments) merged into
+// their largest neighbour. Without -tvoxel -smooth 3 it finds fewer objects
+// (mOSD learn0-44 recall 0.79 against 0.86): the strongest LCCP is the peer.
 inline LccpPeerParams lccpExtendedParams() {
   LccpPeerParams p;
   p.k_factor = 1;
   p.sanity_check = true;
+  p.use_single_camera_transform = true;
+  p.min_segment_size_supervoxels = 3;
   return p;
 }
 

@@ -342,9 +342,10 @@ std::vector<Peer> choosePeers(const BenchSegmentOptions& o) {
                        [f = pclPeers().lccp](const Cloud::ConstPtr& c) { return f(c, LccpPeerParams{}); },
                        {},
                        {}});
-    else if (id == "lccp_ec_sc")  // the example with -ec -sc: LCCP's criteria against noisy normals
+    else if (id == "lccp_ec_sc")  // the example with -ec -sc -tvoxel -smooth 3 (pcl_peer.h)
       peers.push_back({id,
-                       "PCL SupervoxelClustering + LCCPSegmentation (extended convexity, sanity criterion)",
+                       "PCL SupervoxelClustering + LCCPSegmentation (extended convexity, sanity criterion, "
+                       "single-camera voxels, segments under 3 supervoxels merged)",
                        "PCL LCCP ec+sc peer",
                        [f = pclPeers().lccp](const Cloud::ConstPtr& c) { return f(c, lccpExtendedParams()); },
                        {},
@@ -666,9 +667,10 @@ const CommandRegistration kBenchSegmentCommand{
       cmd->add_option("PATH", o->paths, "PCD files or folders, or ROS bags (see --topic)")->required();
       cmd->add_option("--repeats", o->repeats, "runs per frame")->check(CLI::Range(1, 100))->capture_default_str();
       auto* no_peer = cmd->add_flag("--no-peer", o->no_peer, "skip PCL's segmentations (= --peers none)");
-      cmd->add_option("--peers", o->peers,
-                      "PCL peers to run: organised, lccp (PCL example's defaults), lccp_ec_sc (extended convexity + "
-                      "sanity criterion), or none")
+      cmd->add_option(
+             "--peers", o->peers,
+             "PCL peers to run: organised, lccp (PCL example's defaults), lccp_ec_sc (the example with -ec -sc "
+             "-tvoxel -smooth 3: extended convexity, sanity criterion), or none")
           ->delimiter(',')
           ->excludes(no_peer)
           ->capture_default_str();
