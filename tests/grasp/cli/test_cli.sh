@@ -50,7 +50,7 @@ for c in info segment detect "db build" "bench segment" "bench db"; do
   check "camera-profile-$c" 0 "^1$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +--camera-profile .*noise model the ROI stage'"
 done
 for c in record "bench read" "features detect"; do
-  check "no-camera-profile-$c" 0 "^0$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +--camera-profile '"
+  check "no-camera-profile-$c" 0 "^0$" -- bash -c "\"$bin\" $c --help | grep -cE -- '^ +--camera-profile ' || true"
 done
 check segment-camera-profile 0 '"camera_profile": "realsense_d4xx"' -- "$bin" segment "$tmp/demo/frame.pcd" --camera-profile realsense_d4xx --json
 check info-camera-profile 0 '"camera_profile": "realsense_d4xx"' -- "$bin" info "$tmp/demo/frame.pcd" --camera-profile realsense_d4xx --json
@@ -371,9 +371,9 @@ PY
 fi
 
 if [ -d "$data/mosd" ]; then
-  # The learn frames in mOSD_README's four categories, with both PCL peers: the issue's targets (recall >= 0.90
-  # and precision >= 0.80 over all, stacked boxes recall >= 0.85, per category no lower than either peer's recall).
-  out="$("$bin" bench segment "$data/mosd" --split-mosd --repeats 1 --peers organised,lccp --json)"
+  # The learn frames in mOSD_README's four categories, with all three PCL peers: the issue's targets (recall >= 0.90
+  # and precision >= 0.80 over all, stacked boxes recall >= 0.85, per category no lower than the strongest peer's recall).
+  out="$("$bin" bench segment "$data/mosd" --split-mosd --repeats 1 --json)"
   if python3 - "$out" "$(ls "$data"/mosd/*.pcd | wc -l)" <<'PY'
 import json, sys
 j = json.loads(sys.argv[1])
@@ -385,8 +385,7 @@ assert cyl["objects"] >= 30, cyl
 assert j["recall"] >= 0.90 and j["precision"] >= 0.80, (j["recall"], j["precision"])
 assert j["per_set"]["stacked_boxes"]["ours"]["recall"] >= 0.85, j["per_set"]["stacked_boxes"]
 for name, s in j["per_set"].items():
-    for peer in ("organised", "lccp"):
-        assert s["ours"]["recall"] >= j["peers"][peer]["per_set"][name]["recall"], (name, peer, s["ours"], j["peers"][peer]["per_set"][name])
+    assert s["strongest_peer"]["ours_minus_peer_recall"] >= 0, (name, s["ours"], s["strongest_peer"])
 PY
   then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL mosd-bench: $out"; fi
   # One frame of each mOSD category, all four methods: per-set figures add up to the overall ones.
