@@ -3,8 +3,10 @@
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "depth_edge_stages.h"
 #include "vsgrasp/clouds/error.h"
@@ -53,6 +55,73 @@ void diffCols(const cv::Mat& in, int k, float scale, cv::Mat& out) {
     const float* up = in.ptr<float>(v - k);
     const float* dn = in.ptr<float>(v + k);
     for (int u = 0; u < in.cols; ++u) o[u] = (dn[u] - up[u]) * scale;
+  }
+}
+
+// On binary (0/255) images, as cv::dilate / cv::erode with a line element of
+// 2 r + 1 px and the default border (pixels outside the image count for
+// nothing): the same output, several times faster on these sparse masks.
+enum class Morph { Dilate, Erode };
+
+// Along rows: a window OR (AND) by doubling spans, 1, 2, 4, ... px, on a
+// padded copy of each row (so `in` may be `out`).
+void lineMorphologyRows(const cv::Mat& in, int r, Morph op, cv::Mat& out) {
+  const int w = in.cols, n = w + 2 * r, window = 2 * r + 1;
+  const uchar identity = op == Morph::Dilate ? 0 : 255;
+  thread_local std::vector<uchar> a, b;
+  a.resize(n);
+  b.resize(n);
+  out.create(in.size(), CV_8UC1);
+  for (int v = 0; v < in.rows; ++v) {
+    std::fill(a.begin(), a.begin() + r, identity);
+    std::copy(in.ptr<uchar>(v), in.ptr<uchar>(v) + w, a.begin() + r);
+    std::fill(a.begin() + r + w, a.end(), identity);
+    uchar *src = a.data(), *dst = b.data();
+    int span = 1;  // src[i] combines padded pixels i .. i + span - 1
+    for (; 2 * span <= window; span *= 2, std::swap(src, dst)) {
+      if (op == Morph::Dilate)
+        for (int i = 0; i + 2 * span <= n; ++i) dst[i] = src[i] | src[i + span];
+      else
+        for (int i = 0; i + 2 * span <= n; ++i) dst[i] = src[i] & src[i + span];
+    }
+    uchar* o = out.ptr<uchar>(v);
+    const int tail = window - span;  // the last span of the window starts here
+    if (op == Morph::Dilate)
+      for (int u = 0; u < w; ++u) o[u] = src[u] | src[u + tail];
+    else
+      for (int u = 0; u < w; ++u) o[u] = src[u] & src[u + tail];
+  }
+}
+
+// Along columns: a running count of set pixels in each column's window;
+// set = any (Dilate) or all of the window's rows inside the image (Erode).
+// `in` and `out` must differ.
+void lineMorphologyCols(const cv::Mat& in, int r, Morph op, cv::Mat& out) {
+  if (r > 127) throw Error("depth edges: line element longer than 255 px");
+  const int w = in.cols, h = in.rows;
+  out.create(in.size(), CV_8UC1);
+  thread_local std::vector<uchar> count;
+  count.assign(w, 0);
+  uchar* c = count.data();
+  auto add = [&](int v) {
+    const uchar* s = in.ptr<uchar>(v);
+    for (int u = 0; u < w; ++u) c[u] += s[u] != 0;
+  };
+  auto remove = [&](int v) {
+    const uchar* s = in.ptr<uchar>(v);
+    for (int u = 0; u < w; ++u) c[u] -= s[u] != 0;
+  };
+  for (int v = 0; v < std::min(r, h); ++v) add(v);
+  for (int v = 0; v < h; ++v) {
+    if (v + r < h) add(v + r);
+    if (v - r - 1 >= 0) remove(v - r - 1);
+    uchar* o = out.ptr<uchar>(v);
+    if (op == Morph::Dilate) {
+      for (int u = 0; u < w; ++u) o[u] = c[u] ? 255 : 0;
+    } else {
+      const uchar rows = uchar(std::min(h - 1, v + r) - std::max(0, v - r) + 1);
+      for (int u = 0; u < w; ++u) o[u] = c[u] == rows ? 255 : 0;
+    }
   }
 }
 
@@ -244,8 +313,8 @@ void secondDerivatives(const cv::Mat& d1_h, const cv::Mat& d1_v, int k2, cv::Mat
 }
 
 void jumpMasks(const cv::Mat& jump_h, const cv::Mat& jump_v, int reach, cv::Mat& mask_h, cv::Mat& mask_v) {
-  cv::dilate(jump_h, mask_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
-  cv::dilate(jump_v, mask_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
+  lineMorphologyRows(jump_h, reach, Morph::Dilate, mask_h);
+  lineMorphologyCols(jump_v, reach, Morph::Dilate, mask_v);
 }
 
 void maskedCreases(const cv::Mat& depth_m, const cv::Mat& d2_h, const cv::Mat& d2_v, CreaseThresholds t,
@@ -261,8 +330,10 @@ void maskedCreases(const cv::Mat& depth_m, const cv::Mat& d2_h, const cv::Mat& d
 
 void erodeCreases(int size, cv::Mat& crease_h, cv::Mat& crease_v) {
   if (size <= 1) return;
-  cv::erode(crease_h, crease_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(size, 1)));
-  cv::erode(crease_v, crease_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, size)));
+  lineMorphologyRows(crease_h, size / 2, Morph::Erode, crease_h);
+  thread_local cv::Mat eroded;  // the column pass cannot work in place
+  lineMorphologyCols(crease_v, size / 2, Morph::Erode, eroded);
+  eroded.copyTo(crease_v);
 }
 
 void contoursAndDilation(const cv::Mat& jump_edges, const cv::Mat& crease_edges, int size, cv::Mat& contours,
