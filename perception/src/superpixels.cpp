@@ -3,6 +3,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "vsgrasp/clouds/error.h"
 
@@ -21,6 +23,18 @@ struct Run {
   int row, begin, end;  // [begin, end) on `row`
 };
 
+// The first u' >= u with f[u'] != value (w if none); f holds 0 or 1. Eight
+// pixels at a time: free space and contours come in long runs.
+int skipWhile(const uchar* f, int u, int w, uchar value) {
+  const std::uint64_t all = value ? 0x0101010101010101ull : 0;
+  for (std::uint64_t block; u + 8 <= w; u += 8) {
+    std::memcpy(&block, f + u, 8);
+    if (block != all) break;
+  }
+  while (u < w && f[u] == value) ++u;
+  return u;
+}
+
 int findRoot(std::vector<int>& parent, int a) {
   while (parent[a] != a) a = parent[a] = parent[parent[a]];
   return a;
@@ -37,16 +51,20 @@ int labelFreeSpace(const cv::Mat& valid, const cv::Mat& contour, int connectivit
   thread_local std::vector<int> row_start, parent;
   runs.clear();
   row_start.assign(h + 1, 0);
+  thread_local std::vector<uchar> free_px;  // 1 = valid and not contour, one row
+  free_px.resize(w);
+  uchar* f = free_px.data();
   for (int v = 0; v < h; ++v) {
     row_start[v] = int(runs.size());
     const uchar* a = valid.ptr<uchar>(v);
     const uchar* c = contour.ptr<uchar>(v);
+    for (int u = 0; u < w; ++u) f[u] = (a[u] != 0) & (c[u] == 0);
     int u = 0;
     while (u < w) {
-      while (u < w && !(a[u] && !c[u])) ++u;
+      u = skipWhile(f, u, w, 0);
       if (u == w) break;
       const int b = u;
-      while (u < w && a[u] && !c[u]) ++u;
+      u = skipWhile(f, u, w, 1);
       runs.push_back({v, b, u});
     }
   }
@@ -67,22 +85,82 @@ int labelFreeSpace(const cv::Mat& valid, const cv::Mat& contour, int connectivit
       (a.end < b.end) ? ++i : ++j;
     }
   }
-  labels.create(h, w, CV_32SC1);
-  labels.setTo(0);
   area.assign(1, 0);
-  thread_local std::vector<int> label_of_root;
+  thread_local std::vector<int> label_of_root, run_label;
   label_of_root.assign(n, 0);
+  run_label.resize(n);
   int count = 0;
   for (int i = 0; i < n; ++i) {
     const int r = findRoot(parent, i);
     if (!label_of_root[r]) label_of_root[r] = ++count, area.push_back(0);
-    const int l = label_of_root[r];
-    const Run& run = runs[i];
-    int* row = labels.ptr<int>(run.row);
-    std::fill(row + run.begin, row + run.end, l);
-    area[l] += run.end - run.begin;
+    run_label[i] = label_of_root[r];
+    area[run_label[i]] += runs[i].end - runs[i].begin;
+  }
+  labels.create(h, w, CV_32SC1);
+  for (int v = 0; v < h; ++v) {  // every pixel written once: the runs and the zeros between them
+    int* row = labels.ptr<int>(v);
+    int u = 0;
+    for (int i = row_start[v]; i < row_start[v + 1]; ++i) {
+      std::fill(row + u, row + runs[i].begin, 0);
+      std::fill(row + runs[i].begin, row + runs[i].end, run_label[i]);
+      u = runs[i].end;
+    }
+    std::fill(row + u, row + w, 0);
   }
   return count;
+}
+
+// Breadth-first growth, one ring per step, into valid contour pixels. The
+// first ring is found in raster order, and a pixel it labels counts as
+// labelled for the pixels after it.
+void restoreBand(const cv::Mat& depth_m, const DepthEdgeImages& edges, const DepthEdgeParams& ep, int steps,
+                 Superpixels& sp) {
+  struct Px {
+    int i, u;  // index and column: the row is never needed (i < w is the top row)
+  };
+  const int w = depth_m.cols, h = depth_m.rows, last_row = (h - 1) * w;
+  thread_local std::vector<Px> frontier, next;
+  frontier.clear();
+  next.clear();
+  int* L = sp.labels.ptr<int>(0);
+  const float* Z = depth_m.ptr<float>(0);
+  const uchar* V = edges.valid.ptr<uchar>(0);
+  const uchar* C = edges.dilated_contours.ptr<uchar>(0);
+  auto grow = [&](int i, int j, int uj) {  // from labelled i into unlabelled j?
+    if (L[j] || !V[j]) return;
+    const float zi = Z[i];
+    if (std::abs(Z[j] - zi) > ep.jumpStepM(zi)) return;  // never across a jump
+    L[j] = L[i];
+    ++sp.pixel_count[L[i]];
+    next.push_back({j, uj});
+  };
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const int j = v * w + u;
+      std::uint64_t block;
+      if (u + 8 <= w && (std::memcpy(&block, C + j, 8), block == 0)) {  // no contour here
+        u += 7;
+        continue;
+      }
+      if (!C[j] || !V[j] || L[j]) continue;
+      for (int i : {u > 0 ? j - 1 : -1, u + 1 < w ? j + 1 : -1, v > 0 ? j - w : -1, v + 1 < h ? j + w : -1})
+        if (i >= 0 && L[i] > 0) {
+          grow(i, j, u);
+          if (L[j]) break;
+        }
+    }
+  frontier.swap(next);
+  for (int step = 1; step < steps && !frontier.empty(); ++step) {
+    next.clear();
+    for (const Px& q : frontier) {
+      const int i = q.i, u = q.u;
+      if (u > 0) grow(i, i - 1, u - 1);
+      if (u + 1 < w) grow(i, i + 1, u + 1);
+      if (i >= w) grow(i, i - w, u);
+      if (i < last_row) grow(i, i + w, u);
+    }
+    frontier.swap(next);
+  }
 }
 
 }  // namespace
@@ -93,46 +171,7 @@ void segmentSuperpixels(const cv::Mat& depth_m, const DepthEdgeImages& edges, co
   if (sp.labels.u && sp.labels.u->refcount > 1) sp.labels.release();
   sp.count = labelFreeSpace(edges.valid, edges.dilated_contours, p.connectivity, sp.labels, sp.pixel_count);
 
-  if (p.restore_band_px > 0 && sp.count > 0) {
-    // Breadth-first growth, one ring per step, into valid contour pixels.
-    const int w = depth_m.cols, h = depth_m.rows;
-    std::vector<int> frontier, next;
-    int* L = sp.labels.ptr<int>(0);
-    const float* Z = depth_m.ptr<float>(0);
-    const uchar* V = edges.valid.ptr<uchar>(0);
-    const uchar* C = edges.dilated_contours.ptr<uchar>(0);
-    auto grow = [&](int i, int j) {  // from labelled i into unlabelled j?
-      if (L[j] || !V[j]) return;
-      const float zi = Z[i];
-      if (std::abs(Z[j] - zi) > ep.jumpStepM(zi)) return;  // never across a jump
-      L[j] = L[i];
-      ++sp.pixel_count[L[i]];
-      next.push_back(j);
-    };
-    // The first ring: contour pixels next to a labelled pixel.
-    for (int v = 0; v < h; ++v)
-      for (int u = 0; u < w; ++u) {
-        const int j = v * w + u;
-        if (!C[j] || !V[j] || L[j]) continue;
-        for (int i : {u > 0 ? j - 1 : -1, u + 1 < w ? j + 1 : -1, v > 0 ? j - w : -1, v + 1 < h ? j + w : -1})
-          if (i >= 0 && L[i] > 0) {
-            grow(i, j);
-            if (L[j]) break;
-          }
-      }
-    frontier.swap(next);
-    for (int step = 1; step < p.restore_band_px && !frontier.empty(); ++step) {
-      next.clear();
-      for (int i : frontier) {
-        const int u = i % w, v = i / w;
-        if (u > 0) grow(i, i - 1);
-        if (u + 1 < w) grow(i, i + 1);
-        if (v > 0) grow(i, i - w);
-        if (v + 1 < h) grow(i, i + w);
-      }
-      frontier.swap(next);
-    }
-  }
+  if (p.restore_band_px > 0 && sp.count > 0) restoreBand(depth_m, edges, ep, p.restore_band_px, sp);
 }
 
 }  // namespace vsgrasp
