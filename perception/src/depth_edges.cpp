@@ -247,6 +247,16 @@ inline void jumpBlock16(const JumpRow& r, int u, int k1, float s1, JumpThreshold
   cv::v_store(r.je + u, h | vv);
 }
 
+// valid = 255 where 0 < z < inf (NaN fails both), on 16 pixels.
+inline void validBlock16(const float* z, uchar* valid) {
+  cv::v_uint32x4 m[4];
+  for (int q = 0; q < 4; ++q) {
+    const cv::v_float32x4 zz = cv::v_load(z + 4 * q);
+    m[q] = cv::v_reinterpret_as_u32((zz > cv::v_setall_f32(0.0f)) & (zz < cv::v_setall_f32(kInf)));
+  }
+  cv::v_store(valid, cv::v_pack_b(m[0], m[1], m[2], m[3]));
+}
+
 // One image row of the crease stage: depth, D2 and the masks turned into edges.
 struct CreaseRow {
   const float *z, *dh, *dv;
@@ -299,8 +309,10 @@ void firstDerivativesAndJumps(const cv::Mat& depth_m, int k1, JumpThreshold jump
                     out.jump_v.ptr<uchar>(v),
                     out.jump_edges.ptr<uchar>(v),
                     rows_ok ? 0.0f : kNaN};
-    for (int u = 0; u < w; ++u) r.valid[u] = (r.z[u] > 0.0f && r.z[u] < kInf) ? 255 : 0;
     int u = 0;
+    for (; u + 16 <= w; u += 16) validBlock16(r.z + u, r.valid + u);
+    for (; u < w; ++u) r.valid[u] = (r.z[u] > 0.0f && r.z[u] < kInf) ? 255 : 0;
+    u = 0;
     for (; u < std::min(k1, w); ++u) jumpPixel(r, u, w, k1, s1, jump);
     for (const int hi = w - k1; u + 16 <= hi; u += 16) jumpBlock16(r, u, k1, s1, jump);
     for (; u < w; ++u) jumpPixel(r, u, w, k1, s1, jump);

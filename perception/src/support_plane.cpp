@@ -2,7 +2,10 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <opencv2/core/hal/intrin.hpp>
+
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "support_plane_stages.h"
@@ -21,29 +24,62 @@ void SupportPlaneParams::validate() const {
 
 namespace support_plane_stages {
 
-std::vector<int> largeRegions(const Superpixels& sp, int max_pixels, std::vector<std::vector<int>>& members) {
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+std::size_t pixelCount(const Region& region) {
+  std::size_t n = 0;
+  for (const Run& r : region) n += std::size_t(r.end - r.begin);
+  return n;
+}
+
+namespace {
+
+// The first u' >= u on the row with L[u'] != l (w if none), eight labels at a time.
+int runEnd(const int* L, int u, int w, int l) {
+  const cv::v_int32x4 ref = cv::v_setall_s32(l);
+  for (; u + 8 <= w; u += 8)
+    if (!cv::v_check_all((cv::v_load(L + u) == ref) & (cv::v_load(L + u + 4) == ref))) break;
+  while (u < w && L[u] == l) ++u;
+  return u;
+}
+
+}  // namespace
+
+std::vector<int> largeRegions(const Superpixels& sp, int max_pixels, std::vector<Region>& members) {
   std::vector<int> slot(sp.count + 1, -1);
   std::vector<int> labels;
   for (int label = 1; label <= sp.count; ++label)
     if (sp.pixel_count[label] > max_pixels) slot[label] = int(labels.size()), labels.push_back(label);
   if (labels.empty()) return labels;
   if (members.size() < labels.size()) members.resize(labels.size());
-  for (std::size_t k = 0; k < labels.size(); ++k) members[k].clear(), members[k].reserve(sp.pixel_count[labels[k]]);
-  const int* L = sp.labels.ptr<int>(0);
-  const int n = sp.labels.cols * sp.labels.rows;
-  for (int i = 0; i < n; ++i)
-    if (L[i] > 0 && slot[L[i]] >= 0) members[slot[L[i]]].push_back(i);
+  for (std::size_t k = 0; k < labels.size(); ++k) members[k].clear();
+  const int w = sp.labels.cols;
+  for (int v = 0; v < sp.labels.rows; ++v) {
+    const int* L = sp.labels.ptr<int>(v);
+    for (int u = 0; u < w;) {
+      const int l = L[u], begin = u;
+      u = runEnd(L, u + 1, w, l);
+      if (l > 0 && l <= sp.count && slot[l] >= 0) members[slot[l]].push_back({v, begin, u});
+    }
+  }
   return labels;
 }
 
-void sampleRegion(const Cloud& cloud, const std::vector<int>& region, std::vector<Eigen::Vector3f>& pts,
+void sampleRegion(const Cloud& cloud, const Region& region, std::vector<Eigen::Vector3f>& pts,
                   std::vector<int>& pixels) {
-  const std::size_t stride = std::max<std::size_t>(1, region.size() / 2000);
+  const std::size_t stride = std::max<std::size_t>(1, pixelCount(region) / 2000);
   pts.clear();
   pixels.clear();
-  for (std::size_t m = 0; m < region.size(); m += stride)
-    if (std::isfinite(cloud[region[m]].z))
-      pts.push_back(cloud[region[m]].getVector3fMap()), pixels.push_back(region[m]);
+  const int w = int(cloud.width);
+  std::size_t next = 0, first = 0;  // the next sample's and the run's first pixel's rank in the region
+  for (const Run& r : region) {
+    const std::size_t len = std::size_t(r.end - r.begin);
+    for (; next < first + len; next += stride) {
+      const int i = r.row * w + r.begin + int(next - first);
+      if (std::isfinite(cloud[i].z)) pts.push_back(cloud[i].getVector3fMap()), pixels.push_back(i);
+    }
+    first += len;
+  }
 }
 
 namespace {
@@ -97,7 +133,24 @@ Plane fitSupportPlane(const std::vector<Eigen::Vector3f>& pts, const Tolerance& 
   return best;
 }
 
-void markInFront(const Cloud& cloud, const cv::Mat& depth_m, const std::vector<int>& region,
+namespace {
+
+// markInFront's test on pixels u..u+3 of a row: the same float operations,
+// in the same order, four at a time.
+inline void markInFront4(const float* z, int* l, int u, float a, float bv, float c, float d, const Tolerance& tol,
+                         int cut) {
+  const cv::v_float32x4 zz = cv::v_load(z + u);
+  const cv::v_float32x4 uu = cv::v_setall_f32(float(u)) + cv::v_float32x4(0.0f, 1.0f, 2.0f, 3.0f);
+  const cv::v_float32x4 dist =
+      zz * (cv::v_setall_f32(a) * uu + cv::v_setall_f32(bv) + cv::v_setall_f32(c)) + cv::v_setall_f32(d);
+  const cv::v_float32x4 t = cv::v_max(cv::v_setall_f32(tol.min_m), cv::v_setall_f32(tol.noise_m_at_1m) * zz * zz);
+  const cv::v_float32x4 in_front = (cv::v_abs(zz) < cv::v_setall_f32(kInf)) & (dist > t);
+  cv::v_store(l + u, cv::v_select(cv::v_reinterpret_as_s32(in_front), cv::v_setall_s32(cut), cv::v_load(l + u)));
+}
+
+}  // namespace
+
+void markInFront(const Cloud& cloud, const cv::Mat& depth_m, const Region& region,
                  const std::vector<Eigen::Vector3f>& pts, const std::vector<int>& pixels, const Plane& plane,
                  const Tolerance& tol, int cut, int* L) {
   const int w = depth_m.cols;
@@ -121,51 +174,80 @@ void markInFront(const Cloud& cloud, const cv::Mat& depth_m, const std::vector<i
   }
   if (worst < 1e-4) {
     const float a = float(abc.x()), b = float(abc.y()), c = float(abc.z()), d = plane.d;
-    for (const int i : region) {
-      const float z = Z[i];
-      if (std::isfinite(z) && z * (a * float(i % w) + b * float(i / w) + c) + d > tol.at(z)) L[i] = cut;
+    for (const Run& r : region) {
+      const float* z = Z + std::size_t(r.row) * w;
+      int* l = L + std::size_t(r.row) * w;
+      const float bv = b * float(r.row);
+      int u = r.begin;
+      for (; u + 4 <= r.end; u += 4) markInFront4(z, l, u, a, bv, c, d, tol, cut);
+      for (; u < r.end; ++u)
+        if (std::abs(z[u]) < kInf && z[u] * (a * float(u) + bv + c) + d > tol.at(z[u])) l[u] = cut;
     }
   } else {  // not a pinhole grid: the distance from the points themselves
-    for (const int i : region) {
-      const Eigen::Vector3f x = cloud[i].getVector3fMap();
-      if (std::isfinite(x.z()) && plane.n.dot(x) + plane.d > tol.at(x.z())) L[i] = cut;
-    }
+    for (const Run& r : region)
+      for (int i = r.row * w + r.begin; i < r.row * w + r.end; ++i) {
+        const Eigen::Vector3f x = cloud[i].getVector3fMap();
+        if (std::isfinite(x.z()) && plane.n.dot(x) + plane.d > tol.at(x.z())) L[i] = cut;
+      }
   }
 }
 
-int splitCutComponents(const cv::Mat& depth_m, const std::vector<int>& region, int cut, int label, int min_pixels,
+namespace {
+
+// The component of `cut` pixels around `seed` (column su), depth-continuous
+// between 4-neighbours: a new superpixel when it has min_pixels, else back
+// to `label`. Returns 1 when it became a superpixel.
+int floodCut(int seed, int su, int cut, int label, int min_pixels, const DepthEdgeParams& edges, const float* Z, int w,
+             int h, Superpixels& sp) {
+  struct Px {
+    int i, u;  // index and column (i < w: the top row; no division per pixel)
+  };
+  thread_local std::vector<Px> stack;  // reused between frames: no allocation at 30 Hz
+  thread_local std::vector<int> component;
+  int* L = sp.labels.ptr<int>(0);
+  const int last_row = (h - 1) * w, fresh = sp.count + 1;
+  component.clear();
+  stack.assign(1, {seed, su});
+  L[seed] = fresh;
+  while (!stack.empty()) {
+    const Px q = stack.back();
+    stack.pop_back();
+    const int i = q.i, u = q.u;
+    component.push_back(i);
+    const float zi = Z[i], step = edges.jumpStepM(zi);
+    // Never across a depth jump: objects side by side in the image, one
+    // behind the other, leaked into the table together.
+    auto visit = [&](int j, int uj) {
+      if (L[j] == cut && std::abs(Z[j] - zi) <= step) L[j] = fresh, stack.push_back({j, uj});
+    };
+    if (u > 0) visit(i - 1, u - 1);
+    if (u + 1 < w) visit(i + 1, u + 1);
+    if (i >= w) visit(i - w, u);
+    if (i < last_row) visit(i + w, u);
+  }
+  if (int(component.size()) < min_pixels) {
+    for (int i : component) L[i] = label;  // too small: stays with the plane
+    return 0;
+  }
+  sp.count = fresh;
+  sp.pixel_count.push_back(int(component.size()));
+  sp.pixel_count[label] -= int(component.size());
+  return 1;
+}
+
+}  // namespace
+
+int splitCutComponents(const cv::Mat& depth_m, const Region& region, int cut, int label, int min_pixels,
                        const DepthEdgeParams& edges, Superpixels& sp) {
   const int w = depth_m.cols, h = depth_m.rows;
   const float* Z = depth_m.ptr<float>(0);
-  int* L = sp.labels.ptr<int>(0);
-  thread_local std::vector<int> stack, component;  // reused between frames: no allocation at 30 Hz
+  const int* L = sp.labels.ptr<int>(0);
   int kept = 0;
-  for (const int seed : region) {
-    if (L[seed] != cut) continue;
-    const int fresh = sp.count + 1;
-    component.clear();
-    stack.assign(1, seed);
-    L[seed] = fresh;
-    while (!stack.empty()) {
-      const int i = stack.back();
-      stack.pop_back();
-      component.push_back(i);
-      const int u = i % w, v = i / w;
-      const float zi = Z[i], step = edges.jumpStepM(zi);
-      // Never across a depth jump: objects side by side in the image, one
-      // behind the other, leaked into the table together.
-      for (int j : {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1, v + 1 < h ? i + w : -1})
-        if (j >= 0 && L[j] == cut && std::abs(Z[j] - zi) <= step) L[j] = fresh, stack.push_back(j);
+  for (const Run& r : region)
+    for (int su = r.begin; su < r.end; ++su) {
+      const int seed = r.row * w + su;
+      if (L[seed] == cut) kept += floodCut(seed, su, cut, label, min_pixels, edges, Z, w, h, sp);
     }
-    if (int(component.size()) >= min_pixels) {
-      sp.count = fresh;
-      sp.pixel_count.push_back(int(component.size()));
-      sp.pixel_count[label] -= int(component.size());
-      ++kept;
-    } else {
-      for (int i : component) L[i] = label;  // too small: stays with the plane
-    }
-  }
   return kept;
 }
 
@@ -181,13 +263,13 @@ SupportPlaneReport splitSupportPlanes(const Cloud& cloud, const cv::Mat& depth_m
   if (!p.enabled || sp.count == 0) return report;
   const Tolerance tol{float(p.min_distance_m), float(p.noise_multiple * sigma_z_mm * 1e-3)};
   // Reused between frames (one extractor per thread): no allocation at 30 Hz.
-  thread_local std::vector<std::vector<int>> members_of;
+  thread_local std::vector<Region> members_of;
   thread_local std::vector<Eigen::Vector3f> pts;
   thread_local std::vector<int> sample_pixels;
   const std::vector<int> big_labels = largeRegions(sp, max_pixels, members_of);
   for (std::size_t k = 0; k < big_labels.size(); ++k) {
     const int label = big_labels[k];
-    const std::vector<int>& region = members_of[k];
+    const Region& region = members_of[k];
     sampleRegion(cloud, region, pts, sample_pixels);
     if (pts.size() < 50) continue;
     std::size_t inliers = 0;

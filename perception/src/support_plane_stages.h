@@ -26,13 +26,21 @@ struct Tolerance {
   float at(float z) const { return std::max(min_m, noise_m_at_1m * z * z); }
 };
 
-// The labels of the superpixels larger than max_pixels, in label order, and
-// their pixels in pixel order (members[k] for labels[k]; members is reused).
-std::vector<int> largeRegions(const Superpixels& sp, int max_pixels, std::vector<std::vector<int>>& members);
+// A region's pixels as row runs in raster order: a table of 10^5 pixels is a
+// few hundred runs, read without a division per pixel.
+struct Run {
+  int row, begin, end;  // [begin, end) on `row`
+};
+using Region = std::vector<Run>;
+std::size_t pixelCount(const Region& region);
 
-// An even subsample of about 2000 of the region's pixels with finite depth:
-// their points and pixel indices.
-void sampleRegion(const Cloud& cloud, const std::vector<int>& region, std::vector<Eigen::Vector3f>& pts,
+// The labels of the superpixels larger than max_pixels, in label order, and
+// their pixels (members[k] for labels[k]; members is reused).
+std::vector<int> largeRegions(const Superpixels& sp, int max_pixels, std::vector<Region>& members);
+
+// An even subsample of about 2000 of the region's pixels with finite depth
+// (every stride-th pixel in raster order): their points and pixel indices.
+void sampleRegion(const Cloud& cloud, const Region& region, std::vector<Eigen::Vector3f>& pts,
                   std::vector<int>& pixels);
 
 // The plane of most points: the best of `iterations` RANSAC hypotheses
@@ -46,7 +54,7 @@ Plane fitSupportPlane(const std::vector<Eigen::Vector3f>& pts, const Tolerance& 
 // plane. On a pinhole grid the distance is z (a u + b v + c) + d, fitted on
 // the samples (pts at pixels) and read from the depth image; otherwise from
 // the cloud's points.
-void markInFront(const Cloud& cloud, const cv::Mat& depth_m, const std::vector<int>& region,
+void markInFront(const Cloud& cloud, const cv::Mat& depth_m, const Region& region,
                  const std::vector<Eigen::Vector3f>& pts, const std::vector<int>& pixels, const Plane& plane,
                  const Tolerance& tol, int cut, int* labels);
 
@@ -54,7 +62,7 @@ void markInFront(const Cloud& cloud, const cv::Mat& depth_m, const std::vector<i
 // between neighbours (edges' jump step): those of at least min_pixels become
 // new superpixels (sp.count, sp.pixel_count, taken from `label`'s count), the
 // others go back to `label`. Returns how many became superpixels.
-int splitCutComponents(const cv::Mat& depth_m, const std::vector<int>& region, int cut, int label, int min_pixels,
+int splitCutComponents(const cv::Mat& depth_m, const Region& region, int cut, int label, int min_pixels,
                        const DepthEdgeParams& edges, Superpixels& sp);
 
 }  // namespace vsgrasp::support_plane_stages

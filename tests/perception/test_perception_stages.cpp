@@ -433,11 +433,14 @@ TEST(SupportPlaneStages, LargeRegionsAreTheSuperpixelsAboveTheBound) {
   labels.colRange(10, 30).setTo(2);
   labels.colRange(25, 30).setTo(3);
   const Superpixels sp = stageSuperpixels(labels);  // 100, 150, 50 px
-  std::vector<std::vector<int>> members;
+  std::vector<support_plane_stages::Region> members;
   EXPECT_EQ(support_plane_stages::largeRegions(sp, 60, members), (std::vector<int>{1, 2}));
-  EXPECT_EQ(members[0].size(), 100u);
-  EXPECT_EQ(members[1].size(), 150u);
-  EXPECT_EQ(members[1].front(), 10);
+  EXPECT_EQ(support_plane_stages::pixelCount(members[0]), 100u);
+  EXPECT_EQ(support_plane_stages::pixelCount(members[1]), 150u);
+  ASSERT_EQ(members[1].size(), 10u);  // one run a row
+  EXPECT_EQ(members[1].front().row, 0);
+  EXPECT_EQ(members[1].front().begin, 10);
+  EXPECT_EQ(members[1].front().end, 25);
   EXPECT_TRUE(support_plane_stages::largeRegions(sp, 150, members).empty());
 }
 
@@ -445,8 +448,8 @@ TEST(SupportPlaneStages, SampleRegionTakesAnEvenSubsampleOfTheValidPixels) {
   cv::Mat depth(50, 100, CV_32FC1, cv::Scalar(1.0f));
   depth.at<float>(0, 0) = kStageNaN;
   const Cloud cloud = stageCloud(depth);
-  std::vector<int> region(5000);
-  std::iota(region.begin(), region.end(), 0);
+  support_plane_stages::Region region;  // the whole image, 5000 px
+  for (int v = 0; v < 50; ++v) region.push_back({v, 0, 100});
   std::vector<Eigen::Vector3f> pts;
   std::vector<int> pixels;
   support_plane_stages::sampleRegion(cloud, region, pts, pixels);
@@ -476,7 +479,7 @@ TEST(SupportPlaneStages, FitSupportPlaneFindsTheTableAmongOutliers) {
 
 TEST(SupportPlaneStages, MarkInFrontCutsWhatStandsOnThePlaneOnly) {
   const TableFrame t(80, 60, 1.0f, 0.5f, {{cv::Rect(10, 10, 20, 20), 0.85f}});
-  std::vector<std::vector<int>> members;
+  std::vector<support_plane_stages::Region> members;
   const auto labels = support_plane_stages::largeRegions(t.sp, 1000, members);
   ASSERT_EQ(labels.size(), 1u);
   std::vector<Eigen::Vector3f> pts;
@@ -500,8 +503,8 @@ TEST(SupportPlaneStages, CutComponentsSplitAtDepthJumpsAndSmallOnesStayWithThePl
   Superpixels sp = t.sp;
   sp.labels = t.sp.labels.clone();
   for (const cv::Rect& r : {cv::Rect(10, 10, 40, 20), cv::Rect(60, 40, 5, 5)}) sp.labels(r).setTo(-1);
-  std::vector<int> region(80 * 60);
-  std::iota(region.begin(), region.end(), 0);
+  support_plane_stages::Region region;  // the whole image
+  for (int v = 0; v < 60; ++v) region.push_back({v, 0, 80});
   const int kept = support_plane_stages::splitCutComponents(depth, region, -1, 1, 300, DepthEdgeParams{}, sp);
   EXPECT_EQ(kept, 2);
   EXPECT_EQ(sp.count, 3);

@@ -104,11 +104,13 @@ RegionVerdict CylinderSizeFilter<PointT>::judge(const PointCloud& cloud, const p
   points.clear();
   int valid = 0;
   const std::size_t stride = std::max<std::size_t>(1, idx.size() / kShapeSamples);
-  for (std::size_t k = 0; k < idx.size(); ++k) {
+  for (std::size_t k = 0, next = 0; k < idx.size(); ++k) {  // next: the next multiple of stride
+    const bool sampled = k == next;
+    if (sampled) next += stride;
     const PointT& p = cloud[idx[k]];
     if (!std::isfinite(p.z)) continue;
     ++valid;
-    if (k % stride == 0) points.emplace_back(p.x, p.y, p.z);
+    if (sampled) points.emplace_back(p.x, p.y, p.z);
   }
   if (valid < bounds_.min_pixels) return RegionVerdict::TooFewPixels;
   shape = measureShape(points, up_);
@@ -124,14 +126,22 @@ Roi CylinderSizeFilter<PointT>::makeRoi(const PointCloud& cloud, int cluster, co
   Roi roi;
   roi.cluster = cluster;
   roi.indices = idx;
+  // A region's indices come row by row: one division per row, not per pixel.
   int u0 = w, v0 = int(cloud.height), u1 = -1, v1 = -1;
+  int row = 0, row_start = 0;
   for (const auto i : idx) {
-    const int u = int(i) % w, v = int(i) / w;
-    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    if (unsigned(int(i) - row_start) >= unsigned(w)) row = int(i) / w, row_start = row * w;
+    const int u = int(i) - row_start;
+    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, row), v1 = std::max(v1, row);
   }
   roi.bbox = cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
   roi.mask = cv::Mat::zeros(roi.bbox.size(), CV_8UC1);
-  for (const auto i : idx) roi.mask.at<uchar>(int(i) / w - v0, int(i) % w - u0) = 255;
+  uchar* mask = roi.mask.ptr<uchar>(0);  // continuous: bbox.width bytes a row
+  row = 0, row_start = 0;
+  for (const auto i : idx) {
+    if (unsigned(int(i) - row_start) >= unsigned(w)) row = int(i) / w, row_start = row * w;
+    mask[(row - v0) * roi.bbox.width + int(i) - row_start - u0] = 255;
+  }
   roi.centroid = s.centroid;
   roi.axis = s.axis;
   roi.width_m = s.width_m;
