@@ -179,6 +179,33 @@ TEST(DepthEdgeStages, ErosionThinsTheBandAndDropsSpecksWithoutCuttingTheLine) {
   EXPECT_EQ(cv::countNonZero(crease_v.row(5)), 30);
 }
 
+// The masks and the erosion are line morphology of their own; on 0/255
+// images they must equal OpenCV's, borders included (outside counts for
+// nothing), for every reach and size the parameters allow.
+TEST(DepthEdgeStages, LineMorphologyEqualsOpenCvOnSparseMasks) {
+  std::mt19937 rng(3);
+  std::bernoulli_distribution set(0.08);
+  cv::Mat a(37, 53, CV_8UC1), b(37, 53, CV_8UC1);  // odd sizes: vector blocks and tails
+  for (int v = 0; v < a.rows; ++v)
+    for (int u = 0; u < a.cols; ++u) a.at<uchar>(v, u) = set(rng) ? 255 : 0, b.at<uchar>(v, u) = set(rng) ? 0 : 255;
+  for (const int reach : {0, 1, 4, 7, 30, 82}) {
+    cv::Mat mask_h, mask_v, want_h, want_v;
+    depth_edge_stages::jumpMasks(a, b, reach, mask_h, mask_v);
+    cv::dilate(a, want_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
+    cv::dilate(b, want_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
+    EXPECT_EQ(cv::countNonZero(mask_h != want_h), 0) << "reach " << reach;
+    EXPECT_EQ(cv::countNonZero(mask_v != want_v), 0) << "reach " << reach;
+  }
+  for (const int size : {3, 5, 9, 63}) {
+    cv::Mat crease_h = b.clone(), crease_v = b.clone(), want_h, want_v;
+    depth_edge_stages::erodeCreases(size, crease_h, crease_v);
+    cv::erode(b, want_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(size, 1)));
+    cv::erode(b, want_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, size)));
+    EXPECT_EQ(cv::countNonZero(crease_h != want_h), 0) << "size " << size;
+    EXPECT_EQ(cv::countNonZero(crease_v != want_v), 0) << "size " << size;
+  }
+}
+
 TEST(DepthEdgeStages, ContoursAreJumpsOrCreasesDilatedByASquare) {
   cv::Mat jump = cv::Mat::zeros(20, 20, CV_8UC1), crease = cv::Mat::zeros(20, 20, CV_8UC1);
   jump.at<uchar>(5, 5) = 255;
