@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "vsgrasp/clouds/error.h"
 
@@ -28,15 +30,50 @@ constexpr double kBinM = 0.25;
 constexpr int kBins = 24;  // up to 6 m
 constexpr int kMinBinSamples = 100;
 
+// A float's bits as an unsigned key of the same order (no NaN here), and back.
+std::uint32_t sortKey(float x) {
+  std::uint32_t b;
+  std::memcpy(&b, &x, 4);
+  return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+}
+
+float fromSortKey(std::uint32_t k) {
+  const std::uint32_t b = (k & 0x80000000u) ? (k & 0x7fffffffu) : ~k;
+  float x;
+  std::memcpy(&x, &b, 4);
+  return x;
+}
+
+// The value std::nth_element would put at rank k, by three histogram passes
+// over 11, 11 and 10 bits of the keys: exact, and linear however many values
+// repeat (quantised depth gives many equal D2, which made std::nth_element
+// five times slower than on distinct values).
+float kthSmallest(const std::vector<float>& v, std::size_t k) {
+  thread_local std::vector<std::uint32_t> keys;
+  keys.resize(v.size());
+  for (std::size_t j = 0; j < v.size(); ++j) keys[j] = sortKey(v[j]);
+  std::size_t n = keys.size();
+  for (const int shift : {21, 10, 0}) {
+    const std::uint32_t mask = shift == 0 ? 0x3ffu : 0x7ffu;
+    std::array<std::uint32_t, 2048> hist{};
+    for (std::size_t j = 0; j < n; ++j) ++hist[(keys[j] >> shift) & mask];
+    std::uint32_t bin = 0;
+    for (; k >= hist[bin]; ++bin) k -= hist[bin];
+    std::size_t kept = 0;
+    for (std::size_t j = 0; j < n; ++j)
+      if (((keys[j] >> shift) & mask) == bin) keys[kept++] = keys[j];
+    n = kept;
+  }
+  return fromSortKey(keys[0]);  // every key left is the same
+}
+
 // 1.4826 x median absolute deviation around the median (the std of a
 // Gaussian). Reorders v.
 double robustSigma(std::vector<float>& v) {
   const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  const float median = v[mid];
+  const float median = kthSmallest(v, mid);
   for (float& x : v) x = std::abs(x - median);
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  return 1.4826 * v[mid];
+  return 1.4826 * kthSmallest(v, mid);
 }
 
 }  // namespace
