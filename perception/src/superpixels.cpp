@@ -2,6 +2,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -119,9 +120,10 @@ void restoreBand(const cv::Mat& depth_m, const DepthEdgeImages& edges, const Dep
     int i, u;  // index and column: the row is never needed (i < w is the top row)
   };
   const int w = depth_m.cols, h = depth_m.rows, last_row = (h - 1) * w;
+  // Sized by hand (a push_back per pixel was a tenth of this stage): n_next
+  // entries of `next` are in use.
   thread_local std::vector<Px> frontier, next;
-  frontier.clear();
-  next.clear();
+  std::size_t n_frontier = 0, n_next = 0;
   int* L = sp.labels.ptr<int>(0);
   const float* Z = depth_m.ptr<float>(0);
   const uchar* V = edges.valid.ptr<uchar>(0);
@@ -132,7 +134,8 @@ void restoreBand(const cv::Mat& depth_m, const DepthEdgeImages& edges, const Dep
     if (std::abs(Z[j] - zi) > ep.jumpStepM(zi)) return;  // never across a jump
     L[j] = L[i];
     ++sp.pixel_count[L[i]];
-    next.push_back({j, uj});
+    if (n_next == next.size()) next.resize(2 * next.size() + 4096);
+    next[n_next++] = {j, uj};
   };
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
@@ -149,17 +152,17 @@ void restoreBand(const cv::Mat& depth_m, const DepthEdgeImages& edges, const Dep
           if (L[j]) break;
         }
     }
-  frontier.swap(next);
-  for (int step = 1; step < steps && !frontier.empty(); ++step) {
-    next.clear();
-    for (const Px& q : frontier) {
-      const int i = q.i, u = q.u;
+  frontier.swap(next), std::swap(n_frontier, n_next);
+  for (int step = 1; step < steps && n_frontier > 0; ++step) {
+    n_next = 0;
+    for (std::size_t k = 0; k < n_frontier; ++k) {
+      const int i = frontier[k].i, u = frontier[k].u;
       if (u > 0) grow(i, i - 1, u - 1);
       if (u + 1 < w) grow(i, i + 1, u + 1);
       if (i >= w) grow(i, i - w, u);
       if (i < last_row) grow(i, i + w, u);
     }
-    frontier.swap(next);
+    frontier.swap(next), std::swap(n_frontier, n_next);
   }
 }
 

@@ -243,9 +243,14 @@ int splitCutComponents(const cv::Mat& depth_m, const Region& region, int cut, in
   const float* Z = depth_m.ptr<float>(0);
   const int* L = sp.labels.ptr<int>(0);
   int kept = 0;
+  const cv::v_int32x4 cut4 = cv::v_setall_s32(cut);
   for (const Run& r : region)
     for (int su = r.begin; su < r.end; ++su) {
       const int seed = r.row * w + su;
+      if (su + 8 <= r.end && !cv::v_check_any((cv::v_load(L + seed) == cut4) | (cv::v_load(L + seed + 4) == cut4))) {
+        su += 7;  // no cut pixel among these eight (most of the plane)
+        continue;
+      }
       if (L[seed] == cut) kept += floodCut(seed, su, cut, label, min_pixels, edges, Z, w, h, sp);
     }
   return kept;
