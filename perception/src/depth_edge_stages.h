@@ -44,6 +44,13 @@ void jumpMasks(const cv::Mat& jump_h, const cv::Mat& jump_v, int reach, cv::Mat&
 void maskedCreases(const cv::Mat& depth_m, const cv::Mat& d2_h, const cv::Mat& d2_v, CreaseThresholds t,
                    cv::Mat& crease_h, cv::Mat& crease_v);
 
+// secondDerivatives and maskedCreases in one pass over the rows (the same
+// output; computeDepthEdges uses it): on entry crease_h and crease_v hold the
+// jump masks.
+void secondDerivativesAndCreases(const cv::Mat& depth_m, const cv::Mat& d1_h, const cv::Mat& d1_v, int k2,
+                                 CreaseThresholds t, cv::Mat& d2_h, cv::Mat& d2_v, cv::Mat& crease_h,
+                                 cv::Mat& crease_v);
+
 // Erosion of each direction's creases along that direction by a line of
 // `size` px (odd; 1 = none): it thins the response band and removes isolated
 // noise without cutting the crease line across.

@@ -31,31 +31,26 @@ void own(cv::Mat& m) {
 
 cv::Mat square(int size) { return cv::getStructuringElement(cv::MORPH_RECT, cv::Size(size, size)); }
 
-// out(v, u) = (in(v, u + k) - in(v, u - k)) * scale; NaN where a tap is outside.
-void diffRows(const cv::Mat& in, int k, float scale, cv::Mat& out) {
-  out.create(in.size(), CV_32FC1);
-  for (int v = 0; v < in.rows; ++v) {
-    const float* a = in.ptr<float>(v);
-    float* o = out.ptr<float>(v);
-    const int lo = std::min(k, in.cols), hi = std::max(lo, in.cols - k);
-    for (int u = 0; u < lo; ++u) o[u] = kNaN;
-    for (int u = lo; u < hi; ++u) o[u] = (a[u + k] - a[u - k]) * scale;
-    for (int u = hi; u < in.cols; ++u) o[u] = kNaN;
-  }
+// Row v of out = (in(v, u + k) - in(v, u - k)) * scale; NaN where a tap is outside.
+void diffRow(const cv::Mat& in, int v, int k, float scale, cv::Mat& out) {
+  const float* a = in.ptr<float>(v);
+  float* o = out.ptr<float>(v);
+  const int lo = std::min(k, in.cols), hi = std::max(lo, in.cols - k);
+  for (int u = 0; u < lo; ++u) o[u] = kNaN;
+  for (int u = lo; u < hi; ++u) o[u] = (a[u + k] - a[u - k]) * scale;
+  for (int u = hi; u < in.cols; ++u) o[u] = kNaN;
 }
 
-void diffCols(const cv::Mat& in, int k, float scale, cv::Mat& out) {
-  out.create(in.size(), CV_32FC1);
-  for (int v = 0; v < in.rows; ++v) {
-    float* o = out.ptr<float>(v);
-    if (v < k || v + k >= in.rows) {
-      for (int u = 0; u < in.cols; ++u) o[u] = kNaN;
-      continue;
-    }
-    const float* up = in.ptr<float>(v - k);
-    const float* dn = in.ptr<float>(v + k);
-    for (int u = 0; u < in.cols; ++u) o[u] = (dn[u] - up[u]) * scale;
+// Row v of out = (in(v + k, u) - in(v - k, u)) * scale; NaN where a tap is outside.
+void diffColRow(const cv::Mat& in, int v, int k, float scale, cv::Mat& out) {
+  float* o = out.ptr<float>(v);
+  if (v < k || v + k >= in.rows) {
+    for (int u = 0; u < in.cols; ++u) o[u] = kNaN;
+    return;
   }
+  const float* up = in.ptr<float>(v - k);
+  const float* dn = in.ptr<float>(v + k);
+  for (int u = 0; u < in.cols; ++u) o[u] = (dn[u] - up[u]) * scale;
 }
 
 // On binary (0/255) images, as cv::dilate / cv::erode with a line element of
@@ -289,6 +284,16 @@ inline void creaseBlock16(const CreaseRow& r, int u, CreaseThresholds t) {
   cv::v_store(r.cv_ + u, cv::v_pack_b(ev[0], ev[1], ev[2], ev[3]) & ~mv);
 }
 
+// Row v of maskedCreases.
+void creaseRow(const cv::Mat& depth_m, const cv::Mat& d2_h, const cv::Mat& d2_v, int v, CreaseThresholds t,
+               cv::Mat& crease_h, cv::Mat& crease_v) {
+  const CreaseRow r{depth_m.ptr<float>(v), d2_h.ptr<float>(v), d2_v.ptr<float>(v), crease_h.ptr<uchar>(v),
+                    crease_v.ptr<uchar>(v)};
+  int u = 0;
+  for (; u + 16 <= depth_m.cols; u += 16) creaseBlock16(r, u, t);
+  for (; u < depth_m.cols; ++u) creasePixel(r, u, t);
+}
+
 }  // namespace
 
 void firstDerivativesAndJumps(const cv::Mat& depth_m, int k1, JumpThreshold jump, DepthEdgeImages& out) {
@@ -320,8 +325,10 @@ void firstDerivativesAndJumps(const cv::Mat& depth_m, int k1, JumpThreshold jump
 }
 
 void secondDerivatives(const cv::Mat& d1_h, const cv::Mat& d1_v, int k2, cv::Mat& d2_h, cv::Mat& d2_v) {
-  diffRows(d1_h, k2, 1.0f / float(2 * k2), d2_h);
-  diffCols(d1_v, k2, 1.0f / float(2 * k2), d2_v);
+  d2_h.create(d1_h.size(), CV_32FC1);
+  d2_v.create(d1_v.size(), CV_32FC1);
+  for (int v = 0; v < d1_h.rows; ++v) diffRow(d1_h, v, k2, 1.0f / float(2 * k2), d2_h);
+  for (int v = 0; v < d1_v.rows; ++v) diffColRow(d1_v, v, k2, 1.0f / float(2 * k2), d2_v);
 }
 
 void jumpMasks(const cv::Mat& jump_h, const cv::Mat& jump_v, int reach, cv::Mat& mask_h, cv::Mat& mask_v) {
@@ -331,12 +338,18 @@ void jumpMasks(const cv::Mat& jump_h, const cv::Mat& jump_v, int reach, cv::Mat&
 
 void maskedCreases(const cv::Mat& depth_m, const cv::Mat& d2_h, const cv::Mat& d2_v, CreaseThresholds t,
                    cv::Mat& crease_h, cv::Mat& crease_v) {
-  for (int v = 0; v < depth_m.rows; ++v) {
-    const CreaseRow r{depth_m.ptr<float>(v), d2_h.ptr<float>(v), d2_v.ptr<float>(v), crease_h.ptr<uchar>(v),
-                      crease_v.ptr<uchar>(v)};
-    int u = 0;
-    for (; u + 16 <= depth_m.cols; u += 16) creaseBlock16(r, u, t);
-    for (; u < depth_m.cols; ++u) creasePixel(r, u, t);
+  for (int v = 0; v < depth_m.rows; ++v) creaseRow(depth_m, d2_h, d2_v, v, t, crease_h, crease_v);
+}
+
+void secondDerivativesAndCreases(const cv::Mat& depth_m, const cv::Mat& d1_h, const cv::Mat& d1_v, int k2,
+                                 CreaseThresholds t, cv::Mat& d2_h, cv::Mat& d2_v, cv::Mat& crease_h,
+                                 cv::Mat& crease_v) {
+  d2_h.create(d1_h.size(), CV_32FC1);
+  d2_v.create(d1_v.size(), CV_32FC1);
+  for (int v = 0; v < depth_m.rows; ++v) {  // each row's D2 thresholded while it is in the cache
+    diffRow(d1_h, v, k2, 1.0f / float(2 * k2), d2_h);
+    diffColRow(d1_v, v, k2, 1.0f / float(2 * k2), d2_v);
+    creaseRow(depth_m, d2_h, d2_v, v, t, crease_h, crease_v);
   }
 }
 
@@ -372,10 +385,10 @@ void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEd
   const float t1 = float(p.jump_threshold_mm_px);
   firstDerivativesAndJumps(depth_m, p.k1_px, {scaled ? t1 : 0.0f, scaled ? 0.0f : t1}, out);
   if (p.use_creases) {
-    secondDerivatives(out.d1_h, out.d1_v, p.k2_px, out.d2_h, out.d2_v);
     jumpMasks(out.jump_h, out.jump_v, p.k2_px + p.jump_mask_margin_px, out.crease_h, out.crease_v);
     const CreaseThresholds t{float(p.convex_threshold_mm_px2), float(p.concave_threshold_mm_px2), scaled};
-    maskedCreases(depth_m, out.d2_h, out.d2_v, t, out.crease_h, out.crease_v);
+    secondDerivativesAndCreases(depth_m, out.d1_h, out.d1_v, p.k2_px, t, out.d2_h, out.d2_v, out.crease_h,
+                                out.crease_v);
     erodeCreases(p.crease_erosion_px, out.crease_h, out.crease_v);
     cv::bitwise_or(out.crease_h, out.crease_v, out.crease_edges);
   } else {
