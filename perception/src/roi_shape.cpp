@@ -1,40 +1,21 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
-#include <functional>
-#include <vector>
 
 #include "vsgrasp/perception/roi.h"
 
 namespace vsgrasp {
 
 namespace {
-// Spread between the 2nd and 98th percentiles of the projections on `dir`:
-// the values at ranks lo and n - 1 - lo (those std::nth_element would give),
-// from one pass that keeps the lo + 1 smallest and largest in two heaps; lo
-// is 2 % of n, so most values meet only the heaps' tops.
-float robustExtent(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& dir) {
-  thread_local std::vector<float> smallest, largest;
-  const std::size_t n = pts.size(), lo = n * 2 / 100;
-  smallest.clear();
-  for (std::size_t i = 0; i <= lo; ++i) smallest.push_back(pts[i].dot(dir));
-  largest = smallest;
-  std::make_heap(smallest.begin(), smallest.end());                       // top: the largest of them
-  std::make_heap(largest.begin(), largest.end(), std::greater<float>());  // top: the smallest of them
-  for (std::size_t i = lo + 1; i < n; ++i) {
-    const float x = pts[i].dot(dir);
-    if (x < smallest.front()) {
-      std::pop_heap(smallest.begin(), smallest.end());
-      smallest.back() = x;
-      std::push_heap(smallest.begin(), smallest.end());
-    }
-    if (x > largest.front()) {
-      std::pop_heap(largest.begin(), largest.end(), std::greater<float>());
-      largest.back() = x;
-      std::push_heap(largest.begin(), largest.end(), std::greater<float>());
-    }
-  }
-  return largest.front() - smallest.front();
+// Spread between the 2nd and 98th percentiles of the projections on `dir`.
+float robustExtent(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& dir, std::vector<float>& buf) {
+  buf.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) buf[i] = pts[i].dot(dir);
+  const std::size_t lo = buf.size() * 2 / 100, hi = buf.size() - 1 - lo;
+  std::nth_element(buf.begin(), buf.begin() + lo, buf.end());
+  const float a = buf[lo];
+  std::nth_element(buf.begin(), buf.begin() + hi, buf.end());
+  return buf[hi] - a;
 }
 }  // namespace
 
@@ -62,8 +43,9 @@ RegionShape measureShape(const std::vector<Eigen::Vector3f>& pts, const std::opt
   Eigen::Vector3f across = s.axis.cross(s.centroid);
   if (across.norm() < 1e-6f) across = s.axis.unitOrthogonal();
   across.normalize();
-  s.height_m = robustExtent(pts, s.axis);
-  s.width_m = robustExtent(pts, across);
+  std::vector<float> buf;
+  s.height_m = robustExtent(pts, s.axis, buf);
+  s.width_m = robustExtent(pts, across, buf);
   return s;
 }
 
