@@ -3,8 +3,10 @@
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "depth_edge_stages.h"
 #include "vsgrasp/clouds/error.h"
@@ -29,30 +31,92 @@ void own(cv::Mat& m) {
 
 cv::Mat square(int size) { return cv::getStructuringElement(cv::MORPH_RECT, cv::Size(size, size)); }
 
-// out(v, u) = (in(v, u + k) - in(v, u - k)) * scale; NaN where a tap is outside.
-void diffRows(const cv::Mat& in, int k, float scale, cv::Mat& out) {
-  out.create(in.size(), CV_32FC1);
+// Row v of out = (in(v, u + k) - in(v, u - k)) * scale; NaN where a tap is outside.
+void diffRow(const cv::Mat& in, int v, int k, float scale, cv::Mat& out) {
+  const float* a = in.ptr<float>(v);
+  float* o = out.ptr<float>(v);
+  const int lo = std::min(k, in.cols), hi = std::max(lo, in.cols - k);
+  for (int u = 0; u < lo; ++u) o[u] = kNaN;
+  for (int u = lo; u < hi; ++u) o[u] = (a[u + k] - a[u - k]) * scale;
+  for (int u = hi; u < in.cols; ++u) o[u] = kNaN;
+}
+
+// Row v of out = (in(v + k, u) - in(v - k, u)) * scale; NaN where a tap is outside.
+void diffColRow(const cv::Mat& in, int v, int k, float scale, cv::Mat& out) {
+  float* o = out.ptr<float>(v);
+  if (v < k || v + k >= in.rows) {
+    for (int u = 0; u < in.cols; ++u) o[u] = kNaN;
+    return;
+  }
+  const float* up = in.ptr<float>(v - k);
+  const float* dn = in.ptr<float>(v + k);
+  for (int u = 0; u < in.cols; ++u) o[u] = (dn[u] - up[u]) * scale;
+}
+
+// On binary (0/255) images, as cv::dilate / cv::erode with a line element of
+// 2 r + 1 px and the default border (pixels outside the image count for
+// nothing): the same output, several times faster on these sparse masks.
+enum class Morph { Dilate, Erode };
+
+// Along rows: a window OR (AND) by doubling spans, 1, 2, 4, ... px, on a
+// padded copy of each row (so `in` may be `out`).
+void lineMorphologyRows(const cv::Mat& in, int r, Morph op, cv::Mat& out) {
+  const int w = in.cols, n = w + 2 * r, window = 2 * r + 1;
+  const uchar identity = op == Morph::Dilate ? 0 : 255;
+  thread_local std::vector<uchar> a, b;
+  a.resize(n);
+  b.resize(n);
+  out.create(in.size(), CV_8UC1);
   for (int v = 0; v < in.rows; ++v) {
-    const float* a = in.ptr<float>(v);
-    float* o = out.ptr<float>(v);
-    const int lo = std::min(k, in.cols), hi = std::max(lo, in.cols - k);
-    for (int u = 0; u < lo; ++u) o[u] = kNaN;
-    for (int u = lo; u < hi; ++u) o[u] = (a[u + k] - a[u - k]) * scale;
-    for (int u = hi; u < in.cols; ++u) o[u] = kNaN;
+    std::fill(a.begin(), a.begin() + r, identity);
+    std::copy(in.ptr<uchar>(v), in.ptr<uchar>(v) + w, a.begin() + r);
+    std::fill(a.begin() + r + w, a.end(), identity);
+    uchar *src = a.data(), *dst = b.data();
+    int span = 1;  // src[i] combines padded pixels i .. i + span - 1
+    for (; 2 * span <= window; span *= 2, std::swap(src, dst)) {
+      if (op == Morph::Dilate)
+        for (int i = 0; i + 2 * span <= n; ++i) dst[i] = src[i] | src[i + span];
+      else
+        for (int i = 0; i + 2 * span <= n; ++i) dst[i] = src[i] & src[i + span];
+    }
+    uchar* o = out.ptr<uchar>(v);
+    const int tail = window - span;  // the last span of the window starts here
+    if (op == Morph::Dilate)
+      for (int u = 0; u < w; ++u) o[u] = src[u] | src[u + tail];
+    else
+      for (int u = 0; u < w; ++u) o[u] = src[u] & src[u + tail];
   }
 }
 
-void diffCols(const cv::Mat& in, int k, float scale, cv::Mat& out) {
-  out.create(in.size(), CV_32FC1);
-  for (int v = 0; v < in.rows; ++v) {
-    float* o = out.ptr<float>(v);
-    if (v < k || v + k >= in.rows) {
-      for (int u = 0; u < in.cols; ++u) o[u] = kNaN;
-      continue;
+// Along columns: a running count of set pixels in each column's window;
+// set = any (Dilate) or all of the window's rows inside the image (Erode).
+// `in` and `out` must differ.
+void lineMorphologyCols(const cv::Mat& in, int r, Morph op, cv::Mat& out) {
+  if (r > 127) throw Error("depth edges: line element longer than 255 px");
+  const int w = in.cols, h = in.rows;
+  out.create(in.size(), CV_8UC1);
+  thread_local std::vector<uchar> count;
+  count.assign(w, 0);
+  uchar* c = count.data();
+  auto add = [&](int v) {
+    const uchar* s = in.ptr<uchar>(v);
+    for (int u = 0; u < w; ++u) c[u] += s[u] != 0;
+  };
+  auto remove = [&](int v) {
+    const uchar* s = in.ptr<uchar>(v);
+    for (int u = 0; u < w; ++u) c[u] -= s[u] != 0;
+  };
+  for (int v = 0; v < std::min(r, h); ++v) add(v);
+  for (int v = 0; v < h; ++v) {
+    if (v + r < h) add(v + r);
+    if (v - r - 1 >= 0) remove(v - r - 1);
+    uchar* o = out.ptr<uchar>(v);
+    if (op == Morph::Dilate) {
+      for (int u = 0; u < w; ++u) o[u] = c[u] ? 255 : 0;
+    } else {
+      const uchar rows = uchar(std::min(h - 1, v + r) - std::max(0, v - r) + 1);
+      for (int u = 0; u < w; ++u) o[u] = c[u] == rows ? 255 : 0;
     }
-    const float* up = in.ptr<float>(v - k);
-    const float* dn = in.ptr<float>(v + k);
-    for (int u = 0; u < in.cols; ++u) o[u] = (dn[u] - up[u]) * scale;
   }
 }
 
@@ -178,6 +242,16 @@ inline void jumpBlock16(const JumpRow& r, int u, int k1, float s1, JumpThreshold
   cv::v_store(r.je + u, h | vv);
 }
 
+// valid = 255 where 0 < z < inf (NaN fails both), on 16 pixels.
+inline void validBlock16(const float* z, uchar* valid) {
+  cv::v_uint32x4 m[4];
+  for (int q = 0; q < 4; ++q) {
+    const cv::v_float32x4 zz = cv::v_load(z + 4 * q);
+    m[q] = cv::v_reinterpret_as_u32((zz > cv::v_setall_f32(0.0f)) & (zz < cv::v_setall_f32(kInf)));
+  }
+  cv::v_store(valid, cv::v_pack_b(m[0], m[1], m[2], m[3]));
+}
+
 // One image row of the crease stage: depth, D2 and the masks turned into edges.
 struct CreaseRow {
   const float *z, *dh, *dv;
@@ -210,6 +284,16 @@ inline void creaseBlock16(const CreaseRow& r, int u, CreaseThresholds t) {
   cv::v_store(r.cv_ + u, cv::v_pack_b(ev[0], ev[1], ev[2], ev[3]) & ~mv);
 }
 
+// Row v of maskedCreases.
+void creaseRow(const cv::Mat& depth_m, const cv::Mat& d2_h, const cv::Mat& d2_v, int v, CreaseThresholds t,
+               cv::Mat& crease_h, cv::Mat& crease_v) {
+  const CreaseRow r{depth_m.ptr<float>(v), d2_h.ptr<float>(v), d2_v.ptr<float>(v), crease_h.ptr<uchar>(v),
+                    crease_v.ptr<uchar>(v)};
+  int u = 0;
+  for (; u + 16 <= depth_m.cols; u += 16) creaseBlock16(r, u, t);
+  for (; u < depth_m.cols; ++u) creasePixel(r, u, t);
+}
+
 }  // namespace
 
 void firstDerivativesAndJumps(const cv::Mat& depth_m, int k1, JumpThreshold jump, DepthEdgeImages& out) {
@@ -230,8 +314,10 @@ void firstDerivativesAndJumps(const cv::Mat& depth_m, int k1, JumpThreshold jump
                     out.jump_v.ptr<uchar>(v),
                     out.jump_edges.ptr<uchar>(v),
                     rows_ok ? 0.0f : kNaN};
-    for (int u = 0; u < w; ++u) r.valid[u] = (r.z[u] > 0.0f && r.z[u] < kInf) ? 255 : 0;
     int u = 0;
+    for (; u + 16 <= w; u += 16) validBlock16(r.z + u, r.valid + u);
+    for (; u < w; ++u) r.valid[u] = (r.z[u] > 0.0f && r.z[u] < kInf) ? 255 : 0;
+    u = 0;
     for (; u < std::min(k1, w); ++u) jumpPixel(r, u, w, k1, s1, jump);
     for (const int hi = w - k1; u + 16 <= hi; u += 16) jumpBlock16(r, u, k1, s1, jump);
     for (; u < w; ++u) jumpPixel(r, u, w, k1, s1, jump);
@@ -239,30 +325,40 @@ void firstDerivativesAndJumps(const cv::Mat& depth_m, int k1, JumpThreshold jump
 }
 
 void secondDerivatives(const cv::Mat& d1_h, const cv::Mat& d1_v, int k2, cv::Mat& d2_h, cv::Mat& d2_v) {
-  diffRows(d1_h, k2, 1.0f / float(2 * k2), d2_h);
-  diffCols(d1_v, k2, 1.0f / float(2 * k2), d2_v);
+  d2_h.create(d1_h.size(), CV_32FC1);
+  d2_v.create(d1_v.size(), CV_32FC1);
+  for (int v = 0; v < d1_h.rows; ++v) diffRow(d1_h, v, k2, 1.0f / float(2 * k2), d2_h);
+  for (int v = 0; v < d1_v.rows; ++v) diffColRow(d1_v, v, k2, 1.0f / float(2 * k2), d2_v);
 }
 
 void jumpMasks(const cv::Mat& jump_h, const cv::Mat& jump_v, int reach, cv::Mat& mask_h, cv::Mat& mask_v) {
-  cv::dilate(jump_h, mask_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
-  cv::dilate(jump_v, mask_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
+  lineMorphologyRows(jump_h, reach, Morph::Dilate, mask_h);
+  lineMorphologyCols(jump_v, reach, Morph::Dilate, mask_v);
 }
 
 void maskedCreases(const cv::Mat& depth_m, const cv::Mat& d2_h, const cv::Mat& d2_v, CreaseThresholds t,
                    cv::Mat& crease_h, cv::Mat& crease_v) {
-  for (int v = 0; v < depth_m.rows; ++v) {
-    const CreaseRow r{depth_m.ptr<float>(v), d2_h.ptr<float>(v), d2_v.ptr<float>(v), crease_h.ptr<uchar>(v),
-                      crease_v.ptr<uchar>(v)};
-    int u = 0;
-    for (; u + 16 <= depth_m.cols; u += 16) creaseBlock16(r, u, t);
-    for (; u < depth_m.cols; ++u) creasePixel(r, u, t);
+  for (int v = 0; v < depth_m.rows; ++v) creaseRow(depth_m, d2_h, d2_v, v, t, crease_h, crease_v);
+}
+
+void secondDerivativesAndCreases(const cv::Mat& depth_m, const cv::Mat& d1_h, const cv::Mat& d1_v, int k2,
+                                 CreaseThresholds t, cv::Mat& d2_h, cv::Mat& d2_v, cv::Mat& crease_h,
+                                 cv::Mat& crease_v) {
+  d2_h.create(d1_h.size(), CV_32FC1);
+  d2_v.create(d1_v.size(), CV_32FC1);
+  for (int v = 0; v < depth_m.rows; ++v) {  // each row's D2 thresholded while it is in the cache
+    diffRow(d1_h, v, k2, 1.0f / float(2 * k2), d2_h);
+    diffColRow(d1_v, v, k2, 1.0f / float(2 * k2), d2_v);
+    creaseRow(depth_m, d2_h, d2_v, v, t, crease_h, crease_v);
   }
 }
 
 void erodeCreases(int size, cv::Mat& crease_h, cv::Mat& crease_v) {
   if (size <= 1) return;
-  cv::erode(crease_h, crease_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(size, 1)));
-  cv::erode(crease_v, crease_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, size)));
+  lineMorphologyRows(crease_h, size / 2, Morph::Erode, crease_h);
+  thread_local cv::Mat eroded;  // the column pass cannot work in place
+  lineMorphologyCols(crease_v, size / 2, Morph::Erode, eroded);
+  eroded.copyTo(crease_v);
 }
 
 void contoursAndDilation(const cv::Mat& jump_edges, const cv::Mat& crease_edges, int size, cv::Mat& contours,
@@ -289,10 +385,10 @@ void computeDepthEdges(const cv::Mat& depth_m, const DepthEdgeParams& p, DepthEd
   const float t1 = float(p.jump_threshold_mm_px);
   firstDerivativesAndJumps(depth_m, p.k1_px, {scaled ? t1 : 0.0f, scaled ? 0.0f : t1}, out);
   if (p.use_creases) {
-    secondDerivatives(out.d1_h, out.d1_v, p.k2_px, out.d2_h, out.d2_v);
     jumpMasks(out.jump_h, out.jump_v, p.k2_px + p.jump_mask_margin_px, out.crease_h, out.crease_v);
     const CreaseThresholds t{float(p.convex_threshold_mm_px2), float(p.concave_threshold_mm_px2), scaled};
-    maskedCreases(depth_m, out.d2_h, out.d2_v, t, out.crease_h, out.crease_v);
+    secondDerivativesAndCreases(depth_m, out.d1_h, out.d1_v, p.k2_px, t, out.d2_h, out.d2_v, out.crease_h,
+                                out.crease_v);
     erodeCreases(p.crease_erosion_px, out.crease_h, out.crease_v);
     cv::bitwise_or(out.crease_h, out.crease_v, out.crease_edges);
   } else {

@@ -179,6 +179,33 @@ TEST(DepthEdgeStages, ErosionThinsTheBandAndDropsSpecksWithoutCuttingTheLine) {
   EXPECT_EQ(cv::countNonZero(crease_v.row(5)), 30);
 }
 
+// The masks and the erosion are line morphology of their own; on 0/255
+// images they must equal OpenCV's, borders included (outside counts for
+// nothing), for every reach and size the parameters allow.
+TEST(DepthEdgeStages, LineMorphologyEqualsOpenCvOnSparseMasks) {
+  std::mt19937 rng(3);
+  std::bernoulli_distribution set(0.08);
+  cv::Mat a(37, 53, CV_8UC1), b(37, 53, CV_8UC1);  // odd sizes: vector blocks and tails
+  for (int v = 0; v < a.rows; ++v)
+    for (int u = 0; u < a.cols; ++u) a.at<uchar>(v, u) = set(rng) ? 255 : 0, b.at<uchar>(v, u) = set(rng) ? 0 : 255;
+  for (const int reach : {0, 1, 4, 7, 30, 82}) {
+    cv::Mat mask_h, mask_v, want_h, want_v;
+    depth_edge_stages::jumpMasks(a, b, reach, mask_h, mask_v);
+    cv::dilate(a, want_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * reach + 1, 1)));
+    cv::dilate(b, want_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, 2 * reach + 1)));
+    EXPECT_EQ(cv::countNonZero(mask_h != want_h), 0) << "reach " << reach;
+    EXPECT_EQ(cv::countNonZero(mask_v != want_v), 0) << "reach " << reach;
+  }
+  for (const int size : {3, 5, 9, 63}) {
+    cv::Mat crease_h = b.clone(), crease_v = b.clone(), want_h, want_v;
+    depth_edge_stages::erodeCreases(size, crease_h, crease_v);
+    cv::erode(b, want_h, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(size, 1)));
+    cv::erode(b, want_v, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(1, size)));
+    EXPECT_EQ(cv::countNonZero(crease_h != want_h), 0) << "size " << size;
+    EXPECT_EQ(cv::countNonZero(crease_v != want_v), 0) << "size " << size;
+  }
+}
+
 TEST(DepthEdgeStages, ContoursAreJumpsOrCreasesDilatedByASquare) {
   cv::Mat jump = cv::Mat::zeros(20, 20, CV_8UC1), crease = cv::Mat::zeros(20, 20, CV_8UC1);
   jump.at<uchar>(5, 5) = 255;
@@ -433,11 +460,14 @@ TEST(SupportPlaneStages, LargeRegionsAreTheSuperpixelsAboveTheBound) {
   labels.colRange(10, 30).setTo(2);
   labels.colRange(25, 30).setTo(3);
   const Superpixels sp = stageSuperpixels(labels);  // 100, 150, 50 px
-  std::vector<std::vector<int>> members;
+  std::vector<support_plane_stages::Region> members;
   EXPECT_EQ(support_plane_stages::largeRegions(sp, 60, members), (std::vector<int>{1, 2}));
-  EXPECT_EQ(members[0].size(), 100u);
-  EXPECT_EQ(members[1].size(), 150u);
-  EXPECT_EQ(members[1].front(), 10);
+  EXPECT_EQ(support_plane_stages::pixelCount(members[0]), 100u);
+  EXPECT_EQ(support_plane_stages::pixelCount(members[1]), 150u);
+  ASSERT_EQ(members[1].size(), 10u);  // one run a row
+  EXPECT_EQ(members[1].front().row, 0);
+  EXPECT_EQ(members[1].front().begin, 10);
+  EXPECT_EQ(members[1].front().end, 25);
   EXPECT_TRUE(support_plane_stages::largeRegions(sp, 150, members).empty());
 }
 
@@ -445,8 +475,8 @@ TEST(SupportPlaneStages, SampleRegionTakesAnEvenSubsampleOfTheValidPixels) {
   cv::Mat depth(50, 100, CV_32FC1, cv::Scalar(1.0f));
   depth.at<float>(0, 0) = kStageNaN;
   const Cloud cloud = stageCloud(depth);
-  std::vector<int> region(5000);
-  std::iota(region.begin(), region.end(), 0);
+  support_plane_stages::Region region;  // the whole image, 5000 px
+  for (int v = 0; v < 50; ++v) region.push_back({v, 0, 100});
   std::vector<Eigen::Vector3f> pts;
   std::vector<int> pixels;
   support_plane_stages::sampleRegion(cloud, region, pts, pixels);
@@ -476,7 +506,7 @@ TEST(SupportPlaneStages, FitSupportPlaneFindsTheTableAmongOutliers) {
 
 TEST(SupportPlaneStages, MarkInFrontCutsWhatStandsOnThePlaneOnly) {
   const TableFrame t(80, 60, 1.0f, 0.5f, {{cv::Rect(10, 10, 20, 20), 0.85f}});
-  std::vector<std::vector<int>> members;
+  std::vector<support_plane_stages::Region> members;
   const auto labels = support_plane_stages::largeRegions(t.sp, 1000, members);
   ASSERT_EQ(labels.size(), 1u);
   std::vector<Eigen::Vector3f> pts;
@@ -500,8 +530,8 @@ TEST(SupportPlaneStages, CutComponentsSplitAtDepthJumpsAndSmallOnesStayWithThePl
   Superpixels sp = t.sp;
   sp.labels = t.sp.labels.clone();
   for (const cv::Rect& r : {cv::Rect(10, 10, 40, 20), cv::Rect(60, 40, 5, 5)}) sp.labels(r).setTo(-1);
-  std::vector<int> region(80 * 60);
-  std::iota(region.begin(), region.end(), 0);
+  support_plane_stages::Region region;  // the whole image
+  for (int v = 0; v < 60; ++v) region.push_back({v, 0, 80});
   const int kept = support_plane_stages::splitCutComponents(depth, region, -1, 1, 300, DepthEdgeParams{}, sp);
   EXPECT_EQ(kept, 2);
   EXPECT_EQ(sp.count, 3);
