@@ -33,6 +33,7 @@ FeatureParams parseFeatureParams(const ConfigNode& f) {
   p.octave_layers = f.integer("octave_layers", 1, 8);
   p.extended = f.flag("extended");
   p.upright = f.flag("upright");
+  p.upsample = f.flag("upsample");
   p.max_features = f.integer("max_features", 0, 1000000);
   f.rejectUnknownKeys();
   return p;
@@ -40,7 +41,8 @@ FeatureParams parseFeatureParams(const ConfigNode& f) {
 
 cv::Ptr<cv::Feature2D> makeFeatureDetector(const FeatureParams& p) {
   p.validate();
-  if (p.detector == "surf") return Surf::create(p.hessian_threshold, p.octaves, p.octave_layers, p.extended, p.upright);
+  if (p.detector == "surf")
+    return Surf::create(p.hessian_threshold, p.octaves, p.octave_layers, p.extended, p.upright, p.upsample);
   if (p.detector == "sift") return cv::SIFT::create(p.max_features);
   if (p.detector == "orb") return cv::ORB::create(p.max_features == 0 ? 100000 : p.max_features);
   return cv::AKAZE::create();

@@ -19,9 +19,9 @@ namespace vsgrasp {
 // ---- file format ----------------------------------------------------------
 // "VSGRDB\0\1" magic, u32 version, then the payload, then u64 FNV-1a of the
 // payload. Payload: strings as u32 length + bytes; object, detector name,
-// feature parameters; u32 count; per reference: source, (version 2: object,) stamp, roi size,
-// metric size, region, keypoints (x y size angle response octave class_id),
-// descriptor matrix (type, rows, cols, raw bytes).
+// feature parameters (version 3: with upsample); u32 count; per reference: source, (version 2: object,) stamp, roi
+// size, metric size, region, keypoints (x y size angle response octave class_id), descriptor matrix (type, rows, cols,
+// raw bytes).
 
 namespace {
 
@@ -79,6 +79,14 @@ class Reader {
   std::size_t at_ = 0;
 };
 
+// A bool written as one byte: 0 or 1, anything else is corruption.
+bool readFlag(Reader& r, const std::string& path, const char* field) {
+  const auto v = r.pod<std::uint8_t>();
+  if (v > 1)
+    throw Error(path + ": feature parameter '" + field + "' is " + std::to_string(v) + ", not 0 or 1 (corrupt)");
+  return v == 1;
+}
+
 }  // namespace
 
 std::vector<std::string> ReferenceDatabase::objects() const {
@@ -98,7 +106,7 @@ void ReferenceDatabase::add(const ReferenceDatabase& other) {
   const FeatureParams &a = feature_params, &b = other.feature_params;
   if (a.detector != b.detector || a.hessian_threshold != b.hessian_threshold || a.octaves != b.octaves ||
       a.octave_layers != b.octave_layers || a.extended != b.extended || a.upright != b.upright ||
-      a.max_features != b.max_features)
+      a.upsample != b.upsample || a.max_features != b.max_features)
     throw Error("reference database: the references of '" + other.object +
                 "' were computed with other feature parameters than those of '" + object + "'");
   for (Reference r : other.references) {
@@ -108,8 +116,12 @@ void ReferenceDatabase::add(const ReferenceDatabase& other) {
 }
 
 void ReferenceDatabase::save(const std::string& path, std::uint32_t version) const {
-  if (version != 1 && version != kVersion)
+  if (version < 1 || version > kVersion)
     throw Error(path + ": cannot write reference database version " + std::to_string(version));
+  // Older readers take every database for one made without upsampling.
+  if (version < 3 && feature_params.upsample)
+    throw Error(path + ": version " + std::to_string(version) +
+                " cannot hold feature parameter 'upsample: true' (version 3 and later do)");
   if (version == 1)
     for (const Reference& r : references)
       if (objectOf(r) != object)
@@ -122,6 +134,7 @@ void ReferenceDatabase::save(const std::string& path, std::uint32_t version) con
   w.pod(std::int32_t(feature_params.octave_layers));
   w.pod(std::uint8_t(feature_params.extended));
   w.pod(std::uint8_t(feature_params.upright));
+  if (version >= 3) w.pod(std::uint8_t(feature_params.upsample));
   w.pod(std::int32_t(feature_params.max_features));
   w.pod(std::uint32_t(references.size()));
   for (const Reference& r : references) {
@@ -178,6 +191,7 @@ ReferenceDatabase ReferenceDatabase::load(const std::string& path) {
   db.feature_params.octave_layers = r.pod<std::int32_t>();
   db.feature_params.extended = r.pod<std::uint8_t>();
   db.feature_params.upright = r.pod<std::uint8_t>();
+  db.feature_params.upsample = version >= 3 ? readFlag(r, path, "upsample") : false;  // before: never upsampled
   db.feature_params.max_features = r.pod<std::int32_t>();
   try {  // a detector made from them would assert inside OpenCV
     db.feature_params.validate();

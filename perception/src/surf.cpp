@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "vsgrasp/clouds/error.h"
 
@@ -169,8 +170,17 @@ void computeLayer(const cv::Mat& I, int L, int step, int margin, int nx, int ny,
 }
 
 // §4.1: 3x3x3 maximum, then a 3D quadratic fit for sub-pixel, sub-scale position.
+// Where a point of the image SURF searches lies in the caller's: the same, or
+// for the doubled image u = 2x + 0.5 (cv::resize's pixel centres), sizes x 2.
+struct Working {
+  bool doubled = false;
+  float toInput(float u) const { return doubled ? (u - 0.5f) * 0.5f : u; }
+  float toWorking(float x) const { return doubled ? 2.f * x + 0.5f : x; }
+  float scale() const { return doubled ? 2.f : 1.f; }
+};
+
 void findExtrema(const std::vector<Layer>& layers, int octave, int step, int margin, float threshold,
-                 const cv::Mat& mask, std::vector<cv::KeyPoint>& out) {
+                 const cv::Mat& mask, const Working& working, std::vector<cv::KeyPoint>& out) {
   const int ny = layers[0].det.rows, nx = layers[0].det.cols;
   for (std::size_t li = 1; li + 1 < layers.size(); ++li) {
     const cv::Mat &lo = layers[li - 1].det, &mid = layers[li].det, &hi = layers[li + 1].det;
@@ -208,8 +218,8 @@ void findExtrema(const std::vector<Layer>& layers, int octave, int step, int mar
         const float x = float(margin + (gx + off[0]) * step), y = float(margin + (gy + off[1]) * step);
         const int size_step = layers[li + 1].size - layers[li].size;
         const float size = float(layers[li].size + off[2] * size_step);
-        if (!mask.empty()) {
-          const int mx = cvRound(x), my = cvRound(y);
+        if (!mask.empty()) {  // the caller's mask, at the caller's resolution
+          const int mx = cvRound(working.toInput(x)), my = cvRound(working.toInput(y));
           if (mx < 0 || my < 0 || mx >= mask.cols || my >= mask.rows || !mask.at<uchar>(my, mx)) continue;
         }
         cv::KeyPoint kp(cv::Point2f(x, y), size, -1.f, v, octave, layers[li].laplacian.at<schar>(gy, gx));
@@ -323,14 +333,21 @@ cv::Mat toGrey8(cv::InputArray image) {
 
 }  // namespace
 
-Surf::Surf(double threshold, int octaves, int layers, bool extended, bool upright)
-    : threshold_(threshold), octaves_(octaves), layers_(layers), extended_(extended), upright_(upright) {
+Surf::Surf(double threshold, int octaves, int layers, bool extended, bool upright, bool upsample)
+    : threshold_(threshold),
+      octaves_(octaves),
+      layers_(layers),
+      extended_(extended),
+      upright_(upright),
+      upsample_(upsample) {
   setHessianThreshold(threshold);
   setNOctaves(octaves);
   setNOctaveLayers(layers);
 }
 
-cv::Ptr<Surf> Surf::create(double t, int o, int l, bool e, bool u) { return cv::Ptr<Surf>(new Surf(t, o, l, e, u)); }
+cv::Ptr<Surf> Surf::create(double t, int o, int l, bool e, bool u, bool up) {
+  return cv::Ptr<Surf>(new Surf(t, o, l, e, u, up));
+}
 
 void Surf::setHessianThreshold(double t) {
   if (!(t >= 0) || !std::isfinite(t)) throw Error("SURF: hessianThreshold must be >= 0, got " + std::to_string(t));
@@ -357,26 +374,50 @@ void Surf::detectAndCompute(cv::InputArray image, cv::InputArray mask_in, std::v
     keypoints.clear();
     return;
   }
-  const cv::Mat I = surf::integralImage(grey);
+  const Working working{upsample_};
+  cv::Mat searched = grey;
+  if (working.doubled) {
+    // The integral image is int32: 255 x pixels must stay below 2^31.
+    if (double(grey.total()) * 4 > double(INT32_MAX) / 255)
+      throw Error("SURF: image of " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                  " px is too large to upsample (integral image overflow)");
+    cv::resize(grey, searched, cv::Size(2 * grey.cols, 2 * grey.rows), 0, 0, cv::INTER_LINEAR_EXACT);
+  }
+  const cv::Mat I = surf::integralImage(searched);
 
-  if (!useProvidedKeypoints) {
+  // Provided keypoints are kept as given; only their orientation is computed.
+  const std::vector<cv::KeyPoint> provided =
+      working.doubled && useProvidedKeypoints ? keypoints : std::vector<cv::KeyPoint>();
+  if (useProvidedKeypoints) {
+    for (cv::KeyPoint& kp : keypoints)
+      kp.pt = {working.toWorking(kp.pt.x), working.toWorking(kp.pt.y)}, kp.size *= working.scale();
+  } else {
     std::vector<Layer> layers(layers_ + 2);
-    for (int o = 0; o < octaves_; ++o) {
+    const int first_octave = working.doubled ? -1 : 0;
+    for (int o = 0; o < octaves_ - first_octave; ++o) {
       const std::vector<int> sizes = surf::filterSizes(o, layers_ + 2);
       const int step = 1 << o;
       const int margin = sizes.back() / 2 + 1;  // the largest filter of the octave fits
-      const int nx = (grey.cols - 2 * margin) / step + 1, ny = (grey.rows - 2 * margin) / step + 1;
-      if (grey.cols <= 2 * margin || grey.rows <= 2 * margin || nx < 3 || ny < 3) break;
+      const int nx = (searched.cols - 2 * margin) / step + 1, ny = (searched.rows - 2 * margin) / step + 1;
+      if (searched.cols <= 2 * margin || searched.rows <= 2 * margin || nx < 3 || ny < 3) break;
       for (std::size_t i = 0; i < sizes.size(); ++i) computeLayer(I, sizes[i], step, margin, nx, ny, layers[i]);
-      findExtrema(layers, o, step, margin, float(threshold_), mask, keypoints);
+      findExtrema(layers, o + first_octave, step, margin, float(threshold_), mask, working, keypoints);
     }
   }
   for (cv::KeyPoint& kp : keypoints) kp.angle = upright_ ? 0.f : orientation(I, kp);
-  if (!descriptors.needed()) return;
-  const int dims = descriptorSize();
-  descriptors.create(int(keypoints.size()), dims, CV_32F);
-  cv::Mat d = descriptors.getMat();
-  for (std::size_t i = 0; i < keypoints.size(); ++i) describe(I, keypoints[i], extended_, d.ptr<float>(int(i)));
+  if (descriptors.needed()) {
+    descriptors.create(int(keypoints.size()), descriptorSize(), CV_32F);
+    cv::Mat d = descriptors.getMat();
+    for (std::size_t i = 0; i < keypoints.size(); ++i) describe(I, keypoints[i], extended_, d.ptr<float>(int(i)));
+  }
+  if (!working.doubled) return;
+  for (std::size_t i = 0; i < keypoints.size(); ++i) {
+    cv::KeyPoint& kp = keypoints[i];
+    if (useProvidedKeypoints)
+      kp.pt = provided[i].pt, kp.size = provided[i].size;
+    else
+      kp.pt = {working.toInput(kp.pt.x), working.toInput(kp.pt.y)}, kp.size /= working.scale();
+  }
 }
 
 }  // namespace vsgrasp

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <random>
 
@@ -159,9 +160,9 @@ TEST(Database, TruncatedCorruptAndOtherVersionFilesAreErrors) {
   std::string flipped = bytes;
   flipped[bytes.size() / 2] ^= 0x5a;
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("flip.vsgdb", flipped)), "flip.vsgdb", "checksum");
-  std::string v3 = bytes;
-  v3[8] = 3;
-  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("v3.vsgdb", v3)), "version 3", "versions 1 to 2");
+  std::string v4 = bytes;
+  v4[8] = 4;
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("v4.vsgdb", v4)), "version 4", "versions 1 to 3");
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(write("junk.vsgdb", "hello")), "bad magic");
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(dir / "none.vsgdb"), "none.vsgdb");
 }
@@ -206,6 +207,38 @@ TEST(Database, DescriptorSizesAndFeatureParametersFromTheFileAreChecked) {
   std::ofstream(dir / "octaves.vsgdb", std::ios::binary) << b;
   EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(dir / "octaves.vsgdb"), "octaves.vsgdb", "feature parameters",
                         "octaves must be in [1, 8], got 1000");
+}
+
+// Features made on the doubled image only match features made the same way: the
+// setting travels with the database (version 3), older files read as what they
+// were (not upsampled), and nothing writes or mixes it away.
+TEST(Database, UpsampleSettingIsStoredAndNeverMixed) {
+  TempDir dir;
+  ReferenceDatabase up = smallDatabase();
+  up.feature_params.upsample = true;
+  up.save(dir / "up.vsgdb");
+  EXPECT_TRUE(ReferenceDatabase::load(dir / "up.vsgdb").feature_params.upsample);
+  smallDatabase().save(dir / "plain.vsgdb");
+  EXPECT_FALSE(ReferenceDatabase::load(dir / "plain.vsgdb").feature_params.upsample);
+  // Version 2 has no field for it: written without upsampling, refused with it.
+  smallDatabase().save(dir / "v2.vsgdb", 2);
+  EXPECT_FALSE(ReferenceDatabase::load(dir / "v2.vsgdb").feature_params.upsample);
+  EXPECT_ERROR_MENTIONS(up.save(dir / "up_v2.vsgdb", 2), "up_v2.vsgdb", "version 2", "upsample");
+  EXPECT_FALSE(std::filesystem::exists(dir / "up_v2.vsgdb"));
+  ReferenceDatabase plain = smallDatabase();
+  plain.object = "mug";
+  EXPECT_ERROR_MENTIONS(up.add(plain), "'mug'", "feature parameters");
+  // A byte other than 0 or 1 is corruption, named.
+  std::ifstream in(dir / "up.vsgdb", std::ios::binary);
+  std::string b((std::istreambuf_iterator<char>(in)), {});
+  const std::size_t upsample_at = 12 + 4 + up.object.size() + 4 + up.feature_params.detector.size() + 8 + 4 + 4 + 1 + 1;
+  ASSERT_EQ(b[upsample_at], 1);
+  b[upsample_at] = 7;
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 12; i < b.size() - 8; ++i) h = (h ^ static_cast<unsigned char>(b[i])) * 1099511628211ull;
+  std::memcpy(&b[b.size() - 8], &h, 8);
+  std::ofstream(dir / "seven.vsgdb", std::ios::binary) << b;
+  EXPECT_ERROR_MENTIONS(ReferenceDatabase::load(dir / "seven.vsgdb"), "seven.vsgdb", "'upsample'", "7");
 }
 
 // ---- position filter (§V) ----
@@ -498,6 +531,35 @@ TEST(ObjectDetector, AnRoiThatIsAnotherObjectGivesNoDetection) {
   EXPECT_EQ(detections(with_lookalike, true, &rejected), 0) << "the ROI is as much the look-alike as the target";
   EXPECT_GT(rejected, 0);
   EXPECT_EQ(detections(with_lookalike, false, &rejected), alone) << "without competition the target's matches stand";
+}
+
+// A frame's features are made with the database's parameters, not the config's:
+// references made upsampled are queried upsampled whatever `features.upsample` says.
+TEST(ObjectDetector, QueriesWithTheDatabasesUpsampleSetting) {
+  const ObjectCatalog objects = loadObjectCatalog(kConfigs + "/objects.yaml");
+  const ObjectSpec bottle = objects.find("water_bottle");
+  DetectorParams p = loadDetectorParams(kConfigs + "/perception.yaml");
+  p.database.mode = DatabaseParams::Mode::All;
+  p.features.upsample = true;
+  RoiExtractor rois(p.roi);
+  ReferenceDatabase db;
+  db.object = "water_bottle";
+  db.feature_params = p.features;
+  auto features = makeFeatureDetector(p.features);
+  auto ref = makeReference(bottleFrame({0.53, 0.02, 0}, 0.9, makeLabelTexture(3), 1), bottle, rois, *features,
+                           p.roi_margin_px);
+  ASSERT_TRUE(ref);
+  db.references.push_back(*ref);
+  const RgbdFrame frame = bottleFrame({0.53, 0.02, 0}, 0.9, makeLabelTexture(3), 2);
+  std::vector<double> q[2];
+  for (bool config_upsample : {false, true}) {
+    DetectorParams c = p;
+    c.features.upsample = config_upsample;
+    ObjectDetector od(c, bottle, db, 5);
+    for (const ObjectDetection& d : od.detect(frame).detections) q[config_upsample].push_back(d.q);
+  }
+  ASSERT_FALSE(q[1].empty());
+  EXPECT_EQ(q[0], q[1]);
 }
 
 // perception.yaml database.compete_other_objects: read as written, a bad value named.

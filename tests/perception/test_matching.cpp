@@ -118,27 +118,56 @@ TEST(Matching, RoiFeaturesStayInsideTheRoiAndUseImageCoordinates) {
   roi.bbox = cv::Rect(120, 80, 150, 120);
   roi.mask = cv::Mat(roi.bbox.size(), CV_8UC1, cv::Scalar(0));
   cv::circle(roi.mask, {75, 60}, 55, cv::Scalar(255), cv::FILLED);
-  auto surf = Surf::create(200);
-  const FeatureSet fs = computeRoiFeatures(*surf, img, roi, 20);
-  ASSERT_GT(fs.keypoints.size(), 5u);
-  EXPECT_EQ(fs.region, cv::Rect(100, 60, 190, 160));
-  for (const auto& k : fs.keypoints) {
-    const cv::Point p(cvRound(k.pt.x) - roi.bbox.x, cvRound(k.pt.y) - roi.bbox.y);
-    ASSERT_TRUE(cv::Rect(0, 0, roi.mask.cols, roi.mask.rows).contains(p));
-    ASSERT_TRUE(roi.mask.at<uchar>(p)) << k.pt;
+  for (bool upsample : {false, true}) {
+    SCOPED_TRACE(upsample ? "upsampled" : "input resolution");
+    auto surf = Surf::create(200, 4, 2, false, false, upsample);
+    const FeatureSet fs = computeRoiFeatures(*surf, img, roi, 20);
+    ASSERT_GT(fs.keypoints.size(), 5u);
+    EXPECT_EQ(fs.region, cv::Rect(100, 60, 190, 160));
+    for (const auto& k : fs.keypoints) {
+      const cv::Point p(cvRound(k.pt.x) - roi.bbox.x, cvRound(k.pt.y) - roi.bbox.y);
+      ASSERT_TRUE(cv::Rect(0, 0, roi.mask.cols, roi.mask.rows).contains(p));
+      ASSERT_TRUE(roi.mask.at<uchar>(p)) << k.pt;
+    }
+    // The same keypoints as on the full image, where the ROI is.
+    std::vector<cv::KeyPoint> full;
+    surf->detect(img, full);
+    int same = 0;
+    for (const auto& k : fs.keypoints)
+      for (const auto& f : full) same += cv::norm(k.pt - f.pt) < 0.01 && std::abs(k.size - f.size) < 0.01;
+    EXPECT_GT(same, int(fs.keypoints.size() * 0.8));
+    // An ROI smaller than the smallest filter gives nothing, and no crash.
+    Roi tiny;
+    tiny.bbox = cv::Rect(10, 10, 4, 4);
+    tiny.mask = cv::Mat(4, 4, CV_8UC1, cv::Scalar(255));
+    EXPECT_TRUE(computeRoiFeatures(*surf, img, tiny, 0).empty());
   }
-  // The same keypoints as on the full image, where the ROI is.
-  std::vector<cv::KeyPoint> full;
-  surf->detect(img, full);
-  int same = 0;
-  for (const auto& k : fs.keypoints)
-    for (const auto& f : full) same += cv::norm(k.pt - f.pt) < 0.01 && std::abs(k.size - f.size) < 0.01;
-  EXPECT_GT(same, int(fs.keypoints.size() * 0.8));
-  // An ROI smaller than the smallest filter gives nothing, and no crash.
-  Roi tiny;
-  tiny.bbox = cv::Rect(10, 10, 4, 4);
-  tiny.mask = cv::Mat(4, 4, CV_8UC1, cv::Scalar(255));
-  EXPECT_TRUE(computeRoiFeatures(*surf, img, tiny, 0).empty());
+}
+
+// A distant object's ROI: fine print too small for the 9x9 filter at the
+// input's resolution. Upsampled, SURF still matches a copy rotated by 25 degrees
+// and shrunk to 0.8, and finds the true homography.
+TEST(Matching, UpsampledSurfMatchesASmallRotatedScaledCopy) {
+  const cv::Mat ref = vsgrasp::test::texture(90, 110, 21, 90, 6);
+  const double a = 25 * CV_PI / 180, s = 0.8;
+  const cv::Matx33d H(s * std::cos(a), -s * std::sin(a), 50, s * std::sin(a), s * std::cos(a), 10, 0, 0, 1);
+  cv::Mat scene;
+  cv::warpPerspective(ref, scene, cv::Mat(H), cv::Size(150, 130), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                      cv::Scalar(128));
+  MatchParams p;
+  int inliers[2] = {};
+  for (bool upsample : {false, true}) {
+    auto surf = Surf::create(400, 4, 2, false, false, upsample);
+    const HomographyMatch m = matchFeatures(features(*surf, scene), IndexedFeatures(features(*surf, ref), p), p);
+    inliers[upsample] = m.valid(p) ? m.inlier_count : 0;
+    std::printf("%s: %d keypoints in the reference, %d inliers\n", upsample ? "upsampled" : "input resolution",
+                features(*surf, ref).descriptors.rows, m.inlier_count);
+    if (upsample) {
+      ASSERT_TRUE(m.valid(p)) << m.inlier_count << " inliers";
+      EXPECT_LT(cornerError(m.H, H, ref.size()), 2.0);
+    }
+  }
+  EXPECT_GE(inliers[1], 2 * std::max(inliers[0], 4));
 }
 
 TEST(SharedData, BoxIntoBoxInSceneWithOurMatcher) {

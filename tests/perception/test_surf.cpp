@@ -4,10 +4,12 @@
 
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <random>
 
 #include "../test_util.h"
 #include "test_texture.h"
+#include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/perception/features.h"
 #include "vsgrasp/perception/surf.h"
@@ -225,6 +227,137 @@ TEST(Surf, WrongInputsAreClearErrors) {
   FeatureParams p;
   p.detector = "brisk";
   EXPECT_ERROR_MENTIONS(makeFeatureDetector(p), "brisk", "surf, sift, orb, akaze");
+}
+
+// ---- upsampling: octave -1 on the doubled image ----
+
+namespace {
+// One bright Gaussian blob of std sigma_px centred at `c` (pixel centres at integers).
+cv::Mat gaussianBlob(cv::Size size, cv::Point2f c, double sigma_px) {
+  cv::Mat img(size, CV_8UC1);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) {
+      const double r2 = (x - c.x) * (x - c.x) + (y - c.y) * (y - c.y);
+      img.at<uchar>(y, x) = cv::saturate_cast<uchar>(90 + 140 * std::exp(-r2 / (2 * sigma_px * sigma_px)));
+    }
+  return img;
+}
+// The strongest keypoint (nullopt when there is none).
+std::optional<cv::KeyPoint> strongestKeypoint(const std::vector<cv::KeyPoint>& k) {
+  if (k.empty()) return std::nullopt;
+  return *std::max_element(k.begin(), k.end(),
+                           [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response < b.response; });
+}
+}  // namespace
+
+TEST(Surf, UpsamplingFindsMoreKeypointsOnASmallImage) {
+  const cv::Mat small = texture(80, 100, 5, 80, 6);  // fine print, a distant object's ROI
+  auto plain = Surf::create(400), doubled = Surf::create(400, 4, 2, false, false, true);
+  EXPECT_FALSE(plain->getUpsample());
+  EXPECT_TRUE(doubled->getUpsample());
+  std::vector<cv::KeyPoint> k0, k1;
+  cv::Mat d0, d1;
+  plain->detectAndCompute(small, cv::noArray(), k0, d0);
+  doubled->detectAndCompute(small, cv::noArray(), k1, d1);
+  std::printf("80x100 px: %zu keypoints, %zu upsampled\n", k0.size(), k1.size());
+  EXPECT_GE(2 * k1.size(), 3 * std::max<std::size_t>(k0.size(), 5));
+  ASSERT_EQ(d1.rows, int(k1.size()));
+  int below_first_octave = 0;
+  for (const auto& k : k1) {
+    // In the input's pixels, and at the scales of octave -1 (9 / 2 at least) and up.
+    ASSERT_TRUE(k.pt.x >= 0 && k.pt.y >= 0 && k.pt.x <= small.cols - 1 && k.pt.y <= small.rows - 1) << k.pt;
+    ASSERT_GE(k.size, 4.5f);
+    ASSERT_GE(k.octave, -1);
+    below_first_octave += k.octave == -1;
+    if (k.octave == -1) {
+      ASSERT_LE(k.size, 27.f / 2);  // octave -1's filters: 9 .. 27 on the doubled image
+    }
+  }
+  EXPECT_GE(below_first_octave, 10);
+  for (int i = 0; i < d1.rows; ++i) ASSERT_NEAR(cv::norm(d1.row(i)), 1.0, 1e-4);
+  // Switching back gives the input resolution's keypoints exactly.
+  doubled->setUpsample(false);
+  std::vector<cv::KeyPoint> k2;
+  doubled->detect(small, k2);
+  ASSERT_EQ(k2.size(), k0.size());
+  for (std::size_t i = 0; i < k0.size(); ++i) ASSERT_EQ(k2[i].pt, k0[i].pt);
+}
+
+// Position and scale come back in the input's pixels: a blob of known centre and
+// size is found where it is, at the same scale either way. Doubling without the
+// half-pixel shift of the pixel centres would put it 0.25 px up and left.
+TEST(Surf, UpsampledKeypointsHaveTheInputsPositionAndScale) {
+  const cv::Point2f centre(31.3f, 28.6f);
+  double size_per_sigma = 0;  // of the input resolution's keypoint on the largest blob
+  for (double sigma : {4.0, 3.0, 2.0}) {
+    const cv::Mat img = gaussianBlob({64, 60}, centre, sigma);
+    std::optional<cv::KeyPoint> kp[2];
+    for (bool upsample : {false, true}) {
+      std::vector<cv::KeyPoint> k;
+      Surf::create(100, 4, 2, false, false, upsample)->detect(img, k);
+      kp[upsample] = strongestKeypoint(k);
+    }
+    ASSERT_TRUE(kp[1]) << "sigma " << sigma;
+    std::printf("blob sigma %.0f px: upsampled at (%.3f, %.3f), size %.2f", sigma, kp[1]->pt.x, kp[1]->pt.y,
+                kp[1]->size);
+    if (kp[0]) std::printf("; input resolution at (%.3f, %.3f), size %.2f", kp[0]->pt.x, kp[0]->pt.y, kp[0]->size);
+    std::printf("\n");
+    EXPECT_LT(cv::norm(kp[1]->pt - centre), 0.1) << "sigma " << sigma;
+    if (sigma >= 3) {  // big enough for the input resolution's first filters
+      ASSERT_TRUE(kp[0]);
+      EXPECT_LT(cv::norm(kp[0]->pt - centre), 0.1);
+      EXPECT_NEAR(kp[1]->size / kp[0]->size, 1.0, 0.05) << "sigma " << sigma;
+      if (size_per_sigma == 0) size_per_sigma = kp[0]->size / sigma;
+    }
+    // The scale follows the blob's, on the same scale either way (also where only
+    // the doubled image resolves it).
+    EXPECT_NEAR(kp[1]->size / sigma, size_per_sigma, 0.1 * size_per_sigma) << "sigma " << sigma;
+  }
+}
+
+TEST(Surf, UpsampledDescriptorsOfProvidedKeypoints) {
+  const cv::Mat img = texture(160, 120, 3, 120, 8);
+  auto surf = Surf::create(300, 4, 2, false, false, true);
+  std::vector<cv::KeyPoint> found;
+  cv::Mat d_found;
+  surf->detectAndCompute(img, cv::noArray(), found, d_found);
+  ASSERT_GT(found.size(), 20u);
+  std::vector<cv::KeyPoint> given = found;
+  for (auto& k : given) k.angle = -1;
+  cv::Mat d_given;
+  surf->compute(img, given, d_given);
+  ASSERT_EQ(given.size(), found.size());
+  int same = 0;
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    ASSERT_EQ(given[i].pt, found[i].pt);  // kept in the input's pixels
+    ASSERT_EQ(given[i].size, found[i].size);
+    same += cv::norm(d_given.row(int(i)), d_found.row(int(i)), cv::NORM_INF) < 1e-3;
+  }
+  EXPECT_GT(same, int(found.size() * 0.95));
+}
+
+TEST(Surf, UpsampleIsAConfigFlag) {
+  const auto section = [](const std::string& upsample) {
+    std::string yaml =
+        "features:\n  detector: surf\n  hessian_threshold: 400\n  octaves: 4\n  octave_layers: 2\n"
+        "  extended: false\n  upright: false\n  max_features: 1000\n";
+    if (!upsample.empty()) yaml += "  upsample: " + upsample + "\n";
+    return ConfigNode::parse(yaml, "perception.yaml");
+  };
+  EXPECT_TRUE(parseFeatureParams(section("true").child("features")).upsample);
+  EXPECT_FALSE(parseFeatureParams(section("false").child("features")).upsample);
+  EXPECT_ERROR_MENTIONS(parseFeatureParams(section("2").child("features")), "perception.yaml", "features.upsample",
+                        "true or false");
+  EXPECT_ERROR_MENTIONS(parseFeatureParams(section("[true]").child("features")), "features.upsample");
+  EXPECT_ERROR_MENTIONS(parseFeatureParams(section("").child("features")), "features.upsample", "missing");
+  // The shipped config sets it, and the detector it makes follows it.
+  const FeatureParams shipped =
+      parseFeatureParams(ConfigNode::loadFile(kConfigs + "/perception.yaml").child("features"));
+  FeatureParams on = shipped;
+  on.upsample = true;
+  const cv::Ptr<cv::Feature2D> made = makeFeatureDetector(on);
+  ASSERT_TRUE(dynamic_cast<Surf*>(made.get()));
+  EXPECT_TRUE(dynamic_cast<Surf*>(made.get())->getUpsample());
 }
 
 TEST(SharedData, BoxInSceneHomographyAgreesWithIndependentSift) {

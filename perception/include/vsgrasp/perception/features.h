@@ -15,6 +15,7 @@ struct FeatureParams {
   double hessian_threshold = 400;  // SURF
   int octaves = 4, octave_layers = 2;
   bool extended = false, upright = false;
+  bool upsample = false;    // SURF on the image doubled, from octave -1 (Surf::setUpsample)
   int max_features = 1000;  // ORB, SIFT (0 = unlimited for SIFT)
   void validate() const;
 };

@@ -39,8 +39,12 @@ struct Reference {
 // The paper's database holds the references of several objects (50 frames of each
 // of five); the task's user names the one to grasp. Version 2 labels each
 // reference with its object; version 1 files (one object) are still read.
+// Version 3 records whether SURF upsampled (FeatureParams::upsample); older
+// files read as not upsampled, which is how they were made. The detector
+// computes a frame's features with the database's parameters, never the
+// config's, so query and references are always made the same way.
 struct ReferenceDatabase {
-  static constexpr std::uint32_t kVersion = 2;
+  static constexpr std::uint32_t kVersion = 3;
   std::string object;  // the object of references without a label of their own (version 1: of all)
   FeatureParams feature_params;
   std::vector<Reference> references;
@@ -56,7 +60,8 @@ struct ReferenceDatabase {
   // vsgrasp::Error naming the file on I/O errors, a wrong magic or version,
   // truncation or a checksum mismatch.
   // `version` 1 writes the old single-object format (refused when references of
-  // other objects are in), for older readers.
+  // other objects are in), 2 the format without `upsample` (refused when it is
+  // true), for older readers.
   void save(const std::string& path, std::uint32_t version = kVersion) const;
   static ReferenceDatabase load(const std::string& path);
 };

@@ -14,6 +14,17 @@
 // units of 8-bit intensities, as OpenCV's SURF (typical 100-800).
 // Note: SURF may be patent-encumbered in some jurisdictions; SIFT, ORB and
 // AKAZE (OpenCV, free) are drop-in alternatives through makeFeatureDetector().
+//
+// Upsampling (setUpsample): the image is first doubled by linear interpolation
+// and searched from an octave below the first (Lowe 2004 §3.3 doubles the
+// input before the first level; cv::SIFT's first octave -1), so structures too
+// small for the 9x9 filter at the input's resolution become keypoints: the
+// remedy for small images such as a distant object's ROI. Keypoints are still
+// reported in the input image's pixels (x = (u - 0.5) / 2 for a doubled-image
+// pixel u, cv::resize's pixel centres; size halved), the mask is the input's,
+// and the Hessian threshold means the same (responses are mean-intensity
+// differences, independent of the filter size). Descriptors are sampled on the
+// doubled image: match them only against descriptors made the same way.
 #include <opencv2/features2d.hpp>
 
 namespace vsgrasp {
@@ -22,8 +33,10 @@ class Surf : public cv::Feature2D {
  public:
   // nOctaveLayers: layers searched for maxima per octave; each octave holds
   // nOctaveLayers + 2 filter sizes (the paper: 2 -> 9, 15, 21, 27).
+  // upsample: see above; nOctaves octaves are searched from the input's
+  // resolution up, plus octave -1 (KeyPoint::octave -1) when upsampling.
   static cv::Ptr<Surf> create(double hessianThreshold = 100, int nOctaves = 4, int nOctaveLayers = 2,
-                              bool extended = false, bool upright = false);
+                              bool extended = false, bool upright = false, bool upsample = false);
 
   void detectAndCompute(cv::InputArray image, cv::InputArray mask, std::vector<cv::KeyPoint>& keypoints,
                         cv::OutputArray descriptors, bool useProvidedKeypoints = false) override;
@@ -44,12 +57,14 @@ class Surf : public cv::Feature2D {
   bool getExtended() const { return extended_; }
   void setUpright(bool u) { upright_ = u; }
   bool getUpright() const { return upright_; }
+  void setUpsample(bool u) { upsample_ = u; }
+  bool getUpsample() const { return upsample_; }
 
  private:
-  Surf(double threshold, int octaves, int layers, bool extended, bool upright);
+  Surf(double threshold, int octaves, int layers, bool extended, bool upright, bool upsample);
   double threshold_;
   int octaves_, layers_;
-  bool extended_, upright_;
+  bool extended_, upright_, upsample_;
 };
 
 // The building blocks, exposed for tests.
