@@ -73,9 +73,9 @@ features:                             # local features on each ROI's 2D projecti
   octave_layers: 2                    # range [1, 8], SURF layers searched per octave (sizes per octave = this + 2, the paper: 2)
   extended: false                     # bool, SURF 128-float descriptors instead of 64
   upright: false                      # bool, U-SURF: no orientation (faster, not rotation invariant)
-  upsample: false                     # bool, SURF on the image doubled (linear interpolation) from an octave below the first (Lowe's
-                                      #   first octave -1): finer structures of small ROIs become keypoints; false = the paper. Stored
-                                      #   in the reference database, whose setting `detect` follows; SIFT doubles by itself, ORB/AKAZE ignore it
+  upsample: true                      # bool, SURF on the image doubled (linear interpolation) from an octave below the first (Lowe's
+                                      #   first octave -1): small ROIs get 2-3x the keypoints, for ~4-6x SURF time; false = the paper's SURF.
+                                      #   Stored in the reference database, whose setting `detect` follows; SIFT doubles by itself, ORB/AKAZE ignore it
   max_features: 1000                  # range [0, 1000000], ORB / SIFT feature budget per image, 0 = unlimited (SIFT)
 matching:                             # features of an ROI against one reference (paper §IV)
   ratio: 0.7                          # range [0.01, 1], Lowe's ratio test on the 2 nearest neighbours; 0.8 lets ~25 chance matches per unrelated reference through and costs a RANSAC each

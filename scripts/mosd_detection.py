@@ -13,11 +13,11 @@ With --upsample or --test-object the configs are copied to a temporary folder
 and changed there: `features.upsample` set (SURF on the doubled ROI image, for
 database and detection alike), or OBJECT added to objects.yaml with the given
 size (an object the simulation must not build, such as mOSD's cookie tin).
-The time SURF took per ROI (`detect`'s features time over its ROIs, held-out
-frames) is printed at the end.
+The time SURF took per ROI (`detect`'s features time over its ROIs on the
+held-out frames, the least of --time-runs runs of each) is printed at the end.
 
 Usage: mosd_detection.py VSGRASP MOSD_DIR OBJECT FRAME:LABEL... [--negatives N...] [--config-dir D]
-                         [--upsample true|false] [--test-object DIAMETER_M HEIGHT_M]
+                         [--upsample true|false] [--test-object DIAMETER_M HEIGHT_M] [--time-runs N]
 """
 import argparse, json, os, re, shutil, statistics, subprocess, sys, tempfile
 
@@ -29,6 +29,7 @@ ap.add_argument("--config-dir", default=None)
 ap.add_argument("--upsample", choices=["true", "false"], default=None, help="features.upsample for this run")
 ap.add_argument("--test-object", nargs=2, type=float, metavar=("DIAMETER_M", "HEIGHT_M"), default=None,
                 help="add OBJECT to objects.yaml with this size")
+ap.add_argument("--time-runs", type=int, default=1, help="detect runs per held-out frame for the SURF time")
 a = ap.parse_args()
 tmp = tempfile.mkdtemp()
 config_dir = a.config_dir
@@ -73,7 +74,9 @@ for i, (n, l) in enumerate(present):
     db = os.path.join(tmp, "loo_%s.vsgdb" % n)
     build([p for j, p in enumerate(present) if j != i], db)
     f = detect(n, db)
-    if f["rois"]: surf_ms_per_roi.append(f["times_ms"]["features"] / len(f["rois"]))
+    if f["rois"]:
+        ms = [f["times_ms"]["features"]] + [detect(n, db)["times_ms"]["features"] for _ in range(a.time_runs - 1)]
+        surf_ms_per_roi.append(min(ms) / len(f["rois"]))
     L = int(l) // 10 * 10
     roi_on = sum(r["on_label"]["label"] == L and (r["on_label"]["iou"] >= 0.5 or r["on_label"]["containment"] >= 0.8) for r in f["rois"])
     good = sum(on_object(d, L) for d in f["detections"])
@@ -94,5 +97,5 @@ for n in a.negatives:
 print("present: %d/%d frames hit (leave-one-out), %d with a false detection too" % (hits, len(present), fp_present))
 print("absent:  %d/%d frames with a false positive" % (fp, len(a.negatives)))
 if surf_ms_per_roi:
-    print("SURF per ROI: median %.2f ms, max %.2f ms (%d held-out frames)"
-          % (statistics.median(surf_ms_per_roi), max(surf_ms_per_roi), len(surf_ms_per_roi)))
+    print("SURF per ROI: median %.2f ms, max %.2f ms (%d held-out frames, least of %d runs each)"
+          % (statistics.median(surf_ms_per_roi), max(surf_ms_per_roi), len(surf_ms_per_roi), a.time_runs))
