@@ -169,7 +169,6 @@ void computeLayer(const cv::Mat& I, int L, int step, int margin, int nx, int ny,
   }
 }
 
-// §4.1: 3x3x3 maximum, then a 3D quadratic fit for sub-pixel, sub-scale position.
 // Where a point of the image SURF searches lies in the caller's: the same, or
 // for the doubled image u = 2x + 0.5 (cv::resize's pixel centres), sizes x 2.
 struct Working {
@@ -179,6 +178,7 @@ struct Working {
   float scale() const { return doubled ? 2.f : 1.f; }
 };
 
+// §4.1: 3x3x3 maximum, then a 3D quadratic fit for sub-pixel, sub-scale position.
 void findExtrema(const std::vector<Layer>& layers, int octave, int step, int margin, float threshold,
                  const cv::Mat& mask, const Working& working, std::vector<cv::KeyPoint>& out) {
   const int ny = layers[0].det.rows, nx = layers[0].det.cols;
@@ -385,7 +385,7 @@ void Surf::detectAndCompute(cv::InputArray image, cv::InputArray mask_in, std::v
   }
   const cv::Mat I = surf::integralImage(searched);
 
-  // Provided keypoints are kept as given; only their orientation is computed.
+  // Provided keypoints keep their position and size as given (no round trip through the doubled image's).
   const std::vector<cv::KeyPoint> provided =
       working.doubled && useProvidedKeypoints ? keypoints : std::vector<cv::KeyPoint>();
   if (useProvidedKeypoints) {
