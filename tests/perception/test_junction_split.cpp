@@ -154,10 +154,10 @@ TEST(JunctionSplit, ConvexCreasesAndSingleObjectsStayWhole) {
   SceneBox box;
   box.pose.translation() = Eigen::Vector3d(0.55, 0.12, 0.07);
   box.half_extents = {0.04, 0.06, 0.07};
-  t.scene.boxes.push_back(box);                                                     // 1
-  t.scene.cylinders.push_back(body);                                                // 2
-  t.scene.cylinders.push_back(shoulder);                                            // 3
-  t.scene.cylinders.push_back({{0.70, 0.0, 0.0}, {0, 0, 1}, 0.033, 0.12, {}});     // 4
+  t.scene.boxes.push_back(box);                                                 // 1
+  t.scene.cylinders.push_back(body);                                            // 2
+  t.scene.cylinders.push_back(shoulder);                                        // 3
+  t.scene.cylinders.push_back({{0.70, 0.0, 0.0}, {0, 0, 1}, 0.033, 0.12, {}});  // 4
   cv::Mat labels = t.scene.labels(t.k, t.pose);
   labels.setTo(2, labels == 3);  // one bottle
   for (unsigned seed : {5u, 6u, 7u}) {

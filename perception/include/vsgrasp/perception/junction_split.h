@@ -46,13 +46,14 @@ namespace vsgrasp {
 
 struct JunctionSplitParams {
   bool enabled = true;
-  double patch_size_m = 0.02;          // patch width at the candidates' median depth
+  double patch_size_m = 0.02;             // patch width at the candidates' median depth
   double min_concave_angle_rad = 0.1745;  // 10 deg, LCCP's concavity tolerance
-  double normal_noise_multiple = 2.0;  // x sigma_angle
-  double min_concave_fraction = 0.5;   // of the boundary between two parts
-  double max_internal_concave_fraction = 0.2;  // of a part's own connections, for it to be an object (not a concave surface)
-  double max_band_fraction = 0.35;            // of a superpixel's patches, for it to be split (more: a concave surface)
-  int min_pixels = 300;                // smallest part (the size filter's min_pixels)
+  double normal_noise_multiple = 2.0;     // x sigma_angle
+  double min_concave_fraction = 0.5;      // of the boundary between two parts
+  double max_internal_concave_fraction =
+      0.2;                          // of a part's own connections, for it to be an object (not a concave surface)
+  double max_band_fraction = 0.35;  // of a superpixel's patches, for it to be split (more: a concave surface)
+  int min_pixels = 300;             // smallest part (the size filter's min_pixels)
   void validate() const;
   // The ranges validate() and the loader (perception.yaml roi.junction_split)
   // check; the angle is written in degrees there.
@@ -61,10 +62,10 @@ struct JunctionSplitParams {
 };
 
 struct JunctionSplitReport {
-  int patches = 0;             // patches of the candidate superpixels
-  int concave_links = 0;       // concave connections between them
-  int split_superpixels = 0;   // superpixels cut
-  int new_superpixels = 0;     // superpixels added
+  int patches = 0;            // patches of the candidate superpixels
+  int concave_links = 0;      // concave connections between them
+  int split_superpixels = 0;  // superpixels cut
+  int new_superpixels = 0;    // superpixels added
 };
 
 // Splits, in place, the superpixels of 2 x params.min_pixels to
