@@ -4,6 +4,7 @@
 #include <map>
 
 #include "../test_util.h"
+#include "depth_noise_frame.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/synthetic_scene.h"
 #include "vsgrasp/perception/junction_split.h"
@@ -28,14 +29,7 @@ struct JunctionScene {
 
 // Depth noise growing as z^2 (sigma_1m_m at 1 m; 1.5 mm: a Kinect-class sensor).
 RgbdFrame noisyJunctionFrame(const JunctionScene& t, unsigned seed, double sigma_1m_m = 0.0015) {
-  RgbdFrame f = t.scene.render(t.k, t.pose);
-  cv::RNG rng(seed);
-  for (int v = 0; v < f.depth.rows; ++v)
-    for (int u = 0; u < f.depth.cols; ++u) {
-      float& z = f.depth.at<float>(v, u);
-      if (std::isfinite(z)) z += float(rng.gaussian(sigma_1m_m * z * z));
-    }
-  return f;
+  return test::withNoise(t.scene.render(t.k, t.pose), sigma_1m_m, seed);
 }
 
 double junctionIou(const pcl::Indices& roi, const cv::Mat& labels, int label) {

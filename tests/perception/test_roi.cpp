@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "../test_util.h"
+#include "depth_noise_frame.h"
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
@@ -317,17 +318,7 @@ int partsOf(const RoiResult& r, const cv::Mat& labels, int label) {
   return parts;
 }
 
-// A frame with Gaussian depth noise sigma_z = sigma_1m (z / 1 m)^2 (the
-// triangulation law), from a fixed seed.
-RgbdFrame withNoise(RgbdFrame f, double sigma_1m_m, unsigned seed) {
-  cv::RNG rng(seed);
-  for (int v = 0; v < f.depth.rows; ++v)
-    for (int u = 0; u < f.depth.cols; ++u) {
-      float& z = f.depth.at<float>(v, u);
-      if (std::isfinite(z)) z += float(rng.gaussian(sigma_1m_m * z * z));
-    }
-  return f;
-}
+using vsgrasp::test::withNoise;
 
 }  // namespace
 
