@@ -67,6 +67,15 @@ roi:                                  # regions of interest from depth edges (pa
     across_jumps: false               # bool, also join parts separated by a depth jump of at most max_gap_m, by size alone (a mug's
                                       #   rim over its inside); an occluding edge usually separates objects
     max_gap_m: 0.10                   # m, range [0, 10], largest depth jump joined when across_jumps
+  require_support: true               # bool, drop ROIs below the supporting plane or standing on nothing (not in the paper; false = paper)
+  region_support:                     # what each ROI stands on (perception/region_support.h): the table's plane, another region's top,
+                                      #   or a bottom hidden behind something nearer; heights from the supporting plane, the found
+                                      #   large plane most ROIs stand on
+    tolerance_m: 0.02                 # m, range [0, 1], a bottom this close to a plane or a region's top stands on it
+    noise_multiple: 4.0               # range [0, 100], and at least this x the depth noise sigma_z(z) at the ROI's depth
+    max_plane_tilt_deg: 20            # deg, range [0, 90], with the camera pose known: supporting planes are this close to horizontal
+    probe_px: 4                       # px, range [1, 64], the bottom band is probed this far outside the ROI in the four image directions
+    min_hidden_fraction: 0.5          # range [0, 1], this fraction of probes on missing depth or a nearer surface = bottom hidden (kept)
   size_filter:
     min_pixels: 300                   # px, range [1, 10000000], smaller superpixels are noise
     max_pixels: 60000                 # px, range [1, 10000000], larger ones are background (table, walls)

@@ -9,6 +9,7 @@ add_library(vsgrasp_perception
   src/roi_extractor.cpp
   src/part_merge.cpp
   src/junction_split.cpp
+  src/region_support.cpp
   src/segmentation_debug.cpp
   src/surf.cpp
   src/features.cpp

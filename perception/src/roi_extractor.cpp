@@ -32,6 +32,10 @@ const char* toString(RegionVerdict v) {
       return "wrong_width";
     case RegionVerdict::WrongHeight:
       return "wrong_height";
+    case RegionVerdict::NoSupport:
+      return "no_support";
+    case RegionVerdict::BelowSupport:
+      return "below_support";
   }
   return "?";
 }
@@ -150,6 +154,15 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
   p.filter.min_visible_height = f.number("min_visible_height", RoiFilterParams::kMinVisibleHeight);
   p.filter.height_tolerance = f.number("height_tolerance", RoiFilterParams::kHeightTolerance);
   f.rejectUnknownKeys();
+  p.region_support.require_support = roi.flag("require_support");
+  const ConfigNode rs = roi.child("region_support");
+  using Support = RegionSupportParams;
+  p.region_support.tolerance_m = rs.number("tolerance_m", Support::kToleranceM);
+  p.region_support.noise_multiple = rs.number("noise_multiple", Support::kNoiseMultiple);
+  p.region_support.max_plane_tilt_rad = rs.number("max_plane_tilt_deg", Support::kMaxPlaneTiltDeg) * M_PI / 180.0;
+  p.region_support.probe_px = rs.integer("probe_px", Support::kProbePx);
+  p.region_support.min_hidden_fraction = rs.number("min_hidden_fraction", Support::kMinHiddenFraction);
+  rs.rejectUnknownKeys();
   p.camera_profile = roi.text("camera_profile");
   roi.rejectUnknownKeys();
   return p;
@@ -191,6 +204,7 @@ RoiExtractor::RoiExtractor(const RoiParams& params) : params_(params), ws_(std::
   params_.superpixels.validate();
   params_.support.validate();
   params_.junction.validate();
+  params_.region_support.validate();
   params_.merge.validate();
   params_.filter.validate();
 }
@@ -268,6 +282,10 @@ RoiResult RoiExtractor::extract(const Cloud::ConstPtr& cloud, const std::optiona
   r.verdicts = size.getVerdicts();
   r.shapes = size.getShapes();
   r.times.filter_ms = msSince(t3);
+  const auto t4 = std::chrono::steady_clock::now();
+  r.region_support = checkRegionSupport(*cloud, r.clusters, r.support.found, up_in, sigma_z_mm, ep,
+                                        params_.region_support, r.rois, r.verdicts, r.unsupported);
+  r.times.region_support_ms = msSince(t4);
   r.times.total_ms = msSince(t0);
   return r;
 }

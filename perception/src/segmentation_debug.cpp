@@ -61,6 +61,12 @@ SegmentationFigure renderSegmentationFigure(const cv::Mat& color, const RoiResul
   for (const Roi& roi : r.rois)
     for (const auto i : roi.indices)
       filtered.at<cv::Vec3b>(int(i) / filtered.cols, int(i) % filtered.cols) = labelColour(roi.cluster + 1);
+  // Of the right size but standing on nothing (region_support.h), in colours
+  // of their own: magenta for none, orange for below the supporting plane.
+  for (const Roi& roi : r.unsupported) {
+    const cv::Vec3b c = roi.support.kind == SupportKind::Below ? cv::Vec3b(0, 140, 255) : cv::Vec3b(255, 0, 255);
+    for (const auto i : roi.indices) filtered.at<cv::Vec3b>(int(i) / filtered.cols, int(i) % filtered.cols) = c;
+  }
   fig.panels.emplace_back("5_filtered_superpixels", filtered);
   cv::Mat tagged = color.empty() ? cv::Mat(r.depth_m.size(), CV_8UC3, cv::Scalar(0, 0, 0)) : color.clone();
   for (const Roi& roi : r.rois) {
@@ -73,6 +79,9 @@ SegmentationFigure renderSegmentationFigure(const cv::Mat& color, const RoiResul
         }
     cv::rectangle(tagged, roi.bbox, cv::Scalar(0, 0, 255), 1);
   }
+  for (const Roi& roi : r.unsupported)  // dropped: their box only
+    cv::rectangle(tagged, roi.bbox,
+                  roi.support.kind == SupportKind::Below ? cv::Scalar(0, 140, 255) : cv::Scalar(255, 0, 255), 1);
   fig.panels.emplace_back("6_detected_rois", tagged);
   // Not in the paper's figure: the two kinds of edges before they are joined.
   fig.panels.emplace_back("edges_jump", binaryPanel(r.edges.jump_edges));

@@ -281,6 +281,7 @@ SupportPlaneReport splitSupportPlanes(const Cloud& cloud, const cv::Mat& depth_m
     const Plane plane = fitSupportPlane(pts, tol, p.iterations, inliers);
     if (double(inliers) < p.min_inlier_fraction * double(pts.size())) continue;
     ++report.planes;
+    report.found.push_back({plane.n, plane.d, int(pixelCount(region))});
     // Cut out what stands in front of the plane, then keep its large components.
     const int cut = -label;
     markInFront(cloud, depth_m, region, pts, sample_pixels, plane, tol, cut, sp.labels.ptr<int>(0));

@@ -304,7 +304,7 @@ struct Variant {
   std::string name;
   RoiParams params;
   RoiExtractor extractor;
-  std::vector<double> edges, superpixels, support, junction, merge, filter;
+  std::vector<double> edges, superpixels, support, junction, merge, filter, region_support;
   Tallies t;
 };
 
@@ -437,6 +437,7 @@ void timeVariants(const BenchSegmentOptions& o, const std::string& file, std::si
       var.junction.push_back(r.times.junction_ms);
       var.merge.push_back(r.times.merge_ms);
       var.filter.push_back(r.times.filter_ms);
+      var.region_support.push_back(r.times.region_support_ms);
     }
     if (!pcd.labels.empty()) {
       std::vector<const pcl::Indices*> rois;
@@ -505,7 +506,8 @@ nlohmann::json summaryJson(const BenchSegmentOptions& o, const Bench& b) {
                          {"support_plane", &main.support},
                          {"junction_split", &main.junction},
                          {"merge", &main.merge},
-                         {"filter", &main.filter}})
+                         {"filter", &main.filter},
+                         {"region_support", &main.region_support}})
     j["stages"][name] = {{"median_ms", percentile(*v, 0.5)}, {"p90_ms", percentile(*v, 0.9)}};
   if (labelled)
     j["objects"] = {{"in_size_range", main.t.all.score.objects},
@@ -603,6 +605,7 @@ void printSummary(const BenchSegmentOptions& o, const Bench& b) {
                          {"junction split", &main.junction},
                          {"part merge", &main.merge},
                          {"size filter", &main.filter},
+                         {"region support", &main.region_support},
                          {"total", &main.t.all.ms}})
     std::printf("%-22s %10.2f %10.2f\n", name, percentile(*v, 0.5), percentile(*v, 0.9));
   std::printf("\n%-22s %10s %10s\n", "method", "median ms", "p90 ms");

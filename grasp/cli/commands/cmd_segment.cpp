@@ -34,7 +34,26 @@ nlohmann::json roiJson(const Roi& r, std::size_t i) {
           {"centroid_m", {r.centroid.x(), r.centroid.y(), r.centroid.z()}},
           {"axis", {r.axis.x(), r.axis.y(), r.axis.z()}},
           {"width_m", r.width_m},
-          {"height_m", r.height_m}};
+          {"height_m", r.height_m},
+          {"support",
+           {{"kind", toString(r.support.kind)},
+            {"region", r.support.region},
+            {"bottom_m", std::isfinite(r.support.bottom_m) ? nlohmann::json(r.support.bottom_m) : nlohmann::json()}}}};
+}
+
+nlohmann::json regionSupportJson(const RoiResult& r, bool required) {
+  nlohmann::json dropped = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.unsupported.size(); ++i) dropped.push_back(roiJson(r.unsupported[i], i));
+  const FoundPlane& pl = r.region_support.plane;
+  return {
+      {"required", required},
+      {"plane", r.region_support.plane_found ? nlohmann::json{{"normal", {pl.normal.x(), pl.normal.y(), pl.normal.z()}},
+                                                              {"d_m", pl.d},
+                                                              {"pixels", pl.pixels}}
+                                             : nlohmann::json()},
+      {"below", r.region_support.below},
+      {"none", r.region_support.none},
+      {"dropped", dropped}};
 }
 
 void runSegment(const SegmentOptions& o) {
@@ -72,8 +91,10 @@ void runSegment(const SegmentOptions& o) {
         {"junction_split", r.times.junction_ms},
         {"merge", r.times.merge_ms},
         {"filter", r.times.filter_ms},
+        {"region_support", r.times.region_support_ms},
         {"total", r.times.total_ms}}},
-      {"rois", rois}};
+      {"rois", rois},
+      {"region_support", regionSupportJson(r, params.region_support.require_support)}};
 
   if (!o.out.empty()) {
     std::error_code ec;

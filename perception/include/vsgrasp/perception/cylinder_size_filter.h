@@ -32,7 +32,8 @@ struct SizeBounds {
   double min_height_m = 0.0, max_height_m = 1.0;
 };
 
-enum class RegionVerdict { Accepted, TooFewPixels, TooManyPixels, WrongWidth, WrongHeight };
+// NoSupport, BelowSupport: set by the support check after the size filter (region_support.h).
+enum class RegionVerdict { Accepted, TooFewPixels, TooManyPixels, WrongWidth, WrongHeight, NoSupport, BelowSupport };
 const char* toString(RegionVerdict v);
 
 template <typename PointT>

@@ -3,11 +3,22 @@
 #include <pcl/types.h>
 
 #include <Eigen/Core>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 
 namespace vsgrasp {
+
+// What a ROI stands on (region_support.h).
+enum class SupportKind { Unknown, Plane, Region, Hidden, None, Below };
+const char* toString(SupportKind k);
+struct RegionSupport {
+  SupportKind kind = SupportKind::Unknown;
+  int region = -1;  // kind Region: the supporting cluster's index in RoiResult::clusters
+  float bottom_m =
+      std::numeric_limits<float>::quiet_NaN();  // height of its bottom above the supporting plane (NaN: no plane)
+};
 
 struct Roi {
   int cluster = 0;                                     // its index in RoiResult::clusters
@@ -19,6 +30,7 @@ struct Roi {
   float width_m = 0.f;                                 // extent across the axis, seen from the camera
   float height_m = 0.f;                                // extent along the axis
   int pixel_count = 0;
+  RegionSupport support;
 };
 
 // Metric size of a set of 3D points, robust to stray points (2nd-98th percentile).

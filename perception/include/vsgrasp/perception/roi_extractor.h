@@ -14,6 +14,7 @@
 #include "vsgrasp/perception/depth_edges.h"
 #include "vsgrasp/perception/junction_split.h"
 #include "vsgrasp/perception/part_merge.h"
+#include "vsgrasp/perception/region_support.h"
 #include "vsgrasp/perception/superpixels.h"
 #include "vsgrasp/perception/support_plane.h"
 
@@ -42,7 +43,8 @@ struct RoiParams {
   JunctionSplitParams junction;  // min_pixels is the size filter's
   PartMergeParams merge;
   RoiFilterParams filter;
-  std::string camera_profile;  // name in camera_profiles.yaml
+  RegionSupportParams region_support;  // require_support is roi.require_support
+  std::string camera_profile;          // name in camera_profiles.yaml
 };
 
 // Reads the `roi` section of configs/perception.yaml (the camera profile's
@@ -59,7 +61,8 @@ void applyCameraProfile(RoiParams& params, const std::string& perception_yaml, c
 RoiParams loadRoiParams(const std::string& perception_yaml, const std::string& camera_profile = "");
 
 struct RoiStageTimes {
-  double edges_ms = 0, superpixels_ms = 0, support_ms = 0, junction_ms = 0, merge_ms = 0, filter_ms = 0, total_ms = 0;
+  double edges_ms = 0, superpixels_ms = 0, support_ms = 0, junction_ms = 0, merge_ms = 0, filter_ms = 0,
+         region_support_ms = 0, total_ms = 0;
 };
 
 struct RoiResult {
@@ -74,6 +77,8 @@ struct RoiResult {
   std::vector<std::vector<int>> groups;     // superpixel labels of each cluster
   std::vector<RegionVerdict> verdicts;      // one per cluster
   std::vector<RegionShape> shapes;          // one per cluster (measured ones only)
+  RegionSupportReport region_support;
+  std::vector<Roi> unsupported;  // of the right size, dropped for standing on nothing (region_support.h)
   RoiStageTimes times;
 };
 

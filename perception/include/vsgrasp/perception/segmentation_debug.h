@@ -12,7 +12,9 @@ namespace vsgrasp {
 
 struct SegmentationFigure {
   // In the paper's order: depth image, detected contours, contours after
-  // dilation, superpixels, filtered superpixels, detected ROIs (red over colour).
+  // dilation, superpixels, filtered superpixels, detected ROIs (red over colour);
+  // ROIs dropped for standing on nothing in magenta (below the supporting
+  // plane: orange) in the last two.
   std::vector<std::pair<std::string, cv::Mat>> panels;  // file stem, CV_8UC3
 };
 SegmentationFigure renderSegmentationFigure(const cv::Mat& color, const RoiResult& result);

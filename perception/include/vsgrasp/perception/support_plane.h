@@ -15,7 +15,9 @@
 // components (no jump between neighbours, as the superpixels) of at least
 // min_pixels become superpixels of their own. sigma_z(z) is the frame's
 // white-equivalent depth noise, growing as z^2.
+#include <Eigen/Core>
 #include <optional>
+#include <vector>
 
 #include "vsgrasp/clouds/organized_cloud.h"
 #include "vsgrasp/clouds/param_range.h"
@@ -37,9 +39,18 @@ struct SupportPlaneParams {
       kIterations{1, 100000};
 };
 
+// A large superpixel found planar: n . x + d is the signed distance of x
+// (camera frame, m) from it, positive on the camera's side.
+struct FoundPlane {
+  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  // unit, towards the camera
+  float d = 0;
+  int pixels = 0;  // of its superpixel
+};
+
 struct SupportPlaneReport {
   int planes = 0;       // large superpixels found planar
   int cut_regions = 0;  // new superpixels cut out of them
+  std::vector<FoundPlane> found;
 };
 
 // sigma_z_mm_at_1m: the frame's depth noise (white-equivalent, at 1 m);
