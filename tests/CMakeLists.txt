@@ -78,7 +78,8 @@ vsgrasp_test(test_perception
   perception/test_gripper.cpp
   perception/test_filter_contract.cpp
   perception/test_perception_stages.cpp
-  perception/test_junction_split.cpp)
+  perception/test_junction_split.cpp
+  perception/test_region_support.cpp)
 target_link_libraries(test_perception PRIVATE vsgrasp_perception opencv_imgcodecs)
 # The stages of the ROI pipeline are internal (perception/src/*_stages.h), tested one by one.
 target_include_directories(test_perception PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)

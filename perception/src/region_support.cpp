@@ -86,10 +86,9 @@ int choosePlane(const Cloud& cloud, const std::vector<FoundPlane>& planes, const
 
 // The bottom band's probes: a supporting region, or hidden, or nothing.
 RegionSupport probeBottom(const Cloud& cloud, const pcl::Indices& indices, int cluster, const Heights& own, float tol,
-                          const FoundPlane& plane,
-                          const std::vector<int>& cluster_of, const std::vector<Heights>& heights,
-                          const std::vector<char>& grounded, const DepthEdgeParams& edges,
-                          const RegionSupportParams& p) {
+                          const FoundPlane& plane, const std::vector<int>& cluster_of,
+                          const std::vector<Heights>& heights, const std::vector<char>& grounded,
+                          const DepthEdgeParams& edges, const RegionSupportParams& p) {
   // Beyond the contour band (2 k1 + dilation px), which hides an object's
   // foot: the first pixels outside it.
   const int w = int(cloud.width), h = int(cloud.height), r = 2 * edges.k1_px + edges.contour_dilation_px + p.probe_px;
@@ -116,7 +115,8 @@ RegionSupport probeBottom(const Cloud& cloud, const pcl::Indices& indices, int c
         ++hidden;
       } else if (c >= 0 && grounded[std::size_t(c)] && heights[std::size_t(c)].top >= own.bottom - tol) {
         ++region_votes[c];  // a grounded region reaching up to its bottom
-      } else if (c < 0 && std::abs(pj.z - q.z) <= jump && std::abs(plane.normal.dot(pj.getVector3fMap()) + plane.d) <= tol) {
+      } else if (c < 0 && std::abs(pj.z - q.z) <= jump &&
+                 std::abs(plane.normal.dot(pj.getVector3fMap()) + plane.d) <= tol) {
         ++on_plane;  // its foot meets the plane beyond the band, depth-continuous: it stands there
       }
     }
@@ -158,9 +158,8 @@ RegionSupportReport checkRegionSupport(const Cloud& cloud, const std::vector<pcl
   // stand on something themselves (the plane, or a region below).
   std::vector<int> order(clusters.size());
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return heights[std::size_t(a)].bottom < heights[std::size_t(b)].bottom;
-  });
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return heights[std::size_t(a)].bottom < heights[std::size_t(b)].bottom; });
   std::vector<char> grounded(clusters.size(), 0);
   std::vector<RegionSupport> support(clusters.size());
   for (const int c : order) {

@@ -44,10 +44,10 @@ namespace vsgrasp {
 struct RegionSupportParams {
   bool require_support = true;
   double tolerance_m = 0.02;
-  double noise_multiple = 4.0;          // x sigma_z(z)
-  double max_plane_tilt_rad = 0.349;    // 20 deg, with the camera pose known
+  double noise_multiple = 4.0;        // x sigma_z(z)
+  double max_plane_tilt_rad = 0.349;  // 20 deg, with the camera pose known
   int probe_px = 4;
-  double min_hidden_fraction = 0.5;     // of the bottom band's probes
+  double min_hidden_fraction = 0.5;  // of the bottom band's probes
   void validate() const;
   // The ranges validate() and the loader (perception.yaml roi.support) check;
   // the tilt is written in degrees there.
@@ -57,7 +57,7 @@ struct RegionSupportParams {
 
 struct RegionSupportReport {
   bool plane_found = false;
-  FoundPlane plane;  // the supporting plane, when found
+  FoundPlane plane;         // the supporting plane, when found
   int below = 0, none = 0;  // ROIs found below the plane / standing on nothing (dropped unless not required)
 };
 
