@@ -105,14 +105,16 @@ RegionSupport probeBottom(const Cloud& cloud, const pcl::Indices& indices, int c
         const int pu = u + step * du, pv = v + step * dv;
         if (pu < 0 || pv < 0 || pu >= w || pv >= h) break;
         j = pv * w + pu, c = cluster_of[std::size_t(j)];
-        if (c >= 0 || !std::isfinite(cloud[std::size_t(j)].z)) break;
+        if (c >= 0) break;
       }
-      if (j < 0 || c == cluster) continue;
+      // Missing depth says nothing (a stereo sensor's shadow beside every object).
+      if (j < 0 || c == cluster || !std::isfinite(cloud[std::size_t(j)].z)) continue;
       ++probes;
       const PointT& pj = cloud[std::size_t(j)];
       const float jump = float(std::min(step, r)) * edges.jumpStepM(q.z);
-      if (!std::isfinite(pj.z) || pj.z < q.z - jump) {
-        ++hidden;
+      const float hj = plane.normal.dot(pj.getVector3fMap()) + plane.d;
+      if (pj.z < q.z - jump && hj > tol) {
+        ++hidden;  // something nearer standing above the plane: it may hide the foot
       } else if (c >= 0 && grounded[std::size_t(c)] && heights[std::size_t(c)].top >= own.bottom - tol) {
         ++region_votes[c];  // a grounded region reaching up to its bottom
       } else if (c < 0 && std::abs(pj.z - q.z) <= jump &&
@@ -148,12 +150,22 @@ RegionSupportReport checkRegionSupport(const Cloud& cloud, const std::vector<pcl
   if (k < 0 || rois.empty()) return report;
   report.plane_found = true;
   report.plane = planes[std::size_t(k)];
-  std::vector<int> cluster_of(cloud.size(), -1);
+  // Which cluster each pixel is in; kept between frames (one extractor per
+  // thread) and reset pixel by pixel, not cleared whole.
+  thread_local std::vector<int> cluster_of;
+  if (cluster_of.size() != cloud.size()) cluster_of.assign(cloud.size(), -1);
   std::vector<Heights> heights(clusters.size());
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     for (const auto i : clusters[c].indices) cluster_of[std::size_t(i)] = int(c);
     heights[c] = measureHeights(cloud, clusters[c].indices, report.plane);
   }
+  struct Reset {  // on every way out, exceptions included
+    const std::vector<pcl::PointIndices>& clusters;
+    ~Reset() {
+      for (const auto& c : clusters)
+        for (const auto i : c.indices) cluster_of[std::size_t(i)] = -1;
+    }
+  } reset{clusters};
   // Every candidate region's support, from the lowest up: supporters must
   // stand on something themselves (the plane, or a region below).
   std::vector<int> order(clusters.size());
@@ -174,7 +186,8 @@ RegionSupportReport checkRegionSupport(const Cloud& cloud, const std::vector<pcl
     else
       s = probeBottom(cloud, clusters[std::size_t(c)].indices, c, own, tol, report.plane, cluster_of, heights, grounded,
                       edges, p);
-    grounded[std::size_t(c)] = s.kind == SupportKind::Plane || s.kind == SupportKind::Region;
+    grounded[std::size_t(c)] =
+        s.kind == SupportKind::Plane || s.kind == SupportKind::Region || s.kind == SupportKind::Hidden;
   }
   std::vector<Roi> kept;
   for (Roi& roi : rois) {

@@ -31,7 +31,7 @@ struct SupportScene {
     box.half_extents = {0.07, 0.07, 0.04};
     front.pose.translation() = Eigen::Vector3d(0.45, -0.25, 0.78);
     front.half_extents = {0.03, 0.07, 0.08};
-    scene.boxes = {table, box, front};                                        // 1, 2, 3
+    scene.boxes = {table, box, front};                                             // 1, 2, 3
     scene.cylinders.push_back({{0.55, -0.02, 0.70}, {0, 0, 1}, 0.033, 0.12, {}});  // 4: on the table
     // (No can on the box here: from this height part merging joins a can to
     // the box it stands on, a known limit; ACanOnABoxStandsOnTheBox has one.)
@@ -69,7 +69,8 @@ TEST(RegionSupport, ObjectsOnTheTableOrHiddenStayAndTheRestIsDropped) {
   const SupportScene t;
   const cv::Mat labels = t.scene.labels(t.k, t.pose);
   for (unsigned seed : {1u, 2u}) {
-    const RoiResult r = RoiExtractor(supportParams(true)).extract(test::withNoise(t.scene.render(t.k, t.pose), 0.0015, seed));
+    const RoiResult r =
+        RoiExtractor(supportParams(true)).extract(test::withNoise(t.scene.render(t.k, t.pose), 0.0015, seed));
     ASSERT_TRUE(r.region_support.plane_found);
     EXPECT_GT(r.region_support.plane.normal.dot(*upInCamera(t.scene.render(t.k, t.pose))), 0.99f)
         << "the supporting plane is the table's top";
@@ -89,8 +90,8 @@ TEST(RegionSupport, ObjectsOnTheTableOrHiddenStayAndTheRestIsDropped) {
       EXPECT_NE(std::find(e.kinds.begin(), e.kinds.end(), roi->support.kind), e.kinds.end())
           << "object " << e.label << ": support " << toString(roi->support.kind) << ", seed " << seed;
       if (!e.kept)
-        EXPECT_EQ(r.verdicts[std::size_t(roi->cluster)], e.kinds[0] == SupportKind::Below ? RegionVerdict::BelowSupport
-                                                                                           : RegionVerdict::NoSupport);
+        EXPECT_EQ(r.verdicts[std::size_t(roi->cluster)],
+                  e.kinds[0] == SupportKind::Below ? RegionVerdict::BelowSupport : RegionVerdict::NoSupport);
     }
     EXPECT_EQ(r.region_support.below + r.region_support.none, int(r.unsupported.size()));
   }
@@ -104,7 +105,7 @@ TEST(RegionSupport, ACanOnABoxStandsOnTheBox) {
   SceneBox box;
   box.pose.translation() = Eigen::Vector3d(0.55, 0.0, 0.05);
   box.half_extents = {0.07, 0.07, 0.05};
-  scene.boxes.push_back(box);                                                   // 1
+  scene.boxes.push_back(box);                                                  // 1
   scene.cylinders.push_back({{0.55, 0.0, 0.10}, {0, 0, 1}, 0.033, 0.12, {}});  // 2
   const PinholeIntrinsics k = defaultSyntheticIntrinsics();
   const Eigen::Isometry3d pose = lookAt({-0.15, 0.0, 0.55}, {0.55, 0.0, 0.0});
@@ -125,7 +126,8 @@ TEST(RegionSupport, ACanOnABoxStandsOnTheBox) {
 TEST(RegionSupport, NotRequiredKeepsEveryRoiWithItsSupportRecorded) {
   const SupportScene t;
   const cv::Mat labels = t.scene.labels(t.k, t.pose);
-  const RoiResult r = RoiExtractor(supportParams(false)).extract(test::withNoise(t.scene.render(t.k, t.pose), 0.0015, 1));
+  const RoiResult r =
+      RoiExtractor(supportParams(false)).extract(test::withNoise(t.scene.render(t.k, t.pose), 0.0015, 1));
   EXPECT_TRUE(r.unsupported.empty());
   bool kept = false;
   const Roi* floating = roiOf(r, labels, SupportScene::kFloating, &kept);

@@ -20,10 +20,14 @@
 //   plane (`plane`); where probes land on
 //   another candidate region whose top (98th-percentile height) reaches at
 //   least up to the ROI's bottom - tol, the ROI stands or leans on that
-//   region (`region`: a can on a box, a box leaning on a box); where at least min_hidden_fraction of the probes land on
-//   missing depth or on a nearer surface, its bottom is hidden behind
-//   something in front (`hidden`: an occluded object, kept); otherwise it
-//   stands on nothing (`none`).
+//   region (`region`: a can on a box, a box leaning on a box); where at
+//   least min_hidden_fraction of the probes land on a nearer surface
+//   standing above the plane, its bottom is hidden behind
+//   something in front (`hidden`: an occluded object, kept; the table in
+//   front of a region hanging above it is nearer too, but hides nothing
+//   above the plane); otherwise it stands on nothing (`none`). Probes walk
+//   over missing depth (a stereo sensor's shadows) and ending on it count
+//   for nothing.
 // Without a supporting plane in view every ROI is `unknown` and kept.
 // `below` and `none` ROIs are dropped unless require_support is false.
 #include <pcl/PointIndices.h>
