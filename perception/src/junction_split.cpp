@@ -214,8 +214,10 @@ std::map<int, int> relabelParts(const PatchGrid& g, const std::vector<int>& root
     if (p.label) band_by_label[p.label].first += p.band, ++band_by_label[p.label].second;
   }
   std::map<int, int> label_of_root;
-  for (const auto& [label, parts] : parts_by_label) {
-    std::vector<int> objects;  // roots of object-like parts, largest first
+  for (const auto& entry : parts_by_label) {
+    const int label = entry.first;
+    const std::map<int, Part>& parts = entry.second;  // named: a lambda below captures it
+    std::vector<int> objects;                         // roots of object-like parts, largest first
     for (const auto& [r, part] : parts)
       if (part.pixels >= prm.min_pixels && part.concave <= prm.max_internal_concave_fraction * part.links)
         objects.push_back(r);
