@@ -304,8 +304,13 @@ struct Variant {
   std::string name;
   RoiParams params;
   RoiExtractor extractor;
-  std::vector<double> edges, superpixels, support, junction, merge, filter, region_support;
+  std::vector<RoiStageTimes> times;  // every run
   Tallies t;
+  std::vector<double> stage(double RoiStageTimes::*ms) const {
+    std::vector<double> v;
+    for (const RoiStageTimes& st : times) v.push_back(st.*ms);
+    return v;
+  }
 };
 
 // A PCL peer: its clusters go through our size filter, like our regions (t);
@@ -431,13 +436,7 @@ void timeVariants(const BenchSegmentOptions& o, const std::string& file, std::si
       r = {};  // let go of the last result so the extractor reuses its buffers
       r = ex.extract(pcd.cloud, std::nullopt);
       var.t.time(set, r.times.total_ms);
-      var.edges.push_back(r.times.edges_ms);
-      var.superpixels.push_back(r.times.superpixels_ms);
-      var.support.push_back(r.times.support_ms);
-      var.junction.push_back(r.times.junction_ms);
-      var.merge.push_back(r.times.merge_ms);
-      var.filter.push_back(r.times.filter_ms);
-      var.region_support.push_back(r.times.region_support_ms);
+      var.times.push_back(r.times);
     }
     if (!pcd.labels.empty()) {
       std::vector<const pcl::Indices*> rois;
@@ -501,14 +500,10 @@ nlohmann::json summaryJson(const BenchSegmentOptions& o, const Bench& b) {
                       {"precision", num(main.t.all.score.precision())},
                       {"speedup_vs_peer", num(speedup)}};
   j["stages"] = nlohmann::json::object();
-  for (auto [name, v] : {std::pair{"edges", &main.edges},
-                         {"superpixels", &main.superpixels},
-                         {"support_plane", &main.support},
-                         {"junction_split", &main.junction},
-                         {"merge", &main.merge},
-                         {"filter", &main.filter},
-                         {"region_support", &main.region_support}})
-    j["stages"][name] = {{"median_ms", percentile(*v, 0.5)}, {"p90_ms", percentile(*v, 0.9)}};
+  for (const RoiStage& st : kRoiStages) {
+    const std::vector<double> v = main.stage(st.ms);
+    j["stages"][st.key] = {{"median_ms", percentile(v, 0.5)}, {"p90_ms", percentile(v, 0.9)}};
+  }
   if (labelled)
     j["objects"] = {{"in_size_range", main.t.all.score.objects},
                     {"total", main.t.all.score.objects_total},
@@ -599,15 +594,11 @@ void printSummary(const BenchSegmentOptions& o, const Bench& b) {
   std::printf("ROI pipeline on %zu frames x %d repeats, one thread%s\n", frames, o.repeats,
               sets.size() > 1 ? " (all sets)" : "");
   std::printf("%-22s %10s %10s\n", "stage", "median ms", "p90 ms");
-  for (auto [name, v] : {std::pair{"edges", &main.edges},
-                         {"superpixels", &main.superpixels},
-                         {"support plane", &main.support},
-                         {"junction split", &main.junction},
-                         {"part merge", &main.merge},
-                         {"size filter", &main.filter},
-                         {"region support", &main.region_support},
-                         {"total", &main.t.all.ms}})
-    std::printf("%-22s %10.2f %10.2f\n", name, percentile(*v, 0.5), percentile(*v, 0.9));
+  for (const RoiStage& st : kRoiStages) {
+    const std::vector<double> v = main.stage(st.ms);
+    std::printf("%-22s %10.2f %10.2f\n", st.label, percentile(v, 0.5), percentile(v, 0.9));
+  }
+  std::printf("%-22s %10.2f %10.2f\n", "total", percentile(main.t.all.ms, 0.5), percentile(main.t.all.ms, 0.9));
   std::printf("\n%-22s %10s %10s\n", "method", "median ms", "p90 ms");
   printMethodLine(ours, main.t.all);
   printMethodLine("ours fixed (paper)", f.t.all);
@@ -636,10 +627,10 @@ void runBenchSegment(const BenchSegmentOptions& o) {
   for (std::size_t k = 0; k < b.sets.size(); ++k)
     for (const std::string& f : b.sets[k].files) b.files.emplace_back(f, k);
   const RoiParams configured = loadRoiParams(o.config_dir + "/perception.yaml", o.camera_profile);
-  b.variants.push_back({"configured", configured, RoiExtractor(configured), {}, {}, {}, {}, {}, {}});
+  b.variants.push_back({"configured", configured, RoiExtractor(configured), {}, {}});
   RoiParams fixed = configured;  // the paper's fixed thresholds, same values at 1 m
   fixed.edges.mode = DepthEdgeParams::Mode::Fixed;
-  b.variants.push_back({"fixed_thresholds", fixed, RoiExtractor(fixed), {}, {}, {}, {}, {}, {}});
+  b.variants.push_back({"fixed_thresholds", fixed, RoiExtractor(fixed), {}, {}});
   for (Variant& v : b.variants) v.t.sets.resize(b.sets.size());
   for (Peer& p : b.peers) p.t.sets.resize(b.sets.size()), p.segments.sets.resize(b.sets.size());
   FrameLoader loader(o, organise);

@@ -41,6 +41,14 @@ nlohmann::json roiJson(const Roi& r, std::size_t i) {
             {"bottom_m", std::isfinite(r.support.bottom_m) ? nlohmann::json(r.support.bottom_m) : nlohmann::json()}}}};
 }
 
+// {edges, superpixels, ..., total}, in ms.
+nlohmann::json stageTimesJson(const RoiStageTimes& t) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const RoiStage& st : kRoiStages) j[st.key] = t.*st.ms;
+  j["total"] = t.total_ms;
+  return j;
+}
+
 nlohmann::json regionSupportJson(const RoiResult& r, bool required) {
   nlohmann::json dropped = nlohmann::json::array();
   for (std::size_t i = 0; i < r.unsupported.size(); ++i) dropped.push_back(roiJson(r.unsupported[i], i));
@@ -84,15 +92,7 @@ void runSegment(const SegmentOptions& o) {
         {"concave_links", r.junctions.concave_links},
         {"split_superpixels", r.junctions.split_superpixels},
         {"new_superpixels", r.junctions.new_superpixels}}},
-      {"times_ms",
-       {{"edges", r.times.edges_ms},
-        {"superpixels", r.times.superpixels_ms},
-        {"support_plane", r.times.support_ms},
-        {"junction_split", r.times.junction_ms},
-        {"merge", r.times.merge_ms},
-        {"filter", r.times.filter_ms},
-        {"region_support", r.times.region_support_ms},
-        {"total", r.times.total_ms}}},
+      {"times_ms", stageTimesJson(r.times)},
       {"rois", rois},
       {"region_support", regionSupportJson(r, params.region_support.require_support)}};
 
@@ -111,11 +111,14 @@ void runSegment(const SegmentOptions& o) {
     printJson(doc);
     return;
   }
-  std::printf(
-      "%s: %d superpixels, %zu ROIs in %.2f ms (edges %.2f, superpixels %.2f, support plane %.2f, junction split "
-      "%.2f, merge %.2f, filter %.2f)\n",
-      o.frame.c_str(), r.superpixels.count, r.rois.size(), r.times.total_ms, r.times.edges_ms, r.times.superpixels_ms,
-      r.times.support_ms, r.times.junction_ms, r.times.merge_ms, r.times.filter_ms);
+  std::string stages;
+  for (const RoiStage& st : kRoiStages) {
+    char part[64];
+    std::snprintf(part, sizeof part, "%s%s %.2f", stages.empty() ? "" : ", ", st.label, r.times.*st.ms);
+    stages += part;
+  }
+  std::printf("%s: %d superpixels, %zu ROIs in %.2f ms (%s)\n", o.frame.c_str(), r.superpixels.count, r.rois.size(),
+              r.times.total_ms, stages.c_str());
   std::printf("%s\n", describeThresholds(r.thresholds, params).c_str());
   for (std::size_t i = 0; i < r.rois.size(); ++i) {
     const Roi& roi = r.rois[i];

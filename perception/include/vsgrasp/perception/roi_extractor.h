@@ -65,6 +65,21 @@ struct RoiStageTimes {
          region_support_ms = 0, total_ms = 0;
 };
 
+// The stages of RoiStageTimes in pipeline order (total excluded), for every
+// report of them: JSON key, label, field.
+struct RoiStage {
+  const char* key;
+  const char* label;
+  double RoiStageTimes::*ms;
+};
+inline constexpr RoiStage kRoiStages[] = {{"edges", "edges", &RoiStageTimes::edges_ms},
+                                          {"superpixels", "superpixels", &RoiStageTimes::superpixels_ms},
+                                          {"support_plane", "support plane", &RoiStageTimes::support_ms},
+                                          {"junction_split", "junction split", &RoiStageTimes::junction_ms},
+                                          {"merge", "part merge", &RoiStageTimes::merge_ms},
+                                          {"filter", "size filter", &RoiStageTimes::filter_ms},
+                                          {"region_support", "region support", &RoiStageTimes::region_support_ms}};
+
 struct RoiResult {
   std::vector<Roi> rois;
   cv::Mat depth_m;                 // as filtered
