@@ -7,6 +7,7 @@
 #include <map>
 #include <numeric>
 
+#include "union_find.h"
 #include "vsgrasp/clouds/error.h"
 
 namespace vsgrasp {
@@ -52,16 +53,6 @@ struct Moments {
     sxx += x * x, sxy += x * y, sxz += x * z, syy += y * y, syz += y * z, szz += z * z;
   }
 };
-
-int rootOf(std::vector<int>& parent, int i) {
-  while (parent[std::size_t(i)] != i) i = parent[std::size_t(i)] = parent[std::size_t(parent[std::size_t(i)])];
-  return i;
-}
-
-void unite(std::vector<int>& parent, int a, int b) {
-  a = rootOf(parent, a), b = rootOf(parent, b);
-  if (a != b) parent[std::size_t(std::max(a, b))] = std::min(a, b);
-}
 
 // Patches of the eligible superpixels: least-squares planes of each cell
 // whose centre pixel belongs to one.
@@ -155,7 +146,7 @@ std::vector<int> findParts(const JunctionSplitParams& prm, PatchGrid& g) {
     p.part = k;
     queue.push_back(k);
     forNeighbours(g, k, [&](int j, bool) {
-      if (!g.p[std::size_t(j)].band) unite(parent, k, j);
+      if (!g.p[std::size_t(j)].band) unionFindJoin(parent, k, j);
     });
   }
   for (std::size_t q = 0; q < queue.size(); ++q) {  // grow into the band
@@ -174,17 +165,18 @@ std::vector<int> findParts(const JunctionSplitParams& prm, PatchGrid& g) {
     forNeighbours(g, k, [&](int j, bool concave) {
       const int b = g.p[std::size_t(j)].part;
       if (b < 0 || j < k) return;
-      const int ra = rootOf(parent, a), rb = rootOf(parent, b);
+      const int ra = unionFindRoot(parent, a), rb = unionFindRoot(parent, b);
       if (ra == rb) return;
       auto& [cc, all] = boundary[{std::min(ra, rb), std::max(ra, rb)}];
       cc += concave, ++all;
     });
   }
   for (const auto& [pair, counts] : boundary)
-    if (double(counts.first) < prm.min_concave_fraction * double(counts.second)) unite(parent, pair.first, pair.second);
+    if (double(counts.first) < prm.min_concave_fraction * double(counts.second))
+      unionFindJoin(parent, pair.first, pair.second);
   std::vector<int> root(std::size_t(n), -1);
   for (int k = 0; k < n; ++k)
-    if (g.p[std::size_t(k)].part >= 0) root[std::size_t(k)] = rootOf(parent, g.p[std::size_t(k)].part);
+    if (g.p[std::size_t(k)].part >= 0) root[std::size_t(k)] = unionFindRoot(parent, g.p[std::size_t(k)].part);
   return root;
 }
 

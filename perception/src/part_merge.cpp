@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "part_merge_stages.h"
+#include "union_find.h"
 #include "vsgrasp/clouds/error.h"
 
 namespace vsgrasp {
@@ -25,11 +26,6 @@ namespace part_merge_stages {
 namespace {
 constexpr int kMinJudged = 3;
 }  // namespace
-
-int groupRoot(std::vector<int>& parent, int a) {
-  while (parent[a] != a) a = parent[a] = parent[parent[a]];
-  return a;
-}
 
 Candidates selectCandidates(const Superpixels& sp, int max_pixels) {
   Candidates c;
@@ -197,7 +193,7 @@ std::vector<int> mergeTouchingParts(const PartImage& im, const Candidates& cands
   const float sigma_z_m = float(sigma_z_mm_at_1m * 1e-3);
   std::vector<Eigen::Vector3f> xyz;
   for (const ContactPair& pr : pairs) {
-    const int ra = groupRoot(g.parent, pr.a), rb = groupRoot(g.parent, pr.c);
+    const int ra = unionFindRoot(g.parent, pr.a), rb = unionFindRoot(g.parent, pr.c);
     if (ra == rb || g.pixels[ra] + g.pixels[rb] > bounds.max_pixels) continue;
     if (p.require_convex && !isConvexConnection(im, contacts.data() + pr.begin, contacts.data() + pr.end, p, sigma_z_m))
       continue;
@@ -220,7 +216,7 @@ std::vector<pcl::PointIndices> clustersOfGroups(std::vector<int>& parent, Candid
   std::vector<pcl::PointIndices> clusters;
   std::vector<std::vector<int>> groups;
   for (int c = 0; c < m; ++c) {
-    const int r = groupRoot(parent, c);
+    const int r = unionFindRoot(parent, c);
     if (cluster_of[r] < 0) {
       cluster_of[r] = int(clusters.size());
       clusters.emplace_back();

@@ -83,9 +83,6 @@ struct ContactPair {
 };
 std::vector<ContactPair> contactPairs(const std::vector<Contact>& contacts, int min_contact_px);
 
-// The root of candidate a's group (union-find with path halving).
-int groupRoot(std::vector<int>& parent, int a);
-
 // The union-find forest after merging the pairs in order: a pair joins when
 // it is not yet one group, the union has at most max_pixels pixels, (with
 // require_convex) its connection is convex, and its measured width and height

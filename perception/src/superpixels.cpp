@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "union_find.h"
 #include "vsgrasp/clouds/error.h"
 
 namespace vsgrasp {
@@ -34,11 +35,6 @@ int skipWhile(const uchar* f, int u, int w, uchar value) {
   }
   while (u < w && f[u] == value) ++u;
   return u;
-}
-
-int findRoot(std::vector<int>& parent, int a) {
-  while (parent[a] != a) a = parent[a] = parent[parent[a]];
-  return a;
 }
 
 // Connected components of valid, non-contour pixels by run-length union-find:
@@ -80,8 +76,7 @@ int labelFreeSpace(const cv::Mat& valid, const cv::Mat& contour, int connectivit
     while (i < i_end && j < j_end) {
       const Run &a = runs[i], &b = runs[j];
       if (a.begin < b.end + reach && b.begin < a.end + reach) {
-        const int ra = findRoot(parent, i), rb = findRoot(parent, j);
-        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+        unionFindJoin(parent, i, j);
       }
       (a.end < b.end) ? ++i : ++j;
     }
@@ -92,7 +87,7 @@ int labelFreeSpace(const cv::Mat& valid, const cv::Mat& contour, int connectivit
   run_label.resize(n);
   int count = 0;
   for (int i = 0; i < n; ++i) {
-    const int r = findRoot(parent, i);
+    const int r = unionFindRoot(parent, i);
     if (!label_of_root[r]) label_of_root[r] = ++count, area.push_back(0);
     run_label[i] = label_of_root[r];
     area[run_label[i]] += runs[i].end - runs[i].begin;
