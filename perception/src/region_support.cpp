@@ -66,6 +66,12 @@ Heights measureHeights(const Cloud& cloud, const pcl::Indices& idx, const FoundP
   return out;
 }
 
+// How far from a plane or a region's top a bottom may be and still stand
+// on it, at depth z.
+float supportTolerance(const RegionSupportParams& p, float sigma_z_m, float z) {
+  return std::max(float(p.tolerance_m), float(p.noise_multiple) * sigma_z_m * z * z);
+}
+
 // The plane most ROIs stand on (ties: the larger); -1 when none qualifies.
 int choosePlane(const Cloud& cloud, const std::vector<FoundPlane>& planes, const std::optional<Eigen::Vector3f>& up,
                 const std::vector<Roi>& rois, const RegionSupportParams& p, float sigma_z_m) {
@@ -76,7 +82,7 @@ int choosePlane(const Cloud& cloud, const std::vector<FoundPlane>& planes, const
     int votes = 0;
     for (const Roi& roi : rois) {
       const Heights h = measureHeights(cloud, roi.indices, plane);
-      votes += std::abs(h.bottom) <= std::max(float(p.tolerance_m), float(p.noise_multiple) * sigma_z_m * h.z * h.z);
+      votes += std::abs(h.bottom) <= supportTolerance(p, sigma_z_m, h.z);
     }
     if (votes > best_votes || (votes == best_votes && plane.pixels > planes[std::size_t(best)].pixels))
       best = k, best_votes = votes;
@@ -177,7 +183,7 @@ RegionSupportReport checkRegionSupport(const Cloud& cloud, const std::vector<pcl
   for (const int c : order) {
     const Heights& own = heights[std::size_t(c)];
     if (clusters[std::size_t(c)].indices.empty()) continue;
-    const float tol = std::max(float(p.tolerance_m), float(p.noise_multiple) * sigma_z_m * own.z * own.z);
+    const float tol = supportTolerance(p, sigma_z_m, own.z);
     RegionSupport& s = support[std::size_t(c)];
     if (own.bottom < -tol)
       s = {SupportKind::Below, -1, own.bottom};

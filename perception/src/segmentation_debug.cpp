@@ -49,6 +49,12 @@ cv::Mat labelPanel(const cv::Mat& labels) {
   return out;
 }
 
+// A ROI dropped for standing on nothing (BGR): orange below the supporting
+// plane, magenta in the air.
+cv::Vec3b unsupportedColour(SupportKind k) {
+  return k == SupportKind::Below ? cv::Vec3b(0, 140, 255) : cv::Vec3b(255, 0, 255);
+}
+
 }  // namespace
 
 SegmentationFigure renderSegmentationFigure(const cv::Mat& color, const RoiResult& r) {
@@ -64,7 +70,7 @@ SegmentationFigure renderSegmentationFigure(const cv::Mat& color, const RoiResul
   // Of the right size but standing on nothing (region_support.h), in colours
   // of their own: magenta for none, orange for below the supporting plane.
   for (const Roi& roi : r.unsupported) {
-    const cv::Vec3b c = roi.support.kind == SupportKind::Below ? cv::Vec3b(0, 140, 255) : cv::Vec3b(255, 0, 255);
+    const cv::Vec3b c = unsupportedColour(roi.support.kind);
     for (const auto i : roi.indices) filtered.at<cv::Vec3b>(int(i) / filtered.cols, int(i) % filtered.cols) = c;
   }
   fig.panels.emplace_back("5_filtered_superpixels", filtered);
@@ -80,8 +86,7 @@ SegmentationFigure renderSegmentationFigure(const cv::Mat& color, const RoiResul
     cv::rectangle(tagged, roi.bbox, cv::Scalar(0, 0, 255), 1);
   }
   for (const Roi& roi : r.unsupported)  // dropped: their box only
-    cv::rectangle(tagged, roi.bbox,
-                  roi.support.kind == SupportKind::Below ? cv::Scalar(0, 140, 255) : cv::Scalar(255, 0, 255), 1);
+    cv::rectangle(tagged, roi.bbox, cv::Scalar(cv::Vec3d(unsupportedColour(roi.support.kind))), 1);
   fig.panels.emplace_back("6_detected_rois", tagged);
   // Not in the paper's figure: the two kinds of edges before they are joined.
   fig.panels.emplace_back("edges_jump", binaryPanel(r.edges.jump_edges));
