@@ -251,6 +251,9 @@ TEST(Roi, ConfigErrorsNameFileAndField) {
                         "roi.part_merge.chord_noise_multiple");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("min_concave_angle_deg: 10 ", "min_concave_angle_deg: 95 ")),
                         "roi.junction_split.min_concave_angle_deg");
+  EXPECT_ERROR_MENTIONS(loadRoiParams(write("probe_px: 4 ", "probe_px: 0 ")), "roi.region_support.probe_px");
+  EXPECT_ERROR_MENTIONS(loadRoiParams(write("require_support: true ", "require_support: maybe ")),
+                        "roi.require_support");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("camera_profile: kinect_v1", "camera_profile: kinect_v9")), "kinect_v9",
                         "known camera profiles");
 }
