@@ -6,6 +6,7 @@
 #   VSGRASP_BUILD_DIR=DIR ...   build elsewhere
 #   VSGRASP_SANITIZE=ON ...     AddressSanitizer + UBSan build
 #   VSGRASP_WITH_SIM=OFF ...    without the MuJoCo simulation (find_package(mujoco) disabled too)
+#   VSGRASP_CCACHE=0 ...        compile without ccache (default: through ccache, cache in ./.ccache)
 #   ROS 1 bags (VSGRASP_WITH_ROSBAG): on when librosbag-storage-dev and libsensor-msgs-dev are found
 #   ROS 1 bridge (VSGRASP_WITH_ROS): on when libroscpp-dev, libtf2-ros-dev and the message packages are found
 set -euo pipefail
@@ -14,6 +15,7 @@ build_dir="${VSGRASP_BUILD_DIR:-$here/build}"
 
 packages=(
   build-essential cmake pkg-config git
+  ccache  # the no-simulation build (scripts/test.sh stage 2) reuses the normal build's objects
   libpcl-dev libvtk9-dev
   libopencv-dev
   libeigen3-dev libflann-dev
@@ -54,6 +56,14 @@ with_sim="${VSGRASP_WITH_SIM:-ON}"
 extra=()
 # OFF: make MuJoCo unfindable as well, so that nothing can reach it by accident.
 if [ "$with_sim" = OFF ]; then extra+=(-DCMAKE_DISABLE_FIND_PACKAGE_mujoco=TRUE); fi
+# ccache, its cache inside the tree and paths hashed relative to it: the build
+# folders of scripts/test.sh share whatever compiles the same (most of stage 2).
+# Set on the launcher itself, so a later `cmake --build` finds the same cache.
+if [ "${VSGRASP_CCACHE:-1}" != 0 ] && command -v ccache > /dev/null; then
+  extra+=("-DCMAKE_CXX_COMPILER_LAUNCHER=env;CCACHE_DIR=$here/.ccache;CCACHE_BASEDIR=$here;CCACHE_NOHASHDIR=1;CCACHE_DEPEND=1;ccache")
+else
+  extra+=(-UCMAKE_CXX_COMPILER_LAUNCHER)
+fi
 cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE="${CMAKE_BUILD_TYPE:-Release}" \
       -DVSGRASP_SANITIZE="${VSGRASP_SANITIZE:-OFF}" -DVSGRASP_WITH_SIM="$with_sim" "${extra[@]}"
 cmake --build "$build_dir" -j "$(nproc)"

@@ -5,7 +5,8 @@
 #   scripts/test.sh [--quick] CTEST_ARGS...   e.g. -R Pcd (stage 4 then skipped)
 # Stages, each in its own build folder:
 #   1. build/        the normal build (Release, simulation, ROS): every test
-#   2. build-nosim/  without the simulation (MuJoCo unfindable): its own tests
+#   2. build-nosim/  without the simulation (MuJoCo unfindable): its own tests; what
+#                    compiles as in stage 1 comes from ccache (scripts/setup.sh)
 #   3. build-asan/   every test but the `campaign` label under AddressSanitizer +
 #                    UBSan, LeakSanitizer at exit. Campaigns (cli.campaign,
 #                    slurm.campaign) are many `vsgrasp grasp` processes whose time
@@ -66,7 +67,8 @@ if [ "${VSGRASP_SKIP_NOSIM:-0}" != 1 ]; then
 fi
 if [ "${VSGRASP_SKIP_SANITIZE:-0}" != 1 ]; then
   stage "3: ASan + UBSan + LSan (all but campaigns)"
-  VSGRASP_SKIP_APT=1 VSGRASP_SANITIZE=ON VSGRASP_BUILD_DIR="${build_dir}-asan" "$here/scripts/setup.sh"
+  # Not through ccache: nothing else compiles with these flags.
+  VSGRASP_SKIP_APT=1 VSGRASP_CCACHE=0 VSGRASP_SANITIZE=ON VSGRASP_BUILD_DIR="${build_dir}-asan" "$here/scripts/setup.sh"
   built
   # Runtime options and the justified suppressions: scripts/sanitizers/.
   ( . "$here/scripts/sanitizers/env.sh" &&

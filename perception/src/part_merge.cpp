@@ -108,7 +108,10 @@ int chordProfileSign(const float* Z, int qi, int qj, int dir, float tol_at_1m) {
     behind = std::max(behind, z - chord);
   }
   const float zc = std::min(zi, zj), tol = tol_at_1m * zc * zc;
-  if (ahead > tol && ahead >= behind) return 1;
+  // Ahead and behind both beyond the noise: the profile crosses the chord, a
+  // step from a nearer surface to a farther one (an occluding edge smaller than
+  // a jump: a can just in front of another), not a ridge; it separates.
+  if (ahead > tol) return behind > tol ? -1 : 1;
   if (behind > tol) return -1;
   return 0;
 }

@@ -64,8 +64,9 @@ bool contactPatches(const PartImage& im, const Contact& ct, int span, int& qi, i
 // The depth profile between qi and qj (qj = qi + n dir) against the chord
 // joining them (inverse depth is linear along the image of a 3D segment):
 // +1 when it bulges towards the camera by more than tol_at_1m x z^2 (m, z
-// the nearer end's depth) and at least as far as it sinks, -1 when it sinks
-// behind by more, 0 otherwise or when an end has no depth.
+// the nearer end's depth) and nowhere sinks behind by more (a ridge), -1 when
+// it sinks behind by more (a groove, or a step: in front, then behind), 0
+// otherwise or when an end has no depth.
 int chordProfileSign(const float* Z, int qi, int qj, int dir, float tol_at_1m);
 
 // Local convexity of a pair of parts over its contacts [begin, end):

@@ -349,6 +349,17 @@ TEST(PartMergeStages, ChordProfileSeesABulgeAGrooveAndAFlatLine) {
   EXPECT_EQ(part_merge_stages::chordProfileSign(z.data(), 0, 10, 1, 0.005f), 0);  // an end without depth
 }
 
+TEST(PartMergeStages, ChordProfileCallsAStepBetweenTwoSurfacesAGrooveNotARidge) {
+  // A nearer surface (1.00 m) ends and a farther one (1.04 m) goes on behind it:
+  // in front of the chord on the near half, behind it on the far half.
+  std::vector<float> z(11, 1.0f);
+  for (int k = 6; k <= 10; ++k) z[k] = 1.04f;
+  EXPECT_EQ(part_merge_stages::chordProfileSign(z.data(), 0, 10, 1, 0.005f), -1);
+  // A ridge with noise under the tolerance behind the chord stays a ridge.
+  std::vector<float> ridge = {1.0f, 0.99f, 0.98f, 0.97f, 0.96f, 0.95f, 0.96f, 0.97f, 0.98f, 1.003f, 1.0f};
+  EXPECT_EQ(part_merge_stages::chordProfileSign(ridge.data(), 0, 10, 1, 0.005f), 1);
+}
+
 TEST(PartMergeStages, OutwardNormalFacesTheCameraAndNeedsAllTapsInTheLabel) {
   const TwoParts t(40, 20, 20, 0, [](int) { return 1.0f; });
   Eigen::Vector3f n;

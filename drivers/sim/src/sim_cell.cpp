@@ -167,6 +167,67 @@ RgbdFrame SimCell::grab(bool with_noise) {
   return f;
 }
 
+namespace {
+// Points of a cylinder's side and top facing a camera at the origin (its
+// optical frame), about `step_m` apart.
+std::vector<Eigen::Vector3d> facingSurface(const ObjectInView& o, double step_m) {
+  const Eigen::Vector3d a = o.axis;
+  Eigen::Vector3d u = a.unitOrthogonal(), v = a.cross(u);
+  std::vector<Eigen::Vector3d> points;
+  const int around = std::max(8, int(std::ceil(2 * M_PI * o.radius_m / step_m)));
+  const int along = std::max(2, int(std::ceil(o.height_m / step_m)));
+  for (int i = 0; i < around; ++i) {
+    const double t = 2 * M_PI * i / around;
+    const Eigen::Vector3d n = std::cos(t) * u + std::sin(t) * v;
+    for (int k = 0; k <= along; ++k) {
+      const Eigen::Vector3d p = o.base_m + o.height_m * k / along * a + o.radius_m * n;
+      if (n.dot(-p) > 0) points.push_back(p);
+    }
+  }
+  const Eigen::Vector3d top = o.base_m + o.height_m * a;
+  if (a.dot(-top) > 0)
+    for (double x = -o.radius_m; x <= o.radius_m; x += step_m)
+      for (double y = -o.radius_m; y <= o.radius_m; y += step_m)
+        if (x * x + y * y <= o.radius_m * o.radius_m) points.push_back(top + x * u + y * v);
+  return points;
+}
+}  // namespace
+
+std::vector<ObjectInView> SimCell::objectsInView(const std::vector<std::string>& names) {
+  const RgbdFrame f = grab(false);
+  const Eigen::Isometry3d T_camera_world = f.T_base_camera.inverse();
+  mjModel* m = world_.model();
+  std::vector<ObjectInView> views;
+  for (const std::string& name : names) {
+    const ObjectSpec& spec = objects_.find(name);  // throws listing the known names
+    const int j = mj_name2id(m, mjOBJ_JOINT, name.c_str());
+    if (j < 0) throw Error(cfg_.scene_path + ": the scene has no free joint for object '" + name + "'");
+    const int body = m->jnt_bodyid[j];
+    ObjectInView o;
+    o.name = name;
+    o.radius_m = spec.diameter_m / 2;
+    o.height_m = spec.height_m;
+    o.base_m = T_camera_world * world_.bodyPosition(body);  // its frame sits at the base's centre
+    o.axis = T_camera_world.linear() * (world_.bodyOrientation(body) * Eigen::Vector3d::UnitZ());
+    // Seen where the rendered surface is the object's own: within 1 cm of the
+    // point, more than the 2 mm grid and the pixel's footprint at a side's edge.
+    int facing = 0, seen = 0;
+    std::vector<char> pixel_seen(std::size_t(f.width()) * f.height(), 0);
+    for (const Eigen::Vector3d& p : facingSurface(o, 0.002)) {
+      const Eigen::Vector2d px = f.intrinsics.project(p);
+      const int c = int(std::lround(px.x())), r = int(std::lround(px.y()));
+      ++facing;
+      if (p.z() <= 0 || c < 0 || r < 0 || c >= f.width() || r >= f.height()) continue;
+      const float d = f.depth.at<float>(r, c);
+      if (std::isfinite(d) && std::abs(d - p.z()) < 0.01) ++seen, pixel_seen[std::size_t(r) * f.width() + c] = 1;
+    }
+    o.visible_fraction = facing ? double(seen) / facing : 0.0;
+    o.visible_px = int(std::count(pixel_seen.begin(), pixel_seen.end(), 1));
+    views.push_back(o);
+  }
+  return views;
+}
+
 std::string SimCamera::name() const {
   return cell_.config().sensor_model == DepthSensorKind::active_stereo
              ? "simulated RealSense D4xx-like active stereo (MuJoCo)"

@@ -141,6 +141,45 @@ TEST(Sim, AKnownPointProjectsWhereItIsSeen) {
   EXPECT_NEAR(f.intrinsics.fy, 240.0 / std::tan(22.5 * M_PI / 180), 1e-6);
 }
 
+TEST(Sim, ObjectsInViewAreWhereTheFrameShowsThemAndOcclusionLowersTheirSeenFraction) {
+  SimCell cell = makeCell(2);
+  const Eigen::Vector3d base = cell.placeObject("soda_can");
+  cell.world().step(50);  // settled on the table
+  const std::vector<ObjectInView> alone = cell.objectsInView({"soda_can"});
+  ASSERT_EQ(alone.size(), 1u);
+  const ObjectInView& can = alone[0];
+  EXPECT_NEAR(can.radius_m, 0.033, 1e-9);
+  EXPECT_NEAR(can.height_m, 0.122, 1e-9);
+  EXPECT_GT(can.visible_fraction, 0.9);
+  EXPECT_GT(can.visible_px, 500);
+  const RgbdFrame f = cell.grab(false);
+  const Eigen::Isometry3d T_camera_base = f.T_base_camera.inverse();
+  EXPECT_LT((can.base_m - T_camera_base * base).norm(), 0.005);                             // where it was placed
+  EXPECT_NEAR(can.axis.dot(T_camera_base.linear() * Eigen::Vector3d::UnitZ()), 1.0, 1e-3);  // upright
+  // Its mid-height point seen through its axis: the front of the can, r nearer.
+  const Eigen::Vector3d mid = can.base_m + 0.061 * can.axis;
+  const Eigen::Vector2d px = f.intrinsics.project(mid);
+  const float z = f.depth.at<float>(int(std::lround(px.y())), int(std::lround(px.x())));
+  EXPECT_NEAR(z, mid.z() - 0.033, 0.01);
+  // The bottle put between the camera and the can, 12 cm in front of it: it
+  // hides most of the can and is itself all seen.
+  mjModel* m = cell.world().model();
+  mjData* d = cell.world().data();
+  const int j = mj_name2id(m, mjOBJ_JOINT, "water_bottle");
+  const Eigen::Vector3d cam = f.T_base_camera.translation();
+  Eigen::Vector3d towards = cam - base;
+  towards.z() = 0;
+  const Eigen::Vector3d at = base + 0.12 * towards.normalized();
+  const int a = m->jnt_qposadr[j];
+  d->qpos[a] = at.x(), d->qpos[a + 1] = at.y(), d->qpos[a + 2] = base.z() + 0.001;
+  d->qpos[a + 3] = 1, d->qpos[a + 4] = d->qpos[a + 5] = d->qpos[a + 6] = 0;
+  mj_forward(m, d);
+  const std::vector<ObjectInView> both = cell.objectsInView({"soda_can", "water_bottle"});
+  EXPECT_LT(both[0].visible_fraction, 0.5 * can.visible_fraction) << "the can behind the bottle";
+  EXPECT_GT(both[1].visible_fraction, 0.9) << "the bottle in front";
+  EXPECT_THROW(cell.objectsInView({"teapot"}), Error);
+}
+
 TEST(Sim, SameSeedSameFrames) {
   SimCell a = makeCell(9), b = makeCell(9), c = makeCell(10);
   const Eigen::Vector3d pa = a.placeObject("soda_can");

@@ -216,6 +216,14 @@ for name, (d, h) in sizes.items():
     assert any(abs(w - d) < 0.2 * d and 0.8 * h <= hh <= 1.1 * h for w, hh in rois), (name, rois)
 PY
 then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL segment-d4xx-three-objects: $segd4" | head -40; fi
+# The ground truth beside the frame, and ROIs scored against it (scripts/sim_rois.py): on seed 14 the
+# soda can stands 3.5 cm in front of the coffee can, whose top shows over it (a step smaller than a
+# depth jump: part merging joined them before); on seed 12 the bottle hides the soda can entirely.
+check sim-snapshot-d4xx-truth 0 "name: coffee_can" -- cat "$tmp/snap_d4xx/objects.yaml"
+check sim-rois-step 0 "seed 14: 3 ROIs, other 0, floor 0; water_bottle found .*, soda_can found .*, coffee_can found" -- \
+  python3 "$src/scripts/sim_rois.py" --seeds 14 --bin "$bin" --out "$tmp/simrois"
+check sim-rois-hidden 0 "soda_can +0 / 1 +0 / 1 " -- \
+  python3 "$src/scripts/sim_rois.py" --seeds 12 --bin "$bin" --out "$tmp/simrois"
 check segment-unknown-profile 1 "unknown camera profile 'kinect_v9'.*realsense_d4xx" -- \
   "$bin" segment "$tmp/snap_d4xx/frame.pcd" --camera-profile kinect_v9
 check info-noise-report 0 "depth noise: sigma_d2 .* mm/px\^2 at 1 m" -- "$bin" info "$tmp/snap_d4xx/frame.pcd"

@@ -8,6 +8,7 @@
 
 #include "command_registry.h"
 #include "sim_options.h"
+#include "vsgrasp/clouds/atomic_file.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
@@ -40,6 +41,26 @@ struct SnapshotOptions : CommonOptions {
   bool no_noise = false;
 };
 
+// objects.yaml beside the frame: each placed object's cylinder in the camera's
+// optical frame and how much of it is seen (scripts/sim_rois.py scores ROIs with it).
+void writeObjectsInView(const std::string& path, const std::vector<ObjectInView>& views) {
+  std::string y =
+      "# Ground truth of the placed objects, camera optical frame (x right, y down, z forward), m.\n"
+      "# base_m: centre of the base; axis: unit, base to top; visible_fraction: of the camera-facing\n"
+      "# side and top (2 mm grid), the part the noise-free depth shows; visible_px: pixels seen.\n"
+      "objects:\n";
+  char b[512];
+  for (const ObjectInView& v : views) {
+    std::snprintf(b, sizeof b,
+                  "  - name: %s\n    base_m: [%.4f, %.4f, %.4f]\n    axis: [%.4f, %.4f, %.4f]\n"
+                  "    radius_m: %.4f\n    height_m: %.4f\n    visible_fraction: %.3f\n    visible_px: %d\n",
+                  v.name.c_str(), v.base_m.x(), v.base_m.y(), v.base_m.z(), v.axis.x(), v.axis.y(), v.axis.z(),
+                  v.radius_m, v.height_m, v.visible_fraction, v.visible_px);
+    y += b;
+  }
+  writeFileAtomically(path, y);
+}
+
 void runSnapshot(const SnapshotOptions& o) {
   const ObjectCatalog objects = loadObjectCatalog(o.config_dir + "/objects.yaml");
   const std::vector<std::string> names =
@@ -51,23 +72,26 @@ void runSnapshot(const SnapshotOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const RgbdFrame f = cell.grab(!o.no_noise);
   const double ms = msSince(t0);
+  const std::vector<ObjectInView> views = cell.objectsInView(names);
   std::error_code ec;
   fs::create_directories(o.out, ec);
   if (ec) throw Error(o.out + ": cannot create output folder: " + ec.message());
   writePngPair(o.out, f);  // color.png, depth.png (16-bit mm), camera_info.yaml
   writePcd((fs::path(o.out) / "frame.pcd").string(), *frameToCloud(f));
+  writeObjectsInView((fs::path(o.out) / "objects.yaml").string(), views);
   const DepthStats s = depthStats(f.depth);
   std::string placed;
   for (std::size_t i = 0; i < at.size(); ++i) {
     char b[160];
-    std::snprintf(b, sizeof b, "%s%s at (%.3f, %.3f) m", i ? ", " : "", names[i].c_str(), at[i].x(), at[i].y());
+    std::snprintf(b, sizeof b, "%s%s at (%.3f, %.3f) m, %.0f %% seen", i ? ", " : "", names[i].c_str(), at[i].x(),
+                  at[i].y(), 100 * views[i].visible_fraction);
     placed += b;
   }
   std::printf(
       "sim snapshot: %s, seed %llu, %s depth model, %dx%d, %.1f %% valid depth (%.3f..%.3f m), rendered in %.1f ms\n",
       placed.c_str(), (unsigned long long)o.seed, o.no_noise ? "no" : toString(cell.config().sensor_model), s.width,
       s.height, 100 * s.valid_fraction, s.min_m, s.max_m, ms);
-  std::printf("wrote %s/{color.png, depth.png, camera_info.yaml, frame.pcd}\n", o.out.c_str());
+  std::printf("wrote %s/{color.png, depth.png, camera_info.yaml, frame.pcd, objects.yaml}\n", o.out.c_str());
 }
 
 struct ArmErrorOptions : CommonOptions {
@@ -197,7 +221,9 @@ const CommandRegistration kSimMakeAssetsCommand{
     }};
 
 const CommandRegistration kSimSnapshotCommand{
-    {"sim snapshot", "One simulated RGB-D frame: colour PNG, 16-bit depth PNG (mm), PCD, camera_info", kConfigDir},
+    {"sim snapshot",
+     "One simulated RGB-D frame: colour PNG, 16-bit depth PNG (mm), PCD, camera_info, objects' ground truth",
+     kConfigDir},
     [](CLI::App& cmd) -> CommonOptions* {
       auto o = std::make_shared<SnapshotOptions>();
       cmd.add_option("--seed", o->seed, "placement and noise seed")->capture_default_str();

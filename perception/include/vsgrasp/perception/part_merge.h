@@ -13,7 +13,10 @@
 // chord joining its ends — in front of it by more than chord_noise_multiple x
 // the depth noise: convex (a box's edge, a bottle's shoulder); behind it:
 // concave (an object on the table, a groove between stacked cans, whose
-// sides are parallel); then, where the profile is within the noise, on the
+// sides are parallel); both, in front and then behind: a step, a nearer
+// surface occluding a farther one by less than a jump (a can just in front of
+// another, a mug's rim over its inside), which separates as a jump does
+// (below); then, where the profile is within the noise, on the
 // normals (Stein et al., "Object Partitioning using Local Convexity",
 // CVPR 2014; PCL's LCCPSegmentation): where two surface patches with centres
 // x1, x2 and outward normals n1, n2 meet, the connection is convex when

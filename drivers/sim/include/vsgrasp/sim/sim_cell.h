@@ -11,6 +11,21 @@
 
 namespace vsgrasp {
 
+// Where a placed object is and how much of it the camera sees: the ground truth
+// that scores a segmentation of a simulated frame (`sim snapshot` writes it).
+struct ObjectInView {
+  std::string name;
+  Eigen::Vector3d base_m = Eigen::Vector3d::Zero();  // centre of its base, camera optical frame
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();   // unit, base to top, camera optical frame
+  double radius_m = 0.0, height_m = 0.0;             // its cylinder (objects.yaml)
+  // Of the points of its side and top that face the camera and fall in the image
+  // (a 2 mm grid), the fraction whose pixel the noise-free depth shows at that
+  // point's depth: 1 when nothing hides it, 0 when another object or the image
+  // border hides all of it.
+  double visible_fraction = 0.0;
+  int visible_px = 0;  // pixels where it is seen
+};
+
 class SimCell {
  public:
   SimCell(const SimConfig& config, const ObjectCatalog& objects, std::uint64_t seed);
@@ -40,6 +55,9 @@ class SimCell {
   void setPanTilt(double pan_rad, double tilt_rad);
   // One RGB-D frame from the sensor (noise from the cell's generator).
   RgbdFrame grab(bool with_noise = true);
+  // The placed `objects` as the camera sees them now (renders a noise-free depth
+  // image; draws nothing from the generator). Throws naming an unknown object.
+  std::vector<ObjectInView> objectsInView(const std::vector<std::string>& objects);
 
  private:
   SimConfig cfg_;
