@@ -85,13 +85,17 @@ bool outwardNormal(const PartImage& im, int q, int label, int span, Eigen::Vecto
   return true;
 }
 
-bool contactPatches(const PartImage& im, const Contact& ct, int span, int& qi, int& qj, Eigen::Vector3f& ni,
-                    Eigen::Vector3f& nj) {
+bool contactEnds(const PartImage& im, const Contact& ct, int span, int& qi, int& qj) {
   const int w = im.w;
   qi = ct.i - (span + 1) * ct.dir, qj = ct.j + (span + 1) * ct.dir;
   if (qi < 0 || qj >= w * im.h) return false;
-  if (ct.dir == 1 && (qi / w != ct.i / w || qj / w != ct.j / w)) return false;  // wrapped to another row
-  return outwardNormal(im, qi, im.L[ct.i], span, ni) && outwardNormal(im, qj, im.L[ct.j], span, nj);
+  return ct.dir != 1 || (qi / w == ct.i / w && qj / w == ct.j / w);  // not wrapped to another row
+}
+
+bool contactPatches(const PartImage& im, const Contact& ct, int span, int& qi, int& qj, Eigen::Vector3f& ni,
+                    Eigen::Vector3f& nj) {
+  return contactEnds(im, ct, span, qi, qj) && outwardNormal(im, qi, im.L[ct.i], span, ni) &&
+         outwardNormal(im, qj, im.L[ct.j], span, nj);
 }
 
 int chordProfileSign(const float* Z, int qi, int qj, int dir, float tol_at_1m) {
@@ -116,8 +120,8 @@ int chordProfileSign(const float* Z, int qi, int qj, int dir, float tol_at_1m) {
   return 0;
 }
 
-bool isConvexConnection(const PartImage& im, const Contact* begin, const Contact* end, const PartMergeParams& p,
-                        float sigma_z_m) {
+Connection judgeConnection(const PartImage& im, const Candidates& cands, const Contact* begin, const Contact* end,
+                           const PartMergeParams& p, float sigma_z_m) {
   const int s = p.normal_span_px;
   const float cos_flat = float(std::cos(p.flat_angle_rad));
   const float tol_at_1m = float(p.chord_noise_multiple) * sigma_z_m;
@@ -126,8 +130,16 @@ bool isConvexConnection(const PartImage& im, const Contact* begin, const Contact
     if (ct->jump) continue;  // an occluding edge has no shared boundary to judge
     int qi, qj;
     Eigen::Vector3f ni, nj;
-    if (!contactPatches(im, *ct, s, qi, qj, ni, nj) && !(s > 1 && contactPatches(im, *ct, s / 2, qi, qj, ni, nj)))
+    if (!contactPatches(im, *ct, s, qi, qj, ni, nj) && !(s > 1 && contactPatches(im, *ct, s / 2, qi, qj, ni, nj))) {
+      // No normals (a part thinner than the span): the depth profile alone,
+      // where it is decisive, from beyond the thin part when candidates lie
+      // there too (a speckle fragment between two objects is then judged on
+      // what lies either side of it; a can's lid seen edge-on against the wall
+      // behind is not).
+      if (!contactEnds(im, *ct, s, qi, qj) || cands.index_of[im.L[qi]] < 0 || cands.index_of[im.L[qj]] < 0) continue;
+      if (const int sign = chordProfileSign(im.Z, qi, qj, ct->dir, tol_at_1m)) ++judged, convex += sign > 0;
       continue;
+    }
     ++judged;
     if (const int sign = chordProfileSign(im.Z, qi, qj, ct->dir, tol_at_1m)) {
       convex += sign > 0;
@@ -136,10 +148,8 @@ bool isConvexConnection(const PartImage& im, const Contact* begin, const Contact
     const Eigen::Vector3f d = im.cloud[qi].getVector3fMap() - im.cloud[qj].getVector3fMap();
     convex += ni.dot(nj) >= cos_flat || (ni - nj).dot(d) > 0.0f;
   }
-  // Too few measurable normals (parts thinner than the span): no evidence
-  // of a concave connection, so size decides as without require_convex.
-  if (judged < kMinJudged) return true;
-  return double(convex) >= p.min_convex_fraction * double(judged);
+  if (judged < kMinJudged) return Connection::Unjudged;  // too few measurable normals
+  return double(convex) >= p.min_convex_fraction * double(judged) ? Connection::Convex : Connection::Concave;
 }
 
 std::vector<ContactPair> contactPairs(const std::vector<Contact>& contacts, int min_contact_px) {
@@ -198,8 +208,12 @@ std::vector<int> mergeTouchingParts(const PartImage& im, const Candidates& cands
   for (const ContactPair& pr : pairs) {
     const int ra = unionFindRoot(g.parent, pr.a), rb = unionFindRoot(g.parent, pr.c);
     if (ra == rb || g.pixels[ra] + g.pixels[rb] > bounds.max_pixels) continue;
-    if (p.require_convex && !isConvexConnection(im, contacts.data() + pr.begin, contacts.data() + pr.end, p, sigma_z_m))
-      continue;
+    const Connection link = p.require_convex ? judgeConnection(im, cands, contacts.data() + pr.begin,
+                                                               contacts.data() + pr.end, p, sigma_z_m)
+                                             : Connection::Convex;
+    // Unjudged (too few measurable contacts): no evidence of a concave
+    // connection, so size decides as without require_convex.
+    if (link == Connection::Concave) continue;
     // A small fragment (under a tenth of the union) barely changes its
     // size: join it without measuring.
     const bool fragment = 10 * std::min(g.pixels[ra], g.pixels[rb]) < g.pixels[ra] + g.pixels[rb];

@@ -56,6 +56,9 @@ void findContacts(const PartImage& im, const Candidates& cands, const DepthEdgeP
 // the image or the valid depth.
 bool outwardNormal(const PartImage& im, int q, int label, int span, Eigen::Vector3f& n);
 
+// The pixels span + 1 px beyond each side of a contact (qi on i's side, qj
+// on j's: inside each part when it is that wide); false off the image.
+bool contactEnds(const PartImage& im, const Contact& ct, int span, int& qi, int& qj);
 // The patch centres span + 1 px inside each part of a contact (qi on i's
 // side, qj on j's) and their normals; false when either has none.
 bool contactPatches(const PartImage& im, const Contact& ct, int span, int& qi, int& qj, Eigen::Vector3f& ni,
@@ -70,11 +73,12 @@ bool contactPatches(const PartImage& im, const Contact& ct, int span, int& qi, i
 int chordProfileSign(const float* Z, int qi, int qj, int dir, float tol_at_1m);
 
 // Local convexity of a pair of parts over its contacts [begin, end):
-// at least min_convex_fraction of the judged ones convex, or fewer than 3
-// judged (no evidence of a concave connection). sigma_z_m: the depth noise
-// at 1 m.
-bool isConvexConnection(const PartImage& im, const Contact* begin, const Contact* end, const PartMergeParams& p,
-                        float sigma_z_m);
+// convex when at least min_convex_fraction of the judged ones are, unjudged
+// when fewer than 3 could be judged (parts thinner than the normals' span).
+// sigma_z_m: the depth noise at 1 m.
+enum class Connection { Convex, Concave, Unjudged };
+Connection judgeConnection(const PartImage& im, const Candidates& cands, const Contact* begin, const Contact* end,
+                           const PartMergeParams& p, float sigma_z_m);
 
 // Pairs of candidates with at least min_contact_px contacts, by decreasing
 // count; [begin, end) is their run in the sorted contacts.

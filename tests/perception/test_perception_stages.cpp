@@ -378,8 +378,8 @@ TEST(PartMergeStages, ARidgeIsAConvexConnectionAndAValleyIsNot) {
     std::vector<part_merge_stages::Contact> contacts;
     part_merge_stages::findContacts(t.image(), c, ep, p, contacts);
     EXPECT_EQ(contacts.size(), 30u);
-    return part_merge_stages::isConvexConnection(t.image(), contacts.data(), contacts.data() + contacts.size(), p,
-                                                 0.002f);
+    return part_merge_stages::judgeConnection(t.image(), c, contacts.data(), contacts.data() + contacts.size(), p,
+                                              0.002f) == part_merge_stages::Connection::Convex;
   };
   EXPECT_TRUE(convex(0.004f));    // the edge nearest the camera: a box's edge
   EXPECT_FALSE(convex(-0.004f));  // the edge farthest: where an object stands on the table
@@ -429,6 +429,33 @@ TEST(PartMergeStages, TouchingPartsMergeWithinTheBoundsAndClustersArePixelOrdere
   EXPECT_EQ(clusters[0].indices.size(), 800u);
   EXPECT_TRUE(std::is_sorted(clusters[0].indices.begin(), clusters[0].indices.end()));
   EXPECT_EQ(groups, (std::vector<std::vector<int>>{{1, 2}}));
+}
+
+TEST(PartMergeStages, AThinPartBetweenTwoIsJudgedOnTheDepthBeyondIt) {
+  // Parts 1 and 2 with a 3 px part between them (columns 28-30), too thin for
+  // its normals: a speckle fragment along an occluding step, or the rounded
+  // edge of a box between two faces. Its contacts are judged on the depth
+  // profile from part 1 to part 2.
+  const DepthEdgeParams ep;
+  const PartMergeParams p;
+  auto joined = [&](auto z) {
+    cv::Mat depth(30, 60, CV_32FC1), labels(30, 60, CV_32SC1);
+    for (int v = 0; v < 30; ++v)
+      for (int u = 0; u < 60; ++u) depth.at<float>(v, u) = z(u), labels.at<int>(v, u) = u < 28 ? 1 : u <= 30 ? 3 : 2;
+    const Cloud cloud = stageCloud(depth);
+    const Superpixels sp = stageSuperpixels(labels);
+    for (const auto& c : mergeParts(cloud, depth, sp, ep, p, looseBounds(), std::nullopt, 1.0)) {
+      const bool has1 = std::count(c.indices.begin(), c.indices.end(), 0) > 0;
+      const bool has2 = std::count(c.indices.begin(), c.indices.end(), 59) > 0;
+      if (has1 || has2) return has1 && has2;
+    }
+    return false;
+  };
+  // A step: a near surface at 1 m, ramping over the thin part (5.5 mm per px,
+  // under a jump) to a surface 2.2 cm behind.
+  EXPECT_FALSE(joined([](int u) { return 1.0f + 0.0055f * float(std::clamp(u - 27, 0, 4)); }));
+  // A ridge with the thin part at its crest: one object.
+  EXPECT_TRUE(joined([](int u) { return 1.0f + 0.004f * std::abs(float(u) - 29.0f); }));
 }
 
 TEST(PartMergeStages, MergePartsJoinsTouchingPartsAndLeavesSeparatedOnesApart) {

@@ -28,9 +28,11 @@
 // patches normal_span_px inside each part (normals from the organised cloud,
 // central differences over +-normal_span_px within the same superpixel), and
 // the pair of parts merges when at least `min_convex_fraction` of its judged
-// contacts are convex (half the span for parts too thin for the whole; with
-// fewer than 3 judged contacts there is no evidence of a concave connection
-// and size alone decides). Across a depth jump there is no shared boundary to
+// contacts are convex (half the span for parts too thin for the whole; parts
+// thinner still, a speckle fragment or a box's rounded edge, are judged on the
+// depth profile alone from beyond them, where it is decisive; with fewer than
+// 3 judged contacts there is no evidence of a concave connection and size
+// alone decides). Across a depth jump there is no shared boundary to
 // judge — an occluding edge, which separates objects — so parts merge across
 // one only with `across_jumps` (a mug's rim over its inside), by size alone.
 // Pairs are taken by decreasing contact length. The table never joins an
