@@ -35,10 +35,21 @@ Candidates selectCandidates(const Superpixels& sp, int max_pixels) {
   const int m = int(c.label_of.size());
   c.points.resize(m);
   for (int k = 0; k < m; ++k) c.points[k].indices.reserve(sp.pixel_count[c.label_of[k]]);
+  // Labels come in runs along the rows: one look-up and one append per run.
   const int* L = sp.labels.ptr<int>(0);
   const int n = sp.labels.cols * sp.labels.rows;
-  for (int i = 0; i < n; ++i)
-    if (L[i] && c.index_of[L[i]] >= 0) c.points[c.index_of[L[i]]].indices.push_back(i);
+  for (int i = 0; i < n;) {
+    const int l = L[i];
+    int e = i + 1;
+    while (e < n && L[e] == l) ++e;
+    if (l && c.index_of[l] >= 0) {
+      auto& dst = c.points[c.index_of[l]].indices;
+      const std::size_t at = dst.size();
+      dst.resize(at + std::size_t(e - i));
+      std::iota(dst.begin() + std::ptrdiff_t(at), dst.end(), i);
+    }
+    i = e;
+  }
   return c;
 }
 
@@ -58,14 +69,18 @@ void findContacts(const PartImage& im, const Candidates& cands, const DepthEdgeP
     contacts.push_back({std::uint64_t(lo) << 32 | std::uint64_t(hi), i, j, dir, jump});
   };
   const int band = 2 * edges.k1_px + edges.contour_dilation_px;
-  for (const pcl::PointIndices& part : cands.points)
+  for (const pcl::PointIndices& part : cands.points) {
+    int row = 0, row_start = 0;  // a part's pixels come in pixel order: one division per row
     for (const auto i : part.indices) {
-      const int u = i % w, v = i / w;
-      if (u + 1 < w && L[i + 1]) touch(i, i + 1, 1);
-      if (v + 1 < h && L[i + w]) touch(i, i + w, w);
+      if (unsigned(i - row_start) >= unsigned(w)) row = i / w, row_start = row * w;
+      const int u = i - row_start, v = row;
+      const int l = L[i];  // a neighbour of the same label is the same part: no contact
+      if (u + 1 < w && L[i + 1] && L[i + 1] != l) touch(i, i + 1, 1);
+      if (v + 1 < h && L[i + w] && L[i + w] != l) touch(i, i + w, w);
       if (u + band < w && !L[i + 1] && L[i + band]) touch(i, i + band, 1);
       if (v + band < h && !L[i + w] && L[i + band * w]) touch(i, i + band * w, w);
     }
+  }
   std::sort(contacts.begin(), contacts.end(), [](const Contact& x, const Contact& y) { return x.key < y.key; });
 }
 
