@@ -48,21 +48,24 @@ struct Heights {
 Heights measureHeights(const Cloud& cloud, const pcl::Indices& idx, const FoundPlane& plane) {
   Heights out;
   if (idx.empty()) return out;
-  std::vector<float> h, z;
+  thread_local std::vector<float> h, z;  // reused: no allocation per region
+  h.clear(), z.clear();
   const std::size_t step = std::max<std::size_t>(1, idx.size() / kShapeSamples);
   for (std::size_t k = 0; k < idx.size(); k += step) {
     const PointT& p = cloud[std::size_t(idx[k])];
     h.push_back(plane.normal.dot(p.getVector3fMap()) + plane.d);
     z.push_back(p.z);
   }
-  auto at = [](std::vector<float>& v, double q) {
+  // The q-th of v[from, end) in order, when everything before `from` is no greater.
+  auto at = [](std::vector<float>& v, double q, std::ptrdiff_t from) {
     const auto it = v.begin() + std::ptrdiff_t(q * double(v.size() - 1));
-    std::nth_element(v.begin(), it, v.end());
+    std::nth_element(v.begin() + from, it, v.end());
     return *it;
   };
-  out.bottom = at(h, 0.005);
-  out.top = at(h, 0.98);
-  out.z = at(z, 0.5);
+  const std::ptrdiff_t bottom_at = std::ptrdiff_t(0.005 * double(h.size() - 1));
+  out.bottom = at(h, 0.005, 0);
+  out.top = at(h, 0.98, std::min(bottom_at + 1, std::ptrdiff_t(0.98 * double(h.size() - 1))));
+  out.z = at(z, 0.5, 0);
   return out;
 }
 

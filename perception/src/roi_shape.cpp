@@ -14,7 +14,8 @@ float robustExtent(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3
   const std::size_t lo = buf.size() * 2 / 100, hi = buf.size() - 1 - lo;
   std::nth_element(buf.begin(), buf.begin() + lo, buf.end());
   const float a = buf[lo];
-  std::nth_element(buf.begin(), buf.begin() + hi, buf.end());
+  // Everything after lo is at least buf[lo]: the hi-th is among them.
+  std::nth_element(buf.begin() + lo + 1, buf.begin() + hi, buf.end());
   return buf[hi] - a;
 }
 }  // namespace
@@ -43,7 +44,7 @@ RegionShape measureShape(const std::vector<Eigen::Vector3f>& pts, const std::opt
   Eigen::Vector3f across = s.axis.cross(s.centroid);
   if (across.norm() < 1e-6f) across = s.axis.unitOrthogonal();
   across.normalize();
-  std::vector<float> buf;
+  thread_local std::vector<float> buf;  // reused: no allocation per region
   s.height_m = robustExtent(pts, s.axis, buf);
   s.width_m = robustExtent(pts, across, buf);
   return s;
