@@ -76,19 +76,22 @@ float supportTolerance(const RegionSupportParams& p, float sigma_z_m, float z) {
 }
 
 // The plane most ROIs stand on (ties: the larger); -1 when none qualifies.
+// roi_heights: each ROI's heights above the chosen plane.
 int choosePlane(const Cloud& cloud, const std::vector<FoundPlane>& planes, const std::optional<Eigen::Vector3f>& up,
-                const std::vector<Roi>& rois, const RegionSupportParams& p, float sigma_z_m) {
+                const std::vector<Roi>& rois, const RegionSupportParams& p, float sigma_z_m,
+                std::vector<Heights>& roi_heights) {
   int best = -1, best_votes = -1;
+  std::vector<Heights> h(rois.size());
   for (int k = 0; k < int(planes.size()); ++k) {
     const FoundPlane& plane = planes[std::size_t(k)];
     if (up && std::acos(std::clamp(plane.normal.dot(up->normalized()), -1.f, 1.f)) > p.max_plane_tilt_rad) continue;
     int votes = 0;
-    for (const Roi& roi : rois) {
-      const Heights h = measureHeights(cloud, roi.indices, plane);
-      votes += std::abs(h.bottom) <= supportTolerance(p, sigma_z_m, h.z);
+    for (std::size_t r = 0; r < rois.size(); ++r) {
+      h[r] = measureHeights(cloud, rois[r].indices, plane);
+      votes += std::abs(h[r].bottom) <= supportTolerance(p, sigma_z_m, h[r].z);
     }
     if (votes > best_votes || (votes == best_votes && plane.pixels > planes[std::size_t(best)].pixels))
-      best = k, best_votes = votes;
+      best = k, best_votes = votes, roi_heights = h;
   }
   return best;
 }
@@ -155,7 +158,8 @@ RegionSupportReport checkRegionSupport(const Cloud& cloud, const std::vector<pcl
   RegionSupportReport report;
   dropped.clear();
   const float sigma_z_m = float(sigma_z_mm_at_1m * 1e-3);
-  const int k = choosePlane(cloud, planes, up, rois, p, sigma_z_m);
+  std::vector<Heights> roi_heights;
+  const int k = choosePlane(cloud, planes, up, rois, p, sigma_z_m, roi_heights);
   if (k < 0 || rois.empty()) return report;
   report.plane_found = true;
   report.plane = planes[std::size_t(k)];
@@ -164,9 +168,14 @@ RegionSupportReport checkRegionSupport(const Cloud& cloud, const std::vector<pcl
   thread_local std::vector<int> cluster_of;
   if (cluster_of.size() != cloud.size()) cluster_of.assign(cloud.size(), -1);
   std::vector<Heights> heights(clusters.size());
+  std::vector<char> measured(clusters.size(), 0);
+  for (std::size_t r = 0; r < rois.size(); ++r) {  // a ROI of its whole cluster: measured on this plane already
+    const std::size_t c = std::size_t(rois[r].cluster);
+    if (c < clusters.size() && rois[r].indices == clusters[c].indices) heights[c] = roi_heights[r], measured[c] = 1;
+  }
   for (std::size_t c = 0; c < clusters.size(); ++c) {
     for (const auto i : clusters[c].indices) cluster_of[std::size_t(i)] = int(c);
-    heights[c] = measureHeights(cloud, clusters[c].indices, report.plane);
+    if (!measured[c]) heights[c] = measureHeights(cloud, clusters[c].indices, report.plane);
   }
   struct Reset {  // on every way out, exceptions included
     const std::vector<pcl::PointIndices>& clusters;
