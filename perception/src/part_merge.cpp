@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "label_runs.h"
 #include "part_merge_stages.h"
 #include "union_find.h"
 #include "vsgrasp/clouds/error.h"
@@ -39,9 +40,7 @@ Candidates selectCandidates(const Superpixels& sp, int max_pixels) {
   const int* L = sp.labels.ptr<int>(0);
   const int n = sp.labels.cols * sp.labels.rows;
   for (int i = 0; i < n;) {
-    const int l = L[i];
-    int e = i + 1;
-    while (e < n && L[e] == l) ++e;
+    const int l = L[i], e = labelRunEnd(L, i + 1, n, l);
     if (l && c.index_of[l] >= 0) {
       auto& dst = c.points[c.index_of[l]].indices;
       const std::size_t at = dst.size();

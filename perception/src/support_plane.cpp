@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 
+#include "label_runs.h"
 #include "support_plane_stages.h"
 #include "vsgrasp/clouds/error.h"
 
@@ -32,19 +33,6 @@ std::size_t pixelCount(const Region& region) {
   return n;
 }
 
-namespace {
-
-// The first u' >= u on the row with L[u'] != l (w if none), eight labels at a time.
-int runEnd(const int* L, int u, int w, int l) {
-  const cv::v_int32x4 ref = cv::v_setall_s32(l);
-  for (; u + 8 <= w; u += 8)
-    if (!cv::v_check_all((cv::v_load(L + u) == ref) & (cv::v_load(L + u + 4) == ref))) break;
-  while (u < w && L[u] == l) ++u;
-  return u;
-}
-
-}  // namespace
-
 std::vector<int> largeRegions(const Superpixels& sp, int max_pixels, std::vector<Region>& members) {
   std::vector<int> slot(sp.count + 1, -1);
   std::vector<int> labels;
@@ -58,7 +46,7 @@ std::vector<int> largeRegions(const Superpixels& sp, int max_pixels, std::vector
     const int* L = sp.labels.ptr<int>(v);
     for (int u = 0; u < w;) {
       const int l = L[u], begin = u;
-      u = runEnd(L, u + 1, w, l);
+      u = labelRunEnd(L, u + 1, w, l);
       if (l > 0 && l <= sp.count && slot[l] >= 0) members[slot[l]].push_back({v, begin, u});
     }
   }
