@@ -31,11 +31,15 @@ RegionShape measureShape(const std::vector<Eigen::Vector3f>& pts, const std::opt
   if (up) {
     s.axis = up->normalized();
   } else {
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    // The six distinct sums of the symmetric scatter matrix (d_i d_j is d_j d_i exactly).
+    double sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
     for (const auto& p : pts) {
       const Eigen::Vector3d d = p.cast<double>() - mean;
-      cov += d * d.transpose();
+      sxx += d.x() * d.x(), sxy += d.x() * d.y(), sxz += d.x() * d.z();
+      syy += d.y() * d.y(), syz += d.y() * d.z(), szz += d.z() * d.z();
     }
+    Eigen::Matrix3d cov;
+    cov << sxx, sxy, sxz, sxy, syy, syz, sxz, syz, szz;
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
     s.axis = es.eigenvectors().col(2).cast<float>();  // largest eigenvalue
     if (s.axis.y() > 0) s.axis = -s.axis;             // point "up" in the image (optical y is down)
