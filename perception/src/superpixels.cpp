@@ -26,14 +26,26 @@ struct Run {
 };
 
 // The first u' >= u with f[u'] != value (w if none); f holds 0 or 1. Eight
-// pixels at a time: free space and contours come in long runs.
+// pixels at a time: free space and contours come in long runs; in the block
+// that ends the run, the lowest differing byte (little-endian: the first
+// pixel) is found from the bits, without a loop over bytes.
 int skipWhile(const uchar* f, int u, int w, uchar value) {
   const std::uint64_t all = value ? 0x0101010101010101ull : 0;
   for (std::uint64_t block; u + 8 <= w; u += 8) {
     std::memcpy(&block, f + u, 8);
-    if (block != all) break;
+    if (block != all) return u + __builtin_ctzll(block ^ all) / 8;
   }
   while (u < w && f[u] == value) ++u;
+  return u;
+}
+
+// The first u' >= u with c[u'] != 0 (w if none), as skipWhile.
+int nextNonZero(const uchar* c, int u, int w) {
+  for (std::uint64_t block; u + 8 <= w; u += 8) {
+    std::memcpy(&block, c + u, 8);
+    if (block) return u + __builtin_ctzll(block) / 8;
+  }
+  while (u < w && !c[u]) ++u;
   return u;
 }
 
@@ -133,14 +145,9 @@ void restoreBand(const cv::Mat& depth_m, const DepthEdgeImages& edges, const Dep
     next[n_next++] = {j, uj};
   };
   for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
+    for (int u = nextNonZero(C + v * w, 0, w); u < w; u = nextNonZero(C + v * w, u + 1, w)) {  // contour pixels
       const int j = v * w + u;
-      std::uint64_t block;
-      if (u + 8 <= w && (std::memcpy(&block, C + j, 8), block == 0)) {  // no contour here
-        u += 7;
-        continue;
-      }
-      if (!C[j] || !V[j] || L[j]) continue;
+      if (!V[j] || L[j]) continue;
       for (int i : {u > 0 ? j - 1 : -1, u + 1 < w ? j + 1 : -1, v > 0 ? j - w : -1, v + 1 < h ? j + w : -1})
         if (i >= 0 && L[i] > 0) {
           grow(i, j, u);
