@@ -6,6 +6,7 @@
 #include <map>
 #include <numeric>
 
+#include "tail_order_statistic.h"
 #include "vsgrasp/clouds/error.h"
 
 namespace vsgrasp {
@@ -56,16 +57,13 @@ Heights measureHeights(const Cloud& cloud, const pcl::Indices& idx, const FoundP
     h.push_back(plane.normal.dot(p.getVector3fMap()) + plane.d);
     z.push_back(p.z);
   }
-  // The q-th of v[from, end) in order, when everything before `from` is no greater.
-  auto at = [](std::vector<float>& v, double q, std::ptrdiff_t from) {
-    const auto it = v.begin() + std::ptrdiff_t(q * double(v.size() - 1));
-    std::nth_element(v.begin() + from, it, v.end());
-    return *it;
-  };
-  const std::ptrdiff_t bottom_at = std::ptrdiff_t(0.005 * double(h.size() - 1));
-  out.bottom = at(h, 0.005, 0);
-  out.top = at(h, 0.98, std::min(bottom_at + 1, std::ptrdiff_t(0.98 * double(h.size() - 1))));
-  out.z = at(z, 0.5, 0);
+  thread_local std::vector<float> scratch;
+  auto rank = [](const std::vector<float>& v, double q) { return std::size_t(q * double(v.size() - 1)); };
+  out.bottom = tailOrderStatistic(h, rank(h, 0.005), scratch);
+  out.top = tailOrderStatistic(h, rank(h, 0.98), scratch);
+  const auto mid = z.begin() + std::ptrdiff_t(rank(z, 0.5));
+  std::nth_element(z.begin(), mid, z.end());
+  out.z = *mid;
   return out;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "tail_order_statistic.h"
 #include "vsgrasp/perception/roi.h"
 
 namespace vsgrasp {
@@ -12,11 +13,9 @@ float robustExtent(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3
   buf.resize(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) buf[i] = pts[i].dot(dir);
   const std::size_t lo = buf.size() * 2 / 100, hi = buf.size() - 1 - lo;
-  std::nth_element(buf.begin(), buf.begin() + lo, buf.end());
-  const float a = buf[lo];
-  // Everything after lo is at least buf[lo]: the hi-th is among them.
-  std::nth_element(buf.begin() + lo + 1, buf.begin() + hi, buf.end());
-  return buf[hi] - a;
+  thread_local std::vector<float> scratch;
+  const float a = tailOrderStatistic(buf, lo, scratch);
+  return tailOrderStatistic(buf, hi, scratch) - a;
 }
 }  // namespace
 
