@@ -68,12 +68,26 @@ void findContacts(const PartImage& im, const Candidates& cands, const DepthEdgeP
     contacts.push_back({std::uint64_t(lo) << 32 | std::uint64_t(hi), i, j, dir, jump});
   };
   const int band = 2 * edges.k1_px + edges.contour_dilation_px;
+  auto allEqual8 = [](const int* q, int l) {
+    bool all = true;
+    for (int k = 0; k < 8; ++k) all &= q[k] == l;
+    return all;
+  };
   for (const pcl::PointIndices& part : cands.points) {
+    const pcl::Indices& idx = part.indices;
     int row = 0, row_start = 0;  // a part's pixels come in pixel order: one division per row
-    for (const auto i : part.indices) {
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const int i = idx[k];
       if (unsigned(i - row_start) >= unsigned(w)) row = i / w, row_start = row * w;
       const int u = i - row_start, v = row;
       const int l = L[i];  // a neighbour of the same label is the same part: no contact
+      // Eight pixels in a row of the part (ascending indices) whose right and
+      // lower neighbours are all in it too: none of them touches anything.
+      if (k + 8 <= idx.size() && idx[k + 7] == i + 7 && u + 8 < w && v + 1 < h && allEqual8(L + i + 1, l) &&
+          allEqual8(L + i + w, l)) {
+        k += 7;
+        continue;
+      }
       if (u + 1 < w && L[i + 1] && L[i + 1] != l) touch(i, i + 1, 1);
       if (v + 1 < h && L[i + w] && L[i + w] != l) touch(i, i + w, w);
       if (u + band < w && !L[i + 1] && L[i + band]) touch(i, i + band, 1);
