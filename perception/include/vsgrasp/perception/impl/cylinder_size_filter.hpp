@@ -99,20 +99,19 @@ RegionVerdict CylinderSizeFilter<PointT>::judge(const PointCloud& cloud, const p
   const int n = int(idx.size());
   if (n < bounds_.min_pixels) return RegionVerdict::TooFewPixels;
   if (n > bounds_.max_pixels) return RegionVerdict::TooManyPixels;
-  // Count every point, measure an even subsample (percentile extents of a
-  // few thousand points are exact to a fraction of a millimetre).
-  points.clear();
+  // Enough points with depth (counted until min_pixels are found: reading
+  // every point of a large region costs more than the rest), then an even
+  // subsample measured (percentile extents of a few thousand points are exact
+  // to a fraction of a millimetre).
   int valid = 0;
-  const std::size_t stride = std::max<std::size_t>(1, idx.size() / kShapeSamples);
-  for (std::size_t k = 0, next = 0; k < idx.size(); ++k) {  // next: the next multiple of stride
-    const bool sampled = k == next;
-    if (sampled) next += stride;
-    const PointT& p = cloud[idx[k]];
-    if (!std::isfinite(p.z)) continue;
-    ++valid;
-    if (sampled) points.emplace_back(p.x, p.y, p.z);
-  }
+  for (std::size_t k = 0; k < idx.size() && valid < bounds_.min_pixels; ++k) valid += std::isfinite(cloud[idx[k]].z);
   if (valid < bounds_.min_pixels) return RegionVerdict::TooFewPixels;
+  points.clear();
+  const std::size_t stride = std::max<std::size_t>(1, idx.size() / kShapeSamples);
+  for (std::size_t k = 0; k < idx.size(); k += stride) {
+    const PointT& p = cloud[idx[k]];
+    if (std::isfinite(p.z)) points.emplace_back(p.x, p.y, p.z);
+  }
   shape = measureShape(points, up_);
   if (shape.width_m < bounds_.min_width_m || shape.width_m > bounds_.max_width_m) return RegionVerdict::WrongWidth;
   if (shape.height_m < bounds_.min_height_m || shape.height_m > bounds_.max_height_m) return RegionVerdict::WrongHeight;
