@@ -131,34 +131,51 @@ void restoreBand(const cv::Mat& depth_m, const DepthEdgeImages& edges, const Dep
   // entries of `next` are in use.
   thread_local std::vector<Px> frontier, next;
   std::size_t n_frontier = 0, n_next = 0;
+  Px* out = next.data();  // next's storage, and its size: no thread-local look-up per pixel
+  std::size_t capacity = next.size();
   int* L = sp.labels.ptr<int>(0);
+  int* count = sp.pixel_count.data();
   const float* Z = depth_m.ptr<float>(0);
   const uchar* V = edges.valid.ptr<uchar>(0);
   const uchar* C = edges.dilated_contours.ptr<uchar>(0);
-  auto grow = [&](int i, int j, int uj) {  // from labelled i into unlabelled j?
-    if (L[j] || !V[j]) return;
+  // ep.jumpStepM(z) with its threshold and mode read once: the same products.
+  const float jump_t = float(ep.jump_threshold_mm_px * 1e-3);
+  const bool jump_fixed = ep.mode == DepthEdgeParams::Mode::Fixed;
+  auto continuous = [&](int i, float zj) {  // labelled i, no jump to depth zj
+    if (L[i] <= 0) return false;
     const float zi = Z[i];
-    if (std::abs(Z[j] - zi) > ep.jumpStepM(zi)) return;  // never across a jump
+    return !(std::abs(zj - zi) > (jump_fixed ? jump_t : jump_t * zi * zi));
+  };
+  auto label = [&](int i, int j, int uj) {  // j takes i's label and joins the next ring
     L[j] = L[i];
-    ++sp.pixel_count[L[i]];
-    if (n_next == next.size()) next.resize(2 * next.size() + 4096);
-    next[n_next++] = {j, uj};
+    ++count[L[i]];
+    if (n_next == capacity) next.resize(2 * capacity + 4096), out = next.data(), capacity = next.size();
+    out[n_next++] = {j, uj};
+  };
+  auto grow = [&](int i, int j, int uj) {  // from labelled i into unlabelled j?
+    if (!L[j] && V[j] && continuous(i, Z[j])) label(i, j, uj);
   };
   for (int v = 0; v < h; ++v)
     for (int u = nextNonZero(C + v * w, 0, w); u < w; u = nextNonZero(C + v * w, u + 1, w)) {  // contour pixels
       const int j = v * w + u;
       if (!V[j] || L[j]) continue;
-      for (int i : {u > 0 ? j - 1 : -1, u + 1 < w ? j + 1 : -1, v > 0 ? j - w : -1, v + 1 < h ? j + w : -1})
-        if (i >= 0 && L[i] > 0) {
-          grow(i, j, u);
-          if (L[j]) break;
-        }
+      const float zj = Z[j];  // the first of left, right, upper, lower neighbour it continues
+      if (u > 0 && continuous(j - 1, zj))
+        label(j - 1, j, u);
+      else if (u + 1 < w && continuous(j + 1, zj))
+        label(j + 1, j, u);
+      else if (v > 0 && continuous(j - w, zj))
+        label(j - w, j, u);
+      else if (v + 1 < h && continuous(j + w, zj))
+        label(j + w, j, u);
     }
   frontier.swap(next), std::swap(n_frontier, n_next);
   for (int step = 1; step < steps && n_frontier > 0; ++step) {
     n_next = 0;
+    out = next.data(), capacity = next.size();
+    const Px* ring = frontier.data();
     for (std::size_t k = 0; k < n_frontier; ++k) {
-      const int i = frontier[k].i, u = frontier[k].u;
+      const int i = ring[k].i, u = ring[k].u;
       if (u > 0) grow(i, i - 1, u - 1);
       if (u + 1 < w) grow(i, i + 1, u + 1);
       if (i >= w) grow(i, i - w, u);
