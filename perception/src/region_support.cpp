@@ -1,6 +1,7 @@
 // What each ROI stands on (region_support.h says what and why).
 #include "vsgrasp/perception/region_support.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -94,9 +95,33 @@ int choosePlane(const Cloud& cloud, const std::vector<FoundPlane>& planes, const
   return best;
 }
 
-// The bottom band's probes: a supporting region, or hidden, or nothing.
+// Whether a region lies flat: its thinnest direction (the least variance of
+// its points) within 45 degrees of up, as a box's top seen from above, alone
+// or with a strip of its sides. Its body is under what is seen, so where it
+// rests may lie below its visible bottom by a thickness nothing measures.
+bool liesFlat(const Cloud& cloud, const pcl::Indices& idx, const Eigen::Vector3f& up) {
+  const std::size_t step = std::max<std::size_t>(1, idx.size() / kShapeSamples);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sq = Eigen::Matrix3d::Zero();
+  double n = 0;
+  for (std::size_t k = 0; k < idx.size(); k += step) {
+    const PointT& q = cloud[std::size_t(idx[k])];
+    if (!std::isfinite(q.z)) continue;
+    const Eigen::Vector3d x = q.getVector3fMap().cast<double>();
+    sum += x, sq += x * x.transpose(), ++n;
+  }
+  if (n < 3) return false;
+  const Eigen::Vector3d mean = sum / n;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(sq / n - mean * mean.transpose());
+  return std::abs(es.eigenvectors().col(0).dot(up.cast<double>())) >= std::cos(M_PI / 4);
+}
+
+// The bottom band's probes: a supporting region, or hidden, or nothing. A
+// region lying flat (liesFlat) also rests on a grounded region lower than it
+// that it borders anywhere and hides (that region's surface goes on beyond
+// its border, farther away): a box lying across another.
 RegionSupport probeBottom(const Cloud& cloud, const pcl::Indices& indices, int cluster, const Heights& own, float tol,
-                          const FoundPlane& plane, const std::vector<int>& cluster_of,
+                          bool lies_flat, const FoundPlane& plane, const std::vector<int>& cluster_of,
                           const std::vector<Heights>& heights, const std::vector<char>& grounded,
                           const DepthEdgeParams& edges, const RegionSupportParams& p) {
   // Beyond the contour band (2 k1 + dilation px), which hides an object's
@@ -106,7 +131,8 @@ RegionSupport probeBottom(const Cloud& cloud, const pcl::Indices& indices, int c
   int probes = 0, hidden = 0, on_plane = 0;
   for (const auto i : indices) {
     const PointT& q = cloud[std::size_t(i)];
-    if (plane.normal.dot(q.getVector3fMap()) + plane.d > own.bottom + tol) continue;
+    const bool in_bottom_band = plane.normal.dot(q.getVector3fMap()) + plane.d <= own.bottom + tol;
+    if (!in_bottom_band && !lies_flat) continue;
     const int u = int(i) % w, v = int(i) / w;
     for (const auto [du, dv] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
       // Walk outwards to the first pixel of another region, or r px.
@@ -119,14 +145,21 @@ RegionSupport probeBottom(const Cloud& cloud, const pcl::Indices& indices, int c
       }
       // Missing depth says nothing (a stereo sensor's shadow beside every object).
       if (j < 0 || c == cluster || !std::isfinite(cloud[std::size_t(j)].z)) continue;
-      ++probes;
       const PointT& pj = cloud[std::size_t(j)];
+      const bool lies_on = lies_flat && c >= 0 && grounded[std::size_t(c)] &&
+                           heights[std::size_t(c)].top < own.bottom &&
+                           pj.z > q.z;  // a grounded region under it, going on beyond its border
+      if (!in_bottom_band) {            // a flat-lying region's border above its bottom band
+        if (lies_on) ++region_votes[c];
+        continue;
+      }
+      ++probes;
       const float jump = float(std::min(step, r)) * edges.jumpStepM(q.z);
       const float hj = plane.normal.dot(pj.getVector3fMap()) + plane.d;
       if (pj.z < q.z - jump && hj > tol) {
         ++hidden;  // something nearer standing above the plane: it may hide the foot
-      } else if (c >= 0 && grounded[std::size_t(c)] && heights[std::size_t(c)].top >= own.bottom - tol) {
-        ++region_votes[c];  // a grounded region reaching up to its bottom
+      } else if ((c >= 0 && grounded[std::size_t(c)] && heights[std::size_t(c)].top >= own.bottom - tol) || lies_on) {
+        ++region_votes[c];  // a grounded region reaching up to its bottom, or under it
       } else if (c < 0 && std::abs(pj.z - q.z) <= jump &&
                  std::abs(plane.normal.dot(pj.getVector3fMap()) + plane.d) <= tol) {
         ++on_plane;  // its foot meets the plane beyond the band, depth-continuous: it stands there
@@ -200,8 +233,9 @@ RegionSupportReport checkRegionSupport(const Cloud& cloud, const std::vector<pcl
     else if (own.bottom <= tol)
       s = {SupportKind::Plane, -1, own.bottom};
     else
-      s = probeBottom(cloud, clusters[std::size_t(c)].indices, c, own, tol, report.plane, cluster_of, heights, grounded,
-                      edges, p);
+      s = probeBottom(cloud, clusters[std::size_t(c)].indices, c, own, tol,
+                      liesFlat(cloud, clusters[std::size_t(c)].indices, report.plane.normal), report.plane, cluster_of,
+                      heights, grounded, edges, p);
     grounded[std::size_t(c)] =
         s.kind == SupportKind::Plane || s.kind == SupportKind::Region || s.kind == SupportKind::Hidden;
   }

@@ -159,3 +159,66 @@ TEST(RegionSupport, BadParametersNameTheParameter) {
   p.max_plane_tilt_rad = 2.0;
   EXPECT_ERROR_MENTIONS(p.validate(), "max_plane_tilt_deg");
 }
+
+namespace {
+
+// Hand-made points (camera frame, up = -y, the plane y = 0): a lower box's
+// front, standing on the plane (heights 0..0.04 m, 1.1 m away), and in front
+// of it a region 7 cm up (the box's top, hidden under the region, is 3 cm
+// lower: beyond the 2 cm tolerance). `flat`: the region is 20 x 5 cm across
+// and 5 mm high, a box lying across the lower one, seen from above; else the
+// same pixels stand 13 cm tall, a thin object hanging in front.
+struct LyingAcross {
+  Cloud cloud;
+  std::vector<pcl::PointIndices> clusters{2};
+  explicit LyingAcross(bool flat) {
+    const int w = 60, h = 40;
+    cloud.width = w, cloud.height = h, cloud.is_dense = false;
+    cloud.points.resize(std::size_t(w * h));
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        PointT& p = cloud.points[std::size_t(v * w + u)];
+        const bool region = u >= 20 && u < 40 && v >= 8 && v < 19, box = !region && u >= 5 && u < 55 && v >= 10;
+        const float x = 0.01f * float(u - 30);
+        if (region) {
+          const float t = float(v - 8) / 10.f;  // 0 at its top row, 1 at its bottom row
+          p.getVector3fMap() = flat ? Eigen::Vector3f(x, -0.075f + 0.005f * t, 1.0f + 0.05f * t)
+                                    : Eigen::Vector3f(0.002f * float(u - 30), -0.20f + 0.13f * t, 1.0f);
+          clusters[1].indices.push_back(v * w + u);
+        } else if (box) {
+          p.getVector3fMap() = Eigen::Vector3f(x, -0.04f + 0.04f * float(v - 10) / 29.f, 1.1f);
+          clusters[0].indices.push_back(v * w + u);
+        } else {
+          p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
+        }
+      }
+  }
+};
+
+}  // namespace
+
+TEST(RegionSupport, ABoxLyingAcrossABoxRestsOnItThoughItsBottomIsUnseen) {
+  FoundPlane plane;
+  plane.normal = -Eigen::Vector3f::UnitY(), plane.d = 0.f, plane.pixels = 100000;
+  for (const bool flat : {true, false}) {
+    const LyingAcross s(flat);
+    std::vector<Roi> rois(2), dropped;
+    for (int c = 0; c < 2; ++c)
+      rois[std::size_t(c)].cluster = c, rois[std::size_t(c)].indices = s.clusters[std::size_t(c)].indices;
+    std::vector<RegionVerdict> verdicts(2, RegionVerdict::Accepted);
+    const RegionSupportParams p = supportParams(true).region_support;
+    checkRegionSupport(s.cloud, s.clusters, {plane}, -Eigen::Vector3f::UnitY(), 1.0, DepthEdgeParams{}, p, rois,
+                       verdicts, dropped);
+    if (flat) {
+      ASSERT_EQ(rois.size(), 2u);
+      EXPECT_EQ(rois[0].support.kind, SupportKind::Plane);
+      EXPECT_EQ(rois[1].support.kind, SupportKind::Region) << "lying flat across the box";
+      EXPECT_EQ(rois[1].support.region, 0);
+      EXPECT_NEAR(rois[1].support.bottom_m, 0.07, 0.005);
+    } else {
+      ASSERT_EQ(dropped.size(), 1u) << "standing tall in front of the box, 3 cm above its top: on nothing";
+      EXPECT_EQ(dropped[0].cluster, 1);
+      EXPECT_EQ(dropped[0].support.kind, SupportKind::None);
+    }
+  }
+}

@@ -20,7 +20,11 @@
 //   plane (`plane`); where probes land on
 //   another candidate region whose top (98th-percentile height) reaches at
 //   least up to the ROI's bottom - tol, the ROI stands or leans on that
-//   region (`region`: a can on a box, a box leaning on a box); where at
+//   region (`region`: a can on a box, a box leaning on a box); a region
+//   lying flat (its thinnest direction within 45 degrees of up: a box lying
+//   across another, its sides and so its bottom out of sight) probes its
+//   whole border, and a candidate region lower than its bottom that it hides
+//   there (farther at the border) is `region` too; where at
 //   least min_hidden_fraction of the probes land on a nearer surface
 //   standing above the plane, its bottom is hidden behind
 //   something in front (`hidden`: an occluded object, kept; the table in
