@@ -148,8 +148,8 @@ int chordProfileSign(const float* Z, int qi, int qj, int dir, float tol_at_1m) {
   return 0;
 }
 
-Connection judgeConnection(const PartImage& im, const Candidates& cands, const Contact* begin, const Contact* end,
-                           const PartMergeParams& p, float sigma_z_m) {
+bool isConvexConnection(const PartImage& im, const Candidates& cands, const Contact* begin, const Contact* end,
+                        const PartMergeParams& p, float sigma_z_m) {
   const int s = p.normal_span_px;
   const float cos_flat = float(std::cos(p.flat_angle_rad));
   const float tol_at_1m = float(p.chord_noise_multiple) * sigma_z_m;
@@ -176,8 +176,10 @@ Connection judgeConnection(const PartImage& im, const Candidates& cands, const C
     const Eigen::Vector3f d = im.cloud[qi].getVector3fMap() - im.cloud[qj].getVector3fMap();
     convex += ni.dot(nj) >= cos_flat || (ni - nj).dot(d) > 0.0f;
   }
-  if (judged < kMinJudged) return Connection::Unjudged;  // too few measurable normals
-  return double(convex) >= p.min_convex_fraction * double(judged) ? Connection::Convex : Connection::Concave;
+  // Too few measurable contacts (parts thinner than the span): no evidence
+  // of a concave connection, so size decides as without require_convex.
+  if (judged < kMinJudged) return true;
+  return double(convex) >= p.min_convex_fraction * double(judged);
 }
 
 std::vector<ContactPair> contactPairs(const std::vector<Contact>& contacts, int min_contact_px) {
@@ -236,12 +238,9 @@ std::vector<int> mergeTouchingParts(const PartImage& im, const Candidates& cands
   for (const ContactPair& pr : pairs) {
     const int ra = unionFindRoot(g.parent, pr.a), rb = unionFindRoot(g.parent, pr.c);
     if (ra == rb || g.pixels[ra] + g.pixels[rb] > bounds.max_pixels) continue;
-    const Connection link = p.require_convex ? judgeConnection(im, cands, contacts.data() + pr.begin,
-                                                               contacts.data() + pr.end, p, sigma_z_m)
-                                             : Connection::Convex;
-    // Unjudged (too few measurable contacts): no evidence of a concave
-    // connection, so size decides as without require_convex.
-    if (link == Connection::Concave) continue;
+    if (p.require_convex &&
+        !isConvexConnection(im, cands, contacts.data() + pr.begin, contacts.data() + pr.end, p, sigma_z_m))
+      continue;
     // A small fragment (under a tenth of the union) barely changes its
     // size: join it without measuring.
     const bool fragment = 10 * std::min(g.pixels[ra], g.pixels[rb]) < g.pixels[ra] + g.pixels[rb];

@@ -73,12 +73,11 @@ bool contactPatches(const PartImage& im, const Contact& ct, int span, int& qi, i
 int chordProfileSign(const float* Z, int qi, int qj, int dir, float tol_at_1m);
 
 // Local convexity of a pair of parts over its contacts [begin, end):
-// convex when at least min_convex_fraction of the judged ones are, unjudged
-// when fewer than 3 could be judged (parts thinner than the normals' span).
-// sigma_z_m: the depth noise at 1 m.
-enum class Connection { Convex, Concave, Unjudged };
-Connection judgeConnection(const PartImage& im, const Candidates& cands, const Contact* begin, const Contact* end,
-                           const PartMergeParams& p, float sigma_z_m);
+// at least min_convex_fraction of the judged ones convex, or fewer than 3
+// judged (no evidence of a concave connection). sigma_z_m: the depth noise
+// at 1 m.
+bool isConvexConnection(const PartImage& im, const Candidates& cands, const Contact* begin, const Contact* end,
+                        const PartMergeParams& p, float sigma_z_m);
 
 // Pairs of candidates with at least min_contact_px contacts, by decreasing
 // count; [begin, end) is their run in the sorted contacts.

@@ -378,8 +378,8 @@ TEST(PartMergeStages, ARidgeIsAConvexConnectionAndAValleyIsNot) {
     std::vector<part_merge_stages::Contact> contacts;
     part_merge_stages::findContacts(t.image(), c, ep, p, contacts);
     EXPECT_EQ(contacts.size(), 30u);
-    return part_merge_stages::judgeConnection(t.image(), c, contacts.data(), contacts.data() + contacts.size(), p,
-                                              0.002f) == part_merge_stages::Connection::Convex;
+    return part_merge_stages::isConvexConnection(t.image(), c, contacts.data(), contacts.data() + contacts.size(), p,
+                                                 0.002f);
   };
   EXPECT_TRUE(convex(0.004f));    // the edge nearest the camera: a box's edge
   EXPECT_FALSE(convex(-0.004f));  // the edge farthest: where an object stands on the table
