@@ -76,6 +76,8 @@ roi:                                  # regions of interest from depth edges (pa
     max_plane_tilt_deg: 20            # deg, range [0, 90], with the camera pose known: supporting planes are this close to horizontal
     probe_px: 4                       # px, range [1, 64], the bottom band is probed this far outside the ROI in the four image directions
     min_hidden_fraction: 0.5          # range [0, 1], this fraction of probes on missing depth or a nearer surface = bottom hidden (kept)
+    max_flat_tilt_deg: 45             # deg, range [0, 90], a region whose thinnest direction is this close to vertical lies flat (a box
+                                      #   lying across another, its bottom unseen): it also rests on a lower region it borders and hides
   size_filter:
     min_pixels: 300                   # px, range [1, 10000000], smaller superpixels are noise
     max_pixels: 60000                 # px, range [1, 10000000], larger ones are background (table, walls)

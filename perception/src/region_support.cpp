@@ -37,6 +37,7 @@ void RegionSupportParams::validate() const {
   requireInRange(what, "max_plane_tilt_deg", max_plane_tilt_rad * 180.0 / M_PI, kMaxPlaneTiltDeg);
   requireInRange(what, "probe_px", probe_px, kProbePx);
   requireInRange(what, "min_hidden_fraction", min_hidden_fraction, kMinHiddenFraction);
+  requireInRange(what, "max_flat_tilt_deg", max_flat_tilt_rad * 180.0 / M_PI, kMaxFlatTiltDeg);
 }
 
 namespace {
@@ -96,10 +97,10 @@ int choosePlane(const Cloud& cloud, const std::vector<FoundPlane>& planes, const
 }
 
 // Whether a region lies flat: its thinnest direction (the least variance of
-// its points) within 45 degrees of up, as a box's top seen from above, alone
+// its points) within max_tilt_rad of up, as a box's top seen from above, alone
 // or with a strip of its sides. Its body is under what is seen, so where it
 // rests may lie below its visible bottom by a thickness nothing measures.
-bool liesFlat(const Cloud& cloud, const pcl::Indices& idx, const Eigen::Vector3f& up) {
+bool liesFlat(const Cloud& cloud, const pcl::Indices& idx, const Eigen::Vector3f& up, double max_tilt_rad) {
   const std::size_t step = std::max<std::size_t>(1, idx.size() / kShapeSamples);
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d sq = Eigen::Matrix3d::Zero();
@@ -113,7 +114,7 @@ bool liesFlat(const Cloud& cloud, const pcl::Indices& idx, const Eigen::Vector3f
   if (n < 3) return false;
   const Eigen::Vector3d mean = sum / n;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(sq / n - mean * mean.transpose());
-  return std::abs(es.eigenvectors().col(0).dot(up.cast<double>())) >= std::cos(M_PI / 4);
+  return std::abs(es.eigenvectors().col(0).dot(up.cast<double>())) >= std::cos(max_tilt_rad);
 }
 
 // The bottom band's probes: a supporting region, or hidden, or nothing. A
@@ -234,8 +235,8 @@ RegionSupportReport checkRegionSupport(const Cloud& cloud, const std::vector<pcl
       s = {SupportKind::Plane, -1, own.bottom};
     else
       s = probeBottom(cloud, clusters[std::size_t(c)].indices, c, own, tol,
-                      liesFlat(cloud, clusters[std::size_t(c)].indices, report.plane.normal), report.plane, cluster_of,
-                      heights, grounded, edges, p);
+                      liesFlat(cloud, clusters[std::size_t(c)].indices, report.plane.normal, p.max_flat_tilt_rad),
+                      report.plane, cluster_of, heights, grounded, edges, p);
     grounded[std::size_t(c)] =
         s.kind == SupportKind::Plane || s.kind == SupportKind::Region || s.kind == SupportKind::Hidden;
   }

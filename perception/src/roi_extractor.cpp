@@ -162,6 +162,7 @@ RoiParams parseRoiParams(const ConfigNode& roi) {
   p.region_support.max_plane_tilt_rad = rs.number("max_plane_tilt_deg", Support::kMaxPlaneTiltDeg) * M_PI / 180.0;
   p.region_support.probe_px = rs.integer("probe_px", Support::kProbePx);
   p.region_support.min_hidden_fraction = rs.number("min_hidden_fraction", Support::kMinHiddenFraction);
+  p.region_support.max_flat_tilt_rad = rs.number("max_flat_tilt_deg", Support::kMaxFlatTiltDeg) * M_PI / 180.0;
   rs.rejectUnknownKeys();
   p.camera_profile = roi.text("camera_profile");
   roi.rejectUnknownKeys();

@@ -158,6 +158,9 @@ TEST(RegionSupport, BadParametersNameTheParameter) {
   p = {};
   p.max_plane_tilt_rad = 2.0;
   EXPECT_ERROR_MENTIONS(p.validate(), "max_plane_tilt_deg");
+  p = {};
+  p.max_flat_tilt_rad = -0.1;
+  EXPECT_ERROR_MENTIONS(p.validate(), "max_flat_tilt_deg");
 }
 
 namespace {

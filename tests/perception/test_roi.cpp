@@ -252,6 +252,8 @@ TEST(Roi, ConfigErrorsNameFileAndField) {
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("min_concave_angle_deg: 10 ", "min_concave_angle_deg: 95 ")),
                         "roi.junction_split.min_concave_angle_deg");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("probe_px: 4 ", "probe_px: 0 ")), "roi.region_support.probe_px");
+  EXPECT_ERROR_MENTIONS(loadRoiParams(write("max_flat_tilt_deg: 45 ", "max_flat_tilt_deg: 91 ")),
+                        "roi.region_support.max_flat_tilt_deg");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("require_support: true ", "require_support: maybe ")),
                         "roi.require_support");
   EXPECT_ERROR_MENTIONS(loadRoiParams(write("camera_profile: kinect_v1", "camera_profile: kinect_v9")), "kinect_v9",

@@ -21,7 +21,7 @@
 //   another candidate region whose top (98th-percentile height) reaches at
 //   least up to the ROI's bottom - tol, the ROI stands or leans on that
 //   region (`region`: a can on a box, a box leaning on a box); a region
-//   lying flat (its thinnest direction within 45 degrees of up: a box lying
+//   lying flat (its thinnest direction within max_flat_tilt of up: a box lying
 //   across another, its sides and so its bottom out of sight) probes its
 //   whole border, and a candidate region lower than its bottom that it hides
 //   there (farther at the border) is `region` too; where at
@@ -56,11 +56,13 @@ struct RegionSupportParams {
   double max_plane_tilt_rad = 0.349;  // 20 deg, with the camera pose known
   int probe_px = 4;
   double min_hidden_fraction = 0.5;  // of the bottom band's probes
+  // A region lies flat when its thinnest direction is within this of up.
+  double max_flat_tilt_rad = 0.7854;  // 45 deg
   void validate() const;
   // The ranges validate() and the loader (perception.yaml roi.support) check;
-  // the tilt is written in degrees there.
+  // the tilts are written in degrees there.
   static constexpr ParamRange kToleranceM{0, 1}, kNoiseMultiple{0, 100}, kMaxPlaneTiltDeg{0, 90}, kProbePx{1, 64},
-      kMinHiddenFraction{0, 1};
+      kMinHiddenFraction{0, 1}, kMaxFlatTiltDeg{0, 90};
 };
 
 struct RegionSupportReport {
