@@ -41,22 +41,32 @@ def parse_seeds(text):
 def read_objects(path):
     """objects.yaml as written by `sim snapshot` (a fixed, flat layout)."""
     objects, cur = [], None
-    with open(path) as f:
-        for line in f:
-            line = line.split("#", 1)[0].rstrip()
-            if not line.strip() or line.strip() == "objects:":
-                continue
-            key, _, value = line.strip().lstrip("- ").partition(":")
-            value = value.strip()
-            if line.strip().startswith("- "):
-                cur = {}
-                objects.append(cur)
+    try:
+        lines = open(path).read().splitlines()
+    except OSError as e:
+        sys.exit(f"{path}: cannot read: {e.strerror}")
+    for n, line in enumerate(lines, 1):
+        line = line.split("#", 1)[0].rstrip()
+        if not line.strip() or line.strip() == "objects:":
+            continue
+        key, _, value = line.strip().lstrip("- ").partition(":")
+        value = value.strip()
+        if line.strip().startswith("- "):
+            cur = {}
+            objects.append(cur)
+        if cur is None:
+            sys.exit(f"{path}:{n}: '{key}' outside an object")
+        try:
             if value.startswith("["):
                 cur[key] = [float(x) for x in value.strip("[]").split(",")]
+                if len(cur[key]) != 3:
+                    raise ValueError
             elif key == "name":
                 cur[key] = value
             else:
                 cur[key] = float(value)
+        except ValueError:
+            sys.exit(f"{path}:{n}: '{key}' is not a number or a 3-vector: {value}")
     for o in objects:
         for k in ("name", "base_m", "axis", "radius_m", "height_m", "visible_fraction"):
             if k not in o:
@@ -93,7 +103,10 @@ def score_seed(objects, rois, tol):
 
 
 def run(cmd):
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as e:
+        sys.exit(f"sim_rois: cannot run {cmd[0]}: {e.strerror}")
     if p.returncode != 0:
         sys.stderr.write(p.stderr)
         sys.exit(f"sim_rois: failed ({p.returncode}): {' '.join(cmd)}")

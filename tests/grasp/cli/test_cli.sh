@@ -224,6 +224,11 @@ check sim-rois-step 0 "seed 14: 3 ROIs, other 0, floor 0; water_bottle found .*,
   python3 "$src/scripts/sim_rois.py" --seeds 14 --bin "$bin" --out "$tmp/simrois"
 check sim-rois-hidden 0 "soda_can +0 / 1 +0 / 1 " -- \
   python3 "$src/scripts/sim_rois.py" --seeds 12 --bin "$bin" --out "$tmp/simrois"
+check sim-rois-no-binary 1 "sim_rois: cannot run $tmp/nowhere/vsgrasp" -- \
+  python3 "$src/scripts/sim_rois.py" --seeds 1 --bin "$tmp/nowhere/vsgrasp" --out "$tmp/simrois_nobin"
+printf 'objects:\n  - name: soda_can\n    base_m: [0.1, 0.2]\n' > "$tmp/bad_objects.yaml"
+check sim-rois-bad-truth 1 "bad_objects.yaml:3: 'base_m' is not a number or a 3-vector" -- \
+  python3 -c "import sys; sys.path.insert(0, '$src/scripts'); import sim_rois; sim_rois.read_objects('$tmp/bad_objects.yaml')"
 check segment-unknown-profile 1 "unknown camera profile 'kinect_v9'.*realsense_d4xx" -- \
   "$bin" segment "$tmp/snap_d4xx/frame.pcd" --camera-profile kinect_v9
 check info-noise-report 0 "depth noise: sigma_d2 .* mm/px\^2 at 1 m" -- "$bin" info "$tmp/snap_d4xx/frame.pcd"
