@@ -47,6 +47,14 @@ servo:                                # the visual correction of the approach; t
     # pre-grasp distance (approach.pre_grasp_distance_m) in 3 time constants (time_constant_s).
     approach_speed_m_s: 0.08
     resend_threshold_m: 0.001         # m, range [0, 0.05], a new request goes to the arm only when it differs from the last by more than this
+  paper_proportional:                 # law paper_proportional (grasp/src/servo_laws/paper_proportional.cpp): the paper's "simple proportional
+                                      #   action", every confident frame as the arm moves: request += gain x (target - where the seen gripper
+                                      #   lands under the request); no filter, lead, clipping or waypoints
+    # range [0.01, 1], fraction of the seen error added to the request per confident frame. The paper gives no value. 0.3 corrects
+    # 1 - 1/e of an error in about 3 frames at 30 Hz (0.1 s), the Kalman track's response time (see while_moving): faster, the
+    # request would follow the track's lag behind the moving arm; 1 would take each frame's error whole.
+    gain: 0.3
+    resend_threshold_m: 0.001         # m, range [0, 0.05], a new request goes to the arm only when it differs from the last by more than this
 track:                                # the gripper track (VGG)
   unseen_before_search_s: 0.5         # s, range [0, 10], fingers unseen this long: search with a margin growing from epsilon (perception.yaml gripper.search_*)
 close:
@@ -54,7 +62,8 @@ close:
   time_s: 1.0                         # s, range [0.05, 30], closing time before the lift
 lift:
   height_m: 0.15                      # m, range [0.01, 0.5], lift height (paper: 15 cm)
-  success_height_m: 0.10              # m, range [0, 0.5], at most height_m: the object must have risen at least this
+  success_height_m: 0.10              # m, range [0, 0.5], at most height_m: the object must have risen at least this (worlds whose
+                                      #   judge.lift_success is risen, and a referee without a world, e.g. over ROS)
   hold_s: 1.0                         # s, range [0, 30], held up this long before the outcome is judged
   motion_timeout_s: 20.0              # s, range [0.1, 600], the lift is judged after this even if the arm has not come to rest
 camera:

@@ -20,3 +20,6 @@ judge:                                # how a trial's outcome is judged
   knock_over_fails: true              # bool, an object tilted or pushed past the limits below (before the lift) is "grasping failed"
   max_tilt_rad: 0.35                  # rad, range [0.001, 3.15], axis tilt that counts as knocked over
   max_push_m: 0.06                    # m, range [0.001, 1], base pushed farther than this on the table counts as knocked over
+  lift_success: risen                 # held (paper: lifted when both fingers still hold it clear of the table, however high) | risen
+                                      #   (ours: held, and risen at least grasp.yaml lift.success_height_m: a lift the arm cannot finish fails)
+  off_table_m: 0.01                   # m, range [0, 0.5], held: clear of the table = risen more than this (used only with lift_success held)

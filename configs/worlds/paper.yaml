@@ -9,7 +9,8 @@
 #   clipped at epsilon, "the maximal error" of the arm, the same 3 cm (profiles/paper.yaml
 #   track.epsilon_m).
 # - judge: a lifted object is a success, whatever happened to it before; "object touched"
-#   is contact between the gripper and the object before it closes.
+#   is contact between the gripper and the object before it closes; "lifting failed" is
+#   only an object that falls while lifted, not a lift lower than grasp.yaml's 10 cm.
 # - gripper: the simulated one of robot.yaml, as in the harsh world (the paper gives none).
 # How these were chosen, with the measurements: docs/results/2026-12-grasp-campaigns.md
 # ("The paper world's arm", "epsilon and the finger position of the paper profile").
@@ -25,3 +26,7 @@ judge:                                # how a trial's outcome is judged (the pap
   knock_over_fails: false             # bool, an object tilted or pushed past the limits below is "grasping failed" (paper: no, lifted = success)
   max_tilt_rad: 0.35                  # rad, range [0.001, 3.15], axis tilt that counts as knocked over (used only with knock_over_fails)
   max_push_m: 0.06                    # m, range [0.001, 1], base push that counts as knocked over (used only with knock_over_fails)
+  lift_success: held                  # held (paper: "the object falls while trying to lift it" is the only lifting failure: lifted when
+                                      #   both fingers still hold it clear of the table, however high) | risen (also risen at least
+                                      #   grasp.yaml lift.success_height_m)
+  off_table_m: 0.01                   # m, range [0, 0.5], held: clear of the table = risen more than this (a resting object moves < 1 mm)

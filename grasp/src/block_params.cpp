@@ -25,11 +25,12 @@ GripperTrackParams gripperTrackParams(const GraspConfig& c) {
 
 CameraFocusParams cameraFocusParams(const GraspConfig& c) { return {c.camera_focus, c.camera_deadband_rad}; }
 
-SequencerParams sequencerParams(const GraspConfig& c) {
+SequencerParams sequencerParams(const GraspConfig& c, bool gripper_tracked) {
   SequencerParams p;
+  p.gripper_tracked = gripper_tracked;
   p.detection_timeout_s = c.detection_timeout_s, p.arrival_timeout_s = c.arrival_timeout_s;
   p.close_time_s = c.close_time_s;
-  p.lift_height_m = c.lift_height_m, p.lift_success_height_m = c.lift_success_height_m;
+  p.lift_height_m = c.lift_height_m;
   p.lift_hold_s = c.lift_hold_s, p.lift_motion_timeout_s = c.lift_motion_timeout_s;
   return p;
 }

@@ -9,6 +9,7 @@
 namespace vsgrasp {
 
 const char* toString(JudgeParams::Toucher t) { return t == JudgeParams::Toucher::Gripper ? "gripper" : "arm"; }
+const char* toString(JudgeParams::LiftSuccess l) { return l == JudgeParams::LiftSuccess::Held ? "held" : "risen"; }
 
 JudgeParams parseJudgeParams(const ConfigNode& s) {
   JudgeParams p;
@@ -17,6 +18,9 @@ JudgeParams parseJudgeParams(const ConfigNode& s) {
   p.knock_over_fails = s.flag("knock_over_fails");
   p.max_tilt_rad = s.number("max_tilt_rad", 1e-3, 3.15);
   p.max_push_m = s.number("max_push_m", 1e-3, 1.0);
+  p.lift_success = s.choice("lift_success", {"held", "risen"}) == "held" ? JudgeParams::LiftSuccess::Held
+                                                                         : JudgeParams::LiftSuccess::Risen;
+  p.off_table_m = s.number("off_table_m", 0.0, 0.5);
   s.rejectUnknownKeys();
   return p;
 }
@@ -56,5 +60,10 @@ bool GraspJudge::objectKnockedOver() const {
 bool GraspJudge::heldByBothFingers() const { return last_.left_finger_contact && last_.right_finger_contact; }
 
 double GraspJudge::objectRise_m() const { return last_.object_position.z() - start_.object_position.z(); }
+
+bool GraspJudge::objectLifted(double success_height_m) const {
+  if (p_.lift_success == JudgeParams::LiftSuccess::Held) return heldByBothFingers() && objectRise_m() > p_.off_table_m;
+  return GraspReferee::objectLifted(success_height_m);
+}
 
 }  // namespace vsgrasp

@@ -116,13 +116,14 @@ struct GraspTask::Impl {
         plan(approachPlanParams(in.config, servo.stopsAlongApproach()), in.robot.gripper),
         track(in.gripper, in.robot.gripper, gripperTrackParams(in.config)),
         focus(mount_model, cameraFocusParams(in.config)),
-        seq(sequencerParams(in.config)) {}
+        seq(sequencerParams(in.config, vgg)) {}
 
   void begin(RgbdCamera& c, Arm& a, PanTilt& p, GraspReferee& ref, const GraspTask& t);
   bool step();  // one control step; true when the task has ended
   bool detect(const RgbdFrame& f, double t, StepRecord& rec);
   bool approach(const RgbdFrame& f, const ArmState& as, double t, StepRecord& rec);
   void execute(ServoCommand cmd, double t);
+  void closeWhereTheArmIs(const ArmState& as, double t);
   // Commands a pose: the arm's refusal (out of reach, outside the workspace) is a value for
   // the blocks to act on; any other failure a fault.
   MoveResult tryPose(const Eigen::Isometry3d& pose);
@@ -240,6 +241,7 @@ bool GraspTask::Impl::skipFrame(const std::string& why, const ArmState& as, doub
     case Phase::Detect:
     case Phase::Approach:
       if (const auto o = seq.timedOut(t)) return finish(*o, t);
+      if (seq.closeOnTimeout(t)) closeWhereTheArmIs(as, t);
       break;
     case Phase::Close:
     case Phase::Lift:  // the referee and the arm's state decide: no frame needed
@@ -315,6 +317,7 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
   if (const auto pt = focus.step(look_at, f.T_base_camera))
     from(pan_tilt_src, [&] { pan_tilt->command(pt->x(), pt->y()); });
   if (const auto o = seq.timedOut(t)) return finish(*o, t);
+  if (seq.closeOnTimeout(t)) return closeWhereTheArmIs(as, t), false;
   si.arm_moving = as.moving, si.commanded_pose = as.commanded_pose, si.t_s = t;
   const ServoCommand cmd = servo.step(si);
   rec.waiting = cmd.waiting;
@@ -344,6 +347,16 @@ void GraspTask::Impl::execute(ServoCommand cmd, double t) {
       referee->onPhase(Phase::Close);
       return;
   }
+}
+
+// NVGG past the arrival timeout: no track to say where the gripper is, so it closes
+// where the arm is (stopped first), as when the servo says Close.
+void GraspTask::Impl::closeWhereTheArmIs(const ArmState& as, double t) {
+  from(arm_src, [&] { arm->stop(); });
+  ServoCommand close;
+  close.action = ServoAction::Close;
+  close.error_m = (plan.target() - as.estimated_pose * centre_G).norm();
+  execute(close, t);
 }
 
 MoveResult GraspTask::Impl::tryPose(const Eigen::Isometry3d& pose) {
@@ -379,6 +392,7 @@ bool GraspTask::Impl::closeAndLift(const ArmState& as, double t) {
   v.held_by_both_fingers = referee->heldByBothFingers();
   v.touched_before_closing = referee->touchedBeforeClosing();
   v.rise_m = referee->objectRise_m();
+  v.lifted = referee->objectLifted(in.config.lift_success_height_m);
   const SequencerDecision d = seq.decide(v, as.commanded_pose, t);
   if (d.outcome) return finish(*d.outcome, t);
   if (d.lift_to) {

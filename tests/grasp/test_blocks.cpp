@@ -56,8 +56,11 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
   EXPECT_DOUBLE_EQ(c.lift_motion_timeout_s, 20.0);
   EXPECT_EQ(c.reach_attempts, 3);
   EXPECT_DOUBLE_EQ(c.over_top_clearance_m, 0.0);
-  EXPECT_EQ(c.servo_laws.size(), 2u) << "stop_and_look and while_moving, each from its section";
-  EXPECT_EQ(c.servo_laws.count("stop_and_look") + c.servo_laws.count("while_moving"), 2u);
+  EXPECT_EQ(c.servo_laws.size(), 3u) << "stop_and_look, while_moving and paper_proportional, each from its section";
+  EXPECT_EQ(c.servo_laws.count("stop_and_look") + c.servo_laws.count("while_moving") +
+                c.servo_laws.count("paper_proportional"),
+            3u);
+  EXPECT_DOUBLE_EQ(servoLawParam("paper_proportional", "gain"), 0.3);
   EXPECT_DOUBLE_EQ(servoLawParam("while_moving", "time_constant_s"), 0.5);
   EXPECT_DOUBLE_EQ(c.enclosing_spacing_per_slack, 2.8);
   EXPECT_DOUBLE_EQ(c.across_slack_fraction, 0.5);
@@ -79,6 +82,8 @@ TEST(GraspConfig, NewFieldsAreReadAndRangeChecked) {
         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: -0.1", "approach.over_top_clearance_m"},
         Case{"time_constant_s: 0.5", "time_constant_s: 0", "servo.while_moving.time_constant_s"},
         Case{"approach_speed_m_s: 0.08", "approach_speed_m_s: -1", "servo.while_moving.approach_speed_m_s"},
+        Case{"gain: 0.3", "gain: 0", "servo.paper_proportional.gain"},
+        Case{"  paper_proportional:", "  paper_proportional_typo:", "servo.paper_proportional"},
         Case{"over_top_clearance_m: 0.0", "over_top_clearance_m: tall", "approach.over_top_clearance_m"},
         Case{"enclosing_spacing_per_slack: 2.8", "enclosing_spacing_per_slack: -1",
              "approach.enclosing_spacing_per_slack"},
@@ -366,6 +371,21 @@ TEST(GraspSequencer, TimeoutsOfDetectionAndArrival) {
   s.enter(Phase::Approach, 2.0);  // the arrival timeout counts from the approach's start
   EXPECT_FALSE(s.timedOut(2.0 + c.arrival_timeout_s - 0.01));
   EXPECT_EQ(s.timedOut(2.0 + c.arrival_timeout_s + 0.01), Outcome::GripperLost);
+  EXPECT_FALSE(s.closeOnTimeout(2.0 + c.arrival_timeout_s + 0.01)) << "VGG: lost, not closed";
+}
+
+// NVGG has no gripper track, so it cannot lose one: past the arrival timeout it closes
+// where the arm is, and the judge decides (the paper's NVGG has no "gripper lost").
+TEST(GraspSequencer, NvggClosesAtTheArrivalTimeoutInsteadOfLosingTheGripper) {
+  const GraspConfig c = config();
+  GraspSequencer s(sequencerParams(c, /*gripper_tracked=*/false));
+  s.reset();
+  EXPECT_EQ(s.timedOut(c.detection_timeout_s + 0.01), Outcome::ObjectNotDetected) << "detection is the same";
+  EXPECT_FALSE(s.closeOnTimeout(c.detection_timeout_s + 0.01)) << "only in the approach";
+  s.enter(Phase::Approach, 2.0);
+  EXPECT_FALSE(s.closeOnTimeout(2.0 + c.arrival_timeout_s - 0.01));
+  EXPECT_TRUE(s.closeOnTimeout(2.0 + c.arrival_timeout_s + 0.01));
+  EXPECT_FALSE(s.timedOut(2.0 + c.arrival_timeout_s + 0.01));
 }
 
 TEST(GraspSequencer, CloseThenLiftThenJudge) {
@@ -394,13 +414,10 @@ TEST(GraspSequencer, CloseThenLiftThenJudge) {
   EXPECT_FALSE(s.verdictDue(11.0 + 0.5 * c.lift_motion_timeout_s, true));
   EXPECT_FALSE(s.verdictDue(11.0 + c.lift_motion_timeout_s, true)) << "came to rest (timeout) now; hold first";
   EXPECT_TRUE(s.verdictDue(11.0 + c.lift_motion_timeout_s + c.lift_hold_s, true));
-  RefereeVerdict risen = held;
-  risen.rise_m = c.lift_success_height_m + 0.01;
-  RefereeVerdict short_rise = held;
-  short_rise.rise_m = 0.5 * c.lift_success_height_m;
-  EXPECT_EQ(GraspSequencer(s).decide(short_rise, commanded, 40.0).outcome, Outcome::LiftingFailed);
+  RefereeVerdict risen = held;  // what "lifted" is is the referee's rule (test_judge.cpp)
+  risen.rise_m = c.lift_success_height_m + 0.01, risen.lifted = true;
   RefereeVerdict dropped = risen;
-  dropped.held_by_both_fingers = false;
+  dropped.held_by_both_fingers = dropped.lifted = false;
   EXPECT_EQ(GraspSequencer(s).decide(dropped, commanded, 40.0).outcome, Outcome::LiftingFailed);
   RefereeVerdict touched = risen;
   touched.touched_before_closing = true;
@@ -522,6 +539,12 @@ GraspConfig paperConfig() {
   applyMethodProfile(loadMethodProfile("paper", kConfigs), c, rm);
   return c;
 }
+// The paper profile with our while_moving law (its tests).
+GraspConfig whileMovingConfig() {
+  GraspConfig c = paperConfig();
+  c.servo_law = "while_moving";
+  return c;
+}
 std::string slurp(const std::string& path) {
   std::ifstream in(path);
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -532,7 +555,7 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   const MethodProfile paper = loadMethodProfile("paper", kConfigs), ours = loadMethodProfile("vsgrasp", kConfigs);
   EXPECT_EQ(paper.name, "paper");
   EXPECT_EQ(ours.name, "vsgrasp");
-  EXPECT_EQ(paper.servo_law, "while_moving");
+  EXPECT_EQ(paper.servo_law, "paper_proportional");
   EXPECT_EQ(ours.servo_law, "stop_and_look");
   EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin && paper.finger_position_pixel_mean &&
               paper.home_facing_placement && paper.elbow_preference);  // the arm's redundancy: see paper.yaml
@@ -550,7 +573,7 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   EXPECT_TRUE(GripperTrack::withFingerPosition({}, gripperTrackParams(c)).correct_seen_faces);
   applyMethodProfile(paper, c, rm);
   EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.finger_position_pixel_mean);
-  EXPECT_EQ(c.servo_law, "while_moving");
+  EXPECT_EQ(c.servo_law, "paper_proportional");
   EXPECT_FALSE(GripperTrack::withFingerPosition({}, gripperTrackParams(c)).correct_seen_faces);
   EXPECT_TRUE(rm.pan_tilt.pan_axis_in_base.isApprox(paper.pan_axis_in_base_m, 0));
   // Epsilon, the finger spaces' margin, is the profile's: the paper's arm accuracy (3 cm), ours 4 cm.
@@ -582,10 +605,9 @@ TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
   struct Bad {
     const char *from, *to, *field;
   };
-  for (const Bad& b : {Bad{"law: while_moving", "law: sometimes",
-                           "servo.law': unknown servo law 'sometimes' (known: stop_and_look, while_moving)"},
-                       Bad{"law: while_moving", "law: paper_proportional",
-                           "servo.law': paper_proportional: not implemented yet, see issue 33"},
+  for (const Bad& b : {Bad{"law: paper_proportional", "law: sometimes",
+                           "servo.law': unknown servo law 'sometimes' (known: stop_and_look, while_moving, "
+                           "paper_proportional)"},
                        Bad{"finger_spaces: at_estimate", "finger_spaces: near", "track.finger_spaces"},
                        Bad{"epsilon_m: 0.030", "epsilon_m: 0.5", "track.epsilon_m"},
                        Bad{"finger_position: pixel_mean", "finger_position: median", "track.finger_position"},
@@ -605,7 +627,7 @@ TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
 }
 
 TEST(ApproachPlan, CorrectedWhileMovingGoesFromThePreGraspStopToTheGraspInOneMove) {
-  const GraspConfig c = paperConfig();
+  const GraspConfig c = whileMovingConfig();
   ASSERT_GT(c.pre_grasp_distance_m, c.stop_spacing_m) << "the test needs stops between in our plan";
   ApproachPlan plan(approachPlanParams(c, makeVisualServo(c, true).stopsAlongApproach()), robot().gripper);
   plan.plan({0.6, 0.1, 0.1}, bottle());
@@ -614,8 +636,8 @@ TEST(ApproachPlan, CorrectedWhileMovingGoesFromThePreGraspStopToTheGraspInOneMov
               1e-12);
 }
 
-TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
-  const GraspConfig c = paperConfig();
+TEST(VisualServo, WhileMovingCorrectsWhileMovingAndWaitsOnUncertainty) {
+  const GraspConfig c = whileMovingConfig();
   VisualServo s = makeVisualServo(c, true);
   s.reset();
   // Moving towards the stop; the track sees the gripper 5 cm off the controller's estimate in y.
@@ -670,11 +692,11 @@ TEST(VisualServo, PaperCorrectsWhileMovingAndWaitsOnUncertainty) {
   EXPECT_EQ(s.step(there).action, ServoAction::Close);
 }
 
-TEST(VisualServo, PaperGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest) {
+TEST(VisualServo, WhileMovingGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest) {
   // The paper's servo at a stop before the last; the track sees the gripper 4 cm off the
   // estimate. The arm takes the first request, then refuses the next one reach_attempts times
   // (out of reach). Without giving up here it would stand at this stop until the timeout.
-  const GraspConfig c = paperConfig();
+  const GraspConfig c = whileMovingConfig();
   VisualServo s = makeVisualServo(c, true);
   s.reset();
   const Eigen::Vector3d offset(-0.04, 0, 0);
@@ -718,13 +740,13 @@ TEST(VisualServo, PaperGoesOnToTheNextStopWithWhatTheArmTookWhenItRefusesTheRest
   EXPECT_EQ(s.step(in).action, ServoAction::MoveTo);
 }
 
-TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
+TEST(VisualServo, WhileMovingRequestConvergesOnALaggingArm) {
   // A lagging arm: every frame its estimate covers only 10 % of the way to the request,
   // and the real gripper is 3 cm off that estimate. A law that adds gain * (target - seen)
   // every frame, before the arm has answered the last request, would pile corrections up
   // (the request runs away); the paper's request follows the offset (estimate - seen), which
   // the lag does not change, so it settles at the target plus the offset.
-  const GraspConfig c = paperConfig();
+  const GraspConfig c = whileMovingConfig();
   VisualServo s = makeVisualServo(c, true);
   s.reset();
   const Eigen::Vector3d offset(0.01, -0.03, 0.005);  // estimate minus the real gripper
@@ -752,11 +774,11 @@ TEST(VisualServo, PaperRequestConvergesOnALaggingArm) {
   EXPECT_LE((in.gripper - in.target).norm(), c.tolerance_m + 0.1 * offset.norm());
 }
 
-TEST(VisualServo, PaperCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceTheyAddUp) {
+TEST(VisualServo, WhileMovingCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceTheyAddUp) {
   // At rest 4 mm off: each 30 Hz frame's step (alpha * 4 mm, about 0.26 mm) is below the resend
   // threshold, yet the request must go out once the filtered correction has moved by more than
   // it, and after one time constant the correction covers 1 - 1/e of the offset.
-  const GraspConfig c = paperConfig();
+  const GraspConfig c = whileMovingConfig();
   ASSERT_LT((1 - std::exp(-1.0 / 30 / servoLawParam("while_moving", "time_constant_s"))) * 0.004,
             servoLawParam("while_moving", "resend_threshold_m"))
       << "the test needs sub-threshold steps";
@@ -781,8 +803,8 @@ TEST(VisualServo, PaperCorrectionFiltersTheSeenOffsetAndSendsSmallResidualsOnceT
   EXPECT_NEAR(corrected, expected, servoLawParam("while_moving", "resend_threshold_m") + 1e-9) << "after 0.5 s";
 }
 
-TEST(VisualServo, PaperLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt) {
-  const GraspConfig c = paperConfig();
+TEST(VisualServo, WhileMovingLeadsTheArmToTheLastStopAtTheApproachSpeedAndWaitsWithIt) {
+  const GraspConfig c = whileMovingConfig();
   ASSERT_GT(servoLawParam("while_moving", "approach_speed_m_s"), 0);
   VisualServo s = makeVisualServo(c, true);
   s.reset();
@@ -857,6 +879,96 @@ RgbdFrame fingersAt(const Eigen::Isometry3d& truth, const GripperGeometry& g, do
   return f;
 }
 }  // namespace
+
+// The paper's law: every confident frame, moving or not, request += gain x (target - where
+// the seen gripper lands under the request); no filter in time, no lead, no clipping.
+TEST(VisualServo, PaperProportionalCorrectsByGainOfTheSeenErrorEveryConfidentFrame) {
+  const GraspConfig c = paperConfig();
+  ASSERT_EQ(c.servo_law, "paper_proportional");
+  const double gain = servoLawParam("paper_proportional", "gain");
+  VisualServo s = makeVisualServo(c, true);
+  EXPECT_FALSE(s.stopsAlongApproach()) << "no waypoints between the pre-grasp stop and the grasp";
+  EXPECT_FALSE(s.leadsTheLastStop()) << "no lead";
+  s.reset();
+  // Moving towards the stop; the track sees the gripper 5 cm off the controller's estimate in y.
+  const Eigen::Vector3d offset(0, 0.05, 0);
+  ServoInput in = at({0.50, 0.00, 0.1}, {0.60, 0, 0.1});
+  in.nominal = in.gripper + offset;
+  in.arm_moving = true;
+  in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
+  in.commanded_pose = in.stop_pose;
+  in.t_s = 2.0;
+  ServoCommand cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "the first confident frame acts: no filter in time";
+  EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + gain * offset, 1e-12))
+      << cmd.pose.translation().transpose() << ": the 10 cm still to go are not added";
+  s.answer(MoveResult::taken());
+  // A frame later, the same view: gain of what is left, whatever the time step.
+  in.commanded_pose = cmd.pose;
+  in.t_s += 0.5;
+  cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo);
+  const Eigen::Vector3d after_two = gain * offset + gain * (1 - gain) * offset;
+  EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + after_two, 1e-12));
+  s.answer(MoveResult::taken());
+  // A large offset is not clipped to servo.max_correction_m.
+  VisualServo big = makeVisualServo(c, true);
+  big.reset();
+  ServoInput far = in;
+  far.commanded_pose = far.stop_pose;
+  far.nominal = far.gripper + Eigen::Vector3d(0, 0.5, 0);
+  ASSERT_GT(gain * 0.5, c.max_correction_m);
+  cmd = big.step(far);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo);
+  EXPECT_NEAR((cmd.pose.translation() - far.stop_pose.translation()).norm(), gain * 0.5, 1e-12);
+  // Uncertain while moving: the block stops the arm; confident again, the request goes out again.
+  in.commanded_pose = cmd.pose = Eigen::Isometry3d(Eigen::Translation3d(in.stop_pose.translation() + after_two));
+  in.confident = false;
+  EXPECT_EQ(s.step(in).action, ServoAction::Stop);
+  in.confident = true;
+  in.nominal = in.gripper + after_two;  // converged: the seen offset is the correction
+  EXPECT_EQ(s.step(in).action, ServoAction::MoveTo) << "after a stop, although unchanged";
+  s.answer(MoveResult::taken());
+  EXPECT_EQ(s.step(in).action, ServoAction::None) << "unchanged: not sent again";
+}
+
+TEST(VisualServo, PaperProportionalAtRestIsLookAndMoveAndClosesWithinTolerance) {
+  const GraspConfig c = paperConfig();
+  const double gain = servoLawParam("paper_proportional", "gain");
+  VisualServo s = makeVisualServo(c, true);
+  s.reset();
+  // At rest where it was sent (the estimate is the request), seen 3 cm short in x.
+  ServoInput in = at({0.57, 0.0, 0.1}, {0.60, 0, 0.1}, /*last=*/true);
+  in.nominal = in.target;
+  in.stop_pose.translation() = in.target;
+  in.commanded_pose = in.stop_pose;
+  ServoCommand cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo);
+  EXPECT_TRUE(cmd.step.isApprox(gain * (in.target - in.gripper), 1e-12)) << cmd.step.transpose();
+  s.answer(MoveResult::taken());
+  // Refused: dropped, and tried again on the next frame.
+  in.commanded_pose = cmd.pose;
+  in.nominal = in.target + cmd.step;
+  in.gripper = in.nominal - Eigen::Vector3d(0.03, 0, 0);
+  cmd = s.step(in);
+  ASSERT_EQ(cmd.action, ServoAction::MoveTo);
+  for (int k = 0; k < c.reach_attempts && cmd.action == ServoAction::MoveTo; ++k) cmd = s.answer(kArmRefuses);
+  EXPECT_EQ(cmd.action, ServoAction::None);
+  EXPECT_EQ(s.step(in).action, ServoAction::MoveTo) << "the next frame tries again";
+  s.answer(MoveResult::taken());
+  // Within the tolerance: close at the last stop, on to the next one before it.
+  ServoInput there = in;
+  there.gripper = there.target + Eigen::Vector3d(0.5 * c.tolerance_m, 0, 0);
+  there.arm_moving = true;
+  EXPECT_NE(s.step(there).action, ServoAction::Close) << "passing through the grasp pose is not arriving";
+  there.arm_moving = false;
+  EXPECT_EQ(s.step(there).action, ServoAction::Close);
+  s.reset();
+  there.last_stop = false;
+  there.arm_moving = true;  // the stops before the last are passed moving
+  there.gripper = there.target + Eigen::Vector3d(0.5 * c.waypoint_tolerance_m, 0, 0);
+  EXPECT_EQ(s.step(there).action, ServoAction::NextStop);
+}
 
 TEST(GripperTrack, PaperPlacesTheFingerSpacesAtTheEstimateNotShiftedByTheTrackedOffset) {
   const RobotModel rm = robot();

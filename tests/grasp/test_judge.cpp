@@ -16,16 +16,22 @@ using namespace vsgrasp;
 
 namespace {
 
-JudgeParams paperJudge() { return JudgeParams{JudgeParams::Toucher::Gripper, false, 0.35, 0.06}; }
-JudgeParams harshJudge() { return JudgeParams{JudgeParams::Toucher::Arm, true, 0.35, 0.06}; }
+JudgeParams paperJudge() {
+  return JudgeParams{JudgeParams::Toucher::Gripper, false, 0.35, 0.06, JudgeParams::LiftSuccess::Held, 0.01};
+}
+JudgeParams harshJudge() {
+  return JudgeParams{JudgeParams::Toucher::Arm, true, 0.35, 0.06, JudgeParams::LiftSuccess::Risen, 0.01};
+}
 
 SequencerParams taskConfig() {
   SequencerParams c;
   c.detection_timeout_s = 30, c.arrival_timeout_s = 30;
   c.close_time_s = 1;
-  c.lift_height_m = 0.15, c.lift_success_height_m = 0.10, c.lift_hold_s = 1, c.lift_motion_timeout_s = 20;
+  c.lift_height_m = 0.15, c.lift_hold_s = 1, c.lift_motion_timeout_s = 20;
   return c;
 }
+
+constexpr double kSuccessHeight = 0.10;  // grasp.yaml lift.success_height_m
 
 const Eigen::Vector3d kRest(0.60, 0.0, -0.05);
 
@@ -73,7 +79,7 @@ Outcome play(const JudgeParams& jp, const History& h) {
         const bool moving = seq.phase() == Phase::Lift && t - seq.phaseStart_s() < 1.5;
         if (!seq.verdictDue(t, moving)) break;
         const RefereeVerdict v{judge.objectKnockedOver(), judge.heldByBothFingers(), judge.touchedBeforeClosing(),
-                               judge.objectRise_m()};
+                               judge.objectRise_m(), judge.objectLifted(kSuccessHeight)};
         const SequencerDecision d = seq.decide(v, Eigen::Isometry3d::Identity(), t);
         if (d.outcome) return *d.outcome;
         if (d.lift_to) judge.onPhase(Phase::Lift);
@@ -87,18 +93,19 @@ Outcome play(const JudgeParams& jp, const History& h) {
   return Outcome::Error;
 }
 
-// Both fingers on the object from the close on; it rises with the gripper in the lift.
-void heldAndLifted(double t, Phase p, JudgeObservation& o, double lift_start_s = -1) {
+// Both fingers on the object from the close on; it rises with the gripper in the lift,
+// `height_m` in 1.5 s.
+void heldAndLifted(double t, Phase p, JudgeObservation& o, double lift_start_s, double height_m) {
   if (p == Phase::Close || p == Phase::Lift) o.left_finger_contact = o.right_finger_contact = o.gripper_contact = true;
-  if (p == Phase::Lift) o.object_position.z() += 0.15 * std::min(1.0, std::max(0.0, t - lift_start_s) / 1.5);
+  if (p == Phase::Lift) o.object_position.z() += height_m * std::min(1.0, std::max(0.0, t - lift_start_s) / 1.5);
 }
 
-History clean() {
+History clean(double lift_height_m = 0.15) {
   History h;
   auto lift_start = std::make_shared<double>(-1);
-  h.scene = [lift_start](double t, Phase p, JudgeObservation& o) {
+  h.scene = [lift_start, lift_height_m](double t, Phase p, JudgeObservation& o) {
     if (p == Phase::Lift && *lift_start < 0) *lift_start = t;
-    heldAndLifted(t, p, o, *lift_start);
+    heldAndLifted(t, p, o, *lift_start, lift_height_m);
   };
   return h;
 }
@@ -194,22 +201,50 @@ TEST(GraspJudge, PushedOrTiltedButLiftedIsSuccessOnlyInThePaperWorld) {
   EXPECT_EQ(play(harshJudge(), nudged), Outcome::ObjectNotTouched);
 }
 
+// The paper: "the object falls while trying to lift it" is the only lifting failure. A
+// lift the arm does not finish (5 cm, not 10) with the object held is a success there,
+// a failure in the harsh world; an object that falls out during the lift fails both.
+TEST(GraspJudge, ALowLiftStillHeldFailsOnlyInTheHarshWorld) {
+  EXPECT_EQ(play(paperJudge(), clean(0.05)), Outcome::ObjectNotTouched);
+  EXPECT_EQ(play(harshJudge(), clean(0.05)), Outcome::LiftingFailed);
+  const History fell = cleanWith([](double t, Phase p, JudgeObservation& o) {
+    if (p != Phase::Lift || o.object_position.z() < kRest.z() + 0.05) return;
+    o.left_finger_contact = o.right_finger_contact = o.gripper_contact = false;  // out of the fingers at 5 cm
+    o.object_position.z() = kRest.z();                                           // back on the table
+  });
+  for (const JudgeParams& jp : {paperJudge(), harshJudge()}) EXPECT_EQ(play(jp, fell), Outcome::LiftingFailed);
+  // Held but never clear of the table (the arm could not lift): no lift in either world.
+  EXPECT_EQ(play(paperJudge(), clean(0.005)), Outcome::LiftingFailed);
+}
+
 TEST(GraspJudge, ParamsAreParsedAndBadValuesNamed) {
   const auto parse = [](const std::string& yaml) {
     return parseJudgeParams(ConfigNode::parse(yaml, "w.yaml").child("judge"));
   };
-  const JudgeParams p =
-      parse("judge: {touched_by: gripper, knock_over_fails: false, max_tilt_rad: 0.3, max_push_m: 0.05}");
+  const JudgeParams p = parse(
+      "judge: {touched_by: gripper, knock_over_fails: false, max_tilt_rad: 0.3, max_push_m: 0.05, lift_success: held, "
+      "off_table_m: 0.02}");
   EXPECT_EQ(p.touched_by, JudgeParams::Toucher::Gripper);
   EXPECT_FALSE(p.knock_over_fails);
   EXPECT_DOUBLE_EQ(p.max_tilt_rad, 0.3);
   EXPECT_DOUBLE_EQ(p.max_push_m, 0.05);
-  EXPECT_EQ(parse("judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 1, max_push_m: 1}").touched_by,
+  EXPECT_EQ(p.lift_success, JudgeParams::LiftSuccess::Held);
+  EXPECT_DOUBLE_EQ(p.off_table_m, 0.02);
+  EXPECT_EQ(parse("judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 1, max_push_m: 1, lift_success: "
+                  "risen, off_table_m: 0.01}")
+                .touched_by,
             JudgeParams::Toucher::Arm);
-  for (const char* bad : {"judge: {touched_by: elbow, knock_over_fails: true, max_tilt_rad: 1, max_push_m: 1}",
-                          "judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 9, max_push_m: 1}",
+  for (const char* bad : {"judge: {touched_by: elbow, knock_over_fails: true, max_tilt_rad: 1, max_push_m: 1, "
+                          "lift_success: risen, off_table_m: 0.01}",
+                          "judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 9, max_push_m: 1, "
+                          "lift_success: risen, off_table_m: 0.01}",
                           "judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 1}",
-                          "judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 1, max_push_m: 1, x: 2}"}) {
+                          "judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 1, max_push_m: 1, "
+                          "lift_success: high, off_table_m: 0.01}",
+                          "judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 1, max_push_m: 1, "
+                          "lift_success: held, off_table_m: 0.8}",
+                          "judge: {touched_by: arm, knock_over_fails: true, max_tilt_rad: 1, max_push_m: 1, "
+                          "lift_success: risen, off_table_m: 0.01, x: 2}"}) {
     try {
       parse(bad);
       ADD_FAILURE() << "accepted: " << bad;

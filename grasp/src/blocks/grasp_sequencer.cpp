@@ -17,8 +17,13 @@ void GraspSequencer::enter(Phase p, double t_s) {
 
 std::optional<Outcome> GraspSequencer::timedOut(double t_s) const {
   if (phase_ == Phase::Detect && t_s - phase_start_s_ > c_.detection_timeout_s) return Outcome::ObjectNotDetected;
-  if (phase_ == Phase::Approach && t_s - phase_start_s_ > c_.arrival_timeout_s) return Outcome::GripperLost;
+  if (phase_ == Phase::Approach && c_.gripper_tracked && t_s - phase_start_s_ > c_.arrival_timeout_s)
+    return Outcome::GripperLost;
   return std::nullopt;
+}
+
+bool GraspSequencer::closeOnTimeout(double t_s) const {
+  return phase_ == Phase::Approach && !c_.gripper_tracked && t_s - phase_start_s_ > c_.arrival_timeout_s;
 }
 
 bool GraspSequencer::verdictDue(double t_s, bool arm_moving) {
@@ -41,8 +46,7 @@ SequencerDecision GraspSequencer::decide(const RefereeVerdict& v, const Eigen::I
       enter(Phase::Lift, t_s);
     }
   } else if (phase_ == Phase::Lift) {
-    const bool lifted = v.rise_m >= c_.lift_success_height_m && v.held_by_both_fingers;
-    if (!lifted)
+    if (!v.lifted)
       d.outcome = Outcome::LiftingFailed;
     else
       d.outcome = v.touched_before_closing ? Outcome::ObjectTouched : Outcome::ObjectNotTouched;

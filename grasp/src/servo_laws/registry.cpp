@@ -6,21 +6,21 @@
 
 namespace vsgrasp {
 
-ServoLawMaker parseStopAndLook(const ConfigNode& section);  // stop_and_look.cpp
-ServoLawMaker parseWhileMoving(const ConfigNode& section);  // while_moving.cpp
+ServoLawMaker parseStopAndLook(const ConfigNode& section);        // stop_and_look.cpp
+ServoLawMaker parseWhileMoving(const ConfigNode& section);        // while_moving.cpp
+ServoLawMaker parsePaperProportional(const ConfigNode& section);  // paper_proportional.cpp
 
 namespace {
 
 struct RegisteredLaw {
   const char* name;
-  ServoLawMaker (*parse)(const ConfigNode& section);  // nullptr: registered, not implemented yet
-  const char* pending = "";                           // why not yet
+  ServoLawMaker (*parse)(const ConfigNode& section);
 };
 
 const RegisteredLaw kServoLaws[] = {
     {"stop_and_look", parseStopAndLook},
     {"while_moving", parseWhileMoving},
-    {"paper_proportional", nullptr, "not implemented yet, see issue 33"},
+    {"paper_proportional", parsePaperProportional},
 };
 
 }  // namespace
@@ -34,18 +34,15 @@ std::vector<std::string> servoLawNames() {
 void checkServoLaw(const std::string& name, const ConfigNode& node, const std::string& key) {
   const auto law = std::find_if(std::begin(kServoLaws), std::end(kServoLaws),
                                 [&](const RegisteredLaw& l) { return name == l.name; });
-  if (law != std::end(kServoLaws) && law->parse) return;
-  if (law != std::end(kServoLaws)) node.fail(key, name + ": " + law->pending);
+  if (law != std::end(kServoLaws)) return;
   std::string known;
-  for (const RegisteredLaw& l : kServoLaws)
-    if (l.parse) known += (known.empty() ? "" : ", ") + std::string(l.name);
+  for (const RegisteredLaw& l : kServoLaws) known += (known.empty() ? "" : ", ") + std::string(l.name);
   node.fail(key, "unknown servo law '" + name + "' (known: " + known + ")");
 }
 
 std::map<std::string, ServoLawMaker> parseServoLaws(const ConfigNode& servo) {
   std::map<std::string, ServoLawMaker> laws;
-  for (const RegisteredLaw& law : kServoLaws)
-    if (law.parse) laws[law.name] = law.parse(servo.child(law.name));
+  for (const RegisteredLaw& law : kServoLaws) laws[law.name] = law.parse(servo.child(law.name));
   return laws;
 }
 

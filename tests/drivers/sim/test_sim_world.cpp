@@ -236,6 +236,7 @@ TEST(SimWorld, WorldsAreLoadedFieldByField) {
   EXPECT_TRUE(hj.knock_over_fails);
   EXPECT_DOUBLE_EQ(hj.max_tilt_rad, 0.35);
   EXPECT_DOUBLE_EQ(hj.max_push_m, 0.06);
+  EXPECT_EQ(hj.lift_success, JudgeParams::LiftSuccess::Risen);
   const SimConfig p = loadSimConfig(kConfigs, "paper");
   EXPECT_EQ(p.world, "paper");
   EXPECT_DOUBLE_EQ(p.arm_error.sigma_m, 0.0077);
@@ -245,6 +246,8 @@ TEST(SimWorld, WorldsAreLoadedFieldByField) {
   const JudgeParams pj = loadWorldJudge(kConfigs, "paper");
   EXPECT_EQ(pj.touched_by, JudgeParams::Toucher::Gripper);
   EXPECT_FALSE(pj.knock_over_fails);
+  EXPECT_EQ(pj.lift_success, JudgeParams::LiftSuccess::Held);  // the paper: only a fall fails the lift
+  EXPECT_DOUBLE_EQ(pj.off_table_m, 0.01);
   // The world changes nothing else of the cell.
   EXPECT_EQ(p.scene_path, h.scene_path);
   EXPECT_EQ(p.placement_centre_m, h.placement_centre_m);
@@ -260,7 +263,8 @@ TEST(SimWorld, BadWorldsAreNamed) {
       {"drift_max_m: 0.005", "drift_max_m: 0.3"},   {"correlation_length_m: 0.15", "correlation_length_m: 0"},
       {"max_error_m: 0.030", "max_error_m: 2"},     {"seed: 1", "seed: -1"},
       {"touched_by: gripper", "touched_by: elbow"}, {"knock_over_fails: false", "knock_over_fails: maybe"},
-      {"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},  {"max_push_m: 0.06", "max_push_m: 0"}};
+      {"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},  {"max_push_m: 0.06", "max_push_m: 0"},
+      {"lift_success: held", "lift_success: high"}, {"off_table_m: 0.01", "off_table_m: -0.01"}};
   for (const auto& [from, to] : cases) {
     TempDir dir;
     std::string t = yaml;
@@ -270,7 +274,8 @@ TEST(SimWorld, BadWorldsAreNamed) {
     std::ofstream(file) << t;
     const std::string key(to, std::string(to).find(':'));
     // The judge's fields are the referee's (loadWorldJudge), the arm's error the simulation's.
-    const bool judge = key == "touched_by" || key == "knock_over_fails" || key == "max_tilt_rad" || key == "max_push_m";
+    const bool judge = key == "touched_by" || key == "knock_over_fails" || key == "max_tilt_rad" ||
+                       key == "max_push_m" || key == "lift_success" || key == "off_table_m";
     if (judge)
       EXPECT_ERROR_MENTIONS(loadWorldJudge(kConfigs, file), "w.yaml", key);
     else

@@ -473,11 +473,9 @@ then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL grasp-paper-distrac
 check trials-unknown-profile 1 "unknown profile 'nosuch'" -- "$bin" trials --trials 2 --profile nosuch --out "$tmp/bad"
 check grasp-unknown-profile 1 "unknown profile 'nosuch' \\(known: paper, vsgrasp" -- "$bin" grasp --profile nosuch --out "$tmp/bad"
 check grasp-missing-profile-file 1 "nowhere.yaml': not found" -- "$bin" grasp --profile "$tmp/nowhere.yaml" --out "$tmp/bad"
-sed 's/law: while_moving/law: sometimes/' "$src/configs/profiles/paper.yaml" > "$tmp/bad_profile.yaml"
+sed 's/law: paper_proportional/law: sometimes/' "$src/configs/profiles/paper.yaml" > "$tmp/bad_profile.yaml"
 check grasp-bad-profile-field 1 "bad_profile.yaml" -- "$bin" grasp --profile "$tmp/bad_profile.yaml" --out "$tmp/bad"
-check grasp-bad-profile-field-name 1 "servo.law': unknown servo law 'sometimes' \\(known: stop_and_look, while_moving\\)" -- "$bin" grasp --profile "$tmp/bad_profile.yaml" --out "$tmp/bad"
-sed 's/law: while_moving/law: paper_proportional/' "$src/configs/profiles/paper.yaml" > "$tmp/pending_law.yaml"
-check grasp-pending-servo-law 1 "servo.law': paper_proportional: not implemented yet, see issue 33" -- "$bin" grasp --profile "$tmp/pending_law.yaml" --out "$tmp/bad"
+check grasp-bad-profile-field-name 1 "servo.law': unknown servo law 'sometimes' \\(known: stop_and_look, while_moving, paper_proportional\\)" -- "$bin" grasp --profile "$tmp/bad_profile.yaml" --out "$tmp/bad"
 
 # New config fields: out-of-range values name the file and field.
 mkdir -p "$tmp/badcfg2"; cp -r "$src"/configs/. "$tmp/badcfg2/"

@@ -14,7 +14,7 @@ namespace vsgrasp {
 ApproachPlanParams approachPlanParams(const GraspConfig& c, bool stops_along_approach);
 GripperTrackParams gripperTrackParams(const GraspConfig& c);
 CameraFocusParams cameraFocusParams(const GraspConfig& c);
-SequencerParams sequencerParams(const GraspConfig& c);
+SequencerParams sequencerParams(const GraspConfig& c, bool gripper_tracked = true);
 ServoParams servoParams(const GraspConfig& c);
 // The servo of c.servo_law with its parameters; throws vsgrasp::Error when c has no such law.
 VisualServo makeVisualServo(const GraspConfig& c, bool visual);

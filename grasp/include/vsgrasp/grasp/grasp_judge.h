@@ -21,14 +21,22 @@ class ConfigNode;
 
 struct JudgeParams {
   enum class Toucher { Gripper, Arm };
+  // When the lift succeeded. Held (the paper: "the object falls while trying to lift it"
+  // is the only lifting failure): both fingers still hold it, off the table by more than
+  // off_table_m, however high. Risen (ours): held, and risen at least grasp.yaml
+  // lift.success_height_m.
+  enum class LiftSuccess { Held, Risen };
   Toucher touched_by = Toucher::Gripper;  // what counts as touching the object before closing
   bool knock_over_fails = false;          // a tilted or pushed object is a failed grasp
   double max_tilt_rad = 0.35;             // knock_over_fails: axis tilt past this
   double max_push_m = 0.06;               // knock_over_fails: base pushed farther than this
+  LiftSuccess lift_success = LiftSuccess::Risen;
+  double off_table_m = 0.01;  // Held: risen more than this (clear of the table)
 };
 // A world file's `judge` section; throws naming the file and field.
 JudgeParams parseJudgeParams(const ConfigNode& section);
-const char* toString(JudgeParams::Toucher t);  // "gripper" | "arm"
+const char* toString(JudgeParams::Toucher t);      // "gripper" | "arm"
+const char* toString(JudgeParams::LiftSuccess l);  // "held" | "risen"
 
 // One control step's view of the object and what touches it.
 struct JudgeObservation {
@@ -54,6 +62,7 @@ class GraspJudge : public GraspReferee {
   bool objectKnockedOver() const override;
   bool heldByBothFingers() const override;
   double objectRise_m() const override;
+  bool objectLifted(double success_height_m) const override;  // by params().lift_success
 
   double tilt_rad() const;                                        // of the last observation
   double pushed_m() const;                                        // horizontal distance from the start

@@ -35,6 +35,12 @@ class GraspReferee {
   virtual bool objectKnockedOver() const = 0;  // collision on the way
   virtual bool heldByBothFingers() const = 0;
   virtual double objectRise_m() const = 0;  // since the start of the trial
+  // After the lift: the object was lifted. By default held by both fingers and risen
+  // at least success_height_m (grasp.yaml lift.success_height_m); a world's judge may
+  // read it as the paper does (GraspJudge, JudgeParams::lift_success).
+  virtual bool objectLifted(double success_height_m) const {
+    return heldByBothFingers() && objectRise_m() >= success_height_m;
+  }
 };
 
 // One control step, for the run log and the progress display.

@@ -83,11 +83,11 @@ class ServoLaw {
 using ServoLawMaker = std::function<std::unique_ptr<ServoLaw>(const ServoParams&, bool visual)>;
 
 // The registry (grasp/src/servo_laws/registry.cpp).
-std::vector<std::string> servoLawNames();  // every registered name, implemented or not
+std::vector<std::string> servoLawNames();  // every registered name
 // Throws vsgrasp::Error naming `key` of `node` (e.g. profile servo.law) for a name that is
-// not registered (listing the known laws) or not implemented yet.
+// not registered, listing the known laws.
 void checkServoLaw(const std::string& name, const ConfigNode& node, const std::string& key);
-// Every implemented law parsed from its section servo.NAME of grasp.yaml (each required).
+// Every law parsed from its section servo.NAME of grasp.yaml (each required).
 std::map<std::string, ServoLawMaker> parseServoLaws(const ConfigNode& servo);
 
 }  // namespace vsgrasp

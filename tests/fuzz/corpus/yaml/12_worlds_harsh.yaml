@@ -20,3 +20,5 @@ judge:                                # how a trial's outcome is judged
   knock_over_fails: true              # bool, an object tilted or pushed past the limits below (before the lift) is "grasping failed"
   max_tilt_rad: 0.35                  # rad, (0, 3.15], axis tilt that counts as knocked over
   max_push_m: 0.06                    # m, (0, 1], base pushed farther than this on the table counts as knocked over
+  lift_success: risen                 # held | risen
+  off_table_m: 0.01                   # m, [0, 0.5]

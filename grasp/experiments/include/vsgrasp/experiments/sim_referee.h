@@ -26,6 +26,7 @@ class SimReferee : public GraspReferee {
   bool objectKnockedOver() const override { return judge_.objectKnockedOver(); }
   bool heldByBothFingers() const override { return judge_.heldByBothFingers(); }
   double objectRise_m() const override { return judge_.objectRise_m(); }
+  bool objectLifted(double success_height_m) const override { return judge_.objectLifted(success_height_m); }
   Eigen::Vector3d objectPosition() const;  // body origin (the base of its axis), base frame
   const std::string& firstTouch() const { return judge_.firstTouch(); }  // "body at t s", empty if none
   const GraspJudge& judge() const { return judge_; }

@@ -18,6 +18,7 @@ struct RefereeVerdict {
   bool held_by_both_fingers = false;
   bool touched_before_closing = false;
   double rise_m = 0;
+  bool lifted = false;  // after the lift (GraspReferee::objectLifted)
 };
 
 struct SequencerDecision {
@@ -28,8 +29,9 @@ struct SequencerDecision {
 // grasp.yaml: the timeouts, close.* and lift.*.
 struct SequencerParams {
   double detection_timeout_s = 0, arrival_timeout_s = 0;
+  bool gripper_tracked = true;  // VGG; NVGG has no gripper track, and so cannot lose it
   double close_time_s = 0;
-  double lift_height_m = 0, lift_success_height_m = 0, lift_hold_s = 0, lift_motion_timeout_s = 0;
+  double lift_height_m = 0, lift_hold_s = 0, lift_motion_timeout_s = 0;
 };
 
 class GraspSequencer {
@@ -39,14 +41,18 @@ class GraspSequencer {
   Phase phase() const { return phase_; }
   double phaseStart_s() const { return phase_start_s_; }
   void enter(Phase p, double t_s);
-  // Detect past detection_timeout_s: ObjectNotDetected; Approach past arrival_timeout_s: GripperLost.
+  // Detect past detection_timeout_s: ObjectNotDetected; Approach past arrival_timeout_s,
+  // the gripper tracked: GripperLost (the paper: the tracking could not bring it there).
   std::optional<Outcome> timedOut(double t_s) const;
+  // Approach past arrival_timeout_s without a gripper track (NVGG): the controller's
+  // estimate is all there is, so the gripper closes where the arm is; the judge decides.
+  bool closeOnTimeout(double t_s) const;
   // Whether the referee is to be asked now. Close: the closing time is over. Lift: the
   // arm has come to rest (or lift motion_timeout_s passed) and held up for hold_s.
   bool verdictDue(double t_s, bool arm_moving);
   // Close: knocked over or not held by both fingers -> GraspingFailed, else the lift
-  // (commanded pose raised by height_m; the phase becomes Lift). Lift: risen at least
-  // success_height_m and still held -> ObjectTouched / ObjectNotTouched, else LiftingFailed.
+  // (commanded pose raised by height_m; the phase becomes Lift). Lift: lifted (the
+  // referee's rule) -> ObjectTouched / ObjectNotTouched, else LiftingFailed.
   SequencerDecision decide(const RefereeVerdict& v, const Eigen::Isometry3d& commanded_pose, double t_s);
 
  private:
