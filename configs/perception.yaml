@@ -109,6 +109,10 @@ matching:                             # features of an ROI against one reference
   checks: 32                          # range [1, 100000], FLANN leaves checked per query
   max_scale_ratio: 4.0                # range [1, 100], homography sanity: local scale within [1/this, this]
   max_anisotropy: 3.0                 # range [1, 100], homography sanity: max ratio of the singular values of its Jacobian (shear)
+  homography_sanity: true             # bool (beyond the paper), a homography is a detection only if not mirrored and its local scale and
+                                      #   shear are within the two bounds above; false = the paper: any homography RANSAC finds with min_inliers
+  hough_precheck: true                # bool (beyond the paper), Lowe's Hough pre-check: RANSAC only when some 30 deg x 1 octave cell pair of
+                                      #   the matches' rotation and scale holds min_inliers votes (most unrelated references skip it); false = RANSAC always
 database:                             # probabilistic database of references (paper §IV)
   mode: probabilistic                 # probabilistic (K random references per frame) | all (every reference, the baseline)
   subset_size: 5                      # K, range [1, 100000], random draws per frame (each reference at most once, so often fewer; the paper's figure draws 5)
@@ -116,6 +120,8 @@ database:                             # probabilistic database of references (pa
   max_weight_factor: 20               # range [1.001, 1000000], M = min(1, this / n): the largest weight, > 1
   gain_success: 0.3                   # Gs, range [1e-06, 0.999999], learning rate towards M when a picked reference matched an ROI
   gain_failure: 0.04                  # Gf, range [1e-06, 0.999999], learning rate towards m when it matched none
+  detections_per_roi: every_reference # every_reference (beyond the paper: each drawn reference an ROI matches is a position-filter entry)
+                                      #   | best_reference (the paper's reading: one entry per ROI and frame, its match with the most inliers)
   compete_other_objects: true         # bool (beyond the paper), an ROI that matches one reference of each other object in the database (drawn at random per frame) with at least as many inliers as its best match of the target gives no detection: it is that other object
   roi_margin_px: 16                   # px, range [0, 512], context kept around each ROI's box when computing its features
 position_filter:                      # outlier-rejecting object position filter (paper §V)

@@ -39,10 +39,14 @@ void ConfigNode::recordRange(double min, double max) const {
 }
 
 ConfigNode::ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix)
+    : ConfigNode(std::move(node), std::move(file), std::move(prefix), nullptr) {}
+ConfigNode::ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix,
+                       std::shared_ptr<const std::map<std::string, std::string>> origins)
     : node_(std::move(node)),
       file_(std::move(file)),
       prefix_(std::move(prefix)),
-      used_(std::make_shared<std::set<std::string>>()) {}
+      used_(std::make_shared<std::set<std::string>>()),
+      origins_(std::move(origins)) {}
 ConfigNode::ConfigNode(const ConfigNode&) = default;
 ConfigNode& ConfigNode::operator=(const ConfigNode&) = default;
 ConfigNode::~ConfigNode() = default;
@@ -71,12 +75,55 @@ ConfigNode ConfigNode::parse(const std::string& text, const std::string& name) {
 
 std::string ConfigNode::path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
 
-void ConfigNode::fail(const std::string& key, const std::string& problem) const {
-  std::string where = file_;
+std::string ConfigNode::where(const std::string& key) const {
+  if (origins_) {
+    const auto o = origins_->find(path(key));
+    if (o != origins_->end()) return o->second;
+  }
+  std::string w = file_;
   YAML::Node n = (*node_)[key];
   const YAML::Mark mark = (n.IsDefined() ? n.Mark() : node_->Mark());
-  if (mark.line >= 0) where += ":" + std::to_string(mark.line + 1);
-  throw Error(where + ": field '" + path(key) + "': " + problem);
+  if (mark.line >= 0) w += ":" + std::to_string(mark.line + 1);
+  return w;
+}
+
+void ConfigNode::fail(const std::string& key, const std::string& problem) const {
+  throw Error(where(key) + ": field '" + path(key) + "': " + problem);
+}
+
+std::vector<std::string> ConfigNode::keys() const {
+  std::vector<std::string> out;
+  if (!node_->IsMap()) return out;
+  for (auto it = node_->begin(); it != node_->end(); ++it)
+    if (it->first.IsScalar()) out.push_back(it->first.Scalar());
+  return out;
+}
+
+ConfigNode ConfigNode::withOverrides(const ConfigNode& overrides) const {
+  auto root = std::make_shared<YAML::Node>(YAML::Clone(*node_));
+  auto origins =
+      std::make_shared<std::map<std::string, std::string>>(origins_ ? *origins_ : std::map<std::string, std::string>{});
+  for (const std::string& key : overrides.keys()) {
+    const YAML::Node value = overrides.get(key);
+    if (value.IsMap()) overrides.fail(key, "must be a value, not a map (name the field with a dotted path)");
+    std::vector<std::string> parts;
+    for (std::size_t a = 0, b; a <= key.size(); a = b + 1) {
+      b = std::min(key.find('.', a), key.size());
+      parts.push_back(key.substr(a, b - a));
+    }
+    YAML::Node at = *root;  // a handle: assigning through it below changes the clone
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      if (!at.IsMap() || parts[i].empty() || !at[parts[i]].IsDefined())
+        overrides.fail(key, "names no field of " + file_);
+      at.reset(at[parts[i]]);
+    }
+    if (at.IsMap()) overrides.fail(key, "is a section of " + file_ + ", not a field");
+    at = YAML::Clone(value);
+    const YAML::Mark mark = value.Mark();
+    (*origins)[path(key)] =
+        overrides.file() + (mark.line >= 0 ? ":" + std::to_string(mark.line + 1) : "") + " (overriding " + file_ + ")";
+  }
+  return ConfigNode(root, file_, prefix_, origins);
 }
 
 bool ConfigNode::has(const std::string& key) const {
@@ -162,7 +209,7 @@ std::vector<double> ConfigNode::numbers(const std::string& key, std::size_t coun
 ConfigNode ConfigNode::child(const std::string& key) const {
   YAML::Node n = get(key);
   if (!n.IsMap()) fail(key, "must be a map of fields");
-  return ConfigNode(std::make_shared<YAML::Node>(n), file_, path(key));
+  return ConfigNode(std::make_shared<YAML::Node>(n), file_, path(key), origins_);
 }
 
 std::vector<ConfigNode> ConfigNode::list(const std::string& key) const {
@@ -171,7 +218,8 @@ std::vector<ConfigNode> ConfigNode::list(const std::string& key) const {
   std::vector<ConfigNode> out;
   for (std::size_t i = 0; i < n.size(); ++i) {
     if (!n[i].IsMap()) fail(key, "entry " + std::to_string(i) + " must be a map of fields");
-    out.push_back(ConfigNode(std::make_shared<YAML::Node>(n[i]), file_, path(key) + "[" + std::to_string(i) + "]"));
+    out.push_back(
+        ConfigNode(std::make_shared<YAML::Node>(n[i]), file_, path(key) + "[" + std::to_string(i) + "]", origins_));
   }
   return out;
 }

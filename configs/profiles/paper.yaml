@@ -22,3 +22,32 @@ arm:                                  # the simulated arm
   # fingers at the grasp) and, near the base, flips the arm between stops. So the paper profile keeps the preference:
   # the arm's redundancy is the cell's, not the method's (README ablation: the effect of false).
   elbow_preference: true
+# Fields of perception.yaml set to the paper's perception as written (sections III-V); ours are perception.yaml's own values,
+# which the vsgrasp profile leaves as they are. Each key is a perception.yaml field (its unit and range are documented there).
+perception:
+  # Section III: "Using a threshold on the absolute value of the first derivative ... [and on] the second derivative": fixed thresholds,
+  # one on |D2|. The paper gives no values. These are what our noise model (perception.yaml roi.depth_edges.noise) gives for the paper's
+  # sensor, a Kinect v1 (camera_profiles.yaml kinect_v1, sigma_z 2.0 mm at 1 m, f 525 px), at 1 m, then held at every depth:
+  #   jump: the 72 deg slant floor, 1000 tan(72 deg) / 525 = 5.9 mm/px (perception.yaml's fixed 6.0 is kept);
+  #   |D2|: concave 4 sigma_d2 = 4 x 2.0 x 2 / 72 = 0.22 mm/px^2, convex 6 sigma_d2 = 0.33. One threshold for both signs: the concave
+  #   one, the smallest that finds the object-table crease (what the paper uses D2 for, its Fig. 2 row 150) above the noise; it is
+  #   above 0.20, which keeps the front of a cylinder of radius >= 1.8 cm free of creases. (0.33 for both finds no object-table crease
+  #   in the simulated database frames: no reference could be built, measured.) Ours: noise_scaled (per frame, from its measured
+  #   noise, x (z / 1 m)^2), two signed thresholds.
+  roi.depth_edges.threshold_mode: fixed
+  roi.depth_edges.convex_threshold_mm_per_px2: 0.22    # ours (fixed mode): 0.20
+  roi.depth_edges.concave_threshold_mm_per_px2: 0.22   # = the convex one: one threshold on |D2|; ours (fixed mode): 0.10
+  roi.superpixels.restore_band_px: 0                    # "a floodfill algorithm" on the pixels off the contours; ours: 5, regrown into the band
+  roi.support_plane.enabled: false                      # not in the paper; ours: objects cut out of the table's superpixel
+  roi.junction_split.enabled: false                     # not in the paper; ours: stacked objects kept apart (local convexity)
+  roi.part_merge.enabled: false                         # not in the paper; ours: parts split by creases joined across convex connections
+  roi.require_support: false                            # not in the paper; ours: ROIs standing on nothing dropped
+  # Section IV: "each reference consists of a set of SURF features computed in a ROI": SURF on the ROI as it is. Ours: on the ROI
+  # upsampled x2 (an octave below the first), for small ROIs.
+  features.upsample: false
+  matching.homography_sanity: false                     # a detection is enough inliers (the paper); ours: also a plausible scale and shear
+  matching.hough_precheck: false                        # ours: RANSAC skipped when the matches disagree on rotation and scale
+  database.compete_other_objects: false                 # not in the paper; ours: an ROI matching another object as well is that object
+  database.detections_per_roi: best_reference           # one filter entry per ROI and frame; ours: one per reference it matches
+  # Section V: F' and Q(F') alone decide; ours: at least min_entries entries before the position can be reliable.
+  position_filter.min_entries: 1

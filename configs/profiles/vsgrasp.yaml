@@ -14,3 +14,5 @@ camera:                               # where the pan-tilt stands (paper section
   home: sim_yaml                      # sim_yaml (sim.yaml pan_tilt_home_rad) | facing_placement (computed: the pan and tilt that point the camera at sim.yaml placement.centre_m on the table, from this mount)
 arm:                                  # the simulated arm
   elbow_preference: true              # bool, true (ours): the IK moves the elbow along sim.yaml arm.elbow_away (gain arm.elbow_preference_gain) | false (paper: plain damped least squares)
+perception: {}                        # fields of perception.yaml this profile sets: none, ours are perception.yaml's own values (the paper
+                                      #   profile lists every field where the paper's perception differs)

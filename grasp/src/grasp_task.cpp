@@ -484,10 +484,12 @@ GraspTaskInputs loadGraspTaskInputs(const std::string& config_dir, const std::st
   in.object = objects.find(objects.nameOr(object));  // empty: objects.yaml default_object
   in.config = loadGraspConfig(cfg_dir + "/grasp.yaml");
   in.robot = loadRobotModel(cfg_dir + "/robot.yaml");
-  applyMethodProfile(loadMethodProfile(profile_name, cfg_dir), in.config, in.robot);
-  in.detector = loadDetectorParams(cfg_dir + "/perception.yaml");
-  in.position_filter = loadPositionFilterParams(cfg_dir + "/perception.yaml");
-  in.gripper = loadGripperTrackerParams(cfg_dir + "/perception.yaml");
+  const MethodProfile profile = loadMethodProfile(profile_name, cfg_dir);
+  applyMethodProfile(profile, in.config, in.robot);
+  const ConfigNode perception = perceptionConfig(cfg_dir, profile);
+  in.detector = loadDetectorParams(perception);
+  in.position_filter = loadPositionFilterParams(perception);
+  in.gripper = loadGripperTrackerParams(perception);
   in.method = method;
   in.seed = seed;
   return in;

@@ -28,12 +28,26 @@ MethodProfile parseMethodProfile(const ConfigNode& root) {
   const ConfigNode arm = root.child("arm");
   p.elbow_preference = arm.flag("elbow_preference");
   arm.rejectUnknownKeys();
+  root.allow("perception");
+  if (root.has("perception")) p.perception = root.child("perception");
   root.rejectUnknownKeys();
   return p;
 }
 
 MethodProfile loadMethodProfile(const std::string& name_or_path, const std::string& config_dir) {
   return parseMethodProfile(ConfigNode::loadFile(namedConfigFile(config_dir + "/profiles", name_or_path, "profile")));
+}
+
+ConfigNode perceptionConfig(const std::string& config_dir, const MethodProfile& p) {
+  const ConfigNode file = ConfigNode::loadFile(config_dir + "/perception.yaml");
+  return p.perception ? file.withOverrides(*p.perception) : file;
+}
+
+std::string describeProfile(const MethodProfile& p) {
+  const std::size_t n = p.perception ? p.perception->keys().size() : 0;
+  return "profile " + p.name + " (" + p.source + "): " +
+         (n ? std::to_string(n) + " perception.yaml field" + (n == 1 ? "" : "s") + " set"
+            : std::string("perception.yaml as it is"));
 }
 
 void applyMethodProfile(const MethodProfile& p, GraspConfig& c, RobotModel& robot) {

@@ -30,6 +30,8 @@ MatchParams parseMatchParams(const ConfigNode& m) {
   p.checks = m.integer("checks", MatchParams::kChecks);
   p.max_scale_ratio = m.number("max_scale_ratio", MatchParams::kMaxScaleRatio);
   p.max_anisotropy = m.number("max_anisotropy", MatchParams::kMaxAnisotropy);
+  p.homography_sanity = m.flag("homography_sanity");
+  p.hough_precheck = m.flag("hough_precheck");
   m.rejectUnknownKeys();
   return p;
 }
@@ -122,7 +124,7 @@ HomographyMatch matchFeatures(const FeatureSet& query, const IndexedFeatures& re
   // RANSAC cannot find more inliers than there are matches: skip it when the
   // detection is impossible anyway (most references, most frames).
   if (int(m.matches.size()) < std::max(4, p.min_inliers)) return m;
-  if (!consistentEnough(m.matches, query, ref.features(), p.min_inliers)) return m;
+  if (p.hough_precheck && !consistentEnough(m.matches, query, ref.features(), p.min_inliers)) return m;
   std::vector<cv::Point2f> src, dst;
   for (const auto& d : m.matches) {
     src.push_back(ref.features().keypoints[d.trainIdx].pt);
@@ -138,7 +140,7 @@ HomographyMatch matchFeatures(const FeatureSet& query, const IndexedFeatures& re
   const cv::Rect r = ref.features().region;
   const cv::Point2d centre =
       r.area() > 0 ? cv::Point2d(r.x + r.width / 2.0, r.y + r.height / 2.0) : cv::Point2d(src[0]);
-  m.sane = homographyIsSane(m.H, centre, p);
+  m.sane = !p.homography_sanity || homographyIsSane(m.H, centre, p);
   return m;
 }
 

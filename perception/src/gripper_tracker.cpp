@@ -66,7 +66,11 @@ GripperTrackerParams parseGripperTrackerParams(const ConfigNode& s) {
 }
 
 GripperTrackerParams loadGripperTrackerParams(const std::string& path) {
-  return parseGripperTrackerParams(ConfigNode::loadFile(path).child("gripper"));
+  return loadGripperTrackerParams(ConfigNode::loadFile(path));
+}
+
+GripperTrackerParams loadGripperTrackerParams(const ConfigNode& root) {
+  return parseGripperTrackerParams(root.child("gripper"));
 }
 
 Eigen::Vector3d visibleBoxCentroidOffset(const Eigen::Matrix3d& axes, const Eigen::Vector3d& half_extents,

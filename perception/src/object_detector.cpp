@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <utility>
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
@@ -14,11 +15,12 @@
 
 namespace vsgrasp {
 
-DetectorParams loadDetectorParams(const std::string& path) {
-  const ConfigNode root = ConfigNode::loadFile(path);
+DetectorParams loadDetectorParams(const std::string& path) { return loadDetectorParams(ConfigNode::loadFile(path)); }
+
+DetectorParams loadDetectorParams(const ConfigNode& root) {
   DetectorParams p;
   p.roi = parseRoiParams(root.child("roi"));
-  applyCameraProfile(p.roi, path);
+  applyCameraProfile(p.roi, root.file());
   p.features = parseFeatureParams(root.child("features"));
   p.matching = parseMatchParams(root.child("matching"));
   const ConfigNode db = root.child("database");
@@ -32,7 +34,11 @@ DetectorParams loadDetectorParams(const std::string& path) {
 }
 
 PositionFilterParams loadPositionFilterParams(const std::string& path) {
-  return parsePositionFilterParams(ConfigNode::loadFile(path).child("position_filter"));
+  return loadPositionFilterParams(ConfigNode::loadFile(path));
+}
+
+PositionFilterParams loadPositionFilterParams(const ConfigNode& root) {
+  return parsePositionFilterParams(root.child("position_filter"));
 }
 
 Eigen::Vector3d cylinderAxisPoint(const Roi& roi, double radius_m, const std::optional<Eigen::Vector3f>& up) {
@@ -50,7 +56,12 @@ Eigen::Vector3d cylinderAxisPoint(const Roi& roi, double radius_m, const std::op
     }
   }
   if (sight.norm() < 1e-9) return c;
-  return c + sight.normalized() * (1 - top_share) * (M_PI / 4.0) * radius_m;
+  // The side seen across |x| <= a of the axis (a = r: the whole visible half; less when
+  // edges trimmed its sides): the mean of sqrt(r^2 - x^2) over it, r pi / 4 at a = r.
+  // width_m spans the 2nd to 98th percentile of the pixels, uniform in x: 0.96 x 2a.
+  const double r = radius_m, a = std::clamp(double(roi.width_m) / (2 * 0.96), 0.05 * r, r);
+  const double side_offset = (a * std::sqrt(std::max(0.0, r * r - a * a)) + r * r * std::asin(a / r)) / (2 * a);
+  return c + sight.normalized() * (1 - top_share) * side_offset;
 }
 
 ObjectDetector::ObjectDetector(const DetectorParams& p, const ObjectSpec& object, ReferenceDatabase db,
@@ -170,6 +181,13 @@ FrameDetections ObjectDetector::detect(const RgbdFrame& frame) {
   std::vector<Found> found;
   for (std::size_t i = 0; i < out.detections.size(); ++i) found.push_back({out.detections[i], roi_of[i], ref_of[i]});
   std::sort(found.begin(), found.end(), [](const Found& a, const Found& b) { return a.d.q > b.d.q; });
+  if (p_.database.detections_per_roi == DatabaseParams::PerRoi::BestReference) {  // each ROI's first: its best
+    std::vector<char> seen(r.rois.size(), 0);
+    found.erase(std::remove_if(found.begin(), found.end(),
+                               [&](const Found& f) { return std::exchange(seen[std::size_t(f.roi)], 1) != 0; }),
+                found.end());
+    out.detections.resize(found.size());
+  }
   for (std::size_t i = 0; i < found.size(); ++i) {
     out.detections[i] = found[i].d;
     out.detection_roi.push_back(found[i].roi);

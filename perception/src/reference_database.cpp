@@ -262,6 +262,9 @@ DatabaseParams parseDatabaseParams(const ConfigNode& d) {
   p.gain_success = d.number("gain_success", 1e-6, 0.999999);
   p.gain_failure = d.number("gain_failure", 1e-6, 0.999999);
   p.compete_other_objects = d.flag("compete_other_objects");
+  p.detections_per_roi = d.choice("detections_per_roi", {"every_reference", "best_reference"}) == "best_reference"
+                             ? DatabaseParams::PerRoi::BestReference
+                             : DatabaseParams::PerRoi::EveryReference;
   d.rejectUnknownKeys();
   return p;
 }

@@ -181,9 +181,12 @@ void applyCameraProfile(RoiParams& p, const std::string& perception_yaml, const 
 }
 
 RoiParams loadRoiParams(const std::string& path, const std::string& profile) {
-  const ConfigNode root = ConfigNode::loadFile(path);
+  return loadRoiParams(ConfigNode::loadFile(path), profile);
+}
+
+RoiParams loadRoiParams(const ConfigNode& root, const std::string& profile) {
   RoiParams p = parseRoiParams(root.child("roi"));
-  applyCameraProfile(p, path, profile);
+  applyCameraProfile(p, root.file(), profile);
   for (const char* later : {"features", "matching", "database", "position_filter", "gripper"}) root.allow(later);
   root.rejectUnknownKeys();
   return p;

@@ -134,3 +134,27 @@ TEST(Config, KeysThatAreNotNamesAreNamedErrors) {
   const ConfigNode sub = ConfigNode::parse("s:\n  ? [1]\n  : 2\n", "sub.yaml");
   EXPECT_ERROR_MENTIONS(sub.child("s").rejectUnknownKeys(), "sub.yaml:2", "a key of 's'", "is not a name");
 }
+
+// A method profile's overrides of another file's fields (ConfigNode::withOverrides).
+TEST(Config, OverridesReplaceFieldsAndTheirErrorsNameBothFiles) {
+  const auto base = ConfigNode::parse("a:\n  b: 1\n  c: {d: 2}\ne: x\n", "base.yaml");
+  const auto over = ConfigNode::parse("perception:\n  a.b: 5\n  a.c.d: 3\n", "profile.yaml").child("perception");
+  const ConfigNode merged = base.withOverrides(over);
+  EXPECT_EQ(merged.child("a").number("b", 0, 10), 5);
+  EXPECT_EQ(merged.child("a").child("c").number("d", 0, 10), 3);
+  EXPECT_EQ(merged.text("e"), "x") << "untouched fields stay";
+  EXPECT_EQ(base.child("a").number("b", 0, 10), 1) << "the base is not changed";
+  EXPECT_EQ(merged.file(), "base.yaml");
+  // A replaced value out of range: the error points at the profile's line and names the base file.
+  EXPECT_ERROR_MENTIONS(merged.child("a").number("b", 0, 2), "profile.yaml:2", "overriding base.yaml", "field 'a.b'");
+  EXPECT_ERROR_MENTIONS(merged.child("a").number("b", 0, 2), "must be in [0, 2], got 5");
+  // A field it does not replace keeps its own file and line.
+  EXPECT_ERROR_MENTIONS(merged.child("a").child("c").number("d", 5, 6), "profile.yaml:3");
+  EXPECT_ERROR_MENTIONS(base.child("a").number("b", 5, 6), "base.yaml:2");
+  // Paths that name no field, a section, or a map value: named in the profile.
+  for (const char* bad :
+       {"p:\n  a.x: 1\n", "p:\n  a..b: 1\n", "p:\n  e.f: 1\n", "p:\n  a.c: 1\n", "p:\n  a.b: {z: 1}\n"}) {
+    const auto o = ConfigNode::parse(bad, "profile.yaml").child("p");
+    EXPECT_ERROR_MENTIONS(base.withOverrides(o), "profile.yaml", "field 'p.");
+  }
+}

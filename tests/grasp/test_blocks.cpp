@@ -551,6 +551,67 @@ std::string slurp(const std::string& path) {
 }
 }  // namespace
 
+// Every perception switch between the paper's method as written and ours: the paper
+// profile sets each to the paper's value, perception.yaml (ours, which the vsgrasp profile
+// leaves as it is) holds another, and the loaders see the paper's.
+TEST(MethodProfile, ThePaperProfileSetsEveryPerceptionSwitchToThePapersValue) {
+  struct Switch {
+    const char *field, *paper;
+  };
+  const Switch switches[] = {{"roi.depth_edges.threshold_mode", "fixed"},
+                             {"roi.depth_edges.convex_threshold_mm_per_px2", "0.22"},
+                             {"roi.depth_edges.concave_threshold_mm_per_px2", "0.22"},
+                             {"roi.superpixels.restore_band_px", "0"},
+                             {"roi.support_plane.enabled", "false"},
+                             {"roi.junction_split.enabled", "false"},
+                             {"roi.part_merge.enabled", "false"},
+                             {"roi.require_support", "false"},
+                             {"features.upsample", "false"},
+                             {"matching.homography_sanity", "false"},
+                             {"matching.hough_precheck", "false"},
+                             {"database.compete_other_objects", "false"},
+                             {"database.detections_per_roi", "best_reference"},
+                             {"position_filter.min_entries", "1"}};
+  const MethodProfile paper = loadMethodProfile("paper", kConfigs), ours = loadMethodProfile("vsgrasp", kConfigs);
+  ASSERT_TRUE(paper.perception);
+  EXPECT_TRUE(!ours.perception || ours.perception->keys().empty()) << "ours: perception.yaml as it is";
+  EXPECT_EQ(paper.perception->keys().size(), std::size(switches)) << "a switch the test does not list";
+  const ConfigNode yaml = ConfigNode::loadFile(kConfigs + "/perception.yaml");
+  for (const Switch& sw : switches) {
+    SCOPED_TRACE(sw.field);
+    EXPECT_EQ(paper.perception->text(sw.field), sw.paper);
+    std::string f = sw.field;
+    ConfigNode at = yaml;
+    for (std::size_t dot; (dot = f.find('.')) != std::string::npos; f = f.substr(dot + 1))
+      at = at.child(f.substr(0, dot));
+    EXPECT_NE(at.text(f), sw.paper) << "perception.yaml (ours) holds the paper's value: not a switch";
+  }
+  const ConfigNode p = perceptionConfig(kConfigs, paper), o = perceptionConfig(kConfigs, ours);
+  const DetectorParams dp = loadDetectorParams(p), ours_p = loadDetectorParams(o);
+  EXPECT_EQ(dp.roi.edges.mode, DepthEdgeParams::Mode::Fixed);
+  EXPECT_EQ(dp.roi.edges.concave_threshold_mm_px2, dp.roi.edges.convex_threshold_mm_px2) << "one threshold on |D2|";
+  EXPECT_EQ(dp.roi.superpixels.restore_band_px, 0);
+  EXPECT_FALSE(dp.roi.support.enabled || dp.roi.junction.enabled || dp.roi.merge.enabled ||
+               dp.roi.region_support.require_support || dp.features.upsample || dp.matching.homography_sanity ||
+               dp.matching.hough_precheck || dp.database.compete_other_objects);
+  EXPECT_EQ(dp.database.detections_per_roi, DatabaseParams::PerRoi::BestReference);
+  EXPECT_EQ(loadPositionFilterParams(p).min_entries, 1);
+  EXPECT_EQ(ours_p.roi.edges.mode, DepthEdgeParams::Mode::NoiseScaled);
+  EXPECT_TRUE(ours_p.roi.support.enabled && ours_p.roi.junction.enabled && ours_p.roi.merge.enabled &&
+              ours_p.roi.region_support.require_support && ours_p.features.upsample &&
+              ours_p.matching.homography_sanity && ours_p.matching.hough_precheck &&
+              ours_p.database.compete_other_objects);
+  EXPECT_EQ(ours_p.database.detections_per_roi, DatabaseParams::PerRoi::EveryReference);
+  EXPECT_GT(loadPositionFilterParams(o).min_entries, 1);
+  // A profile key that names no perception.yaml field fails where it is applied, naming it.
+  vsgrasp::test::TempDir dir;
+  std::string text = slurp(kConfigs + "/profiles/paper.yaml");
+  text.replace(text.find("roi.part_merge.enabled"), std::strlen("roi.part_merge.enabled"), "roi.part_merge.enable");
+  std::ofstream(dir / "p.yaml") << text;
+  EXPECT_ERROR_MENTIONS(perceptionConfig(kConfigs, loadMethodProfile(dir / "p.yaml", kConfigs)), "p.yaml",
+                        "perception.roi.part_merge.enable", "names no field");
+}
+
 TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   const MethodProfile paper = loadMethodProfile("paper", kConfigs), ours = loadMethodProfile("vsgrasp", kConfigs);
   EXPECT_EQ(paper.name, "paper");

@@ -424,13 +424,31 @@ TEST(ObjectDetector, CylinderAxisPointAccountsForTheVisibleTop) {
       }
     ASSERT_GT(in_camera.size(), 1000u);
     const Eigen::Vector3f up_cam(float(right.z()), float(down.z()), float(fwd.z()));  // world z in the camera frame
+    const auto axisError = [&](const std::vector<Eigen::Vector3f>& pts) {
+      const RegionShape shape = measureShape(pts, up_cam);
+      Roi roi;
+      roi.centroid = shape.centroid, roi.axis = shape.axis, roi.height_m = shape.height_m;
+      roi.width_m = shape.width_m;
+      const Eigen::Vector3d axis_cam = cylinderAxisPoint(roi, r, up_cam);
+      // Back to the world: the horizontal distance from the true axis.
+      const Eigen::Vector3d w = eye + right * axis_cam.x() + down * axis_cam.y() + fwd * axis_cam.z();
+      return w.head<2>().norm();
+    };
+    EXPECT_LT(axisError(in_camera), 0.0015);
+    // The flanks cut off (|x| > 0.6 r, as fixed crease thresholds do): the narrower
+    // side seen lies nearer the camera, and the offset grows with it.
+    std::vector<Eigen::Vector3f> front;
+    for (const Eigen::Vector3f& p : in_camera)
+      if (std::abs(p.x()) <= 0.6 * r) front.push_back(p);
+    // (From high above the top dominates, and is trimmed too: a little more error there.)
+    EXPECT_LT(axisError(front), elevation_deg < 50 ? 0.0015 : 0.0025) << "trimmed to the front 60 %";
+    if (elevation_deg == 0) {  // with the whole half's r pi / 4 it would be 5 mm off
+      const RegionShape sf = measureShape(front, up_cam);
+      const Eigen::Vector3d c = sf.centroid.cast<double>();
+      const Eigen::Vector3d old = c + c.normalized() * (M_PI / 4) * r;
+      EXPECT_GT((eye + right * old.x() + down * old.y() + fwd * old.z()).head<2>().norm(), 0.004);
+    }
     const RegionShape shape = measureShape(in_camera, up_cam);
-    Roi roi;
-    roi.centroid = shape.centroid, roi.axis = shape.axis, roi.height_m = shape.height_m;
-    const Eigen::Vector3d axis_cam = cylinderAxisPoint(roi, r, up_cam);
-    // Back to the world: the horizontal distance from the true axis.
-    const Eigen::Vector3d w = eye + right * axis_cam.x() + down * axis_cam.y() + fwd * axis_cam.z();
-    EXPECT_LT(w.head<2>().norm(), 0.0015) << "axis point at " << w.transpose();
     if (elevation_deg >= 40) {  // the side's offset alone is not enough from above
       const Eigen::Vector3d c = shape.centroid.cast<double>();
       Eigen::Vector3d sight = c - c.dot(up_cam.cast<double>()) * up_cam.cast<double>();
@@ -531,6 +549,38 @@ TEST(ObjectDetector, AnRoiThatIsAnotherObjectGivesNoDetection) {
   EXPECT_EQ(detections(with_lookalike, true, &rejected), 0) << "the ROI is as much the look-alike as the target";
   EXPECT_GT(rejected, 0);
   EXPECT_EQ(detections(with_lookalike, false, &rejected), alone) << "without competition the target's matches stand";
+}
+
+// database.detections_per_roi: an ROI that two references match gives two position-filter
+// entries (ours, every_reference) or one, the better match (the paper, best_reference).
+TEST(ObjectDetector, BestReferenceGivesOneDetectionPerRoi) {
+  const ObjectSpec bottle = loadObjectCatalog(kConfigs + "/objects.yaml").find("water_bottle");
+  DetectorParams p = loadDetectorParams(kConfigs + "/perception.yaml");
+  p.database.mode = DatabaseParams::Mode::All;
+  EXPECT_EQ(p.database.detections_per_roi, DatabaseParams::PerRoi::EveryReference) << "perception.yaml: ours";
+  RoiExtractor rois(p.roi);
+  auto features = makeFeatureDetector(p.features);
+  ReferenceDatabase db;
+  db.object = "water_bottle";
+  db.feature_params = p.features;
+  for (const double x : {0.53, 0.54}) {  // two views of the bottle, both matching the scene's
+    auto ref =
+        makeReference(bottleFrame({x, 0.02, 0}, 0.9, makeLabelTexture(3), 1), bottle, rois, *features, p.roi_margin_px);
+    ASSERT_TRUE(ref);
+    db.references.push_back(*ref);
+  }
+  const RgbdFrame frame = bottleFrame({0.53, 0.02, 0}, 0.9, makeLabelTexture(3), 2);
+  ObjectDetector every(p, bottle, db, 5);
+  const FrameDetections all = every.detect(frame);
+  ASSERT_EQ(all.detections.size(), 2u) << "both references match the one ROI";
+  ASSERT_EQ(all.detection_roi[0], all.detection_roi[1]);
+  p.database.detections_per_roi = DatabaseParams::PerRoi::BestReference;
+  ObjectDetector best(p, bottle, db, 5);
+  const FrameDetections one = best.detect(frame);
+  ASSERT_EQ(one.detections.size(), 1u);
+  EXPECT_EQ(one.detections[0].q, std::max(all.detections[0].q, all.detections[1].q)) << "the match with most inliers";
+  EXPECT_EQ(one.detection_reference.size(), 1u);
+  EXPECT_EQ(one.picked.size(), 2u) << "both references still count as matched for their weights";
 }
 
 // A frame's features are made with the database's parameters, not the config's:

@@ -93,6 +93,26 @@ TEST(Matching, HomographySanity) {
   EXPECT_FALSE(homographyIsSane(cv::Matx33d(1, 0, 0, 0, 1, 0, 0, 0, 0), {100, 100}, p));     // degenerate
 }
 
+// matching.homography_sanity false (the paper): a homography RANSAC finds is a detection
+// whatever its scale; ours rejects a view 5x larger than the reference (max_scale_ratio 4).
+TEST(Matching, HomographySanityCanBeSwitchedOff) {
+  auto surf = Surf::create(300);
+  const cv::Mat ref = sceneTexture(160, 120, 4);
+  cv::Mat scene;
+  const cv::Matx33d H(5, 0, 10, 0, 5, 10, 0, 0, 1);
+  cv::warpPerspective(ref, scene, cv::Mat(H), cv::Size(840, 640));
+  MatchParams p;
+  const IndexedFeatures reference(features(*surf, ref), p);
+  const FeatureSet query = features(*surf, scene);
+  const HomographyMatch checked = matchFeatures(query, reference, p);
+  ASSERT_TRUE(checked.homography_found);
+  ASSERT_GE(checked.inlier_count, p.min_inliers);
+  EXPECT_FALSE(checked.valid(p)) << "scale 5 > max_scale_ratio " << p.max_scale_ratio;
+  MatchParams paper = p;
+  paper.homography_sanity = false;
+  EXPECT_TRUE(matchFeatures(query, IndexedFeatures(reference.features(), paper), paper).valid(paper));
+}
+
 TEST(Matching, BinaryDescriptorsUseLsh) {
   FeatureParams fp;
   fp.detector = "orb";

@@ -20,6 +20,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
+#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/perception/object_detector.h"
 
 namespace fs = std::filesystem;
@@ -30,7 +31,7 @@ namespace {
 
 struct DetectOptions : CommonOptions {
   std::vector<std::string> frames;
-  std::string db, object, out;
+  std::string db, object, out, profile = kDefaultProfile;
   std::uint64_t seed = 1;
   bool all_references = false;
 };
@@ -210,6 +211,8 @@ SequenceRun runSequence(const DetectOptions& o, ObjectDetector& detector, Positi
 
 void runDetect(const DetectOptions& o) {
   const std::string cfg = o.config_dir + "/perception.yaml";
+  const MethodProfile profile = loadMethodProfile(o.profile, o.config_dir);
+  const ConfigNode perception = perceptionConfig(o.config_dir, profile);
   ReferenceDatabase db = ReferenceDatabase::load(o.db);
   const std::string name = o.object.empty() ? db.object : o.object;
   const ObjectSpec object = loadObjectCatalog(o.config_dir + "/objects.yaml").find(name);
@@ -218,15 +221,16 @@ void runDetect(const DetectOptions& o) {
     for (const std::string& n : db.objects()) held += (held.empty() ? "'" : ", '") + n + "'";
     throw Error(o.db + ": the database holds no reference of --object '" + object.name + "' (it holds " + held + ")");
   }
-  DetectorParams p = loadDetectorParams(cfg);
+  DetectorParams p = loadDetectorParams(perception);
   if (!o.camera_profile.empty()) applyCameraProfile(p.roi, cfg, o.camera_profile);
   if (o.all_references) p.database.mode = DatabaseParams::Mode::All;
   const std::size_t references = db.count(object.name);
   ObjectDetector detector(p, object, std::move(db), o.seed);
-  PositionFilter filter(loadPositionFilterParams(cfg));
+  PositionFilter filter(loadPositionFilterParams(perception));
   if (!o.json)
-    std::printf("detect %s with %s (%zu references, %s database)\n", object.name.c_str(), o.db.c_str(), references,
-                p.database.mode == DatabaseParams::Mode::All ? "all references each frame" : "probabilistic");
+    std::printf("detect %s with %s (%zu references, %s database); %s\n", object.name.c_str(), o.db.c_str(), references,
+                p.database.mode == DatabaseParams::Mode::All ? "all references each frame" : "probabilistic",
+                describeProfile(profile).c_str());
   const SequenceRun s = runSequence(o, detector, filter);
   const std::string positions = s.pose_known && s.pose_unknown
                                     ? "mixed: robot base frame where the pose is known, else camera frame"
@@ -234,6 +238,7 @@ void runDetect(const DetectOptions& o) {
                                                : "camera frame (the frames have no camera pose)";
   nlohmann::json doc = {
       {"object", object.name},
+      {"profile", profile.name},
       {"database", o.db},
       {"references", references},
       {"database_mode", p.database.mode == DatabaseParams::Mode::All ? "all" : "probabilistic"},
@@ -273,6 +278,7 @@ const CommandRegistration kDetectCommand{
       cmd->add_option("--out", o->out, "write detections.json here");
       cmd->add_flag("--all-references", o->all_references, "match every reference each frame (database.mode all)");
       cmd->add_option("--seed", o->seed, "seed of the probabilistic database's draws")->capture_default_str();
+      cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
       cmd->callback([o] { runDetect(*o); });
       return o.get();
     }};

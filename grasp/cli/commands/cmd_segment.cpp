@@ -14,6 +14,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/frame_source.h"
 #include "vsgrasp/clouds/image_io.h"
+#include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/perception/segmentation_debug.h"
 
 namespace fs = std::filesystem;
@@ -23,7 +24,7 @@ namespace vsgrasp::cli {
 namespace {
 
 struct SegmentOptions : CommonOptions {
-  std::string frame, object, out;
+  std::string frame, object, out, profile = kDefaultProfile;
   int column = -1;
 };
 
@@ -65,7 +66,8 @@ nlohmann::json regionSupportJson(const RoiResult& r, bool required) {
 }
 
 void runSegment(const SegmentOptions& o) {
-  const RoiParams params = loadRoiParams(o.config_dir + "/perception.yaml", o.camera_profile);
+  const MethodProfile profile = loadMethodProfile(o.profile, o.config_dir);
+  const RoiParams params = loadRoiParams(perceptionConfig(o.config_dir, profile), o.camera_profile);
   RoiExtractor extractor(params);
   if (!o.object.empty()) extractor.setObject(loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object));
   auto source = openFrameSource(o.frame, o.frameSource());
@@ -78,6 +80,7 @@ void runSegment(const SegmentOptions& o) {
   const SizeBounds b = extractor.bounds();
   nlohmann::json doc = {
       {"frame", o.frame},
+      {"profile", profile.name},
       {"object", o.object.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.object)},
       {"threshold_mode", toString(params.edges.mode)},
       {"axis_from", upInCamera(*frame) && params.filter.axis != RoiFilterParams::Axis::Pca ? "gravity" : "pca"},
@@ -119,6 +122,7 @@ void runSegment(const SegmentOptions& o) {
   }
   std::printf("%s: %d superpixels, %zu ROIs in %.2f ms (%s)\n", o.frame.c_str(), r.superpixels.count, r.rois.size(),
               r.times.total_ms, stages.c_str());
+  std::printf("%s\n", describeProfile(profile).c_str());
   std::printf("%s\n", describeThresholds(r.thresholds, params).c_str());
   for (std::size_t i = 0; i < r.rois.size(); ++i) {
     const Roi& roi = r.rois[i];
@@ -143,6 +147,7 @@ const CommandRegistration kSegmentCommand{
       cmd->add_option("--object", o->object, "expected object (configs/objects.yaml); default: any graspable size");
       cmd->add_option("--out", o->out, "write the figure's six images, rois.json, roi_labels.png here");
       cmd->add_option("--column", o->column, "image column for column_derivatives.csv (default: the middle)");
+      cmd->add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
       cmd->callback([o] { runSegment(*o); });
       return o.get();
     }};

@@ -48,7 +48,7 @@ ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimD
   const MethodProfile profile = loadMethodProfile(o.profile, cfg_dir);
   applyMethodProfile(profile, unused, robot);
   applyMethodProfile(profile, sim, robot);
-  const DetectorParams p = loadDetectorParams(cfg_dir + "/perception.yaml");
+  const DetectorParams p = loadDetectorParams(perceptionConfig(cfg_dir, profile));
   // Everything the references depend on goes into the key; a moved camera too (the
   // configs' own mount keeps the key it always had).
   std::string key = "vsgrasp-sim-db-v1 " + name + " " + std::to_string(o.frames) + " " + std::to_string(o.seed);
@@ -59,6 +59,8 @@ ReferenceDatabase simulatedReferenceDatabase(const std::string& name, const SimD
                   sim.pan_axis_m->y(), sim.pan_axis_m->z(), sim.pan_home_rad, sim.tilt_home_rad);
     key += mount;
   }
+  if (profile.perception)  // the fields it sets change the references (e.g. features.upsample)
+    for (const std::string& k : profile.perception->keys()) key += " " + k + "=" + profile.perception->text(k);
   std::uint64_t h = fnv1a(key);
   h = fnv1a(slurp(sim.scene_path), h);
   for (const auto& f : {"sim.yaml", "perception.yaml", "camera_profiles.yaml", "objects.yaml"})

@@ -5,6 +5,7 @@
 // where defaults are written, each with its unit), checked for type and range,
 // and unknown keys are rejected so a typo never falls back to a silent default.
 // Errors read "FILE:LINE: field 'a.b.c': PROBLEM".
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -64,6 +65,16 @@ class ConfigNode {
   std::vector<ConfigNode> list(const std::string& key) const;  // a sequence of maps
   bool has(const std::string& key) const;
 
+  // This config (loaded from a file) with some of its fields replaced: `overrides` is
+  // a map of dotted field paths of this file ("roi.part_merge.enabled") to values,
+  // e.g. a method profile's `perception` section. Each path must name an existing
+  // field of this file whose value is not a map; otherwise overrides.fail() names the
+  // key. An error about a replaced field later names the override's file and line,
+  // and this file.
+  ConfigNode withOverrides(const ConfigNode& overrides) const;
+  // The keys of this map, in file order.
+  std::vector<std::string> keys() const;
+
   // Throws for keys of this map that were never read (catches typos).
   void rejectUnknownKeys() const;
   // Marks a key as known without reading it (optional foreign fields).
@@ -79,6 +90,9 @@ class ConfigNode {
 
  private:
   ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix);
+  ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix,
+             std::shared_ptr<const std::map<std::string, std::string>> origins);
+  std::string where(const std::string& key) const;  // "FILE:LINE" of key's value (its override's, if any)
   YAML::Node get(const std::string& key) const;
   void recordRange(double min, double max) const;  // the range of the field get() just read
 
@@ -86,6 +100,8 @@ class ConfigNode {
   std::string file_;
   std::string prefix_;
   std::shared_ptr<std::set<std::string>> used_;
+  // Dotted paths replaced by withOverrides -> "OVERRIDE_FILE:LINE (overriding FILE)".
+  std::shared_ptr<const std::map<std::string, std::string>> origins_;
 };
 
 // Configs chosen by name (worlds, method profiles): `folder`/NAME.yaml, or a path

@@ -6,9 +6,11 @@
 // the mount and epsilon go into the robot model; the simulation takes the mount, the
 // pan-tilt home and the elbow preference (runSimTrial).
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 
 #include "vsgrasp/clouds/catalog.h"
+#include "vsgrasp/clouds/config.h"
 #include "vsgrasp/grasp/grasp_config.h"
 
 namespace vsgrasp {
@@ -24,6 +26,9 @@ struct MethodProfile {
   Eigen::Vector3d pan_axis_in_base_m = Eigen::Vector3d::Zero();  // camera.pan_axis_in_base_m
   bool home_facing_placement{};                                  // camera.home: facing_placement (computed) | sim_yaml
   bool elbow_preference{};                                       // arm.elbow_preference
+  // perception: fields of perception.yaml this profile sets (dotted paths to values),
+  // e.g. the paper's perception as written; empty: perception.yaml as it is (ours).
+  std::optional<ConfigNode> perception;
 };
 
 constexpr const char* kDefaultProfile = "vsgrasp";
@@ -36,5 +41,12 @@ MethodProfile parseMethodProfile(const ConfigNode& root);
 
 // The profile's task switches into the config, its mount and epsilon into the robot model.
 void applyMethodProfile(const MethodProfile& p, GraspConfig& c, RobotModel& robot);
+
+// config_dir/perception.yaml with the profile's perception fields in place (every
+// perception loader takes it). Throws naming the profile's file and key for a path
+// that names no field of perception.yaml; a bad value is named by the loaders.
+ConfigNode perceptionConfig(const std::string& config_dir, const MethodProfile& p);
+// One line for people: "profile NAME (FILE): N perception.yaml fields set".
+std::string describeProfile(const MethodProfile& p);
 
 }  // namespace vsgrasp

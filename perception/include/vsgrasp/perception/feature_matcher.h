@@ -33,6 +33,8 @@ struct MatchParams {
   int kd_trees = 1, checks = 32;  // FLANN kd-tree parameters
   double max_scale_ratio = 4.0;   // homography sanity: local scale within [1/r, r]
   double max_anisotropy = 3.0;    // homography sanity: ratio of singular values of its linear part
+  bool homography_sanity = true;  // false (the paper): any homography RANSAC finds counts, the two above unused
+  bool hough_precheck = true;     // false (the paper): RANSAC on every reference with enough ratio-test matches
   void validate() const;
   // The ranges validate() and the loader (perception.yaml matching) check.
   static constexpr ParamRange kRatio{0.01, 1}, kRansacReprojectionPx{0.1, 50}, kMinInliers{4, 10000}, kKdTrees{1, 64},

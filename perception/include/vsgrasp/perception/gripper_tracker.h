@@ -40,6 +40,7 @@ struct GripperTrackerParams {
 };
 GripperTrackerParams parseGripperTrackerParams(const ConfigNode& section);
 GripperTrackerParams loadGripperTrackerParams(const std::string& perception_yaml);
+GripperTrackerParams loadGripperTrackerParams(const ConfigNode& perception_yaml);  // loaded
 
 struct FingerDetection {
   bool detected = false;

@@ -8,7 +8,11 @@
 // front of the axis. For a visible half-cylinder seen from distance d >> r,
 // pixels are uniform across its width, so the mean depth offset of the
 // surface from the axis is r * E[cos t] with density cos t on [-pi/2, pi/2],
-// i.e. r * pi / 4. Seen from above (elevation e of the line of sight over the
+// i.e. r * pi / 4. When edges trimmed the sides (a visible width w < 2r: fixed
+// crease thresholds cut a cylinder's slanted flanks off its ROI), the side seen
+// spans |x| <= a only (a = w / (2 x 0.96): w is the 2nd-98th percentile extent of
+// pixels uniform in x) and the offset is the mean of sqrt(r^2 - x^2) there,
+// (a sqrt(r^2 - a^2) + r^2 asin(a / r)) / (2 a), up to r. Seen from above (elevation e of the line of sight over the
 // horizontal), the flat top is visible too: its points are centred on the axis
 // and take a share s = pi r sin e / (pi r sin e + 2 h cos e) of the pixels (the
 // top's projected area pi r^2 sin e against the side's 2 r h cos e, h the visible
@@ -35,9 +39,12 @@ struct DetectorParams {
   DatabaseParams database;
   int roi_margin_px = 16;  // context around each ROI's box for the filters' support
 };
-// Reads the roi, features, matching and database sections of perception.yaml.
+// Reads the roi, features, matching and database sections of perception.yaml, or of
+// its loaded config (e.g. with a method profile's overrides, ConfigNode::withOverrides).
 DetectorParams loadDetectorParams(const std::string& perception_yaml);
+DetectorParams loadDetectorParams(const ConfigNode& perception_yaml);
 PositionFilterParams loadPositionFilterParams(const std::string& perception_yaml);
+PositionFilterParams loadPositionFilterParams(const ConfigNode& perception_yaml);
 
 struct FrameDetections {
   std::vector<ObjectDetection> detections;  // valid matches, best first

@@ -74,6 +74,9 @@ struct DatabaseParams {
   double gain_success = 0.3;          // Gs
   double gain_failure = 0.04;         // Gf
   bool compete_other_objects = true;  // an ROI matching another object as well as the target is that object
+  // Detections an ROI gives per frame: one per drawn reference it matches (ours), or
+  // only its best match, the most inliers (the paper: one position-filter entry per ROI).
+  enum class PerRoi { EveryReference, BestReference } detections_per_roi = PerRoi::EveryReference;
   void validate() const;
 };
 DatabaseParams parseDatabaseParams(const ConfigNode& section);

@@ -59,6 +59,7 @@ void applyCameraProfile(RoiParams& params, const std::string& perception_yaml, c
 // given) from camera_profiles.yaml in the same folder. Throws vsgrasp::Error
 // naming the file and field, or the unknown profile.
 RoiParams loadRoiParams(const std::string& perception_yaml, const std::string& camera_profile = "");
+RoiParams loadRoiParams(const ConfigNode& perception_yaml, const std::string& camera_profile = "");  // loaded
 
 struct RoiStageTimes {
   double edges_ms = 0, superpixels_ms = 0, support_ms = 0, junction_ms = 0, merge_ms = 0, filter_ms = 0,
