@@ -38,15 +38,20 @@ void ConfigNode::recordRange(double min, double max) const {
   f.range = {min, max};
 }
 
+struct ConfigNode::Override {
+  YAML::Node value;
+  std::string where;  // "OVERRIDE_FILE:LINE (overriding FILE)"
+};
+
 ConfigNode::ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix)
     : ConfigNode(std::move(node), std::move(file), std::move(prefix), nullptr) {}
 ConfigNode::ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix,
-                       std::shared_ptr<const std::map<std::string, std::string>> origins)
+                       std::shared_ptr<const Overrides> overrides)
     : node_(std::move(node)),
       file_(std::move(file)),
       prefix_(std::move(prefix)),
       used_(std::make_shared<std::set<std::string>>()),
-      origins_(std::move(origins)) {}
+      overrides_(std::move(overrides)) {}
 ConfigNode::ConfigNode(const ConfigNode&) = default;
 ConfigNode& ConfigNode::operator=(const ConfigNode&) = default;
 ConfigNode::~ConfigNode() = default;
@@ -75,11 +80,14 @@ ConfigNode ConfigNode::parse(const std::string& text, const std::string& name) {
 
 std::string ConfigNode::path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
 
+const ConfigNode::Override* ConfigNode::overridden(const std::string& key) const {
+  if (!overrides_) return nullptr;
+  const auto o = overrides_->find(path(key));
+  return o == overrides_->end() ? nullptr : &o->second;
+}
+
 std::string ConfigNode::where(const std::string& key) const {
-  if (origins_) {
-    const auto o = origins_->find(path(key));
-    if (o != origins_->end()) return o->second;
-  }
+  if (const Override* o = overridden(key)) return o->where;
   std::string w = file_;
   YAML::Node n = (*node_)[key];
   const YAML::Mark mark = (n.IsDefined() ? n.Mark() : node_->Mark());
@@ -100,38 +108,35 @@ std::vector<std::string> ConfigNode::keys() const {
 }
 
 ConfigNode ConfigNode::withOverrides(const ConfigNode& overrides) const {
-  auto root = std::make_shared<YAML::Node>(YAML::Clone(*node_));
-  auto origins =
-      std::make_shared<std::map<std::string, std::string>>(origins_ ? *origins_ : std::map<std::string, std::string>{});
+  auto map = std::make_shared<Overrides>(overrides_ ? *overrides_ : Overrides{});
   for (const std::string& key : overrides.keys()) {
     const YAML::Node value = overrides.get(key);
     if (value.IsMap()) overrides.fail(key, "must be a value, not a map (name the field with a dotted path)");
-    std::vector<std::string> parts;
+    YAML::Node at(*node_);  // a handle on this file's tree, only read
     for (std::size_t a = 0, b; a <= key.size(); a = b + 1) {
       b = std::min(key.find('.', a), key.size());
-      parts.push_back(key.substr(a, b - a));
-    }
-    YAML::Node at = *root;  // a handle: assigning through it below changes the clone
-    for (std::size_t i = 0; i < parts.size(); ++i) {
-      if (!at.IsMap() || parts[i].empty() || !at[parts[i]].IsDefined())
+      const std::string part = key.substr(a, b - a);
+      const YAML::Node parent = at;  // const access: no key is ever added
+      if (!parent.IsMap() || part.empty() || !parent[part].IsDefined())
         overrides.fail(key, "names no field of " + file_);
-      at.reset(at[parts[i]]);
+      at.reset(parent[part]);
     }
     if (at.IsMap()) overrides.fail(key, "is a section of " + file_ + ", not a field");
-    at = YAML::Clone(value);
     const YAML::Mark mark = value.Mark();
-    (*origins)[path(key)] =
-        overrides.file() + (mark.line >= 0 ? ":" + std::to_string(mark.line + 1) : "") + " (overriding " + file_ + ")";
+    (*map)[path(key)] = {value, overrides.file() + (mark.line >= 0 ? ":" + std::to_string(mark.line + 1) : "") +
+                                    " (overriding " + file_ + ")"};
   }
-  return ConfigNode(root, file_, prefix_, origins);
+  return ConfigNode(node_, file_, prefix_, map);
 }
 
 bool ConfigNode::has(const std::string& key) const {
+  if (overridden(key)) return true;
   return node_->IsMap() && (*node_)[key].IsDefined() && !(*node_)[key].IsNull();
 }
 
 YAML::Node ConfigNode::get(const std::string& key) const {
   used_->insert(key);
+  if (const Override* o = overridden(key)) return o->value;
   YAML::Node n = (*node_)[key];
   if (!n.IsDefined() || n.IsNull()) fail(key, "is missing");
   if (read_recorder) read_recorder->fields().push_back({file_, n.Mark().line + 1, path(key), false, {}});
@@ -209,7 +214,7 @@ std::vector<double> ConfigNode::numbers(const std::string& key, std::size_t coun
 ConfigNode ConfigNode::child(const std::string& key) const {
   YAML::Node n = get(key);
   if (!n.IsMap()) fail(key, "must be a map of fields");
-  return ConfigNode(std::make_shared<YAML::Node>(n), file_, path(key), origins_);
+  return ConfigNode(std::make_shared<YAML::Node>(n), file_, path(key), overrides_);
 }
 
 std::vector<ConfigNode> ConfigNode::list(const std::string& key) const {
@@ -219,7 +224,7 @@ std::vector<ConfigNode> ConfigNode::list(const std::string& key) const {
   for (std::size_t i = 0; i < n.size(); ++i) {
     if (!n[i].IsMap()) fail(key, "entry " + std::to_string(i) + " must be a map of fields");
     out.push_back(
-        ConfigNode(std::make_shared<YAML::Node>(n[i]), file_, path(key) + "[" + std::to_string(i) + "]", origins_));
+        ConfigNode(std::make_shared<YAML::Node>(n[i]), file_, path(key) + "[" + std::to_string(i) + "]", overrides_));
   }
   return out;
 }

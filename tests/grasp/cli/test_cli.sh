@@ -35,7 +35,14 @@ check segment-json 0 '"width_m"' -- "$bin" segment "$tmp/demo/frame.pcd" --json
 check segment-object 0 "roi 1:" -- "$bin" segment "$tmp/demo/frame.pcd" --object water_bottle
 check segment-unknown-object 1 "known objects: .*water_bottle" -- "$bin" segment "$tmp/demo/frame.pcd" --object teapot
 check segment-missing 1 "nowhere.pcd" -- "$bin" segment "$tmp/nowhere.pcd"
-mkdir -p "$tmp/badcfg"; cp "$src"/configs/*.yaml "$tmp/badcfg/"
+# --profile: the paper's perception as written (its fixed thresholds), said in the output.
+check segment-profile-paper 0 "profile paper .*perception.yaml fields set" -- "$bin" segment "$tmp/demo/frame.pcd" --profile paper
+check segment-profile-paper-thresholds 0 "concave 0.220 mm/px\\^2 \\(fixed\\)" -- "$bin" segment "$tmp/demo/frame.pcd" --profile paper
+check segment-profile-json 0 '"profile": "vsgrasp"' -- "$bin" segment "$tmp/demo/frame.pcd" --json
+check segment-unknown-profile 1 "unknown profile 'nosuch'" -- "$bin" segment "$tmp/demo/frame.pcd" --profile nosuch
+sed 's/  roi.part_merge.enabled: false/  roi.part_merge.enable: false/' "$src/configs/profiles/paper.yaml" > "$tmp/typo_profile.yaml"
+check segment-profile-typo 1 "typo_profile.yaml:[0-9]+: field 'perception.roi.part_merge.enable': names no field" -- "$bin" segment "$tmp/demo/frame.pcd" --profile "$tmp/typo_profile.yaml"
+mkdir -p "$tmp/badcfg"; cp "$src"/configs/*.yaml "$tmp/badcfg/"; cp -r "$src"/configs/profiles "$tmp/badcfg/"
 sed -i 's/k2_px: 6 /k2_px: -1 /' "$tmp/badcfg/perception.yaml"
 check segment-bad-config 1 "roi.depth_edges.k2_px" -- "$bin" segment "$tmp/demo/frame.pcd" --config-dir "$tmp/badcfg"
 # The nominal kinematics: KDL on the URDF answers as the former MuJoCo path did (IK within 2 mm on every pose).
@@ -298,7 +305,7 @@ check db-info 0 '"references": 1' -- "$bin" db info "$tmp/bottle.vsgdb" --json
 check db-unknown-object 1 "known objects" -- "$bin" db build --object teapot --out "$tmp/t.vsgdb" "$tmp/demo/frame.pcd"
 head -c 100 "$tmp/bottle.vsgdb" > "$tmp/cut.vsgdb"
 check db-truncated 1 "cut.vsgdb" -- "$bin" db info "$tmp/cut.vsgdb"
-mkdir -p "$tmp/pencfg"; cp "$src"/configs/*.yaml "$tmp/pencfg/"
+mkdir -p "$tmp/pencfg"; cp "$src"/configs/*.yaml "$tmp/pencfg/"; cp -r "$src"/configs/profiles "$tmp/pencfg/"
 printf '  - name: barrel\n    diameter_m: 0.400\n    height_m: 0.900\n    mass_kg: 9.0\n    colour: grey\n' >> "$tmp/pencfg/objects.yaml"
 check db-no-roi 1 "no frame gave a reference" -- "$bin" db build --object barrel --out "$tmp/d.vsgdb" "$tmp/demo/frame.pcd" --config-dir "$tmp/pencfg"
 if [ -e "$tmp/d.vsgdb" ]; then fail=$((fail + 1)); echo "FAIL db-no-roi left a file"; else pass=$((pass + 1)); fi
@@ -356,6 +363,7 @@ assert ((d[0]["h"][0] - x) ** 2 + (d[0]["h"][1] - y) ** 2) ** 0.5 < 0.02, (d[0][
 PY
 then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL detect-sim-base-frame: $out" | head -20; fi
 check detect-text 0 "positions in the camera frame \(the frames have no camera pose\)" -- "$bin" detect "$tmp/recwb" --db "$tmp/wb.vsgdb"
+check detect-profile 0 "profile paper .*perception.yaml fields set" -- "$bin" detect "$tmp/recwb" --db "$tmp/wb.vsgdb" --profile paper
 check detect-missing-db 1 "nowhere.vsgdb" -- "$bin" detect "$tmp/recwb" --db "$tmp/nowhere.vsgdb" --out "$tmp/det_bad"
 check detect-corrupt-db 1 "cut.vsgdb" -- "$bin" detect "$tmp/recwb" --db "$tmp/cut.vsgdb"
 check detect-unknown-object 1 "unknown object 'teapot'" -- "$bin" detect "$tmp/recwb" --db "$tmp/wb.vsgdb" --object teapot

@@ -90,9 +90,12 @@ class ConfigNode {
 
  private:
   ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix);
+  struct Override;  // a replaced field's value and where it was written
+  using Overrides = std::map<std::string, Override>;
   ConfigNode(std::shared_ptr<const YAML::Node> node, std::string file, std::string prefix,
-             std::shared_ptr<const std::map<std::string, std::string>> origins);
+             std::shared_ptr<const Overrides> overrides);
   std::string where(const std::string& key) const;  // "FILE:LINE" of key's value (its override's, if any)
+  const Override* overridden(const std::string& key) const;
   YAML::Node get(const std::string& key) const;
   void recordRange(double min, double max) const;  // the range of the field get() just read
 
@@ -100,8 +103,8 @@ class ConfigNode {
   std::string file_;
   std::string prefix_;
   std::shared_ptr<std::set<std::string>> used_;
-  // Dotted paths replaced by withOverrides -> "OVERRIDE_FILE:LINE (overriding FILE)".
-  std::shared_ptr<const std::map<std::string, std::string>> origins_;
+  // Dotted paths replaced by withOverrides (read in place of this file's values).
+  std::shared_ptr<const Overrides> overrides_;
 };
 
 // Configs chosen by name (worlds, method profiles): `folder`/NAME.yaml, or a path
