@@ -539,6 +539,17 @@ GraspConfig paperConfig() {
   applyMethodProfile(loadMethodProfile("paper", kConfigs), c, rm);
   return c;
 }
+// Moving towards the stop at (0.58, 0, 0.1) with the arm's request there, the gripper
+// seen at (0.50, 0, 0.1), `offset` off the controller's estimate; t = 2 s.
+ServoInput movingWithAnOffset(const Eigen::Vector3d& offset) {
+  ServoInput in = at({0.50, 0.00, 0.1}, {0.60, 0, 0.1});
+  in.nominal = in.gripper + offset;
+  in.arm_moving = true;
+  in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
+  in.commanded_pose = in.stop_pose;
+  in.t_s = 2.0;
+  return in;
+}
 // The paper profile with our while_moving law (its tests).
 GraspConfig whileMovingConfig() {
   GraspConfig c = paperConfig();
@@ -703,12 +714,7 @@ TEST(VisualServo, WhileMovingCorrectsWhileMovingAndWaitsOnUncertainty) {
   s.reset();
   // Moving towards the stop; the track sees the gripper 5 cm off the controller's estimate in y.
   const Eigen::Vector3d offset(0, 0.05, 0);
-  ServoInput in = at({0.50, 0.00, 0.1}, {0.60, 0, 0.1});
-  in.nominal = in.gripper + offset;
-  in.arm_moving = true;
-  in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
-  in.commanded_pose = in.stop_pose;
-  in.t_s = 2.0;
+  ServoInput in = movingWithAnOffset(offset);
   EXPECT_EQ(s.step(in).action, ServoAction::None) << "the filter's first frame: no time has passed";
   const double dt = 1.0 / 30, alpha = 1 - std::exp(-dt / servoLawParam("while_moving", "time_constant_s"));
   in.t_s += dt;
@@ -953,12 +959,7 @@ TEST(VisualServo, PaperProportionalCorrectsByGainOfTheSeenErrorEveryConfidentFra
   s.reset();
   // Moving towards the stop; the track sees the gripper 5 cm off the controller's estimate in y.
   const Eigen::Vector3d offset(0, 0.05, 0);
-  ServoInput in = at({0.50, 0.00, 0.1}, {0.60, 0, 0.1});
-  in.nominal = in.gripper + offset;
-  in.arm_moving = true;
-  in.stop_pose.translation() = Eigen::Vector3d(0.58, 0, 0.1);
-  in.commanded_pose = in.stop_pose;
-  in.t_s = 2.0;
+  ServoInput in = movingWithAnOffset(offset);
   ServoCommand cmd = s.step(in);
   ASSERT_EQ(cmd.action, ServoAction::MoveTo) << "the first confident frame acts: no filter in time";
   EXPECT_TRUE(cmd.pose.translation().isApprox(in.stop_pose.translation() + gain * offset, 1e-12))

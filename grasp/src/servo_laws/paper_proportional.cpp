@@ -59,16 +59,10 @@ ServoCommand PaperProportional::step(const ServoInput& in, double) {
   // Where the gripper lands under the request: the request's grasp centre (target +
   // correction) shifted by the seen offset of the gripper from the controller's estimate.
   const Eigen::Vector3d landing = in.target + correction_ + (in.gripper - in.nominal);
-  cmd.uncorrected = in.stop_pose;
-  cmd.uncorrected.translation() += correction_;
-  cmd.step = p_.gain * (in.target - landing);
-  cmd.pose = cmd.uncorrected;
-  cmd.pose.translation() += cmd.step;
-  if (!stopped_ && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= p_.resend_threshold_m)
-    return cmd;
-  cmd.action = ServoAction::MoveTo;
-  cmd.error_m = e.norm();
-  return cmd;
+  Eigen::Isometry3d uncorrected = in.stop_pose;
+  uncorrected.translation() += correction_;
+  return requestUnlessUnchanged(uncorrected, p_.gain * (in.target - landing), in, p_.resend_threshold_m, stopped_,
+                                e.norm());
 }
 
 }  // namespace

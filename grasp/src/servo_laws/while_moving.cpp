@@ -110,15 +110,7 @@ ServoCommand WhileMoving::step(const ServoInput& in, double dt_s) {
     stopped_ = out_of_reach_here_ = false;
     return cmd;
   }
-  cmd.uncorrected = from;
-  cmd.step = correction_ - sent_;
-  cmd.pose = from;
-  cmd.pose.translation() += cmd.step;
-  if (!stopped_ && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= p_.resend_threshold_m)
-    return cmd;
-  cmd.action = ServoAction::MoveTo;
-  cmd.error_m = e.norm();
-  return cmd;
+  return requestUnlessUnchanged(from, correction_ - sent_, in, p_.resend_threshold_m, stopped_, e.norm());
 }
 
 }  // namespace

@@ -79,6 +79,23 @@ class ServoLaw {
   virtual bool leadsTheLastStop() const = 0;
 };
 
+// A law's request: MoveTo `uncorrected` + `step`, unless it is within resend_threshold_m
+// of what the arm was last sent (in.commanded_pose) and the arm was not stopped since
+// (`resend`); then None, with the pose filled in. error_m: |target - gripper| now.
+inline ServoCommand requestUnlessUnchanged(const Eigen::Isometry3d& uncorrected, const Eigen::Vector3d& step,
+                                           const ServoInput& in, double resend_threshold_m, bool resend,
+                                           double error_m) {
+  ServoCommand cmd;
+  cmd.uncorrected = uncorrected;
+  cmd.step = step;
+  cmd.pose = uncorrected;
+  cmd.pose.translation() += step;
+  if (!resend && (cmd.pose.translation() - in.commanded_pose.translation()).norm() <= resend_threshold_m) return cmd;
+  cmd.action = ServoAction::MoveTo;
+  cmd.error_m = error_m;
+  return cmd;
+}
+
 // Makes a law for one task; `visual`: the gripper input is a visual track (VGG).
 using ServoLawMaker = std::function<std::unique_ptr<ServoLaw>(const ServoParams&, bool visual)>;
 
