@@ -71,8 +71,11 @@ if [ "${VSGRASP_SKIP_SANITIZE:-0}" != 1 ]; then
   VSGRASP_SKIP_APT=1 VSGRASP_CCACHE=0 VSGRASP_SANITIZE=ON VSGRASP_BUILD_DIR="${build_dir}-asan" "$here/scripts/setup.sh"
   built
   # Runtime options and the justified suppressions: scripts/sanitizers/.
+  # A test failed only by LeakSanitizer's tracer crashing at exit runs again without the
+  # leak check (scripts/sanitizers/rerun_tracer_crashes.sh); every other failure stands.
   ( . "$here/scripts/sanitizers/env.sh" &&
-    ctest --test-dir "${build_dir}-asan" --output-on-failure -j "$(nproc)" -LE campaign "$@" )
+    { ctest --test-dir "${build_dir}-asan" --output-on-failure -j "$(nproc)" -LE campaign "$@" ||
+      "$here/scripts/sanitizers/rerun_tracer_crashes.sh" "${build_dir}-asan"; } )
   tested
 fi
 if [ "${VSGRASP_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
