@@ -9,7 +9,6 @@
 namespace vsgrasp {
 
 const char* toString(JudgeParams::Toucher t) { return t == JudgeParams::Toucher::Gripper ? "gripper" : "arm"; }
-const char* toString(JudgeParams::LiftSuccess l) { return l == JudgeParams::LiftSuccess::Held ? "held" : "risen"; }
 
 JudgeParams parseJudgeParams(const ConfigNode& s) {
   JudgeParams p;

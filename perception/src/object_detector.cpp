@@ -58,8 +58,10 @@ Eigen::Vector3d cylinderAxisPoint(const Roi& roi, double radius_m, const std::op
   if (sight.norm() < 1e-9) return c;
   // The side seen across |x| <= a of the axis (a = r: the whole visible half; less when
   // edges trimmed its sides): the mean of sqrt(r^2 - x^2) over it, r pi / 4 at a = r.
-  // width_m spans the 2nd to 98th percentile of the pixels, uniform in x: 0.96 x 2a.
-  const double r = radius_m, a = std::clamp(double(roi.width_m) / (2 * 0.96), 0.05 * r, r);
+  // width_m spans the pixels (uniform in x) between two percentiles (measureShape):
+  // that share of 2a.
+  const double spanned = 1.0 - 2.0 * double(kExtentTailPercent) / 100.0;
+  const double r = radius_m, a = std::clamp(double(roi.width_m) / (2 * spanned), 0.05 * r, r);
   const double side_offset = (a * std::sqrt(std::max(0.0, r * r - a * a)) + r * r * std::asin(a / r)) / (2 * a);
   return c + sight.normalized() * (1 - top_share) * side_offset;
 }

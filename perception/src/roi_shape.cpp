@@ -8,11 +8,11 @@
 namespace vsgrasp {
 
 namespace {
-// Spread between the 2nd and 98th percentiles of the projections on `dir`.
+// Spread between the kExtentTailPercent-th and (100 - it)-th percentiles of the projections on `dir`.
 float robustExtent(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& dir, std::vector<float>& buf) {
   buf.resize(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) buf[i] = pts[i].dot(dir);
-  const std::size_t lo = buf.size() * 2 / 100, hi = buf.size() - 1 - lo;
+  const std::size_t lo = buf.size() * kExtentTailPercent / 100, hi = buf.size() - 1 - lo;
   thread_local std::vector<float> scratch;
   const float a = tailOrderStatistic(buf, lo, scratch);
   return tailOrderStatistic(buf, hi, scratch) - a;

@@ -15,16 +15,17 @@ void GraspSequencer::enter(Phase p, double t_s) {
   phase_start_s_ = t_s;
 }
 
+bool GraspSequencer::arrivalTimedOut(double t_s) const {
+  return phase_ == Phase::Approach && t_s - phase_start_s_ > c_.arrival_timeout_s;
+}
+
 std::optional<Outcome> GraspSequencer::timedOut(double t_s) const {
   if (phase_ == Phase::Detect && t_s - phase_start_s_ > c_.detection_timeout_s) return Outcome::ObjectNotDetected;
-  if (phase_ == Phase::Approach && c_.gripper_tracked && t_s - phase_start_s_ > c_.arrival_timeout_s)
-    return Outcome::GripperLost;
+  if (c_.gripper_tracked && arrivalTimedOut(t_s)) return Outcome::GripperLost;
   return std::nullopt;
 }
 
-bool GraspSequencer::closeOnTimeout(double t_s) const {
-  return phase_ == Phase::Approach && !c_.gripper_tracked && t_s - phase_start_s_ > c_.arrival_timeout_s;
-}
+bool GraspSequencer::closeOnTimeout(double t_s) const { return !c_.gripper_tracked && arrivalTimedOut(t_s); }
 
 bool GraspSequencer::verdictDue(double t_s, bool arm_moving) {
   if (phase_ == Phase::Close) return t_s - phase_start_s_ >= c_.close_time_s;

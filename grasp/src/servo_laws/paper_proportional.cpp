@@ -11,8 +11,6 @@
 // servo.waypoint_tolerance_m, close within servo.tolerance_m at the last one once the arm
 // is at rest there. A refused correction (after VisualServo's halving) is dropped; the
 // next frame tries again.
-#include <cmath>
-
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/grasp/servo_law.h"
 

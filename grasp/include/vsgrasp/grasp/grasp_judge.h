@@ -35,8 +35,7 @@ struct JudgeParams {
 };
 // A world file's `judge` section; throws naming the file and field.
 JudgeParams parseJudgeParams(const ConfigNode& section);
-const char* toString(JudgeParams::Toucher t);      // "gripper" | "arm"
-const char* toString(JudgeParams::LiftSuccess l);  // "held" | "risen"
+const char* toString(JudgeParams::Toucher t);  // "gripper" | "arm"
 
 // One control step's view of the object and what touches it.
 struct JudgeObservation {

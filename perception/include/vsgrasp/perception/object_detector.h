@@ -12,16 +12,14 @@
 // crease thresholds cut a cylinder's slanted flanks off its ROI), the side seen
 // spans |x| <= a only (a = w / (2 x 0.96): w is the 2nd-98th percentile extent of
 // pixels uniform in x) and the offset is the mean of sqrt(r^2 - x^2) there,
-// (a sqrt(r^2 - a^2) + r^2 asin(a / r)) / (2 a), up to r. Seen from above (elevation e of the line of sight over the
-// horizontal), the flat top is visible too: its points are centred on the axis
-// and take a share s = pi r sin e / (pi r sin e + 2 h cos e) of the pixels (the
-// top's projected area pi r^2 sin e against the side's 2 r h cos e, h the visible
-// height, the ROI's extent along the axis). h is the centroid moved back by
-// (1 - s) (pi / 4) r along the horizontal line of sight (along the line of sight,
-// s = 0, when gravity is unknown). Without the top's share a camera 40 degrees
-// above the objects placed the axis 5 mm too far (measured on the simulated bottle).
-// The axis a is the ROI's axis (gravity or PCA). h and a are in the robot
-// base frame when the frame's camera pose is known, else the camera frame.
+// (a sqrt(r^2 - a^2) + r^2 asin(a / r)) / (2 a), up to r. Seen from above
+// (elevation e of the line of sight over the horizontal), the flat top is visible too: its points are centred on the
+// axis and take a share s = pi r sin e / (pi r sin e + 2 h cos e) of the pixels (the top's projected area pi r^2 sin e
+// against the side's 2 r h cos e, h the visible height, the ROI's extent along the axis). h is the centroid moved back
+// by (1 - s) (pi / 4) r along the horizontal line of sight (along the line of sight, s = 0, when gravity is unknown).
+// Without the top's share a camera 40 degrees above the objects placed the axis 5 mm too far (measured on the simulated
+// bottle). The axis a is the ROI's axis (gravity or PCA). h and a are in the robot base frame when the frame's camera
+// pose is known, else the camera frame.
 #include <random>
 #include <vector>
 

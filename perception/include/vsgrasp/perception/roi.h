@@ -33,7 +33,9 @@ struct Roi {
   RegionSupport support;
 };
 
-// Metric size of a set of 3D points, robust to stray points (2nd-98th percentile).
+// Metric size of a set of 3D points, robust to stray points: each extent spans
+// the kExtentTailPercent-th to (100 - it)-th percentile of the points (2nd-98th).
+constexpr std::size_t kExtentTailPercent = 2;
 struct RegionShape {
   Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
   Eigen::Vector3f axis = Eigen::Vector3f::UnitY();

@@ -56,6 +56,7 @@ class GraspSequencer {
   SequencerDecision decide(const RefereeVerdict& v, const Eigen::Isometry3d& commanded_pose, double t_s);
 
  private:
+  bool arrivalTimedOut(double t_s) const;  // in the approach past arrival_timeout_s
   SequencerParams c_;
   Phase phase_ = Phase::Detect;
   double phase_start_s_ = 0;
