@@ -632,3 +632,23 @@ TEST(Database, CompeteOtherObjectsIsReadAndABadValueNamed) {
                             "database.compete_other_objects");
   }
 }
+
+// The paper's switches in perception.yaml (issue 33): a bad value is named with its file and field.
+TEST(Database, ThePapersMatchingAndDatabaseSwitchesNameABadValue) {
+  std::ifstream in(kConfigs + "/perception.yaml");
+  const std::string yaml((std::istreambuf_iterator<char>(in)), {});
+  const std::pair<const char*, const char*> cases[] = {
+      {"homography_sanity: true", "matching.homography_sanity"},
+      {"hough_precheck: true", "matching.hough_precheck"},
+      {"detections_per_roi: every_reference", "database.detections_per_roi"}};
+  for (const auto& [from, field] : cases) {
+    TempDir dir;
+    std::string t = yaml;
+    ASSERT_NE(t.find(from), std::string::npos) << from;
+    const std::string key(from, std::string(from).find(':'));
+    t.replace(t.find(from), std::strlen(from), key + ": sometimes");
+    std::ofstream(dir / "perception.yaml") << t;
+    std::filesystem::copy_file(kConfigs + "/camera_profiles.yaml", dir / "camera_profiles.yaml");
+    EXPECT_ERROR_MENTIONS(loadDetectorParams(dir / "perception.yaml"), "perception.yaml", field);
+  }
+}
