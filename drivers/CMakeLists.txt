@@ -12,7 +12,6 @@ add_library(vsgrasp_drivers
   src/arm_kinematics.cpp
   src/dataset_camera.cpp
   src/openni2_camera.cpp
-  src/pan_tilt_history.cpp
   src/camera_mount.cpp
   src/clock_mapped_pan_tilt.cpp
 )

@@ -25,7 +25,9 @@ function(vsgrasp_test name)
   target_compile_definitions(${name} PRIVATE
     VSGRASP_SHARED_DATA="${VSGRASP_SHARED_DATA}"
     VSGRASP_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # Simulated trials in lock-step (configs/worlds compute.mode overridden): reproducible
+  # outcomes on a loaded or sanitised build; tests of measured compute build their own clock.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "VSGRASP_SIM_COMPUTE=free")
 endfunction()
 
 vsgrasp_test(test_clouds
@@ -114,6 +116,7 @@ if(VSGRASP_WITH_SIM)
   vsgrasp_test(test_sim
     drivers/sim/test_sim_world.cpp
     drivers/sim/test_motion.cpp
+    drivers/sim/test_sim_time.cpp
     drivers/sim/test_active_stereo.cpp
     grasp/experiments/test_sim_trial.cpp)
   target_link_libraries(test_sim PRIVATE vsgrasp_experiments vsgrasp_sim mujoco::mujoco)
@@ -252,4 +255,10 @@ foreach(_suite test_clouds test_perception test_drivers test_dynamixel test_gras
   if(TARGET ${_suite})
     vsgrasp_unity(${_suite})
   endif()
+endforeach()
+
+# Every test above that runs the CLI: the simulated world in lock-step too (see vsgrasp_test).
+get_property(_vsgrasp_cli_tests DIRECTORY PROPERTY TESTS)
+foreach(_t IN LISTS _vsgrasp_cli_tests)
+  set_property(TEST ${_t} APPEND PROPERTY ENVIRONMENT "VSGRASP_SIM_COMPUTE=free")
 endforeach()

@@ -20,7 +20,17 @@ arm_error:                            # the low-accuracy arm
   drift_max_m: 0.005                  # m, range [0, 0.2], bound of the drift
   correlation_length_m: 0.15          # m, range [0.001, 10], move length over which the error renews (rho = exp(-(d/L)^2))
   max_error_m: 0.030                  # m, range [0, 1], the error vector is clipped to this length (epsilon; 0 = unbounded)
+  orientation_error_deg: 0            # deg, range [0, 30], per-axis std of the fresh orientation error (a turn of the gripper basis):
+                                      #   none, the paper states its arm's accuracy as a position only ("about 3 cm")
   seed: 1                             # range [0, 2147483647], error generator seed (a trial's seed is added)
+camera:                               # the RGB-D camera's timing (the paper's Asus Xtion PRO LIVE over OpenNI; the paper gives no figure)
+  latency_s: 0.067                    # s, range [0, 2], exposure to delivery of a frame (stamped with its exposure): two frame periods at 30 Hz
+compute:                              # how the physics advances while the controller computes (vsgrasp/sim/sim_clock.h)
+  mode: measured                      # measured (the physics advances by the wall time perception and control took) | free (lock-step,
+                                      #   reproducible). VSGRASP_SIM_COMPUTE=free|measured overrides it
+  scale: 2.0                          # range [0.01, 100], the wall time is multiplied by this: the paper's "Intel i3-2310M (2.1 GHz, Dual-core)"
+                                      #   laptop (2011, Sandy Bridge, no turbo) read as half the speed per thread of a 2020s x86 core
+                                      #   (single-thread benchmark ratings ~1000 against ~2000-2500); a reading, relative to the machine that runs
 judge:                                # how a trial's outcome is judged (the paper's definitions)
   touched_by: gripper                 # gripper | arm: what counts as touching the object before closing
   knock_over_fails: false             # bool, an object tilted or pushed past the limits below is "grasping failed" (paper: no, lifted = success)

@@ -10,6 +10,7 @@ add_library(vsgrasp_sim
   src/sim_assets.cpp
   src/sim_config.cpp
   src/sim_cell.cpp
+  src/sim_clock.cpp
   src/scene_models.cpp
   src/depth_sensor_model.cpp
   src/sim_arm.cpp

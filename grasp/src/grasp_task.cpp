@@ -13,6 +13,7 @@
 #include "vsgrasp/clouds/stopwatch.h"
 #include "vsgrasp/drivers/camera_mount.h"
 #include "vsgrasp/drivers/pan_tilt_history.h"
+#include "vsgrasp/drivers/stamped_history.h"
 #include "vsgrasp/grasp/block_params.h"
 #include "vsgrasp/grasp/blocks/object_localiser.h"
 #include "vsgrasp/grasp/fault_injection.h"
@@ -98,6 +99,7 @@ struct GraspTask::Impl {
   const GraspTask* task = nullptr;
   std::string camera_src, arm_src, pan_tilt_src;  // "camera 'NAME'", ...: what faults are called
   PanTiltHistory mount_history;                   // the mount's pose at each frame's exposure
+  ArmPoseHistory arm_history;                     // the arm's estimated pose, ditto (profile track.arm_pose)
   std::unique_ptr<WorkspaceGuard> guard;          // `arm` is this: every pose checked on its way
   GraspResult r;
   std::optional<double> t0;
@@ -149,6 +151,7 @@ void GraspTask::Impl::begin(RgbdCamera& c, Arm& a, PanTilt& p, GraspReferee& ref
   camera = &c, arm = guard.get(), pan_tilt = &p, referee = &ref, task = &t;
   camera_src = sourceName("camera", c), arm_src = sourceName("arm", a), pan_tilt_src = sourceName("pan-tilt", p);
   mount_history.clear();
+  arm_history.clear();
   last_valid_stamp = -1e300, last_valid_t = 0, now_stamp = -1e300;
   invalid_since.clear();
   localiser.reset();  // every reference equally likely: a new task
@@ -198,6 +201,7 @@ bool GraspTask::Impl::step() {
   referee->onFrame();
   const ArmState as = from(arm_src, [&] { return arm->state(); });
   if (!as.fault.empty()) throw TaskFault(withSource(arm_src, as.fault));
+  from(arm_src, [&] { arm_history.add(as.stamp_s, as.estimated_pose); });
   StepRecord rec;
   rec.time_s = t;
   rec.phase = seq.phase();
@@ -296,12 +300,16 @@ bool GraspTask::Impl::detect(const RgbdFrame& f, double t, StepRecord& rec) {
 
 bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t, StepRecord& rec) {
   ServoInput si;
-  si.nominal = as.estimated_pose * centre_G;
+  // VGG pairs the frame with where the arm was at its exposure (a late frame shows the gripper
+  // there), unless the profile reads the arm on arrival; NVGG has no frame of the gripper.
+  const Eigen::Isometry3d at_frame =
+      vgg && !in.config.arm_pose_on_arrival ? arm_history.at(f.stamp_s) : as.estimated_pose;
+  si.nominal = at_frame * centre_G;
   si.gripper = si.nominal;  // NVGG: the controller's estimate is all there is
   Eigen::Vector3d look_at = si.nominal;
   if (vgg) {
     TrackInput ti;
-    ti.t_s = t, ti.estimated_pose = as.estimated_pose, ti.opening_m = as.gripper_width_m;
+    ti.t_s = t, ti.estimated_pose = at_frame, ti.opening_m = as.gripper_width_m;
     ti.debug_wanted = bool(task->on_image);
     const TrackOutput o = from("perception", [&] { return track.update(f, ti); });
     rec.fingers_seen = o.fingers_seen, rec.gripper_failure = o.failure;

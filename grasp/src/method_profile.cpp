@@ -14,6 +14,7 @@ MethodProfile parseMethodProfile(const ConfigNode& root) {
   p.finger_spaces_at_estimate = tr.choice("finger_spaces", {"at_estimate", "shifted_by_offset"}) == "at_estimate";
   p.constant_search_margin = tr.choice("search_margin", {"constant", "growing"}) == "constant";
   p.finger_position_pixel_mean = tr.choice("finger_position", {"pixel_mean", "seen_faces"}) == "pixel_mean";
+  p.arm_pose_on_arrival = tr.choice("arm_pose", {"on_arrival", "at_exposure"}) == "on_arrival";
   p.epsilon_m = tr.number("epsilon_m", 0.0, 0.3);  // the range robot.yaml's gripper.max_error_m takes
   tr.rejectUnknownKeys();
   const ConfigNode sv = root.child("servo");
@@ -55,6 +56,7 @@ void applyMethodProfile(const MethodProfile& p, GraspConfig& c, RobotModel& robo
   c.constant_search_margin = p.constant_search_margin;
   c.servo_law = p.servo_law;
   c.finger_position_pixel_mean = p.finger_position_pixel_mean;
+  c.arm_pose_on_arrival = p.arm_pose_on_arrival;
   robot.pan_tilt.pan_axis_in_base = p.pan_axis_in_base_m;
   robot.gripper.max_error_m = p.epsilon_m;
 }

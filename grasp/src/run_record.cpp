@@ -96,6 +96,9 @@ json summaryJson(const RunRecord& r) {
   j["seed"] = r.metadata.seed;
   j["wall_s"] = num(s.wall_s);
   j["perception_ms_median"] = num(s.perception_ms_median);
+  if (!s.compute.empty())
+    j["compute"] = {
+        {"mode", s.compute}, {"step_ms_median", num(s.compute_ms_median)}, {"step_ms_max", num(s.compute_ms_max)}};
   if (!s.error.empty()) j["error"] = s.error;
   j["faults"] = r.metadata.faults;
   j["workspace_violations"] = s.workspace_violations;
@@ -405,6 +408,14 @@ RunSummary summaryFrom(const json& j, const std::string& where) {
   s.first_touch = j.contains("first_touch") ? value<std::string>(j, "first_touch", where) : "";
   s.wall_s = dbl(j, "wall_s", where);
   s.perception_ms_median = dbl(j, "perception_ms_median", where);
+  if (j.contains("compute")) {  // added within version 1 (time in the simulated world)
+    const std::string w = fieldPath(where, "compute");
+    s.compute = value<std::string>(j["compute"], "mode", w);
+    if (s.compute != "free" && s.compute != "measured")
+      throw Error(w + ".mode: '" + s.compute + "', expected free or measured");
+    s.compute_ms_median = dbl(j["compute"], "step_ms_median", w);
+    s.compute_ms_max = dbl(j["compute"], "step_ms_max", w);
+  }
   // Added within version 1 (fault injection): absent in older records, read as none.
   if (j.contains("workspace_violations")) s.workspace_violations = value<int>(j, "workspace_violations", where);
   if (j.contains("invalid_frames")) s.invalid_frames = value<int>(j, "invalid_frames", where);

@@ -93,6 +93,27 @@ TEST(PanTiltHistory, ForgetsWhatIsOlderThanItsSpanAndRefusesTimeTravel) {
   EXPECT_ERROR_MENTIONS(PanTiltHistory(0.0), "span");
 }
 
+// The arm's estimated pose, as the task keeps it (profile track.arm_pose: at_exposure): a
+// frame late by the camera's latency is paired with the pose at its exposure.
+TEST(ArmPoseHistory, InterpolatesPositionAndTurnAtTheFrameStamp) {
+  ArmPoseHistory h(1.0);
+  for (int k = 0; k <= 10; ++k) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(0.4 + 0.03 * k, 0, 0.2);  // 30 mm per 33 ms: 0.9 m/s
+    T.linear() = Eigen::AngleAxisd(0.02 * k, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    h.add(0.033 * k, T);
+  }
+  bool outside = true;
+  const Eigen::Isometry3d at = h.at(0.033 * 4.5, &outside);
+  EXPECT_FALSE(outside);
+  EXPECT_NEAR(at.translation().x(), 0.4 + 0.03 * 4.5, 1e-9);
+  EXPECT_NEAR(Eigen::AngleAxisd(at.linear()).angle(), 0.02 * 4.5, 1e-9);
+  EXPECT_NEAR(at.linear().determinant(), 1.0, 1e-12);
+  // Read 100 ms later (the harsh world's latency), the pose would be 90 mm off.
+  EXPECT_NEAR((h.at(0.033 * 4.5 + 0.099).translation() - at.translation()).norm(), 0.09, 1e-9);
+  EXPECT_ERROR_MENTIONS(h.add(0.1, Eigen::Isometry3d::Identity()), "arm pose history", "older than the last");
+}
+
 namespace {
 
 // A mount whose state is whatever the test sets: the stamp of the driver's last reply.

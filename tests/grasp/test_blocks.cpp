@@ -630,9 +630,10 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   EXPECT_EQ(paper.servo_law, "paper_proportional");
   EXPECT_EQ(ours.servo_law, "stop_and_look");
   EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin && paper.finger_position_pixel_mean &&
-              paper.home_facing_placement && paper.elbow_preference);  // the arm's redundancy: see paper.yaml
+              paper.arm_pose_on_arrival && paper.home_facing_placement &&
+              paper.elbow_preference);  // the arm's redundancy: see paper.yaml
   EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin || ours.finger_position_pixel_mean ||
-               ours.home_facing_placement || !ours.elbow_preference);
+               ours.arm_pose_on_arrival || ours.home_facing_placement || !ours.elbow_preference);
   // Ours keeps robot.yaml's mount (the scene's); the paper's camera stands above the arm's base.
   EXPECT_TRUE(ours.pan_axis_in_base_m.isApprox(robot().pan_tilt.pan_axis_in_base, 0));
   EXPECT_NEAR(paper.pan_axis_in_base_m.y(), 0.0, 1e-12);
@@ -640,11 +641,13 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   GraspConfig c = config();
   RobotModel rm = robot();
   applyMethodProfile(ours, c, rm);
-  EXPECT_FALSE(c.finger_spaces_at_estimate || c.constant_search_margin || c.finger_position_pixel_mean);
+  EXPECT_FALSE(c.finger_spaces_at_estimate || c.constant_search_margin || c.finger_position_pixel_mean ||
+               c.arm_pose_on_arrival);
   EXPECT_EQ(c.servo_law, "stop_and_look");
   EXPECT_TRUE(GripperTrack::withFingerPosition({}, gripperTrackParams(c)).correct_seen_faces);
   applyMethodProfile(paper, c, rm);
-  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.finger_position_pixel_mean);
+  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.finger_position_pixel_mean &&
+              c.arm_pose_on_arrival);
   EXPECT_EQ(c.servo_law, "paper_proportional");
   EXPECT_FALSE(GripperTrack::withFingerPosition({}, gripperTrackParams(c)).correct_seen_faces);
   EXPECT_TRUE(rm.pan_tilt.pan_axis_in_base.isApprox(paper.pan_axis_in_base_m, 0));
@@ -659,7 +662,7 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
 
 TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
   const std::string yaml = slurp(kConfigs + "/profiles/paper.yaml");
-  for (const char* field : {"name", "finger_spaces", "search_margin", "finger_position", "epsilon_m", "law",
+  for (const char* field : {"name", "finger_spaces", "search_margin", "arm_pose", "finger_position", "epsilon_m", "law",
                             "pan_axis_in_base_m", "home", "elbow_preference"}) {
     vsgrasp::test::TempDir dir;
     std::string cut = yaml;
@@ -683,6 +686,7 @@ TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
                        Bad{"finger_spaces: at_estimate", "finger_spaces: near", "track.finger_spaces"},
                        Bad{"epsilon_m: 0.030", "epsilon_m: 0.5", "track.epsilon_m"},
                        Bad{"finger_position: pixel_mean", "finger_position: median", "track.finger_position"},
+                       Bad{"arm_pose: on_arrival", "arm_pose: later", "track.arm_pose"},
                        Bad{"epsilon_m: 0.030", "epsilon_m: -0.01", "track.epsilon_m"},
                        Bad{"[-0.10, 0.0, 0.65]", "[-0.10, 9.0, 0.65]", "camera.pan_axis_in_base_m"},
                        Bad{"elbow_preference: true", "elbow_preference: perhaps", "arm.elbow_preference"},

@@ -9,6 +9,8 @@
 #include "vsgrasp/sim/scene_models.h"
 #include "vsgrasp/sim/sim_arm.h"
 
+#include "vsgrasp/sim/sim_clock.h"
+
 namespace vsgrasp {
 
 const std::array<const char*, kArmJoints> kArmJointNames = {"j1_shoulder_yaw", "j2_shoulder_pitch", "j3_upper_arm_roll",
@@ -51,6 +53,8 @@ void ArmErrorParams::validate() const {
   if (!(sigma_m >= 0 && drift_step_m >= 0 && drift_max_m >= 0)) throw Error("arm error: magnitudes must be >= 0");
   if (!(correlation_length_m > 0)) throw Error("arm error: correlation_length_m must be > 0");
   if (!(max_error_m >= 0)) throw Error("arm error: max_error_m must be >= 0");
+  if (!(orientation_error_deg >= 0 && orientation_error_deg <= 30))
+    throw Error("arm error: orientation_error_deg must be in [0, 30]");
 }
 
 ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
@@ -60,6 +64,7 @@ ArmErrorParams parseArmErrorParams(const ConfigNode& s) {
   p.drift_max_m = s.number("drift_max_m", 0.0, 0.2);
   p.correlation_length_m = s.number("correlation_length_m", 0.001, 10.0);
   p.max_error_m = s.number("max_error_m", 0.0, 1.0);
+  p.orientation_error_deg = s.number("orientation_error_deg", 0.0, 30.0);
   p.seed = std::uint64_t(s.integer("seed", 0, 2147483647));
   s.rejectUnknownKeys();
   return p;
@@ -197,6 +202,7 @@ ArmJoints SimArm::inverseFrom(const Eigen::Isometry3d& target, const ArmJoints& 
 }
 
 void SimArm::commandJoints(const JointVector& joints) {
+  SimClock::Call call(clock_);
   const ArmJoints q = toArmJoints(joints, name());
   commanded_ = target_ = q;
   state_.commanded_pose = forward(q);
@@ -204,6 +210,7 @@ void SimArm::commandJoints(const JointVector& joints) {
 }
 
 void SimArm::commandPose(const Eigen::Isometry3d& T) {
+  SimClock::Call call(clock_);
   // The real arm misses: fresh error per move plus drift; the model does not know.
   std::normal_distribution<double> g(0.0, 1.0);
   const double move_m = (T.translation() - state_.commanded_pose.translation()).norm();
@@ -213,13 +220,23 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
   if (drift.norm() > p_.drift_max_m) drift *= p_.drift_max_m / drift.norm();
   const Eigen::Vector3d fresh = rho * fresh_ + renew * p_.sigma_m * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
   Eigen::Vector3d error = drift + fresh;
+  // The orientation part: a turn of the gripper basis, renewed as the fresh error is. Drawn
+  // only when the world has one, so worlds without it keep their draws.
+  Eigen::Vector3d turn = turn_;
+  if (p_.orientation_error_deg > 0)
+    turn = rho * turn_ + renew * p_.orientation_error_deg * M_PI / 180 * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
+  const auto turned = [&](const Eigen::Isometry3d& pose) {
+    Eigen::Isometry3d out = pose;
+    if (turn.norm() > 0) out.linear() = Eigen::AngleAxisd(turn.norm(), turn.normalized()) * pose.linear();
+    return out;
+  };
   // A bounded arm (the paper's epsilon is "the maximal error"): no move misses by more.
   if (p_.max_error_m > 0 && error.norm() > p_.max_error_m) error *= p_.max_error_m / error.norm();
   inverse(T, setpoint_);  // the nominal target must be reachable: only that refuses a request
   // The error is the arm's, not a smaller workspace: where the erroneous goal lies out of
   // reach, the arm misses by less (the error shrunk until the goal is reachable).
   for (const double shrink : {1.0, 0.5, 0.25, 0.0}) {
-    Eigen::Isometry3d goal = T;
+    Eigen::Isometry3d goal = turned(T);
     goal.translation() += shrink * error;
     try {
       if (shrink > 0) inverse(goal, setpoint_);
@@ -228,11 +245,12 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
     } catch (const OutOfReach&) {
     }
   }
-  Eigen::Isometry3d to = T;
+  Eigen::Isometry3d to = turned(T);
   to.translation() += error;
   if (!blend(to)) planLine(to);
   drift_ = drift;
   fresh_ = fresh;
+  turn_ = last_turn_ = turn;
   first_move_ = false;
   last_error_ = error;
   commanded_ = target_ = path_.back();
@@ -298,6 +316,7 @@ bool SimArm::blend(const Eigen::Isometry3d& to) {
 }
 
 void SimArm::commandGripper(double opening_m) {
+  SimClock::Call call(clock_);
   // Each finger slides (max opening - opening) / 2 inwards from fully open.
   const double open = motion_.gripper.max_opening_m;
   const double travel = std::clamp((open - opening_m) / 2, 0.0, open / 2);
@@ -307,6 +326,7 @@ void SimArm::commandGripper(double opening_m) {
 }
 
 void SimArm::stop() {
+  SimClock::Call call(clock_);
   for (int i = 0; i < kArmJoints; ++i) target_[i] = setpoint_[i] = world_.data()->qpos[qadr_[i]];
   path_.clear();
   line_.clear();
@@ -315,6 +335,7 @@ void SimArm::stop() {
 }
 
 ArmState SimArm::state() const {
+  SimClock::Call call(clock_);
   ArmState s = state_;
   s.stamp_s = world_.time();
   s.commanded = toJointVector(commanded_);
@@ -331,6 +352,9 @@ ArmState SimArm::state() const {
   s.measured = toJointVector(measured);
   s.estimated_pose = forward(measured);
   s.estimated_pose.translation() -= last_error_;
+  if (last_turn_.norm() > 0)
+    s.estimated_pose.linear() =
+        Eigen::AngleAxisd(last_turn_.norm(), last_turn_.normalized()).inverse() * s.estimated_pose.linear();
   return s;
 }
 
@@ -356,12 +380,17 @@ SimPanTilt::SimPanTilt(MujocoWorld& w, double max_speed_rad_s) : world_(w), spee
 SimPanTilt::~SimPanTilt() { world_.removePreStep(hook_); }
 
 void SimPanTilt::command(double pan, double tilt) {
+  SimClock::Call call(clock_);
   cmd_ = {std::clamp(pan, lo_.x(), hi_.x()), std::clamp(tilt, lo_.y(), hi_.y())};
 }
 
-void SimPanTilt::stop() { cmd_ = setpoint_ = state().measured; }
+void SimPanTilt::stop() {
+  SimClock::Call call(clock_);
+  cmd_ = setpoint_ = state().measured;
+}
 
 PanTiltState SimPanTilt::state() const {
+  SimClock::Call call(clock_);
   PanTiltState s;
   s.stamp_s = world_.time();
   s.commanded = cmd_;

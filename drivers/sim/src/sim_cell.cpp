@@ -150,7 +150,7 @@ void SimCell::setPanTilt(double pan, double tilt) {
   mj_forward(m, d);
 }
 
-RgbdFrame SimCell::grab(bool with_noise) {
+RgbdFrame SimCell::render() {
   RgbdFrame f;
   world_.render(camera_, f.color, f.depth);
   f.intrinsics = world_.intrinsics(camera_);
@@ -158,12 +158,19 @@ RgbdFrame SimCell::grab(bool with_noise) {
   f.pose_known = true;
   f.stamp_s = world_.time();
   f.frame_id = "rgbd_optical";
-  if (with_noise) {
-    if (cfg_.sensor_model == DepthSensorKind::active_stereo)
-      applyActiveStereoModel(f.depth, f.color, f.intrinsics, cfg_.active_stereo, rng_);
-    else
-      applyDepthSensorModel(f.depth, f.intrinsics, cfg_.sensor, rng_);
-  }
+  return f;
+}
+
+void SimCell::addSensorNoise(RgbdFrame& f) {
+  if (cfg_.sensor_model == DepthSensorKind::active_stereo)
+    applyActiveStereoModel(f.depth, f.color, f.intrinsics, cfg_.active_stereo, rng_);
+  else
+    applyDepthSensorModel(f.depth, f.intrinsics, cfg_.sensor, rng_);
+}
+
+RgbdFrame SimCell::grab(bool with_noise) {
+  RgbdFrame f = render();
+  if (with_noise) addSensorNoise(f);
   return f;
 }
 
@@ -234,10 +241,56 @@ std::string SimCamera::name() const {
              : "simulated Xtion PRO LIVE (MuJoCo)";
 }
 
+SimCamera::SimCamera(SimCell& cell, SimClock* clock)
+    : cell_(cell), clock_(clock), period_s_(1.0 / cell.config().rate_hz) {
+  if (lockStep()) return;
+  next_tick_ = long(std::floor(cell_.world().time() / period_s_)) + 1;
+  hook_ = cell_.world().addPreStep([this] { expose(); });
+}
+
+SimCamera::~SimCamera() {
+  if (hook_ >= 0) cell_.world().removePreStep(hook_);
+}
+
+bool SimCamera::lockStep() const {
+  return !clock_ || (clock_->params().camera_latency_s <= 0 && clock_->params().compute == ComputeTime::free);
+}
+
+void SimCamera::expose() {
+  MujocoWorld& w = cell_.world();
+  const double half_step = w.timestep() / 2, latency = clock_->params().camera_latency_s;
+  while (w.time() + half_step >= tickTime(next_tick_)) {
+    const long k = next_tick_++;
+    // Moot when its successor is delivered before this advance ends: no grab can return it.
+    if (tickTime(k + 1) + latency <= clock_->advancingTo() + half_step) continue;
+    exposed_.push_back(cell_.render());
+    ++exposed_count_;
+  }
+}
+
 RgbdFrame SimCamera::grab() {
-  const int steps = std::max(1, int(std::lround(1.0 / (cell_.config().rate_hz * cell_.world().model()->opt.timestep))));
-  cell_.world().step(steps);
-  return cell_.grab(true);
+  MujocoWorld& w = cell_.world();
+  if (lockStep()) {
+    const int steps = std::max(1, int(std::lround(period_s_ / w.timestep())));
+    SimClock::Call call(clock_);
+    w.step(steps);
+    return cell_.grab(true);
+  }
+  SimClock::Call call(clock_);  // first, the time the controller took
+  clock_->endStep();
+  const double latency = clock_->params().camera_latency_s, half_step = w.timestep() / 2;
+  for (;;) {
+    std::size_t delivered = 0;  // how many of the exposed frames have reached the driver
+    while (delivered < exposed_.size() && exposed_[delivered].stamp_s + latency <= w.time() + half_step) ++delivered;
+    if (delivered > 0) {
+      RgbdFrame f = std::move(exposed_[delivered - 1]);
+      exposed_.erase(exposed_.begin(), exposed_.begin() + long(delivered));
+      cell_.addSensorNoise(f);
+      return f;
+    }
+    const double next = (exposed_.empty() ? tickTime(next_tick_) : exposed_.front().stamp_s) + latency;
+    clock_->advanceTo(std::max(next, w.time() + w.timestep()));
+  }
 }
 
 }  // namespace vsgrasp

@@ -50,6 +50,7 @@ SimConfig loadSimConfig(const std::string& dir, const std::string& world) {
   const ConfigNode w = ConfigNode::loadFile(worldFile(dir, world));
   c.world = world;
   c.arm_error = parseArmErrorParams(w.child("arm_error"));
+  c.time = parseSimTimeParams(w);
   w.allow("judge");  // the referee's rules: loadWorldJudge (grasp/experiments)
   w.rejectUnknownKeys();
   c.arm_motion.gripper = loadRobotModel(dir + "/robot.yaml").gripper;  // the gripper's only source

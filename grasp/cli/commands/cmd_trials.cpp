@@ -131,6 +131,7 @@ TrialRecord readTrial(const TrialSpec& spec, const fs::path& dir, int exit_code,
     t.waits = s.waits;
     t.error = s.error;
     t.workspace_violations = s.workspace_violations;
+    t.compute_ms_median = s.compute == "measured" ? s.compute_ms_median : -1;
   } catch (const Error& e) {  // names the file: unreadable, foreign or other version
     t.outcome = Outcome::Error;
     t.error = std::string("unreadable trial record: ") + e.what();

@@ -220,6 +220,7 @@ nlohmann::json toJson(const CampaignResults& r) {
     x["waits"] = t.waits;
     x["wall_s"] = t.wall_s;
     if (!t.error.empty()) x["error"] = t.error;
+    if (t.compute_ms_median >= 0) x["compute_ms_median"] = t.compute_ms_median;
     if (t.workspace_violations > 0 || !r.spec.faults.empty()) x["workspace_violations"] = t.workspace_violations;
     j["trials"].push_back(x);
   }
@@ -255,6 +256,7 @@ TrialRecord trialFromJson(const nlohmann::json& x, const std::string& where, con
   t.waits = int(integerField(x, "waits", where, 0, std::numeric_limits<int>::max()));
   t.wall_s = field<double>(x, "wall_s", where);
   t.error = optionalText(x, "error", where);
+  if (x.contains("compute_ms_median")) t.compute_ms_median = field<double>(x, "compute_ms_median", where);
   // Added with fault injection: absent in older files (none refused).
   t.workspace_violations = x.contains("workspace_violations")
                                ? int(integerField(x, "workspace_violations", where, 0, std::numeric_limits<int>::max()))

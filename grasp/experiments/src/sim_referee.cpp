@@ -15,7 +15,10 @@ SimReferee::SimReferee(SimCell& cell, const std::string& object, const JudgePara
       hand_(cell.world().bodyId("hand")),
       arm_root_(cell.world().bodyId("arm_base")) {
   judge_.start(observe());
+  hook_ = cell_.world().addPreStep([this] { judge_.observe(observe()); });
 }
+
+SimReferee::~SimReferee() { cell_.world().removePreStep(hook_); }
 
 Eigen::Vector3d SimReferee::objectPosition() const { return cell_.world().bodyPosition(body_); }
 

@@ -16,6 +16,7 @@
 #include "vsgrasp/grasp/blocks/approach_plan.h"
 #include "vsgrasp/sim/sim_arm.h"
 #include "vsgrasp/sim/sim_cell.h"
+#include "vsgrasp/sim/sim_clock.h"
 
 namespace fs = std::filesystem;
 
@@ -43,7 +44,7 @@ ReferenceDatabase simulatedTrialDatabase(const SimTrialOptions& o) {
              : simulatedReferenceDatabase(loadObjectCatalog(cfg_dir + "/objects.yaml").nameOr(o.object), dbo);
 }
 
-SimTrialRig::SimTrialRig(const SimTrialOptions& o) {
+SimTrialRig::SimTrialRig(const SimTrialOptions& o, bool measured_compute) {
   const std::string cfg_dir = o.config_dir.empty() ? defaultConfigDir() : o.config_dir;
   const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
   const std::string target = objects.nameOr(o.object);
@@ -69,7 +70,13 @@ SimTrialRig::SimTrialRig(const SimTrialOptions& o) {
   arm = std::make_unique<SimArm>(cell->world(), sim.arm_error, sim.arm_motion);
   arm->reset(sim.arm_home_rad);
   pan_tilt = std::make_unique<SimPanTilt>(cell->world(), sim.pan_tilt_max_speed_rad_s);
-  camera = std::make_unique<SimCamera>(*cell);
+  SimTimeParams time = sim.time;
+  if (!measured_compute && time.compute == ComputeTime::measured)
+    time.compute = ComputeTime::free, time.compute_source = "the caller (it paces the simulation itself)";
+  clock = std::make_unique<SimClock>(cell->world(), time);
+  arm->setClock(clock.get());
+  pan_tilt->setClock(clock.get());
+  camera = std::make_unique<SimCamera>(*cell, clock.get());
   referee = std::make_unique<SimReferee>(*cell, target, loadWorldJudge(cfg_dir, o.world));
 }
 
@@ -127,6 +134,18 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   if (!perception_ms.empty()) {
     std::nth_element(perception_ms.begin(), perception_ms.begin() + perception_ms.size() / 2, perception_ms.end());
     out.perception_ms_median = perception_ms[perception_ms.size() / 2];
+  }
+  out.frames_exposed = rig.camera->framesExposed();
+  {
+    const SimTimeParams& tp = rig.clock->params();
+    out.compute = toString(tp.compute), out.compute_source = tp.compute_source;
+    out.camera_latency_s = tp.camera_latency_s, out.compute_scale = tp.compute_scale;
+    std::vector<double> steps = rig.clock->steps_s();
+    if (!steps.empty()) {
+      out.compute_ms_max = 1000 * *std::max_element(steps.begin(), steps.end());
+      std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+      out.compute_ms_median = 1000 * steps[steps.size() / 2];
+    }
   }
   out.wall_s = msSince(wall0) / 1000;
   return out;

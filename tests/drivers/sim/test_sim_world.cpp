@@ -231,6 +231,9 @@ TEST(SimWorld, WorldsAreLoadedFieldByField) {
   EXPECT_DOUBLE_EQ(h.arm_error.correlation_length_m, 0.15);
   EXPECT_DOUBLE_EQ(h.arm_error.max_error_m, 0.0);
   EXPECT_EQ(h.arm_error.seed, 1u);
+  EXPECT_DOUBLE_EQ(h.arm_error.orientation_error_deg, 2.0);
+  EXPECT_DOUBLE_EQ(h.time.camera_latency_s, 0.100);  // issue 33: >= 60 ms and measured compute
+  EXPECT_DOUBLE_EQ(h.time.compute_scale, 1.0);
   const JudgeParams hj = loadWorldJudge(kConfigs, "harsh");  // the referee's part of the world
   EXPECT_EQ(hj.touched_by, JudgeParams::Toucher::Arm);
   EXPECT_TRUE(hj.knock_over_fails);
@@ -243,6 +246,9 @@ TEST(SimWorld, WorldsAreLoadedFieldByField) {
   EXPECT_DOUBLE_EQ(p.arm_error.drift_step_m, 0.001);
   EXPECT_DOUBLE_EQ(p.arm_error.drift_max_m, 0.005);
   EXPECT_DOUBLE_EQ(p.arm_error.max_error_m, 0.030);
+  EXPECT_DOUBLE_EQ(p.arm_error.orientation_error_deg, 0.0);
+  EXPECT_DOUBLE_EQ(p.time.camera_latency_s, 0.067);
+  EXPECT_DOUBLE_EQ(p.time.compute_scale, 2.0);
   const JudgeParams pj = loadWorldJudge(kConfigs, "paper");
   EXPECT_EQ(pj.touched_by, JudgeParams::Toucher::Gripper);
   EXPECT_FALSE(pj.knock_over_fails);
@@ -258,13 +264,22 @@ TEST(SimWorld, BadWorldsAreNamed) {
   EXPECT_ERROR_MENTIONS(loadSimConfig(kConfigs, "/nonexistent/w.yaml"), "/nonexistent/w.yaml", "does not exist");
   std::ifstream in(kConfigs + "/worlds/paper.yaml");
   const std::string yaml((std::istreambuf_iterator<char>(in)), {});
-  const std::pair<const char*, const char*> cases[] = {
-      {"sigma_m: 0.0077", "sigma_m: -0.01"},        {"drift_step_m: 0.001", "drift_step_m: 0.5"},
-      {"drift_max_m: 0.005", "drift_max_m: 0.3"},   {"correlation_length_m: 0.15", "correlation_length_m: 0"},
-      {"max_error_m: 0.030", "max_error_m: 2"},     {"seed: 1", "seed: -1"},
-      {"touched_by: gripper", "touched_by: elbow"}, {"knock_over_fails: false", "knock_over_fails: maybe"},
-      {"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},  {"max_push_m: 0.06", "max_push_m: 0"},
-      {"lift_success: held", "lift_success: high"}, {"off_table_m: 0.01", "off_table_m: -0.01"}};
+  const std::pair<const char*, const char*> cases[] = {{"sigma_m: 0.0077", "sigma_m: -0.01"},
+                                                       {"drift_step_m: 0.001", "drift_step_m: 0.5"},
+                                                       {"drift_max_m: 0.005", "drift_max_m: 0.3"},
+                                                       {"correlation_length_m: 0.15", "correlation_length_m: 0"},
+                                                       {"max_error_m: 0.030", "max_error_m: 2"},
+                                                       {"seed: 1", "seed: -1"},
+                                                       {"touched_by: gripper", "touched_by: elbow"},
+                                                       {"knock_over_fails: false", "knock_over_fails: maybe"},
+                                                       {"max_tilt_rad: 0.35", "max_tilt_rad: 4.0"},
+                                                       {"max_push_m: 0.06", "max_push_m: 0"},
+                                                       {"lift_success: held", "lift_success: high"},
+                                                       {"off_table_m: 0.01", "off_table_m: -0.01"},
+                                                       {"orientation_error_deg: 0", "orientation_error_deg: 45"},
+                                                       {"latency_s: 0.067", "latency_s: -0.1"},
+                                                       {"mode: measured", "mode: sometimes"},
+                                                       {"scale: 2.0", "scale: 0"}};
   for (const auto& [from, to] : cases) {
     TempDir dir;
     std::string t = yaml;

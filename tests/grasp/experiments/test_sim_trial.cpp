@@ -1,6 +1,7 @@
 // The grasp task end to end on the simulated cell, and its fault handling
 // (a camera that stops, an arm command that fails) through wrapped drivers.
 #include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +15,8 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/experiments/sim_trial.h"
 #include "vsgrasp/grasp/grasp_config.h"
+#include "vsgrasp/sim/mujoco_world.h"
+#include "vsgrasp/sim/sim_cell.h"
 
 using namespace vsgrasp;
 using vsgrasp::test::DyingCamera;
@@ -50,6 +53,40 @@ TEST(GraspTask, VisuallyGuidedTrialLiftsTheBottle) {
   EXPECT_LE(r.result.final_error_m, config.tolerance_m);
   EXPECT_GT(with_fingers, approach_steps / 2) << "the fingers were tracked most of the approach";
   EXPECT_LT(r.true_final_error_m, 0.02) << "the real gripper ended up at the object";
+}
+
+// Contacts are sampled at the physics rate: a touch that begins and ends between two
+// frames still counts as "touched" (once per frame, it was missed).
+TEST(SimReferee, ATouchBetweenTwoFramesCounts) {
+  SimTrialRig rig(trial(1, GraspMethod::VGG));
+  MujocoWorld& w = rig.cell->world();
+  mjModel* m = w.model();
+  mjData* d = w.data();
+  const std::string object = rig.inputs.object.name;
+  const int joint = mj_name2id(m, mjOBJ_JOINT, object.c_str());
+  ASSERT_GE(joint, 0);
+  const int adr = m->jnt_qposadr[joint], vadr = m->jnt_dofadr[joint];
+  const std::vector<double> rest(d->qpos + adr, d->qpos + adr + 7);
+  rig.referee->onPhase(Phase::Approach);
+  rig.referee->onFrame();
+  ASSERT_FALSE(rig.referee->touchedBeforeClosing());
+  // The object jumps into the left finger for 4 ms, then back where it stood, at rest.
+  const Eigen::Vector3d finger = w.bodyPosition(w.bodyId("finger_left"));
+  d->qpos[adr] = finger.x(), d->qpos[adr + 1] = finger.y(),
+  d->qpos[adr + 2] = finger.z() - rig.inputs.object.height_m / 2;
+  mj_forward(m, d);
+  w.step(2);
+  std::copy(rest.begin(), rest.end(), d->qpos + adr);
+  std::fill(d->qvel + vadr, d->qvel + vadr + 6, 0.0);
+  mj_forward(m, d);
+  w.step(2);
+  bool arm_touching_now = false;
+  for (const int b : w.bodiesTouching(w.bodyId(object)))
+    arm_touching_now = arm_touching_now || w.bodyRoot(b) == w.bodyRoot(w.bodyId("hand"));
+  ASSERT_FALSE(arm_touching_now) << "the touch is over when the next frame comes";
+  rig.referee->onFrame();
+  EXPECT_TRUE(rig.referee->touchedBeforeClosing());
+  EXPECT_FALSE(rig.referee->firstTouch().empty());
 }
 
 // Wrappers that outlive the trial; the decorator puts them between the simulation and the task.

@@ -23,6 +23,7 @@
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/drivers/camera_mount.h"
+#include "vsgrasp/drivers/pan_tilt_history.h"
 #include "vsgrasp/experiments/sim_trial.h"
 #include "vsgrasp/grasp/method_profile.h"
 #include "vsgrasp/ros/ros_robot_side.h"
@@ -77,7 +78,16 @@ void obeyCommands(RosRobotSide& side, SimTrialRig& rig) {
   side.on_pan_tilt = [&rig](double p, double q) { rig.pan_tilt->command(p, q); };
 }
 
-// Everything stamped at the frame's exposure but the frame: clock, arm, mount, referee.
+// The camera's tf at a frame's exposure, from the mount then (as the task pairs them).
+Eigen::Isometry3d cameraTfAt(PanTiltHistory& seen, const PanTiltState& now, const PanTiltGeometry& mount,
+                             double stamp_s) {
+  seen.add(now);
+  const Eigen::Vector2d pt = seen.at(stamp_s);
+  return cameraPoseInBase(mount, pt.x(), pt.y());
+}
+
+// The clock, arm, mount and referee, stamped now (the frame keeps its exposure's stamp:
+// with the world's camera latency it is older).
 PanTiltState publishStates(RosRobotSide& side, SimTrialRig& rig, double stamp_s) {
   side.publishClock(stamp_s);
   rig.referee->onFrame();
@@ -143,7 +153,7 @@ int runRosSim(const RosSimOptions& o) {
   SimTrialOptions t;
   t.object = o.object, t.world = o.world, t.profile = o.profile, t.config_dir = o.config_dir;
   t.model_error_m = o.model_error_mm / 1000, t.seed = o.seed, t.distractors = o.distractors;
-  SimTrialRig rig(t);
+  SimTrialRig rig(t, false);  // the world's camera latency; compute is paced here (lockstep or real time)
   if (int(rc.arm.joint_names.size()) != rig.arm->joints())
     throw Error("ros-sim: " + std::to_string(rc.arm.joint_names.size()) +
                 " arm.joint_names in the ROS config, the simulated arm has " + std::to_string(rig.arm->joints()));
@@ -163,6 +173,7 @@ int runRosSim(const RosSimOptions& o) {
   std::vector<double> added_ms;   // ... minus the task's own time on the step: the bridge's (transport, conversion, tf)
   const int physics_steps = std::max(1, int(std::lround(1.0 / (rig.sim.rate_hz * rig.cell->world().timestep()))));
   double last_frame_stamp = 0, stop_stamp = -1;
+  PanTiltHistory mount_seen;
   for (;;) {
     const double step_wall0 = steadyNow_s();
     // Advance the simulation by one frame period; once the camera is dead, without rendering
@@ -174,7 +185,7 @@ int runRosSim(const RosSimOptions& o) {
       rig.cell->world().step(physics_steps);
       f.stamp_s = rig.cell->world().time();
     }
-    const PanTiltState ps = publishStates(side, rig, f.stamp_s);
+    const PanTiltState ps = publishStates(side, rig, rig.cell->world().time());
     const bool camera_dead = o.camera_dies_at_s >= 0 && f.stamp_s >= o.camera_dies_at_s;
     if (camera_dead && camera_died_wall < 0) {
       side.stopCamera();
@@ -182,7 +193,7 @@ int runRosSim(const RosSimOptions& o) {
       lockstep = false;
       if (!o.quiet) std::printf("ros-sim: camera stopped at %.3f s (simulated)\n", f.stamp_s);
     }
-    const Eigen::Isometry3d T_cam = cameraPoseInBase(mount, ps.measured.x(), ps.measured.y());
+    const Eigen::Isometry3d T_cam = cameraTfAt(mount_seen, ps, mount, f.stamp_s);
     if (!camera_dead) side.publishFrame(f, T_cam), last_frame_wall = steadyNow_s(), last_frame_stamp = f.stamp_s;
     if (lockstep) {
       awaitAnswer(side, f, T_cam, last_frame_wall, o.answer_timeout_s);

@@ -145,7 +145,7 @@ void commandStop(SimArm& arm, ApproachPlan& plan) {
 PoolTask renderPlacement(const BenchSoakOptions& o, std::uint64_t seed, int n, Pool& pool) {
   SimTrialOptions so;
   so.object = o.object, so.world = o.world, so.profile = o.profile, so.config_dir = o.config_dir, so.seed = seed;
-  SimTrialRig rig(so);
+  SimTrialRig rig(so, false);  // lock-step: the soak paces itself
   const GraspTaskInputs& in = rig.inputs;
   const Eigen::Vector3d centre_G = graspCentreInGripper(in.robot.gripper);
   const PanTiltGeometry mount = withModelError(in.robot.pan_tilt, in.model_error_m);

@@ -89,6 +89,8 @@ RunSummary summaryOf(const SimTrialResult& r) {
   s.first_touch = r.first_touch;
   s.wall_s = r.wall_s;
   s.perception_ms_median = r.perception_ms_median;
+  s.compute = r.compute;
+  if (r.compute == "measured") s.compute_ms_median = r.compute_ms_median, s.compute_ms_max = r.compute_ms_max;
   s.workspace_violations = r.result.workspace_violations;
   s.invalid_frames = r.result.invalid_frames;
   s.last_valid_frame_s = r.result.last_valid_frame_s;
@@ -117,6 +119,15 @@ void printResult(const GraspOptions& o, const SimTrialResult& r, const RunRecord
       toString(s.outcome), isSuccess(s.outcome) ? "success" : "failure", s.time_s, s.wall_s, s.detect_time_s,
       1000 * r.result.final_error_m, 1000 * r.true_final_error_m, s.corrections, s.waits);
   if (!s.error.empty()) std::printf("error: %s\n", s.error.c_str());
+  if (r.compute == "measured")
+    std::printf(
+        "time: camera latency %.0f ms, compute measured x%.2f (%s): %.1f ms per control step (median), %.1f ms "
+        "at most; %d frames exposed\n",
+        1000 * r.camera_latency_s, r.compute_scale, r.compute_source.c_str(), r.compute_ms_median, r.compute_ms_max,
+        r.frames_exposed);
+  else if (!r.compute.empty())
+    std::printf("time: camera latency %.0f ms, compute free (%s): the physics waits for the controller\n",
+                1000 * r.camera_latency_s, r.compute_source.c_str());
   if (!record.metadata.faults.empty() || s.workspace_violations > 0) {
     std::printf(
         "faults %s: %d of %zu control steps without a usable frame; %d pose command(s) refused as outside "

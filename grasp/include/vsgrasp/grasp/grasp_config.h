@@ -52,6 +52,8 @@ struct GraspConfig {
   std::string servo_law = "stop_and_look";  // servo.law: a key of servo_laws
   bool finger_position_pixel_mean{};        // a finger at the mean of its superpixel's points, without the seen-faces
                                             // correction
+  bool arm_pose_on_arrival{};  // the track and the servo pair a frame with the arm's state read when it arrives,
+                               // not with its estimated pose at the frame's exposure
 };
 GraspConfig loadGraspConfig(const std::string& grasp_yaml);  // throws naming file and field
 

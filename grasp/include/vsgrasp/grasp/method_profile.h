@@ -21,6 +21,7 @@ struct MethodProfile {
   bool finger_spaces_at_estimate{};   // track.finger_spaces: at_estimate (paper) | shifted_by_offset
   bool constant_search_margin{};      // track.search_margin: constant (paper) | growing
   bool finger_position_pixel_mean{};  // track.finger_position: pixel_mean (paper) | seen_faces
+  bool arm_pose_on_arrival{};         // track.arm_pose: on_arrival (paper) | at_exposure
   double epsilon_m{};     // track.epsilon_m: the finger spaces' margin, replaces robot.yaml gripper.max_error_m
   std::string servo_law;  // servo.law: while_moving (paper) | stop_and_look (servo_law.h registry)
   Eigen::Vector3d pan_axis_in_base_m = Eigen::Vector3d::Zero();  // camera.pan_axis_in_base_m

@@ -90,6 +90,10 @@ struct RunSummary {
   int corrections = 0, waits = 0, unreachable_corrections = 0;
   std::string first_touch;  // "body at t s", empty if none
   double wall_s = 0, perception_ms_median = 0;
+  // The simulated world's time (vsgrasp/sim/sim_clock.h): compute "free" or "measured" (empty:
+  // not recorded), and with measured the controller's time per control step (ms; -1: none).
+  std::string compute;
+  double compute_ms_median = -1, compute_ms_max = -1;
   int workspace_violations = 0, invalid_frames = 0;      // GraspResult's
   double watchdog_s = -1;                                // the config's (-1: not recorded)
   double last_valid_frame_s = -1, watchdog_stop_s = -1;  // Outcome::WatchdogStop only

@@ -26,6 +26,7 @@ namespace vsgrasp {
 
 class MujocoWorld;
 class ConfigNode;
+class SimClock;
 
 // The simulated arm has seven joints, j1..j7 (configs/sim/grasp_scene.xml).
 constexpr int kArmJoints = 7;
@@ -42,6 +43,9 @@ struct ArmErrorParams {
   double drift_max_m = 0.01;           // drift bound
   double correlation_length_m = 0.15;  // move length over which the error renews
   double max_error_m = 0;              // the error vector is clipped to this length (0 = unbounded)
+  // Per-axis std of the fresh orientation error (a rotation vector about the gripper basis,
+  // renewed as the position's with rho, not clipped), degrees as in the world files.
+  double orientation_error_deg = 0;
   std::uint64_t seed = 1;
   void validate() const;
 };
@@ -99,6 +103,11 @@ class SimArm : public Arm {
   // the pose cannot be reached within 2 mm and 0.05 rad.
   ArmJoints inverse(const Eigen::Isometry3d& T, const ArmJoints& seed) const;
   const Eigen::Vector3d& lastError() const { return last_error_; }
+  // The last move's orientation error: the gripper basis turned by this rotation vector (rad).
+  const Eigen::Vector3d& lastOrientationError() const { return last_turn_; }
+  // The clock of the simulated world (sim_clock.h): every call first catches the physics up
+  // with the controller's time. Null (the default): none.
+  void setClock(SimClock* clock) { clock_ = clock; }
 
  private:
   ArmJoints inverseFrom(const Eigen::Isometry3d& T, const ArmJoints& seed, bool strict = true) const;
@@ -118,7 +127,9 @@ class SimArm : public Arm {
   int hook_;
   std::mt19937_64 rng_;
   Eigen::Vector3d drift_ = Eigen::Vector3d::Zero(), fresh_ = Eigen::Vector3d::Zero(),
-                  last_error_ = Eigen::Vector3d::Zero();
+                  last_error_ = Eigen::Vector3d::Zero(), turn_ = Eigen::Vector3d::Zero(),
+                  last_turn_ = Eigen::Vector3d::Zero();
+  SimClock* clock_ = nullptr;
   bool first_move_ = true;
   ArmState state_;
   int site_, qadr_[kArmJoints], dof_[kArmJoints], act_[kArmJoints], finger_act_[2];
@@ -135,12 +146,14 @@ class SimPanTilt : public PanTilt {
   void command(double pan_rad, double tilt_rad) override;
   void stop() override;
   PanTiltState state() const override;
+  void setClock(SimClock* clock) { clock_ = clock; }  // as SimArm::setClock
 
  private:
   MujocoWorld& world_;
   double speed_;
   Eigen::Vector2d cmd_ = Eigen::Vector2d::Zero(), setpoint_, lo_, hi_;
   int pan_act_, tilt_act_, pan_q_, tilt_q_, hook_;
+  SimClock* clock_ = nullptr;
 };
 
 }  // namespace vsgrasp

@@ -2,11 +2,13 @@
 // The simulated work cell: the MuJoCo world of configs/sim/, the object
 // placement of a trial, and the RGB-D camera with its depth sensor model
 // (the Xtion's structured light by default, or D4xx-like active stereo).
+#include <deque>
 #include <random>
 
 #include "vsgrasp/clouds/catalog.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
 #include "vsgrasp/sim/mujoco_world.h"
+#include "vsgrasp/sim/sim_clock.h"
 #include "vsgrasp/sim/sim_config.h"
 
 namespace vsgrasp {
@@ -53,8 +55,12 @@ class SimCell {
   std::vector<Eigen::Vector3d> placeDistractors(const std::vector<std::string>& names, const Eigen::Vector3d& target);
   // Pan and tilt, set directly (a kinematic pose; the actuators follow).
   void setPanTilt(double pan_rad, double tilt_rad);
-  // One RGB-D frame from the sensor (noise from the cell's generator).
+  // One RGB-D frame from the sensor (noise from the cell's generator): render then addSensorNoise.
   RgbdFrame grab(bool with_noise = true);
+  // The noise-free frame of the world as it is now, stamped now with the camera's pose now.
+  RgbdFrame render();
+  // The depth sensor model (sim.yaml sensor) applied to a rendered frame.
+  void addSensorNoise(RgbdFrame& f);
   // The placed `objects` as the camera sees them now (renders a noise-free depth
   // image; draws nothing from the generator). Throws naming an unknown object.
   std::vector<ObjectInView> objectsInView(const std::vector<std::string>& objects);
@@ -67,15 +73,33 @@ class SimCell {
   int camera_;
 };
 
-// The simulated camera as an RgbdCamera: each grab advances the simulation by one frame period.
+// The simulated camera as an RgbdCamera. Without a clock, or with a clock of no latency and
+// free compute (the lock-step of tests): each grab advances the simulation by one frame
+// period and renders. Otherwise frames are exposed at every period of the sensor's rate as
+// the physics passes it (sim_clock.h: also while the controller computes) and delivered
+// `camera_latency_s` after their exposure, stamped with it; a grab returns the newest frame
+// delivered by now that it has not returned yet (older ones are dropped, as a driver's
+// queue of one does), or waits for the next one.
 class SimCamera : public RgbdCamera {
  public:
-  explicit SimCamera(SimCell& cell) : cell_(cell) {}
+  explicit SimCamera(SimCell& cell, SimClock* clock = nullptr);
+  ~SimCamera() override;
+  SimCamera(const SimCamera&) = delete;
+  SimCamera& operator=(const SimCamera&) = delete;
   RgbdFrame grab() override;
   std::string name() const override;
+  int framesExposed() const { return exposed_count_; }  // rendered at their exposure (not skipped)
 
  private:
+  bool lockStep() const;
+  double tickTime(long k) const { return double(k) * period_s_; }
+  void expose();  // before every physics step: renders the frame whose exposure time has come
   SimCell& cell_;
+  SimClock* clock_;
+  double period_s_;
+  long next_tick_ = 0;
+  int hook_ = -1, exposed_count_ = 0;
+  std::deque<RgbdFrame> exposed_;  // rendered, not yet delivered, oldest first
 };
 
 }  // namespace vsgrasp

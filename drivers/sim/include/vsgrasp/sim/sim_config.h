@@ -7,6 +7,7 @@
 
 #include "vsgrasp/sim/depth_sensor_model.h"
 #include "vsgrasp/sim/sim_arm.h"
+#include "vsgrasp/sim/sim_clock.h"
 
 namespace vsgrasp {
 
@@ -32,6 +33,7 @@ struct SimConfig {
   // judged (`judge`) is the referee's (grasp/experiments/sim_referee.h).
   std::string world = "harsh";  // its name (a file given by path: the path)
   ArmErrorParams arm_error;
+  SimTimeParams time;  // the world's `camera` latency and `compute` (sim_clock.h)
   // Not from sim.yaml: a method profile's mount. The cell moves the scene's pan body (the
   // camera with it) and the mast geom under it here; empty: the scene's own.
   std::optional<Eigen::Vector3d> pan_axis_m;

@@ -56,6 +56,8 @@ struct TrialRecord {
   double wall_s = 0;
   std::string error;             // faults: what failed (Outcome::Error, WatchdogStop)
   int workspace_violations = 0;  // pose commands the task refused as outside its workspace
+  // Compute measured (sim_clock.h): the controller's time per control step, median (ms); -1: free.
+  double compute_ms_median = -1;
 };
 
 struct CampaignResults {

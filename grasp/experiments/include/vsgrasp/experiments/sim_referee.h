@@ -11,15 +11,19 @@ namespace vsgrasp {
 
 class SimCell;
 
-// The simulation's side of the judge: each control step it reads the object's
-// pose and its contacts from MuJoCo and hands them to a GraspJudge, whose rules
-// are the world's (configs/worlds/NAME.yaml `judge`). The gripper is the "hand"
-// body and everything below it (palm, fingers); the arm is every other body of
-// the arm's tree.
+// The simulation's side of the judge: before every physics step (not once per camera
+// frame: a brief touch between two frames counts) and at each control step it reads
+// the object's pose and its contacts from MuJoCo and hands them to a GraspJudge, whose
+// rules are the world's (configs/worlds/NAME.yaml `judge`). The gripper is the "hand"
+// body and everything below it (palm, fingers); the arm is every other body of the
+// arm's tree.
 class SimReferee : public GraspReferee {
  public:
   // `judge`: the world's rules (loadWorldJudge).
   SimReferee(SimCell& cell, const std::string& object, const JudgeParams& judge);
+  ~SimReferee() override;
+  SimReferee(const SimReferee&) = delete;
+  SimReferee& operator=(const SimReferee&) = delete;
   void onPhase(Phase p) override { judge_.onPhase(p); }
   void onFrame() override;
   bool touchedBeforeClosing() const override { return judge_.touchedBeforeClosing(); }
@@ -35,7 +39,7 @@ class SimReferee : public GraspReferee {
   JudgeObservation observe() const;
   SimCell& cell_;
   GraspJudge judge_;
-  int body_, left_, right_, hand_, arm_root_;
+  int body_, left_, right_, hand_, arm_root_, hook_;
 };
 
 // A world's judge rules (configs/worlds/NAME.yaml `judge`; `world` a name or a

@@ -61,15 +61,20 @@ ReferenceDatabase simulatedTrialDatabase(const SimTrialOptions& o);
 class SimArm;
 class SimPanTilt;
 class SimCamera;
+class SimClock;
 // Everything of one simulated trial but the task, set up as runSimTrial does from the
 // same options (the same seed gives the same placement, arm error and model error):
 // the simulated robot behind `vsgrasp ros-sim` as behind runSimTrial.
+// The drivers share the world's clock (its camera latency and compute, sim_clock.h).
+// `measured_compute` false: compute free whatever the world says, for callers that pace
+// the simulation themselves (ros-sim: lockstep with the bridge, or real time; bench soak).
 struct SimTrialRig {
-  explicit SimTrialRig(const SimTrialOptions& o);
+  explicit SimTrialRig(const SimTrialOptions& o, bool measured_compute = true);
   ~SimTrialRig();
   GraspTaskInputs inputs;  // what the task gets, the drawn model error included
   SimConfig sim;
   std::unique_ptr<SimCell> cell;
+  std::unique_ptr<SimClock> clock;
   std::unique_ptr<SimArm> arm;
   std::unique_ptr<SimPanTilt> pan_tilt;
   std::unique_ptr<SimCamera> camera;
@@ -87,6 +92,12 @@ struct SimTrialResult {
   double true_final_error_m = -1;  // |true grasp centre - the planned one for the true object|, horizontal, at closing
   double wall_s = 0;
   double perception_ms_median = 0;
+  // The world's time (sim_clock.h): its compute mode, and with compute measured the
+  // controller's time per driver call, median and largest (ms, scaled); frames exposed.
+  std::string compute, compute_source;  // "free" | "measured", and the file and field (or variable) that set it
+  double camera_latency_s = 0, compute_scale = 1;
+  double compute_ms_median = 0, compute_ms_max = 0;
+  int frames_exposed = 0;
   std::string first_touch;  // which arm body touched the object first, and when (before closing)
   std::vector<std::pair<std::string, Eigen::Vector3d>> distractors;  // name, base on the table
   std::string faults;                                                // the SPEC applied (canonical, "" none)
