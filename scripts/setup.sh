@@ -29,7 +29,7 @@ packages=(
   librosbag-storage-dev libsensor-msgs-dev
   libroscpp-dev libtf2-ros-dev libvisualization-msgs-dev libdiagnostic-msgs-dev libactionlib-msgs-dev  # drivers/ros
   libgeometry-msgs-dev libstd-msgs-dev python3-rosmaster  # rosmaster: the bridge's tests
-  xvfb xauth gnuplot-nox python3
+  xvfb xauth gnuplot-nox python3 python3-yaml  # python3-yaml: scripts/ablation.py
   clang-14 libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer, ASan and UBSan runtimes
   clang-format  # ctest style.format: the tree follows .clang-format
   slurm-wlm munge

@@ -42,6 +42,15 @@ check segment-profile-json 0 '"profile": "vsgrasp"' -- "$bin" segment "$tmp/demo
 check segment-unknown-profile 1 "unknown profile 'nosuch'" -- "$bin" segment "$tmp/demo/frame.pcd" --profile nosuch
 sed 's/  roi.part_merge.enabled: false/  roi.part_merge.enable: false/' "$src/configs/profiles/paper.yaml" > "$tmp/typo_profile.yaml"
 check segment-profile-typo 1 "typo_profile.yaml:[0-9]+: field 'perception.roi.part_merge.enable': names no field" -- "$bin" segment "$tmp/demo/frame.pcd" --profile "$tmp/typo_profile.yaml"
+# scripts/ablation.py: one profile per switch where paper and vsgrasp differ, each loadable, named
+# for its base and switch; the paper's perception as a group.
+python3 "$src/scripts/ablation.py" --config-dir "$src/configs" --out "$tmp/ablation" >/dev/null
+check ablation-profiles 0 "^16$" -- bash -c "ls \"$tmp/ablation/profiles\" | wc -l"
+check ablation-paper-with-our-perception 0 "profile paper\+perception .*perception.yaml as it is" -- \
+  "$bin" segment "$tmp/demo/frame.pcd" --profile "$tmp/ablation/profiles/paper+perception.yaml"
+check ablation-ours-with-the-papers-perception 0 "profile vsgrasp\+perception .*14 perception.yaml fields set" -- \
+  "$bin" segment "$tmp/demo/frame.pcd" --profile "$tmp/ablation/profiles/vsgrasp+perception.yaml"
+check ablation-ours-with-the-papers-servo 0 "law: paper_proportional" -- cat "$tmp/ablation/profiles/vsgrasp+servo.law.yaml"
 mkdir -p "$tmp/badcfg"; cp "$src"/configs/*.yaml "$tmp/badcfg/"; cp -r "$src"/configs/profiles "$tmp/badcfg/"
 sed -i 's/k2_px: 6 /k2_px: -1 /' "$tmp/badcfg/perception.yaml"
 check segment-bad-config 1 "roi.depth_edges.k2_px" -- "$bin" segment "$tmp/demo/frame.pcd" --config-dir "$tmp/badcfg"
