@@ -113,6 +113,38 @@ TEST(Matching, HomographySanityCanBeSwitchedOff) {
   EXPECT_TRUE(matchFeatures(query, IndexedFeatures(reference.features(), paper), paper).valid(paper));
 }
 
+// matching.hough_precheck false (the paper): RANSAC runs on every reference with enough
+// ratio-test matches. Ours skips it when no rotation and scale are shared by min_inliers of
+// the matches: here the keypoints' angles and sizes are scattered (positions and descriptors
+// as they were), so the pre-check skips a view RANSAC would have found.
+TEST(Matching, HoughPrecheckCanBeSwitchedOff) {
+  auto surf = Surf::create(300);
+  const cv::Mat ref = sceneTexture(200, 150, 4);
+  cv::Mat scene;
+  const cv::Matx33d H(0.95, -0.17, 30, 0.17, 0.95, 15, 0, 0, 1);
+  cv::warpPerspective(ref, scene, cv::Mat(H), cv::Size(300, 240));
+  MatchParams p;
+  FeatureSet ref_features = features(*surf, ref);
+  for (cv::KeyPoint& k : ref_features.keypoints) k.angle = 0;  // upright SURF has none: one to turn from
+  const IndexedFeatures reference(ref_features, p);
+  FeatureSet query = features(*surf, scene);
+  ASSERT_TRUE(matchFeatures(query, reference, p).valid(p)) << "as seen, the pre-check passes";
+  for (std::size_t i = 0; i < query.keypoints.size(); ++i) {
+    cv::KeyPoint& k = query.keypoints[i];
+    k.angle = float((i % 12) * 30 + 15);                          // 12 rotations, 30 deg apart
+    k.size *= float(std::pow(2.0, double((i / 12) % 10) - 4.5));  // 10 scales, an octave apart
+  }
+  const HomographyMatch skipped = matchFeatures(query, reference, p);
+  ASSERT_GE(int(skipped.matches.size()), p.min_inliers) << "enough matches for RANSAC";
+  // Spread over 12 x 10 bins of rotation and scale: a 2 x 2 window gets matches / 30 on average.
+  EXPECT_LT(int(skipped.matches.size()), 30 * p.min_inliers) << "so few that no window gathers min_inliers";
+  EXPECT_FALSE(skipped.homography_found) << skipped.matches.size() << " matches, RANSAC skipped";
+  MatchParams paper = p;
+  paper.hough_precheck = false;
+  const HomographyMatch found = matchFeatures(query, IndexedFeatures(reference.features(), paper), paper);
+  EXPECT_TRUE(found.valid(paper)) << found.inlier_count << " inliers";
+}
+
 TEST(Matching, BinaryDescriptorsUseLsh) {
   FeatureParams fp;
   fp.detector = "orb";

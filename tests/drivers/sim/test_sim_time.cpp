@@ -41,7 +41,8 @@ TEST(SimCamera, FramesArriveTheirLatencyLateStampedAndPosedAtTheirExposure) {
   pt.setClock(&clock);
   SimCamera camera(cell, &clock);
   std::vector<std::pair<double, Eigen::Isometry3d>> poses;  // the camera's pose before every physics step
-  const int hook = cell.world().addPreStep([&] { poses.emplace_back(cell.world().time(), cell.world().cameraPose(cam)); });
+  const int hook =
+      cell.world().addPreStep([&] { poses.emplace_back(cell.world().time(), cell.world().cameraPose(cam)); });
   pt.command(pt.measured().x() + 1.0, pt.measured().y());  // panning at 1 rad/s for a second
   const double dt = cell.world().timestep(), period = 1.0 / c.rate_hz;
   double last = -1;
@@ -51,7 +52,8 @@ TEST(SimCamera, FramesArriveTheirLatencyLateStampedAndPosedAtTheirExposure) {
     EXPECT_NEAR(now - f.stamp_s, 0.100, dt) << "frame " << k;
     if (last >= 0) EXPECT_NEAR(f.stamp_s - last, period, dt) << "frame " << k << ": none dropped or repeated";
     last = f.stamp_s;
-    const auto exposed = std::find_if(poses.begin(), poses.end(), [&](const auto& p) { return p.first >= f.stamp_s - dt / 2; });
+    const auto exposed =
+        std::find_if(poses.begin(), poses.end(), [&](const auto& p) { return p.first >= f.stamp_s - dt / 2; });
     ASSERT_NE(exposed, poses.end());
     EXPECT_LT(turnBetween(f.T_base_camera, exposed->second), 1e-9) << "frame " << k << ": posed at its exposure";
     // Moving for longer than the latency: the camera has turned on since (1 rad/s x 0.1 s).
