@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Ablation profiles: one method profile with one switch taken from the other.
 
-    scripts/ablation.py --out DIR [--base paper|vsgrasp|both] [--config-dir configs]
+    scripts/ablation.py --out DIR [--base paper|vsgrasp|both] [--switches A,B] [--config-dir configs]
         [--run "--world paper --method vgg --model-error 40 --jobs 2"] [--vsgrasp build/bin/vsgrasp]
 
 Writes DIR/profiles/BASE+SWITCH.yaml for each switch where the two profiles differ: the
@@ -80,6 +80,7 @@ def main():
     ap.add_argument("--out", required=True, help="folder for the profiles (and the campaigns with --run)")
     ap.add_argument("--base", choices=["paper", "vsgrasp", "both"], default="both")
     ap.add_argument("--config-dir", default=os.path.join(os.path.dirname(__file__), "..", "configs"))
+    ap.add_argument("--switches", help="comma-separated: only these switches (default: every one where they differ)")
     ap.add_argument("--run", help="vsgrasp trials arguments: run a campaign on every profile written")
     ap.add_argument("--vsgrasp", default="vsgrasp", help="the vsgrasp executable (with --run)")
     a = ap.parse_args()
@@ -89,7 +90,12 @@ def main():
     written = []
     for base in bases:
         other = profiles["vsgrasp" if base == "paper" else "paper"]
-        for sw in switches(profiles[base], other):
+        differ = switches(profiles[base], other)
+        wanted = a.switches.split(",") if a.switches else differ
+        unknown = [s for s in wanted if s not in differ]
+        if unknown:
+            sys.exit(f"ablation: --switches {','.join(unknown)}: not a switch where the profiles differ ({', '.join(differ)})")
+        for sw in wanted:
             p = with_switch(profiles[base], other, sw)
             p["name"] = f"{base}+{sw}"
             path = os.path.join(a.out, "profiles", p["name"] + ".yaml")
