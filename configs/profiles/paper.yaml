@@ -5,7 +5,13 @@ name: paper                           # text, recorded in the run and in results
 track:                                # the gripper track (VGG), paper section VI
   finger_spaces: at_estimate          # at_estimate (paper: E1/E2 at the controller's gripper estimate, margin epsilon = track.epsilon_m) | shifted_by_offset (ours: ... moved by the last tracked offset, track minus estimate)
   search_margin: constant             # constant (paper: epsilon) | growing (ours: fingers unseen longer than grasp.yaml track.unseen_before_search_s, the margin grows by perception.yaml gripper.search_growth_m_s up to max_search_margin_m)
-  arm_pose: on_arrival                # on_arrival (paper: the arm's state as read when the frame is processed; the paper gives no timing) | at_exposure (ours: the arm's estimated pose at the frame's stamp, interpolated from the states read, so a frame late by the camera's latency is paired with where the arm was when it was exposed)
+  # on_arrival (the arm's state as read when the frame is processed) | at_exposure (the arm's estimated pose at the frame's
+  # stamp, interpolated from the states read: a frame late by the camera's latency is paired with where the arm was when it
+  # was exposed). The paper gives no timing, but it stamps every measurement ("a timestamp is associated with each result",
+  # section V) and its filters run on the stamps; and its system worked with a real camera's latency. Read on arrival, the
+  # paper's law cannot converge under the paper world's 67 ms: 0/50 VGG at 0 mm, 5/50 at 40 mm, nearly all "gripper lost"
+  # (measured, docs/results/2026-12-grasp-campaigns.md), a reading its results rule out. So at_exposure, as ours.
+  arm_pose: at_exposure
   finger_position: pixel_mean         # pixel_mean (paper: "the position of the finger is calculated as the average of the remaining pixels") | seen_faces (ours: the mean corrected for the faces the camera sees, and placed f_l/2 behind the seen tip)
   # m, range [0, 0.3], epsilon: the margin of the finger spaces E1/E2 (paper section VI, "the maximal error of the arm");
   # replaces robot.yaml gripper.max_error_m. Paper: the arm's "accuracy of about 3 cm" (section V), the same bound

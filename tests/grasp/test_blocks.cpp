@@ -630,8 +630,9 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   EXPECT_EQ(paper.servo_law, "paper_proportional");
   EXPECT_EQ(ours.servo_law, "stop_and_look");
   EXPECT_TRUE(paper.finger_spaces_at_estimate && paper.constant_search_margin && paper.finger_position_pixel_mean &&
-              paper.arm_pose_on_arrival && paper.home_facing_placement &&
-              paper.elbow_preference);  // the arm's redundancy: see paper.yaml
+              paper.home_facing_placement && paper.elbow_preference);  // the arm's redundancy: see paper.yaml
+  // Both pair a frame with the arm's pose at its exposure: the paper stamps its measurements (paper.yaml says why).
+  EXPECT_FALSE(paper.arm_pose_on_arrival);
   EXPECT_FALSE(ours.finger_spaces_at_estimate || ours.constant_search_margin || ours.finger_position_pixel_mean ||
                ours.arm_pose_on_arrival || ours.home_facing_placement || !ours.elbow_preference);
   // Ours keeps robot.yaml's mount (the scene's); the paper's camera stands above the arm's base.
@@ -646,8 +647,8 @@ TEST(MethodProfile, PaperAndVsgraspSetEverySwitchTheirWay) {
   EXPECT_EQ(c.servo_law, "stop_and_look");
   EXPECT_TRUE(GripperTrack::withFingerPosition({}, gripperTrackParams(c)).correct_seen_faces);
   applyMethodProfile(paper, c, rm);
-  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.finger_position_pixel_mean &&
-              c.arm_pose_on_arrival);
+  EXPECT_TRUE(c.finger_spaces_at_estimate && c.constant_search_margin && c.finger_position_pixel_mean);
+  EXPECT_FALSE(c.arm_pose_on_arrival);
   EXPECT_EQ(c.servo_law, "paper_proportional");
   EXPECT_FALSE(GripperTrack::withFingerPosition({}, gripperTrackParams(c)).correct_seen_faces);
   EXPECT_TRUE(rm.pan_tilt.pan_axis_in_base.isApprox(paper.pan_axis_in_base_m, 0));
@@ -686,7 +687,7 @@ TEST(MethodProfile, EveryFieldIsRequiredAndBadValuesAreNamed) {
                        Bad{"finger_spaces: at_estimate", "finger_spaces: near", "track.finger_spaces"},
                        Bad{"epsilon_m: 0.030", "epsilon_m: 0.5", "track.epsilon_m"},
                        Bad{"finger_position: pixel_mean", "finger_position: median", "track.finger_position"},
-                       Bad{"arm_pose: on_arrival", "arm_pose: later", "track.arm_pose"},
+                       Bad{"arm_pose: at_exposure", "arm_pose: later", "track.arm_pose"},
                        Bad{"epsilon_m: 0.030", "epsilon_m: -0.01", "track.epsilon_m"},
                        Bad{"[-0.10, 0.0, 0.65]", "[-0.10, 9.0, 0.65]", "camera.pan_axis_in_base_m"},
                        Bad{"elbow_preference: true", "elbow_preference: perhaps", "arm.elbow_preference"},

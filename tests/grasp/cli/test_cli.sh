@@ -45,7 +45,7 @@ check segment-profile-typo 1 "typo_profile.yaml:[0-9]+: field 'perception.roi.pa
 # scripts/ablation.py: one profile per switch where paper and vsgrasp differ, each loadable, named
 # for its base and switch; the paper's perception as a group.
 python3 "$src/scripts/ablation.py" --config-dir "$src/configs" --out "$tmp/ablation" >/dev/null
-check ablation-profiles 0 "^16$" -- bash -c "ls \"$tmp/ablation/profiles\" | wc -l"
+check ablation-profiles 0 "^14$" -- bash -c "ls \"$tmp/ablation/profiles\" | wc -l"
 check ablation-paper-with-our-perception 0 "profile paper\+perception .*perception.yaml as it is" -- \
   "$bin" segment "$tmp/demo/frame.pcd" --profile "$tmp/ablation/profiles/paper+perception.yaml"
 check ablation-ours-with-the-papers-perception 0 "profile vsgrasp\+perception .*14 perception.yaml fields set" -- \
