@@ -250,9 +250,15 @@ void RosRobotSide::spin(double seconds) {
 
 bool RosRobotSide::bridgeConnected() const {
   const Impl& b = *impl_;
-  const ros::Publisher& cam = b.c.camera.input == "cloud" ? b.cloud : b.colour;
-  return cam.getNumSubscribers() > 0 && b.arm_joints.getNumSubscribers() > 0 && b.pan_tilt.getNumSubscribers() > 0 &&
-         b.referee.getNumSubscribers() > 0 && b.subs[5].getNumPublishers() > 0 && b.subs[0].getNumPublishers() > 0;
+  const bool cloud = b.c.camera.input == "cloud";
+  const ros::Publisher& cam = cloud ? b.cloud : b.colour;
+  // Every topic the bridge reads, its answers to commands included: a ROS 1 publisher drops
+  // what it sends before a subscriber is connected (a lost first command_result: the bridge
+  // gave up on the arm, a flake of cli.ros under load).
+  return cam.getNumSubscribers() > 0 && (cloud || b.depth.getNumSubscribers() > 0) && b.info.getNumSubscribers() > 0 &&
+         b.arm_joints.getNumSubscribers() > 0 && b.pan_tilt.getNumSubscribers() > 0 &&
+         b.referee.getNumSubscribers() > 0 && (b.c.arm.ack_topic.empty() || b.ack.getNumSubscribers() > 0) &&
+         b.subs[5].getNumPublishers() > 0 && b.subs[0].getNumPublishers() > 0;
 }
 
 }  // namespace vsgrasp
