@@ -48,6 +48,8 @@ if [ -z "$cxx" ]; then echo "fuzz.sh: no clang++ (scripts/setup.sh installs clan
 cc="${cxx/clang++/clang}"
 
 start=$(date +%s)
+# Line tables only (-gline-tables-only): reports keep file:line, with less to compile and link
+# than full debug info (stage 4 of CI was near the budget).
 san="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 if [ ! -f "$build/CMakeCache.txt" ]; then
   # No simulation: no fuzz target needs MuJoCo. ROS bags on when Debian's rosbag_storage
@@ -56,7 +58,7 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   nice -n 10 cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
     -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
-    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
     -DCMAKE_MODULE_LINKER_FLAGS="-Wl,-z,undefs" \
     -DVSGRASP_FUZZ=ON -DVSGRASP_WITH_SIM=OFF -DCMAKE_DISABLE_FIND_PACKAGE_mujoco=TRUE -DVSGRASP_WITH_ROS=OFF >/dev/null
