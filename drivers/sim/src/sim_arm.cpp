@@ -47,6 +47,12 @@ Eigen::Isometry3d sitePose(const mjModel* m, const mjData* d, int site) {
   T.translation() = Eigen::Vector3d(d->site_xpos[3 * site], d->site_xpos[3 * site + 1], d->site_xpos[3 * site + 2]);
   return T;
 }
+
+// The rotation of a rotation vector (axis times angle, rad); the identity for zero.
+Eigen::Matrix3d rotationOf(const Eigen::Vector3d& v) {
+  const double angle = v.norm();
+  return angle > 0 ? Eigen::AngleAxisd(angle, v / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
 }  // namespace
 
 void ArmErrorParams::validate() const {
@@ -227,7 +233,7 @@ void SimArm::commandPose(const Eigen::Isometry3d& T) {
     turn = rho * turn_ + renew * p_.orientation_error_deg * M_PI / 180 * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
   const auto turned = [&](const Eigen::Isometry3d& pose) {
     Eigen::Isometry3d out = pose;
-    if (turn.norm() > 0) out.linear() = Eigen::AngleAxisd(turn.norm(), turn.normalized()) * pose.linear();
+    out.linear() = rotationOf(turn) * pose.linear();
     return out;
   };
   // A bounded arm (the paper's epsilon is "the maximal error"): no move misses by more.
@@ -352,9 +358,7 @@ ArmState SimArm::state() const {
   s.measured = toJointVector(measured);
   s.estimated_pose = forward(measured);
   s.estimated_pose.translation() -= last_error_;
-  if (last_turn_.norm() > 0)
-    s.estimated_pose.linear() =
-        Eigen::AngleAxisd(last_turn_.norm(), last_turn_.normalized()).inverse() * s.estimated_pose.linear();
+  s.estimated_pose.linear() = rotationOf(last_turn_).transpose() * s.estimated_pose.linear();
   return s;
 }
 

@@ -93,6 +93,14 @@ double SimTrialRig::graspCentreError_m() const {
   return (arm->truePose() * centre_G - wanted).head<2>().norm();
 }
 
+namespace {
+// The element at n / 2 in order (the upper of the two middle ones); v not empty.
+double upperMedian(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
 SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(const StepRecord&)>& on_step,
                            const std::function<void(const std::string&, const cv::Mat&)>& on_image,
                            const std::function<void(const Snapshot&)>& on_snapshot) {
@@ -131,20 +139,16 @@ SimTrialResult runSimTrial(const SimTrialOptions& o, const std::function<void(co
   out.result = task.run(*drivers.camera, *drivers.arm, *drivers.pan_tilt, *rig.referee);
   if (injector) out.faults_injected = injector->counts();
   out.first_touch = rig.referee->firstTouch();
-  if (!perception_ms.empty()) {
-    std::nth_element(perception_ms.begin(), perception_ms.begin() + perception_ms.size() / 2, perception_ms.end());
-    out.perception_ms_median = perception_ms[perception_ms.size() / 2];
-  }
+  if (!perception_ms.empty()) out.perception_ms_median = upperMedian(perception_ms);
   out.frames_exposed = rig.camera->framesExposed();
   {
     const SimTimeParams& tp = rig.clock->params();
     out.compute = toString(tp.compute), out.compute_source = tp.compute_source;
     out.camera_latency_s = tp.camera_latency_s, out.compute_scale = tp.compute_scale;
-    std::vector<double> steps = rig.clock->steps_s();
+    const std::vector<double>& steps = rig.clock->steps_s();
     if (!steps.empty()) {
       out.compute_ms_max = 1000 * *std::max_element(steps.begin(), steps.end());
-      std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-      out.compute_ms_median = 1000 * steps[steps.size() / 2];
+      out.compute_ms_median = 1000 * upperMedian(steps);
     }
   }
   out.wall_s = msSince(wall0) / 1000;
