@@ -50,7 +50,6 @@ void SimClock::enter() {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - left_at_).count() * p_.compute_scale;
   compute_total_s_ += spent_s;
   step_s_ += spent_s;
-  ++calls_;
   advanceTo(world_.time() + debt_s_ + spent_s);
 }
 

@@ -40,7 +40,6 @@ class SimClock {
  public:
   SimClock(MujocoWorld& world, const SimTimeParams& p);
   const SimTimeParams& params() const { return p_; }
-  MujocoWorld& world() { return world_; }
 
   // A driver call: its constructor catches the physics up with the controller's
   // compute time (measured), its destructor restarts the stopwatch. Nested calls
@@ -64,9 +63,8 @@ class SimClock {
   void advanceTo(double t_s);
   // While advanceTo runs: the time it steps to (observers skip work it makes moot).
   double advancingTo() const { return advancing_to_; }
-  // Controller time counted so far (s, scaled) and the driver calls that counted it.
+  // Controller time counted so far (s, scaled).
   double computeTotal_s() const { return compute_total_s_; }
-  int calls() const { return calls_; }
   // The camera calls this at each grab: the controller time since the previous grab is one
   // control step's (the perception and control of a frame), kept in steps().
   void endStep();
@@ -83,7 +81,6 @@ class SimClock {
   double debt_s_ = 0;  // compute time not yet stepped (less than a physics step)
   double advancing_to_ = 0;
   double compute_total_s_ = 0, step_s_ = 0;
-  int calls_ = 0;
   std::vector<double> steps_s_;
 };
 
