@@ -15,6 +15,7 @@ add_library(vsgrasp_grasp
   src/blocks/camera_focus.cpp
   src/blocks/visual_servo.cpp
   src/blocks/grasp_sequencer.cpp
+  src/blocks/camera_arm_calibration.cpp
   ${servo_law_sources}
   src/run_record.cpp
   src/fault_injection.cpp

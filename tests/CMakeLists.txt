@@ -60,6 +60,10 @@ if(VSGRASP_WITH_SIM)
   add_test(NAME cli.faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_faults_cli.sh $<TARGET_FILE:vsgrasp>
            ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.faults PROPERTIES TIMEOUT 600)
+  # `vsgrasp session`: consecutive grasps with the online camera-arm calibration (label campaign:
+  # it runs four trials, left out of the sanitizer stage as the campaigns are).
+  add_test(NAME cli.session COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_session_cli.sh $<TARGET_FILE:vsgrasp>)
+  set_tests_properties(cli.session PROPERTIES TIMEOUT 900 LABELS campaign)
   # A crash leaves a trace: SIGSEGV sent to a running grasp and to a campaign's trial.
   add_test(NAME cli.crash COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_crash_cli.sh $<TARGET_FILE:vsgrasp>)
   set_tests_properties(cli.crash PROPERTIES TIMEOUT 300)
@@ -140,7 +144,8 @@ vsgrasp_test(test_blocks
   grasp/test_blocks.cpp
   grasp/test_task_faults.cpp
   grasp/test_fault_injection.cpp
-  grasp/test_judge.cpp)
+  grasp/test_judge.cpp
+  grasp/test_calibration.cpp)
 target_link_libraries(test_blocks PRIVATE vsgrasp_grasp)
 
 # The run folder's writer and reader: vsgrasp_grasp only, no simulator run.

@@ -10,6 +10,7 @@ Eigen::Isometry3d cameraPoseInBase(const PanTiltGeometry& g, double pan, double 
   optical << 0, 0, 1, -1, 0, 0, 0, -1, 0;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translate(g.pan_axis_in_base);
+  T.rotate(g.mount_rotation);
   T.rotate(Eigen::AngleAxisd(pan, Eigen::Vector3d::UnitZ()));
   T.translate(Eigen::Vector3d(0, 0, g.tilt_height_m));
   T.rotate(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()));
@@ -21,7 +22,8 @@ Eigen::Isometry3d cameraPoseInBase(const PanTiltGeometry& g, double pan, double 
 Eigen::Vector2d panTiltLookingAt(const PanTiltGeometry& g, const Eigen::Vector3d& p) {
   // Pan first (the camera offset across the axis is zero in y), then solve the
   // tilt in the pan plane, where the camera sits at camera_in_tilt from the tilt axis.
-  const Eigen::Vector3d a = p - g.pan_axis_in_base - Eigen::Vector3d(0, 0, g.tilt_height_m);
+  const Eigen::Vector3d a =
+      g.mount_rotation.transpose() * (p - g.pan_axis_in_base) - Eigen::Vector3d(0, 0, g.tilt_height_m);
   const double pan = std::atan2(a.y(), a.x());
   const double horiz = std::hypot(a.x(), a.y()), down = -a.z();
   // Optical axis through the tilt plane: the ray from the tilt axis at angle
@@ -36,9 +38,34 @@ Eigen::Vector2d panTiltLookingAt(const PanTiltGeometry& g, const Eigen::Vector3d
   return {std::clamp(pan, g.pan_min_rad, g.pan_max_rad), std::clamp(tilt, g.tilt_min_rad, g.tilt_max_rad)};
 }
 
-PanTiltGeometry withModelError(PanTiltGeometry g, const Eigen::Vector3d& e) {
+PanTiltGeometry withModelError(PanTiltGeometry g, const Eigen::Vector3d& e, const Eigen::Vector3d& turn_rad) {
   g.pan_axis_in_base += e;
+  if (turn_rad.norm() > 0)
+    g.mount_rotation = Eigen::AngleAxisd(turn_rad.norm(), turn_rad.normalized()) * g.mount_rotation;
   return g;
+}
+
+Eigen::Isometry3d mountPose(const PanTiltGeometry& g) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = g.mount_rotation;
+  T.translation() = g.pan_axis_in_base;
+  return T;
+}
+
+PanTiltGeometry correctedMount(PanTiltGeometry g, const Eigen::Isometry3d& C) {
+  const Eigen::Isometry3d T = C.inverse() * mountPose(g);
+  g.mount_rotation = T.linear(), g.pan_axis_in_base = T.translation();
+  return g;
+}
+
+Eigen::Isometry3d modelErrorTransform(const PanTiltGeometry& truth, const PanTiltGeometry& model) {
+  return mountPose(model) * mountPose(truth).inverse();
+}
+
+Eigen::Vector3d randomModelTurn(double angle_rad, std::uint64_t seed) {
+  if (!(angle_rad > 0)) return Eigen::Vector3d::Zero();
+  std::mt19937_64 rng(seed * 6007 + 29);  // apart from trialModelError's draw
+  return randomModelError(angle_rad, rng);
 }
 
 Eigen::Vector3d randomModelError(double length_m, std::mt19937_64& rng) {

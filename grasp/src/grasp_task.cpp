@@ -80,7 +80,8 @@ cv::Mat overlayMask(const cv::Mat& bgr, const cv::Mat& mask, const cv::Scalar& c
 
 struct GraspTask::Impl {
   GraspTaskInputs in;
-  PanTiltGeometry mount_model;  // the model the controller believes, injected error included
+  PanTiltGeometry mount_model;  // the model the controller believes, injected error and calibration included
+  int station = 0;              // pose commands so far: a calibration sample's station
   Eigen::Vector3d centre_G;
   bool vgg;
   // The blocks, each with its own parameters (block_params.h); the servo first: its law
@@ -110,7 +111,8 @@ struct GraspTask::Impl {
 
   Impl(GraspTaskInputs i, ReferenceDatabase db)
       : in(std::move(i)),
-        mount_model(withModelError(in.robot.pan_tilt, in.model_error_m)),
+        mount_model(correctedMount(withModelError(in.robot.pan_tilt, in.model_error_m, in.model_error_turn_rad),
+                                   in.calibration)),
         centre_G(graspCentreInGripper(in.robot.gripper)),
         vgg(in.method == GraspMethod::VGG),
         localiser(in.detector, in.position_filter, in.object, std::move(db), in.seed),
@@ -152,6 +154,7 @@ void GraspTask::Impl::begin(RgbdCamera& c, Arm& a, PanTilt& p, GraspReferee& ref
   camera_src = sourceName("camera", c), arm_src = sourceName("arm", a), pan_tilt_src = sourceName("pan-tilt", p);
   mount_history.clear();
   arm_history.clear();
+  station = 0;
   last_valid_stamp = -1e300, last_valid_t = 0, now_stamp = -1e300;
   invalid_since.clear();
   localiser.reset();  // every reference equally likely: a new task
@@ -191,6 +194,8 @@ bool GraspTask::Impl::step() {
       f.pose_known = true;
     } else if (!f.pose_known) {
       throw TaskFault(withSource(camera_src, "frame at " + std::to_string(f.stamp_s) + " s has no camera pose"));
+    } else {
+      f.T_base_camera = in.calibration.inverse() * f.T_base_camera;
     }
     last_valid_stamp = f.stamp_s, last_valid_t = t;
     invalid_since.clear();
@@ -315,6 +320,12 @@ bool GraspTask::Impl::approach(const RgbdFrame& f, const ArmState& as, double t,
     rec.fingers_seen = o.fingers_seen, rec.gripper_failure = o.failure;
     rec.gripper_cov = o.covariance, rec.perception_ms = o.perception_ms;
     si.gripper = o.position, si.confident = o.confident, si.seen = o.acquired, look_at = o.look_at;
+    if (o.confident && !as.moving) {
+      CameraArmObservation c;
+      c.stamp_s = f.stamp_s, c.station = station;
+      c.seen = in.calibration * o.position, c.seen_cov = o.covariance, c.arm = si.nominal;
+      rec.calibration_sample = c;
+    }
     if (o.event != TrackEvent::None) showTrack(f, o, t, as.gripper_width_m);
   }
   rec.gripper = si.gripper;
@@ -370,6 +381,7 @@ void GraspTask::Impl::closeWhereTheArmIs(const ArmState& as, double t) {
 MoveResult GraspTask::Impl::tryPose(const Eigen::Isometry3d& pose) {
   try {
     arm->commandPose(pose);
+    ++station;
     return MoveResult::taken();
   } catch (const OutsideWorkspace& e) {
     return MoveResult::refused(std::string("workspace: ") + e.what());

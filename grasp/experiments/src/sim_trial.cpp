@@ -49,9 +49,12 @@ SimTrialRig::SimTrialRig(const SimTrialOptions& o, bool measured_compute) {
   const ObjectCatalog objects = loadObjectCatalog(cfg_dir + "/objects.yaml");
   const std::string target = objects.nameOr(o.object);
   inputs = loadGraspTaskInputs(cfg_dir, o.profile, target, o.method, o.seed);
-  inputs.model_error_m = trialModelError(o.model_error_m, o.seed);
+  inputs.model_error_m = o.model_error_vector_m ? *o.model_error_vector_m : trialModelError(o.model_error_m, o.seed);
+  inputs.model_error_turn_rad = o.model_error_turn_rad;
+  inputs.calibration = o.calibration;
   sim = loadSimConfig(cfg_dir, o.world);
   applyMethodProfile(loadMethodProfile(o.profile, cfg_dir), sim, inputs.robot);
+  if (o.camera_moved_m.norm() > 0) sim.pan_axis_m = *sim.pan_axis_m + o.camera_moved_m;
   sim.arm_error.seed += o.seed;
   cell = std::make_unique<SimCell>(sim, objects, o.seed);
   object_truth = cell->placeObject(target);

@@ -83,8 +83,11 @@ struct GripperGeometry {
 
 struct PanTiltGeometry {
   Eigen::Vector3d pan_axis_in_base = Eigen::Vector3d::Zero();  // point on pan axis, m
-  double tilt_height_m = 0.0;                                  // tilt axis above the pan joint
-  Eigen::Vector3d camera_in_tilt = Eigen::Vector3d::Zero();    // optical centre in tilt frame, m
+  // The mount's base turned about pan_axis_in_base (identity: the pan axis along base z). Not in
+  // robot.yaml: a model error's rotation or a camera-arm calibration sets it (camera_mount.h).
+  Eigen::Matrix3d mount_rotation = Eigen::Matrix3d::Identity();
+  double tilt_height_m = 0.0;                                // tilt axis above the pan joint
+  Eigen::Vector3d camera_in_tilt = Eigen::Vector3d::Zero();  // optical centre in tilt frame, m
   double pan_min_rad = 0.0, pan_max_rad = 0.0;
   double tilt_min_rad = 0.0, tilt_max_rad = 0.0;
   double max_speed_rad_s = 0.0;

@@ -45,8 +45,34 @@ struct RosOptions : CommonOptions {
   double master_timeout_s = 2.0;
   std::string out;  // run record folder; empty: none
   bool quiet = false;
-  bool simulated_bus = false;  // pan_tilt.driver dynamixel: a simulated servo bus on a pseudo-terminal
+  bool simulated_bus = false;                 // pan_tilt.driver dynamixel: a simulated servo bus on a pseudo-terminal
+  std::string calibration, save_calibration;  // camera-arm calibration files to start from, to write
 };
+
+// --calibration FILE / --save-calibration FILE: the online camera-arm calibration of this run
+// (grasp/blocks/camera_arm_calibration.h); none without either.
+std::optional<CameraArmCalibration> openCalibration(const RosOptions& o, GraspTaskInputs& in) {
+  if (o.calibration.empty() && o.save_calibration.empty()) return std::nullopt;
+  if (!o.save_calibration.empty()) {
+    const fs::path dir = fs::absolute(o.save_calibration).parent_path();
+    if (!fs::is_directory(dir)) throw Error("--save-calibration " + o.save_calibration + ": no folder " + dir.string());
+  }
+  std::optional<CameraArmCalibration> c;
+  c.emplace(loadCalibrationParams(o.config_dir), in.robot.pan_tilt.pan_axis_in_base);
+  if (!o.calibration.empty()) {
+    try {
+      c->startFrom(loadCalibration(o.calibration));
+    } catch (const Error& e) {
+      throw Error(std::string(e.what()).rfind(o.calibration, 0) == 0 ? e.what() : o.calibration + ": " + e.what());
+    }
+  }
+  in.calibration = c->correction();
+  if (!o.calibration.empty())
+    std::printf("calibration: %s %s (std at the workspace %.1f mm, trust_std_m %.1f mm)\n", o.calibration.c_str(),
+                c->trusted() ? "used" : "not used", 1000 * c->estimate()->workspaceStd_m(),
+                1000 * c->params().trust_std_m);
+  return c;
+}
 
 // The referee's answers from the referee topic; none received by the verdict is an error.
 class TopicReferee : public GraspReferee {
@@ -255,6 +281,7 @@ int runRos(const RosOptions& o) {
   in.camera_pose_from_frame = true;  // tf's base -> camera at each frame's stamp
   // The robot's model of its mount (its pointing): a simulated trial's miscalibration, as ros-sim's tf has it.
   in.model_error_m = trialModelError(o.model_error_mm / 1000, o.seed);
+  std::optional<CameraArmCalibration> calib = openCalibration(o, in);
   DynamixelMount mount;
   openMount(rc, o, ros_config, mount);
   RosBridge bridge(rc, o.master_timeout_s);
@@ -274,11 +301,21 @@ int runRos(const RosOptions& o) {
   RunRecordWriter record(meta);
   GraspTask task(in, std::move(db));
   connectOutputs(task, bridge, referee, in, o, record);
+  if (calib && !o.save_calibration.empty())
+    task.on_step = [inner = task.on_step, &calib](const StepRecord& s) {
+      inner(s);
+      if (s.calibration_sample) calib->add(*s.calibration_sample);
+    };
   std::printf("ros: %s, %s, profile %s, camera %s, arm %s, pan-tilt %s\n", o.object.c_str(), toString(method),
               o.profile.c_str(), bridge.camera().name().c_str(), bridge.arm().name().c_str(), pan_tilt.name().c_str());
   std::fflush(stdout);
   const GraspResult r = task.run(bridge.camera(), bridge.arm(), pan_tilt, referee);
   if (mount.driver) mount.driver->deactivate();  // torque off
+  if (calib && !o.save_calibration.empty() && r.outcome != Outcome::Error) {
+    std::printf("%s\n", calib->endRun().message.c_str());
+    if (calib->estimate()) saveCalibration(o.save_calibration, *calib->estimate());
+    std::printf("calibration: wrote %s\n", o.save_calibration.c_str());
+  }
   return finishRos(r, bridge, o, record);
 }
 
@@ -312,6 +349,12 @@ const CommandRegistration kRosCommand{
       cmd->add_option("--out", o->out,
                       "write the run record here (run.json, result.json, run_log.jsonl, debug images)");
       cmd->add_flag("--quiet", o->quiet, "no progress lines");
+      cmd->add_option(
+          "--calibration", o->calibration,
+          "camera-arm calibration file to start from (vsgrasp session, --save-calibration): the model takes "
+          "it out once its std is below calibration.yaml trust_std_m");
+      cmd->add_option("--save-calibration", o->save_calibration,
+                      "learn the camera-arm calibration from this run's gripper observations (VGG) and write it here");
       cmd->add_flag("--simulated-bus", o->simulated_bus,
                     "pan_tilt.driver dynamixel: drive a simulated servo bus on a pseudo-terminal instead of the port");
       cmd->callback([o] {

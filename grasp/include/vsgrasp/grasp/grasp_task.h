@@ -17,6 +17,7 @@
 #include "vsgrasp/drivers/arm.h"
 #include "vsgrasp/drivers/rgbd_camera.h"
 #include "vsgrasp/grasp/blocks/approach_plan.h"
+#include "vsgrasp/grasp/blocks/camera_arm_calibration.h"
 #include "vsgrasp/grasp/blocks/object_localiser.h"
 #include "vsgrasp/grasp/grasp_config.h"
 #include "vsgrasp/perception/gripper_tracker.h"
@@ -65,6 +66,9 @@ struct StepRecord {
   std::optional<Eigen::Vector3d> true_object;           // the simulation only: where the target object's base really is
   std::optional<Eigen::Vector3d> target;                // where the grasp centre should go
   bool waiting = false;                                 // stopped on uncertainty
+  // VGG, the track confident and the arm at rest: the gripper seen through the nominal model
+  // (GraspTaskInputs::calibration put back) against the arm's own pose, for CameraArmCalibration.
+  std::optional<CameraArmObservation> calibration_sample;
   double perception_ms = 0;
   // Faults (issue 18). Why this step's frame was not used, "" when it was ("dropped", "frozen",
   // "late", "no depth": frameFault in fault_injection.h; time_s is then the mount's clock);
@@ -99,7 +103,11 @@ struct GraspTaskInputs {
   PositionFilterParams position_filter;
   GripperTrackerParams gripper;
   GraspMethod method = GraspMethod::VGG;
-  Eigen::Vector3d model_error_m = Eigen::Vector3d::Zero();  // added to the camera-arm transform of the model
+  Eigen::Vector3d model_error_m = Eigen::Vector3d::Zero();         // added to the camera-arm transform of the model
+  Eigen::Vector3d model_error_turn_rad = Eigen::Vector3d::Zero();  // ... and its mount turned by this rotation vector
+  // A camera-arm calibration C (CameraArmCalibration::correction()): the controller takes it out of
+  // its camera model (correctedMount; a frame's own pose: C^-1 T_base_camera). Identity: none.
+  Eigen::Isometry3d calibration = Eigen::Isometry3d::Identity();
   // False: T_base_camera from the robot model's mount and the pan-tilt's stamped state (the
   // simulation, a Dynamixel mount). True: the frame's own (a ROS camera's, from tf at its stamp);
   // a frame without a pose is then a fault.

@@ -38,6 +38,13 @@ struct SimTrialOptions {
   std::string world = "harsh";  // configs/worlds/NAME.yaml, or a path to a world file
   GraspMethod method = GraspMethod::VGG;
   double model_error_m = 0;  // length of the random vector added to the camera-arm transform
+  // Set: this vector instead of the drawn one (a session's model error, fixed for all its trials).
+  std::optional<Eigen::Vector3d> model_error_vector_m;
+  Eigen::Vector3d model_error_turn_rad = Eigen::Vector3d::Zero();  // the model's mount turned (rotation vector)
+  Eigen::Isometry3d calibration = Eigen::Isometry3d::Identity();   // GraspTaskInputs::calibration
+  // The simulated camera mount moved by this from where robot.yaml (and the profile) put it: a
+  // bumped camera. The controller's model does not know.
+  Eigen::Vector3d camera_moved_m = Eigen::Vector3d::Zero();
   std::uint64_t seed = 1;
   int distractors = 0;     // other objects of the set on the table (beyond the paper), 0..4
   std::string config_dir;  // empty: defaultConfigDir()
