@@ -71,8 +71,10 @@ void CalibrationParams::validate() const {
   const auto fail = [](const std::string& f, const std::string& why) { throw Error("calibration: " + f + ": " + why); };
   if (!(arm_sigma_m > 0 && arm_sigma_m <= 1)) fail("arm_sigma_m", "must be in (0, 1] m");
   if (!(run_correlation >= 0 && run_correlation < 1)) fail("run_correlation", "must be in [0, 1)");
-  if (!(prior_translation_std_m > 0 && prior_translation_std_m <= 10)) fail("prior_translation_std_m", "must be in (0, 10] m");
-  if (!(prior_rotation_std_deg > 0 && prior_rotation_std_deg <= 90)) fail("prior_rotation_std_deg", "must be in (0, 90] deg");
+  if (!(prior_translation_std_m > 0 && prior_translation_std_m <= 10))
+    fail("prior_translation_std_m", "must be in (0, 10] m");
+  if (!(prior_rotation_std_deg > 0 && prior_rotation_std_deg <= 90))
+    fail("prior_rotation_std_deg", "must be in (0, 90] deg");
   if (min_station_samples < 1) fail("min_station_samples", "must be >= 1");
   if (station_samples < min_station_samples) fail("station_samples", "must be >= min_station_samples");
   if (!(trust_std_m > 0)) fail("trust_std_m", "must be > 0 m");
@@ -274,7 +276,8 @@ CalibrationUpdate CameraArmCalibration::endRun() {
   if (estimate_) {
     u.chi2 = runChi2({&run}, *estimate_);
     std::vector<const Run*> window{&run};
-    for (int i = int(runs_.size()) - 1; i >= 0 && int(window.size()) < p_.bump_window_runs; --i) window.push_back(&runs_[i]);
+    for (int i = int(runs_.size()) - 1; i >= 0 && int(window.size()) < p_.bump_window_runs; --i)
+      window.push_back(&runs_[i]);
     if (window.size() > 1) u.chi2 = std::max(u.chi2, runChi2(window, *estimate_));
     if (u.chi2 > p_.bump_gate_chi2) {
       // The camera (or the arm) moved: the old runs are no longer of this robot.

@@ -151,7 +151,8 @@ void Session::runTrial(int k, const Eigen::Vector3d& error, const Eigen::Vector3
 
 int runSession(const SessionOptions& o) {
   if (o.trials < 1 || o.trials > 10000) throw Error("--trials: must be in [1, 10000]");
-  if (!(o.model_error_rot_deg >= 0 && o.model_error_rot_deg <= 30)) throw Error("--model-error-rot: must be in [0, 30] deg");
+  if (!(o.model_error_rot_deg >= 0 && o.model_error_rot_deg <= 30))
+    throw Error("--model-error-rot: must be in [0, 30] deg");
   worldFile(o.config_dir, o.world);
   loadMethodProfile(o.profile, o.config_dir);
   loadObjectCatalog(o.config_dir + "/objects.yaml").find(o.object);
@@ -207,12 +208,14 @@ const CommandRegistration kSessionCommand{
                      "online (learn from the VGG trials, use once trusted) | none | FILE (start from a calibration "
                      "file; nvgg only uses it)")
           ->capture_default_str();
-      addModelErrorOption(cmd, o->model_error_mm, "mm, camera-arm translation error of the model, fixed for the session");
+      addModelErrorOption(cmd, o->model_error_mm,
+                          "mm, camera-arm translation error of the model, fixed for the session");
       cmd.add_option("--model-error-rot", o->model_error_rot_deg,
                      "deg, [0, 30], the model's camera mount turned by this about an axis drawn from the seed")
           ->capture_default_str();
       cmd.add_option("--bump", o->bumps, "TRIAL:MM, the camera mount moves by MM mm (random direction) before TRIAL");
-      cmd.add_option("--seed", o->seed, "session seed: model error, bumps; trial k uses seed*1000+k")->capture_default_str();
+      cmd.add_option("--seed", o->seed, "session seed: model error, bumps; trial k uses seed*1000+k")
+          ->capture_default_str();
       cmd.add_option("--world", o->world, kWorldHelp)->capture_default_str();
       cmd.add_option("--profile", o->profile, kProfileHelp)->capture_default_str();
       cmd.add_option("--out", o->out, "output folder: session.json, calibration.yaml")->capture_default_str();

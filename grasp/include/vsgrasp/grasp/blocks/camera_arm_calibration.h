@@ -47,18 +47,19 @@ struct CameraArmObservation {
 };
 
 struct CalibrationParams {
-  double arm_sigma_m = 0.0188;         // per-axis std of the arm's non-repeatable error
-  double run_correlation = 0.6;        // correlation of that error between two stations of one run
+  double arm_sigma_m = 0.0188;   // per-axis std of the arm's non-repeatable error
+  double run_correlation = 0.6;  // correlation of that error between two stations of one run
   double prior_translation_std_m = 0.10;
   double prior_rotation_std_deg = 3.0;
-  int min_station_samples = 3;         // a station counts with at least this many samples
-  int station_samples = 4;             // ... its last this many are its median
-  double trust_std_m = 0.012;          // used once workspaceStd_m is below this
-  double outlier_gate = 3.0;           // a station's standardised residual above this is down-weighted (Huber), above twice it ignored
-  double bump_gate_chi2 = 16.27;       // chi-square (3 dof) of a run's median residual: p = 0.001
-  int bump_window_runs = 2;            // also tested over this many last runs together; a reset keeps them
-  int max_runs = 30;                   // the oldest runs are dropped beyond this
-  void validate() const;               // throws vsgrasp::Error naming the field
+  int min_station_samples = 3;  // a station counts with at least this many samples
+  int station_samples = 4;      // ... its last this many are its median
+  double trust_std_m = 0.012;   // used once workspaceStd_m is below this
+  double outlier_gate =
+      3.0;  // a station's standardised residual above this is down-weighted (Huber), above twice it ignored
+  double bump_gate_chi2 = 16.27;  // chi-square (3 dof) of a run's median residual: p = 0.001
+  int bump_window_runs = 2;       // also tested over this many last runs together; a reset keeps them
+  int max_runs = 30;              // the oldest runs are dropped beyond this
+  void validate() const;          // throws vsgrasp::Error naming the field
 };
 // configs/calibration.yaml's `online` section.
 CalibrationParams parseCalibrationParams(const ConfigNode& section);
@@ -67,11 +68,11 @@ CalibrationParams loadCalibrationParams(const std::string& config_dir);
 struct CalibrationEstimate {
   Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();  // c: the nominal mount's pan-axis point
   Eigen::Vector3d translation_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d rotation_rad = Eigen::Vector3d::Zero();  // rotation vector of R
+  Eigen::Vector3d rotation_rad = Eigen::Vector3d::Zero();                        // rotation vector of R
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // (t, rotation), m and rad
-  Eigen::Vector3d workspace_m = Eigen::Vector3d::Zero();  // mean arm position of the stations
+  Eigen::Vector3d workspace_m = Eigen::Vector3d::Zero();                         // mean arm position of the stations
   int stations = 0, runs = 0, samples = 0;
-  std::string stamp;  // UTC, ISO 8601: when it was estimated
+  std::string stamp;                    // UTC, ISO 8601: when it was estimated
   Eigen::Isometry3d transform() const;  // C
   double translationStd_m() const;      // largest std of t (sqrt of the largest eigenvalue)
   double rotationStd_rad() const;       // ... of the rotation
@@ -85,10 +86,10 @@ CalibrationEstimate loadCalibration(const std::string& path);
 
 // What endRun did, for the caller's log.
 struct CalibrationUpdate {
-  int stations = 0;      // of the run just ended
-  bool reset = false;    // a bump was detected: the estimate restarted from the window's runs
-  double chi2 = 0;       // the run's (or window's, if larger) test statistic; 0 with no estimate before
-  std::string message;   // one line: what was estimated, or why it was reset
+  int stations = 0;     // of the run just ended
+  bool reset = false;   // a bump was detected: the estimate restarted from the window's runs
+  double chi2 = 0;      // the run's (or window's, if larger) test statistic; 0 with no estimate before
+  std::string message;  // one line: what was estimated, or why it was reset
 };
 
 class CameraArmCalibration {
