@@ -8,8 +8,10 @@ online:
                                    #   approach renew it only in part): 0.60 measured on the simulated harsh-world arm (79 stations of 10
                                    #   grasps, docs/calibration.md); set it from the arm's own repeatability tests on a real robot
   prior_translation_std_m: 0.10    # m, range [0.001, 10], prior std of the mount's translation error (a mount a few cm off)
-  prior_rotation_std_deg: 3.0      # deg, range [0.01, 90], prior std of the mount's turn (a degree or two off); the turn is weakly
-                                   #   observable from the poses of a grasp, so this prior shapes it until many grasps spread over the table
+  prior_rotation_std_deg: 1.5      # deg, range [0.01, 90], prior std per axis of the mount's turn: "a degree or two off" (a 2 deg turn about
+                                   #   an unknown axis is 1.15 deg per axis; 1.5 leaves 3 deg turns within 2 std). The turn is weakly observable
+                                   #   from the poses of a grasp, so this prior shapes it until many grasps spread over the table; 3 deg (the
+                                   #   first setting) let the arm's noise turn the estimate 3-4 deg away (docs/results/2026-12-calibration.md)
   min_station_samples: 3           # range [1, 1000], a station (the gripper tracked while the arm rests after one command) counts with at
                                    #   least this many confident samples
   station_samples: 4               # range [1, 1000], >= min_station_samples, its last this many samples (the track settled) give its median

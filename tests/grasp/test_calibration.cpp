@@ -229,7 +229,7 @@ TEST(CameraArmCalibration, TheShippedParametersLoadAndBadOnesNameTheField) {
     return parseCalibrationParams(ConfigNode::parse(text, "calibration.yaml").child("online"));
   };
   const std::string ok =
-      "online: {arm_sigma_m: 0.0188, run_correlation: 0.6, prior_translation_std_m: 0.1, prior_rotation_std_deg: 3, "
+      "online: {arm_sigma_m: 0.0188, run_correlation: 0.6, prior_translation_std_m: 0.1, prior_rotation_std_deg: 1.5, "
       "min_station_samples: 3, station_samples: 4, trust_std_m: 0.012, outlier_gate: 3, bump_gate_chi2: 16.27, "
       "bump_window_runs: 2, max_runs: 30}";
   EXPECT_NO_THROW(parse(ok));

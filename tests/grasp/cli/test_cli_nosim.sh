@@ -12,6 +12,7 @@ check demo-sim-refused 1 "VSGRASP_WITH_SIM=ON" -- "$bin" demo --out "$tmp/demo2"
 check segment 0 "roi 3:" -- "$bin" segment "$tmp/demo/frame.pcd" --out "$tmp/seg"
 check info 0 '"width": 640' -- "$bin" info "$tmp/demo/frame.pcd" --json
 check grasp-refused 1 "built without the MuJoCo simulation" -- "$bin" grasp
+check session-refused 1 "built without the MuJoCo simulation" -- "$bin" session
 check sim-refused 1 "built without the MuJoCo simulation" -- "$bin" sim snapshot --out "$tmp/x"
 check bench-perception-refused 1 "built without the MuJoCo simulation" -- "$bin" bench perception
 check record-sim-refused 1 "VSGRASP_WITH_SIM=OFF" -- "$bin" record --source sim --out "$tmp/rec"

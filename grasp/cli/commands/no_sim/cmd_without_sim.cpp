@@ -22,6 +22,9 @@ const CommandRegistration kNoSim{{"sim", "The MuJoCo simulation of the robot, ca
                                  unavailable("sim")};
 const CommandRegistration kNoGrasp{{"grasp", "One grasp trial on the simulated work cell" + kNeedsSim},
                                    unavailable("grasp")};
+const CommandRegistration kNoSession{
+    {"session", "Consecutive grasps in one simulated world, with the online camera-arm calibration" + kNeedsSim},
+    unavailable("session")};
 const CommandRegistration kNoBenchSim{{"bench sim", "Simulation speed" + kNeedsSim}, unavailable("bench sim")};
 const CommandRegistration kNoBenchPerception{{"bench perception", "Perception loop on simulated frames" + kNeedsSim},
                                              unavailable("bench perception")};

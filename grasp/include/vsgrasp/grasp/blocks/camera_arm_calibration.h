@@ -50,7 +50,7 @@ struct CalibrationParams {
   double arm_sigma_m = 0.0188;   // per-axis std of the arm's non-repeatable error
   double run_correlation = 0.6;  // correlation of that error between two stations of one run
   double prior_translation_std_m = 0.10;
-  double prior_rotation_std_deg = 3.0;
+  double prior_rotation_std_deg = 1.5;
   int min_station_samples = 3;  // a station counts with at least this many samples
   int station_samples = 4;      // ... its last this many are its median
   double trust_std_m = 0.012;   // used once workspaceStd_m is below this
