@@ -162,6 +162,34 @@ TEST(CameraArmCalibration, ABumpedCameraIsDetectedAndTheEstimateReset) {
   EXPECT_LE(cal.estimate()->runs, 8);  // the runs before the bump are gone
 }
 
+TEST(CameraArmCalibration, TheArmNoiseIsTheDataOwnOnceThereAreEnoughStations) {
+  // An arm better than its specification (7.7 mm per axis, the paper world's, against the
+  // configured 18.8): the estimate's noise follows the residuals, and a 3 cm bump, one and a
+  // half configured stds, stands out within two runs.
+  const Eigen::Isometry3d C = trueError(12);
+  CameraArmCalibration cal(CalibrationParams{}, kCentre);
+  SyntheticRobot robot(61, 0.0077);
+  robot.run(cal, C, 2), cal.endRun();
+  EXPECT_DOUBLE_EQ(cal.estimate()->arm_sigma_m, 0.0188);  // 2 stations: the configured figure
+  for (int r = 0; r < 10; ++r) robot.run(cal, C), cal.endRun();
+  EXPECT_GT(cal.estimate()->arm_sigma_m, 0.0055);
+  EXPECT_LT(cal.estimate()->arm_sigma_m, 0.0100);
+  const double std_scaled = cal.estimate()->workspaceStd_m();
+  Eigen::Isometry3d bumped = C;
+  bumped.translation() += Eigen::Vector3d(0.02, 0.02, -0.01);
+  robot.run(cal, bumped);
+  CalibrationUpdate u = cal.endRun();
+  if (!u.reset) robot.run(cal, bumped), u = cal.endRun();
+  EXPECT_TRUE(u.reset) << u.message;
+  CalibrationParams fixed;
+  fixed.noise_min_stations = 0;
+  CameraArmCalibration configured(fixed, kCentre);
+  SyntheticRobot same(61, 0.0077);
+  for (int r = 0; r < 10; ++r) same.run(configured, C), configured.endRun();
+  EXPECT_DOUBLE_EQ(configured.estimate()->arm_sigma_m, 0.0188);
+  EXPECT_GT(configured.estimate()->workspaceStd_m(), 1.5 * std_scaled);
+}
+
 TEST(CameraArmCalibration, NotTrustedUntilItsStdIsBelowTheBound) {
   const Eigen::Isometry3d C = trueError(3);
   CameraArmCalibration cal(CalibrationParams{}, kCentre);
@@ -231,7 +259,7 @@ TEST(CameraArmCalibration, TheShippedParametersLoadAndBadOnesNameTheField) {
   const std::string ok =
       "online: {arm_sigma_m: 0.0188, run_correlation: 0.6, prior_translation_std_m: 0.1, prior_rotation_std_deg: 1.5, "
       "min_station_samples: 3, station_samples: 4, trust_std_m: 0.012, outlier_gate: 3, bump_gate_chi2: 16.27, "
-      "bump_window_runs: 2, max_runs: 30}";
+      "bump_window_runs: 2, max_runs: 30, noise_min_stations: 12}";
   EXPECT_NO_THROW(parse(ok));
   try {
     parse(std::string(ok).replace(ok.find("station_samples: 4"), 18, "station_samples: 2"));

@@ -82,6 +82,7 @@ void CalibrationParams::validate() const {
   if (!(bump_gate_chi2 > 0)) fail("bump_gate_chi2", "must be > 0");
   if (bump_window_runs < 1) fail("bump_window_runs", "must be >= 1");
   if (max_runs < bump_window_runs) fail("max_runs", "must be >= bump_window_runs");
+  if (noise_min_stations < 0) fail("noise_min_stations", "must be >= 0");
 }
 
 CalibrationParams parseCalibrationParams(const ConfigNode& s) {
@@ -97,6 +98,7 @@ CalibrationParams parseCalibrationParams(const ConfigNode& s) {
   p.bump_gate_chi2 = s.number("bump_gate_chi2", 0.1, 1000.0);
   p.bump_window_runs = s.integer("bump_window_runs", 1, 100);
   p.max_runs = s.integer("max_runs", 1, 100000);
+  p.noise_min_stations = s.integer("noise_min_stations", 0, 100000);
   s.rejectUnknownKeys();
   try {
     p.validate();
@@ -179,8 +181,9 @@ static Eigen::MatrixXd runCovariance(const std::vector<CameraArmCalibration::Sta
   return S;
 }
 
-std::optional<CalibrationEstimate> CameraArmCalibration::solve(const std::vector<Run>& runs) const {
-  const double s2 = p_.arm_sigma_m * p_.arm_sigma_m;
+std::optional<CalibrationEstimate> CameraArmCalibration::solve(const std::vector<Run>& runs, double sigma_m,
+                                                               double* rss, int* used) const {
+  const double s2 = sigma_m * sigma_m;
   std::vector<std::vector<double>> extra;  // Huber: extra variance of down-weighted stations
   int stations = 0, samples = 0;
   Eigen::Vector3d ws = Eigen::Vector3d::Zero();
@@ -193,16 +196,19 @@ std::optional<CalibrationEstimate> CameraArmCalibration::solve(const std::vector
   Eigen::Matrix3d R = rotationOf(prior_mean_.tail<3>());
   const Mat6 prior_info = prior_cov_.inverse();
   Mat6 H;
+  double wrss = 0;  // the weighted residuals' sum of squares, and the stations not ignored
+  int kept = 0;
   for (int iter = 0; iter < 8; ++iter) {
     Vec6 x;
     x << t, rotationVectorOf(R);
     H = prior_info;
+    wrss = 0, kept = 0;
     Vec6 g = prior_info * (prior_mean_ - x);
     for (std::size_t ri = 0; ri < runs.size(); ++ri) {
       const std::vector<Station>& st = runs[ri].stations;
       const int k = int(st.size());
       if (k == 0) continue;
-      const Eigen::MatrixXd W = runCovariance(st, p_.arm_sigma_m, p_.run_correlation, extra[ri]).inverse();
+      const Eigen::MatrixXd W = runCovariance(st, sigma_m, p_.run_correlation, extra[ri]).inverse();
       std::vector<Jac> J(k);
       std::vector<Eigen::Vector3d> res(k);
       for (int a = 0; a < k; ++a) {
@@ -214,8 +220,13 @@ std::optional<CalibrationEstimate> CameraArmCalibration::solve(const std::vector
           extra[ri][std::size_t(a)] = m > 2 * p_.outlier_gate ? 1e6 * v : v * (1 / (w * w) - 1);
         }
       }
-      for (int a = 0; a < k; ++a)
-        for (int b = 0; b < k; ++b) H += W(a, b) * J[a].transpose() * J[b], g += W(a, b) * J[a].transpose() * res[b];
+      for (int a = 0; a < k; ++a) {
+        kept += extra[ri][std::size_t(a)] < 1e5 * s2;
+        for (int b = 0; b < k; ++b) {
+          H += W(a, b) * J[a].transpose() * J[b], g += W(a, b) * J[a].transpose() * res[b];
+          wrss += W(a, b) * res[a].dot(res[b]);
+        }
+      }
     }
     const Vec6 d = H.ldlt().solve(g);
     t += d.head<3>();
@@ -229,6 +240,22 @@ std::optional<CalibrationEstimate> CameraArmCalibration::solve(const std::vector
   e.workspace_m = ws / stations;
   e.stations = stations, e.samples = samples, e.runs = int(runs.size());
   e.stamp = utcNow();
+  e.arm_sigma_m = sigma_m;
+  if (rss) *rss = wrss;
+  if (used) *used = kept;
+  return e;
+}
+
+std::optional<CalibrationEstimate> CameraArmCalibration::estimateFrom(const std::vector<Run>& runs) const {
+  double rss = 0;
+  int used = 0;
+  std::optional<CalibrationEstimate> e = solve(runs, p_.arm_sigma_m, &rss, &used);
+  // With enough stations the arm's noise is the residuals' own (the reduced chi-square), within
+  // bounds: the configured figure is a specification, the arm at hand may be better or worse.
+  if (e && p_.noise_min_stations > 0 && used >= p_.noise_min_stations && 3 * used > 6) {
+    const double scale = std::clamp(std::sqrt(rss / (3.0 * used - 6)), 0.25, 4.0);
+    e = solve(runs, p_.arm_sigma_m * scale);
+  }
   return e;
 }
 
@@ -240,7 +267,7 @@ double CameraArmCalibration::runChi2(const std::vector<const Run*>& runs, const 
   double var_sum = 0;  // sum over all station pairs of their covariance (per axis)
   for (const Run* r : runs) {
     const std::vector<Station>& st = r->stations;
-    var_sum += runCovariance(st, p_.arm_sigma_m, p_.run_correlation, std::vector<double>(st.size(), 0.0)).sum();
+    var_sum += runCovariance(st, e.arm_sigma_m, p_.run_correlation, std::vector<double>(st.size(), 0.0)).sum();
     for (const Station& s : st) {
       res.push_back(s.seen - (R * (s.arm - centre_) + centre_ + e.translation_m));
       Jm += jacobian(R, s.arm, centre_);
@@ -295,7 +322,7 @@ CalibrationUpdate CameraArmCalibration::endRun() {
   }
   runs_.push_back(std::move(run));
   if (int(runs_.size()) > p_.max_runs) runs_.erase(runs_.begin(), runs_.end() - p_.max_runs);
-  estimate_ = solve(runs_);
+  estimate_ = estimateFrom(runs_);
   std::ostringstream m;
   m << std::fixed << std::setprecision(1);
   if (u.reset)
@@ -307,7 +334,8 @@ CalibrationUpdate CameraArmCalibration::endRun() {
   m << "t (" << 1000 * e.translation_m.x() << ", " << 1000 * e.translation_m.y() << ", " << 1000 * e.translation_m.z()
     << ") mm, turn " << std::setprecision(2) << e.rotation_rad.norm() / kDeg << " deg, std at the workspace "
     << std::setprecision(1) << 1000 * e.workspaceStd_m() << " mm from " << e.stations << " stations of " << e.runs
-    << " runs" << (trusted() ? ": used" : ": not used yet (std above trust_std_m)");
+    << " runs, arm noise " << 1000 * e.arm_sigma_m << " mm"
+    << (trusted() ? ": used" : ": not used yet (std above trust_std_m)");
   u.message = m.str();
   return u;
 }
@@ -333,6 +361,7 @@ void saveCalibration(const std::string& path, const CalibrationEstimate& e) {
   s << "translation_m: ", vec(e.translation_m), s << "  # m, t\n";
   s << "rotation_rad: ", vec(e.rotation_rad), s << "  # rad, rotation vector of R\n";
   s << "workspace_m: ", vec(e.workspace_m), s << "  # m, mean arm position of the stations\n";
+  s << "arm_sigma_m: " << e.arm_sigma_m << "  # m, per-axis std of the arm's error it was estimated with\n";
   s << "covariance: [";
   for (int i = 0; i < 36; ++i) s << (i ? ", " : "") << e.covariance(i / 6, i % 6);
   s << "]  # of (t_x, t_y, t_z, r_x, r_y, r_z), m^2, m rad, rad^2; row-major 6x6\n";
@@ -354,6 +383,7 @@ CalibrationEstimate loadCalibration(const std::string& path) {
   e.translation_m = vec("translation_m", 10);
   e.rotation_rad = vec("rotation_rad", 3.2);
   e.workspace_m = vec("workspace_m", 100);
+  e.arm_sigma_m = n.number("arm_sigma_m", 1e-5, 1.0);
   const auto c = n.numbers("covariance", 36, 36, -100, 100);
   for (int i = 0; i < 36; ++i) e.covariance(i / 6, i % 6) = c[std::size_t(i)];
   n.rejectUnknownKeys();

@@ -59,7 +59,10 @@ struct CalibrationParams {
   double bump_gate_chi2 = 16.27;  // chi-square (3 dof) of a run's median residual: p = 0.001
   int bump_window_runs = 2;       // also tested over this many last runs together; a reset keeps them
   int max_runs = 30;              // the oldest runs are dropped beyond this
-  void validate() const;          // throws vsgrasp::Error naming the field
+  // From this many stations on, the arm's noise is scaled to the residuals' own scatter (within
+  // [0.25, 4] x arm_sigma_m: the reduced chi-square); 0 = always arm_sigma_m.
+  int noise_min_stations = 12;
+  void validate() const;  // throws vsgrasp::Error naming the field
 };
 // configs/calibration.yaml's `online` section.
 CalibrationParams parseCalibrationParams(const ConfigNode& section);
@@ -72,7 +75,8 @@ struct CalibrationEstimate {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // (t, rotation), m and rad
   Eigen::Vector3d workspace_m = Eigen::Vector3d::Zero();                         // mean arm position of the stations
   int stations = 0, runs = 0, samples = 0;
-  std::string stamp;                    // UTC, ISO 8601: when it was estimated
+  std::string stamp;       // UTC, ISO 8601: when it was estimated
+  double arm_sigma_m = 0;  // per-axis std of the arm's error it was estimated with (configured, or the data's)
   Eigen::Isometry3d transform() const;  // C
   double translationStd_m() const;      // largest std of t (sqrt of the largest eigenvalue)
   double rotationStd_rad() const;       // ... of the rotation
@@ -119,7 +123,11 @@ class CameraArmCalibration {
     std::vector<Station> stations;
   };
   void closeStation();
-  std::optional<CalibrationEstimate> solve(const std::vector<Run>& runs) const;
+  // MAP of `runs` with the arm noise `sigma_m`; also the weighted residuals' sum of squares and
+  // the stations not ignored as outliers.
+  std::optional<CalibrationEstimate> solve(const std::vector<Run>& runs, double sigma_m, double* rss = nullptr,
+                                           int* used = nullptr) const;
+  std::optional<CalibrationEstimate> estimateFrom(const std::vector<Run>& runs) const;  // noise scaled to the data
   double runChi2(const std::vector<const Run*>& runs, const CalibrationEstimate& e) const;
   CalibrationParams p_;
   Eigen::Vector3d centre_;
