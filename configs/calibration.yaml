@@ -23,6 +23,8 @@ online:
                                    #   a false reset throws away every grasp but the last ones, a missed small bump costs VGG a correction)
   bump_window_runs: 2              # range [1, 100], the test also runs over this many last grasps together; a reset keeps them
   max_runs: 30                     # range [1, 100000], >= bump_window_runs, the estimate forgets grasps older than this many
-  noise_min_stations: 12           # range [0, 100000], from this many stations on (~1.5 grasps) the arm's noise is the residuals' own
-                                   #   scatter (the reduced chi-square, kept within [0.25, 4] x arm_sigma_m): arm_sigma_m is a specification,
-                                   #   the arm at hand may be better (the paper world's 7.7 mm) or worse; 0 = always arm_sigma_m
+  noise_min_stations: 12           # range [0, 100000], from this many stations on (~1.5 grasps) the arm's noise grows to the residuals' own
+                                   #   scatter when that is larger (the reduced chi-square, at most 4 x arm_sigma_m): an arm worse than its
+                                   #   specification. Never below it: the residuals show the scatter within grasps, not the part a grasp's stations
+                                   #   share, which limits the estimate (scaled down, the paper world's covariance stopped covering the truth);
+                                   #   0 = always arm_sigma_m

@@ -162,32 +162,27 @@ TEST(CameraArmCalibration, ABumpedCameraIsDetectedAndTheEstimateReset) {
   EXPECT_LE(cal.estimate()->runs, 8);  // the runs before the bump are gone
 }
 
-TEST(CameraArmCalibration, TheArmNoiseIsTheDataOwnOnceThereAreEnoughStations) {
-  // An arm better than its specification (7.7 mm per axis, the paper world's, against the
-  // configured 18.8): the estimate's noise follows the residuals, and a 3 cm bump, one and a
-  // half configured stds, stands out within two runs.
+TEST(CameraArmCalibration, TheArmNoiseGrowsToTheDataButNeverBelowItsSpecification) {
+  // An arm worse than its specification (28 mm per axis against the configured 18.8): from 12
+  // stations on the estimate's noise follows the residuals.
   const Eigen::Isometry3d C = trueError(12);
-  CameraArmCalibration cal(CalibrationParams{}, kCentre);
-  SyntheticRobot robot(61, 0.0077);
-  robot.run(cal, C, 2), cal.endRun();
-  EXPECT_DOUBLE_EQ(cal.estimate()->arm_sigma_m, 0.0188);  // 2 stations: the configured figure
-  for (int r = 0; r < 10; ++r) robot.run(cal, C), cal.endRun();
-  EXPECT_GT(cal.estimate()->arm_sigma_m, 0.0055);
-  EXPECT_LT(cal.estimate()->arm_sigma_m, 0.0100);
-  const double std_scaled = cal.estimate()->workspaceStd_m();
-  Eigen::Isometry3d bumped = C;
-  bumped.translation() += Eigen::Vector3d(0.02, 0.02, -0.01);
-  robot.run(cal, bumped);
-  CalibrationUpdate u = cal.endRun();
-  if (!u.reset) robot.run(cal, bumped), u = cal.endRun();
-  EXPECT_TRUE(u.reset) << u.message;
   CalibrationParams fixed;
   fixed.noise_min_stations = 0;
-  CameraArmCalibration configured(fixed, kCentre);
-  SyntheticRobot same(61, 0.0077);
-  for (int r = 0; r < 10; ++r) same.run(configured, C), configured.endRun();
+  CameraArmCalibration cal(CalibrationParams{}, kCentre), configured(fixed, kCentre);
+  SyntheticRobot worse(61, 0.028), same(61, 0.028);  // the same stations for both
+  worse.run(cal, C, 2), cal.endRun();
+  same.run(configured, C, 2), configured.endRun();
+  EXPECT_DOUBLE_EQ(cal.estimate()->arm_sigma_m, 0.0188);  // 2 stations: the configured figure
+  for (int r = 0; r < 10; ++r) worse.run(cal, C), cal.endRun(), same.run(configured, C), configured.endRun();
+  EXPECT_GT(cal.estimate()->arm_sigma_m, 0.022);
+  EXPECT_LT(cal.estimate()->arm_sigma_m, 0.036);
   EXPECT_DOUBLE_EQ(configured.estimate()->arm_sigma_m, 0.0188);
-  EXPECT_GT(configured.estimate()->workspaceStd_m(), 1.5 * std_scaled);
+  EXPECT_EQ(cal.estimate()->stations, 42);  // no grasp of the worse arm taken for a moved camera
+  // A better arm (7.7 mm) keeps the specification.
+  CameraArmCalibration better_cal(CalibrationParams{}, kCentre);
+  SyntheticRobot better(62, 0.0077);
+  for (int r = 0; r < 10; ++r) better.run(better_cal, C), better_cal.endRun();
+  EXPECT_DOUBLE_EQ(better_cal.estimate()->arm_sigma_m, 0.0188);
 }
 
 TEST(CameraArmCalibration, NotTrustedUntilItsStdIsBelowTheBound) {

@@ -250,10 +250,13 @@ std::optional<CalibrationEstimate> CameraArmCalibration::estimateFrom(const std:
   double rss = 0;
   int used = 0;
   std::optional<CalibrationEstimate> e = solve(runs, p_.arm_sigma_m, &rss, &used);
-  // With enough stations the arm's noise is the residuals' own (the reduced chi-square), within
-  // bounds: the configured figure is a specification, the arm at hand may be better or worse.
+  // With enough stations the arm's noise grows to the residuals' own (the reduced chi-square, at
+  // most 4x): an arm worse than its specification. Never below it: the residuals show the scatter
+  // within grasps, and the part of the error a grasp's stations share (what limits the estimate)
+  // cannot be told from a few grasps; scaled down, the paper world's covariance covered the truth
+  // in 2 of 7 sessions (docs/results/2026-12-calibration.md).
   if (e && p_.noise_min_stations > 0 && used >= p_.noise_min_stations && 3 * used > 6) {
-    const double scale = std::clamp(std::sqrt(rss / (3.0 * used - 6)), 0.25, 4.0);
+    const double scale = std::clamp(std::sqrt(rss / (3.0 * used - 6)), 1.0, 4.0);
     e = solve(runs, p_.arm_sigma_m * scale);
   }
   return e;

@@ -59,8 +59,8 @@ struct CalibrationParams {
   double bump_gate_chi2 = 16.27;  // chi-square (3 dof) of a run's median residual: p = 0.001
   int bump_window_runs = 2;       // also tested over this many last runs together; a reset keeps them
   int max_runs = 30;              // the oldest runs are dropped beyond this
-  // From this many stations on, the arm's noise is scaled to the residuals' own scatter (within
-  // [0.25, 4] x arm_sigma_m: the reduced chi-square); 0 = always arm_sigma_m.
+  // From this many stations on, the arm's noise grows to the residuals' own scatter when that is
+  // larger (the reduced chi-square, at most 4 x arm_sigma_m); 0 = always arm_sigma_m.
   int noise_min_stations = 12;
   void validate() const;  // throws vsgrasp::Error naming the field
 };
