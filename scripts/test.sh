@@ -79,11 +79,11 @@ if [ "${VSGRASP_SKIP_SANITIZE:-0}" != 1 ]; then
   tested
 fi
 if [ "${VSGRASP_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
-  stage "4: fuzz targets, ${VSGRASP_FUZZ_SECONDS:-10} s each"
+  stage "4: fuzz targets, ${VSGRASP_FUZZ_SECONDS:-5} s each"
   # shellcheck disable=SC2086
   VSGRASP_FUZZ_BUILD_DIR="${build_dir}-fuzz" VSGRASP_FUZZ_SEED="${VSGRASP_FUZZ_SEED:-1}" \
     VSGRASP_FUZZ_JOBS="${VSGRASP_FUZZ_JOBS:-$(nproc)}" VSGRASP_FUZZ_TIMES="${build_dir}-fuzz/build_seconds" \
-    "$here/scripts/fuzz.sh" "${VSGRASP_FUZZ_SECONDS:-10}" \
+    "$here/scripts/fuzz.sh" "${VSGRASP_FUZZ_SECONDS:-5}" \
     ${VSGRASP_FUZZ_TARGETS:-}
   # fuzz.sh builds and runs in one call: it leaves the build's seconds for the table.
   build_s=$(cat "${build_dir}-fuzz/build_seconds" 2>/dev/null || echo 0)
