@@ -131,6 +131,11 @@ double CalibrationEstimate::workspaceStd_m() const {
 CameraArmCalibration::CameraArmCalibration(CalibrationParams p, const Eigen::Vector3d& centre_m)
     : p_(std::move(p)), centre_(centre_m) {
   p_.validate();
+  resetPrior();
+}
+
+void CameraArmCalibration::resetPrior() {
+  prior_mean_.setZero();
   prior_cov_.setZero();
   prior_cov_.diagonal().head<3>().setConstant(std::pow(p_.prior_translation_std_m, 2));
   prior_cov_.diagonal().tail<3>().setConstant(std::pow(p_.prior_rotation_std_deg * kDeg, 2));
@@ -142,7 +147,6 @@ void CameraArmCalibration::startFrom(const CalibrationEstimate& e) {
                 ", " + std::to_string(centre_.y()) + ", " + std::to_string(centre_.z()) + "): a file of another mount");
   prior_mean_ << e.translation_m, e.rotation_rad;
   prior_cov_ = e.covariance;
-  prior_from_file_ = true;
   runs_.clear();
   estimate_ = e;
   estimate_->runs = 0, estimate_->stations = 0, estimate_->samples = 0;
@@ -315,11 +319,7 @@ CalibrationUpdate CameraArmCalibration::endRun() {
       for (auto it = window.rbegin(); it != window.rend(); ++it)
         if (*it != &run) keep.push_back(**it);
       runs_ = std::move(keep);
-      prior_mean_.setZero();
-      prior_cov_.setZero();
-      prior_cov_.diagonal().head<3>().setConstant(std::pow(p_.prior_translation_std_m, 2));
-      prior_cov_.diagonal().tail<3>().setConstant(std::pow(p_.prior_rotation_std_deg * kDeg, 2));
-      prior_from_file_ = false;
+      resetPrior();  // a file's prior is of the camera before it moved
       u.reset = true;
     }
   }

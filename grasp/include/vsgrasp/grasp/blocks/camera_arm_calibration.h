@@ -123,6 +123,7 @@ class CameraArmCalibration {
     std::vector<Station> stations;
   };
   void closeStation();
+  void resetPrior();  // the configured prior: zero mean, prior_*_std
   // MAP of `runs` with the arm noise `sigma_m`; also the weighted residuals' sum of squares and
   // the stations not ignored as outliers.
   std::optional<CalibrationEstimate> solve(const std::vector<Run>& runs, double sigma_m, double* rss = nullptr,
@@ -133,7 +134,6 @@ class CameraArmCalibration {
   Eigen::Vector3d centre_;
   Eigen::Matrix<double, 6, 1> prior_mean_ = Eigen::Matrix<double, 6, 1>::Zero();
   Eigen::Matrix<double, 6, 6> prior_cov_;
-  bool prior_from_file_ = false;
   std::vector<CameraArmObservation> station_;  // the station being collected
   Run running_;
   std::vector<Run> runs_;
