@@ -83,6 +83,7 @@ include(scripts/cmake/VsgraspUnity.cmake)
 # A program whose frame sources may be ROS bags: links the reader when it is built
 # and tells main() (VSGRASP_WITH_ROSBAG 0/1) whether to register it.
 function(vsgrasp_reads_bags target)
+  target_link_libraries(${target} PRIVATE vsgrasp_rosbag2)  # ROS 2 recordings: always
   if(VSGRASP_WITH_ROSBAG)
     target_link_libraries(${target} PRIVATE vsgrasp_rosbag)
     target_compile_definitions(${target} PRIVATE VSGRASP_WITH_ROSBAG=1)
@@ -97,6 +98,7 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/clouds/version.h.in
 add_subdirectory(clouds)
 add_subdirectory(perception)
 add_subdirectory(drivers)
+add_subdirectory(drivers/rosbag2)  # no ROS needed: always built
 if(VSGRASP_WITH_ROSBAG)
   add_subdirectory(drivers/rosbag)
 endif()

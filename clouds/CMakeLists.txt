@@ -16,6 +16,7 @@ add_library(vsgrasp_clouds
   src/module_loader.cpp
   src/heap_tuning.cpp
   src/crash_handler.cpp
+  src/sensor_layouts.cpp
 )
 target_include_directories(vsgrasp_clouds PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

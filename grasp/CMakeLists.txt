@@ -1,6 +1,6 @@
 # vsgrasp_grasp: the grasp task (visual servoing, outcomes) on the driver
 # interfaces as a loop over explicit blocks (src/blocks/), and campaign bookkeeping.
-# Depends on perception and drivers; no simulator (simulated trials are experiments/).
+# Depends on perception and drivers (drivers/rosbag2 for run.mcap); no simulator (simulated trials are experiments/).
 # A servo law is one file in src/servo_laws/ (and its line in registry.cpp): no list to edit here.
 file(GLOB servo_law_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/servo_laws/*.cpp)
 add_library(vsgrasp_grasp
@@ -18,10 +18,12 @@ add_library(vsgrasp_grasp
   src/blocks/camera_arm_calibration.cpp
   ${servo_law_sources}
   src/run_record.cpp
+  src/run_mcap.cpp
   src/fault_injection.cpp
 )
 target_include_directories(vsgrasp_grasp PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(vsgrasp_grasp PUBLIC vsgrasp_perception vsgrasp_drivers nlohmann_json::nlohmann_json)
+target_link_libraries(vsgrasp_grasp PRIVATE vsgrasp_rosbag2)  # run.mcap (run_mcap.h)
 vsgrasp_install_library(vsgrasp_grasp)
 
 # vsgrasp_experiments (experiments/): campaigns, and with the simulation the

@@ -8,7 +8,8 @@ exits 1 when there is one.
 
   clouds                 -> clouds
   perception             -> clouds, perception
-  drivers (+ dynamixel, rosbag, ros, sim) -> clouds, drivers, dynamixel, rosbag, ros, sim
+  drivers/rosbag2        -> clouds, rosbag2
+  drivers (+ dynamixel, rosbag, ros, sim) -> clouds, drivers, dynamixel, rosbag, rosbag2, ros, sim
   grasp (the task)       -> + perception, grasp
   grasp/experiments      -> + experiments
   grasp/cli, viewer      -> everything
@@ -18,13 +19,14 @@ import re
 import sys
 
 ROOT = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else pathlib.Path(__file__).resolve().parent.parent
-DRIVERS = {"clouds", "drivers", "dynamixel", "rosbag", "ros", "sim"}
+DRIVERS = {"clouds", "drivers", "dynamixel", "rosbag", "rosbag2", "ros", "sim"}
 # (folder, headers it may include), the first matching folder wins.
 LAYERS = [
     ("grasp/cli", None),
     ("viewer", None),
     ("grasp/experiments", DRIVERS | {"perception", "grasp", "experiments"}),
     ("grasp", DRIVERS | {"perception", "grasp"}),
+    ("drivers/rosbag2", {"clouds", "rosbag2"}),  # ROS 2 recordings and MCAP: the grasp task writes run.mcap with it
     ("drivers", DRIVERS),
     ("perception", {"clouds", "perception"}),
     ("clouds", {"clouds"}),

@@ -55,6 +55,10 @@ make_sources=(
   # The shared snapshot came from the fork 2lambda123/opencv@cde99ec0, whose
   # samples/data is the same tree as at this, its last upstream commit.
   "opencv   opencv/opencv            0052d46b8e33c7bfe0e1450e4bff28b88f455570"
+  # The MCAP project's conformance suite (416 .mcap files, each with its expected records).
+  "mcap     foxglove/mcap            95d0673564eac0b27fd9a8616083fdd47c4c2ec7"
+  # rosbag2's own test recordings, both storages, with their folder layout.
+  "rosbag2  ros2/rosbag2             25304dd36e51cc0fbccf148fded2dd4ba5ccba35"
 )
 upstream_path() {  # LOCAL_PATH -> upstream path in its source repository ("" if unknown)
   case "$1" in
@@ -66,6 +70,9 @@ upstream_path() {  # LOCAL_PATH -> upstream path in its source repository ("" if
     mosd/PointCloudLibrary-data_LICENSE.txt) echo "LICENSE" ;;
     oxford/graf/* | oxford/boat/*) echo "performance/${1#oxford/}" ;;
     opencv/*) echo "samples/data/${1#opencv/}" ;;
+    mcap/LICENSE | rosbag2/LICENSE) echo "LICENSE" ;;
+    mcap/conformance/*) echo "tests/conformance/data/${1#mcap/conformance/}" ;;
+    rosbag2/*) echo "${1#rosbag2/}" ;;
     *) echo "" ;;
   esac
 }

@@ -27,6 +27,7 @@ packages=(
   libopenni2-dev
   liborocos-kdl-dev liburdfdom-dev
   librosbag-storage-dev libsensor-msgs-dev
+  libzstd-dev liblz4-dev libsqlite3-dev  # drivers/rosbag2: MCAP chunks, rosbag2's SQLite storage
   libroscpp-dev libtf2-ros-dev libvisualization-msgs-dev libdiagnostic-msgs-dev libactionlib-msgs-dev  # drivers/ros
   libgeometry-msgs-dev libstd-msgs-dev python3-rosmaster  # rosmaster: the bridge's tests
   xvfb xauth gnuplot-nox python3 python3-yaml  # python3-yaml: scripts/ablation.py

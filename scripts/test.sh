@@ -13,8 +13,14 @@
 #                    goes to MuJoCo and Mesa, which are not instrumented; the grasp
 #                    path runs under ASan in cli.suite, cli.crash and the grasp tests,
 #                    the campaign's own code (plan, merge, report) in test_campaign.
-#   4. build-fuzz/   each fuzz target briefly on its corpus (clang; not when
-#                    ctest arguments pick tests), two targets at a time
+#   4. build-fuzz/   the fuzz targets of the readers of recorded files (PCD, TUM,
+#                    PNG pair, ROS bag, MCAP, rosbag2 SQLite) briefly on their
+#                    corpora (clang; not when ctest arguments pick tests), two at a
+#                    time. They link no perception, so the clang build is a third
+#                    of the tree's. Every target (these and campaign, yaml, refdb,
+#                    run) is replayed on its corpus and regressions in stages 1-3
+#                    (fuzz.replay.*, under ASan in 3); `scripts/fuzz.sh` fuzzes all.
+#                    VSGRASP_FUZZ_TARGETS="..." picks others.
 # VSGRASP_SKIP_NOSIM=1 / VSGRASP_SKIP_SANITIZE=1 / VSGRASP_SKIP_FUZZ=1 skip stages
 # 2 / 3 / 4. At the end (also after a failure) each stage's build and test minutes.
 set -euo pipefail
@@ -84,7 +90,7 @@ if [ "${VSGRASP_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
   VSGRASP_FUZZ_BUILD_DIR="${build_dir}-fuzz" VSGRASP_FUZZ_SEED="${VSGRASP_FUZZ_SEED:-1}" \
     VSGRASP_FUZZ_JOBS="${VSGRASP_FUZZ_JOBS:-$(nproc)}" VSGRASP_FUZZ_TIMES="${build_dir}-fuzz/build_seconds" \
     "$here/scripts/fuzz.sh" "${VSGRASP_FUZZ_SECONDS:-5}" \
-    ${VSGRASP_FUZZ_TARGETS:-}
+    ${VSGRASP_FUZZ_TARGETS:-pcd tum pngpair bag mcap db3}
   # fuzz.sh builds and runs in one call: it leaves the build's seconds for the table.
   build_s=$(cat "${build_dir}-fuzz/build_seconds" 2>/dev/null || echo 0)
   phase_start=$(( phase_start + build_s ))

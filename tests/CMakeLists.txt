@@ -151,7 +151,7 @@ target_link_libraries(test_blocks PRIVATE vsgrasp_grasp)
 # The run folder's writer and reader: vsgrasp_grasp only, no simulator run.
 vsgrasp_test(test_run_record
   grasp/test_run_record.cpp)
-target_link_libraries(test_run_record PRIVATE vsgrasp_grasp)
+target_link_libraries(test_run_record PRIVATE vsgrasp_grasp vsgrasp_rosbag2)  # reads run.mcap back
 target_compile_definitions(test_run_record PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 vsgrasp_test(test_campaign
@@ -160,6 +160,15 @@ vsgrasp_test(test_campaign
   grasp/experiments/test_process_pool.cpp)
 target_link_libraries(test_campaign PRIVATE vsgrasp_experiments opencv_imgcodecs)
 target_compile_definitions(test_campaign PRIVATE VSGRASP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# ROS 2 recordings (drivers/rosbag2): the MCAP container (the MCAP project's
+# conformance suite when VSGRASP_DATA has it), CDR and rosbag2's SQLite storage
+# (rosbag2's own test recordings), and the frame source over both.
+vsgrasp_test(test_rosbag2
+  drivers/rosbag2/test_mcap.cpp
+  drivers/rosbag2/test_rosbag2_storage.cpp
+  drivers/rosbag2/test_rosbag2_source.cpp)
+target_link_libraries(test_rosbag2 PRIVATE vsgrasp_rosbag2 vsgrasp_clouds nlohmann_json::nlohmann_json opencv_imgcodecs)
 
 # One virtual X server for the whole viewer suite (xvfb-run per command races on
 # display numbers); without xvfb-run the screenshot tests skip.
@@ -224,6 +233,10 @@ if(VSGRASP_WITH_ROSBAG)
 endif()
 add_test(NAME cli.rosbag COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_rosbag_cli.sh $<TARGET_FILE:vsgrasp> $<TARGET_FILE:vsgrasp-viewer>)
 set_tests_properties(cli.rosbag PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# ROS 2 recordings (drivers/rosbag2, always built): record, read, identical ROIs across containers.
+add_test(NAME cli.rosbag2 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_rosbag2_cli.sh $<TARGET_FILE:vsgrasp>
+         $<TARGET_FILE:vsgrasp-viewer> ${VSGRASP_SHARED_DATA})
+set_tests_properties(cli.rosbag2 PROPERTIES TIMEOUT 300)
 # The ROS 1 bridge against a real rosmaster, ros-sim and vsgrasp ros (skipped without them).
 add_test(NAME cli.ros COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_ros_cli.sh $<TARGET_FILE:vsgrasp>)
 set_tests_properties(cli.ros PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)

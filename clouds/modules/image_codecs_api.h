@@ -10,6 +10,7 @@ namespace vsgrasp {
 struct ImageCodecsApi {
   cv::Mat (*read)(const std::string& path, int flags);           // cv::imread
   bool (*write)(const std::string& path, const cv::Mat& image);  // cv::imwrite
+  cv::Mat (*decode)(const cv::Mat& bytes, int flags);            // cv::imdecode
 };
 
 inline constexpr const char* kImageCodecsModule = "vsgrasp_image_codecs.so";

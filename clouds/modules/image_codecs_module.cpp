@@ -8,7 +8,9 @@ namespace {
 cv::Mat read(const std::string& path, int flags) { return cv::imread(path, flags); }
 bool write(const std::string& path, const cv::Mat& image) { return cv::imwrite(path, image); }
 
-const vsgrasp::ImageCodecsApi api{&read, &write};
+cv::Mat decode(const cv::Mat& bytes, int flags) { return cv::imdecode(bytes, flags); }
+
+const vsgrasp::ImageCodecsApi api{&read, &write, &decode};
 
 }  // namespace
 

@@ -100,6 +100,16 @@ std::map<std::string, FrameSourceFactory>& factories() {
 }
 }  // namespace
 
+bool looksLikeRosbag2Folder(const std::string& dir) {
+  std::error_code ec;
+  if (fs::exists(fs::path(dir) / "metadata.yaml", ec)) return true;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file(ec) && (ext == ".mcap" || ext == ".db3")) return true;
+  }
+  return false;
+}
+
 void registerFrameSourceFactory(const std::string& extension, FrameSourceFactory factory) {
   factories()[extension] = std::move(factory);
 }
@@ -119,9 +129,12 @@ std::unique_ptr<FrameSource> openFrameSource(const std::string& path, const Fram
     throw Error(path +
                 ": a ROS bag, but this vsgrasp was built without ROS bag support (VSGRASP_WITH_ROSBAG=OFF: "
                 "install librosbag-storage-dev and libsensor-msgs-dev, then reconfigure)");
-  if (!options.topic.empty())
-    throw Error(path + ": topic '" + options.topic + "' given, but only ROS bags (.bag) have topics");
   if (!fs::exists(path, ec)) throw Error(path + ": no such file or folder");
+  // A rosbag2 folder (drivers/rosbag2): metadata.yaml, or storage files without it.
+  if (fs::is_directory(path, ec) && looksLikeRosbag2Folder(path))
+    if (const auto it = factories().find("rosbag2/"); it != factories().end()) return it->second(path, options);
+  if (!options.topic.empty())
+    throw Error(path + ": topic '" + options.topic + "' given, but only ROS bags and ROS 2 recordings have topics");
   if (fs::is_regular_file(path, ec)) {
     if (fs::path(path).extension() == ".pcd")
       return std::make_unique<PcdFolderSource>(path, 1.0 / 30.0, std::nullopt, options);

@@ -41,6 +41,19 @@ cv::Mat readImageFile(const std::string& path) {
   return img;
 }
 
+cv::Mat decodeImageBytes(const std::uint8_t* data, std::size_t size, const std::string& what) {
+  if (size == 0 || size > std::size_t(INT32_MAX)) throw Error(what + ": cannot decode image: " + std::to_string(size) + " bytes");
+  const cv::Mat bytes(1, int(size), CV_8UC1, const_cast<std::uint8_t*>(data));
+  cv::Mat img;
+  try {
+    img = codecs().decode(bytes, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw Error(what + ": cannot decode image: " + e.what());
+  }
+  if (img.empty()) throw Error(what + ": cannot decode image (corrupt, truncated or not an image)");
+  return img;
+}
+
 PinholeIntrinsics readCameraInfo(const std::string& path) {
   ConfigNode root = ConfigNode::loadFile(path);
   PinholeIntrinsics k;

@@ -55,9 +55,9 @@ inline FrameSourceOptions frameSourceOptions(const std::string& spec, const std:
 inline void addTopicOption(CLI::App* cmd, std::string& topic) {
   cmd->add_option(
       "--topic", topic,
-      "ROS bag: an organised PointCloud2 topic (e.g. /camera/depth_registered/points), or COLOR,DEPTH[,INFO] "
+      "ROS bag or ROS 2 recording: an organised PointCloud2 topic (e.g. /camera/depth_registered/points), or COLOR,DEPTH[,INFO] "
       "Image topics (e.g. /camera/color/image_raw,/camera/aligned_depth_to_color/image_raw; CameraInfo "
-      "from the depth topic's namespace unless INFO names it); default: the bag's only PointCloud2 topic");
+      "from the depth topic's namespace unless INFO names it); default: the only PointCloud2 topic");
 }
 
 // `--camera-profile` for every command that runs the ROI stage on the frames

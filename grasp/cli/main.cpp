@@ -5,6 +5,7 @@
 #include "vsgrasp/clouds/crash_handler.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/heap_tuning.h"
+#include "vsgrasp/rosbag2/rosbag2_frame_source.h"
 #include "vsgrasp/version.h"
 #if VSGRASP_WITH_ROSBAG
 #include "vsgrasp/rosbag/bag_frame_source.h"
@@ -16,6 +17,7 @@
 int main(int argc, char** argv) {
   vsgrasp::installCrashHandler("vsgrasp");  // a fatal signal leaves a backtrace
   vsgrasp::tuneHeapForLargeBuffers();       // first frames as fast as later ones
+  vsgrasp::registerRosbag2FrameSource();  // *.mcap, *.db3, rosbag2 folders
 #if VSGRASP_WITH_ROSBAG
   vsgrasp::registerBagFrameSource();  // openFrameSource() reads *.bag from here on
 #endif

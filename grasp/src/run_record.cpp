@@ -19,6 +19,7 @@
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/organized_cloud.h"
 #include "vsgrasp/clouds/pcd_io.h"
+#include "vsgrasp/grasp/run_mcap.h"
 #include "vsgrasp/version.h"
 
 namespace fs = std::filesystem;
@@ -31,6 +32,7 @@ namespace {
 constexpr const char* kManifest = "run.json";
 constexpr const char* kResult = "result.json";
 constexpr const char* kRunLog = "run_log.jsonl";
+constexpr const char* kMcap = "run.mcap";
 
 // ---- writing ---------------------------------------------------------------
 
@@ -156,6 +158,7 @@ json manifestJson(const RunRecord& r) {
   j["result"] = kResult;
   j["run_log"] = kRunLog;
   j["run_log_steps"] = r.steps.size();  // a run log cut at a line boundary is told
+  j["mcap"] = kMcap;
   j["images"] = json::array();
   for (const auto& [name, img] : r.images) j["images"].push_back({{"name", name}, {"file", name + ".png"}});
   j["snapshots"] = json::array();
@@ -197,6 +200,7 @@ void writeRecordFiles(const RunRecord& r, const fs::path& dir) {
     validateFrame(s.frame, "run record: snapshot '" + s.name + "'");
     writePcd((dir / (s.name + ".pcd")).string(), *frameToCloud(s.frame));
   }
+  writeRunMcap(r, (dir / kMcap).string());
   writeFileAtomically((dir / kManifest).string(), manifestJson(r).dump(2) + "\n");
 }
 
@@ -224,7 +228,7 @@ std::set<std::string> previousFiles(const fs::path& manifest) {
   auto add = [&](const json& j, const char* key) {
     if (j.is_object() && j.contains(key) && j[key].is_string() && safeName(j[key])) files.insert(j[key]);
   };
-  add(m, "result"), add(m, "run_log");
+  add(m, "result"), add(m, "run_log"), add(m, "mcap");
   for (const char* list : {"images", "snapshots"})
     if (m.contains(list) && m[list].is_array())
       for (const json& j : m[list]) add(j, list[0] == 'i' ? "file" : "pcd");

@@ -1,7 +1,8 @@
 // The grasp run folder (run_record.h): a hand-made record survives save and
 // load unchanged; other format names and versions, unversioned old folders,
 // missing and corrupt files are refused naming the file; a failed save leaves
-// nothing behind. No simulator: this links vsgrasp_grasp only.
+// nothing behind; run.mcap (run_mcap.h) reads back as Foxglove would see it.
+// No simulator: this links vsgrasp_grasp (and vsgrasp_rosbag2 to read the MCAP).
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <nlohmann/json.hpp>
@@ -13,9 +14,15 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
+#include <variant>
+#include <vector>
 
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/clouds/organized_cloud.h"
+#include "vsgrasp/grasp/run_mcap.h"
 #include "vsgrasp/grasp/run_record.h"
+#include "vsgrasp/rosbag2/mcap.h"
 #include "vsgrasp/version.h"
 
 namespace fs = std::filesystem;
@@ -568,4 +575,279 @@ TEST_F(RunRecordTest, FaultFieldsSurviveSaveAndLoadAndOlderRecordsReadAsNone) {
     EXPECT_EQ(st.last_valid_frame_s, st.time_s);
     EXPECT_FALSE(st.watchdog_stop);
   }
+}
+
+// ---- run.mcap (run_mcap.h) -------------------------------------------------
+
+namespace {
+
+std::vector<std::uint8_t> fromBase64(const std::string& s) {
+  const std::string k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::vector<std::uint8_t> out;
+  std::uint32_t bits = 0;
+  int n = 0;
+  for (char c : s) {
+    if (c == '=') break;
+    const std::size_t v = k.find(c);
+    if (v == std::string::npos) throw Error(std::string("base64: bad character '") + c + "'");
+    bits = bits << 6 | std::uint32_t(v), n += 6;
+    if (n >= 8) out.push_back(std::uint8_t(bits >> (n -= 8)));
+  }
+  return out;
+}
+
+// Whether `v` has what `schema` (the subset of JSON Schema run.mcap's schemas use) asks for.
+::testing::AssertionResult matches(const nlohmann::json& schema, const nlohmann::json& v, const std::string& where) {
+  auto fail = [&](const std::string& why) { return ::testing::AssertionFailure() << where << ": " << why; };
+  if (schema.contains("oneOf")) {
+    for (const auto& option : schema["oneOf"])
+      if (option["const"] == v) return ::testing::AssertionSuccess();
+    return fail("not one of the enumeration's values: " + v.dump());
+  }
+  const std::string type = schema.value("type", "");
+  if (type == "object") {
+    if (!v.is_object()) return fail("not an object");
+    for (const auto& key : schema["required"])
+      if (!v.contains(key.get<std::string>())) return fail("missing " + key.dump());
+    for (const auto& [key, value] : v.items())
+      if (schema["properties"].contains(key))
+        if (auto r = matches(schema["properties"][key], value, where + "." + key); !r) return r;
+  } else if (type == "array") {
+    if (!v.is_array()) return fail("not an array");
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (auto r = matches(schema["items"], v[i], where + "[" + std::to_string(i) + "]"); !r) return r;
+  } else if ((type == "number" && !v.is_number()) || (type == "integer" && !v.is_number_integer()) ||
+             (type == "string" && !v.is_string()) || (type == "boolean" && !v.is_boolean())) {
+    return fail("not a " + type + ": " + v.dump());
+  }
+  return ::testing::AssertionSuccess();
+}
+
+Eigen::Vector3d position(const nlohmann::json& primitive) {
+  const nlohmann::json& p = primitive["pose"]["position"];
+  return {p["x"].get<double>(), p["y"].get<double>(), p["z"].get<double>()};
+}
+
+// A run.mcap read back: each message's JSON by topic, in log-time order.
+struct McapContents {
+  std::map<std::string, std::string> schema_of, encoding_of;  // by topic
+  std::map<std::string, nlohmann::json> schemas;              // by schema name
+  std::map<std::string, std::vector<nlohmann::json>> messages;
+  std::map<std::string, std::vector<std::uint64_t>> log_times;
+};
+
+McapContents readMcap(mcap::McapReader& reader) {
+  McapContents c;
+  for (const auto& [id, ch] : reader.channels()) {
+    const mcap::Schema& s = reader.schemas().at(ch.schema_id);
+    c.schema_of[ch.topic] = s.name, c.encoding_of[ch.topic] = s.encoding + "/" + ch.message_encoding;
+    c.schemas[s.name] = nlohmann::json::parse(s.data.begin(), s.data.end());
+  }
+  for (const mcap::MessageRef& ref : reader.messages()) {
+    const mcap::MessageView m = reader.read(ref);
+    const std::string& topic = reader.channels().at(m.channel_id).topic;
+    c.messages[topic].push_back(nlohmann::json::parse(m.data, m.data + m.size));
+    c.log_times[topic].push_back(m.log_time);
+  }
+  return c;
+}
+
+// The entity `id` of the /scene update at `t_s` that has it.
+const nlohmann::json* sceneEntity(const McapContents& c, double t_s, const std::string& id) {
+  const auto& scene = c.messages.at("/scene");
+  for (std::size_t i = 0; i < scene.size(); ++i)
+    if (c.log_times.at("/scene")[i] == std::uint64_t(std::llround(t_s * 1e9)))
+      for (const auto& e : scene[i]["entities"])
+        if (e["id"] == id) return &e;
+  return nullptr;
+}
+
+RunMcapGeometry paperGeometry() {
+  RunMcapGeometry g;
+  g.object = ObjectSpec{"water_bottle", 0.07, 0.23, 0.4, ""};
+  g.gripper = GripperGeometry{0.13, 0.02, 0.015, 0.06, 0.11, 0.04};
+  return g;
+}
+
+RunRecord recordWithRois() {
+  RunRecord r = handMadeRecord();
+  RoiInBase roi;
+  roi.centroid = {0.54, 0.06, 0.1}, roi.axis = Eigen::Vector3d(0.1, 0, 1).normalized();
+  roi.width_m = 0.07, roi.height_m = 0.2, roi.matched = true;
+  r.steps[0].rois = {roi, roi};
+  r.steps[0].rois[1].matched = false;
+  return r;
+}
+
+class RunMcap : public RunRecordTest {};
+
+}  // namespace
+
+TEST_F(RunMcap, ChannelsSchemasAndCountsAreFoxglovesAndIndexed) {
+  const RunRecord r = recordWithRois();
+  const fs::path file = root / "run.mcap";
+  writeRunMcap(r, file.string(), paperGeometry());
+  mcap::McapReader reader(file.string());
+  EXPECT_EQ(reader.header().profile, "");
+  const McapContents c = readMcap(reader);
+  const std::map<std::string, std::string> expected = {{"/tf", "foxglove.FrameTransform"},
+                                                       {"/scene", "foxglove.SceneUpdate"},
+                                                       {"/camera/points", "foxglove.PointCloud"},
+                                                       {"/log", "foxglove.Log"}};
+  EXPECT_EQ(c.schema_of, expected);
+  for (const auto& [topic, schema] : expected) {
+    EXPECT_EQ(c.encoding_of.at(topic), "jsonschema/json") << topic;
+    EXPECT_EQ(c.schemas.at(schema)["title"], schema);
+  }
+  // Steps: 3, their phases all different; key frames: 2, one with the finger spaces.
+  EXPECT_EQ(c.messages.at("/log").size(), 4u) << "three phases and the outcome";
+  EXPECT_EQ(c.messages.at("/scene").size(), 4u) << "one a step, one for E1/E2";
+  EXPECT_EQ(c.messages.at("/camera/points").size(), 2u);
+  EXPECT_EQ(c.messages.at("/tf").size(), 3u * 2 + 2 + 2 + 1) << "commanded and estimated a step, tracked and true "
+                                                                "in one, two cameras, one gripper";
+  for (const auto& [topic, list] : c.messages)
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      EXPECT_TRUE(matches(c.schemas.at(c.schema_of.at(topic)), list[i], topic + "[" + std::to_string(i) + "]"));
+      if (topic == "/scene" && list[i]["entities"].empty()) continue;  // a step with nothing to draw
+      const nlohmann::json& stamp = topic == "/scene" ? list[i]["entities"][0]["timestamp"] : list[i]["timestamp"];
+      EXPECT_EQ(stamp["sec"].get<std::uint64_t>() * 1000000000u + stamp["nsec"].get<std::uint64_t>(),
+                c.log_times.at(topic)[i])
+          << topic;
+    }
+  nlohmann::json no_lifetime = c.messages.at("/scene")[0];
+  no_lifetime["entities"][0].erase("lifetime");
+  EXPECT_FALSE(matches(c.schemas.at("foxglove.SceneUpdate"), no_lifetime, "")) << "the check checks";
+  // The summary: statistics and chunk indexes (Foxglove seeks with them), zstd chunks.
+  ASSERT_TRUE(reader.statistics().has_value());
+  EXPECT_EQ(reader.statistics()->message_count, reader.messages().size());
+  EXPECT_EQ(reader.statistics()->channel_count, 4u);
+  EXPECT_GE(reader.statistics()->chunk_count, 1u);
+  int chunk_indexes = 0;
+  reader.forEachRecord([&](const mcap::Record& rec) {
+    if (const auto* ci = std::get_if<mcap::ChunkIndex>(&rec)) {
+      ++chunk_indexes;
+      EXPECT_EQ(ci->compression, "zstd");
+      EXPECT_FALSE(ci->message_index_offsets.empty());
+    }
+  });
+  EXPECT_EQ(chunk_indexes, int(reader.statistics()->chunk_count));
+  const std::vector<mcap::Metadata> meta = reader.metadata();
+  ASSERT_EQ(meta.size(), 1u);
+  EXPECT_EQ(meta[0].name, "vsgrasp-run");
+  EXPECT_EQ(meta[0].metadata.at("object"), "water_bottle");
+  EXPECT_EQ(meta[0].metadata.at("outcome"), "object not touched");
+}
+
+TEST_F(RunMcap, EntitiesLogAndCloudSayWhatTheRunSaid) {
+  RunRecord r = recordWithRois();
+  r.summary.outcome = Outcome::Error, r.summary.error = "camera 'sim': no frame";
+  const fs::path file = root / "run.mcap";
+  writeRunMcap(r, file.string(), paperGeometry());
+  mcap::McapReader reader(file.string());
+  const McapContents c = readMcap(reader);
+  const StepRecord& a = r.steps[1];  // t = 1.9: object, gripper, target, true object
+  const nlohmann::json* gripper = sceneEntity(c, a.time_s, "gripper");
+  ASSERT_NE(gripper, nullptr);
+  EXPECT_EQ(gripper->at("frame_id"), "base");
+  EXPECT_TRUE(position(gripper->at("spheres")[0]).isApprox(*a.gripper, 1e-12));
+  const double size_x = gripper->at("spheres")[0]["size"]["x"];
+  EXPECT_GT(size_x, 0.005);  // 2 sigma of 1 to 3 cm each way
+  EXPECT_LT(size_x, 0.13);
+  const nlohmann::json* object = sceneEntity(c, a.time_s, "object");
+  ASSERT_NE(object, nullptr);
+  EXPECT_TRUE(position(object->at("cylinders")[0]).isApprox(*a.object, 1e-12));
+  EXPECT_EQ(object->at("cylinders")[0]["size"]["z"], 0.23);
+  const nlohmann::json* truth = sceneEntity(c, a.time_s, "true_object");
+  ASSERT_NE(truth, nullptr);
+  EXPECT_NEAR(position(truth->at("cylinders")[0]).z(), a.true_object->z() + 0.115, 1e-12) << "from its base";
+  ASSERT_NE(sceneEntity(c, a.time_s, "target"), nullptr);
+  // The ROIs of the first step, living until the next step (a tenth more); the last step's entities live on.
+  const nlohmann::json* roi = sceneEntity(c, 0.0, "roi/1");
+  ASSERT_NE(roi, nullptr);
+  EXPECT_EQ(roi->at("lifetime")["sec"], 2);
+  EXPECT_EQ(roi->at("lifetime")["nsec"], 90000000);
+  EXPECT_EQ(sceneEntity(c, 0.0, "object"), nullptr) << "nothing seen yet";
+  // E1 and E2 where the key frame placed them: E1's centre (-(opening + f_w) / 2, 0, -f_l / 2) in the gripper basis.
+  const nlohmann::json* e1 = sceneEntity(c, 1.9, "E1");
+  ASSERT_NE(e1, nullptr);
+  const Eigen::Isometry3d& T = *r.snapshots[1].T_base_gripper;
+  EXPECT_TRUE(position(e1->at("cubes")[0]).isApprox(T * Eigen::Vector3d(-0.065, 0, -0.03), 1e-9));
+  EXPECT_NEAR(e1->at("cubes")[0]["size"]["x"].get<double>(), 0.02 + 2 * 0.04, 1e-12);
+  EXPECT_EQ(e1->at("lifetime")["sec"], 0) << "the last key frame's: no later one";
+  ASSERT_NE(sceneEntity(c, 1.9, "E2"), nullptr);
+  // The log: the phases in order, then the outcome with its error.
+  const auto& log = c.messages.at("/log");
+  ASSERT_EQ(log.size(), 4u);
+  EXPECT_EQ(log[0]["message"], "phase detect");
+  EXPECT_EQ(log[1]["message"], "phase approach");
+  EXPECT_EQ(log[2]["message"], "phase close");
+  EXPECT_EQ(log[0]["level"], 2);
+  EXPECT_EQ(log[3]["message"], "outcome: error: camera 'sim': no frame");
+  EXPECT_EQ(log[3]["level"], 4);
+  EXPECT_EQ(c.log_times.at("/log")[3], std::uint64_t(std::llround(r.summary.time_s * 1e9)));
+  writeRunMcap(recordWithRois(), file.string(), paperGeometry());  // object not touched: lifted
+  mcap::McapReader lifted(file.string());
+  const nlohmann::json last = readMcap(lifted).messages.at("/log").back();
+  EXPECT_EQ(last["message"], "outcome: object not touched (success)");
+  EXPECT_EQ(last["level"], 2);
+  // The 4x3 key frame, every 2nd pixel each way: (0,0), (2,0), (2,2); (0,2) has no depth.
+  const nlohmann::json& cloud = c.messages.at("/camera/points")[0];
+  EXPECT_EQ(cloud["frame_id"], "head_camera_optical");
+  EXPECT_EQ(cloud["point_stride"], 16);
+  const std::vector<std::uint8_t> data = fromBase64(cloud["data"]);
+  ASSERT_EQ(data.size(), 3u * 16);
+  const Cloud::Ptr full = frameToCloud(r.snapshots[0].frame);
+  float x;
+  std::memcpy(&x, data.data() + 16, 4);
+  EXPECT_EQ(x, full->at(2, 0).x);
+  EXPECT_EQ(data[16 + 12], r.snapshots[0].frame.color.at<cv::Vec3b>(0, 2)[2]) << "red from BGR";
+}
+
+TEST_F(RunMcap, KeyFrameCloudsStayUnderTheLimit) {
+  RunRecord r;
+  PinholeIntrinsics k;
+  k.width = 1280, k.height = 720, k.fx = k.fy = 900, k.cx = 640, k.cy = 360;
+  Snapshot s;
+  s.name = "object_detected", s.frame = makeEmptyFrame(k), s.time_s = 1;
+  s.frame.depth.setTo(1.0);
+  r.snapshots.push_back(s);
+  const fs::path file = root / "big.mcap";
+  writeRunMcap(r, file.string(), {});
+  mcap::McapReader reader(file.string());
+  const McapContents c = readMcap(reader);
+  const std::size_t points = fromBase64(c.messages.at("/camera/points")[0]["data"]).size() / 16;
+  EXPECT_LE(points, kRunMcapMaxPoints);
+  EXPECT_EQ(points, 320u * 180) << "every 4th pixel each way: every 3rd would be more than the limit";
+}
+
+TEST_F(RunMcap, SavedWithTheRunFolderWhichStillLoads) {
+  RunRecord r = handMadeRecord();
+  r.metadata.config_dir = (fs::path(VSGRASP_TEST_SOURCE_DIR).parent_path() / "configs").string();
+  r.metadata.profile = "vsgrasp";
+  saveRunRecord(r, run.string());
+  EXPECT_TRUE(fs::exists(run / "run.mcap"));
+  EXPECT_EQ(readJson(run / "run.json")["mcap"], "run.mcap");
+  EXPECT_FALSE(temporariesLeft());
+  expectSameRecord(r, loadRunRecord(run.string()));
+  {
+    mcap::McapReader reader((run / "run.mcap").string());
+    const McapContents c = readMcap(reader);
+    EXPECT_NE(sceneEntity(c, 1.9, "E1"), nullptr) << "robot.yaml found through config_dir";
+    const nlohmann::json* object = sceneEntity(c, 1.9, "object");
+    ASSERT_NE(object, nullptr);
+    EXPECT_EQ(object->at("cylinders").size(), 1u) << "objects.yaml's water_bottle";
+  }
+  // A record from elsewhere (its config_dir not here): no finger spaces, the object a sphere.
+  const RunMcapGeometry none = runMcapGeometry(handMadeRecord().metadata);
+  EXPECT_FALSE(none.object || none.gripper);
+  saveRunRecord(handMadeRecord(), run.string());
+  mcap::McapReader reader((run / "run.mcap").string());
+  const McapContents c = readMcap(reader);
+  EXPECT_EQ(sceneEntity(c, 1.9, "E1"), nullptr);
+  ASSERT_NE(sceneEntity(c, 1.9, "object"), nullptr);
+  EXPECT_EQ(sceneEntity(c, 1.9, "object")->at("spheres").size(), 1u);
+  // Nowhere to write: an Error naming the file, nothing left.
+  const std::string blocked = (root / "no_such_dir" / "run.mcap").string();
+  EXPECT_NE(errorOf([&] { writeRunMcap(r, blocked); }).find(blocked), std::string::npos);
+  EXPECT_FALSE(fs::exists(root / "no_such_dir"));
 }

@@ -7,6 +7,7 @@
 
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
+#include "vsgrasp/rosbag2/rosbag2_frame_source.h"
 #include "vsgrasp/version.h"
 #include "vsgrasp/viewer/scene_viewer.h"
 #if VSGRASP_WITH_ROSBAG
@@ -14,6 +15,7 @@
 #endif
 
 int main(int argc, char** argv) {
+  vsgrasp::registerRosbag2FrameSource();  // ... and ROS 2 recordings (*.mcap, *.db3, rosbag2 folders)
 #if VSGRASP_WITH_ROSBAG
   vsgrasp::registerBagFrameSource();  // dataset sources may be *.bag, as in vsgrasp
 #endif
@@ -25,7 +27,8 @@ int main(int argc, char** argv) {
   vsgrasp::ViewOptions o;
   std::size_t frame = 0;
   app.add_option("source", what,
-                 "a .pcd file, a PCD / TUM RGB-D / PNG-pair folder, a `vsgrasp grasp` run folder, sim or openni2")
+                 "a .pcd file, a PCD / TUM RGB-D / PNG-pair folder, a ROS bag, a ROS 2 recording (.mcap, .db3, rosbag2 "
+                 "folder), a `vsgrasp grasp` run folder, sim or openni2")
       ->required();
   app.add_option("--object", o.object, "ROI size bounds of this object (configs/objects.yaml); sim: the object placed");
   app.add_option("--seed", o.seed, "sim: placement seed")->capture_default_str();

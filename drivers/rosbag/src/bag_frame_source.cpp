@@ -24,6 +24,7 @@
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
 #include "vsgrasp/clouds/intrinsics_fit.h"
+#include "vsgrasp/clouds/sensor_layouts.h"
 
 namespace fs = std::filesystem;
 
@@ -203,27 +204,16 @@ std::string siblingInfoTopic(const std::string& topic) {
 
 std::string normalisedTopic(const std::string& t) { return !t.empty() && t[0] != '/' ? "/" + t : t; }
 
-// a - b in seconds. ros::Time's own subtraction throws std::runtime_error when the
-// difference leaves a 32-bit Duration (stamps from a file can be anything); the
-// stamps' nanoseconds fit an int64.
-double secondsBetween(const ros::Time& a, const ros::Time& b) {
-  return double(std::int64_t(a.toNSec()) - std::int64_t(b.toNSec())) * 1e-9;
-}
-
 struct StampedInfo {
   ros::Time stamp;
   PinholeIntrinsics k;
 };
 
-// The CameraInfo nearest in stamp, whatever the distance: a recording's
-// intrinsics do not change, and drivers publish one per image.
+// The CameraInfo nearest in stamp (nearestStamp: whatever the distance).
 const StampedInfo& nearestInfo(const std::vector<StampedInfo>& infos, const ros::Time& t) {
-  auto it = std::lower_bound(infos.begin(), infos.end(), t,
-                             [](const StampedInfo& i, const ros::Time& s) { return i.stamp < s; });
-  if (it == infos.end()) return infos.back();
-  if (it != infos.begin() && secondsBetween(t, std::prev(it)->stamp) < secondsBetween(it->stamp, t))
-    return *std::prev(it);
-  return *it;
+  std::vector<std::int64_t> ns;
+  for (const StampedInfo& i : infos) ns.push_back(std::int64_t(i.stamp.toNSec()));
+  return infos[nearestStamp(ns, std::int64_t(t.toNSec()))];
 }
 
 }  // namespace
@@ -333,43 +323,22 @@ struct BagFrameSource::Impl {
     readInfos(info_topic);
     if (infos.empty()) throw Error(at(info_topic) + ": holds no messages");
     intrinsics_origin = "from " + info_topic;
-    using Stamped = std::pair<ros::Time, std::size_t>;  // stamp, index into msgs
     auto stamps = [&](const std::string& topic, std::vector<rosbag::MessageInstance>& msgs) {
       return guarded(at(topic), [&] {
-        std::vector<Stamped> out;
+        std::vector<std::int64_t> out;
         rosbag::View v(bag, rosbag::TopicQuery(topic));
         for (const rosbag::MessageInstance& mi : v) {
-          out.emplace_back(mi.instantiate<StampOnly>()->stamp, msgs.size());
+          out.push_back(std::int64_t(mi.instantiate<StampOnly>()->stamp.toNSec()));
           msgs.push_back(mi);
         }
-        std::stable_sort(out.begin(), out.end(), [](const Stamped& a, const Stamped& b) { return a.first < b.first; });
         return out;
       });
     };
-    const std::vector<Stamped> c = stamps(color, color_msgs), d = stamps(depth, depth_msgs);
-    std::vector<double> steps;
-    for (std::size_t i = 1; i < d.size(); ++i) steps.push_back(secondsBetween(d[i].first, d[i - 1].first));
-    double period = 1.0 / 30.0;
-    if (!steps.empty()) {
-      std::nth_element(steps.begin(), steps.begin() + long(steps.size() / 2), steps.end());
-      if (steps[steps.size() / 2] > 0) period = steps[steps.size() / 2];
-    }
-    tolerance_s = period / 2;
-    for (const Stamped& depth_msg : d) {
-      auto it = std::lower_bound(c.begin(), c.end(), depth_msg.first,
-                                 [](const Stamped& s, const ros::Time& t) { return s.first < t; });
-      const Stamped* best = nullptr;
-      double best_dt = tolerance_s;
-      for (auto cand : {it, it == c.begin() ? c.end() : std::prev(it)}) {
-        if (cand == c.end()) continue;
-        const double dt = std::abs(secondsBetween(cand->first, depth_msg.first));
-        if (dt <= best_dt) best = &*cand, best_dt = dt;
-      }
-      if (best)
-        pairs.emplace_back(best->second, depth_msg.second);
-      else
-        ++unmatched_depth;
-    }
+    const std::vector<std::int64_t> c = stamps(color, color_msgs), d = stamps(depth, depth_msgs);
+    StampPairing p = pairByStamp(c, d);
+    pairs = std::move(p.pairs);
+    tolerance_s = p.tolerance_s;
+    unmatched_depth = p.unmatched_depth;
   }
 
   std::optional<RgbdFrame> nextCloud() {

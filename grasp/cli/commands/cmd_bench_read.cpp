@@ -44,7 +44,7 @@ void runRead(const ReadOptions& o) {
 }  // namespace
 
 const CommandRegistration kBenchReadCommand{
-    {"bench read", "Frame source read speed (frames/s): PCD, TUM, PNG pair or ROS bag", kFrameSource},
+    {"bench read", "Frame source read speed (frames/s): PCD, TUM, PNG pair, ROS bag or ROS 2 recording", kFrameSource},
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
       auto o = std::make_shared<ReadOptions>();

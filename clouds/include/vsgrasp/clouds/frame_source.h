@@ -69,8 +69,8 @@ class PcdFolderSource : public FrameSource {
 std::optional<double> stampFromPcdFileName(const std::string& path);
 
 // Opens whatever `path` is: a .pcd file, a folder of PCD files, a TUM RGB-D
-// folder (rgb.txt + depth.txt), a PNG-pair folder, or a file whose extension
-// has a registered factory (below). Throws vsgrasp::Error.
+// folder (rgb.txt + depth.txt), a PNG-pair folder, a rosbag2 folder, or a file
+// whose extension has a registered factory (below). Throws vsgrasp::Error.
 std::unique_ptr<FrameSource> openFrameSource(const std::string& path, const FrameSourceOptions& options = {});
 
 // Readers of formats vsgrasp_clouds must not depend on (ROS bags: the ROS
@@ -84,6 +84,10 @@ std::unique_ptr<FrameSource> openFrameSource(const std::string& path, const Fram
 // start-up.
 using FrameSourceFactory =
     std::function<std::unique_ptr<FrameSource>(const std::string& path, const FrameSourceOptions& options)>;
+// A folder's factory registers as "rosbag2/": openFrameSource gives it the
+// folders looksLikeRosbag2Folder accepts.
 void registerFrameSourceFactory(const std::string& extension, FrameSourceFactory factory);
+// A metadata.yaml, or .mcap / .db3 files, in `dir`.
+bool looksLikeRosbag2Folder(const std::string& dir);
 
 }  // namespace vsgrasp

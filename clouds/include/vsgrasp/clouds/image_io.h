@@ -2,6 +2,8 @@
 // Colour + 16-bit depth PNG pairs with a ROS camera_info YAML
 // (camera_calibration_parsers format: image_width, image_height,
 // camera_matrix, distortion_model, distortion_coefficients, ...).
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "vsgrasp/clouds/rgbd_frame.h"
@@ -15,6 +17,9 @@ void writeCameraInfo(const std::string& path, const PinholeIntrinsics& k,
 // Any image file as stored (cv::IMREAD_UNCHANGED); throws vsgrasp::Error naming
 // the file when it is missing or cannot be decoded.
 cv::Mat readImageFile(const std::string& path);
+// An encoded image in memory (PNG, JPEG, ...) as stored (cv::IMREAD_UNCHANGED);
+// throws vsgrasp::Error naming `what` when it cannot be decoded.
+cv::Mat decodeImageBytes(const std::uint8_t* data, std::size_t size, const std::string& what);
 
 // 16-bit depth PNG -> CV_32FC1 metres (0 -> NaN). `units_per_m`: 1000 for mm
 // (ROS 16UC1), 5000 for TUM RGB-D. Throws vsgrasp::Error naming the file when

@@ -12,6 +12,7 @@
 //                    "distractors" and "faults" (the fault injection SPEC, fault_injection.h)
 //                    (added within version 1: absent means harsh, vsgrasp, none, none),
 //                    "result": "result.json", "run_log": "run_log.jsonl", "run_log_steps": its lines,
+//                    "mcap": "run.mcap" (added within version 1; absent: none),
 //                    "images": [{"name", "file"}]            key debug images (PNG),
 //                    "snapshots": [{"name", "pcd", "time_s", "stamp_s", "pose_known", "frame_id",
 //                                   "T_base_camera" (16 numbers, 4x4 row-major, m),
@@ -40,6 +41,9 @@
 //                  the step that stopped the arm), "workspace_refusals" (when > 0)
 //   NAME.png       each key image; NAME.pcd each key frame as an organised cloud in the
 //                  camera frame (binary_compressed PCD)
+//   run.mcap       the run for Foxglove (run_mcap.h): transforms, scene entities, the key
+//                  frames' clouds (decimated), the log of phases and outcome. Added within
+//                  version 1; the reader does not read it.
 // Numbers that are not finite are written as null and read back as NaN.
 // A new field a version-1 reader can ignore keeps the version; anything else bumps it.
 //

@@ -9,15 +9,13 @@
 #include <string>
 
 #include "vsgrasp/clouds/rgbd_frame.h"
+#include "vsgrasp/clouds/sensor_layouts.h"
 
 namespace vsgrasp {
 
 // K's focal lengths and centre; throws for an uncalibrated camera (K zero).
 PinholeIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& m, const std::string& what);
-// Throws "WHAT: mismatched sizes: IMAGE_KIND W x H, SOURCE w x h" unless the
-// intrinsics are for an image of `image`'s size (SOURCE: where they came from).
-void checkIntrinsicsSize(const PinholeIntrinsics& k, const cv::Mat& image, const std::string& what,
-                         const std::string& image_kind, const std::string& source);
+// checkIntrinsicsSize: vsgrasp/clouds/sensor_layouts.h, the conversions' own.
 // K, R = I, P = [K | 0], with `header`.
 sensor_msgs::CameraInfo cameraInfoOf(const PinholeIntrinsics& k, const std_msgs::Header& header);
 
