@@ -42,7 +42,8 @@ cv::Mat readImageFile(const std::string& path) {
 }
 
 cv::Mat decodeImageBytes(const std::uint8_t* data, std::size_t size, const std::string& what) {
-  if (size == 0 || size > std::size_t(INT32_MAX)) throw Error(what + ": cannot decode image: " + std::to_string(size) + " bytes");
+  if (size == 0 || size > std::size_t(INT32_MAX))
+    throw Error(what + ": cannot decode image: " + std::to_string(size) + " bytes");
   const cv::Mat bytes(1, int(size), CV_8UC1, const_cast<std::uint8_t*>(data));
   cv::Mat img;
   try {

@@ -204,8 +204,8 @@ StampPairing pairByStamp(const std::vector<std::int64_t>& colour_ns, const std::
   StampPairing out;
   out.tolerance_s = period / 2;
   for (const Stamped& depth : d) {
-    const auto it = std::lower_bound(c.begin(), c.end(), depth.first,
-                                     [](const Stamped& s, std::int64_t t) { return s.first < t; });
+    const auto it =
+        std::lower_bound(c.begin(), c.end(), depth.first, [](const Stamped& s, std::int64_t t) { return s.first < t; });
     const Stamped* best = nullptr;
     double best_dt = out.tolerance_s;
     for (auto cand : {it, it == c.begin() ? c.end() : std::prev(it)}) {

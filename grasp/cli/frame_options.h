@@ -53,11 +53,11 @@ inline FrameSourceOptions frameSourceOptions(const std::string& spec, const std:
 // `--topic` for every command that reads frames: which stream of a ROS bag
 // (drivers/rosbag/include/vsgrasp/rosbag/bag_frame_source.h).
 inline void addTopicOption(CLI::App* cmd, std::string& topic) {
-  cmd->add_option(
-      "--topic", topic,
-      "ROS bag or ROS 2 recording: an organised PointCloud2 topic (e.g. /camera/depth_registered/points), or COLOR,DEPTH[,INFO] "
-      "Image topics (e.g. /camera/color/image_raw,/camera/aligned_depth_to_color/image_raw; CameraInfo "
-      "from the depth topic's namespace unless INFO names it); default: the only PointCloud2 topic");
+  cmd->add_option("--topic", topic,
+                  "ROS bag or ROS 2 recording: an organised PointCloud2 topic (e.g. /camera/depth_registered/points), "
+                  "or COLOR,DEPTH[,INFO] "
+                  "Image topics (e.g. /camera/color/image_raw,/camera/aligned_depth_to_color/image_raw; CameraInfo "
+                  "from the depth topic's namespace unless INFO names it); default: the only PointCloud2 topic");
 }
 
 // `--camera-profile` for every command that runs the ROI stage on the frames

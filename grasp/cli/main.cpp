@@ -17,7 +17,7 @@
 int main(int argc, char** argv) {
   vsgrasp::installCrashHandler("vsgrasp");  // a fatal signal leaves a backtrace
   vsgrasp::tuneHeapForLargeBuffers();       // first frames as fast as later ones
-  vsgrasp::registerRosbag2FrameSource();  // *.mcap, *.db3, rosbag2 folders
+  vsgrasp::registerRosbag2FrameSource();    // *.mcap, *.db3, rosbag2 folders
 #if VSGRASP_WITH_ROSBAG
   vsgrasp::registerBagFrameSource();  // openFrameSource() reads *.bag from here on
 #endif

@@ -28,7 +28,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::vector<std::uint8_t> bytes(data, data + size);
   vsgrasp::fuzz::expectOnlyVsgraspErrors([&] {
     vsgrasp::rosbag2::SqliteBag bag(bytes, "fuzz.db3");
-    for (const auto& [id, topic] : bag.topics()) {
+    for (const auto& entry : bag.topics()) {
+      const vsgrasp::rosbag2::TopicInfo& topic = entry.second;  // (lambdas cannot capture a structured binding)
       vsgrasp::fuzz::expectOnlyVsgraspErrors(
           [&] { vsgrasp::ros2::checkDefinition(topic.type, topic.definition_encoding, topic.definition, "fuzz.db3"); });
     }

@@ -9,7 +9,11 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   vsgrasp::fuzz::expectOnlyVsgraspErrors([&] {
-    vsgrasp::mcap::McapReader reader(vsgrasp::mcap::Bytes(data, data + size), "fuzz.mcap");
+    // Chunks up to 64 MiB (not 2 GiB): a few bytes of valid zstd RLE blocks can
+    // rightly expand that far, and libFuzzer counts a 2 GiB allocation as a crash.
+    vsgrasp::mcap::McapReadOptions options;
+    options.max_chunk_bytes = std::uint64_t(64) << 20;
+    vsgrasp::mcap::McapReader reader(vsgrasp::mcap::Bytes(data, data + size), "fuzz.mcap", options);
     // The messages are bounded by the input's bytes; the cap only keeps one input under 1 s.
     std::size_t n = 0;
     for (const vsgrasp::mcap::MessageRef& ref : reader.messages()) {

@@ -33,7 +33,9 @@ void cloudToImages(const sensor_msgs::PointCloud2& m, const std::string& what, R
   cloudLayoutToImages(layoutOf(m), what, f, xyz);
 }
 
-cv::Mat colourImage(const sensor_msgs::Image& m, const std::string& what) { return colourFromLayout(layoutOf(m), what); }
+cv::Mat colourImage(const sensor_msgs::Image& m, const std::string& what) {
+  return colourFromLayout(layoutOf(m), what);
+}
 
 cv::Mat depthImage(const sensor_msgs::Image& m, const std::string& what) { return depthFromLayout(layoutOf(m), what); }
 

@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <cstring>
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#ifdef __x86_64__
 #include <immintrin.h>
-#define VSGRASP_MCAP_CRC_CLMUL 1
+#define VSGRASP_MCAP_CRC_CLMUL 1  // GCC and Clang: target attributes and __builtin_cpu_supports
 #endif
 
 namespace vsgrasp::mcap::format {
@@ -79,9 +79,8 @@ __attribute__((target("pclmul,sse4.1"))) inline __m128i crc32Fold(__m128i x, __m
 }
 
 // Takes and returns the inverted state; n >= 64 and a multiple of 16.
-__attribute__((target("pclmul,sse4.1"))) inline std::uint32_t crc32ClmulState(std::uint32_t c,
-                                                                             const std::uint8_t* p,
-                                                                             std::size_t n) {
+__attribute__((target("pclmul,sse4.1"))) inline std::uint32_t crc32ClmulState(std::uint32_t c, const std::uint8_t* p,
+                                                                              std::size_t n) {
   const __m128i k1k2 = _mm_set_epi64x(0x1c6e41596, 0x154442bd4);
   const __m128i k3k4 = _mm_set_epi64x(0x0ccaa009e, 0x1751997d0);
   const __m128i k5 = _mm_set_epi64x(0, 0x163cd6124);

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string_view>
+#include <tuple>
 #include <unordered_set>
 
 #include "mcap_format.h"
@@ -393,6 +394,14 @@ void decompressLz4(const ChunkView& c, std::uint8_t* out, const Where& w) {
     fail(w, "lz4 records decompress to " + num(out_pos) + " bytes, not uncompressed_size " + num(c.uncompressed_size));
 }
 
+// A frame that declares more than uncompressed_size is refused before the output is allocated.
+void checkZstdContentSize(const ChunkView& c, const Where& w) {
+  const unsigned long long declared = ZSTD_getFrameContentSize(c.records, std::size_t(c.records_size));
+  if (declared == ZSTD_CONTENTSIZE_ERROR) fail(w, "zstd records do not start with a zstd frame");
+  if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared > c.uncompressed_size)
+    fail(w, "zstd frame holds " + num(declared) + " bytes, more than uncompressed_size " + num(c.uncompressed_size));
+}
+
 void decompressZstd(const ChunkView& c, std::uint8_t* out, const Where& w) {
   const std::size_t n = ZSTD_decompress(out, std::size_t(c.uncompressed_size), c.records, std::size_t(c.records_size));
   if (ZSTD_isError(n)) fail(w, std::string("zstd records do not decompress: ") + ZSTD_getErrorName(n));
@@ -425,6 +434,7 @@ std::pair<const std::uint8_t*, std::size_t> chunkRecords(const ChunkView& c, Scr
   if (c.uncompressed_size > bestRatioLimit(c.compression, c.records_size))
     fail(w, "uncompressed_size " + num(c.uncompressed_size) + " is more than " + std::string(c.compression) +
                 " can make of " + num(c.records_size) + " bytes");
+  if (c.compression == "zstd") checkZstdContentSize(c, w);
   std::uint8_t* out = scratch.reserve(std::max<std::size_t>(1, std::size_t(c.uncompressed_size)));
   if (c.compression == "lz4")
     decompressLz4(c, out, w);

@@ -37,8 +37,9 @@ class Outputs {
  public:
   explicit Outputs(const RecordOptions& o) {
     if (o.out.empty() && o.to_bag.empty() && o.to_mcap.empty() && o.to_rosbag2.empty())
-      throw Error("record: give --out FOLDER (TUM RGB-D), --to-bag OUT.bag, --to-mcap OUT.mcap and/or --to-rosbag2 "
-                  "FOLDER");
+      throw Error(
+          "record: give --out FOLDER (TUM RGB-D), --to-bag OUT.bag, --to-mcap OUT.mcap and/or --to-rosbag2 "
+          "FOLDER");
     if (!o.to_mcap.empty())
       mcap_.emplace(o.to_mcap, Rosbag2CloudWriter::Storage::Mcap, o.bag_topic, o.frame_id,
                     o.mcap_compression == "none" ? "" : o.mcap_compression);
@@ -135,7 +136,8 @@ const CommandRegistration kRecordCommand{
     [](CLI::App& app_cmd) -> CommonOptions* {
       auto* cmd = &app_cmd;
       auto o = std::make_shared<RecordOptions>();
-      cmd->add_option("--source", o->source, "sim | openni2 | a dataset path (PCD, TUM, PNG pair, ROS bag, ROS 2 recording)")
+      cmd->add_option("--source", o->source,
+                      "sim | openni2 | a dataset path (PCD, TUM, PNG pair, ROS bag, ROS 2 recording)")
           ->capture_default_str();
       cmd->add_option("--frames", o->frames, "frames to record")->check(CLI::Range(1, 1000000))->capture_default_str();
       cmd->add_option("--out", o->out, "output folder (TUM RGB-D layout)");

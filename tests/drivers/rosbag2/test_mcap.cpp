@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -53,94 +55,83 @@ json recordJson(const char* type, std::vector<std::pair<std::string, json>> fiel
   return json{{"type", type}, {"fields", list}};
 }
 
-template <class... F>
-struct Overload : F... {
-  using F::operator()...;
-};
-template <class... F>
-Overload(F...) -> Overload<F...>;
+json jsonOf(const Header& r) { return recordJson("Header", {{"library", r.library}, {"profile", r.profile}}); }
+json jsonOf(const Footer& r) {
+  return recordJson("Footer", {{"summary_crc", str(r.summary_crc)},
+                               {"summary_offset_start", str(r.summary_offset_start)},
+                               {"summary_start", str(r.summary_start)}});
+}
+json jsonOf(const Schema& r) {
+  return recordJson("Schema",
+                    {{"data", bytesJson(r.data)}, {"encoding", r.encoding}, {"id", str(r.id)}, {"name", r.name}});
+}
+json jsonOf(const Channel& r) {
+  return recordJson("Channel", {{"id", str(r.id)},
+                                {"message_encoding", r.message_encoding},
+                                {"metadata", mapJson(r.metadata)},
+                                {"schema_id", str(r.schema_id)},
+                                {"topic", r.topic}});
+}
+json jsonOf(const Message& r) {
+  return recordJson("Message", {{"channel_id", str(r.channel_id)},
+                                {"data", bytesJson(r.data)},
+                                {"log_time", str(r.log_time)},
+                                {"publish_time", str(r.publish_time)},
+                                {"sequence", str(r.sequence)}});
+}
+json jsonOf(const Chunk&) { return recordJson("Chunk", {}); }
+json jsonOf(const MessageIndex&) { return recordJson("MessageIndex", {}); }
+json jsonOf(const ChunkIndex& r) {
+  return recordJson("ChunkIndex", {{"chunk_length", str(r.chunk_length)},
+                                   {"chunk_start_offset", str(r.chunk_start_offset)},
+                                   {"compressed_size", str(r.compressed_size)},
+                                   {"compression", r.compression},
+                                   {"message_end_time", str(r.message_end_time)},
+                                   {"message_index_length", str(r.message_index_length)},
+                                   {"message_index_offsets", idMapJson(r.message_index_offsets)},
+                                   {"message_start_time", str(r.message_start_time)},
+                                   {"uncompressed_size", str(r.uncompressed_size)}});
+}
+json jsonOf(const Attachment& r) {
+  return recordJson("Attachment", {{"create_time", str(r.create_time)},
+                                   {"data", bytesJson(r.data)},
+                                   {"log_time", str(r.log_time)},
+                                   {"media_type", r.media_type},
+                                   {"name", r.name}});
+}
+json jsonOf(const AttachmentIndex& r) {
+  return recordJson("AttachmentIndex", {{"create_time", str(r.create_time)},
+                                        {"data_size", str(r.data_size)},
+                                        {"length", str(r.length)},
+                                        {"log_time", str(r.log_time)},
+                                        {"media_type", r.media_type},
+                                        {"name", r.name},
+                                        {"offset", str(r.offset)}});
+}
+json jsonOf(const Statistics& r) {
+  return recordJson("Statistics", {{"attachment_count", str(r.attachment_count)},
+                                   {"channel_count", str(r.channel_count)},
+                                   {"channel_message_counts", idMapJson(r.channel_message_counts)},
+                                   {"chunk_count", str(r.chunk_count)},
+                                   {"message_count", str(r.message_count)},
+                                   {"message_end_time", str(r.message_end_time)},
+                                   {"message_start_time", str(r.message_start_time)},
+                                   {"metadata_count", str(r.metadata_count)},
+                                   {"schema_count", str(r.schema_count)}});
+}
+json jsonOf(const Metadata& r) { return recordJson("Metadata", {{"metadata", mapJson(r.metadata)}, {"name", r.name}}); }
+json jsonOf(const MetadataIndex& r) {
+  return recordJson("MetadataIndex", {{"length", str(r.length)}, {"name", r.name}, {"offset", str(r.offset)}});
+}
+json jsonOf(const SummaryOffset& r) {
+  return recordJson("SummaryOffset", {{"group_length", str(r.group_length)},
+                                      {"group_opcode", str(r.group_opcode)},
+                                      {"group_start", str(r.group_start)}});
+}
+json jsonOf(const DataEnd& r) { return recordJson("DataEnd", {{"data_section_crc", str(r.data_section_crc)}}); }
 
 json toJson(const Record& rec) {
-  return std::visit(
-      Overload{
-          [](const Header& r) { return recordJson("Header", {{"library", r.library}, {"profile", r.profile}}); },
-          [](const Footer& r) {
-            return recordJson("Footer", {{"summary_crc", str(r.summary_crc)},
-                                         {"summary_offset_start", str(r.summary_offset_start)},
-                                         {"summary_start", str(r.summary_start)}});
-          },
-          [](const Schema& r) {
-            return recordJson("Schema",
-                              {{"data", bytesJson(r.data)}, {"encoding", r.encoding}, {"id", str(r.id)}, {"name", r.name}});
-          },
-          [](const Channel& r) {
-            return recordJson("Channel", {{"id", str(r.id)},
-                                          {"message_encoding", r.message_encoding},
-                                          {"metadata", mapJson(r.metadata)},
-                                          {"schema_id", str(r.schema_id)},
-                                          {"topic", r.topic}});
-          },
-          [](const Message& r) {
-            return recordJson("Message", {{"channel_id", str(r.channel_id)},
-                                          {"data", bytesJson(r.data)},
-                                          {"log_time", str(r.log_time)},
-                                          {"publish_time", str(r.publish_time)},
-                                          {"sequence", str(r.sequence)}});
-          },
-          [](const Chunk&) { return recordJson("Chunk", {}); },
-          [](const MessageIndex&) { return recordJson("MessageIndex", {}); },
-          [](const ChunkIndex& r) {
-            return recordJson("ChunkIndex", {{"chunk_length", str(r.chunk_length)},
-                                             {"chunk_start_offset", str(r.chunk_start_offset)},
-                                             {"compressed_size", str(r.compressed_size)},
-                                             {"compression", r.compression},
-                                             {"message_end_time", str(r.message_end_time)},
-                                             {"message_index_length", str(r.message_index_length)},
-                                             {"message_index_offsets", idMapJson(r.message_index_offsets)},
-                                             {"message_start_time", str(r.message_start_time)},
-                                             {"uncompressed_size", str(r.uncompressed_size)}});
-          },
-          [](const Attachment& r) {
-            return recordJson("Attachment", {{"create_time", str(r.create_time)},
-                                             {"data", bytesJson(r.data)},
-                                             {"log_time", str(r.log_time)},
-                                             {"media_type", r.media_type},
-                                             {"name", r.name}});
-          },
-          [](const AttachmentIndex& r) {
-            return recordJson("AttachmentIndex", {{"create_time", str(r.create_time)},
-                                                  {"data_size", str(r.data_size)},
-                                                  {"length", str(r.length)},
-                                                  {"log_time", str(r.log_time)},
-                                                  {"media_type", r.media_type},
-                                                  {"name", r.name},
-                                                  {"offset", str(r.offset)}});
-          },
-          [](const Statistics& r) {
-            return recordJson("Statistics", {{"attachment_count", str(r.attachment_count)},
-                                             {"channel_count", str(r.channel_count)},
-                                             {"channel_message_counts", idMapJson(r.channel_message_counts)},
-                                             {"chunk_count", str(r.chunk_count)},
-                                             {"message_count", str(r.message_count)},
-                                             {"message_end_time", str(r.message_end_time)},
-                                             {"message_start_time", str(r.message_start_time)},
-                                             {"metadata_count", str(r.metadata_count)},
-                                             {"schema_count", str(r.schema_count)}});
-          },
-          [](const Metadata& r) {
-            return recordJson("Metadata", {{"metadata", mapJson(r.metadata)}, {"name", r.name}});
-          },
-          [](const MetadataIndex& r) {
-            return recordJson("MetadataIndex", {{"length", str(r.length)}, {"name", r.name}, {"offset", str(r.offset)}});
-          },
-          [](const SummaryOffset& r) {
-            return recordJson("SummaryOffset", {{"group_length", str(r.group_length)},
-                                                {"group_opcode", str(r.group_opcode)},
-                                                {"group_start", str(r.group_start)}});
-          },
-          [](const DataEnd& r) { return recordJson("DataEnd", {{"data_section_crc", str(r.data_section_crc)}}); },
-      },
-      rec);
+  return std::visit([](const auto& r) { return jsonOf(r); }, rec);
 }
 
 // ---- A little MCAP encoder of the test's own (independent of the writer) ----
@@ -263,7 +254,8 @@ void ConformanceBuilder::dataRecord(const json& r) {
   } else if (type == "Channel") {
     channels_.push_back(r);
     const auto id = std::uint16_t(num(r, "id"));
-    if (has("ch") && has("mx") && std::none_of(indexes_.begin(), indexes_.end(), [&](auto& i) { return i.first == id; }))
+    if (has("ch") && has("mx") &&
+        std::none_of(indexes_.begin(), indexes_.end(), [&](auto& i) { return i.first == id; }))
       indexes_.push_back({id, {}});
     encodeChannel(to, r, pad_ && !has("ch"));
   } else if (type == "Message") {
@@ -405,6 +397,56 @@ Bytes readFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return Bytes(std::istreambuf_iterator<char>(in), {});
 }
+// SHA-256 (FIPS 180-4), to check a rebuilt file against its LFS pointer's oid.
+// The constants are the first 32 bits of the fractional parts of the square
+// roots (h) and cube roots (k) of the first primes, computed here.
+std::string sha256Hex(const Bytes& data) {
+  std::vector<std::uint32_t> k, h;
+  for (int n = 2; k.size() < 64; ++n) {
+    bool prime = true;
+    for (int d = 2; d * d <= n; ++d) prime = prime && n % d != 0;
+    if (!prime) continue;
+    auto frac32 = [](long double x) { return std::uint32_t((x - std::floor(x)) * 4294967296.0L); };
+    if (h.size() < 8) h.push_back(frac32(std::sqrt((long double)n)));
+    k.push_back(frac32(std::cbrt((long double)n)));
+  }
+  Bytes m = data;
+  m.push_back(0x80);
+  while (m.size() % 64 != 56) m.push_back(0);
+  for (int i = 7; i >= 0; --i) m.push_back(std::uint8_t((std::uint64_t(data.size()) * 8) >> (8 * i)));
+  auto rotr = [](std::uint32_t x, int n) { return (x >> n) | (x << (32 - n)); };
+  for (std::size_t off = 0; off < m.size(); off += 64) {
+    std::uint32_t w[64], v[8];
+    for (int i = 0; i < 16; ++i)
+      w[i] =
+          std::uint32_t(m[off + 4 * i]) << 24 | m[off + 4 * i + 1] << 16 | m[off + 4 * i + 2] << 8 | m[off + 4 * i + 3];
+    for (int i = 16; i < 64; ++i)
+      w[i] = w[i - 16] + (rotr(w[i - 15], 7) ^ rotr(w[i - 15], 18) ^ (w[i - 15] >> 3)) + w[i - 7] +
+             (rotr(w[i - 2], 17) ^ rotr(w[i - 2], 19) ^ (w[i - 2] >> 10));
+    std::copy(h.begin(), h.end(), v);
+    for (int i = 0; i < 64; ++i) {
+      const std::uint32_t t1 =
+          v[7] + (rotr(v[4], 6) ^ rotr(v[4], 11) ^ rotr(v[4], 25)) + ((v[4] & v[5]) ^ (~v[4] & v[6])) + k[i] + w[i];
+      const std::uint32_t t2 =
+          (rotr(v[0], 2) ^ rotr(v[0], 13) ^ rotr(v[0], 22)) + ((v[0] & v[1]) ^ (v[0] & v[2]) ^ (v[1] & v[2]));
+      std::copy_backward(v, v + 7, v + 8);
+      v[4] += t1;
+      v[0] = t1 + t2;
+    }
+    for (int i = 0; i < 8; ++i) h[i] += v[i];
+  }
+  char hex[65];
+  for (int i = 0; i < 8; ++i) std::snprintf(hex + 8 * i, 9, "%08x", h[i]);
+  return hex;
+}
+
+// The "oid sha256:..." of a Git LFS pointer file.
+std::string lfsOid(const Bytes& pointer) {
+  const std::string text(pointer.begin(), pointer.end());
+  const std::size_t at = text.find("oid sha256:");
+  return at == std::string::npos ? "" : text.substr(at + 11, 64);
+}
+
 bool isLfsPointer(const Bytes& b) {
   static const std::string kLfs = "version https://git-lfs";
   return b.size() >= kLfs.size() && std::equal(kLfs.begin(), kLfs.end(), b.begin());
@@ -448,7 +490,11 @@ bool checkConformanceFile(const fs::path& mcap, bool& rebuilt, std::map<std::str
   for (const json& feat : expected["meta"]["variant"]["features"]) features.insert(feat.get<std::string>());
   Bytes bytes = readFile(mcap.string());
   rebuilt = isLfsPointer(bytes);
-  if (rebuilt) bytes = ConformanceBuilder(features).build(expected["records"]);
+  if (rebuilt) {
+    const std::string oid = lfsOid(bytes);
+    bytes = ConformanceBuilder(features).build(expected["records"]);
+    EXPECT_EQ(sha256Hex(bytes), oid) << mcap.filename() << ": the rebuilt file is not the original";
+  }
   bool ok = false;
   try {
     McapReader reader(bytes, mcap.filename().string());
@@ -488,16 +534,23 @@ TEST(Mcap, Conformance) {
     passed += checkConformanceFile(p, rebuilt, counts);
     rebuilt_count += rebuilt;
   }
-  std::printf("MCAP conformance: %d of %zu files match (%d rebuilt from their JSON: LFS pointers)\n", passed,
-              files.size(), rebuilt_count);
+  std::printf(
+      "MCAP conformance: %d of %zu files match (%d rebuilt from their JSON, as the copies are LFS pointers; "
+      "each rebuilt file's sha256 is checked against its pointer's)\n",
+      passed, files.size(), rebuilt_count);
   for (const auto& [feat, c] : counts) std::printf("  %-4s %3d / %3d\n", feat.c_str(), c.passed, c.total);
   EXPECT_EQ(std::size_t(passed), files.size());
 }
 
+TEST(Mcap, Sha256KnownAnswers) {
+  EXPECT_EQ(sha256Hex({}), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256Hex({'a', 'b', 'c'}), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
 TEST(Mcap, ConformanceBuilderMatchesKnownCrcs) {
   // The rebuild's own check, without the reader: TenMessages' full variant's CRCs.
-  const fs::path json_path = fs::path(VSGRASP_SHARED_DATA) /
-                             "mcap/conformance/TenMessages/TenMessages-ch-chx-mx-pad-rch-rsh-st-sum.json";
+  const fs::path json_path =
+      fs::path(VSGRASP_SHARED_DATA) / "mcap/conformance/TenMessages/TenMessages-ch-chx-mx-pad-rch-rsh-st-sum.json";
   if (!fs::exists(json_path)) GTEST_SKIP() << json_path << " not found (scripts/fetch_datasets.sh)";
   const json expected = json::parse(std::ifstream(json_path));
   std::set<std::string> features;
@@ -789,7 +842,7 @@ TEST(Mcap, CorruptCrcs) {
                         "uncompressed_crc");
   b = good;
   const Raw channel = find(good, Opcode::Channel, -1);  // the summary's last
-  b[channel.content() + 8] ^= 0x01;                      // a letter of its topic
+  b[channel.content() + 8] ^= 0x01;                     // a letter of its topic
   EXPECT_ERROR_MENTIONS(readEverything(b), "corrupt.mcap", "Footer record", "summary_crc");
   b = good;
   b[8 + 9 + 4 + 4 + 4 + 1] ^= 0x20;  // a letter of the Header's library
@@ -878,8 +931,8 @@ TEST(Mcap, CorruptUnknownCompression) {
   e.u64(0).u64(0).u64(10).u32(0).text("brotli").u64(4).u32(0xDEADBEEF).end(at);
   e.u8(std::uint8_t(Opcode::DataEnd)).u64(4).u32(0);
   e.u8(std::uint8_t(Opcode::Footer)).u64(20).u64(0).u64(0).u32(0).raw(kMagic);
-  EXPECT_ERROR_MENTIONS(readEverything(e.b), "corrupt.mcap",
-                        "Chunk record at byte " + std::to_string(chunk_offset), "compression \"brotli\"");
+  EXPECT_ERROR_MENTIONS(readEverything(e.b), "corrupt.mcap", "Chunk record at byte " + std::to_string(chunk_offset),
+                        "compression \"brotli\"");
 }
 
 }  // namespace

@@ -35,15 +35,14 @@ PinholeIntrinsics camera() {
 
 // Depth of pixel (u, v) in frame i, metres (a whole number of mm, so 16UC1 is
 // exact); the top-left pixel has none.
-float depthAt(int u, int v, int i) {
-  return u == 0 && v == 0 ? NAN : float(500 + 10 * u + 20 * v + 100 * i) / 1000.f;
-}
+float depthAt(int u, int v, int i) { return u == 0 && v == 0 ? NAN : float(500 + 10 * u + 20 * v + 100 * i) / 1000.f; }
 cv::Vec3b bgrAt(int u, int v, int i) { return {std::uint8_t(u * 7), std::uint8_t(v * 9), std::uint8_t(100 + i)}; }
 
 RgbdFrame frameAt(int i) {
   RgbdFrame f = makeEmptyFrame(camera());
   for (int v = 0; v < kH; ++v)
-    for (int u = 0; u < kW; ++u) f.depth.at<float>(v, u) = depthAt(u, v, i), f.color.at<cv::Vec3b>(v, u) = bgrAt(u, v, i);
+    for (int u = 0; u < kW; ++u)
+      f.depth.at<float>(v, u) = depthAt(u, v, i), f.color.at<cv::Vec3b>(v, u) = bgrAt(u, v, i);
   f.stamp_s = 100.0 + i / 30.0;
   f.frame_id = "test_optical_frame";
   return f;
@@ -90,8 +89,7 @@ TEST(Rosbag2Source, CloudRecordingsRoundTrip) {
     }
     auto src = openFrameSource(path);
     EXPECT_EQ(src->size(), 3);
-    EXPECT_NE(src->describe().find("intrinsics from /camera/depth/camera_info"), std::string::npos)
-        << src->describe();
+    EXPECT_NE(src->describe().find("intrinsics from /camera/depth/camera_info"), std::string::npos) << src->describe();
     for (int i = 0; i < 3; ++i) {
       const auto f = src->next();
       ASSERT_TRUE(f);
@@ -214,7 +212,8 @@ TEST(Rosbag2Source, ImagePairsBothStorages) {
   for (const bool sqlite : {false, true}) {
     for (const std::string depth_enc : {"16UC1", "32FC1"}) {
       SCOPED_TRACE(std::string(sqlite ? "db3 " : "mcap ") + depth_enc);
-      const std::string path = (dir.path() / ((sqlite ? "p_" : "p_") + depth_enc + (sqlite ? ".db3" : ".mcap"))).string();
+      const std::string path =
+          (dir.path() / ((sqlite ? "p_" : "p_") + depth_enc + (sqlite ? ".db3" : ".mcap"))).string();
       RecordingBuilder b(path, sqlite);
       b.topic("/camera/color/image_raw", ros2::kImage);
       b.topic("/camera/depth/image_rect_raw", ros2::kImage);
@@ -264,7 +263,8 @@ TEST(Rosbag2Source, CompressedImages) {
   }
   b.write("/cam/depth/camera_info", 5.0, infoMsg(5.0));
   b.close();
-  Rosbag2FrameSource src(path, "/cam/color/image_raw/compressed,/cam/depth/image_raw/compressedDepth,/cam/depth/camera_info");
+  Rosbag2FrameSource src(path,
+                         "/cam/color/image_raw/compressed,/cam/depth/image_raw/compressedDepth,/cam/depth/camera_info");
   ASSERT_EQ(src.size(), 2);
   for (int i = 0; i < 2; ++i) {
     auto f = src.next();

@@ -135,8 +135,8 @@ void printResult(const GraspOptions& o, const SimTrialResult& r, const RunRecord
         record.metadata.faults.empty() ? "none" : record.metadata.faults.c_str(), s.invalid_frames, record.steps.size(),
         s.workspace_violations);
   }
-  std::printf("wrote %s/{run.json, result.json, run_log.jsonl}, %zu debug images and %zu key frames\n", o.out.c_str(),
-              record.images.size(), record.snapshots.size());
+  std::printf("wrote %s/{run.json, result.json, run_log.jsonl, run.mcap}, %zu debug images and %zu key frames\n",
+              o.out.c_str(), record.images.size(), record.snapshots.size());
 }
 
 int runGrasp(const GraspOptions& o) {

@@ -44,8 +44,8 @@ class SqliteBag {
   SqliteBag(SqliteBag&&) noexcept;
 
   const std::string& name() const;
-  int schemaVersion() const;  // 1 or 2 when the file has no schema table
-  const std::string& rosDistro() const;  // empty when not stored
+  int schemaVersion() const;                                // 1 or 2 when the file has no schema table
+  const std::string& rosDistro() const;                     // empty when not stored
   const std::map<std::int64_t, TopicInfo>& topics() const;  // by topic id
   // Every message's reference, by timestamp then id.
   std::vector<SqliteMessageRef> messages() const;
