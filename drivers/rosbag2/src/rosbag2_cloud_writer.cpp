@@ -117,7 +117,8 @@ Rosbag2CloudWriter::Rosbag2CloudWriter(const std::string& path, Storage storage,
                                        const std::string& frame_id, const std::string& compression)
     : impl_(std::make_unique<Impl>()) {
   Impl& w = *impl_;
-  w.path = path;
+  // "out/" names the folder out: its name gives the .db3's.
+  w.path = fs::path(path).filename().empty() ? fs::path(path).parent_path().string() : path;
   w.topic = !topic.empty() && topic[0] != '/' ? "/" + topic : topic;
   // A ROS 2 topic name: segments of letters, digits and '_' between single slashes.
   const bool valid = w.topic.size() > 1 && w.topic.back() != '/' && w.topic.find("//") == std::string::npos &&

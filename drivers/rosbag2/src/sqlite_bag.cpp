@@ -4,7 +4,9 @@
 // a crash), and message bytes are read with the incremental blob API into one
 // reused buffer.
 #include <sqlite3.h>
+
 #include <yaml-cpp/yaml.h>
+#include <cstdio>
 
 #include <algorithm>
 #include <cstring>
@@ -269,11 +271,33 @@ struct SqliteBag::Impl {
   }
 };
 
+namespace {
+// A path as a URI's path: '%', '?' and '#' escaped (RFC 3986, as sqlite3's URI parser reads it).
+std::string uriEscaped(const std::string& path) {
+  std::string out;
+  for (const char c : path) {
+    if (c == '%' || c == '?' || c == '#') {
+      char buf[4];
+      std::snprintf(buf, sizeof buf, "%%%02X", static_cast<unsigned char>(c));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+}  // namespace
+
 SqliteBag::SqliteBag(const std::string& path) : impl_(std::make_unique<Impl>()) {
   impl_->name = path;
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) impl_->fail("no such file");
-  const int rc = sqlite3_open_v2(path.c_str(), &impl_->db, SQLITE_OPEN_READONLY, nullptr);
+  // immutable=1: a recording is read, never changed, and no -shm / -wal file may
+  // appear beside it (rosbag2 writes its .db3 in WAL mode, whose readers would
+  // otherwise create both, even in a shared read-only dataset folder). What a
+  // writer left in a -wal file it did not checkpoint is then not read.
+  const std::string uri = "file:" + uriEscaped(path) + "?immutable=1";
+  const int rc = sqlite3_open_v2(uri.c_str(), &impl_->db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
   if (rc != SQLITE_OK) impl_->fail("cannot open: " + sqliteReason(impl_->db, rc));
   impl_->open();
 }

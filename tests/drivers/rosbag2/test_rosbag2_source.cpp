@@ -363,6 +363,13 @@ TEST(Rosbag2Source, Rosbag2TestRecordings) {
     ++folders;
   }
   EXPECT_GE(folders, 10);
+  // Reading changed nothing: SQLite readers of a WAL-mode .db3 (rosbag2's) would
+  // otherwise leave -shm and -wal files in the dataset folder.
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_FALSE(name.size() > 4 && (name.substr(name.size() - 4) == "-shm" || name.substr(name.size() - 4) == "-wal"))
+        << e.path() << " was left by a reader";
+  }
 }
 
 }  // namespace

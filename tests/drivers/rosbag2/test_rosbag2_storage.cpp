@@ -789,7 +789,8 @@ TEST(SqliteBag, OldSchemaAndNulls) {
   EXPECT_EQ(bag.read(1).size(), 4u);
   EXPECT_ERROR_MENTIONS(bag.read(2), "v1.db3", "message 2");
   sqlExec(path, "INSERT INTO messages VALUES (3, 1, NULL, x'00');");
-  EXPECT_ERROR_MENTIONS(bag.messages(), "v1.db3", "message 3: timestamp is NULL");
+  // Opened anew: a reader takes its file as immutable (no -shm / -wal beside a recording).
+  EXPECT_ERROR_MENTIONS(bag2::SqliteBag(path).messages(), "v1.db3", "message 3: timestamp is NULL");
   // messages.id not the rowid: read through a statement instead of the blob API.
   sqlExec(dir / "norowid.db3",
           "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT, type TEXT, serialization_format TEXT, "

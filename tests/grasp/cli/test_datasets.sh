@@ -58,11 +58,11 @@ case "$mode" in
 verify)
   need_data
   nfiles="$(grep -c '^file ' "$manifest")"
-  check verify-data 0 "^verify: .*: OK, $nfiles files, [0-9]+ B .*match the manifest \(datasets: pcl mosd oxford opencv\)" -- \
+  check verify-data 0 "^verify: .*: OK, $nfiles files, [0-9]+ B .*match the manifest \(datasets: pcl mosd oxford opencv mcap rosbag2\)" -- \
     "$fetch" --verify "$data"
   check verify-only-pcl 0 "OK, $(grep -c '^file [^ ]* [^ ]* pcl/' "$manifest") files.*\(datasets: pcl\)" -- \
     "$fetch" --verify "$data" --only pcl
-  check verify-unknown-dataset 1 "--only: unknown dataset 'kinect' \(the manifest has: pcl mosd oxford opencv\)" -- \
+  check verify-unknown-dataset 1 "--only: unknown dataset 'kinect' \(the manifest has: pcl mosd oxford opencv mcap rosbag2\)" -- \
     "$fetch" --verify "$data" --only pcl,kinect
   check verify-no-folder 1 "nowhere: no such folder" -- "$fetch" --verify "$tmp/nowhere"
   ;;

@@ -17,8 +17,8 @@ check demo 0 "demo" -- "$bin" demo --out "$tmp/demo" --no-sim
 frame="$tmp/demo/frame"
 check record-to-mcap 0 "recorded 1 frames .* into .*one.mcap \(ROS 2 MCAP, PointCloud2 $topic\)" -- \
   "$bin" record --source "$frame" --frames 5 --to-mcap "$tmp/one.mcap"
-check record-to-rosbag2 0 "into .*one_db3 \(rosbag2 folder, SQLite, PointCloud2 $topic\)" -- \
-  "$bin" record --source "$frame" --frames 1 --to-rosbag2 "$tmp/one_db3"
+check record-to-rosbag2 0 "into .*one_db3/ \(rosbag2 folder, SQLite, PointCloud2 $topic\)" -- \
+  "$bin" record --source "$frame" --frames 1 --to-rosbag2 "$tmp/one_db3/"
 check rosbag2-folder-files 0 "metadata.yaml" -- ls "$tmp/one_db3"
 check rosbag2-metadata 0 "storage_identifier: sqlite3" -- cat "$tmp/one_db3/metadata.yaml"
 check record-zstd 0 "into .*z.mcap \(ROS 2 MCAP" -- \
@@ -117,7 +117,7 @@ check missing-mcap 1 "nowhere.mcap: no such file" -- "$bin" info "$tmp/nowhere.m
 check bad-topic-name 1 "bad.mcap: topic '/' is not a usable ROS 2 topic name" -- \
   "$bin" record --source "$frame" --frames 1 --to-mcap "$tmp/bad.mcap" --bag-topic /
 check bad-compression 105 "brotli" -- "$bin" record --source "$frame" --to-mcap "$tmp/bad.mcap" --mcap-compression brotli
-check rosbag2-exists 1 "one_db3: exists already" -- "$bin" record --source "$frame" --frames 1 --to-rosbag2 "$tmp/one_db3"
+check rosbag2-exists 1 "one_db3: exists already" -- "$bin" record --source "$frame" --frames 1 --to-rosbag2 "$tmp/one_db3/"
 check record-bad-source 1 "cut.mcap" -- "$bin" record --source "$tmp/cut.mcap" --to-mcap "$tmp/never.mcap"
 check record-left-nothing 1 "" -- bash -c "ls -A '$tmp' | grep -qE '(never|bad)'"
 
