@@ -60,6 +60,19 @@ void checkImage(const ImageLayout& m, int bytes_per_pixel, const std::string& wh
 
 }  // namespace
 
+std::string cameraInfoTopicBeside(const std::string& topic) {
+  const auto slash = topic.rfind('/');
+  return (slash == std::string::npos ? std::string() : topic.substr(0, slash)) + "/camera_info";
+}
+
+std::string absoluteTopic(const std::string& t) { return !t.empty() && t[0] != '/' ? "/" + t : t; }
+
+CameraInfoMatrices cameraInfoMatrices(const PinholeIntrinsics& k) {
+  return {{k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1},
+          {1, 0, 0, 0, 1, 0, 0, 0, 1},
+          {k.fx, 0, k.cx, 0, 0, k.fy, k.cy, 0, 0, 0, 1, 0}};
+}
+
 PinholeIntrinsics intrinsicsFromCameraInfo(std::uint32_t width, std::uint32_t height, const double* K,
                                            const std::string& distortion_model, const std::vector<double>& D,
                                            const std::string& what) {

@@ -703,10 +703,7 @@ class RosTopicFrameSource : public FrameSource {
         cur += ch;
       }
     }
-    auto sibling = [](const std::string& topic) {
-      const auto slash = topic.rfind('/');
-      return (slash == std::string::npos ? std::string() : topic.substr(0, slash)) + "/camera_info";
-    };
+    const auto sibling = cameraInfoTopicBeside;
     if (t.size() == 1) {
       c.camera.input = "cloud";
       c.camera.cloud_topic = t[0];

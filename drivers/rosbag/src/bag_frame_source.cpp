@@ -196,14 +196,6 @@ std::string stampText(const ros::Time& t) {
   return buf;
 }
 
-// "/a/b/image_raw" -> "/a/b/camera_info": image_transport's convention.
-std::string siblingInfoTopic(const std::string& topic) {
-  const auto slash = topic.rfind('/');
-  return (slash == std::string::npos ? std::string() : topic.substr(0, slash)) + "/camera_info";
-}
-
-std::string normalisedTopic(const std::string& t) { return !t.empty() && t[0] != '/' ? "/" + t : t; }
-
 struct StampedInfo {
   ros::Time stamp;
   PinholeIntrinsics k;
@@ -284,7 +276,7 @@ struct BagFrameSource::Impl {
     requireTopic(topic, kCloudType);
     // A CameraInfo beside the cloud (a driver's depth_registered/camera_info,
     // or ours) gives exact intrinsics; otherwise the first cloud's grid.
-    const std::string info = siblingInfoTopic(topic);
+    const std::string info = cameraInfoTopicBeside(topic);
     if (const auto t = types.find(info); t != types.end() && t->second == kInfoType) {
       readInfos(info);
       if (!infos.empty()) info_topic = info;
@@ -310,14 +302,15 @@ struct BagFrameSource::Impl {
     if (!info.empty()) {
       info_topic = info;
     } else {
-      for (const std::string& t : {siblingInfoTopic(depth), siblingInfoTopic(color)})
+      for (const std::string& t : {cameraInfoTopicBeside(depth), cameraInfoTopicBeside(color)})
         if (types.count(t)) {
           info_topic = t;
           break;
         }
       if (info_topic.empty())
-        throw Error(path + ": topics " + color + "," + depth + ": no CameraInfo at " + siblingInfoTopic(depth) +
-                    " or " + siblingInfoTopic(color) + "; name it as a third topic (the bag has " + topicList() + ")");
+        throw Error(path + ": topics " + color + "," + depth + ": no CameraInfo at " + cameraInfoTopicBeside(depth) +
+                    " or " + cameraInfoTopicBeside(color) + "; name it as a third topic (the bag has " + topicList() +
+                    ")");
     }
     requireTopic(info_topic, kInfoType);
     readInfos(info_topic);
@@ -412,7 +405,7 @@ BagFrameSource::BagFrameSource(const std::string& path, const std::string& topic
   std::vector<std::string> topics;
   std::stringstream ss(topic_spec);
   for (std::string t; std::getline(ss, t, ',');)
-    if (!t.empty()) topics.push_back(normalisedTopic(t));
+    if (!t.empty()) topics.push_back(absoluteTopic(t));
   if (topics.empty()) {  // the only PointCloud2 topic
     for (const auto& [t, type] : b.types)
       if (type == kCloudType) topics.push_back(t);
@@ -469,8 +462,8 @@ BagCloudWriter::BagCloudWriter(const std::string& path, const std::string& topic
     : impl_(std::make_unique<Impl>()) {
   Impl& w = *impl_;
   w.path = path;
-  w.topic = normalisedTopic(topic);
-  w.info_topic = siblingInfoTopic(w.topic);
+  w.topic = absoluteTopic(topic);
+  w.info_topic = cameraInfoTopicBeside(w.topic);
   w.frame_id = frame_id;
   if (w.topic.size() < 2 || w.topic == w.info_topic)
     throw Error(path + ": topic '" + topic + "' is not a usable point cloud topic name");

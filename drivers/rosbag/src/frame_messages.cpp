@@ -1,5 +1,6 @@
 #include "vsgrasp/rosbag/frame_messages.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "vsgrasp/clouds/error.h"
@@ -46,9 +47,10 @@ sensor_msgs::CameraInfo cameraInfoOf(const PinholeIntrinsics& k, const std_msgs:
   info.height = std::uint32_t(k.height);
   info.distortion_model = k.distortion_model;
   info.D = k.distortion;
-  info.K = {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1};
-  info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  info.P = {k.fx, 0, k.cx, 0, 0, k.fy, k.cy, 0, 0, 0, 1, 0};
+  const CameraInfoMatrices m = cameraInfoMatrices(k);
+  std::copy(m.K.begin(), m.K.end(), info.K.begin());
+  std::copy(m.R.begin(), m.R.end(), info.R.begin());
+  std::copy(m.P.begin(), m.P.end(), info.P.begin());
   return info;
 }
 

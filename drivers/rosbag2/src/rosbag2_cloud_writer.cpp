@@ -26,11 +26,6 @@ constexpr const char* kSensorQos =
     "854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n"
     "    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false";
 
-std::string siblingInfoTopic(const std::string& topic) {
-  const auto slash = topic.rfind('/');
-  return (slash == std::string::npos ? std::string() : topic.substr(0, slash)) + "/camera_info";
-}
-
 ros2::Time timeOf(double stamp_s) {
   const std::int64_t ns = std::llround(stamp_s * 1e9);
   return {std::int32_t(ns / 1000000000), std::uint32_t(ns % 1000000000)};
@@ -43,9 +38,8 @@ ros2::CameraInfo cameraInfoOf(const PinholeIntrinsics& k, const ros2::Header& h)
   info.height = std::uint32_t(k.height);
   info.distortion_model = k.distortion_model;
   info.d = k.distortion;
-  info.k = {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1};
-  info.r = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  info.p = {k.fx, 0, k.cx, 0, 0, k.fy, k.cy, 0, 0, 0, 1, 0};
+  const CameraInfoMatrices m = cameraInfoMatrices(k);
+  info.k = m.K, info.r = m.R, info.p = m.P;
   return info;
 }
 
@@ -119,13 +113,13 @@ Rosbag2CloudWriter::Rosbag2CloudWriter(const std::string& path, Storage storage,
   Impl& w = *impl_;
   // "out/" names the folder out: its name gives the .db3's.
   w.path = fs::path(path).filename().empty() ? fs::path(path).parent_path().string() : path;
-  w.topic = !topic.empty() && topic[0] != '/' ? "/" + topic : topic;
+  w.topic = absoluteTopic(topic);
   // A ROS 2 topic name: segments of letters, digits and '_' between single slashes.
   const bool valid = w.topic.size() > 1 && w.topic.back() != '/' && w.topic.find("//") == std::string::npos &&
                      w.topic.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_/") ==
                          std::string::npos;
   if (!valid) throw Error(path + ": topic '" + topic + "' is not a usable ROS 2 topic name");
-  w.info_topic = siblingInfoTopic(w.topic);
+  w.info_topic = cameraInfoTopicBeside(w.topic);
   w.frame_id = frame_id;
   w.storage = storage;
   if (storage == Storage::Mcap)

@@ -33,14 +33,6 @@ std::string stampText(const ros2::Time& t) {
   return buf;
 }
 
-// "/a/b/image_raw" -> "/a/b/camera_info": image_transport's convention.
-std::string siblingInfoTopic(const std::string& topic) {
-  const auto slash = topic.rfind('/');
-  return (slash == std::string::npos ? std::string() : topic.substr(0, slash)) + "/camera_info";
-}
-
-std::string normalisedTopic(const std::string& t) { return !t.empty() && t[0] != '/' ? "/" + t : t; }
-
 PointCloudLayout layoutOf(const ros2::PointCloud2& m) {
   PointCloudLayout l;
   l.height = m.height, l.width = m.width;
@@ -176,7 +168,7 @@ struct Rosbag2FrameSource::Impl {
   void openClouds(const std::string& topic) {
     cloud_topic = topic;
     requireTopic(topic, {ros2::kPointCloud2});
-    const std::string info = siblingInfoTopic(topic);
+    const std::string info = cameraInfoTopicBeside(topic);
     if (const auto t = rec->topics().find(info); t != rec->topics().end() && t->second.type == ros2::kCameraInfo) {
       requireTopic(info, {ros2::kCameraInfo});
       readInfos(info);
@@ -199,12 +191,12 @@ struct Rosbag2FrameSource::Impl {
     color_compressed = requireTopic(color, {ros2::kImage, ros2::kCompressedImage}) == ros2::kCompressedImage;
     depth_compressed = requireTopic(depth, {ros2::kImage, ros2::kCompressedImage}) == ros2::kCompressedImage;
     info_topic = info;
-    for (const std::string& t : {siblingInfoTopic(depth), siblingInfoTopic(color)})
+    for (const std::string& t : {cameraInfoTopicBeside(depth), cameraInfoTopicBeside(color)})
       if (info_topic.empty() && rec->topics().count(t)) info_topic = t;
     if (info_topic.empty())
-      throw Error(rec->path() + ": topics " + color + "," + depth + ": no CameraInfo at " + siblingInfoTopic(depth) +
-                  " or " + siblingInfoTopic(color) + "; name it as a third topic (the recording has " + topicList() +
-                  ")");
+      throw Error(rec->path() + ": topics " + color + "," + depth + ": no CameraInfo at " +
+                  cameraInfoTopicBeside(depth) + " or " + cameraInfoTopicBeside(color) +
+                  "; name it as a third topic (the recording has " + topicList() + ")");
     requireTopic(info_topic, {ros2::kCameraInfo});
     readInfos(info_topic);
     if (infos.empty()) throw Error(at(info_topic) + ": holds no messages");
@@ -280,7 +272,7 @@ Rosbag2FrameSource::Rosbag2FrameSource(const std::string& path, const std::strin
   std::vector<std::string> topics;
   std::stringstream ss(topic_spec);
   for (std::string t; std::getline(ss, t, ',');)
-    if (!t.empty()) topics.push_back(normalisedTopic(t));
+    if (!t.empty()) topics.push_back(absoluteTopic(t));
   if (topics.empty()) {  // the only PointCloud2 topic
     for (const auto& [t, info] : b.rec->topics())
       if (info.type == ros2::kPointCloud2) topics.push_back(t);

@@ -5,6 +5,7 @@
 // that the same frame gives the same pixels whichever container held it.
 // Views only: no ROS type, no copy of the message's data. Errors name `what`
 // (file, topic, stamp).
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <opencv2/core.hpp>
@@ -60,6 +61,19 @@ cv::Mat depthFromLayout(const ImageLayout& m, const std::string& what);
 void frameToCloudData(const RgbdFrame& frame, std::vector<std::uint8_t>& data);
 extern const std::vector<PointFieldLayout> kCloudFields;  // x 0, y 4, z 8, rgb 12; float32
 inline constexpr std::uint32_t kCloudPointStep = 16;
+
+// Topic names as the recorded-topic readers and writers use them.
+// "/a/b/image_raw" -> "/a/b/camera_info": image_transport's convention.
+std::string cameraInfoTopicBeside(const std::string& topic);
+// "a/b" -> "/a/b": names on the command line may leave out the leading slash.
+std::string absoluteTopic(const std::string& topic);
+
+// A CameraInfo's matrices for a pinhole camera: K, R = I, P = [K | 0] (row-major).
+struct CameraInfoMatrices {
+  std::array<double, 9> K, R;
+  std::array<double, 12> P;
+};
+CameraInfoMatrices cameraInfoMatrices(const PinholeIntrinsics& k);
 
 // A CameraInfo's K (row-major 3 x 3) and size as intrinsics; throws for an
 // uncalibrated camera (K without focal lengths).
