@@ -7,6 +7,7 @@
 #   VSGRASP_SANITIZE=ON ...     AddressSanitizer + UBSan build
 #   VSGRASP_WITH_SIM=OFF ...    without the MuJoCo simulation (find_package(mujoco) disabled too)
 #   VSGRASP_CCACHE=0 ...        compile without ccache (default: through ccache, cache in ./.ccache)
+#   VSGRASP_UNITY_ALL=ON ...    unity builds of the libraries too (a one-off build: scripts/test.sh stage 3)
 #   ROS 1 bags (VSGRASP_WITH_ROSBAG): on when librosbag-storage-dev and libsensor-msgs-dev are found
 #   ROS 1 bridge (VSGRASP_WITH_ROS): on when libroscpp-dev, libtf2-ros-dev and the message packages are found
 set -euo pipefail
@@ -66,6 +67,7 @@ else
   extra+=(-UCMAKE_CXX_COMPILER_LAUNCHER)
 fi
 cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE="${CMAKE_BUILD_TYPE:-Release}" \
-      -DVSGRASP_SANITIZE="${VSGRASP_SANITIZE:-OFF}" -DVSGRASP_WITH_SIM="$with_sim" "${extra[@]}"
+      -DVSGRASP_SANITIZE="${VSGRASP_SANITIZE:-OFF}" -DVSGRASP_WITH_SIM="$with_sim" \
+      -DVSGRASP_UNITY_ALL="${VSGRASP_UNITY_ALL:-OFF}" "${extra[@]}"
 cmake --build "$build_dir" -j "$(nproc)"
 echo "setup: built into $build_dir"

@@ -8,7 +8,7 @@
 #   2. build-nosim/  without the simulation (MuJoCo unfindable): its own tests; what
 #                    compiles as in stage 1 comes from ccache (scripts/setup.sh)
 #   3. build-asan/   every test but the `campaign` label under AddressSanitizer +
-#                    UBSan, LeakSanitizer at exit. Campaigns (cli.campaign,
+#                    UBSan, LeakSanitizer at exit; every target a unity build. Campaigns (cli.campaign,
 #                    slurm.campaign) are many `vsgrasp grasp` processes whose time
 #                    goes to MuJoCo and Mesa, which are not instrumented; the grasp
 #                    path runs under ASan in cli.suite, cli.crash and the grasp tests,
@@ -21,6 +21,8 @@
 #                    run) is replayed on its corpus and regressions in stages 1-3
 #                    (fuzz.replay.*, under ASan in 3); `scripts/fuzz.sh` fuzzes all.
 #                    VSGRASP_FUZZ_TARGETS="..." picks others.
+# The `tree` label (style.*, cli.datasets.*: checks of the source tree and scripts,
+# the same in every build) runs in stage 1 only.
 # VSGRASP_SKIP_NOSIM=1 / VSGRASP_SKIP_SANITIZE=1 / VSGRASP_SKIP_FUZZ=1 skip stages
 # 2 / 3 / 4. At the end (also after a failure) each stage's build and test minutes.
 set -euo pipefail
@@ -68,19 +70,20 @@ if [ "${VSGRASP_SKIP_NOSIM:-0}" != 1 ]; then
   stage "2: without the simulation"
   VSGRASP_SKIP_APT=1 VSGRASP_WITH_SIM=OFF VSGRASP_BUILD_DIR="${build_dir}-nosim" "$here/scripts/setup.sh"
   built
-  ctest --test-dir "${build_dir}-nosim" --output-on-failure -j "$(nproc)" "$@"
+  ctest --test-dir "${build_dir}-nosim" --output-on-failure -j "$(nproc)" -LE tree "$@"
   tested
 fi
 if [ "${VSGRASP_SKIP_SANITIZE:-0}" != 1 ]; then
   stage "3: ASan + UBSan + LSan (all but campaigns)"
-  # Not through ccache: nothing else compiles with these flags.
-  VSGRASP_SKIP_APT=1 VSGRASP_CCACHE=0 VSGRASP_SANITIZE=ON VSGRASP_BUILD_DIR="${build_dir}-asan" "$here/scripts/setup.sh"
+  # Not through ccache: nothing else compiles with these flags; built once, so the
+  # libraries are unity builds too (scripts/cmake/VsgraspUnity.cmake).
+  VSGRASP_SKIP_APT=1 VSGRASP_CCACHE=0 VSGRASP_SANITIZE=ON VSGRASP_UNITY_ALL=ON VSGRASP_BUILD_DIR="${build_dir}-asan" "$here/scripts/setup.sh"
   built
   # Runtime options and the justified suppressions: scripts/sanitizers/.
   # A test failed only by LeakSanitizer's tracer crashing at exit runs again without the
   # leak check (scripts/sanitizers/rerun_tracer_crashes.sh); every other failure stands.
   ( . "$here/scripts/sanitizers/env.sh" &&
-    { ctest --test-dir "${build_dir}-asan" --output-on-failure -j "$(nproc)" -LE campaign "$@" ||
+    { ctest --test-dir "${build_dir}-asan" --output-on-failure -j "$(nproc)" -LE 'campaign|tree' "$@" ||
       "$here/scripts/sanitizers/rerun_tracer_crashes.sh" "${build_dir}-asan"; } )
   tested
 fi

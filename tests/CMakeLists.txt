@@ -51,6 +51,9 @@ if(VSGRASP_WITH_SIM)
            ${VSGRASP_SHARED_DATA} ${PROJECT_SOURCE_DIR})
   # Under ASan on a loaded machine it took 1060 s, near ctest's default limit of 1500 s.
   set_tests_properties(cli.suite PROPERTIES TIMEOUT 2700)
+  if(VSGRASP_SANITIZE)  # what the suite leaves to the normal build (test_cli.sh says)
+    set_property(TEST cli.suite APPEND PROPERTY ENVIRONMENT VSGRASP_SANITIZED=1)
+  endif()
   # Campaigns (`trials`, shards, merge, report): label `campaign`, left out of the sanitizer
   # stage (scripts/test.sh says why).
   add_test(NAME cli.campaign COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_campaign_cli.sh $<TARGET_FILE:vsgrasp>
@@ -224,6 +227,13 @@ endif()
 
 # The tree follows .clang-format (scripts/setup.sh installs clang-format).
 add_test(NAME style.format COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
+# Checks of the source tree, the same in every build: scripts/test.sh runs them in
+# stage 1 only (label `tree`; cli.datasets.* below too).
+foreach(_t style.format style.function_lengths style.layers)
+  if(TEST ${_t})
+    set_tests_properties(${_t} PROPERTIES LABELS tree)
+  endif()
+endforeach()
 
 # ROS 1 bags (drivers/rosbag): bags the tests write themselves, read back; the
 # CLI script skips (77) when vsgrasp was built without bag support.
@@ -247,7 +257,7 @@ foreach(mode verify damaged fetch)
   add_test(NAME cli.datasets.${mode}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/grasp/cli/test_datasets.sh ${mode}
                    ${PROJECT_SOURCE_DIR}/scripts/fetch_datasets.sh ${VSGRASP_DATA})
-  set_tests_properties(cli.datasets.${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  set_tests_properties(cli.datasets.${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS tree)
 endforeach()
 
 # Fuzz targets of every reader of outside data (tests/fuzz, issue 18): replayed on
@@ -259,7 +269,7 @@ add_subdirectory(fuzz)
 # The longest tests first (seconds in a Release build on 2 cores): on a clean build ctest
 # has no timings of its own yet, and a long test started last makes the whole run wait for it.
 foreach(_t cli.suite:90 docs.commands:75 cli.campaign:60 cli.ros:35 slurm.campaign:28 viewer.suite:10 cli.faults:7 cli.crash:6
-        install.consumer:6)
+        install.consumer:6 cli.rosbag2:15 cli.rosbag:12)
   string(REPLACE ":" ";" _tc "${_t}")
   list(GET _tc 0 _name)
   list(GET _tc 1 _cost)
@@ -269,7 +279,7 @@ foreach(_t cli.suite:90 docs.commands:75 cli.campaign:60 cli.ros:35 slurm.campai
 endforeach()
 
 foreach(_suite test_clouds test_perception test_drivers test_dynamixel test_grasp test_sim test_blocks test_run_record
-        test_campaign test_viewer test_rosbag)
+        test_campaign test_viewer test_rosbag test_rosbag2)
   if(TARGET ${_suite})
     vsgrasp_unity(${_suite})
   endif()

@@ -83,7 +83,7 @@ std::string names() {
   return n;
 }
 
-std::string num(double v) {
+std::string formatNumber(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.10g", v);
   return b;
@@ -102,8 +102,8 @@ double parseNumber(const std::string& text, const std::string& item, const Param
     throw Error("faults: '" + item + "': " + p.name + " '" + t + "' is not a number");
   const bool below = p.lo_open ? v <= p.lo : v < p.lo, above = p.hi_open ? v >= p.hi : v > p.hi;
   if (below || above)
-    throw Error("faults: '" + item + "': " + p.name + " " + t + " outside " + (p.lo_open ? "(" : "[") + num(p.lo) +
-                ", " + num(p.hi) + (p.hi_open ? ")" : "]"));
+    throw Error("faults: '" + item + "': " + p.name + " " + t + " outside " + (p.lo_open ? "(" : "[") +
+                formatNumber(p.lo) + ", " + formatNumber(p.hi) + (p.hi_open ? ")" : "]"));
   return v;
 }
 
@@ -167,7 +167,7 @@ std::string toString(const FaultSpec& s) {
   auto add = [&](const char* name, std::initializer_list<double> values) {
     std::string t = std::string(name) + "=";
     bool first = true;
-    for (double v : values) t += (first ? "" : ":") + num(v), first = false;
+    for (double v : values) t += (first ? "" : ":") + formatNumber(v), first = false;
     items.push_back(t);
   };
   if (s.drop.on()) add("drop", {s.drop.p, s.drop.duration_s});
@@ -253,8 +253,8 @@ RgbdFrame FaultyCamera::grab() {
   const double now = f.stamp_s;
   if (!first_stamp_) first_stamp_ = now;
   if (spec_.camera_dies_s >= 0 && now - *first_stamp_ > spec_.camera_dies_s)
-    throw Error("no frame within 1 s (device stopped delivering; injected: camera_dies=" + num(spec_.camera_dies_s) +
-                ")");
+    throw Error("no frame within 1 s (device stopped delivering; injected: camera_dies=" +
+                formatNumber(spec_.camera_dies_s) + ")");
   ++counts_.frames;
   // Every fault draws once per frame, in this order, whichever ends up acting.
   const bool drop = drop_.step(now), freeze = freeze_.step(now), late = late_.step(now);
@@ -351,7 +351,8 @@ double FaultyArm::now() const {
 
 void FaultyArm::checkFailed() const {
   if (spec_.arm_fails_s >= 0 && now() - *first_s_ > spec_.arm_fails_s)
-    throw Error("arm: command rejected (controller fault; injected: arm_fails=" + num(spec_.arm_fails_s) + ")");
+    throw Error("arm: command rejected (controller fault; injected: arm_fails=" + formatNumber(spec_.arm_fails_s) +
+                ")");
 }
 
 void FaultyArm::deliver() const {

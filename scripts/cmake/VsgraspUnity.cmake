@@ -10,6 +10,18 @@
 # namespace, so both ways build).
 option(VSGRASP_UNITY "Unity builds of the CLI and the test suites" ON)
 set(VSGRASP_UNITY_BATCH 8 CACHE STRING "Files per unity translation unit (VSGRASP_UNITY)")
+# Every target a unity build, the libraries too: for a build made once and not
+# edited, CI's sanitizer stage (scripts/test.sh), where the libraries' PCL-heavy
+# files then cost a third less compiler time (perception under ASan: 100 -> 67 CPU s).
+# The libraries stay file by file otherwise, so that editing one recompiles one.
+# Two files of one library must then not define the same name in their anonymous
+# namespaces (gcc says "conflicting declaration" or "ambiguating new declaration").
+option(VSGRASP_UNITY_ALL "Unity builds of every target (CI's sanitizer stage)" OFF)
+if(VSGRASP_UNITY_ALL)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE ${VSGRASP_UNITY_BATCH})
+  add_compile_options($<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
+endif()
 
 function(vsgrasp_unity target)
   if(VSGRASP_UNITY)

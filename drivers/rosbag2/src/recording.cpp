@@ -22,10 +22,6 @@ std::string storageOf(const fs::path& p) {
   return "";
 }
 
-// The largest message rosbag2's per-message zstd may inflate to: a frame of a
-// large depth camera is tens of MB; a declared size above this is corruption.
-constexpr unsigned long long kMaxMessageBytes = 1ull << 30;
-
 }  // namespace
 
 Recording::Recording(const std::string& path) : path_(path) {

@@ -20,9 +20,6 @@ namespace fs = std::filesystem;
 namespace vsgrasp::rosbag2 {
 namespace {
 
-// SQLite's own limit is 1e9 bytes; a larger size means a file we cannot trust.
-constexpr std::int64_t kMaxMessageBytes = std::int64_t(1) << 30;
-
 // The reason of an SQLite failure, in words a user can act on.
 std::string sqliteReason(sqlite3* db, int rc) {
   switch (rc & 0xff) {
@@ -65,7 +62,7 @@ class Statement {
     check(sqlite3_bind_text(stmt_, i, s.data(), int(s.size()), SQLITE_TRANSIENT), "binding a text");
   }
   void bindBlob(int i, const void* p, std::size_t n) {
-    if (std::int64_t(n) > kMaxMessageBytes) throw Error(name_ + ": a message of " + std::to_string(n) + " bytes");
+    if (std::uint64_t(n) > kMaxMessageBytes) throw Error(name_ + ": a message of " + std::to_string(n) + " bytes");
     check(sqlite3_bind_blob64(stmt_, i, n ? p : "", sqlite3_uint64(n), SQLITE_STATIC), "binding a message");
   }
 
@@ -249,7 +246,8 @@ struct SqliteBag::Impl {
       fail("message " + std::to_string(id) + ": " + reason);
     }
     const std::int64_t size = sqlite3_blob_bytes(blob);
-    if (size > kMaxMessageBytes) fail("message " + std::to_string(id) + " of " + std::to_string(size) + " bytes");
+    if (std::uint64_t(size) > kMaxMessageBytes)
+      fail("message " + std::to_string(id) + " of " + std::to_string(size) + " bytes");
     const std::size_t n = std::min(std::size_t(size), limit);
     buffer.resize(n);
     const int read_rc = n ? sqlite3_blob_read(blob, buffer.data(), int(n), 0) : SQLITE_OK;

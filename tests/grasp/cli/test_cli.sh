@@ -403,6 +403,11 @@ fi
 if [ -d "$data/mosd" ]; then
   # The learn frames in mOSD_README's four categories, with all three PCL peers: the issue's targets (recall >= 0.90
   # and precision >= 0.80 over all, stacked boxes recall >= 0.85, per category no lower than the strongest peer's recall).
+  # Under the sanitizers (60 s there, 13 s in Release) the figures are the normal build's to check: the
+  # four-frame run after it puts every method through the sanitizers.
+  if [ "${VSGRASP_SANITIZED:-0}" = 1 ]; then
+    echo "skip mosd-bench: the 45-frame figures are checked in the normal build"
+  else
   out="$("$bin" bench segment "$data/mosd" --split-mosd --repeats 1 --json)"
   if python3 - "$out" "$(ls "$data"/mosd/*.pcd | wc -l)" <<'PY'
 import json, sys
@@ -418,6 +423,7 @@ for name, s in j["per_set"].items():
     assert s["strongest_peer"]["ours_minus_peer_recall"] >= 0, (name, s["ours"], s["strongest_peer"])
 PY
   then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL mosd-bench: $out"; fi
+  fi
   # One frame of each mOSD category, all four methods: per-set figures add up to the overall ones.
   out="$("$bin" bench segment "$data"/mosd/learn{3,20,28,40}.pcd --split-mosd --repeats 1 --json)"
   if python3 - "$out" <<'PY'

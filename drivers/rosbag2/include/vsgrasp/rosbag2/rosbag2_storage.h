@@ -20,6 +20,11 @@
 
 namespace vsgrasp::rosbag2 {
 
+// The largest message a recording may hold or inflate to (bytes): a frame of a
+// large depth camera is tens of MB and SQLite's own blob limit is 1e9 bytes, so a
+// larger declared size is corruption, refused before anything is allocated.
+inline constexpr std::uint64_t kMaxMessageBytes = std::uint64_t(1) << 30;
+
 struct TopicInfo {
   std::string name, type, serialization_format;  // serialization_format: "cdr"
   std::string offered_qos_profiles;              // YAML text, as stored
