@@ -37,6 +37,7 @@ vsgrasp_test(test_clouds
   clouds/test_organise.cpp
   clouds/test_runtime.cpp
   clouds/test_pcd_reader.cpp
+  clouds/test_sensor_layouts.cpp
   clouds/test_crash_handler.cpp)
 # -rdynamic: the crash handler's tests look for an exported function's name in a backtrace.
 set_target_properties(test_clouds PROPERTIES ENABLE_EXPORTS ON)

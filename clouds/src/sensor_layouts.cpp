@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <sstream>
 
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/image_io.h"
@@ -66,6 +67,33 @@ std::string cameraInfoTopicBeside(const std::string& topic) {
 }
 
 std::string absoluteTopic(const std::string& t) { return !t.empty() && t[0] != '/' ? "/" + t : t; }
+
+TopicChoice chooseTopics(const std::string& path, const std::string& topic_spec,
+                         const std::vector<std::string>& cloud_topics, const std::string& noun,
+                         const std::string& topic_list) {
+  std::vector<std::string> topics;
+  std::stringstream ss(topic_spec);
+  for (std::string t; std::getline(ss, t, ',');)
+    if (!t.empty()) topics.push_back(absoluteTopic(t));
+  if (topics.empty()) {  // the only PointCloud2 topic
+    topics = cloud_topics;
+    if (topics.size() != 1)
+      throw Error(path + ": " + (topics.empty() ? "no PointCloud2 topic" : "several PointCloud2 topics") +
+                  "; choose with --topic CLOUD or --topic COLOR,DEPTH[,CAMERA_INFO] (the " + noun + " has " +
+                  topic_list + ")");
+  }
+  if (topics.size() > 3)
+    throw Error(path + ": topic '" + topic_spec + "': expected CLOUD or COLOR,DEPTH[,CAMERA_INFO]");
+  TopicChoice c;
+  if (topics.size() == 1) {
+    c.cloud = topics[0];
+  } else {
+    c.colour = topics[0];
+    c.depth = topics[1];
+    if (topics.size() == 3) c.camera_info = topics[2];
+  }
+  return c;
+}
 
 CameraInfoMatrices cameraInfoMatrices(const PinholeIntrinsics& k) {
   return {{k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1},

@@ -402,24 +402,14 @@ BagFrameSource::BagFrameSource(const std::string& path, const std::string& topic
   } catch (const std::exception& e) {
     throw Error(path + ": not a readable ROS bag, or a truncated one (rosbag: " + std::string(e.what()) + ")");
   }
-  std::vector<std::string> topics;
-  std::stringstream ss(topic_spec);
-  for (std::string t; std::getline(ss, t, ',');)
-    if (!t.empty()) topics.push_back(absoluteTopic(t));
-  if (topics.empty()) {  // the only PointCloud2 topic
-    for (const auto& [t, type] : b.types)
-      if (type == kCloudType) topics.push_back(t);
-    if (topics.size() != 1)
-      throw Error(path + ": " + (topics.empty() ? "no PointCloud2 topic" : "several PointCloud2 topics") +
-                  "; choose with --topic CLOUD or --topic COLOR,DEPTH[,CAMERA_INFO] (the bag has " + b.topicList() +
-                  ")");
-  }
-  if (topics.size() == 1)
-    b.openClouds(topics[0]);
-  else if (topics.size() <= 3)
-    b.openImages(topics[0], topics[1], topics.size() == 3 ? topics[2] : "");
+  std::vector<std::string> clouds;
+  for (const auto& [t, type] : b.types)
+    if (type == kCloudType) clouds.push_back(t);
+  const TopicChoice c = chooseTopics(path, topic_spec, clouds, "bag", b.topicList());
+  if (!c.cloud.empty())
+    b.openClouds(c.cloud);
   else
-    throw Error(path + ": topic '" + topic_spec + "': expected CLOUD or COLOR,DEPTH[,CAMERA_INFO]");
+    b.openImages(c.colour, c.depth, c.camera_info);
 }
 
 BagFrameSource::~BagFrameSource() = default;

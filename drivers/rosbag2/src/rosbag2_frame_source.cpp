@@ -269,24 +269,14 @@ Rosbag2FrameSource::Rosbag2FrameSource(const std::string& path, const std::strin
     : impl_(std::make_unique<Impl>()) {
   Impl& b = *impl_;
   b.rec = std::make_unique<Recording>(path);
-  std::vector<std::string> topics;
-  std::stringstream ss(topic_spec);
-  for (std::string t; std::getline(ss, t, ',');)
-    if (!t.empty()) topics.push_back(absoluteTopic(t));
-  if (topics.empty()) {  // the only PointCloud2 topic
-    for (const auto& [t, info] : b.rec->topics())
-      if (info.type == ros2::kPointCloud2) topics.push_back(t);
-    if (topics.size() != 1)
-      throw Error(path + ": " + (topics.empty() ? "no PointCloud2 topic" : "several PointCloud2 topics") +
-                  "; choose with --topic CLOUD or --topic COLOR,DEPTH[,CAMERA_INFO] (the recording has " +
-                  b.topicList() + ")");
-  }
-  if (topics.size() == 1)
-    b.openClouds(topics[0]);
-  else if (topics.size() <= 3)
-    b.openImages(topics[0], topics[1], topics.size() == 3 ? topics[2] : "");
+  std::vector<std::string> clouds;
+  for (const auto& [t, info] : b.rec->topics())
+    if (info.type == ros2::kPointCloud2) clouds.push_back(t);
+  const TopicChoice c = chooseTopics(path, topic_spec, clouds, "recording", b.topicList());
+  if (!c.cloud.empty())
+    b.openClouds(c.cloud);
   else
-    throw Error(path + ": topic '" + topic_spec + "': expected CLOUD or COLOR,DEPTH[,CAMERA_INFO]");
+    b.openImages(c.colour, c.depth, c.camera_info);
 }
 
 Rosbag2FrameSource::~Rosbag2FrameSource() = default;

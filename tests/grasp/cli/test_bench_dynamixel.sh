@@ -6,8 +6,12 @@
 # round trip is shorter than 700 bit times (0.70 ms at 1 Mbit/s) and the rate
 # cannot exceed B / 700. A round trip without a retry got both replies within
 # the driver's timeout each (timeout_s, configs/pan_tilt_dynamixel.yaml). On a
-# clean bus nothing is retried, failed or rejected, and the servos receive two
-# packets per round trip plus the fixed bring-up and shutdown traffic.
+# clean bus nothing fails or is rejected, and the servos receive two packets per
+# round trip, one more per retry, plus the fixed bring-up and shutdown traffic.
+# A retry there is a reply later than timeout_s (20 ms): the simulated servos are
+# a thread of this process, which a loaded machine can hold up that long (once in
+# 839 round trips during CI's ctest -j2, 2026-12-25). More than 1 % of the round
+# trips repeated is no longer a stall but a driver that loses its replies.
 # Usage: test_bench_dynamixel.sh VSGRASP_BINARY SOURCE_DIR
 set -u
 bin="$1"; src="$2"
@@ -37,9 +41,11 @@ awk -v seconds="$seconds" -v timeout_s="$timeout_s" -v setup="$setup_packets" '
     if (rate > 1000.0 / wire_ms) fail("rate " rate " Hz is above what the line carries (" 1000.0 / wire_ms " Hz)")
     if (p99 < median) fail("p99 " p99 " ms below the median " median " ms")
     if (p99 > 2000 * timeout_s) fail("p99 round trip " p99 " ms is longer than two status timeouts (" 2000 * timeout_s " ms) without a retry")
-    if (retries != 0 || failures != 0) fail("retries " retries ", failures " failures " on a clean bus")
+    if (failures != 0) fail("failures " failures " on a clean bus")
+    if (retries > n / 100) fail("retries " retries " in " n " round trips on a clean bus (more than 1 %)")
     if (rejected != 0) fail(rejected " packets rejected by the servos on a clean bus")
-    if (received != 2 * n + setup) fail("the servos received " received " packets, expected 2 x " n " round trips + " setup)
-    if (!bad) printf "bench.dynamixel: %d round trips, median %.3f ms >= wire time %.3f ms, p99 %.3f ms <= %.0f ms, no retries\n", n, median, wire_ms, p99, 2000 * timeout_s
+    if (received != 2 * n + setup + retries)
+      fail("the servos received " received " packets, expected 2 x " n " round trips + " setup " + " retries " retries")
+    if (!bad) printf "bench.dynamixel: %d round trips, median %.3f ms >= wire time %.3f ms, p99 %.3f ms <= %.0f ms, %d retries\n", n, median, wire_ms, p99, 2000 * timeout_s, retries
     exit bad
   }' <<<"$out"

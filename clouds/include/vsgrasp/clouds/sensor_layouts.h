@@ -68,6 +68,18 @@ std::string cameraInfoTopicBeside(const std::string& topic);
 // "a/b" -> "/a/b": names on the command line may leave out the leading slash.
 std::string absoluteTopic(const std::string& topic);
 
+// What a `--topic` value picks in a recording: CLOUD (a PointCloud2 topic) or
+// COLOR,DEPTH[,CAMERA_INFO] (Image topics), absolute; an empty value picks the
+// recording's only PointCloud2 topic (`cloud_topics`). Errors name `path`, say
+// what to choose and list the recording's topics: "(the <noun> has <topic_list>)".
+struct TopicChoice {
+  std::string cloud;  // set: a cloud recording; else colour and depth are
+  std::string colour, depth, camera_info;
+};
+TopicChoice chooseTopics(const std::string& path, const std::string& topic_spec,
+                         const std::vector<std::string>& cloud_topics, const std::string& noun,
+                         const std::string& topic_list);
+
 // A CameraInfo's matrices for a pinhole camera: K, R = I, P = [K | 0] (row-major).
 struct CameraInfoMatrices {
   std::array<double, 9> K, R;
