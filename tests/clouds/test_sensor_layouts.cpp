@@ -76,8 +76,9 @@ TEST(SensorLayouts, CameraInfoMatricesArePinholeWithIdentityRectification) {
   EXPECT_DOUBLE_EQ(back.fx, 525);
   EXPECT_DOUBLE_EQ(back.cy, 239.5);
   const std::array<double, 9> uncalibrated{};
-  EXPECT_NE(errorOf([&] { intrinsicsFromCameraInfo(640, 480, uncalibrated.data(), "", {}, "cam_info"); })
-                .find("cam_info: K has no focal lengths"),
+  EXPECT_NE(errorOf([&] {
+              intrinsicsFromCameraInfo(640, 480, uncalibrated.data(), "", {}, "cam_info");
+            }).find("cam_info: K has no focal lengths"),
             std::string::npos);
 }
 
