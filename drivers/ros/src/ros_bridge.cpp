@@ -223,7 +223,11 @@ struct RosBridge::Impl {
       b_.stop_cmd.publish(std_msgs::Empty());
       ++b_.commands;
     }
-    ArmState state() const override { return b_.armState(); }
+    ArmState state() const override {
+      b_.awaitFirstState(b_.arm_state_seen, b_.c.arm.state_timeout_s,
+                         [this] { return b_.arm_joints.stamp_s >= 0 && b_.arm_pose; });
+      return b_.armState();
+    }
 
    private:
     Impl& b_;
@@ -237,7 +241,11 @@ struct RosBridge::Impl {
       const PanTiltState s = b_.panTiltState();
       if (s.fault.empty()) b_.commandPanTilt(s.measured.x(), s.measured.y());
     }
-    PanTiltState state() const override { return b_.panTiltState(); }
+    PanTiltState state() const override {
+      b_.awaitFirstState(b_.pan_tilt_state_seen, b_.c.pan_tilt.state_timeout_s,
+                         [this] { return b_.pan_tilt.stamp_s >= 0; });
+      return b_.panTiltState();
+    }
 
    private:
     Impl& b_;
@@ -251,6 +259,20 @@ struct RosBridge::Impl {
   explicit Impl(const RosBridgeConfig& cfg) : c(cfg) {}
 
   void spin(double wait_s) { queue.callAvailable(ros::WallDuration(std::max(0.0, wait_s))); }
+
+  // A driver's first state: its topics come over connections of their own, so at the
+  // start one can arrive before another (joint states before the gripper pose: the
+  // "no gripper pose" that failed cli.ros once). The first query waits for all of
+  // them, up to the state timeout (robot clock, Deadline's wall backstop); a topic
+  // still silent then is reported as before.
+  template <class Ready>
+  void awaitFirstState(bool& seen, double timeout_s, Ready ready) {
+    if (seen) return;
+    const Deadline d(timeout_s);
+    while (!ready() && !d.passed() && ros::ok()) spin(0.01);
+    seen = true;
+  }
+  bool arm_state_seen = false, pan_tilt_state_seen = false;
 
   // --- camera -------------------------------------------------------------
   void onColour(const sensor_msgs::ImageConstPtr& m) {
