@@ -226,6 +226,24 @@ std::size_t nearestStamp(const std::vector<std::int64_t>& sorted_ns, std::int64_
   return std::size_t(it - sorted_ns.begin());
 }
 
+RgbdFrame pairedFrame(cv::Mat colour, cv::Mat depth, PinholeIntrinsics k, double stamp_s, const std::string& frame_id,
+                      const std::string& what, const std::string& colour_topic, const std::string& info_topic) {
+  if (colour.size() != depth.size())
+    throw Error(what + ": mismatched sizes: depth " + std::to_string(depth.cols) + " x " + std::to_string(depth.rows) +
+                ", colour (" + colour_topic + ") " + std::to_string(colour.cols) + " x " + std::to_string(colour.rows) +
+                ": the depth must be registered to the colour image");
+  if (k.width == 0 && k.height == 0)  // some drivers leave the size out
+    k.width = depth.cols, k.height = depth.rows;
+  checkIntrinsicsSize(k, depth, what, "depth", info_topic);
+  RgbdFrame f;
+  f.color = std::move(colour);
+  f.depth = std::move(depth);
+  f.intrinsics = std::move(k);
+  f.stamp_s = stamp_s;
+  if (!frame_id.empty()) f.frame_id = frame_id;
+  return f;
+}
+
 StampPairing pairByStamp(const std::vector<std::int64_t>& colour_ns, const std::vector<std::int64_t>& depth_ns) {
   using Stamped = std::pair<std::int64_t, std::size_t>;  // stamp, index
   auto sorted = [](const std::vector<std::int64_t>& ns) {

@@ -82,6 +82,27 @@ TEST(SensorLayouts, CameraInfoMatricesArePinholeWithIdentityRectification) {
             std::string::npos);
 }
 
+TEST(SensorLayouts, APairIsAFrameOfOneSizeWithItsIntrinsics) {
+  PinholeIntrinsics k;  // a CameraInfo without its size
+  k.fx = k.fy = 50, k.cx = 31.5, k.cy = 23.5;
+  const cv::Mat colour(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)), depth(48, 64, CV_32FC1, cv::Scalar(1.5));
+  const RgbdFrame f = pairedFrame(colour, depth, k, 12.5, "", "depth at 12.5", "/rgb", "/info");
+  EXPECT_EQ(f.intrinsics.width, 64);
+  EXPECT_EQ(f.intrinsics.height, 48);
+  EXPECT_DOUBLE_EQ(f.stamp_s, 12.5);
+  EXPECT_EQ(f.frame_id, RgbdFrame().frame_id);
+  EXPECT_EQ(pairedFrame(colour, depth, k, 0, "cam", "d", "/rgb", "/info").frame_id, "cam");
+
+  const cv::Mat small(24, 32, CV_8UC3);
+  const std::string sizes = errorOf([&] { pairedFrame(small, depth, k, 0, "", "depth at 1", "/rgb", "/info"); });
+  EXPECT_NE(sizes.find("depth at 1: mismatched sizes: depth 64 x 48, colour (/rgb) 32 x 24"), std::string::npos)
+      << sizes;
+  k.width = 32, k.height = 24;
+  const std::string info = errorOf([&] { pairedFrame(colour, depth, k, 0, "", "depth at 2", "/rgb", "/info"); });
+  EXPECT_NE(info.find("depth at 2: mismatched sizes"), std::string::npos) << info;
+  EXPECT_NE(info.find("/info"), std::string::npos) << info;
+}
+
 TEST(SensorLayouts, DepthTakesTheNearestColourWithinHalfAFramePeriod) {
   const std::int64_t ms = 1000000;
   // Depth at 30 Hz (33 ms); colour 5 ms late, one colour frame missing, one far off.

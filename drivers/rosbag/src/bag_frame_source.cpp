@@ -364,19 +364,10 @@ struct BagFrameSource::Impl {
     if (!d) throw Error(at(depth_topic) + ": Image of another message version (md5sum " + dm.getMD5Sum() + ")");
     if (!c) throw Error(at(color_topic) + ": Image of another message version (md5sum " + cm.getMD5Sum() + ")");
     const std::string dwhat = at(depth_topic) + " at " + stampText(d->header.stamp);
-    RgbdFrame f;
-    f.depth = depthImage(*d, dwhat);
-    f.color = colourImage(*c, at(color_topic) + " at " + stampText(c->header.stamp));
-    if (f.color.size() != f.depth.size())
-      throw Error(dwhat + ": mismatched sizes: depth " + std::to_string(f.depth.cols) + " x " +
-                  std::to_string(f.depth.rows) + ", colour (" + color_topic + ") " + std::to_string(f.color.cols) +
-                  " x " + std::to_string(f.color.rows) + ": the depth must be registered to the colour image");
-    f.intrinsics = nearestInfo(infos, d->header.stamp).k;
-    if (f.intrinsics.width == 0 && f.intrinsics.height == 0)  // some drivers leave the size out
-      f.intrinsics.width = f.depth.cols, f.intrinsics.height = f.depth.rows;
-    checkIntrinsicsSize(f.intrinsics, f.depth, dwhat, "depth", info_topic);
-    f.stamp_s = d->header.stamp.toSec();
-    if (!d->header.frame_id.empty()) f.frame_id = d->header.frame_id;
+    cv::Mat depth = depthImage(*d, dwhat);
+    cv::Mat colour = colourImage(*c, at(color_topic) + " at " + stampText(c->header.stamp));
+    RgbdFrame f = pairedFrame(std::move(colour), std::move(depth), nearestInfo(infos, d->header.stamp).k,
+                              d->header.stamp.toSec(), d->header.frame_id, dwhat, color_topic, info_topic);
     ++next;
     return f;
   }

@@ -245,21 +245,12 @@ struct Rosbag2FrameSource::Impl {
   std::optional<RgbdFrame> nextPair() {
     if (next >= pairing.pairs.size()) return std::nullopt;
     const auto [ci, di] = pairing.pairs[next];
-    RgbdFrame f;
     ros2::Header dh, ch;
-    f.depth = image(depth_msgs[di], depth_topic, depth_compressed, true, dh);
-    f.color = image(color_msgs[ci], color_topic, color_compressed, false, ch);
-    const std::string dwhat = at(depth_topic) + " at " + stampText(dh.stamp);
-    if (f.color.size() != f.depth.size())
-      throw Error(dwhat + ": mismatched sizes: depth " + std::to_string(f.depth.cols) + " x " +
-                  std::to_string(f.depth.rows) + ", colour (" + color_topic + ") " + std::to_string(f.color.cols) +
-                  " x " + std::to_string(f.color.rows) + ": the depth must be registered to the colour image");
-    f.intrinsics = infos[nearestStamp(info_ns, dh.stamp.nanoseconds())];
-    if (f.intrinsics.width == 0 && f.intrinsics.height == 0)  // some drivers leave the size out
-      f.intrinsics.width = f.depth.cols, f.intrinsics.height = f.depth.rows;
-    checkIntrinsicsSize(f.intrinsics, f.depth, dwhat, "depth", info_topic);
-    f.stamp_s = dh.stamp.seconds();
-    if (!dh.frame_id.empty()) f.frame_id = dh.frame_id;
+    cv::Mat depth = image(depth_msgs[di], depth_topic, depth_compressed, true, dh);
+    cv::Mat colour = image(color_msgs[ci], color_topic, color_compressed, false, ch);
+    RgbdFrame f = pairedFrame(std::move(colour), std::move(depth), infos[nearestStamp(info_ns, dh.stamp.nanoseconds())],
+                              dh.stamp.seconds(), dh.frame_id, at(depth_topic) + " at " + stampText(dh.stamp),
+                              color_topic, info_topic);
     ++next;
     return f;
   }

@@ -98,6 +98,14 @@ PinholeIntrinsics intrinsicsFromCameraInfo(std::uint32_t width, std::uint32_t he
 void checkIntrinsicsSize(const PinholeIntrinsics& k, const cv::Mat& image, const std::string& what,
                          const std::string& image_kind, const std::string& source);
 
+// A recorded colour/depth pair as a frame: both of one size (the depth must be
+// registered to the colour), the pair's CameraInfo intrinsics (their size taken
+// from the depth where the CameraInfo leaves it out) checked against it, the
+// depth's stamp and frame id (kept at RgbdFrame's default when empty). `what`
+// names the depth message in errors.
+RgbdFrame pairedFrame(cv::Mat colour, cv::Mat depth, PinholeIntrinsics k, double stamp_s, const std::string& frame_id,
+                      const std::string& what, const std::string& colour_topic, const std::string& info_topic);
+
 // Pairing registered colour and depth streams by header stamp (ns), the rule
 // of every recorded-topic reader: each depth image takes the colour image
 // nearest in stamp if it is within half a frame period (the median step
