@@ -5,10 +5,12 @@
 #include <Eigen/Geometry>
 
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <string>
 
 #include "vsgrasp/clouds/camera.h"
+#include "vsgrasp/clouds/error.h"
 
 #ifdef VSGRASP_CONFIG_DIR
 // The source tree's configs/ folder.
@@ -16,6 +18,16 @@ inline const std::string kConfigs = VSGRASP_CONFIG_DIR;
 #endif
 
 namespace vsgrasp::test {
+
+// The message of the vsgrasp::Error `f` throws, for matching; a marker if none.
+inline std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no vsgrasp::Error thrown)";
+}
 
 // A 160 x 120 pinhole camera for block and fault tests that need no real frame size.
 inline PinholeIntrinsics smallCamera() {

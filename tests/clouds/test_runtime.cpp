@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string>
 
+#include "../test_util.h"
 #include "vsgrasp/clouds/config.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/heap_tuning.h"
@@ -24,14 +25,7 @@ using namespace vsgrasp;
 
 namespace {
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using vsgrasp::test::errorOf;
 
 }  // namespace
 

@@ -9,20 +9,14 @@
 #include <utility>
 #include <vector>
 
+#include "../test_util.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/sensor_layouts.h"
 
 namespace vsgrasp {
 namespace {
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::errorOf;
 
 TEST(SensorLayouts, TopicNamesFollowRosConventions) {
   EXPECT_EQ(absoluteTopic("camera/points"), "/camera/points");

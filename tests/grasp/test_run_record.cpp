@@ -18,6 +18,7 @@
 #include <variant>
 #include <vector>
 
+#include "../test_util.h"
 #include "vsgrasp/clouds/error.h"
 #include "vsgrasp/clouds/organized_cloud.h"
 #include "vsgrasp/grasp/run_mcap.h"
@@ -247,14 +248,7 @@ void expectSameRecord(const RunRecord& a, const RunRecord& b, bool same_version 
   for (std::size_t i = 0; i < a.snapshots.size(); ++i) expectSameSnapshot(a.snapshots[i], b.snapshots[i]);
 }
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no vsgrasp::Error thrown)";
-}
+using vsgrasp::test::errorOf;
 
 nlohmann::json readJson(const fs::path& p) {
   std::ifstream in(p);
